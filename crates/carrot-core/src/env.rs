@@ -1,0 +1,217 @@
+//! [`Env`]: the sample-only view of an environment, and [`MdpEnv`], which
+//! gives every [`Mdp`] that view by sampling.
+//!
+//! The contract is Gymnasium's: `reset` starts an episode, `step` returns
+//! the next state, the reward and two flags. `terminated` means the MDP
+//! reached the end of an episode (a learner must not bootstrap through it);
+//! `truncated` means something outside the MDP stopped it, such as a time
+//! limit (a learner does bootstrap). The random number generator is passed
+//! in, so that every draw flows from the caller's seed.
+
+use rand::Rng;
+
+use crate::error::EnvError;
+use crate::mdp::Mdp;
+
+/// What an environment says about itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSpec {
+    /// Number of states, if the environment can count them.
+    pub states: Option<usize>,
+    /// Number of actions.
+    pub actions: usize,
+    /// Number of percepts, if the environment emits percepts.
+    pub percepts: Option<usize>,
+    /// State names (empty when unnamed).
+    pub state_names: Vec<String>,
+    /// Action names (empty when unnamed).
+    pub action_names: Vec<String>,
+    /// Percept names (empty when unnamed).
+    pub percept_names: Vec<String>,
+    /// The environment's discount γ.
+    pub discount: f64,
+    /// The time limit, if any.
+    pub max_steps: Option<u32>,
+}
+
+impl EnvSpec {
+    /// The spec of an explicit model.
+    pub fn of(mdp: &Mdp) -> EnvSpec {
+        EnvSpec {
+            states: Some(mdp.num_states()),
+            actions: mdp.num_actions(),
+            percepts: mdp.num_percepts(),
+            state_names: mdp.state_names().to_vec(),
+            action_names: mdp.action_names().to_vec(),
+            percept_names: mdp.percept_names().to_vec(),
+            discount: mdp.discount(),
+            max_steps: mdp.max_steps(),
+        }
+    }
+}
+
+/// The first observation of an episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reset {
+    /// The start state.
+    pub state: usize,
+    /// The percept sensed there, if the environment has percepts.
+    pub percept: Option<usize>,
+}
+
+/// The result of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The next state.
+    pub state: usize,
+    /// The percept sensed, if the environment has percepts.
+    pub percept: Option<usize>,
+    /// The reward received.
+    pub reward: f64,
+    /// The episode reached its end inside the MDP: do not bootstrap.
+    pub terminated: bool,
+    /// The episode was cut short from outside (a time limit): bootstrap.
+    pub truncated: bool,
+}
+
+/// Which index a learner keys its table on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Observe {
+    /// The true state (the default).
+    #[default]
+    State,
+    /// The percept the environment emits.
+    Percept,
+}
+
+impl Observe {
+    /// The index observed at a reset.
+    #[inline]
+    pub fn of_reset(self, r: &Reset) -> usize {
+        match self {
+            Observe::State => r.state,
+            Observe::Percept => r.percept.unwrap_or(r.state),
+        }
+    }
+    /// The index observed after a step.
+    #[inline]
+    pub fn of_step(self, s: &Step) -> usize {
+        match self {
+            Observe::State => s.state,
+            Observe::Percept => s.percept.unwrap_or(s.state),
+        }
+    }
+    /// How many distinct observations the spec allows, if known.
+    pub fn count(self, spec: &EnvSpec) -> Option<usize> {
+        match self {
+            Observe::State => spec.states,
+            Observe::Percept => spec.percepts.or(spec.states),
+        }
+    }
+    /// Names of the observations, if known.
+    pub fn names(self, spec: &EnvSpec) -> &[String] {
+        match self {
+            Observe::State => &spec.state_names,
+            Observe::Percept if spec.percepts.is_some() => &spec.percept_names,
+            Observe::Percept => &spec.state_names,
+        }
+    }
+}
+
+/// An environment that can be sampled. Generic over the RNG so that the
+/// inner loop has no dynamic dispatch.
+pub trait Env {
+    /// Counts, names, discount and time limit.
+    fn spec(&self) -> &EnvSpec;
+    /// Start an episode.
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError>;
+    /// Take `action` in the current state.
+    fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError>;
+    /// The output text of the last transition ("" when none).
+    fn text(&self) -> &str {
+        ""
+    }
+}
+
+/// An [`Mdp`] run as an [`Env`]: one uniform draw per reset and one per
+/// step, each turned into an outcome by [`Mdp::sample_index`]. Truncates at
+/// the model's time limit, if it has one.
+#[derive(Debug, Clone)]
+pub struct MdpEnv<'a> {
+    mdp: &'a Mdp,
+    spec: EnvSpec,
+    state: usize,
+    elapsed: u64,
+    last: Option<usize>,
+    running: bool,
+}
+
+impl<'a> MdpEnv<'a> {
+    /// Run `mdp`, with its own time limit.
+    pub fn new(mdp: &'a Mdp) -> MdpEnv<'a> {
+        MdpEnv { mdp, spec: EnvSpec::of(mdp), state: 0, elapsed: 0, last: None, running: false }
+    }
+    /// Override the time limit.
+    pub fn with_max_steps(mut self, max_steps: Option<u32>) -> Self {
+        self.spec.max_steps = max_steps;
+        self
+    }
+    /// The model.
+    pub fn mdp(&self) -> &'a Mdp {
+        self.mdp
+    }
+    /// The current state.
+    pub fn state(&self) -> usize {
+        self.state
+    }
+    /// Put the environment in state `s` (for tests and scripted examples).
+    pub fn set_state(&mut self, s: usize) {
+        self.state = s;
+        self.elapsed = 0;
+        self.running = !self.mdp.is_terminal(s);
+    }
+}
+
+impl Env for MdpEnv<'_> {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError> {
+        let u: f64 = rng.random();
+        self.state = self.mdp.sample_start(u);
+        self.elapsed = 0;
+        self.last = None;
+        self.running = true;
+        Ok(Reset { state: self.state, percept: self.mdp.num_percepts().map(|_| self.state) })
+    }
+
+    #[inline]
+    fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError> {
+        if !self.running {
+            return Err(EnvError::new("step called before reset or after the episode ended"));
+        }
+        if action >= self.mdp.num_actions() {
+            return Err(EnvError::new(format!(
+                "action {action} is out of range: the environment has actions 0..{}",
+                self.mdp.num_actions()
+            )));
+        }
+        let s = self.state;
+        let u: f64 = rng.random();
+        let k = self.mdp.sample_index(s, action, u);
+        let sa = s * self.mdp.num_actions() + action;
+        let next = self.mdp.next_state(k);
+        let terminated = self.mdp.terminates(k);
+        self.elapsed += 1;
+        let truncated = self.spec.max_steps.is_some_and(|m| self.elapsed >= m as u64);
+        self.state = next;
+        self.last = Some(k);
+        self.running = !(terminated || truncated);
+        Ok(Step { state: next, percept: self.mdp.percept(k), reward: self.mdp.reward(sa, k), terminated, truncated })
+    }
+
+    fn text(&self) -> &str {
+        self.last.map_or("", |k| self.mdp.text(k))
+    }
+}

@@ -1,0 +1,30 @@
+//! The vocabulary of carrot.
+//!
+//! * [`Mdp`]: an explicit tabular Markov decision process, stored flat
+//!   (CSR arrays indexed by state and action) and built with [`MdpBuilder`].
+//! * [`Env`]: the sample-only view (`reset`, `step`), which every [`Mdp`] gets
+//!   through [`MdpEnv`]. `terminated` and `truncated` are kept apart.
+//! * [`QTable`]: Q(S x A); [`Policy`]: how actions are chosen.
+//! * [`Schedule`]: ε decay, `eps_t = max(eps_min, eps0 * decay^t)`.
+//! * [`Observer`] and [`Event`]: progress reported as data.
+//!
+//! This crate does no I/O and never prints. All randomness comes from an RNG
+//! passed in by the caller ([`rng::seeded`]).
+
+pub mod env;
+pub mod error;
+pub mod mdp;
+pub mod observer;
+pub mod policy;
+pub mod qtable;
+pub mod rng;
+pub mod schedule;
+
+pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step};
+pub use error::{EnvError, ModelError};
+pub use mdp::{Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, MAX_STATES, PROBABILITY_TOLERANCE};
+pub use observer::{EpisodeStats, Event, Observer};
+pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
+pub use qtable::{argmax_first, argmax_random_ties, QTable};
+pub use rng::{seeded, CarrotRng};
+pub use schedule::Schedule;

@@ -1,0 +1,883 @@
+//! [`Mdp`]: an explicit, tabular Markov decision process stored flat.
+//!
+//! # Layout
+//!
+//! States and actions are dense indices `0..S` and `0..A`. The outcomes of
+//! the pair `(s, a)` live in one contiguous slice of the transition arrays,
+//! `offsets[s * A + a] .. offsets[s * A + a + 1]` (compressed sparse rows).
+//! Per stored transition the model keeps a `u32` next state, whose top bit is
+//! the *terminated* flag, and an `f64` probability: 12 bytes. Everything else
+//! is optional and only allocated when the model needs it:
+//!
+//! * rewards: per pair when every outcome of a pair pays the same (always true
+//!   for rewards per state entered into a deterministic pair, random MDPs,
+//!   Taxi), otherwise per outcome;
+//! * percepts: only when some transition emits a percept;
+//! * output texts: only when some transition carries one.
+//!
+//! Outcome order within a pair is preserved exactly as it was given, and
+//! duplicate next states are never merged, so that a model copied from
+//! another toolkit stays identical outcome by outcome.
+//!
+//! # Terminal semantics
+//!
+//! An outcome may *terminate* the episode (Gymnasium's `terminated`): no value
+//! is bootstrapped through it. A *terminal state* is one in which no action is
+//! taken; its value is 0. Every outcome that enters a terminal state
+//! terminates, and outcomes may terminate on their own (Taxi's drop-off).
+
+use std::collections::HashMap;
+
+use crate::error::ModelError;
+
+/// Tolerance on `|sum of probabilities - 1|` for each (state, action) pair.
+pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
+
+/// Largest number of states a model may have (the top bit of a stored next
+/// state is the terminated flag).
+pub const MAX_STATES: usize = (u32::MAX >> 1) as usize;
+
+const DONE_BIT: u32 = 1 << 31;
+
+/// A grid layout, so that policies can be drawn as arrows on the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridLayout {
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+    /// One character per cell, row-major (`#` wall, `S` start, `G` goal, ...).
+    pub cells: Vec<char>,
+    /// The state of each cell, row-major; `None` for walls.
+    pub cell_state: Vec<Option<u32>>,
+    /// The direction each action moves in, if it moves.
+    pub action_dirs: Vec<Option<Direction>>,
+}
+
+/// A compass direction on a grid; `Up` decreases the row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Direction {
+    /// Row - 1.
+    Up,
+    /// Row + 1.
+    Down,
+    /// Column - 1.
+    Left,
+    /// Column + 1.
+    Right,
+}
+
+impl Direction {
+    /// The arrow drawn for this direction.
+    pub fn arrow(self) -> char {
+        match self {
+            Direction::Up => '↑',
+            Direction::Down => '↓',
+            Direction::Left => '←',
+            Direction::Right => '→',
+        }
+    }
+
+    /// `(drow, dcol)`.
+    pub fn delta(self) -> (isize, isize) {
+        match self {
+            Direction::Up => (-1, 0),
+            Direction::Down => (1, 0),
+            Direction::Left => (0, -1),
+            Direction::Right => (0, 1),
+        }
+    }
+
+    /// The two directions at right angles to this one, in the order
+    /// (counter-clockwise, clockwise).
+    pub fn perpendicular(self) -> [Direction; 2] {
+        match self {
+            Direction::Up => [Direction::Left, Direction::Right],
+            Direction::Down => [Direction::Right, Direction::Left],
+            Direction::Left => [Direction::Down, Direction::Up],
+            Direction::Right => [Direction::Up, Direction::Down],
+        }
+    }
+}
+
+/// One outcome of a (state, action) pair, as seen through [`Mdp::outcomes`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome<'a> {
+    /// The next state.
+    pub next: usize,
+    /// Its probability.
+    pub prob: f64,
+    /// The reward received on this transition.
+    pub reward: f64,
+    /// Whether the episode ends (no bootstrap).
+    pub terminated: bool,
+    /// The percept emitted, if the model has percepts.
+    pub percept: Option<usize>,
+    /// The output text ("" when none).
+    pub text: &'a str,
+}
+
+/// An explicit tabular MDP. Build one with [`MdpBuilder`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mdp {
+    name: String,
+    num_states: usize,
+    num_actions: usize,
+    state_names: Vec<String>,
+    action_names: Vec<String>,
+    percept_names: Vec<String>,
+    offsets: Vec<u64>,
+    next: Vec<u32>,
+    prob: Vec<f64>,
+    pair_reward: Vec<f64>,
+    outcome_reward: Option<Vec<f64>>,
+    percept: Option<Vec<u32>>,
+    text: Option<Vec<u32>>,
+    texts: Vec<String>,
+    terminal: Vec<bool>,
+    start: Vec<(u32, f64)>,
+    discount: f64,
+    max_steps: Option<u32>,
+    state_reward: Option<Vec<f64>>,
+    layout: Option<GridLayout>,
+}
+
+impl Mdp {
+    /// A short name ("delivery-grid", a file name...).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Replace the name.
+    pub fn set_name(&mut self, name: impl Into<String>) {
+        self.name = name.into();
+    }
+    /// Number of states S.
+    #[inline]
+    pub fn num_states(&self) -> usize {
+        self.num_states
+    }
+    /// Number of actions A.
+    #[inline]
+    pub fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+    /// Number of percepts, if the model emits percepts.
+    pub fn num_percepts(&self) -> Option<usize> {
+        self.percept.as_ref().map(|_| self.percept_names.len())
+    }
+    /// Number of stored transitions.
+    #[inline]
+    pub fn num_transitions(&self) -> usize {
+        self.next.len()
+    }
+    /// State names, one per state.
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+    /// Action names, one per action.
+    pub fn action_names(&self) -> &[String] {
+        &self.action_names
+    }
+    /// Percept names (empty when the model has no percepts).
+    pub fn percept_names(&self) -> &[String] {
+        &self.percept_names
+    }
+    /// The discount factor γ.
+    pub fn discount(&self) -> f64 {
+        self.discount
+    }
+    /// Set the discount factor γ.
+    pub fn set_discount(&mut self, discount: f64) {
+        self.discount = discount;
+    }
+    /// The time limit (steps per episode), if any.
+    pub fn max_steps(&self) -> Option<u32> {
+        self.max_steps
+    }
+    /// Set the time limit.
+    pub fn set_max_steps(&mut self, max_steps: Option<u32>) {
+        self.max_steps = max_steps;
+    }
+    /// Whether `s` is a terminal state (no action is taken there).
+    #[inline]
+    pub fn is_terminal(&self, s: usize) -> bool {
+        self.terminal[s]
+    }
+    /// The terminal flag of every state.
+    pub fn terminal_states(&self) -> &[bool] {
+        &self.terminal
+    }
+    /// The start distribution, as `(state, probability)` in increasing state order.
+    pub fn start(&self) -> &[(u32, f64)] {
+        &self.start
+    }
+    /// The start distribution as a dense vector of S probabilities.
+    pub fn start_dense(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.num_states];
+        for &(s, p) in &self.start {
+            v[s as usize] = p;
+        }
+        v
+    }
+    /// Rewards per state entered, when the model was defined that way.
+    pub fn state_rewards(&self) -> Option<&[f64]> {
+        self.state_reward.as_deref()
+    }
+    /// The grid layout, for grid worlds.
+    pub fn layout(&self) -> Option<&GridLayout> {
+        self.layout.as_ref()
+    }
+    /// Attach a grid layout.
+    pub fn set_layout(&mut self, layout: Option<GridLayout>) {
+        self.layout = layout;
+    }
+    /// The index range of the outcomes of `(s, a)` in the transition arrays.
+    #[inline]
+    pub fn range(&self, s: usize, a: usize) -> std::ops::Range<usize> {
+        let i = s * self.num_actions + a;
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+    /// Whether the pair `(s, a)` has any outcome.
+    #[inline]
+    pub fn has_outcomes(&self, s: usize, a: usize) -> bool {
+        !self.range(s, a).is_empty()
+    }
+    /// The expected reward of `(s, a)`: `sum_k p_k r_k`.
+    #[inline]
+    pub fn expected_reward(&self, s: usize, a: usize) -> f64 {
+        self.pair_reward[s * self.num_actions + a]
+    }
+    /// Expected rewards of all pairs, indexed `s * A + a`.
+    #[inline]
+    pub fn expected_rewards(&self) -> &[f64] {
+        &self.pair_reward
+    }
+    /// CSR offsets (length `S * A + 1`).
+    #[inline]
+    pub fn offsets(&self) -> &[u64] {
+        &self.offsets
+    }
+    /// Probabilities of all transitions.
+    #[inline]
+    pub fn probabilities(&self) -> &[f64] {
+        &self.prob
+    }
+    /// Next state of transition `k`.
+    #[inline]
+    pub fn next_state(&self, k: usize) -> usize {
+        (self.next[k] & !DONE_BIT) as usize
+    }
+    /// Whether transition `k` terminates the episode.
+    #[inline]
+    pub fn terminates(&self, k: usize) -> bool {
+        self.next[k] & DONE_BIT != 0
+    }
+    /// The raw next-state words: the low 31 bits are the next state and the
+    /// top bit is the terminated flag. For hot loops.
+    #[inline]
+    pub fn raw_next(&self) -> &[u32] {
+        &self.next
+    }
+    /// Mask that extracts the next state from a raw next-state word.
+    pub const NEXT_MASK: u32 = !DONE_BIT;
+    /// Reward of transition `k`, taken by pair `sa = s * A + a`.
+    #[inline]
+    pub fn reward(&self, sa: usize, k: usize) -> f64 {
+        match &self.outcome_reward {
+            Some(r) => r[k],
+            None => self.pair_reward[sa],
+        }
+    }
+    /// Percept of transition `k`, if the model has percepts.
+    #[inline]
+    pub fn percept(&self, k: usize) -> Option<usize> {
+        self.percept.as_ref().map(|p| p[k] as usize)
+    }
+    /// Output text of transition `k` ("" when none).
+    #[inline]
+    pub fn text(&self, k: usize) -> &str {
+        match &self.text {
+            Some(t) => &self.texts[t[k] as usize],
+            None => "",
+        }
+    }
+    /// Whether any transition carries an output text.
+    pub fn has_texts(&self) -> bool {
+        self.text.is_some()
+    }
+    /// Outcome `k` of pair `(s, a)` in full.
+    pub fn outcome(&self, s: usize, a: usize, k: usize) -> Outcome<'_> {
+        let sa = s * self.num_actions + a;
+        Outcome {
+            next: self.next_state(k),
+            prob: self.prob[k],
+            reward: self.reward(sa, k),
+            terminated: self.terminates(k),
+            percept: self.percept(k),
+            text: self.text(k),
+        }
+    }
+    /// The outcomes of `(s, a)`, in the order they were given.
+    pub fn outcomes(&self, s: usize, a: usize) -> impl Iterator<Item = Outcome<'_>> + '_ {
+        self.range(s, a).map(move |k| self.outcome(s, a, k))
+    }
+    /// Bytes held by the transition arrays and the per-pair arrays.
+    pub fn memory_bytes(&self) -> usize {
+        self.offsets.len() * 8
+            + self.next.len() * 4
+            + self.prob.len() * 8
+            + self.pair_reward.len() * 8
+            + self.outcome_reward.as_ref().map_or(0, |v| v.len() * 8)
+            + self.percept.as_ref().map_or(0, |v| v.len() * 4)
+            + self.text.as_ref().map_or(0, |v| v.len() * 4)
+            + self.terminal.len()
+    }
+    /// Sample the outcome of `(s, a)` from one uniform draw `u` in `[0, 1)`,
+    /// by Gymnasium's rule: the first outcome whose cumulative probability
+    /// exceeds `u` (the first outcome if none does).
+    #[inline]
+    pub fn sample_index(&self, s: usize, a: usize, u: f64) -> usize {
+        let r = self.range(s, a);
+        let mut acc = 0.0;
+        for k in r.clone() {
+            acc += self.prob[k];
+            if acc > u {
+                return k;
+            }
+        }
+        r.start
+    }
+    /// Sample a start state from one uniform draw, by the same rule.
+    pub fn sample_start(&self, u: f64) -> usize {
+        let mut acc = 0.0;
+        for &(s, p) in &self.start {
+            acc += p;
+            if acc > u {
+                return s as usize;
+            }
+        }
+        self.start.first().map_or(0, |&(s, _)| s as usize)
+    }
+    /// States reachable from the start distribution under any actions,
+    /// not counting moves out of terminal states.
+    pub fn reachable(&self) -> Vec<bool> {
+        let mut seen = vec![false; self.num_states];
+        let mut stack: Vec<usize> = Vec::new();
+        for &(s, p) in &self.start {
+            if p > 0.0 && !seen[s as usize] {
+                seen[s as usize] = true;
+                stack.push(s as usize);
+            }
+        }
+        while let Some(s) = stack.pop() {
+            if self.terminal[s] {
+                continue;
+            }
+            for a in 0..self.num_actions {
+                for k in self.range(s, a) {
+                    let n = self.next_state(k);
+                    if self.prob[k] > 0.0 && !seen[n] {
+                        seen[n] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        seen
+    }
+    /// The smallest and largest reward over all transitions (0, 0 if none).
+    pub fn reward_range(&self) -> (f64, f64) {
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for s in 0..self.num_states {
+            for a in 0..self.num_actions {
+                let sa = s * self.num_actions + a;
+                for k in self.range(s, a) {
+                    let r = self.reward(sa, k);
+                    lo = lo.min(r);
+                    hi = hi.max(r);
+                }
+            }
+        }
+        if lo > hi {
+            (0.0, 0.0)
+        } else {
+            (lo, hi)
+        }
+    }
+    /// Build a model straight from CSR arrays (the path for generated
+    /// million-state models, which would not fit a builder's staging area).
+    ///
+    /// `next` holds plain state indices, `terminates` the per-transition flag
+    /// (or `None` for "enters a terminal state"), `pair_reward` one reward per
+    /// pair paid whatever the outcome.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_csr(
+        name: impl Into<String>,
+        num_states: usize,
+        num_actions: usize,
+        offsets: Vec<u64>,
+        next: Vec<u32>,
+        prob: Vec<f64>,
+        pair_reward: Vec<f64>,
+        terminal: Vec<bool>,
+        start: Vec<(u32, f64)>,
+        discount: f64,
+    ) -> Result<Mdp, ModelError> {
+        check_size(num_states, num_actions)?;
+        let pairs = num_states * num_actions;
+        if offsets.len() != pairs + 1
+            || pair_reward.len() != pairs
+            || terminal.len() != num_states
+            || next.len() != prob.len()
+            || offsets.last().copied() != Some(next.len() as u64)
+            || offsets.first().copied() != Some(0)
+        {
+            return Err(ModelError::Shape("CSR arrays do not agree in length".to_string()));
+        }
+        let mut next = next;
+        for (i, n) in next.iter_mut().enumerate() {
+            if *n as usize >= num_states {
+                return Err(ModelError::StateOutOfRange {
+                    what: format!("transition {i}"),
+                    state: *n as usize,
+                    states: num_states,
+                });
+            }
+            if terminal[*n as usize] {
+                *n |= DONE_BIT;
+            }
+        }
+        let mdp = Mdp {
+            name: name.into(),
+            num_states,
+            num_actions,
+            state_names: (0..num_states).map(|s| s.to_string()).collect(),
+            action_names: (0..num_actions).map(|a| a.to_string()).collect(),
+            percept_names: Vec::new(),
+            offsets,
+            next,
+            prob,
+            pair_reward,
+            outcome_reward: None,
+            percept: None,
+            text: None,
+            texts: vec![String::new()],
+            terminal,
+            start,
+            discount,
+            max_steps: None,
+            state_reward: None,
+            layout: None,
+        };
+        mdp.validate()?;
+        Ok(mdp)
+    }
+
+    /// Check every invariant: probabilities finite, in [0, 1] and summing to
+    /// 1 per pair; every non-terminal pair has outcomes; rewards finite; the
+    /// start distribution sums to 1; the discount is in [0, 1].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(0.0..=1.0).contains(&self.discount) {
+            return Err(ModelError::Discount(self.discount));
+        }
+        let mut missing = Vec::new();
+        for s in 0..self.num_states {
+            for a in 0..self.num_actions {
+                let r = self.range(s, a);
+                if r.is_empty() {
+                    if !self.terminal[s] {
+                        missing.push((s, a));
+                    }
+                    continue;
+                }
+                let mut sum = 0.0;
+                for k in r {
+                    let p = self.prob[k];
+                    if !p.is_finite() || !(0.0..=1.0).contains(&p) {
+                        return Err(ModelError::BadProbability { state: s, action: a, prob: p });
+                    }
+                    sum += p;
+                }
+                if (sum - 1.0).abs() > PROBABILITY_TOLERANCE {
+                    return Err(ModelError::ProbabilitiesDoNotSumToOne { state: s, action: a, sum });
+                }
+            }
+        }
+        if !missing.is_empty() {
+            return Err(ModelError::MissingPairs(missing));
+        }
+        if let Some(bad) = self.pair_reward.iter().position(|r| !r.is_finite()) {
+            return Err(ModelError::NonFiniteReward {
+                state: bad / self.num_actions.max(1),
+                action: bad % self.num_actions.max(1),
+            });
+        }
+        if let Some(r) = &self.outcome_reward {
+            if let Some(k) = r.iter().position(|r| !r.is_finite()) {
+                let sa = self.offsets.partition_point(|&o| o as usize <= k) - 1;
+                return Err(ModelError::NonFiniteReward {
+                    state: sa / self.num_actions,
+                    action: sa % self.num_actions,
+                });
+            }
+        }
+        let start_sum: f64 = self.start.iter().map(|&(_, p)| p).sum();
+        if self.start.is_empty() || (start_sum - 1.0).abs() > PROBABILITY_TOLERANCE {
+            return Err(ModelError::StartDistribution(start_sum));
+        }
+        Ok(())
+    }
+}
+
+fn check_size(num_states: usize, num_actions: usize) -> Result<(), ModelError> {
+    if num_states == 0 || num_actions == 0 {
+        return Err(ModelError::Empty { states: num_states, actions: num_actions });
+    }
+    if num_states > MAX_STATES || num_actions > u32::MAX as usize {
+        return Err(ModelError::TooLarge { states: num_states, actions: num_actions });
+    }
+    num_states.checked_mul(num_actions).ok_or(ModelError::TooLarge { states: num_states, actions: num_actions })?;
+    Ok(())
+}
+
+/// One outcome as given to [`MdpBuilder::outcome`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutcomeSpec {
+    /// Next state.
+    pub next: usize,
+    /// Probability.
+    pub prob: f64,
+    /// Reward on this transition, added to the reward of the state entered.
+    pub reward: f64,
+    /// Percept emitted.
+    pub percept: Option<usize>,
+    /// Output text.
+    pub text: String,
+    /// Terminates the episode even though `next` is not terminal.
+    pub terminates: bool,
+}
+
+impl OutcomeSpec {
+    /// An outcome with no percept, no text, no flag of its own.
+    pub fn new(next: usize, prob: f64, reward: f64) -> OutcomeSpec {
+        OutcomeSpec { next, prob, reward, percept: None, text: String::new(), terminates: false }
+    }
+    /// Set the percept.
+    pub fn percept(mut self, p: usize) -> Self {
+        self.percept = Some(p);
+        self
+    }
+    /// Set the output text.
+    pub fn text(mut self, t: impl Into<String>) -> Self {
+        self.text = t.into();
+        self
+    }
+    /// Mark the outcome as ending the episode.
+    pub fn terminates(mut self, yes: bool) -> Self {
+        self.terminates = yes;
+        self
+    }
+}
+
+/// Builds an [`Mdp`] from outcomes given in any order; within a pair the
+/// given order is kept.
+#[derive(Debug, Clone)]
+pub struct MdpBuilder {
+    name: String,
+    num_states: usize,
+    num_actions: usize,
+    state_names: Option<Vec<String>>,
+    action_names: Option<Vec<String>>,
+    percept_names: Option<Vec<String>>,
+    outcomes: Vec<(usize, OutcomeSpec)>,
+    terminal: Vec<bool>,
+    start: Option<Vec<(usize, f64)>>,
+    discount: f64,
+    max_steps: Option<u32>,
+    state_reward: Option<Vec<f64>>,
+    layout: Option<GridLayout>,
+}
+
+impl MdpBuilder {
+    /// A builder for `num_states` states and `num_actions` actions.
+    /// The default start state is 0 and the default discount 1.
+    pub fn new(num_states: usize, num_actions: usize) -> MdpBuilder {
+        MdpBuilder {
+            name: String::from("mdp"),
+            num_states,
+            num_actions,
+            state_names: None,
+            action_names: None,
+            percept_names: None,
+            outcomes: Vec::new(),
+            terminal: vec![false; num_states.min(MAX_STATES)],
+            start: None,
+            discount: 1.0,
+            max_steps: None,
+            state_reward: None,
+            layout: None,
+        }
+    }
+    /// Name the model.
+    pub fn name(&mut self, name: impl Into<String>) -> &mut Self {
+        self.name = name.into();
+        self
+    }
+    /// Name the states.
+    pub fn state_names(&mut self, names: Vec<String>) -> &mut Self {
+        self.state_names = Some(names);
+        self
+    }
+    /// Name the actions.
+    pub fn action_names(&mut self, names: Vec<String>) -> &mut Self {
+        self.action_names = Some(names);
+        self
+    }
+    /// Name the percepts (this also fixes their number).
+    pub fn percept_names(&mut self, names: Vec<String>) -> &mut Self {
+        self.percept_names = Some(names);
+        self
+    }
+    /// Add an outcome to the pair `(s, a)`.
+    pub fn outcome(&mut self, s: usize, a: usize, o: OutcomeSpec) -> &mut Self {
+        self.outcomes.push((s.saturating_mul(self.num_actions).saturating_add(a), o));
+        self
+    }
+    /// Declare `s` terminal.
+    pub fn terminal(&mut self, s: usize) -> &mut Self {
+        if s < self.terminal.len() {
+            self.terminal[s] = true;
+        }
+        self
+    }
+    /// The start distribution.
+    pub fn start(&mut self, dist: Vec<(usize, f64)>) -> &mut Self {
+        self.start = Some(dist);
+        self
+    }
+    /// The discount factor γ.
+    pub fn discount(&mut self, g: f64) -> &mut Self {
+        self.discount = g;
+        self
+    }
+    /// A time limit.
+    pub fn max_steps(&mut self, n: Option<u32>) -> &mut Self {
+        self.max_steps = n;
+        self
+    }
+    /// Rewards received on entering each state (added to transition rewards).
+    pub fn state_rewards(&mut self, r: Vec<f64>) -> &mut Self {
+        self.state_reward = Some(r);
+        self
+    }
+    /// A grid layout.
+    pub fn layout(&mut self, layout: GridLayout) -> &mut Self {
+        self.layout = Some(layout);
+        self
+    }
+
+    /// Validate and build.
+    pub fn build(&self) -> Result<Mdp, ModelError> {
+        let (ns, na) = (self.num_states, self.num_actions);
+        check_size(ns, na)?;
+        let names = |given: &Option<Vec<String>>, n: usize, what: &'static str| match given {
+            Some(v) if v.len() != n => Err(ModelError::NameCount { what, expected: n, found: v.len() }),
+            Some(v) => Ok(v.clone()),
+            None => Ok((0..n).map(|i| i.to_string()).collect()),
+        };
+        let state_names = names(&self.state_names, ns, "state")?;
+        let action_names = names(&self.action_names, na, "action")?;
+        for (what, list) in [("state", &state_names), ("action", &action_names)] {
+            let mut seen = std::collections::HashSet::new();
+            for n in list.iter() {
+                if !seen.insert(n.as_str()) {
+                    return Err(ModelError::DuplicateName { what, name: n.clone() });
+                }
+            }
+        }
+        if let Some(r) = &self.state_reward {
+            if r.len() != ns {
+                return Err(ModelError::NameCount { what: "state reward", expected: ns, found: r.len() });
+            }
+        }
+        let uses_percepts = self.outcomes.iter().any(|(_, o)| o.percept.is_some()) || self.percept_names.is_some();
+        let num_percepts = match &self.percept_names {
+            Some(v) => v.len(),
+            None => self.outcomes.iter().filter_map(|(_, o)| o.percept).max().map_or(0, |m| m + 1),
+        };
+        let percept_names = if uses_percepts {
+            self.percept_names.clone().unwrap_or_else(|| (0..num_percepts).map(|i| i.to_string()).collect())
+        } else {
+            Vec::new()
+        };
+
+        let pairs = ns * na;
+        let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
+        for &(sa, ref o) in &self.outcomes {
+            if sa >= pairs {
+                return Err(ModelError::StateOutOfRange {
+                    what: "the state or action of an outcome".into(),
+                    state: sa / na,
+                    states: ns,
+                });
+            }
+            if o.next >= ns {
+                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: o.next, states: ns });
+            }
+            if let Some(p) = o.percept {
+                if p >= num_percepts {
+                    return Err(ModelError::PerceptOutOfRange { percept: p, percepts: num_percepts });
+                }
+            }
+        }
+        order.sort_by_key(|&i| self.outcomes[i].0); // stable: keeps the given order within a pair
+        let mut offsets = vec![0u64; pairs + 1];
+        for &(sa, _) in &self.outcomes {
+            offsets[sa + 1] += 1;
+        }
+        for i in 0..pairs {
+            offsets[i + 1] += offsets[i];
+        }
+        let n = self.outcomes.len();
+        let mut next = Vec::with_capacity(n);
+        let mut prob = Vec::with_capacity(n);
+        let mut reward = Vec::with_capacity(n);
+        let mut percept = Vec::with_capacity(if uses_percepts { n } else { 0 });
+        let mut text_ids = Vec::with_capacity(n);
+        let mut texts = vec![String::new()];
+        let mut text_index: HashMap<&str, u32> = HashMap::new();
+        text_index.insert("", 0);
+        for &i in &order {
+            let o = &self.outcomes[i].1;
+            let mut word = o.next as u32;
+            if o.terminates || self.terminal[o.next] {
+                word |= DONE_BIT;
+            }
+            next.push(word);
+            prob.push(o.prob);
+            let entry = self.state_reward.as_ref().map_or(0.0, |r| r[o.next]);
+            reward.push(o.reward + entry);
+            if uses_percepts {
+                percept.push(o.percept.unwrap_or(o.next) as u32);
+            }
+            let id = *text_index.entry(o.text.as_str()).or_insert_with(|| {
+                texts.push(o.text.clone());
+                (texts.len() - 1) as u32
+            });
+            text_ids.push(id);
+        }
+        let mut pair_reward = vec![0.0; pairs];
+        let mut constant = true;
+        for sa in 0..pairs {
+            let r = offsets[sa] as usize..offsets[sa + 1] as usize;
+            if r.is_empty() {
+                continue;
+            }
+            let first = reward[r.start];
+            if reward[r.clone()].iter().all(|&x| x.to_bits() == first.to_bits()) {
+                pair_reward[sa] = first;
+            } else {
+                constant = false;
+                pair_reward[sa] = r.map(|k| prob[k] * reward[k]).sum();
+            }
+        }
+        let start = match &self.start {
+            Some(d) => {
+                let mut v = Vec::with_capacity(d.len());
+                for &(s, p) in d {
+                    if s >= ns {
+                        return Err(ModelError::StateOutOfRange { what: "a start state".into(), state: s, states: ns });
+                    }
+                    if !p.is_finite() || p < 0.0 {
+                        return Err(ModelError::StartDistribution(p));
+                    }
+                    if p > 0.0 {
+                        v.push((s as u32, p));
+                    }
+                }
+                v.sort_by_key(|&(s, _)| s);
+                v
+            }
+            None => vec![(0, 1.0)],
+        };
+        let mdp = Mdp {
+            name: self.name.clone(),
+            num_states: ns,
+            num_actions: na,
+            state_names,
+            action_names,
+            percept_names,
+            offsets,
+            next,
+            prob,
+            pair_reward,
+            outcome_reward: if constant { None } else { Some(reward) },
+            percept: if uses_percepts { Some(percept) } else { None },
+            text: if texts.len() > 1 { Some(text_ids) } else { None },
+            texts,
+            terminal: self.terminal.clone(),
+            start,
+            discount: self.discount,
+            max_steps: self.max_steps,
+            state_reward: self.state_reward.clone(),
+            layout: self.layout.clone(),
+        };
+        mdp.validate()?;
+        Ok(mdp)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain() -> Mdp {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(0, 0.5, 1.0))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.5, 2.0).text("done"))
+            .terminal(1);
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn stores_outcomes_in_order_with_flags() {
+        let m = chain();
+        let o: Vec<_> = m.outcomes(0, 0).collect();
+        assert_eq!(o.len(), 2);
+        assert_eq!((o[0].next, o[0].terminated, o[0].reward), (0, false, 1.0));
+        assert_eq!((o[1].next, o[1].terminated, o[1].reward, o[1].text), (1, true, 2.0, "done"));
+        assert_eq!(m.expected_reward(0, 0), 1.5);
+        assert_eq!(m.sample_index(0, 0, 0.49), 0);
+        assert_eq!(m.sample_index(0, 0, 0.5), 1);
+    }
+
+    #[test]
+    fn rejects_bad_sums_and_missing_pairs() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 0.7, 0.0));
+        match b.build() {
+            Err(ModelError::ProbabilitiesDoNotSumToOne { state: 0, action: 0, sum }) => {
+                assert!((sum - 0.7).abs() < 1e-12)
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut b = MdpBuilder::new(2, 2);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0));
+        assert_eq!(b.build().unwrap_err(), ModelError::MissingPairs(vec![(0, 1), (1, 0), (1, 1)]));
+    }
+
+    #[test]
+    fn constant_rewards_are_stored_per_pair() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(0, 0.1, 0.0))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.2, 0.0))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.7, 0.0))
+            .state_rewards(vec![-1.0, -1.0])
+            .terminal(1);
+        let m = b.build().unwrap();
+        // exactly the outcome reward, not 0.1*-1 + 0.2*-1 + 0.7*-1
+        assert_eq!(m.reward(0, 1), -1.0);
+        assert_eq!(m.memory_bytes(), 3 * 8 + 3 * 12 + 2 * 8 + 2);
+    }
+}
