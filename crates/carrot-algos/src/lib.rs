@@ -1,1 +1,9 @@
-//! placeholder
+//! carrot's algorithms: planners (explicit models), learners (sampled
+//! experience) and evaluation (rollouts and exact grading).
+//!
+//! Algorithms never depend on concrete environments: they take an
+//! [`carrot_core::Mdp`] or any [`carrot_core::Env`].
+
+pub mod evaluation;
+pub mod learners;
+pub mod planners;

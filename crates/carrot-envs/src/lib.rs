@@ -1,1 +1,4 @@
-//! placeholder
+//! Built-in environments and the registry of their names.
+
+pub mod generate;
+pub mod gym;

@@ -1,0 +1,3 @@
+//! Evaluation: rollouts and exact grading.
+
+pub mod grade;

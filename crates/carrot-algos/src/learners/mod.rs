@@ -1,0 +1,3 @@
+//! Learners.
+
+pub mod offline;
