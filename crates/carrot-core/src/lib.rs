@@ -13,6 +13,7 @@
 
 pub mod env;
 pub mod error;
+pub mod gridworld;
 pub mod mdp;
 pub mod observer;
 pub mod policy;
@@ -22,6 +23,7 @@ pub mod schedule;
 
 pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step};
 pub use error::{EnvError, ModelError};
+pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, MAX_STATES, PROBABILITY_TOLERANCE};
 pub use observer::{EpisodeStats, Event, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
