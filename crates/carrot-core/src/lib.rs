@@ -20,6 +20,8 @@ pub mod policy;
 pub mod qtable;
 pub mod rng;
 pub mod schedule;
+pub mod transition;
+pub use transition::Transition;
 
 pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step};
 pub use error::{EnvError, ModelError};

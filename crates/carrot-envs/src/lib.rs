@@ -1,4 +1,69 @@
 //! Built-in environments and the registry of their names.
+//!
+//! Every environment here is an explicit [`carrot_core::Mdp`], so that one
+//! object serves planners (which read the model) and learners (which sample
+//! it through [`carrot_core::MdpEnv`]).
+//!
+//! | name            | module          | what it is                                              |
+//! |-----------------|-----------------|---------------------------------------------------------|
+//! | `delivery-grid` | [`delivery`]    | the refresher's 3x3 delivery gridworld                  |
+//! | `grid4x4`       | [`grid4x4`]     | the 4x4 gridworld of the refresher's 16 x 4 Q-table     |
+//! | `robot-nav`     | [`robot_nav`]   | robot navigation on Russell & Norvig's 4x3 world        |
+//! | `personality`   | [`personality`] | the course's Agent_with_Personality, with percepts      |
+//!
+//! The grids are built with [`carrot_core::GridWorld`], the one definition
+//! of grid movement that map files use too.
+//!
+//! A *spec* names an environment and its options:
+//! `robot-nav:slip=0.1,step_reward=-0.02`. [`make`] builds it, [`builtins`]
+//! lists every name (see [`registry`]).
 
+pub mod delivery;
 pub mod generate;
+pub mod grid4x4;
 pub mod gym;
+pub mod personality;
+pub mod registry;
+pub mod robot_nav;
+
+pub use registry::{builtins, make, Builtin, EnvInfo, EnvsError, Options};
+
+#[cfg(test)]
+pub(crate) mod testutil {
+    use carrot_core::Mdp;
+
+    /// The outcomes of `(s, a)` as `(next, prob, reward, terminated)`.
+    pub fn outcomes(m: &Mdp, s: usize, a: usize) -> Vec<(usize, f64, f64, bool)> {
+        m.outcomes(s, a).map(|o| (o.next, o.prob, o.reward, o.terminated)).collect()
+    }
+
+    /// Q* by value iteration, indexed `s * A + a` (0 for terminal states).
+    pub fn optimal_q(m: &Mdp) -> Vec<f64> {
+        let (ns, na) = (m.num_states(), m.num_actions());
+        let mut v = vec![0.0; ns];
+        let mut q = vec![0.0; ns * na];
+        for _ in 0..100_000 {
+            for s in 0..ns {
+                for a in 0..na {
+                    q[s * na + a] = if m.is_terminal(s) {
+                        0.0
+                    } else {
+                        m.outcomes(s, a)
+                            .map(|o| o.prob * (o.reward + if o.terminated { 0.0 } else { m.discount() * v[o.next] }))
+                            .sum()
+                    };
+                }
+            }
+            let mut delta: f64 = 0.0;
+            for s in 0..ns {
+                let best = q[s * na..(s + 1) * na].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                delta = delta.max((best - v[s]).abs());
+                v[s] = best;
+            }
+            if delta < 1e-13 {
+                break;
+            }
+        }
+        q
+    }
+}

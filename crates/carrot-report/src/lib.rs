@@ -1,1 +1,141 @@
-//! placeholder
+//! Text renderings of carrot's results: Q-tables as aligned tables, policies
+//! as arrows on the grid, learning curves as sparklines.
+//!
+//! Everything here returns a `String`; the CLI decides where it goes.
+
+use std::fmt::Write;
+
+use carrot_core::{GridLayout, QTable};
+
+/// A Q-table as an aligned text table, shaped like the refresher's slide:
+/// a header of action names, one named row per state.
+pub fn qtable(q: &QTable, precision: usize) -> String {
+    let cells: Vec<Vec<String>> =
+        (0..q.rows()).map(|s| q.row(s).iter().map(|v| format!("{v:.precision$}")).collect()).collect();
+    let name_w = q.row_names().iter().map(|n| n.chars().count()).max().unwrap_or(0).max("state".len());
+    let widths: Vec<usize> = (0..q.actions())
+        .map(|a| {
+            let data = cells.iter().map(|r| r[a].len()).max().unwrap_or(0);
+            data.max(q.action_names()[a].chars().count())
+        })
+        .collect();
+    let mut out = String::new();
+    let _ = write!(out, "{:<name_w$}", "state");
+    for (a, w) in widths.iter().enumerate() {
+        let _ = write!(out, "  {:>w$}", q.action_names()[a]);
+    }
+    out.push('\n');
+    for (s, row) in cells.iter().enumerate() {
+        let _ = write!(out, "{:<name_w$}", q.row_names()[s]);
+        for (a, w) in widths.iter().enumerate() {
+            let _ = write!(out, "  {:>w$}", row[a]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// A policy drawn on its grid: an arrow per cell for the action taken,
+/// `#` for walls, the cell's letter (`G`, `X`, `H`...) for terminal cells,
+/// and the action's initial when it does not move.
+pub fn policy_grid(layout: &GridLayout, actions: &[usize], terminal: &[bool], action_names: &[String]) -> String {
+    let mut out = String::new();
+    for r in 0..layout.rows {
+        for c in 0..layout.cols {
+            let i = r * layout.cols + c;
+            let ch = match layout.cell_state[i] {
+                None => '#',
+                Some(s) if terminal[s as usize] => layout.cells[i],
+                Some(s) => {
+                    let a = actions[s as usize];
+                    match layout.action_dirs.get(a).copied().flatten() {
+                        Some(d) => d.arrow(),
+                        None => action_names.get(a).and_then(|n| n.chars().next()).unwrap_or('?'),
+                    }
+                }
+            };
+            if c > 0 {
+                out.push(' ');
+            }
+            out.push(ch);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// A policy as one `state -> action` line per state.
+pub fn policy_list(state_names: &[String], actions: &[usize], terminal: &[bool], action_names: &[String]) -> String {
+    let w = state_names.iter().map(|n| n.chars().count()).max().unwrap_or(0);
+    let mut out = String::new();
+    for (s, name) in state_names.iter().enumerate() {
+        if terminal.get(s).copied().unwrap_or(false) {
+            let _ = writeln!(out, "{name:<w$}  (terminal)");
+        } else {
+            let _ = writeln!(out, "{name:<w$}  {}", action_names[actions[s]]);
+        }
+    }
+    out
+}
+
+/// A sparkline of `values` averaged into `width` buckets.
+pub fn sparkline(values: &[f64], width: usize) -> String {
+    const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    if values.is_empty() || width == 0 {
+        return String::new();
+    }
+    let buckets = width.min(values.len());
+    let means: Vec<f64> = (0..buckets)
+        .map(|b| {
+            let lo = b * values.len() / buckets;
+            let hi = ((b + 1) * values.len() / buckets).max(lo + 1);
+            values[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
+        })
+        .collect();
+    let (min, max) = means.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    means
+        .iter()
+        .map(|&v| {
+            if max > min {
+                BARS[(((v - min) / (max - min)) * 7.0).round() as usize]
+            } else {
+                BARS[3]
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use carrot_core::Direction;
+
+    #[test]
+    fn draws_arrows_walls_and_terminals() {
+        let layout = GridLayout {
+            rows: 1,
+            cols: 3,
+            cells: vec!['S', '#', 'G'],
+            cell_state: vec![Some(0), None, Some(1)],
+            action_dirs: vec![Some(Direction::Up), Some(Direction::Right)],
+        };
+        let names = vec!["up".to_string(), "right".to_string()];
+        assert_eq!(policy_grid(&layout, &[1, 0], &[false, true], &names), "→ # G\n");
+    }
+
+    #[test]
+    fn tables_align_under_action_names() {
+        let q = QTable::from_values(2, 2, vec![-0.1, 0.0, 4.58, -1.0], vec!["s1".into(), "s2".into()], vec![
+            "up".into(),
+            "right".into(),
+        ])
+        .unwrap();
+        assert_eq!(qtable(&q, 2), "state     up  right\ns1     -0.10   0.00\ns2      4.58  -1.00\n");
+    }
+
+    #[test]
+    fn sparkline_spans_min_to_max() {
+        assert_eq!(sparkline(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], 8), "▁▂▃▄▅▆▇█");
+        assert_eq!(sparkline(&[], 8), "");
+    }
+}

@@ -1,1 +1,200 @@
-//! (in progress)
+//! Exact grading: a Q-table (or a policy) set beside the optimum, with no sampling.
+//!
+//! The graded policy is the Q-table's greedy policy with ties broken
+//! uniformly at random, exactly as rollouts break them; exact grading
+//! therefore evaluates the stochastic policy that is uniform over each row's
+//! set of maxima (exact ties only).
+//!
+//! * Without a horizon the values are expected discounted returns with the
+//!   model's discount (total return when it is 1), computed by exact policy
+//!   evaluation; the optimum comes from value iteration polished by policy
+//!   iteration, so it is exact up to the linear solver's accuracy.
+//! * With a horizon `H` (an environment with a time limit) both values are
+//!   the expected return of the first `H` steps: the optimum by backward
+//!   induction (which may use a clock-dependent policy), the graded
+//!   stationary policy by `H` exact backups. `Q*` is then `Q*_0`, the optimal
+//!   action values with the whole horizon ahead.
+//!
+//! Build an [`Optimum`] once and grade many Q-tables against it (a class's
+//! submissions); [`grade_q_table`] does both in one call.
+
+use carrot_core::{Mdp, QTable};
+
+use crate::planners::{
+    argmax_set, evaluate_exact, evaluate_finite_horizon, start_value, FiniteHorizon, PlanError, PolicyIteration,
+    PolicyRef, StochasticPolicy, Sweep, ValueIteration,
+};
+
+/// Relative tolerance within which an action counts as optimal.
+pub const OPTIMAL_ACTION_TOLERANCE: f64 = 1e-9;
+
+/// The grade of one Q-table or policy. Plain data, for the CLI to serialize.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grade {
+    /// Exact value of the graded policy under the start distribution.
+    pub policy_value: f64,
+    /// The optimal value under the start distribution.
+    pub optimal_value: f64,
+    /// `1 - regret / |optimal_value|`: equal to `policy_value / optimal_value`
+    /// when the optimum is positive, and still 1 for an optimal policy and
+    /// lower for worse ones when the optimum is negative. When the optimum is
+    /// 0 it is 1 if the regret is 0 (within 1e-12) and `None` otherwise.
+    pub ratio: Option<f64>,
+    /// `optimal_value - policy_value` (never negative up to rounding).
+    pub regret: f64,
+    /// Share of the non-terminal states reachable from the start
+    /// distribution (under any actions) where the greedy action is optimal,
+    /// i.e. its `Q*` is within 1e-9 (relative) of `V*`. A state with tied
+    /// greedy actions counts the share of them that are optimal.
+    pub optimal_action_share: f64,
+    /// `max |Q(s, a) - Q*(s, a)|` over non-terminal states and all actions
+    /// (`None` when a policy, not a Q-table, was graded).
+    pub max_q_error: Option<f64>,
+    /// The horizon used (`None`: infinite).
+    pub horizon: Option<u32>,
+    /// The discount used.
+    pub discount: f64,
+    /// How many non-terminal states are reachable from the start distribution.
+    pub reachable_states: usize,
+}
+
+/// The optimum of a model, computed once for many grades.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Optimum {
+    /// `V*` (`V*_0` under a horizon).
+    pub values: Vec<f64>,
+    /// `Q*` (`Q*_0` under a horizon).
+    pub q: QTable,
+    /// `Σ_s start(s) V*(s)`.
+    pub value: f64,
+    /// The horizon used (`None`: infinite).
+    pub horizon: Option<u32>,
+    /// The discount used (the model's).
+    pub discount: f64,
+    reachable: Vec<bool>,
+}
+
+/// The horizon an environment is graded under: its time limit, if any.
+pub fn default_horizon(mdp: &Mdp) -> Option<u32> {
+    mdp.max_steps()
+}
+
+impl Optimum {
+    /// The optimum under `horizon` (`None`: infinite horizon) with the model's discount.
+    pub fn compute(mdp: &Mdp, horizon: Option<u32>) -> Result<Optimum, PlanError> {
+        let discount = mdp.discount();
+        let (values, q) = match horizon {
+            Some(h) => {
+                let fh = FiniteHorizon { horizon: h, discount: None, keep_all_q: false }.solve(mdp)?;
+                let q = fh.q.into_iter().next().ok_or(PlanError::InvalidSetting("empty horizon".into()))?;
+                let v = fh.values.into_iter().next().unwrap_or_default();
+                (v, q)
+            }
+            None => {
+                let vi = ValueIteration {
+                    tolerance: 1e-9,
+                    max_iterations: 100_000,
+                    sweep: Sweep::Jacobi,
+                    ..Default::default()
+                }
+                .solve(mdp, &mut ())?;
+                let pi = PolicyIteration { initial: Some(vi.policy), ..Default::default() }.solve(mdp, &mut ())?;
+                (pi.values, pi.q)
+            }
+        };
+        let reachable = mdp.reachable();
+        Ok(Optimum { value: start_value(mdp, &values), values, q, horizon, discount, reachable })
+    }
+
+    /// Grade the greedy policy of `q` (uniform over tied maxima).
+    pub fn grade_q_table(&self, mdp: &Mdp, q: &QTable) -> Result<Grade, PlanError> {
+        if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
+            return Err(PlanError::InvalidPolicy(format!(
+                "the Q-table has {} rows x {} actions, the model has {} states x {} actions",
+                q.rows(),
+                q.actions(),
+                mdp.num_states(),
+                mdp.num_actions()
+            )));
+        }
+        let policy = StochasticPolicy::uniform_greedy(q, 0.0);
+        let mut grade = self.grade_policy(mdp, &policy)?;
+        let mut err = 0.0f64;
+        for s in 0..mdp.num_states() {
+            if mdp.is_terminal(s) {
+                continue;
+            }
+            for (a, (&x, &y)) in q.row(s).iter().zip(self.q.row(s)).enumerate() {
+                if mdp.has_outcomes(s, a) {
+                    let d = (x - y).abs();
+                    err = if d.is_nan() { f64::INFINITY } else { err.max(d) };
+                }
+            }
+        }
+        grade.max_q_error = Some(err);
+        Ok(grade)
+    }
+
+    /// Grade a stationary policy (deterministic or stochastic).
+    pub fn grade_policy<'a>(&self, mdp: &Mdp, policy: impl Into<PolicyRef<'a>>) -> Result<Grade, PlanError> {
+        let policy = policy.into();
+        let values = match self.horizon {
+            Some(h) => evaluate_finite_horizon(mdp, policy, h, None)?,
+            None => evaluate_exact(mdp, policy, None)?.values,
+        };
+        let policy_value = start_value(mdp, &values);
+        let regret = self.value - policy_value;
+        let ratio = if self.value != 0.0 {
+            Some(1.0 - regret / self.value.abs())
+        } else if regret.abs() <= 1e-12 {
+            Some(1.0)
+        } else {
+            None
+        };
+        let mut counted = 0usize;
+        let mut optimal = 0.0;
+        for s in 0..mdp.num_states() {
+            if !self.reachable[s] || mdp.is_terminal(s) {
+                continue;
+            }
+            counted += 1;
+            let best = self.values[s];
+            let slack = OPTIMAL_ACTION_TOLERANCE * best.abs().max(1.0);
+            policy.for_each(s, |a, w| {
+                if self.q.get(s, a) >= best - slack {
+                    optimal += w;
+                }
+            });
+        }
+        let optimal_action_share = if counted == 0 { 1.0 } else { optimal / counted as f64 };
+        Ok(Grade {
+            policy_value,
+            optimal_value: self.value,
+            ratio,
+            regret,
+            optimal_action_share,
+            max_q_error: None,
+            horizon: self.horizon,
+            discount: self.discount,
+            reachable_states: counted,
+        })
+    }
+}
+
+/// Grade `q` on `mdp` under `horizon` (`None`: infinite; pass
+/// [`default_horizon`] to use the environment's time limit).
+pub fn grade_q_table(mdp: &Mdp, q: &QTable, horizon: Option<u32>) -> Result<Grade, PlanError> {
+    Optimum::compute(mdp, horizon)?.grade_q_table(mdp, q)
+}
+
+/// Grade a policy on `mdp` under `horizon`.
+pub fn grade_policy<'a>(mdp: &Mdp, policy: impl Into<PolicyRef<'a>>, horizon: Option<u32>) -> Result<Grade, PlanError> {
+    Optimum::compute(mdp, horizon)?.grade_policy(mdp, policy)
+}
+
+/// The share of the argmax set of each row that is optimal (exposed for reports).
+pub fn greedy_optimal_share(q_row: &[f64], q_star_row: &[f64], v_star: f64) -> f64 {
+    let set = argmax_set(q_row, 0.0);
+    let slack = OPTIMAL_ACTION_TOLERANCE * v_star.abs().max(1.0);
+    set.iter().filter(|&&a| q_star_row[a] >= v_star - slack).count() as f64 / set.len() as f64
+}

@@ -1,3 +1,7 @@
-//! Evaluation: rollouts and exact grading.
+//! Evaluation: rollouts that grade by execution, and exact grading against
+//! the optimum.
 
 pub mod grade;
+pub mod rollout;
+
+pub use rollout::{evaluate, EvalReport};

@@ -1,1 +1,480 @@
-//! Planners: (in progress)
+//! Planners: exact dynamic programming over an explicit [`Mdp`].
+//!
+//! Every planner works on the model's flat arrays and shares one backup:
+//!
+//! ```text
+//! Q(s, a) = r(s, a) + γ Σ_k p_k · (terminates(k) ? 0 : V(next_k))
+//! V(s)    = 0                       if s is terminal
+//!         = max_a Q(s, a)           otherwise
+//! ```
+//!
+//! where `r(s, a)` is [`Mdp::expected_reward`]. A pair with no outcome (only
+//! possible in a terminal state) is skipped.
+//!
+//! * [`policy_evaluation`]: the value of a fixed policy, exactly (a linear
+//!   solve) or iteratively to a tolerance.
+//! * [`value_iteration`]: Jacobi (parallel, bit-identical whatever the thread
+//!   count) and Gauss-Seidel sweeps, stopping on a residual bound that
+//!   guarantees `||V - V*||_inf <= ε`.
+//! * [`policy_iteration`]: policy iteration and modified policy iteration.
+//! * [`finite_horizon`]: backward induction under a time limit, with a policy
+//!   that depends on the time step.
+//!
+//! A solver struct holds only its settings; `solve` takes the model and an
+//! [`Observer`](carrot_core::Observer) that receives one
+//! [`Event::Sweep`](carrot_core::Event::Sweep) per sweep. Why a run stopped
+//! is data ([`TerminationReason`]); a problem whose values diverge is an
+//! error ([`PlanError::Diverged`]), never an endless loop. The docs in
+//! `docs/algorithms.md` state every update and stopping rule.
+
+pub mod finite_horizon;
+pub mod policy_evaluation;
+pub mod policy_iteration;
+pub mod value_iteration;
+
+use carrot_core::{Mdp, QTable, TabularPolicy};
+use thiserror::Error;
+
+pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon, FiniteHorizonSolution};
+pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyValue};
+pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
+pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, ValueIteration};
+
+/// Why a planner failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// The values grow without bound (γ = 1 with a reward cycle that never ends).
+    #[error(
+        "values diverge: after {iteration} sweeps V({state}) = {value} and still growing; \
+         with discount 1 some policy collects reward forever without terminating"
+    )]
+    Diverged {
+        /// Sweep at which divergence was detected.
+        iteration: u64,
+        /// The state with the largest |V|.
+        state: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Under the evaluated policy a state never terminates and keeps
+    /// collecting positive (or mixed-sign) reward, so with discount 1 its value is unbounded.
+    #[error(
+        "under this policy state {state} never terminates and collects reward {reward} per visit; \
+         with discount 1 its value is unbounded"
+    )]
+    UnboundedValue {
+        /// The state.
+        state: usize,
+        /// Its expected reward per step under the policy.
+        reward: f64,
+    },
+    /// An iterative solver did not reach its tolerance.
+    #[error("policy evaluation did not converge: residual {residual} after {iterations} sweeps")]
+    NotConverged {
+        /// Sweeps done.
+        iterations: u64,
+        /// Last residual.
+        residual: f64,
+    },
+    /// A policy of the wrong size, or with an action out of range or without outcomes.
+    #[error("invalid policy: {0}")]
+    InvalidPolicy(String),
+    /// A setting out of range (tolerance, discount, horizon).
+    #[error("invalid setting: {0}")]
+    InvalidSetting(String),
+}
+
+/// Why an iterative planner stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TerminationReason {
+    /// The stopping rule was met.
+    Converged,
+    /// The iteration budget ran out first.
+    MaxIterations,
+}
+
+/// The order in which a sweep updates states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sweep {
+    /// Every state from the previous sweep's values (parallel).
+    #[default]
+    Jacobi,
+    /// In place, in state order, each update seeing the ones before it (sequential).
+    GaussSeidel,
+}
+
+/// The result of an infinite-horizon planner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// V, one value per state (0 in terminal states).
+    pub values: Vec<f64>,
+    /// Q computed from `values` by one backup (terminal rows are 0).
+    pub q: QTable,
+    /// The greedy policy of `q`, ties going to the lowest action index
+    /// (terminal states get action 0).
+    pub policy: TabularPolicy,
+    /// Sweeps (value iteration) or improvement steps (policy iteration).
+    pub iterations: u64,
+    /// The last residual `||V_{k+1} - V_k||_inf` (0 for policy iteration when stable).
+    pub residual: f64,
+    /// Why it stopped.
+    pub termination: TerminationReason,
+    /// The discount used.
+    pub discount: f64,
+}
+
+impl Solution {
+    /// The value under the model's start distribution.
+    pub fn start_value(&self, mdp: &Mdp) -> f64 {
+        start_value(mdp, &self.values)
+    }
+}
+
+/// `Σ_s start(s) V(s)`.
+pub fn start_value(mdp: &Mdp, values: &[f64]) -> f64 {
+    mdp.start().iter().map(|&(s, p)| p * values.get(s as usize).copied().unwrap_or(0.0)).sum()
+}
+
+/// A stationary stochastic policy: for each state a distribution over
+/// actions, stored sparsely (only actions with positive probability).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StochasticPolicy {
+    offsets: Vec<usize>,
+    actions: Vec<u32>,
+    probs: Vec<f64>,
+}
+
+impl StochasticPolicy {
+    /// From one list of `(action, probability)` per state; each list must be
+    /// non-empty and sum to 1 within 1e-9.
+    pub fn from_rows(rows: &[Vec<(usize, f64)>], num_actions: usize) -> Result<StochasticPolicy, PlanError> {
+        let mut p = StochasticPolicy { offsets: vec![0], actions: Vec::new(), probs: Vec::new() };
+        for (s, row) in rows.iter().enumerate() {
+            let mut sum = 0.0;
+            for &(a, w) in row {
+                if a >= num_actions || !w.is_finite() || w < 0.0 {
+                    return Err(PlanError::InvalidPolicy(format!(
+                        "state {s}: action {a} with probability {w} (the model has actions 0..{num_actions})"
+                    )));
+                }
+                sum += w;
+                if w > 0.0 {
+                    p.actions.push(a as u32);
+                    p.probs.push(w);
+                }
+            }
+            if (sum - 1.0).abs() > 1e-9 {
+                return Err(PlanError::InvalidPolicy(format!("state {s}: probabilities sum to {sum}, expected 1")));
+            }
+            p.offsets.push(p.actions.len());
+        }
+        Ok(p)
+    }
+
+    /// The greedy policy of a Q-table that is uniform over the tied maxima
+    /// of each row: the exact counterpart of breaking ties at random.
+    /// Values within `tie_tolerance · max(1, |max|)` of the row maximum count as tied
+    /// (use 0 for exact ties only, as rollouts break them).
+    pub fn uniform_greedy(q: &QTable, tie_tolerance: f64) -> StochasticPolicy {
+        let mut p = StochasticPolicy { offsets: vec![0], actions: Vec::new(), probs: Vec::new() };
+        for s in 0..q.rows() {
+            let set = argmax_set(q.row(s), tie_tolerance);
+            let w = 1.0 / set.len() as f64;
+            for a in set {
+                p.actions.push(a as u32);
+                p.probs.push(w);
+            }
+            p.offsets.push(p.actions.len());
+        }
+        p
+    }
+
+    /// The deterministic policy as a distribution.
+    pub fn from_deterministic(policy: &TabularPolicy) -> StochasticPolicy {
+        StochasticPolicy {
+            offsets: (0..=policy.0.len()).collect(),
+            actions: policy.0.iter().map(|&a| a as u32).collect(),
+            probs: vec![1.0; policy.0.len()],
+        }
+    }
+
+    /// Number of states.
+    pub fn num_states(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// The `(action, probability)` pairs of state `s`.
+    pub fn row(&self, s: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.offsets[s]..self.offsets[s + 1];
+        self.actions[r.clone()].iter().zip(&self.probs[r]).map(|(&a, &w)| (a as usize, w))
+    }
+}
+
+/// Indices within `tol · max(1, |max|)` of the row maximum (never empty for a non-empty row).
+pub fn argmax_set(row: &[f64], tol: f64) -> Vec<usize> {
+    let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let slack = tol * m.abs().max(1.0);
+    let set: Vec<usize> = (0..row.len()).filter(|&a| row[a] >= m - slack).collect();
+    if set.is_empty() {
+        vec![0]
+    } else {
+        set
+    }
+}
+
+/// A policy to evaluate: deterministic or stochastic, stationary.
+#[derive(Debug, Clone, Copy)]
+pub enum PolicyRef<'a> {
+    /// One action per state.
+    Deterministic(&'a [usize]),
+    /// A distribution per state.
+    Stochastic(&'a StochasticPolicy),
+}
+
+impl<'a> From<&'a TabularPolicy> for PolicyRef<'a> {
+    fn from(p: &'a TabularPolicy) -> Self {
+        PolicyRef::Deterministic(&p.0)
+    }
+}
+
+impl<'a> From<&'a StochasticPolicy> for PolicyRef<'a> {
+    fn from(p: &'a StochasticPolicy) -> Self {
+        PolicyRef::Stochastic(p)
+    }
+}
+
+impl PolicyRef<'_> {
+    /// Number of states the policy covers.
+    pub fn num_states(&self) -> usize {
+        match self {
+            PolicyRef::Deterministic(a) => a.len(),
+            PolicyRef::Stochastic(p) => p.num_states(),
+        }
+    }
+
+    /// Call `f(action, weight)` for every action taken in `s`.
+    #[inline]
+    pub fn for_each(&self, s: usize, mut f: impl FnMut(usize, f64)) {
+        match self {
+            PolicyRef::Deterministic(a) => f(a[s], 1.0),
+            PolicyRef::Stochastic(p) => {
+                for (a, w) in p.row(s) {
+                    f(a, w)
+                }
+            }
+        }
+    }
+
+    /// Check the size and that every action used in a non-terminal state exists and has outcomes.
+    pub(crate) fn check(&self, mdp: &Mdp) -> Result<(), PlanError> {
+        if self.num_states() != mdp.num_states() {
+            return Err(PlanError::InvalidPolicy(format!(
+                "the policy covers {} states, the model has {}",
+                self.num_states(),
+                mdp.num_states()
+            )));
+        }
+        let mut bad = None;
+        for s in 0..mdp.num_states() {
+            if mdp.is_terminal(s) {
+                continue;
+            }
+            self.for_each(s, |a, _| {
+                if bad.is_none() && (a >= mdp.num_actions() || !mdp.has_outcomes(s, a)) {
+                    bad = Some((s, a));
+                }
+            });
+            if let Some((s, a)) = bad {
+                return Err(PlanError::InvalidPolicy(format!(
+                    "state {s}: action {a} does not exist or has no outcome (the model has actions 0..{})",
+                    mdp.num_actions()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Value iteration with `settings` and no observer (shorthand for
+/// `settings.solve(mdp, &mut ())`).
+pub fn value_iteration(mdp: &Mdp, settings: &ValueIteration) -> Result<Solution, PlanError> {
+    settings.solve(mdp, &mut ())
+}
+
+pub(crate) const DONE: u32 = !Mdp::NEXT_MASK;
+
+/// The flat arrays of a model, borrowed once for hot loops.
+#[derive(Clone, Copy)]
+pub(crate) struct Raw<'a> {
+    pub offsets: &'a [u64],
+    pub next: &'a [u32],
+    pub prob: &'a [f64],
+    pub reward: &'a [f64],
+    pub terminal: &'a [bool],
+    pub num_actions: usize,
+}
+
+impl<'a> Raw<'a> {
+    pub fn new(mdp: &'a Mdp) -> Raw<'a> {
+        Raw {
+            offsets: mdp.offsets(),
+            next: mdp.raw_next(),
+            prob: mdp.probabilities(),
+            reward: mdp.expected_rewards(),
+            terminal: mdp.terminal_states(),
+            num_actions: mdp.num_actions(),
+        }
+    }
+
+    /// `Σ_k p_k (terminates(k) ? 0 : v(next_k))` over the outcomes of pair `sa`,
+    /// summed in stored order; `None` for a pair without outcomes.
+    #[inline(always)]
+    pub fn expected_next(&self, sa: usize, v: &[f64]) -> Option<f64> {
+        let lo = self.offsets[sa] as usize;
+        let hi = self.offsets[sa + 1] as usize;
+        if lo == hi {
+            return None;
+        }
+        let mut acc = 0.0;
+        for (&w, &p) in self.next[lo..hi].iter().zip(&self.prob[lo..hi]) {
+            if w & DONE == 0 {
+                acc += p * v[(w & Mdp::NEXT_MASK) as usize];
+            }
+        }
+        Some(acc)
+    }
+
+    /// Q(s, a) from `v`; `None` for a pair without outcomes.
+    #[inline(always)]
+    pub fn q(&self, sa: usize, gamma: f64, v: &[f64]) -> Option<f64> {
+        self.expected_next(sa, v).map(|e| self.reward[sa] + gamma * e)
+    }
+
+    /// `(max_a Q(s, a), first maximizing action)`; `(0, 0)` for terminal states.
+    #[inline(always)]
+    pub fn backup(&self, s: usize, gamma: f64, v: &[f64]) -> (f64, usize) {
+        if self.terminal[s] {
+            return (0.0, 0);
+        }
+        let mut best = f64::NEG_INFINITY;
+        let mut best_a = 0;
+        let base = s * self.num_actions;
+        for a in 0..self.num_actions {
+            if let Some(q) = self.q(base + a, gamma, v) {
+                if q > best {
+                    best = q;
+                    best_a = a;
+                }
+            }
+        }
+        if best == f64::NEG_INFINITY
+            && (0..self.num_actions).all(|a| self.offsets[base + a] == self.offsets[base + a + 1])
+        {
+            return (0.0, 0);
+        }
+        (best, best_a)
+    }
+
+    /// The value of `s` under a policy from `v` (0 for terminal states).
+    #[inline(always)]
+    pub fn policy_backup(&self, s: usize, gamma: f64, v: &[f64], policy: &PolicyRef<'_>) -> f64 {
+        if self.terminal[s] {
+            return 0.0;
+        }
+        let base = s * self.num_actions;
+        let mut total = 0.0;
+        policy.for_each(s, |a, w| {
+            if let Some(q) = self.q(base + a, gamma, v) {
+                total += w * q;
+            }
+        });
+        total
+    }
+}
+
+/// Q computed from V by one backup, as a table named like the model
+/// (terminal rows are 0; pairs without outcomes are 0).
+pub fn q_from_values(mdp: &Mdp, discount: f64, values: &[f64]) -> QTable {
+    let raw = Raw::new(mdp);
+    let (ns, na) = (mdp.num_states(), mdp.num_actions());
+    let mut q = QTable::new(ns, na, 0.0, mdp.state_names().to_vec(), mdp.action_names().to_vec());
+    for s in 0..ns {
+        if mdp.is_terminal(s) {
+            continue;
+        }
+        let row = q.row_mut(s);
+        for (a, x) in row.iter_mut().enumerate() {
+            *x = raw.q(s * na + a, discount, values).unwrap_or(0.0);
+        }
+    }
+    q
+}
+
+/// The greedy policy of V (first maximizing action; action 0 in terminal states).
+pub fn greedy_policy(mdp: &Mdp, discount: f64, values: &[f64]) -> TabularPolicy {
+    let raw = Raw::new(mdp);
+    TabularPolicy((0..mdp.num_states()).map(|s| raw.backup(s, discount, values).1).collect())
+}
+
+pub(crate) fn resolve_discount(mdp: &Mdp, discount: Option<f64>) -> Result<f64, PlanError> {
+    let g = discount.unwrap_or(mdp.discount());
+    if !(0.0..=1.0).contains(&g) {
+        return Err(PlanError::InvalidSetting(format!("the discount must be in [0, 1], found {g}")));
+    }
+    Ok(g)
+}
+
+pub(crate) fn max_abs_reward(mdp: &Mdp) -> f64 {
+    let (lo, hi) = mdp.reward_range();
+    lo.abs().max(hi.abs())
+}
+
+/// Detects values that grow without bound when γ = 1 (see `docs/algorithms.md`):
+/// a residual that has not shrunk at all over a window of sweeps longer than
+/// any path without repeated states, or a value past an absolute limit.
+pub(crate) struct DivergenceGuard {
+    window: u64,
+    history: std::collections::VecDeque<f64>,
+    limit: f64,
+    active: bool,
+}
+
+impl DivergenceGuard {
+    pub fn new(mdp: &Mdp, gamma: f64) -> DivergenceGuard {
+        let window = (2 * mdp.num_states() as u64).max(1000);
+        DivergenceGuard {
+            window,
+            history: std::collections::VecDeque::new(),
+            limit: 1e15 * max_abs_reward(mdp).max(1.0),
+            active: gamma >= 1.0,
+        }
+    }
+
+    /// Check after sweep `iteration` with residual `residual`.
+    pub fn check(&mut self, iteration: u64, residual: f64, values: &[f64]) -> Result<(), PlanError> {
+        let (state, value) = values.iter().enumerate().fold((0, 0.0f64), |(bs, bv), (s, &v)| {
+            if v.abs() > bv.abs() || v.is_nan() {
+                (s, v)
+            } else {
+                (bs, bv)
+            }
+        });
+        if !value.is_finite() || value.abs() > self.limit || !residual.is_finite() {
+            return Err(PlanError::Diverged { iteration, state, value });
+        }
+        if !self.active {
+            return Ok(());
+        }
+        self.history.push_back(residual);
+        if self.history.len() as u64 > self.window {
+            let old = self.history.pop_front().unwrap_or(0.0);
+            if residual > 0.0 && residual >= old * (1.0 - 1e-12) {
+                return Err(PlanError::Diverged { iteration, state, value });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;

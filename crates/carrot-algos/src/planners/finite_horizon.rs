@@ -1,0 +1,132 @@
+//! Finite-horizon backward induction (Puterman §4.5; Sutton & Barto §3.3 on
+//! episodes with a time limit).
+//!
+//! With horizon `H` and `t` the number of steps already taken, an episode is
+//! cut off (truncated) after step `H`, so `V_H ≡ 0` and for `t = H-1, ..., 0`:
+//!
+//! ```text
+//! Q_t(s, a) = r(s, a) + γ Σ_k p_k (terminates(k) ? 0 : V_{t+1}(next_k))
+//! V_t(s)    = 0 if s is terminal, else max_a Q_t(s, a)
+//! π_t(s)    = the first a attaining the maximum
+//! ```
+//!
+//! The optimal value under the time limit is `Σ_s start(s) V_0(s)`. This is
+//! how an environment with a time limit (FrozenLake-v1: 100 steps) is graded:
+//! the best any policy, even one that looks at the clock, can do in `H` steps.
+
+use carrot_core::{Mdp, QTable, TimedPolicy};
+use rayon::prelude::*;
+
+use super::{resolve_discount, start_value, PlanError, PolicyRef, Raw};
+
+/// Backward induction's settings.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FiniteHorizon {
+    /// H, the number of steps (at least 1).
+    pub horizon: u32,
+    /// Override of the model's discount.
+    pub discount: Option<f64>,
+    /// Keep `Q_t` for every t (H tables) instead of only `Q_0`.
+    pub keep_all_q: bool,
+}
+
+/// The result of backward induction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FiniteHorizonSolution {
+    /// H.
+    pub horizon: u32,
+    /// The discount used.
+    pub discount: f64,
+    /// `values[t][s] = V_t(s)` for `t = 0..=H` (`values[H]` is all 0).
+    pub values: Vec<Vec<f64>>,
+    /// `q[t] = Q_t` for `t = 0..H` when `keep_all_q`, otherwise only `Q_0`.
+    pub q: Vec<QTable>,
+    /// `policy.0[t][s]`: the optimal action with `t` steps taken.
+    pub policy: TimedPolicy,
+    /// `Σ_s start(s) V_0(s)`.
+    pub start_value: f64,
+}
+
+impl FiniteHorizon {
+    /// Backward induction over `horizon` steps.
+    pub fn solve(&self, mdp: &Mdp) -> Result<FiniteHorizonSolution, PlanError> {
+        let gamma = resolve_discount(mdp, self.discount)?;
+        if self.horizon == 0 {
+            return Err(PlanError::InvalidSetting("the horizon must be at least 1 step".into()));
+        }
+        let h = self.horizon as usize;
+        let (ns, na) = (mdp.num_states(), mdp.num_actions());
+        let raw = Raw::new(mdp);
+        let mut values = vec![vec![0.0; ns]; h + 1];
+        let mut actions = vec![vec![0usize; ns]; h];
+        let mut q = Vec::new();
+        for t in (0..h).rev() {
+            let (now, later) = values.split_at_mut(t + 1);
+            let next = &later[0];
+            now[t].par_iter_mut().zip(actions[t].par_iter_mut()).enumerate().for_each(|(s, (v, a))| {
+                let (best, arg) = raw.backup(s, gamma, next);
+                *v = best;
+                *a = arg;
+            });
+            if self.keep_all_q || t == 0 {
+                q.push(super::q_from_values(mdp, gamma, next));
+            }
+        }
+        q.reverse();
+        debug_assert!(q.first().is_some_and(|t| t.rows() == ns && t.actions() == na));
+        let start_value = start_value(mdp, &values[0]);
+        Ok(FiniteHorizonSolution {
+            horizon: self.horizon,
+            discount: gamma,
+            values,
+            q,
+            policy: TimedPolicy(actions),
+            start_value,
+        })
+    }
+}
+
+/// The exact value `V_0` of a stationary policy cut off after `horizon` steps.
+pub fn evaluate_finite_horizon<'a>(
+    mdp: &Mdp,
+    policy: impl Into<PolicyRef<'a>>,
+    horizon: u32,
+    discount: Option<f64>,
+) -> Result<Vec<f64>, PlanError> {
+    let policy = policy.into();
+    policy.check(mdp)?;
+    let gamma = resolve_discount(mdp, discount)?;
+    let raw = Raw::new(mdp);
+    let mut v = vec![0.0; mdp.num_states()];
+    let mut next = v.clone();
+    for _ in 0..horizon {
+        std::mem::swap(&mut v, &mut next);
+        v.par_iter_mut().enumerate().for_each(|(s, x)| *x = raw.policy_backup(s, gamma, &next, &policy));
+    }
+    Ok(v)
+}
+
+/// The exact value `V_0` of a time-dependent policy over `horizon` steps
+/// (past the policy's last row, its last row is used).
+pub fn evaluate_timed(
+    mdp: &Mdp,
+    policy: &TimedPolicy,
+    horizon: u32,
+    discount: Option<f64>,
+) -> Result<Vec<f64>, PlanError> {
+    let gamma = resolve_discount(mdp, discount)?;
+    if policy.0.is_empty() && horizon > 0 {
+        return Err(PlanError::InvalidPolicy("the time-dependent policy has no rows".into()));
+    }
+    let raw = Raw::new(mdp);
+    let mut v = vec![0.0; mdp.num_states()];
+    let mut next = v.clone();
+    for t in (0..horizon as usize).rev() {
+        let row = &policy.0[t.min(policy.0.len() - 1)];
+        let p = PolicyRef::Deterministic(row);
+        p.check(mdp)?;
+        std::mem::swap(&mut v, &mut next);
+        v.par_iter_mut().enumerate().for_each(|(s, x)| *x = raw.policy_backup(s, gamma, &next, &p));
+    }
+    Ok(v)
+}

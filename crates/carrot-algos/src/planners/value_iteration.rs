@@ -1,0 +1,162 @@
+//! Value iteration (Sutton & Barto §4.4; Puterman §6.3).
+//!
+//! Each sweep applies the Bellman optimality backup to every state:
+//! `V_{k+1}(s) = max_a [ r(s, a) + γ Σ_k p_k V_k(next_k) ]` (no bootstrap
+//! through a terminating outcome, 0 in terminal states).
+//!
+//! * [`Sweep::Jacobi`]: every state reads the previous sweep's values. The
+//!   states are split into chunks handled in parallel by rayon; each state's
+//!   value is one fixed sequential sum, so the result is bit-identical
+//!   whatever the number of threads.
+//! * [`Sweep::GaussSeidel`]: in place, in state order (sequential).
+//!
+//! **Stopping rule.** With γ < 1 a run stops after the first sweep whose
+//! residual `||V_{k+1} - V_k||_inf` is below `ε (1 - γ) / (2 γ)`; then
+//! `||V_{k+1} - V*||_inf <= ε / 2` and the greedy policy is ε-optimal
+//! (Puterman Thm 6.3.1; Williams & Baird 1993). The Gauss-Seidel operator is
+//! also a γ-contraction in the sup norm (Puterman §6.3.3), so the same bound
+//! holds for its residual. With γ = 1 there is no such bound: the run stops
+//! when the residual is below ε, and a residual that stops shrinking while
+//! values grow is reported as [`PlanError::Diverged`].
+
+use carrot_core::{Event, Mdp, Observer, TabularPolicy};
+use rayon::prelude::*;
+
+use super::{
+    greedy_policy, q_from_values, resolve_discount, DivergenceGuard, PlanError, Raw, Solution, Sweep, TerminationReason,
+};
+
+/// States per parallel chunk of a Jacobi sweep.
+const CHUNK: usize = 4096;
+
+/// Value iteration's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValueIteration {
+    /// ε: the guaranteed bound on `||V - V*||_inf` when γ < 1 (default 1e-8).
+    pub tolerance: f64,
+    /// Sweep budget (default 100,000).
+    pub max_iterations: u64,
+    /// Jacobi (parallel) or Gauss-Seidel.
+    pub sweep: Sweep,
+    /// Override of the model's discount.
+    pub discount: Option<f64>,
+    /// Initial values (default all 0); terminal states are forced to 0.
+    pub initial: Option<Vec<f64>>,
+}
+
+impl Default for ValueIteration {
+    fn default() -> Self {
+        ValueIteration { tolerance: 1e-8, max_iterations: 100_000, sweep: Sweep::Jacobi, discount: None, initial: None }
+    }
+}
+
+impl ValueIteration {
+    /// The residual below which a run stops: `ε (1 - γ) / (2 γ)` for
+    /// 0 < γ < 1, ε for γ = 1, infinity for γ = 0 (one sweep is exact).
+    pub fn threshold(tolerance: f64, discount: f64) -> f64 {
+        if discount <= 0.0 {
+            f64::INFINITY
+        } else if discount >= 1.0 {
+            tolerance
+        } else {
+            tolerance * (1.0 - discount) / (2.0 * discount)
+        }
+    }
+
+    /// Run value iteration on `mdp`, reporting every sweep to `observer`.
+    pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        let gamma = resolve_discount(mdp, self.discount)?;
+        if self.tolerance <= 0.0 || !self.tolerance.is_finite() {
+            return Err(PlanError::InvalidSetting(format!("the tolerance must be positive, found {}", self.tolerance)));
+        }
+        let n = mdp.num_states();
+        let mut v = match &self.initial {
+            Some(init) if init.len() != n => {
+                return Err(PlanError::InvalidSetting(format!(
+                    "initial values have {} entries, the model has {n} states",
+                    init.len()
+                )))
+            }
+            Some(init) => init.clone(),
+            None => vec![0.0; n],
+        };
+        for (s, x) in v.iter_mut().enumerate() {
+            if mdp.is_terminal(s) {
+                *x = 0.0;
+            }
+        }
+        let threshold = Self::threshold(self.tolerance, gamma);
+        let mut guard = DivergenceGuard::new(mdp, gamma);
+        let mut scratch = if self.sweep == Sweep::Jacobi { vec![0.0; n] } else { Vec::new() };
+        let mut iterations = 0;
+        let mut residual = f64::INFINITY;
+        let mut termination = TerminationReason::MaxIterations;
+        while iterations < self.max_iterations {
+            residual = match self.sweep {
+                Sweep::Jacobi => {
+                    let r = jacobi_sweep(mdp, gamma, &v, &mut scratch);
+                    std::mem::swap(&mut v, &mut scratch);
+                    r
+                }
+                Sweep::GaussSeidel => gauss_seidel_sweep(mdp, gamma, &mut v),
+            };
+            iterations += 1;
+            observer.observe(&Event::Sweep { iteration: iterations, residual });
+            guard.check(iterations, residual, &v)?;
+            if residual < threshold {
+                termination = TerminationReason::Converged;
+                break;
+            }
+        }
+        Ok(finish(mdp, gamma, v, iterations, residual, termination))
+    }
+}
+
+pub(crate) fn finish(
+    mdp: &Mdp,
+    gamma: f64,
+    values: Vec<f64>,
+    iterations: u64,
+    residual: f64,
+    termination: TerminationReason,
+) -> Solution {
+    let q = q_from_values(mdp, gamma, &values);
+    let policy: TabularPolicy = greedy_policy(mdp, gamma, &values);
+    Solution { values, q, policy, iterations, residual, termination, discount: gamma }
+}
+
+/// One Jacobi sweep: `out[s] = max_a Q(s, a)` from `v`, in parallel over
+/// chunks of states. Returns the residual `max_s |out[s] - v[s]|`. The result
+/// does not depend on the number of threads.
+///
+/// `v` and `out` must both have one entry per state.
+pub fn jacobi_sweep(mdp: &Mdp, gamma: f64, v: &[f64], out: &mut [f64]) -> f64 {
+    let raw = Raw::new(mdp);
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let base = c * CHUNK;
+            let mut res = 0.0f64;
+            for (i, x) in chunk.iter_mut().enumerate() {
+                let s = base + i;
+                let new = raw.backup(s, gamma, v).0;
+                res = res.max((new - v[s]).abs());
+                *x = new;
+            }
+            res
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// One Gauss-Seidel sweep in place, in state order. Returns the residual
+/// `max_s |V_new(s) - V_old(s)|`.
+pub fn gauss_seidel_sweep(mdp: &Mdp, gamma: f64, v: &mut [f64]) -> f64 {
+    let raw = Raw::new(mdp);
+    let mut res = 0.0f64;
+    for s in 0..v.len() {
+        let new = raw.backup(s, gamma, v).0;
+        res = res.max((new - v[s]).abs());
+        v[s] = new;
+    }
+    res
+}

@@ -1,0 +1,143 @@
+//! Q-learning against the refresher's worked example and closed forms.
+
+use carrot_algos::learners::{Budget, QLearning};
+use carrot_core::{seeded, Mdp, MdpBuilder, MdpEnv, Observe, OutcomeSpec, QTable, Schedule};
+
+fn delivery() -> Mdp {
+    carrot_envs::delivery::delivery_grid()
+}
+
+fn one_step_right() -> QLearning {
+    QLearning { budget: Budget::Steps(1), script: vec![3], ..QLearning::default() }
+}
+
+fn learn(l: &QLearning, m: &Mdp, initial: Option<QTable>, seed: u64) -> carrot_algos::learners::LearnOutcome {
+    let mut env = MdpEnv::new(m);
+    l.learn(&mut env, initial, &mut seeded(seed), &mut seeded(seed + 1000), &mut ()).unwrap()
+}
+
+#[test]
+fn the_first_update_from_s1_taking_right_gives_minus_0_1() {
+    let m = delivery();
+    assert_eq!(m.state_names()[0], "s1");
+    assert_eq!(m.action_names()[3], "right");
+    let out = learn(&one_step_right(), &m, None, 0);
+    assert_eq!(out.steps, 1);
+    assert!((out.q.get(0, 3) - -0.1).abs() < 1e-15, "{}", out.q.get(0, 3));
+    // nothing else moved
+    let moved = out.q.values().iter().filter(|&&v| v != 0.0).count();
+    assert_eq!(moved, 1);
+}
+
+#[test]
+fn the_second_episode_update_goes_from_minus_0_19_to_minus_0_271() {
+    let m = delivery();
+    let mut q = QTable::new(9, 4, 0.0, m.state_names().to_vec(), m.action_names().to_vec());
+    q.set(0, 3, -0.19); // the table after episode 1; max_a Q(s2, a) = 0
+    let out = learn(&one_step_right(), &m, Some(q), 0);
+    assert!((out.q.get(0, 3) - -0.271).abs() < 1e-12, "{}", out.q.get(0, 3));
+}
+
+#[test]
+fn converges_to_the_optimal_q_values_and_goes_around_the_hazard() {
+    let m = delivery();
+    // Q-learning is off-policy: a fully exploring behaviour learns Q*.
+    let l = QLearning {
+        learning_rate: 0.5,
+        epsilon: Schedule::constant(1.0),
+        budget: Budget::Episodes(3000),
+        ..QLearning::default()
+    };
+    let out = learn(&l, &m, None, 7);
+    // Q*(s1, right) = -1 - 0.9 - 0.81 + 0.729 * 10 = 4.58
+    assert!((out.q.get(0, 3) - 4.58).abs() < 1e-3, "{}", out.q.get(0, 3));
+    let q_star = carrot_algos::planners::value_iteration(&m, &Default::default()).unwrap().q;
+    let reachable = m.reachable();
+    for s in (0..9).filter(|&s| reachable[s] && !m.is_terminal(s)) {
+        for a in 0..4 {
+            let (got, want) = (out.q.get(s, a), q_star.get(s, a));
+            assert!((got - want).abs() < 1e-3, "Q({s},{a}) = {got}, Q* = {want}");
+        }
+    }
+    // the greedy path from s1 reaches the goal in 4 moves and never enters s5
+    let mut s = 0;
+    for _ in 0..4 {
+        let k = m.range(s, out.q.greedy_first(s)).start;
+        assert_ne!(m.reward(s * 4 + out.q.greedy_first(s), k), -10.0, "walked into the hazard from {s}");
+        s = m.next_state(k);
+    }
+    assert_eq!(m.state_names()[s], "s9");
+}
+
+#[test]
+fn the_same_seed_gives_identical_tables_and_another_seed_does_not() {
+    let m = delivery();
+    let l = QLearning { budget: Budget::Episodes(50), ..QLearning::default() };
+    let a = learn(&l, &m, None, 3);
+    let b = learn(&l, &m, None, 3);
+    let c = learn(&l, &m, None, 4);
+    let bits = |q: &QTable| q.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.q), bits(&b.q));
+    assert_eq!(a.returns, b.returns);
+    assert_ne!(bits(&a.q), bits(&c.q));
+}
+
+/// One state that pays 1 per step forever; a time limit of 1 step.
+fn loop_with_time_limit() -> Mdp {
+    let mut b = MdpBuilder::new(1, 1);
+    b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1.0)).discount(0.5).max_steps(Some(1));
+    b.build().unwrap()
+}
+
+#[test]
+fn truncation_bootstraps_and_termination_does_not() {
+    let l = QLearning {
+        learning_rate: 0.5,
+        epsilon: Schedule::constant(0.0),
+        budget: Budget::Episodes(200),
+        ..QLearning::default()
+    };
+    // truncated every step: Q -> 1 / (1 - 0.5) = 2
+    let out = learn(&l, &loop_with_time_limit(), None, 0);
+    assert!((out.q.get(0, 0) - 2.0).abs() < 1e-9, "{}", out.q.get(0, 0));
+    assert_eq!(out.terminated, 0);
+    // terminating: Q -> 1
+    let mut b = MdpBuilder::new(2, 1);
+    b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 1.0)).terminal(1).discount(0.5);
+    let out = learn(&l, &b.build().unwrap(), None, 0);
+    assert!((out.q.get(0, 0) - 1.0).abs() < 1e-9);
+    assert_eq!(out.terminated, 200);
+}
+
+#[test]
+fn epsilon_decays_per_episode_by_default() {
+    let m = delivery();
+    let l = QLearning {
+        epsilon: Schedule { start: 1.0, min: 0.1, decay: 0.5 },
+        budget: Budget::Episodes(3),
+        ..QLearning::default()
+    };
+    let out = learn(&l, &m, None, 0);
+    assert_eq!(out.final_epsilon, 0.25);
+}
+
+#[test]
+fn learning_over_percepts_keys_the_table_on_percepts() {
+    let m = carrot_envs::personality::personality();
+    let l = QLearning { observe: Observe::Percept, budget: Budget::Episodes(20), ..QLearning::default() };
+    let out = learn(&l, &m, None, 0);
+    assert_eq!(out.q.rows(), 4);
+    assert_eq!(out.q.row_names(), ["smile", "cry", "glare", "snore"]);
+}
+
+#[test]
+fn bad_hyperparameters_and_scripts_are_errors_not_panics() {
+    let m = delivery();
+    let mut env = MdpEnv::new(&m);
+    let l = QLearning { learning_rate: 0.0, ..QLearning::default() };
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    assert!(e.to_string().contains("learning rate"), "{e}");
+    let l = QLearning { script: vec![9], ..QLearning::default() };
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    assert!(e.to_string().contains("scripted action 9"), "{e}");
+}

@@ -1,0 +1,569 @@
+//! The registry: names of built-in environments and how to build them.
+//!
+//! An environment is named by a *spec*: `name` or `name:key=value,key=value`,
+//! for example `delivery-grid`, `robot-nav:slip=0,step_reward=-0.1`.
+//!
+//! * [`builtins`] lists every environment, one [`EnvInfo`] each (what
+//!   `carrot envs` prints).
+//! * [`make`] builds the model a spec names. It answers `Ok(None)` when the
+//!   name is not one of ours, so that a caller can go on and try the spec as a
+//!   path; a known name with bad options is an error that names the bad key
+//!   and lists the accepted ones.
+//! * [`Options`] parses the `key=value` list and hands out typed values with
+//!   clear errors.
+//!
+//! # Adding an environment
+//!
+//! Add one [`Builtin`] to the table `BUILTINS` below: its [`EnvInfo`], the
+//! keys it accepts, and a `fn(&Options) -> Result<Mdp, EnvsError>`. The
+//! registry checks the keys before calling the function, so the function only
+//! reads the values it needs.
+//!
+//! Gymnasium's environments ([`crate::gym`]) keep their own names, ids and
+//! option parsing; the registry lists them after its table and hands specs it
+//! does not know to [`gym::make`] before giving up.
+
+use carrot_core::{Mdp, ModelError};
+use thiserror::Error;
+
+use std::sync::OnceLock;
+
+use crate::gym::{self, GymError};
+use crate::{delivery, grid4x4, personality, robot_nav};
+
+/// An error of this crate: a spec whose options do not fit, or a model that
+/// cannot be built from them.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EnvsError {
+    /// An option the environment does not know.
+    #[error("{env}: unknown option `{key}`; {}", accepted_list(.accepted))]
+    UnknownOption {
+        /// The environment.
+        env: String,
+        /// The key given.
+        key: String,
+        /// The keys the environment accepts.
+        accepted: Vec<&'static str>,
+    },
+    /// An option whose value does not parse or is out of range.
+    #[error("{env}: option `{key}={value}`: expected {expected}")]
+    BadOptionValue {
+        /// The environment.
+        env: String,
+        /// The key.
+        key: String,
+        /// The value given.
+        value: String,
+        /// What the value should be.
+        expected: String,
+    },
+    /// An item of the option list that is not `key=value`.
+    #[error("{env}: malformed option `{item}`: expected key=value (a spec is name:key=value,key=value)")]
+    MalformedOption {
+        /// The environment.
+        env: String,
+        /// The item as given.
+        item: String,
+    },
+    /// A key given twice.
+    #[error("{env}: option `{key}` is given twice")]
+    DuplicateOption {
+        /// The environment.
+        env: String,
+        /// The key.
+        key: String,
+    },
+    /// A Gymnasium environment ([`crate::gym`]) whose options do not fit.
+    #[error("{env}: {error}")]
+    Gym {
+        /// The environment as named.
+        env: String,
+        /// What went wrong.
+        error: GymError,
+    },
+    /// The options were fine but the model they describe is not.
+    #[error("{env}: {error}")]
+    Model {
+        /// The environment.
+        env: String,
+        /// What the model breaks.
+        error: ModelError,
+    },
+}
+
+fn accepted_list(accepted: &[&'static str]) -> String {
+    if accepted.is_empty() {
+        "it takes no options".to_string()
+    } else {
+        format!("accepted options: {}", accepted.join(", "))
+    }
+}
+
+impl EnvsError {
+    /// Wrap a model error, naming the environment.
+    pub fn model(env: &str, error: ModelError) -> EnvsError {
+        EnvsError::Model { env: env.to_string(), error }
+    }
+}
+
+/// The options of a spec: `key=value` pairs in the order given.
+///
+/// ```
+/// use carrot_envs::Options;
+/// let o = Options::parse("robot-nav", "slip=0.1, step_reward=-0.02").unwrap();
+/// assert_eq!(o.probability_or("slip", 0.2).unwrap(), 0.1);
+/// assert_eq!(o.f64_or("step_reward", -0.04).unwrap(), -0.02);
+/// assert_eq!(o.f64_or("discount", 1.0).unwrap(), 1.0);
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Options {
+    env: String,
+    pairs: Vec<(String, String)>,
+}
+
+impl Options {
+    /// No options, for the environment `env`.
+    pub fn empty(env: &str) -> Options {
+        Options { env: env.to_string(), pairs: Vec::new() }
+    }
+
+    /// Parse `key=value,key=value` (spaces around keys and values are
+    /// ignored; an empty text means no options). `env` names the environment
+    /// in error messages.
+    pub fn parse(env: &str, text: &str) -> Result<Options, EnvsError> {
+        let mut pairs: Vec<(String, String)> = Vec::new();
+        if text.trim().is_empty() {
+            return Ok(Options { env: env.to_string(), pairs });
+        }
+        for item in text.split(',') {
+            let malformed = || EnvsError::MalformedOption { env: env.to_string(), item: item.trim().to_string() };
+            let (key, value) = item.split_once('=').ok_or_else(malformed)?;
+            let (key, value) = (key.trim(), value.trim());
+            if key.is_empty() || value.is_empty() {
+                return Err(malformed());
+            }
+            if pairs.iter().any(|(k, _)| k == key) {
+                return Err(EnvsError::DuplicateOption { env: env.to_string(), key: key.to_string() });
+            }
+            pairs.push((key.to_string(), value.to_string()));
+        }
+        Ok(Options { env: env.to_string(), pairs })
+    }
+
+    /// The environment these options are for.
+    pub fn env(&self) -> &str {
+        &self.env
+    }
+
+    /// Whether no option was given.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// The `(key, value)` pairs in the order given.
+    pub fn pairs(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.pairs.iter().map(|(k, v)| (k.as_str(), v.as_str()))
+    }
+
+    /// The raw value of `key`, if given.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.pairs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+
+    /// Reject any key not in `accepted`, naming it and listing the accepted ones.
+    pub fn check_keys(&self, accepted: &[&'static str]) -> Result<(), EnvsError> {
+        match self.pairs.iter().find(|(k, _)| !accepted.contains(&k.as_str())) {
+            Some((k, _)) => {
+                Err(EnvsError::UnknownOption { env: self.env.clone(), key: k.clone(), accepted: accepted.to_vec() })
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// The text `name` or `name:key=value,...` that these options complete.
+    pub fn spec(&self) -> String {
+        if self.pairs.is_empty() {
+            return self.env.clone();
+        }
+        let list: Vec<String> = self.pairs.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        format!("{}:{}", self.env, list.join(","))
+    }
+
+    fn bad(&self, key: &str, value: &str, expected: &str) -> EnvsError {
+        EnvsError::BadOptionValue {
+            env: self.env.clone(),
+            key: key.to_string(),
+            value: value.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
+    /// `key` as a finite number, or `default` when not given.
+    pub fn f64_or(&self, key: &str, default: f64) -> Result<f64, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) => match v.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                _ => Err(self.bad(key, v, "a finite number")),
+            },
+        }
+    }
+
+    /// `key` as a number in [0, 1] (a probability, a discount), or `default`.
+    pub fn probability_or(&self, key: &str, default: f64) -> Result<f64, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) => match v.parse::<f64>() {
+                Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
+                _ => Err(self.bad(key, v, "a number in [0, 1]")),
+            },
+        }
+    }
+
+    /// `key` as a non-negative integer, or `default`.
+    pub fn usize_or(&self, key: &str, default: usize) -> Result<usize, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) => v.parse::<usize>().map_err(|_| self.bad(key, v, "a non-negative integer")),
+        }
+    }
+
+    /// `key` as a 64-bit non-negative integer (a seed), or `default`.
+    pub fn u64_or(&self, key: &str, default: u64) -> Result<u64, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) => v.parse::<u64>().map_err(|_| self.bad(key, v, "a non-negative integer")),
+        }
+    }
+
+    /// `key` as a boolean (`true`/`false`, `yes`/`no`, `1`/`0`), or `default`.
+    pub fn bool_or(&self, key: &str, default: bool) -> Result<bool, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some("true" | "yes" | "1") => Ok(true),
+            Some("false" | "no" | "0") => Ok(false),
+            Some(v) => Err(self.bad(key, v, "true or false")),
+        }
+    }
+
+    /// `key` as one of `choices`, or `default`.
+    pub fn choice_or<'a>(&'a self, key: &str, choices: &[&str], default: &'a str) -> Result<&'a str, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) if choices.contains(&v) => Ok(v),
+            Some(v) => Err(self.bad(key, v, &format!("one of {}", choices.join(", ")))),
+        }
+    }
+}
+
+/// One line of `carrot envs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EnvInfo {
+    /// The name used in specs.
+    pub name: &'static str,
+    /// What the environment is, in one line.
+    pub summary: &'static str,
+    /// The accepted options with their defaults (empty when none).
+    pub options: &'static str,
+}
+
+/// A registry entry: what to list, which keys to accept, how to build.
+#[derive(Debug, Clone, Copy)]
+pub struct Builtin {
+    /// What `carrot envs` shows.
+    pub info: EnvInfo,
+    /// The option keys accepted; any other key is an error.
+    pub keys: &'static [&'static str],
+    /// Build the model from checked options.
+    pub build: fn(&Options) -> Result<Mdp, EnvsError>,
+}
+
+const GRID_KEYS: &[&str] = &["slip", "discount"];
+
+/// Every built-in environment, in the order `carrot envs` lists them.
+static BUILTINS: &[Builtin] = &[
+    Builtin {
+        info: EnvInfo {
+            name: delivery::NAME,
+            summary: "the refresher's 3x3 delivery gridworld: -1 a move, hazard s5 (-10, back to s1), goal s9 (+10)",
+            options: "slip=P (0), discount=G (0.9)",
+        },
+        keys: GRID_KEYS,
+        build: build_delivery,
+    },
+    Builtin {
+        info: EnvInfo {
+            name: grid4x4::NAME,
+            summary:
+                "4x4 gridworld of the slide's 16 x 4 Q-table: -1 a move, hazards s6 s11 (-10, back to s1), goal s16",
+            options: "slip=P (0), discount=G (0.9)",
+        },
+        keys: GRID_KEYS,
+        build: build_grid4x4,
+    },
+    Builtin {
+        info: EnvInfo {
+            name: robot_nav::NAME,
+            summary: "robot navigation on Russell & Norvig's 4x3 world: +1 at (4,3), -1 at (4,2), wall (2,2)",
+            options: "slip=P (0.2), discount=G (1), step_reward=R (-0.04)",
+        },
+        keys: &["slip", "discount", "step_reward"],
+        build: build_robot_nav,
+    },
+    Builtin {
+        info: EnvInfo {
+            name: personality::NAME,
+            summary: "Agent_with_Personality: moods happy/sad/mad/bored, sensed as smile/cry/glare/snore",
+            options: "discount=G (0.9)",
+        },
+        keys: &["discount"],
+        build: build_personality,
+    },
+    // ---- plug-in point: more environments go here, one `Builtin` each ----
+    // The generators (crate::generate: random MDPs, forest management) add
+    // their entries here, with their keys and a
+    // `fn(&Options) -> Result<Mdp, EnvsError>`. Gymnasium's environments
+    // (crate::gym) parse their own options and are listed after this table
+    // (see `gym_infos`) and resolved after it (see `make`).
+];
+
+fn build_delivery(o: &Options) -> Result<Mdp, EnvsError> {
+    let d = delivery::DeliveryGrid::default();
+    let g = delivery::DeliveryGrid {
+        slip: o.probability_or("slip", d.slip)?,
+        discount: o.probability_or("discount", d.discount)?,
+    };
+    g.build().map_err(|e| EnvsError::model(o.env(), e))
+}
+
+fn build_grid4x4(o: &Options) -> Result<Mdp, EnvsError> {
+    let d = grid4x4::Grid4x4::default();
+    let g = grid4x4::Grid4x4 {
+        slip: o.probability_or("slip", d.slip)?,
+        discount: o.probability_or("discount", d.discount)?,
+    };
+    g.build().map_err(|e| EnvsError::model(o.env(), e))
+}
+
+fn build_robot_nav(o: &Options) -> Result<Mdp, EnvsError> {
+    let d = robot_nav::RobotNav::default();
+    let r = robot_nav::RobotNav {
+        slip: o.probability_or("slip", d.slip)?,
+        discount: o.probability_or("discount", d.discount)?,
+        step_reward: o.f64_or("step_reward", d.step_reward)?,
+    };
+    r.build().map_err(|e| EnvsError::model(o.env(), e))
+}
+
+fn build_personality(o: &Options) -> Result<Mdp, EnvsError> {
+    personality::build(o.probability_or("discount", personality::DISCOUNT)?).map_err(|e| EnvsError::model(o.env(), e))
+}
+
+/// The registry table itself, for callers that want the keys or the builders.
+pub fn table() -> &'static [Builtin] {
+    BUILTINS
+}
+
+/// Gymnasium's carrot-style names (`frozen-lake`) and then its ids
+/// (`FrozenLake-v1`), as listing lines. An id accepts the options of the
+/// name it stands for.
+fn gym_infos() -> &'static [EnvInfo] {
+    static INFOS: OnceLock<Vec<EnvInfo>> = OnceLock::new();
+    static KEYS: OnceLock<Vec<(&'static str, String)>> = OnceLock::new();
+    let keys = KEYS.get_or_init(|| {
+        gym::env_names()
+            .iter()
+            .map(|n| (n.name, n.options.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")))
+            .collect()
+    });
+    let keys_of = |name: &str| keys.iter().find(|(n, _)| *n == name).map_or("", |(_, k)| k.as_str());
+    INFOS.get_or_init(|| {
+        let names =
+            gym::env_names().iter().map(|n| EnvInfo { name: n.name, summary: n.summary, options: keys_of(n.name) });
+        let ids = gym::gym_ids().iter().map(|g| EnvInfo {
+            name: g.id,
+            summary: g.summary,
+            options: keys_of(g.carrot.split(':').next().unwrap_or(g.carrot)),
+        });
+        names.chain(ids).collect()
+    })
+}
+
+/// Every built-in environment, one line each: carrot's own, then
+/// Gymnasium's names and ids.
+pub fn builtins() -> Vec<EnvInfo> {
+    BUILTINS.iter().map(|b| b.info).chain(gym_infos().iter().copied()).collect()
+}
+
+/// Build the environment a spec names: `name` or `name:key=value,...`.
+///
+/// * `Ok(Some(mdp))`: a built-in, built with the options given; its name is
+///   the spec (`delivery-grid`, `robot-nav:slip=0`).
+/// * `Ok(None)`: the name is not a built-in; the caller may try the spec as a path.
+/// * `Err(_)`: a built-in with options that do not fit.
+///
+/// ```
+/// let m = carrot_envs::make("delivery-grid").unwrap().unwrap();
+/// assert_eq!(m.num_states(), 9);
+/// assert!(carrot_envs::make("no-such-env").unwrap().is_none());
+/// assert!(carrot_envs::make("delivery-grid:slipp=0.1").is_err());
+/// ```
+pub fn make(spec: &str) -> Result<Option<Mdp>, EnvsError> {
+    let spec = spec.trim();
+    let (name, options) = match spec.split_once(':') {
+        Some((n, o)) => (n.trim(), o),
+        None => (spec, ""),
+    };
+    if let Some(b) = BUILTINS.iter().find(|b| b.info.name == name) {
+        let options = Options::parse(name, options)?;
+        options.check_keys(b.keys)?;
+        let mut mdp = (b.build)(&options)?;
+        mdp.set_name(options.spec());
+        return Ok(Some(mdp));
+    }
+    // ---- plug-in point: environments that parse their own options ----
+    if let Some(result) = gym::make(spec) {
+        return result.map(Some).map_err(|error| EnvsError::Gym { env: name.to_string(), error });
+    }
+    Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolves_every_builtin_by_name() {
+        let names: Vec<&str> = builtins().iter().map(|i| i.name).collect();
+        assert_eq!(&names[..4], ["delivery-grid", "grid4x4", "robot-nav", "personality"]);
+        for gym_name in ["frozen-lake", "cliff-walking", "taxi", "FrozenLake-v1", "FrozenLake8x8-v1", "Taxi-v3"] {
+            assert!(names.contains(&gym_name), "{gym_name} is not listed");
+        }
+        let mut unique = names.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "a name is listed twice");
+        for name in names {
+            let m = make(name).unwrap().unwrap_or_else(|| panic!("{name} not found"));
+            assert_eq!(m.name(), name);
+        }
+        let m = make("robot-nav:slip=0, step_reward=-0.1").unwrap().unwrap();
+        assert_eq!(m.name(), "robot-nav:slip=0,step_reward=-0.1");
+        assert_eq!(m.outcomes(7, 0).count(), 1);
+    }
+
+    #[test]
+    fn gymnasium_specs_go_through_the_gym_module() {
+        let m = make("FrozenLake-v1").unwrap().unwrap();
+        assert_eq!((m.num_states(), m.num_actions(), m.max_steps()), (16, 4, Some(100)));
+        let m = make("frozen-lake:map=8x8,slippery=false").unwrap().unwrap();
+        assert_eq!(m.num_states(), 64);
+        let e = make("taxi:rainy=maybe").unwrap_err();
+        assert!(matches!(&e, EnvsError::Gym { env, .. } if env == "taxi"), "{e:?}");
+        assert!(e.to_string().starts_with("taxi: "), "{e}");
+        let info = builtins().into_iter().find(|i| i.name == "FrozenLake-v1").unwrap();
+        assert!(info.options.contains("slippery"), "{info:?}");
+    }
+
+    #[test]
+    fn unknown_names_are_left_to_the_caller() {
+        assert_eq!(make("no-such-env"), Ok(None));
+        assert_eq!(make("examples/personality.course"), Ok(None));
+        assert_eq!(make("C:/maps/x.map"), Ok(None));
+        assert_eq!(make("Delivery-Grid"), Ok(None));
+    }
+
+    #[test]
+    fn unknown_option_is_named_with_the_accepted_ones() {
+        let e = make("delivery-grid:slipp=0.1").unwrap_err();
+        assert_eq!(
+            e,
+            EnvsError::UnknownOption {
+                env: "delivery-grid".into(),
+                key: "slipp".into(),
+                accepted: vec!["slip", "discount"]
+            }
+        );
+        assert_eq!(e.to_string(), "delivery-grid: unknown option `slipp`; accepted options: slip, discount");
+        let e = make("robot-nav:slip=0.1,gamma=0.9").unwrap_err();
+        assert_eq!(e.to_string(), "robot-nav: unknown option `gamma`; accepted options: slip, discount, step_reward");
+        let e = make("personality:slip=0.1").unwrap_err();
+        assert_eq!(e.to_string(), "personality: unknown option `slip`; accepted options: discount");
+    }
+
+    #[test]
+    fn bad_values_say_what_was_expected() {
+        let e = make("delivery-grid:slip=1.5").unwrap_err();
+        assert_eq!(e.to_string(), "delivery-grid: option `slip=1.5`: expected a number in [0, 1]");
+        let e = make("grid4x4:discount=high").unwrap_err();
+        assert_eq!(e.to_string(), "grid4x4: option `discount=high`: expected a number in [0, 1]");
+        let e = make("robot-nav:step_reward=NaN").unwrap_err();
+        assert_eq!(e.to_string(), "robot-nav: option `step_reward=NaN`: expected a finite number");
+        let e = make("robot-nav:slip").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "robot-nav: malformed option `slip`: expected key=value (a spec is name:key=value,key=value)"
+        );
+        let e = make("robot-nav:slip=0.1,slip=0.2").unwrap_err();
+        assert_eq!(e.to_string(), "robot-nav: option `slip` is given twice");
+        assert!(matches!(make("robot-nav:slip=0.1,"), Err(EnvsError::MalformedOption { .. })));
+        assert!(matches!(make("robot-nav:=3"), Err(EnvsError::MalformedOption { .. })));
+    }
+
+    #[test]
+    fn empty_option_list_is_no_options() {
+        let m = make("delivery-grid:").unwrap().unwrap();
+        assert_eq!(m.name(), "delivery-grid");
+        assert_eq!(m, make("delivery-grid").unwrap().unwrap());
+    }
+
+    #[test]
+    fn options_change_the_model() {
+        let m = make("delivery-grid:slip=0.2,discount=0.5").unwrap().unwrap();
+        assert_eq!(m.discount(), 0.5);
+        let probs: Vec<f64> = m.outcomes(0, 3).map(|o| o.prob).collect();
+        assert_eq!(probs, [0.8, 0.1, 0.1]);
+        let m = make("personality:discount=0.5").unwrap().unwrap();
+        assert_eq!(m.discount(), 0.5);
+    }
+
+    #[test]
+    fn typed_getters() {
+        let o = Options::parse("x", "n=3,seed=18446744073709551615,flag=no,kind=forest").unwrap();
+        assert_eq!(o.usize_or("n", 0), Ok(3));
+        assert_eq!(o.u64_or("seed", 0), Ok(u64::MAX));
+        assert_eq!(o.bool_or("flag", true), Ok(false));
+        assert_eq!(o.choice_or("kind", &["random", "forest"], "random"), Ok("forest"));
+        assert_eq!(o.usize_or("missing", 7), Ok(7));
+        let e = o.choice_or("flag", &["random", "forest"], "random").unwrap_err();
+        assert_eq!(e.to_string(), "x: option `flag=no`: expected one of random, forest");
+        let e = Options::parse("x", "n=-1").unwrap().usize_or("n", 0).unwrap_err();
+        assert_eq!(e.to_string(), "x: option `n=-1`: expected a non-negative integer");
+        assert_eq!(Options::empty("x").check_keys(&[]), Ok(()),);
+        let e = Options::parse("x", "a=1").unwrap().check_keys(&[]).unwrap_err();
+        assert_eq!(e.to_string(), "x: unknown option `a`; it takes no options");
+    }
+
+    /// Every built-in is a valid model, and the probabilities of every
+    /// (state, action) pair sum to 1.
+    #[test]
+    fn every_builtin_is_valid_and_rows_sum_to_one() {
+        for info in builtins() {
+            let m = make(info.name).unwrap().unwrap();
+            m.validate().unwrap();
+            assert!(!info.summary.is_empty());
+            for s in 0..m.num_states() {
+                if m.is_terminal(s) {
+                    continue;
+                }
+                for a in 0..m.num_actions() {
+                    let sum: f64 = m.outcomes(s, a).map(|o| o.prob).sum();
+                    assert!((sum - 1.0).abs() <= 1e-12, "{} ({s}, {a}) sums to {sum}", info.name);
+                    assert!(m.outcomes(s, a).all(|o| o.prob > 0.0 && o.reward.is_finite()));
+                }
+            }
+            let start: f64 = m.start().iter().map(|&(_, p)| p).sum();
+            assert!((start - 1.0).abs() <= 1e-9, "{}: start sums to {start}", info.name);
+        }
+    }
+}
