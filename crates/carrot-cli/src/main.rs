@@ -1,1 +1,23 @@
-fn main() {}
+//! `carrot`: learn, plan, grade and show tabular reinforcement learning.
+
+mod app;
+mod cmd;
+mod envarg;
+mod error;
+mod output;
+mod recipes;
+
+use clap::Parser;
+
+fn main() {
+    let cli = app::Cli::parse();
+    let code = match cmd::run(cli) {
+        Ok(()) => error::EXIT_OK,
+        Err(e) if output::is_broken_pipe(&e) => error::EXIT_OK,
+        Err(e) => {
+            eprintln!("error: {e}");
+            e.code
+        }
+    };
+    std::process::exit(code);
+}

@@ -1,5 +1,16 @@
 //! Every file carrot reads or writes. This is the only crate that parses.
 
 pub mod cassandra;
+pub mod course;
+pub mod detect;
+pub mod error;
+pub mod grid;
 pub mod gym_json;
+pub mod load;
+pub mod qtable_io;
+pub mod toml_format;
 pub mod transitions;
+
+pub use detect::{detect, ModelFormat};
+pub use error::{ErrorKind, FormatError};
+pub use load::{load_model, load_model_pair};

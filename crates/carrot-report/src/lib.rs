@@ -95,13 +95,7 @@ pub fn sparkline(values: &[f64], width: usize) -> String {
     let (min, max) = means.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     means
         .iter()
-        .map(|&v| {
-            if max > min {
-                BARS[(((v - min) / (max - min)) * 7.0).round() as usize]
-            } else {
-                BARS[3]
-            }
-        })
+        .map(|&v| if max > min { BARS[(((v - min) / (max - min)) * 7.0).round() as usize] } else { BARS[3] })
         .collect()
 }
 
@@ -125,10 +119,13 @@ mod tests {
 
     #[test]
     fn tables_align_under_action_names() {
-        let q = QTable::from_values(2, 2, vec![-0.1, 0.0, 4.58, -1.0], vec!["s1".into(), "s2".into()], vec![
-            "up".into(),
-            "right".into(),
-        ])
+        let q = QTable::from_values(
+            2,
+            2,
+            vec![-0.1, 0.0, 4.58, -1.0],
+            vec!["s1".into(), "s2".into()],
+            vec!["up".into(), "right".into()],
+        )
         .unwrap();
         assert_eq!(qtable(&q, 2), "state     up  right\ns1     -0.10   0.00\ns2      4.58  -1.00\n");
     }

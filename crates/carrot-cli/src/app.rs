@@ -1,0 +1,370 @@
+//! The command line: one struct per subcommand, whose doc comments are the
+//! help text.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::error::EXIT_CODES_HELP;
+
+const ABOUT: &str = "Tabular reinforcement learning on Markov decision processes: \
+learn a Q-table, plan the optimum, grade what was learned, show it.";
+
+const TOP_EXAMPLES: &str = "\
+Examples:
+  carrot learn                               learn the 3x3 delivery grid, print Q-table, policy, grade
+  carrot learn personality --out q.csv       learn Agent_with_Personality, save the Q-table
+  carrot eval personality q.csv              run the greedy policy of q.csv and report its return
+  carrot solve delivery-grid --out q_star.csv
+  carrot check examples/personality.course   validate a model file and summarise it
+  carrot envs                                list the built-in environments
+
+An ENV is a built-in name (`carrot envs`), a name with options (`frozen-lake:map=8x8,slippery=false`)
+or a model file (course format, TOML, ASCII grid, Cassandra .POMDP/.MDP, gymnasium-json).";
+
+/// carrot: carrots for good behaviour, sticks for bad.
+#[derive(Debug, Parser)]
+#[command(name = "carrot", version, about = ABOUT, after_help = format!("{TOP_EXAMPLES}\n\n{EXIT_CODES_HELP}"))]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Learn a Q-table by Q-learning, then show and grade it.
+    #[command(after_help = LEARN_EXAMPLES)]
+    Learn(LearnArgs),
+    /// Run a Q-table's greedy policy in an environment and report the reward it collects.
+    #[command(after_help = EVAL_EXAMPLES)]
+    Eval(EvalArgs),
+    /// Print a Q-table and, for grid environments, its greedy policy as arrows.
+    #[command(after_help = SHOW_EXAMPLES)]
+    Show(ShowArgs),
+    /// Validate a model file and summarise it.
+    #[command(after_help = CHECK_EXAMPLES)]
+    Check(CheckArgs),
+    /// List the built-in environments.
+    #[command(after_help = ENVS_EXAMPLES)]
+    Envs(EnvsArgs),
+    /// Write an environment's model to a file format.
+    #[command(after_help = EXPORT_EXAMPLES)]
+    Export(ExportArgs),
+    /// Roll out a fixed action sequence and print the states visited.
+    #[command(after_help = ROLLOUT_EXAMPLES)]
+    Rollout(RolloutArgs),
+    /// Plan: V*, Q* and the optimal policy by value or policy iteration, or under a finite horizon.
+    Solve(crate::cmd::solve::SolveArgs),
+    /// The exact value of a policy (or a Q-table's greedy policy) from every state, with no sampling.
+    EvaluatePolicy(crate::cmd::evaluate_policy::EvaluatePolicyArgs),
+    /// Grade many Q-tables at once against the optimum, into one ranked table.
+    Grade(crate::cmd::grade::GradeArgs),
+    /// Generate a model: random sparse MDPs, pymdptoolbox's forest.
+    Generate(crate::cmd::generate::GenerateArgs),
+    /// Sample a training set: one row per transition, as CSV or JSONL.
+    Sample(crate::cmd::sample::SampleArgs),
+    /// Serve an environment over TCP with protocol v1 (docs/protocol.md).
+    Serve(crate::cmd::serve::ServeArgs),
+}
+
+const LEARN_EXAMPLES: &str = "\
+Examples:
+  carrot learn                                      the refresher's 3x3 delivery grid, default recipe
+  carrot learn delivery-grid --episodes 2000 --alpha 0.1 --gamma 0.9 --out q.csv
+  carrot learn personality --observe percept --out q.json
+  carrot learn delivery-grid --first-actions right --steps 1   replay the refresher's first update
+  carrot learn FrozenLake8x8-v1 --seed 3 --out q.npy
+  carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
+
+Epsilon-greedy: eps_t = max(eps_min, eps0 * decay^t); t counts episodes (or steps with --decay-per step).
+Update: Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no bootstrap from a terminal S',
+a time-limit truncation does bootstrap. Ties in argmax are broken at random from the seed.
+Defaults come from the environment's recipe (printed with the results); flags override them.
+The Q-table file format follows the extension: .csv (state,<actions> rows), .json (with metadata), .npy.";
+
+const EVAL_EXAMPLES: &str = "\
+Examples:
+  carrot eval delivery-grid q.csv
+  carrot eval personality q.csv --episodes 10000 --seed 7 --json
+  carrot eval --env-cmd \"python3 my_env.py\" q.csv
+
+The JSON object has the keys mean_return (undiscounted, \"the reward given\"), std_return, ci95
+(half-width), mean_discounted_return, mean_length, goal_rate and episodes.
+The Q-table's state and action names must match the environment's.";
+
+const SHOW_EXAMPLES: &str = "\
+Examples:
+  carrot show q.csv
+  carrot show q.csv --env delivery-grid";
+
+const CHECK_EXAMPLES: &str = "\
+Examples:
+  carrot check examples/personality.course
+  carrot check transitions.txt --rewards rewards.txt
+  carrot check maze.grid --json";
+
+const ENVS_EXAMPLES: &str = "\
+Examples:
+  carrot envs
+  carrot envs --json";
+
+const EXPORT_EXAMPLES: &str = "\
+Examples:
+  carrot export personality --format course
+  carrot export delivery-grid --format toml --out delivery.toml
+  carrot export FrozenLake-v1 --format gymnasium-json --out frozen.json
+  carrot export examples/tiger.POMDP --format cassandra";
+
+const ROLLOUT_EXAMPLES: &str = "\
+Examples:
+  carrot rollout FrozenLake-v1 --seed 42 --rng numpy --actions 1,2,2,1 --json
+
+The episode restarts (without a new seed) whenever it terminates or is truncated. With --rng numpy
+the environment's draws reproduce Gymnasium's: reset(seed=S) then one uniform per reset and per step.";
+
+/// Where the environment comes from. Shared by every command that runs one.
+#[derive(Debug, Args, Clone, Default)]
+pub struct EnvOpts {
+    /// Rewards file, when ENV is a course-format transitions file given separately.
+    #[arg(long, value_name = "FILE")]
+    pub rewards: Option<PathBuf>,
+    /// Run this environment program (protocol v1 over its stdin/stdout) instead of ENV.
+    #[arg(long, value_name = "COMMAND", conflicts_with = "env_tcp")]
+    pub env_cmd: Option<String>,
+    /// Connect to an environment server (`carrot serve`) instead of ENV.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub env_tcp: Option<String>,
+    /// Seconds to wait for each reply of an environment program.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    pub env_timeout: f64,
+    /// States to treat as terminal (for formats without terminal states, such as Cassandra's).
+    #[arg(long, value_name = "STATE", num_args = 1..)]
+    pub terminal: Vec<String>,
+    /// Override the environment's time limit (steps per episode; 0 removes it).
+    #[arg(long, value_name = "N")]
+    pub time_limit: Option<u32>,
+}
+
+/// Which random stream the environment draws from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum RngKind {
+    /// carrot's own PCG64 streams.
+    #[default]
+    Carrot,
+    /// numpy's Generator(PCG64(SeedSequence(seed))), as Gymnasium's reset(seed=...) makes it.
+    Numpy,
+}
+
+/// How progress is reported on stderr.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ProgressKind {
+    /// A progress bar when stderr is a terminal and the run lasts over a second.
+    #[default]
+    Auto,
+    /// JSON lines, one per episode or sweep.
+    Json,
+    /// Nothing.
+    None,
+}
+
+/// What a learner keys its table on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ObserveKind {
+    /// The true state.
+    #[default]
+    State,
+    /// The percept the environment emits (Agent_with_Personality senses smile/cry/glare/snore).
+    Percept,
+}
+
+/// What ε's t counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DecayPerKind {
+    /// Episodes.
+    Episode,
+    /// Steps.
+    Step,
+}
+
+/// `carrot learn`.
+#[derive(Debug, Args)]
+pub struct LearnArgs {
+    /// The environment [default: delivery-grid].
+    #[arg(value_name = "ENV")]
+    pub env: Option<String>,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// Number of episodes to learn for.
+    #[arg(long, value_name = "N", conflicts_with = "steps")]
+    pub episodes: Option<u64>,
+    /// Number of steps to learn for (instead of episodes).
+    #[arg(long, value_name = "N")]
+    pub steps: Option<u64>,
+    /// Cap on steps per episode (a truncation: it bootstraps).
+    #[arg(long, value_name = "N")]
+    pub max_episode_steps: Option<u64>,
+    /// Learning rate alpha.
+    #[arg(long, visible_alias = "learning-rate", value_name = "ALPHA")]
+    pub alpha: Option<f64>,
+    /// Discount gamma [default: the environment's, unless its recipe says otherwise].
+    #[arg(long, visible_alias = "discount", value_name = "GAMMA")]
+    pub gamma: Option<f64>,
+    /// Initial epsilon eps0.
+    #[arg(long, value_name = "EPS0")]
+    pub epsilon: Option<f64>,
+    /// Floor eps_min.
+    #[arg(long, value_name = "EPS_MIN")]
+    pub epsilon_min: Option<f64>,
+    /// Decay factor per episode (or per step).
+    #[arg(long, value_name = "DECAY")]
+    pub epsilon_decay: Option<f64>,
+    /// What t in eps_t counts.
+    #[arg(long, value_enum, value_name = "UNIT")]
+    pub decay_per: Option<DecayPerKind>,
+    /// Initial value of every Q(s,a).
+    #[arg(long, value_name = "Q0", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub initial_q: f64,
+    /// Learn over states or over percepts.
+    #[arg(long, value_enum, default_value_t)]
+    pub observe: ObserveKind,
+    /// Force the first actions of the run (names or indices, comma-separated), e.g. to replay a worked example.
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
+    pub first_actions: Vec<String>,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The environment's random stream.
+    #[arg(long, value_enum, default_value_t)]
+    pub rng: RngKind,
+    /// Write the Q-table here (.csv, .json or .npy).
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Episodes of greedy evaluation after learning (0 to skip).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub eval_episodes: u64,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Progress reporting on stderr.
+    #[arg(long, value_enum, default_value_t)]
+    pub progress: ProgressKind,
+    /// Write the output file even when the run fails part-way (with a warning).
+    #[arg(long)]
+    pub keep_partial: bool,
+}
+
+/// `carrot eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The environment, then the Q-table file (the environment is omitted with --env-cmd/--env-tcp).
+    #[arg(value_name = "ENV Q-FILE", num_args = 1..=2, required = true)]
+    pub args: Vec<String>,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// Number of episodes.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub episodes: u64,
+    /// Cap on steps per episode.
+    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    pub max_episode_steps: u64,
+    /// Observe states or percepts (must match how the table was learned).
+    #[arg(long, value_enum, default_value_t)]
+    pub observe: ObserveKind,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The environment's random stream.
+    #[arg(long, value_enum, default_value_t)]
+    pub rng: RngKind,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `carrot show`.
+#[derive(Debug, Args)]
+pub struct ShowArgs {
+    /// The Q-table file.
+    #[arg(value_name = "Q-FILE")]
+    pub qfile: PathBuf,
+    /// The environment, to draw the policy on its grid.
+    #[arg(long, value_name = "ENV")]
+    pub env: Option<String>,
+    /// Digits after the decimal point.
+    #[arg(long, default_value_t = 3)]
+    pub precision: usize,
+}
+
+/// `carrot check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The model file.
+    #[arg(value_name = "FILE")]
+    pub file: String,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `carrot envs`.
+#[derive(Debug, Args)]
+pub struct EnvsArgs {
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Model file formats carrot writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// The course format: `state action next-state percept probability output` and `state reward` rows.
+    Course,
+    /// carrot's self-describing TOML.
+    Toml,
+    /// One JSON object {"states","actions","P","initial"} with P[s][a] = [[prob, next, reward, terminated]...].
+    GymnasiumJson,
+    /// Cassandra's .POMDP/.MDP format (pomdp-solve).
+    Cassandra,
+}
+
+/// `carrot export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The environment.
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// The format.
+    #[arg(long, short, value_enum)]
+    pub format: ExportFormat,
+    /// Write here instead of standard output.
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `carrot rollout`.
+#[derive(Debug, Args)]
+pub struct RolloutArgs {
+    /// The environment.
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// The actions, comma-separated (names or indices).
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',', required = true)]
+    pub actions: Vec<String>,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The environment's random stream.
+    #[arg(long, value_enum, default_value_t)]
+    pub rng: RngKind,
+    /// Print JSON: {"states": [...], "rewards": [...], "terminated": [...], "truncated": [...]}.
+    #[arg(long)]
+    pub json: bool,
+}

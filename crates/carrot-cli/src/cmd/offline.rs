@@ -1,0 +1,1 @@
+//! `carrot learn --from LOG`: offline learning from a training set (in progress).

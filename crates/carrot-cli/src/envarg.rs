@@ -1,0 +1,130 @@
+//! Turning an ENV argument into an environment: a built-in name (with
+//! options), a model file, or an environment program.
+
+use std::path::Path;
+use std::time::Duration;
+
+use carrot_core::{CarrotRng, Mdp};
+use carrot_remote::RemoteEnv;
+
+use crate::app::{EnvOpts, RngKind};
+use crate::error::{CliError, Result};
+
+/// An environment ready to run.
+pub enum Loaded {
+    /// An explicit model.
+    Model(Box<Mdp>),
+    /// A program or server speaking the protocol.
+    Remote(Box<RemoteEnv>),
+}
+
+impl Loaded {
+    /// The model, if this is one.
+    pub fn model(&self) -> Option<&Mdp> {
+        match self {
+            Loaded::Model(m) => Some(m),
+            Loaded::Remote(_) => None,
+        }
+    }
+}
+
+/// Load an explicit model: a built-in name or a file.
+pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
+    let mut mdp = if let Some(rewards) = &opts.rewards {
+        carrot_formats::load_model_pair(Path::new(spec), rewards)?
+    } else {
+        match carrot_envs::registry::make(spec) {
+            Ok(Some(m)) => m,
+            Ok(None) => {
+                let path = Path::new(spec);
+                if !path.exists() {
+                    return Err(CliError::usage(format!(
+                        "unknown environment '{spec}': it is neither a built-in (see `carrot envs`) nor an existing file"
+                    )));
+                }
+                if opts.terminal.is_empty() {
+                    carrot_formats::load_model(path)?
+                } else {
+                    load_with_terminals(path, &opts.terminal)?
+                }
+            }
+            Err(e) => return Err(CliError::usage(e.to_string())),
+        }
+    };
+    if let Some(limit) = opts.time_limit {
+        mdp.set_max_steps(if limit == 0 { None } else { Some(limit) });
+    }
+    Ok(mdp)
+}
+
+/// `--terminal` names absorbing states of a Cassandra file as terminal.
+fn load_with_terminals(path: &Path, terminal: &[String]) -> Result<Mdp> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    match carrot_formats::detect(path, &text) {
+        Some(carrot_formats::ModelFormat::Cassandra) => Ok(carrot_formats::cassandra::parse(&text, &file, terminal)?),
+        _ => Err(CliError::usage(format!(
+            "--terminal applies to Cassandra .POMDP/.MDP files, which have no terminal states; {file} declares its own"
+        ))),
+    }
+}
+
+/// Load whatever the options name: a program, a server, or ENV.
+pub fn load(spec: Option<&str>, default: Option<&str>, opts: &EnvOpts) -> Result<Loaded> {
+    let timeout = Duration::from_secs_f64(opts.env_timeout.max(0.001));
+    if let Some(cmd) = &opts.env_cmd {
+        let env = RemoteEnv::spawn(cmd, timeout).map_err(|e| CliError::env(e.to_string()))?;
+        return Ok(Loaded::Remote(Box::new(env)));
+    }
+    if let Some(addr) = &opts.env_tcp {
+        let env = RemoteEnv::connect(addr, timeout).map_err(|e| CliError::env(e.to_string()))?;
+        return Ok(Loaded::Remote(Box::new(env)));
+    }
+    let spec = spec.or(default).ok_or_else(|| CliError::usage("no environment given: name one, or use --env-cmd"))?;
+    Ok(Loaded::Model(Box::new(load_model(spec, opts)?)))
+}
+
+/// A display name for the environment.
+pub fn display_name(spec: Option<&str>, default: &str, opts: &EnvOpts) -> String {
+    if let Some(c) = &opts.env_cmd {
+        format!("cmd:{c}")
+    } else if let Some(a) = &opts.env_tcp {
+        format!("tcp:{a}")
+    } else {
+        spec.unwrap_or(default).to_string()
+    }
+}
+
+/// The agent's and the environment's random streams for `seed`.
+///
+/// The agent's stream drives exploration and tie-breaking; the
+/// environment's drives resets and transitions. Keeping them apart means a
+/// remote program (which draws nothing here) sees the same agent choices,
+/// and `--rng numpy` can reproduce Gymnasium's environment stream exactly.
+pub fn rngs(seed: u64, kind: RngKind) -> (CarrotRng, CarrotRng) {
+    let agent = carrot_core::seeded(seed);
+    let env = match kind {
+        RngKind::Carrot => carrot_core::seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
+        RngKind::Numpy => carrot_core::rng::numpy_seeded(seed),
+    };
+    (agent, env)
+}
+
+/// Parse actions given by name or index.
+pub fn parse_actions(list: &[String], names: &[String], actions: usize) -> Result<Vec<usize>> {
+    list.iter()
+        .map(|a| {
+            let a = a.trim();
+            if let Some(i) = names.iter().position(|n| n == a) {
+                return Ok(i);
+            }
+            match a.parse::<usize>() {
+                Ok(i) if i < actions => Ok(i),
+                _ => Err(CliError::usage(format!(
+                    "unknown action '{a}': expected an index in 0..{actions} or one of: {}",
+                    names.join(", ")
+                ))),
+            }
+        })
+        .collect()
+}

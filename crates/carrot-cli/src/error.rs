@@ -1,0 +1,95 @@
+//! The CLI's errors and their exit codes.
+//!
+//! | code | meaning |
+//! |------|---------|
+//! | 0 | success (a closed output pipe counts as success) |
+//! | 1 | runtime failure (I/O, a run that could not finish) |
+//! | 2 | usage error (bad flags, unknown environment name, bad option) |
+//! | 3 | invalid input file (malformed model, Q-table or policy; names that do not match) |
+//! | 4 | an environment program failed (crashed, timed out, broke the protocol) |
+
+use std::fmt;
+
+/// Success.
+pub const EXIT_OK: i32 = 0;
+/// A run that could not finish.
+pub const EXIT_RUNTIME: i32 = 1;
+/// Bad command line.
+pub const EXIT_USAGE: i32 = 2;
+/// A file that is not valid.
+pub const EXIT_INPUT: i32 = 3;
+/// An environment program that failed.
+pub const EXIT_ENV: i32 = 4;
+
+/// The help text's table of exit codes.
+pub const EXIT_CODES_HELP: &str = "\
+Exit codes:
+  0  success
+  1  runtime failure
+  2  usage error (bad flag, unknown environment, bad option)
+  3  invalid input file (malformed model, Q-table or policy, names that do not match)
+  4  environment program failure (crashed, timed out, broke the protocol)";
+
+/// An error with the exit code it maps to.
+#[derive(Debug)]
+pub struct CliError {
+    /// Exit code.
+    pub code: i32,
+    /// Message, with its context.
+    pub message: String,
+}
+
+impl CliError {
+    /// Exit code 2.
+    pub fn usage(m: impl Into<String>) -> CliError {
+        CliError { code: EXIT_USAGE, message: m.into() }
+    }
+    /// Exit code 3.
+    pub fn input(m: impl Into<String>) -> CliError {
+        CliError { code: EXIT_INPUT, message: m.into() }
+    }
+    /// Exit code 1.
+    pub fn runtime(m: impl Into<String>) -> CliError {
+        CliError { code: EXIT_RUNTIME, message: m.into() }
+    }
+    /// Exit code 4.
+    pub fn env(m: impl Into<String>) -> CliError {
+        CliError { code: EXIT_ENV, message: m.into() }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl From<carrot_formats::FormatError> for CliError {
+    fn from(e: carrot_formats::FormatError) -> Self {
+        CliError::input(e.to_string())
+    }
+}
+
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> Self {
+        CliError::runtime(e.to_string())
+    }
+}
+
+/// Render an error and its chain of causes.
+pub fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let m = c.to_string();
+        if !s.contains(&m) {
+            s.push_str(": ");
+            s.push_str(&m);
+        }
+        cur = c.source();
+    }
+    s
+}
+
+/// Result alias.
+pub type Result<T> = std::result::Result<T, CliError>;

@@ -1,0 +1,122 @@
+//! Terminal output: progress bars for people, JSON lines for programs.
+
+use std::io::{IsTerminal, Write};
+use std::time::{Duration, Instant};
+
+use carrot_core::{Event, Observer};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::app::ProgressKind;
+use crate::error::CliError;
+
+/// Whether an error is a closed output pipe (`carrot ... | head`).
+pub fn is_broken_pipe(e: &CliError) -> bool {
+    e.message.contains("Broken pipe") || e.message.contains("broken pipe")
+}
+
+/// Write `text` to standard output, mapping a closed pipe to success.
+pub fn print(text: &str) -> crate::error::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Reports learner episodes and planner sweeps on stderr.
+pub struct Progress {
+    kind: ProgressKind,
+    bar: ProgressBar,
+    started: Instant,
+    visible: bool,
+    window: Vec<f64>,
+    next: usize,
+    filled: bool,
+}
+
+impl Progress {
+    /// A reporter for a run of `total` units (episodes, steps or sweeps).
+    pub fn new(kind: ProgressKind, total: Option<u64>, unit: &str) -> Progress {
+        let bar = match total {
+            Some(t) => ProgressBar::with_draw_target(Some(t), ProgressDrawTarget::hidden()),
+            None => ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden()),
+        };
+        let template = format!("{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{msg}}");
+        if let Ok(style) = ProgressStyle::with_template(&template) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        Progress { kind, bar, started: Instant::now(), visible: false, window: Vec::new(), next: 0, filled: false }
+    }
+
+    fn running_mean(&mut self, r: f64) -> f64 {
+        const W: usize = 100;
+        if self.window.len() < W {
+            self.window.push(r);
+        } else {
+            self.window[self.next] = r;
+            self.next = (self.next + 1) % W;
+            self.filled = true;
+        }
+        self.window.iter().sum::<f64>() / self.window.len() as f64
+    }
+
+    fn maybe_show(&mut self) {
+        if !self.visible
+            && self.kind == ProgressKind::Auto
+            && self.started.elapsed() > Duration::from_secs(1)
+            && std::io::stderr().is_terminal()
+        {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.visible = true;
+        }
+    }
+
+    /// Remove the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, event: &Event) {
+        match *event {
+            Event::Episode(st) => {
+                let mean = self.running_mean(st.return_);
+                match self.kind {
+                    ProgressKind::None => {}
+                    ProgressKind::Json => {
+                        eprintln!(
+                            "{}",
+                            serde_json::json!({"event":"episode","episode":st.episode,"steps":st.steps,
+                                "total_steps":st.total_steps,"return":st.return_,"epsilon":st.epsilon,
+                                "mean_return_100":mean,"terminated":st.terminated,"truncated":st.truncated})
+                        );
+                    }
+                    ProgressKind::Auto => {
+                        if st.episode % 64 == 0 {
+                            self.maybe_show();
+                            if self.visible {
+                                self.bar.set_message(format!("mean return {mean:.3}  eps {:.3}", st.epsilon));
+                            }
+                        }
+                        self.bar.set_position(st.episode + 1);
+                    }
+                }
+            }
+            Event::Sweep { iteration, residual } => match self.kind {
+                ProgressKind::None => {}
+                ProgressKind::Json => {
+                    eprintln!("{}", serde_json::json!({"event":"sweep","iteration":iteration,"residual":residual}))
+                }
+                ProgressKind::Auto => {
+                    self.maybe_show();
+                    self.bar.set_position(iteration);
+                    if self.visible {
+                        self.bar.set_message(format!("residual {residual:.3e}"));
+                    }
+                }
+            },
+        }
+    }
+}

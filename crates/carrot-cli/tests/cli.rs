@@ -1,0 +1,218 @@
+//! End-to-end runs of the `carrot` binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn carrot(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_carrot")).args(args).output().expect("run carrot")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = carrot(args);
+    assert!(o.status.success(), "carrot {args:?} failed: {}", stderr(&o));
+    stdout(&o)
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&ok(args)).expect("JSON output")
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn path(dir: &tempfile::TempDir, name: &str) -> String {
+    dir.path().join(name).display().to_string()
+}
+
+#[test]
+fn learn_with_no_arguments_learns_the_delivery_grid_and_grades_it() {
+    let out = ok(&["learn"]);
+    assert!(out.contains("carrot learn delivery-grid"), "{out}");
+    assert!(out.contains("Q-table"));
+    assert!(out.contains("state") && out.contains("right"));
+    // the greedy policy goes around the hazard: right, right, down, down
+    assert!(out.contains("→ → ↓"), "{out}");
+    assert!(out.contains("mean_return             7.0000"), "{out}");
+}
+
+#[test]
+fn learn_then_eval_reports_a_mean_return_of_7_on_the_delivery_grid() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "delivery-grid", "--out", &q]);
+    let v = json(&["eval", "delivery-grid", &q, "--json"]);
+    for key in ["mean_return", "std_return", "ci95", "mean_discounted_return", "mean_length", "goal_rate", "episodes"] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["mean_return"], 7.0);
+    assert_eq!(v["goal_rate"], 1.0);
+    assert_eq!(v["mean_length"], 4.0);
+    let csv = std::fs::read_to_string(&q).unwrap();
+    assert!(csv.starts_with("state,up,down,left,right\ns1,"), "{csv}");
+    assert_eq!(csv.lines().count(), 10);
+}
+
+#[test]
+fn the_first_actions_replay_the_refreshers_first_update() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "delivery-grid", "--first-actions", "right", "--steps", "1", "--out", &q, "--eval-episodes", "0"]);
+    let csv = std::fs::read_to_string(&q).unwrap();
+    assert_eq!(csv.lines().nth(1).unwrap(), "s1,0,0,0,-0.1", "{csv}");
+}
+
+#[test]
+fn the_personality_workflow_learns_and_evaluates() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "personality", "--out", &q]);
+    let out = ok(&["eval", "personality", &q]);
+    assert!(out.contains("mean_return"), "{out}");
+    let csv = std::fs::read_to_string(&q).unwrap();
+    assert!(csv.starts_with("state,smile,hit,tell-joke,tickle\nhappy,"), "{csv}");
+}
+
+#[test]
+fn the_same_seed_gives_byte_identical_q_table_files() {
+    let d = tmp();
+    for ext in ["csv", "json", "npy"] {
+        let (a, b) = (path(&d, &format!("a.{ext}")), path(&d, &format!("b.{ext}")));
+        ok(&["learn", "grid4x4", "--seed", "5", "--out", &a, "--eval-episodes", "0"]);
+        ok(&["learn", "grid4x4", "--seed", "5", "--out", &b, "--eval-episodes", "0"]);
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{ext} files differ");
+    }
+    let c = path(&d, "c.csv");
+    ok(&["learn", "grid4x4", "--seed", "6", "--out", &c, "--eval-episodes", "0"]);
+    assert_ne!(std::fs::read(path(&d, "a.csv")).unwrap(), std::fs::read(&c).unwrap());
+}
+
+#[test]
+fn json_q_tables_carry_their_provenance() {
+    let d = tmp();
+    let q = path(&d, "q.json");
+    ok(&["learn", "delivery-grid", "--seed", "3", "--episodes", "100", "--out", &q]);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&q).unwrap()).unwrap();
+    assert_eq!(v["env"], "delivery-grid");
+    assert_eq!(v["seed"], 3);
+    assert_eq!(v["hyperparameters"]["alpha"], 0.1);
+    assert_eq!(v["stats"]["episodes"], 100);
+    assert!(v["carrot_version"].is_string());
+    // and it reads back for evaluation
+    ok(&["eval", "delivery-grid", &q]);
+}
+
+#[test]
+fn eval_names_what_does_not_match() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "personality", "--out", &q, "--episodes", "10"]);
+    let o = carrot(&["eval", "delivery-grid", &q]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("does not fit") && e.contains("4 rows, the environment has 9 states"), "{e}");
+}
+
+#[test]
+fn unknown_environments_are_usage_errors() {
+    let o = carrot(&["learn", "no-such-env"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown environment 'no-such-env'"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_malformed_model_file_is_exit_code_3_with_its_location() {
+    let d = tmp();
+    let f = path(&d, "bad.course");
+    std::fs::write(&f, "0 0 0 0 0.8 fine\n0 0 1 1 zero point two\n").unwrap();
+    let o = carrot(&["check", &f]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bad.course:2:"), "{}", stderr(&o));
+}
+
+#[test]
+fn the_personality_example_checks_and_exports_its_rows_as_given() {
+    let file = repo().join("examples/personality.course").display().to_string();
+    let out = ok(&["check", &file]);
+    assert!(out.contains("states       4"), "{out}");
+    let exported = ok(&["export", "personality", "--format", "course"]);
+    for row in [
+        "0 0 0 0 0.8 It makes me happy when you smile",
+        "0 0 2 2 0.2 Argh! Quit smiling at me!!!",
+        "0 1 0 0 0.1 Oh, Im so happy I dont care if you hit me",
+        "0 1 2 2 0.6 HEY!!! Quit hitting me",
+        "0 1 1 1 0.3 Boo hoo, dont be hitting me",
+    ] {
+        assert!(exported.lines().any(|l| l == row), "missing {row:?} in\n{exported}");
+    }
+    for row in ["0 10", "1 -10", "2 -5", "3 0"] {
+        assert!(exported.lines().any(|l| l == row), "missing reward row {row:?}");
+    }
+}
+
+#[test]
+fn every_builtin_exports_and_reads_back_to_the_same_summary() {
+    let d = tmp();
+    for env in ["delivery-grid", "grid4x4", "robot-nav", "personality"] {
+        let before = json(&["check", env, "--json"]);
+        for (fmt, ext) in [("course", "course"), ("toml", "toml")] {
+            let f = path(&d, &format!("{env}.{ext}"));
+            ok(&["export", env, "--format", fmt, "--out", &f]);
+            let after = json(&["check", &f, "--json"]);
+            for key in ["states", "actions", "transitions", "terminal_states", "reward_min", "reward_max", "discount"] {
+                assert_eq!(before[key], after[key], "{env} via {fmt}: {key}");
+            }
+        }
+    }
+}
+
+#[test]
+fn envs_lists_one_line_per_builtin() {
+    let out = ok(&["envs"]);
+    for name in ["delivery-grid", "grid4x4", "robot-nav", "personality"] {
+        assert!(out.lines().any(|l| l.starts_with(name)), "{name} missing from\n{out}");
+    }
+}
+
+#[test]
+fn every_subcommand_help_has_examples() {
+    for cmd in ["learn", "eval", "show", "check", "envs", "export", "rollout"] {
+        let out = ok(&[cmd, "--help"]);
+        assert!(out.contains("Examples:"), "{cmd} --help has no examples");
+    }
+    assert!(ok(&["--help"]).contains("Exit codes:"));
+}
+
+#[test]
+fn show_draws_the_policy_on_the_grid() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "delivery-grid", "--out", &q]);
+    let out = ok(&["show", &q, "--env", "delivery-grid"]);
+    assert!(out.contains("→ → ↓"), "{out}");
+    assert!(out.lines().last().unwrap().ends_with('G'), "{out}");
+}
+
+#[test]
+fn npy_q_tables_have_a_numpy_header() {
+    let d = tmp();
+    let q = path(&d, "q.npy");
+    ok(&["learn", "delivery-grid", "--out", &q, "--episodes", "10", "--eval-episodes", "0"]);
+    let bytes = std::fs::read(&q).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY");
+    let header = String::from_utf8_lossy(&bytes[10..128]);
+    assert!(header.contains("'descr': '<f8'") && header.contains("(9, 4)"), "{header}");
+    assert_eq!(bytes.len(), 128 + 9 * 4 * 8);
+}

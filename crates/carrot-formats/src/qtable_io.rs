@@ -1,0 +1,1000 @@
+//! Q-table and policy files, and NumPy arrays for exporters.
+//!
+//! The format of a Q-table file is chosen by its extension:
+//!
+//! * `.csv`: shaped like the slide's table. The header is `state,<action
+//!   names>`, then one row per state in order, named:
+//!   ```text
+//!   state,up,down,left,right
+//!   s1,-0.19,0,0,-0.1
+//!   ```
+//!   Numbers are written in their shortest form that reads back exactly.
+//! * `.json`: the table with its context. Metadata keys given by the caller
+//!   (`env`, `algorithm`, `hyperparameters`, `seed`, `stats`, ...) come
+//!   first, `carrot_version` is added unless given, then `states`, `actions`
+//!   and `q` (one array per state). Non-finite values are written as the
+//!   strings `"inf"`, `"-inf"` and `"NaN"`.
+//! * `.npy`: an S x A float64 array, C order, little-endian, that
+//!   `numpy.load` reads directly. It carries no names: read back, states and
+//!   actions are numbered.
+//!
+//! Policies are written as CSV (`state,action`) or JSON (`{"state":
+//! "action"}`, in state order). Every writer is atomic: it writes a temporary
+//! file in the same directory and renames it over the target, so a failed run
+//! never leaves a half-written file.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+use carrot_core::QTable;
+use serde_json::{Map, Value};
+
+use crate::error::{line_col, quoted, ErrorKind, FormatError};
+
+/// The format of a Q-table or policy file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableFormat {
+    /// `.csv`
+    Csv,
+    /// `.json`
+    Json,
+    /// `.npy` (Q-tables only)
+    Npy,
+}
+
+fn display(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// The format given by a path's extension.
+pub fn table_format(path: &Path) -> Result<TableFormat, FormatError> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("csv") => Ok(TableFormat::Csv),
+        Some("json") => Ok(TableFormat::Json),
+        Some("npy") => Ok(TableFormat::Npy),
+        other => Err(FormatError::unsupported(
+            &display(path),
+            format!(
+                "expected a file name ending in .csv, .json or .npy, found {}",
+                other.map_or("no extension".to_string(), |e| format!("\".{e}\""))
+            ),
+        )),
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same
+/// directory, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
+    let name = display(path);
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| FormatError::io(&name, &e))?;
+    tmp.write_all(bytes).map_err(|e| FormatError::io(&name, &e))?;
+    tmp.flush().map_err(|e| FormatError::io(&name, &e))?;
+    tmp.persist(path).map_err(|e| FormatError::io(&name, &e.error))?;
+    Ok(())
+}
+
+fn read_text(path: &Path) -> Result<String, FormatError> {
+    std::fs::read_to_string(path).map_err(|e| FormatError::io(&display(path), &e))
+}
+
+// ---------------------------------------------------------------- Q-tables
+
+/// Writes a Q-table in the format of the path's extension. `metadata` is
+/// merged at the top of a JSON file and ignored by CSV and NPY.
+pub fn write_qtable(path: &Path, q: &QTable, metadata: &Map<String, Value>) -> Result<(), FormatError> {
+    let bytes = match table_format(path)? {
+        TableFormat::Csv => qtable_to_csv(q).into_bytes(),
+        TableFormat::Json => qtable_to_json(q, metadata).into_bytes(),
+        TableFormat::Npy => npy_bytes(&NpyArray::F64 { shape: vec![q.rows(), q.actions()], data: q.values().to_vec() })
+            .map_err(|m| FormatError::unsupported(&display(path), m))?,
+    };
+    write_atomic(path, &bytes)
+}
+
+/// Reads a Q-table in the format of the path's extension.
+pub fn read_qtable(path: &Path) -> Result<QTable, FormatError> {
+    let name = display(path);
+    match table_format(path)? {
+        TableFormat::Csv => parse_qtable_csv(&read_text(path)?, &name),
+        TableFormat::Json => parse_qtable_json(&read_text(path)?, &name),
+        TableFormat::Npy => {
+            let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
+            parse_qtable_npy(&bytes, &name)
+        }
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The CSV text of a Q-table: `state,<action names>`, then one named row per state.
+pub fn qtable_to_csv(q: &QTable) -> String {
+    let mut o = String::from("state");
+    for a in q.action_names() {
+        o.push(',');
+        o.push_str(&csv_field(a));
+    }
+    o.push('\n');
+    for s in 0..q.rows() {
+        o.push_str(&csv_field(&q.row_names()[s]));
+        for v in q.row(s) {
+            let _ = write!(o, ",{v}");
+        }
+        o.push('\n');
+    }
+    o
+}
+
+/// Parses the CSV text of a Q-table.
+pub fn parse_qtable_csv(text: &str, file: &str) -> Result<QTable, FormatError> {
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(text.as_bytes());
+    let mut header: Option<Vec<String>> = None;
+    let mut rows = Vec::new();
+    let mut values = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(1, |p| p.line() as usize);
+            FormatError::syntax(file, line, 1, format!("expected CSV, found {e}"))
+        })?;
+        let line = rec.position().map_or(1, |p| p.line() as usize);
+        // Column of field i: one past the previous fields and their commas (exact when unquoted).
+        let col = |i: usize| 1 + rec.iter().take(i).map(|f| f.chars().count() + 1).sum::<usize>();
+        match &header {
+            None => {
+                if rec.get(0).map(str::trim) != Some("state") {
+                    return Err(FormatError::expected(
+                        file,
+                        line,
+                        1,
+                        "a header starting with `state`",
+                        &quoted(rec.get(0).unwrap_or("")),
+                    ));
+                }
+                if rec.len() < 2 {
+                    return Err(FormatError::expected(
+                        file,
+                        line,
+                        col(1) - 1,
+                        "at least one action name after `state`",
+                        "none",
+                    ));
+                }
+                header = Some(rec.iter().skip(1).map(|s| s.trim().to_string()).collect());
+            }
+            Some(h) => {
+                if rec.len() != h.len() + 1 {
+                    return Err(FormatError::invalid(
+                        file,
+                        line,
+                        1,
+                        format!(
+                            "expected {} fields (a state name and {} values), found {}",
+                            h.len() + 1,
+                            h.len(),
+                            rec.len()
+                        ),
+                    ));
+                }
+                rows.push(rec[0].trim().to_string());
+                for i in 1..rec.len() {
+                    let f = rec[i].trim();
+                    match f.parse::<f64>() {
+                        Ok(v) => values.push(v),
+                        Err(_) => return Err(FormatError::expected(file, line, col(i), "a number", &quoted(f))),
+                    }
+                }
+            }
+        }
+    }
+    let Some(actions) = header else {
+        return Err(FormatError::whole_file(
+            ErrorKind::Syntax,
+            file,
+            "expected a header `state,<action names>`, found an empty file",
+        ));
+    };
+    let n = rows.len();
+    QTable::from_values(n, actions.len(), values, rows, actions)
+        .ok_or_else(|| FormatError::whole_file(ErrorKind::Invalid, file, "the table's shape does not match its values"))
+}
+
+fn json_number(v: f64) -> String {
+    if v.is_finite() {
+        serde_json::to_string(&v).unwrap_or_else(|_| "null".into())
+    } else if v.is_nan() {
+        "\"NaN\"".into()
+    } else if v > 0.0 {
+        "\"inf\"".into()
+    } else {
+        "\"-inf\"".into()
+    }
+}
+
+fn json_str(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+/// The JSON text of a Q-table, with `metadata` merged at the top.
+pub fn qtable_to_json(q: &QTable, metadata: &Map<String, Value>) -> String {
+    let mut o = String::from("{\n");
+    if !metadata.contains_key("carrot_version") {
+        let _ = writeln!(o, "  \"carrot_version\": {},", json_str(env!("CARGO_PKG_VERSION")));
+    }
+    for (k, v) in metadata {
+        if matches!(k.as_str(), "states" | "actions" | "q") {
+            continue;
+        }
+        let _ = writeln!(o, "  {}: {},", json_str(k), serde_json::to_string(v).unwrap_or_else(|_| "null".into()));
+    }
+    let list = |names: &[String]| names.iter().map(|n| json_str(n)).collect::<Vec<_>>().join(", ");
+    let _ = writeln!(o, "  \"states\": [{}],", list(q.row_names()));
+    let _ = writeln!(o, "  \"actions\": [{}],", list(q.action_names()));
+    o.push_str("  \"q\": [");
+    for s in 0..q.rows() {
+        let row: Vec<String> = q.row(s).iter().map(|&v| json_number(v)).collect();
+        let _ = write!(o, "{}\n    [{}]", if s == 0 { "" } else { "," }, row.join(", "));
+    }
+    o.push_str(if q.rows() == 0 { "]\n}\n" } else { "\n  ]\n}\n" });
+    o
+}
+
+/// A JSON syntax error at its line and column, without serde_json's own "at line L column C".
+pub(crate) fn json_error(e: &serde_json::Error, file: &str) -> FormatError {
+    let text = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    let message = text.strip_suffix(&suffix).unwrap_or(&text);
+    FormatError::syntax(file, e.line().max(1), e.column().max(1), format!("expected JSON: {message}"))
+}
+
+fn json_names(doc: &Map<String, Value>, key: &str, file: &str) -> Result<Vec<String>, FormatError> {
+    let bad = |found: String| {
+        FormatError::whole_file(
+            ErrorKind::Invalid,
+            file,
+            format!("expected `{key}` to be a list of names, found {found}"),
+        )
+    };
+    match doc.get(key) {
+        Some(Value::Array(v)) => v
+            .iter()
+            .enumerate()
+            .map(|(i, x)| match x {
+                Value::String(s) => Ok(s.clone()),
+                other => Err(bad(format!("{other} at index {i}"))),
+            })
+            .collect(),
+        Some(other) => Err(bad(other.to_string())),
+        None => Err(bad("no such key".into())),
+    }
+}
+
+/// Parses the JSON text of a Q-table (metadata keys are ignored).
+pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> {
+    let doc: Value = serde_json::from_str(text).map_err(|e| json_error(&e, file))?;
+    let Value::Object(doc) = doc else {
+        return Err(FormatError::whole_file(
+            ErrorKind::Invalid,
+            file,
+            "expected a JSON object with `states`, `actions` and `q`",
+        ));
+    };
+    let states = json_names(&doc, "states", file)?;
+    let actions = json_names(&doc, "actions", file)?;
+    let invalid = |m: String| FormatError::whole_file(ErrorKind::Invalid, file, m);
+    let Some(Value::Array(rows)) = doc.get("q") else {
+        return Err(invalid("expected `q` to be a list of rows".into()));
+    };
+    if rows.len() != states.len() {
+        return Err(invalid(format!("expected {} rows in `q` (one per state), found {}", states.len(), rows.len())));
+    }
+    let mut values = Vec::with_capacity(states.len().saturating_mul(actions.len()));
+    for (s, row) in rows.iter().enumerate() {
+        let Value::Array(row) = row else {
+            return Err(invalid(format!("q[{s}]: expected a list of {} numbers, found {row}", actions.len())));
+        };
+        if row.len() != actions.len() {
+            return Err(invalid(format!(
+                "q[{s}]: expected {} values (one per action), found {}",
+                actions.len(),
+                row.len()
+            )));
+        }
+        for (a, v) in row.iter().enumerate() {
+            let x = match v {
+                Value::Number(n) => n.as_f64(),
+                Value::String(s) => match s.as_str() {
+                    "inf" => Some(f64::INFINITY),
+                    "-inf" => Some(f64::NEG_INFINITY),
+                    "NaN" => Some(f64::NAN),
+                    _ => None,
+                },
+                _ => None,
+            };
+            values.push(x.ok_or_else(|| invalid(format!("q[{s}][{a}]: expected a number, found {v}")))?);
+        }
+    }
+    QTable::from_values(states.len(), actions.len(), values, states, actions)
+        .ok_or_else(|| invalid("the table's shape does not match its values".into()))
+}
+
+/// Parses an `.npy` file holding an S x A array of float64 (or float32) as a
+/// Q-table with numbered states and actions.
+pub fn parse_qtable_npy(bytes: &[u8], file: &str) -> Result<QTable, FormatError> {
+    let arr = parse_npy(bytes, file)?;
+    let (shape, data) = match arr {
+        NpyArray::F64 { shape, data } => (shape, data),
+        other => {
+            return Err(FormatError::whole_file(
+                ErrorKind::Invalid,
+                file,
+                format!("expected an array of float64, found {}", other.descr()),
+            ))
+        }
+    };
+    let [rows, cols] = shape[..] else {
+        return Err(FormatError::whole_file(
+            ErrorKind::Invalid,
+            file,
+            format!("expected a 2-dimensional array (states x actions), found shape {shape:?}"),
+        ));
+    };
+    QTable::from_values(rows, cols, data, Vec::new(), Vec::new())
+        .ok_or_else(|| FormatError::whole_file(ErrorKind::Invalid, file, "the array's shape does not match its data"))
+}
+
+// ---------------------------------------------------------------- policies
+
+/// Writes a policy: for each state, the name of the action to take. CSV
+/// (`state,action`) or JSON (`{"state": "action"}` in state order), by extension.
+pub fn write_policy(path: &Path, state_names: &[String], actions: &[String]) -> Result<(), FormatError> {
+    let name = display(path);
+    if state_names.len() != actions.len() {
+        return Err(FormatError::unsupported(
+            &name,
+            format!("expected one action per state, found {} states and {} actions", state_names.len(), actions.len()),
+        ));
+    }
+    let text = match table_format(path)? {
+        TableFormat::Csv => {
+            let mut o = String::from("state,action\n");
+            for (s, a) in state_names.iter().zip(actions) {
+                let _ = writeln!(o, "{},{}", csv_field(s), csv_field(a));
+            }
+            o
+        }
+        TableFormat::Json => {
+            let items: Vec<String> =
+                state_names.iter().zip(actions).map(|(s, a)| format!("  {}: {}", json_str(s), json_str(a))).collect();
+            if items.is_empty() {
+                "{}\n".to_string()
+            } else {
+                format!("{{\n{}\n}}\n", items.join(",\n"))
+            }
+        }
+        TableFormat::Npy => {
+            return Err(FormatError::unsupported(
+                &name,
+                "expected a policy file ending in .csv or .json, found \".npy\"",
+            ))
+        }
+    };
+    write_atomic(path, text.as_bytes())
+}
+
+/// An object read as a list of (key, value) in file order.
+struct Ordered(Vec<(String, Value)>);
+
+impl<'de> serde::Deserialize<'de> for Ordered {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Ordered;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a JSON object {\"state\": \"action\"}")
+            }
+            fn visit_map<M: serde::de::MapAccess<'de>>(self, mut m: M) -> Result<Ordered, M::Error> {
+                let mut v = Vec::new();
+                while let Some((k, x)) = m.next_entry::<String, Value>()? {
+                    v.push((k, x));
+                }
+                Ok(Ordered(v))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+/// Parses a policy's text: `(state, action)` names in file order.
+pub fn parse_policy(text: &str, file: &str, format: TableFormat) -> Result<Vec<(String, String)>, FormatError> {
+    match format {
+        TableFormat::Csv => {
+            let mut out = Vec::new();
+            let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(text.as_bytes());
+            for (i, rec) in rdr.records().enumerate() {
+                let rec = rec.map_err(|e| {
+                    FormatError::syntax(
+                        file,
+                        e.position().map_or(1, |p| p.line() as usize),
+                        1,
+                        format!("expected CSV, found {e}"),
+                    )
+                })?;
+                let line = rec.position().map_or(1, |p| p.line() as usize);
+                if rec.len() != 2 {
+                    return Err(FormatError::expected(
+                        file,
+                        line,
+                        1,
+                        "2 fields `state,action`",
+                        &format!("{} fields", rec.len()),
+                    ));
+                }
+                if i == 0 {
+                    if (rec[0].trim(), rec[1].trim()) != ("state", "action") {
+                        return Err(FormatError::expected(
+                            file,
+                            line,
+                            1,
+                            "the header `state,action`",
+                            &quoted(&rec.iter().collect::<Vec<_>>().join(",")),
+                        ));
+                    }
+                    continue;
+                }
+                out.push((rec[0].trim().to_string(), rec[1].trim().to_string()));
+            }
+            Ok(out)
+        }
+        TableFormat::Json => {
+            let Ordered(items) = serde_json::from_str(text).map_err(|e| json_error(&e, file))?;
+            items
+                .into_iter()
+                .map(|(k, v)| match v {
+                    Value::String(a) => Ok((k, a)),
+                    other => Err(FormatError::whole_file(
+                        ErrorKind::Invalid,
+                        file,
+                        format!("state {}: expected an action name, found {other}", quoted(&k)),
+                    )),
+                })
+                .collect()
+        }
+        TableFormat::Npy => {
+            Err(FormatError::unsupported(file, "expected a policy file ending in .csv or .json, found \".npy\""))
+        }
+    }
+}
+
+/// Reads a policy file: `(state, action)` names in file order.
+pub fn read_policy(path: &Path) -> Result<Vec<(String, String)>, FormatError> {
+    let format = table_format(path)?;
+    parse_policy(&read_text(path)?, &display(path), format)
+}
+
+// ---------------------------------------------------------------- NumPy
+
+/// An array for an `.npy` file or an `.npz` member: a shape and data in C order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NpyArray {
+    /// float64 (`<f8`).
+    F64 {
+        /// Dimensions.
+        shape: Vec<usize>,
+        /// Values, row-major.
+        data: Vec<f64>,
+    },
+    /// int64 (`<i8`).
+    I64 {
+        /// Dimensions.
+        shape: Vec<usize>,
+        /// Values, row-major.
+        data: Vec<i64>,
+    },
+    /// uint32 (`<u4`).
+    U32 {
+        /// Dimensions.
+        shape: Vec<usize>,
+        /// Values, row-major.
+        data: Vec<u32>,
+    },
+    /// bool (`|b1`).
+    Bool {
+        /// Dimensions.
+        shape: Vec<usize>,
+        /// Values, row-major.
+        data: Vec<bool>,
+    },
+}
+
+impl NpyArray {
+    /// NumPy's type string (`<f8`, `<i8`, `<u4`, `|b1`).
+    pub fn descr(&self) -> &'static str {
+        match self {
+            NpyArray::F64 { .. } => "<f8",
+            NpyArray::I64 { .. } => "<i8",
+            NpyArray::U32 { .. } => "<u4",
+            NpyArray::Bool { .. } => "|b1",
+        }
+    }
+    /// The shape.
+    pub fn shape(&self) -> &[usize] {
+        match self {
+            NpyArray::F64 { shape, .. }
+            | NpyArray::I64 { shape, .. }
+            | NpyArray::U32 { shape, .. }
+            | NpyArray::Bool { shape, .. } => shape,
+        }
+    }
+    fn len(&self) -> usize {
+        match self {
+            NpyArray::F64 { data, .. } => data.len(),
+            NpyArray::I64 { data, .. } => data.len(),
+            NpyArray::U32 { data, .. } => data.len(),
+            NpyArray::Bool { data, .. } => data.len(),
+        }
+    }
+}
+
+/// The NPY v1.0 header (magic, version, length, dict padded with spaces and
+/// a newline so that the data starts at a multiple of 64 bytes).
+pub fn npy_header(descr: &str, shape: &[usize]) -> Vec<u8> {
+    let dims = match shape {
+        [n] => format!("({n},)"),
+        s => format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    };
+    let mut dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {dims}, }}");
+    let unpadded = 10 + dict.len() + 1;
+    dict.push_str(&" ".repeat((64 - unpadded % 64) % 64));
+    dict.push('\n');
+    let mut out = Vec::with_capacity(10 + dict.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    out.extend_from_slice(dict.as_bytes());
+    out
+}
+
+/// The bytes of an `.npy` file holding `arr`.
+pub fn npy_bytes(arr: &NpyArray) -> Result<Vec<u8>, String> {
+    let shape = arr.shape();
+    let want = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or("the array's shape overflows")?;
+    if want != arr.len() {
+        return Err(format!("an array of shape {shape:?} needs {want} values, found {}", arr.len()));
+    }
+    let header = npy_header(arr.descr(), shape);
+    if header.len() > 65535 + 10 {
+        return Err("the array has too many dimensions for an NPY v1.0 header".into());
+    }
+    let mut out = header;
+    match arr {
+        NpyArray::F64 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+        NpyArray::I64 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+        NpyArray::U32 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+        NpyArray::Bool { data, .. } => out.extend(data.iter().map(|&b| b as u8)),
+    }
+    Ok(out)
+}
+
+/// Writes an `.npy` file of float64.
+pub fn write_npy_f64(path: &Path, shape: &[usize], data: &[f64]) -> Result<(), FormatError> {
+    let arr = NpyArray::F64 { shape: shape.to_vec(), data: data.to_vec() };
+    write_atomic(path, &npy_bytes(&arr).map_err(|m| FormatError::unsupported(&display(path), m))?)
+}
+
+/// Writes an `.npy` file of uint32.
+pub fn write_npy_u32(path: &Path, shape: &[usize], data: &[u32]) -> Result<(), FormatError> {
+    let arr = NpyArray::U32 { shape: shape.to_vec(), data: data.to_vec() };
+    write_atomic(path, &npy_bytes(&arr).map_err(|m| FormatError::unsupported(&display(path), m))?)
+}
+
+/// Parses an `.npy` file (versions 1 to 3, little-endian or single-byte
+/// types, C or Fortran order; Fortran order is transposed to C order).
+pub fn parse_npy(bytes: &[u8], file: &str) -> Result<NpyArray, FormatError> {
+    let bad = |m: String| FormatError::whole_file(ErrorKind::Syntax, file, m);
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(bad("expected an .npy file (starting with \\x93NUMPY), found other bytes".into()));
+    }
+    let (hlen, start): (usize, usize) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        v => return Err(bad(format!("expected NPY version 1, 2 or 3, found {v}"))),
+    };
+    let end = start
+        .checked_add(hlen)
+        .filter(|&e| e <= bytes.len())
+        .ok_or_else(|| bad("the NPY header is cut short".into()))?;
+    let header = std::str::from_utf8(&bytes[start..end]).map_err(|_| bad("the NPY header is not text".into()))?;
+    let field = |key: &str| -> Option<&str> {
+        let i = header.find(&format!("'{key}'"))? + key.len() + 2;
+        let rest = header[i..].trim_start().strip_prefix(':')?.trim_start();
+        Some(rest)
+    };
+    let descr = field("descr")
+        .and_then(|r| r.strip_prefix('\''))
+        .and_then(|r| r.split('\'').next())
+        .ok_or_else(|| bad(format!("expected 'descr' in the NPY header, found {}", quoted(header.trim()))))?;
+    let fortran = match field("fortran_order") {
+        Some(r) if r.starts_with("True") => true,
+        Some(r) if r.starts_with("False") => false,
+        _ => return Err(bad(format!("expected 'fortran_order' in the NPY header, found {}", quoted(header.trim())))),
+    };
+    let shape_text = field("shape")
+        .and_then(|r| r.strip_prefix('('))
+        .and_then(|r| r.split(')').next())
+        .ok_or_else(|| bad(format!("expected 'shape' in the NPY header, found {}", quoted(header.trim()))))?;
+    let mut shape = Vec::new();
+    for d in shape_text.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+        shape.push(
+            d.parse::<usize>()
+                .map_err(|_| bad(format!("expected a dimension in the NPY shape, found {}", quoted(d))))?,
+        );
+    }
+    let n =
+        shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or_else(|| bad("the NPY shape overflows".into()))?;
+    let data = &bytes[end..];
+    let size = match descr {
+        "<f8" | "<i8" => 8,
+        "<f4" | "<u4" | "<i4" => 4,
+        "|b1" | "|u1" => 1,
+        other => {
+            return Err(bad(format!(
+                "expected a dtype of <f8, <f4, <i8, <i4, <u4, |b1 or |u1, found {}",
+                quoted(other)
+            )))
+        }
+    };
+    if n.checked_mul(size) != Some(data.len()) {
+        return Err(bad(format!(
+            "expected {} bytes of data for shape {shape:?}, found {}",
+            n.saturating_mul(size),
+            data.len()
+        )));
+    }
+    let order = |i: usize| -> usize {
+        if !fortran || shape.len() < 2 {
+            return i;
+        }
+        // C index i -> Fortran offset
+        let mut rem = i;
+        let mut idx = vec![0; shape.len()];
+        for k in (0..shape.len()).rev() {
+            idx[k] = rem % shape[k];
+            rem /= shape[k];
+        }
+        let mut off = 0;
+        for k in (0..shape.len()).rev() {
+            off = off * shape[k] + idx[k];
+        }
+        off
+    };
+    let chunk = |i: usize| &data[order(i) * size..order(i) * size + size];
+    let arr = match descr {
+        "<f8" => NpyArray::F64 {
+            data: (0..n).map(|i| f64::from_le_bytes(chunk(i).try_into().unwrap_or([0; 8]))).collect(),
+            shape,
+        },
+        "<f4" => NpyArray::F64 {
+            data: (0..n).map(|i| f32::from_le_bytes(chunk(i).try_into().unwrap_or([0; 4])) as f64).collect(),
+            shape,
+        },
+        "<i8" => NpyArray::I64 {
+            data: (0..n).map(|i| i64::from_le_bytes(chunk(i).try_into().unwrap_or([0; 8]))).collect(),
+            shape,
+        },
+        "<i4" => NpyArray::I64 {
+            data: (0..n).map(|i| i32::from_le_bytes(chunk(i).try_into().unwrap_or([0; 4])) as i64).collect(),
+            shape,
+        },
+        "<u4" => NpyArray::U32 {
+            data: (0..n).map(|i| u32::from_le_bytes(chunk(i).try_into().unwrap_or([0; 4]))).collect(),
+            shape,
+        },
+        "|b1" => NpyArray::Bool { data: (0..n).map(|i| chunk(i)[0] != 0).collect(), shape },
+        _ => NpyArray::U32 { data: (0..n).map(|i| chunk(i)[0] as u32).collect(), shape },
+    };
+    Ok(arr)
+}
+
+fn crc32(bytes: &[u8]) -> u32 {
+    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let mut t = [0u32; 256];
+        for (i, e) in t.iter_mut().enumerate() {
+            let mut c = i as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            }
+            *e = c;
+        }
+        t
+    });
+    let mut c = !0u32;
+    for &b in bytes {
+        c = table[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
+    }
+    !c
+}
+
+/// The bytes of an `.npz` archive: a zip of `<name>.npy` members, stored
+/// uncompressed, as `numpy.savez` writes.
+pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    let mut central = Vec::new();
+    const DOS_DATE: u16 = (1 << 5) | 1; // 1980-01-01, so archives are byte-identical across runs
+    for (name, arr) in members {
+        let data = npy_bytes(arr)?;
+        let fname = format!("{name}.npy");
+        let crc = crc32(&data);
+        let size = u32::try_from(data.len()).map_err(|_| format!("member {name:?} is larger than 4 GiB"))?;
+        let offset = u32::try_from(out.len()).map_err(|_| "the archive is larger than 4 GiB".to_string())?;
+        let nlen = u16::try_from(fname.len()).map_err(|_| format!("member name {name:?} is too long"))?;
+        let common = |v: &mut Vec<u8>| {
+            v.extend_from_slice(&20u16.to_le_bytes()); // version needed
+            v.extend_from_slice(&0u16.to_le_bytes()); // flags
+            v.extend_from_slice(&0u16.to_le_bytes()); // stored
+            v.extend_from_slice(&0u16.to_le_bytes()); // time
+            v.extend_from_slice(&DOS_DATE.to_le_bytes());
+            v.extend_from_slice(&crc.to_le_bytes());
+            v.extend_from_slice(&size.to_le_bytes());
+            v.extend_from_slice(&size.to_le_bytes());
+            v.extend_from_slice(&nlen.to_le_bytes());
+            v.extend_from_slice(&0u16.to_le_bytes()); // extra
+        };
+        out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
+        common(&mut out);
+        out.extend_from_slice(fname.as_bytes());
+        out.extend_from_slice(&data);
+        central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
+        central.extend_from_slice(&20u16.to_le_bytes()); // version made by
+        common(&mut central);
+        central.extend_from_slice(&0u16.to_le_bytes()); // comment
+        central.extend_from_slice(&0u16.to_le_bytes()); // disk
+        central.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
+        central.extend_from_slice(&0u32.to_le_bytes()); // external attributes
+        central.extend_from_slice(&offset.to_le_bytes());
+        central.extend_from_slice(fname.as_bytes());
+    }
+    let count = u16::try_from(members.len()).map_err(|_| "too many members".to_string())?;
+    let cd_offset = u32::try_from(out.len()).map_err(|_| "the archive is larger than 4 GiB".to_string())?;
+    let cd_size = central.len() as u32;
+    out.extend_from_slice(&central);
+    out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(&count.to_le_bytes());
+    out.extend_from_slice(&count.to_le_bytes());
+    out.extend_from_slice(&cd_size.to_le_bytes());
+    out.extend_from_slice(&cd_offset.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    Ok(out)
+}
+
+/// Writes an `.npz` archive of named arrays (`numpy.load(path)[name]`).
+pub fn write_npz(path: &Path, members: &[(&str, NpyArray)]) -> Result<(), FormatError> {
+    write_atomic(path, &npz_bytes(members).map_err(|m| FormatError::unsupported(&display(path), m))?)
+}
+
+/// The 1-based (line, column) of a byte offset, re-exported for callers
+/// that locate errors in text they parsed themselves.
+pub fn locate(text: &str, offset: usize) -> (usize, usize) {
+    line_col(text, offset)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> QTable {
+        let mut q =
+            QTable::new(2, 3, 0.0, vec!["s1".into(), "s,2".into()], vec!["up".into(), "down".into(), "a\"b".into()]);
+        q.set(0, 0, -0.19);
+        q.set(0, 2, 4.58);
+        q.set(1, 1, 1e-7);
+        q.set(1, 2, f64::NEG_INFINITY);
+        q
+    }
+
+    #[test]
+    fn csv_is_the_slides_table_and_round_trips() {
+        let mut q = QTable::new(2, 2, 0.0, vec!["s1".into(), "s2".into()], vec!["up".into(), "right".into()]);
+        q.set(0, 1, -0.1);
+        q.set(1, 0, -0.271);
+        assert_eq!(qtable_to_csv(&q), "state,up,right\ns1,0,-0.1\ns2,-0.271,0\n");
+        let q = table();
+        assert_eq!(parse_qtable_csv(&qtable_to_csv(&q), "q.csv").unwrap(), q);
+    }
+
+    #[test]
+    fn json_carries_metadata_and_round_trips() {
+        let q = table();
+        let mut meta = Map::new();
+        meta.insert("env".into(), Value::from("delivery-grid"));
+        meta.insert("seed".into(), Value::from(7));
+        let text = qtable_to_json(&q, &meta);
+        let v: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["env"], "delivery-grid");
+        assert_eq!(v["seed"], 7);
+        assert_eq!(v["carrot_version"], env!("CARGO_PKG_VERSION"));
+        assert_eq!(v["q"][1][2], "-inf");
+        assert_eq!(parse_qtable_json(&text, "q.json").unwrap(), q);
+    }
+
+    #[test]
+    fn npy_header_bytes_are_exact() {
+        let h = npy_header("<f8", &[9, 4]);
+        let mut want = b"\x93NUMPY\x01\x00\x76\x00{'descr': '<f8', 'fortran_order': False, 'shape': (9, 4), }".to_vec();
+        want.resize(127, b' ');
+        want.push(b'\n');
+        assert_eq!(h, want);
+        assert_eq!(h.len() % 64, 0);
+        assert!(npy_header("<u4", &[5]).windows(4).any(|w| w == b"(5,)"));
+    }
+
+    #[test]
+    fn files_round_trip_atomically() {
+        let dir = tempfile::tempdir().unwrap();
+        let q = table();
+        for ext in ["csv", "json"] {
+            let p = dir.path().join(format!("q.{ext}"));
+            write_qtable(&p, &q, &Map::new()).unwrap();
+            assert_eq!(read_qtable(&p).unwrap(), q);
+        }
+        let p = dir.path().join("q.npy");
+        write_qtable(&p, &q, &Map::new()).unwrap();
+        let back = read_qtable(&p).unwrap();
+        assert_eq!(back.values(), q.values());
+        assert_eq!(back.row_names(), ["0", "1"]);
+        // nothing but the three files: no temporaries left behind
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+        let e = write_qtable(&dir.path().join("q.txt"), &q, &Map::new()).unwrap_err();
+        assert!(
+            e.to_string().ends_with("q.txt: expected a file name ending in .csv, .json or .npy, found \".txt\""),
+            "{e}"
+        );
+        let e = write_qtable(&dir.path().join("missing/q.csv"), &q, &Map::new()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Io);
+    }
+
+    #[test]
+    fn policies_round_trip_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let states: Vec<String> = ["s9", "s1", "x,y"].iter().map(|s| s.to_string()).collect();
+        let actions: Vec<String> = ["up", "right", "down"].iter().map(|s| s.to_string()).collect();
+        for ext in ["csv", "json"] {
+            let p = dir.path().join(format!("pi.{ext}"));
+            write_policy(&p, &states, &actions).unwrap();
+            let back = read_policy(&p).unwrap();
+            let want: Vec<(String, String)> = states.iter().cloned().zip(actions.iter().cloned()).collect();
+            assert_eq!(back, want);
+        }
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("pi.csv")).unwrap(),
+            "state,action\ns9,up\ns1,right\n\"x,y\",down\n"
+        );
+    }
+
+    #[test]
+    fn reader_errors_say_what_and_where() {
+        let cases: &[(&str, &str)] = &[
+            ("name,up\n", "q.csv:1:1: expected a header starting with `state`, found \"name\""),
+            ("state\n", "q.csv:1:6: expected at least one action name after `state`, found none"),
+            ("state,up,down\ns1,0\n", "q.csv:2:1: expected 3 fields (a state name and 2 values), found 2"),
+            ("state,up,down\ns1,0,x\n", "q.csv:2:6: expected a number, found \"x\""),
+            ("", "q.csv: expected a header `state,<action names>`, found an empty file"),
+        ];
+        for (text, want) in cases {
+            assert_eq!(parse_qtable_csv(text, "q.csv").unwrap_err().to_string(), *want);
+        }
+        let cases: &[(&str, &str)] = &[
+            ("{\"states\": [1]", "q.json:1:14: expected JSON: EOF while parsing an object"),
+            ("[]", "q.json: expected a JSON object with `states`, `actions` and `q`"),
+            (
+                "{\"states\": [1], \"actions\": [], \"q\": []}",
+                "q.json: expected `states` to be a list of names, found 1 at index 0",
+            ),
+            (
+                "{\"states\": [\"a\"], \"actions\": [\"x\"], \"q\": []}",
+                "q.json: expected 1 rows in `q` (one per state), found 0",
+            ),
+            (
+                "{\"states\": [\"a\"], \"actions\": [\"x\"], \"q\": [[true]]}",
+                "q.json: q[0][0]: expected a number, found true",
+            ),
+            (
+                "{\"states\": [\"a\"], \"actions\": [\"x\"], \"q\": [[1, 2]]}",
+                "q.json: q[0]: expected 1 values (one per action), found 2",
+            ),
+        ];
+        for (text, want) in cases {
+            assert_eq!(parse_qtable_json(text, "q.json").unwrap_err().to_string(), *want);
+        }
+        assert_eq!(
+            parse_qtable_npy(b"PK\x03\x04", "q.npy").unwrap_err().to_string(),
+            "q.npy: expected an .npy file (starting with \\x93NUMPY), found other bytes"
+        );
+        let mut short = npy_bytes(&NpyArray::F64 { shape: vec![2, 2], data: vec![0.0; 4] }).unwrap();
+        short.truncate(short.len() - 3);
+        assert_eq!(
+            parse_qtable_npy(&short, "q.npy").unwrap_err().to_string(),
+            "q.npy: expected 32 bytes of data for shape [2, 2], found 29"
+        );
+        let one = npy_bytes(&NpyArray::F64 { shape: vec![3], data: vec![0.0; 3] }).unwrap();
+        assert_eq!(
+            parse_qtable_npy(&one, "q.npy").unwrap_err().to_string(),
+            "q.npy: expected a 2-dimensional array (states x actions), found shape [3]"
+        );
+        assert_eq!(
+            parse_policy("state,action\ns1\n", "p.csv", TableFormat::Csv).unwrap_err().to_string(),
+            "p.csv:2:1: expected 2 fields `state,action`, found 1 fields"
+        );
+        assert_eq!(
+            parse_policy("{\"s1\": 3}", "p.json", TableFormat::Json).unwrap_err().to_string(),
+            "p.json: state \"s1\": expected an action name, found 3"
+        );
+    }
+
+    #[test]
+    fn npz_is_a_stored_zip_with_valid_crcs() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        let z = npz_bytes(&[
+            ("q", NpyArray::F64 { shape: vec![1, 2], data: vec![1.5, -2.0] }),
+            ("counts", NpyArray::U32 { shape: vec![2], data: vec![3, 4] }),
+        ])
+        .unwrap();
+        assert_eq!(&z[..4], b"PK\x03\x04");
+        assert_eq!(&z[z.len() - 22..z.len() - 18], b"PK\x05\x06");
+        assert_eq!(u16::from_le_bytes([z[z.len() - 12], z[z.len() - 11]]), 2);
+        // the first member's data parses back
+        let name_len = u16::from_le_bytes([z[26], z[27]]) as usize;
+        let size = u32::from_le_bytes([z[18], z[19], z[20], z[21]]) as usize;
+        let data = &z[30 + name_len..30 + name_len + size];
+        assert_eq!(parse_npy(data, "q.npy").unwrap(), NpyArray::F64 { shape: vec![1, 2], data: vec![1.5, -2.0] });
+    }
+
+    /// numpy itself loads what we write (skipped when python3 has no numpy;
+    /// set CARROT_TEST_PYTHON to choose the interpreter).
+    #[test]
+    fn numpy_loads_our_files() {
+        let python = std::env::var("CARROT_TEST_PYTHON").unwrap_or_else(|_| "python3".into());
+        let ok =
+            std::process::Command::new(&python).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success());
+        if !ok {
+            eprintln!("numpy not available to {python}; skipping");
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let q = table();
+        write_qtable(&dir.path().join("q.npy"), &q, &Map::new()).unwrap();
+        write_npy_u32(&dir.path().join("u.npy"), &[2, 2], &[1, 2, 3, 4]).unwrap();
+        write_npz(
+            &dir.path().join("a.npz"),
+            &[
+                ("q", NpyArray::F64 { shape: vec![2, 3], data: q.values().to_vec() }),
+                ("done", NpyArray::Bool { shape: vec![2], data: vec![true, false] }),
+            ],
+        )
+        .unwrap();
+        let script = "import numpy as np, sys\n\
+            d = sys.argv[1]\n\
+            q = np.load(d + '/q.npy'); assert q.dtype == np.float64 and q.shape == (2, 3), q\n\
+            assert q[0, 0] == -0.19 and q[1, 2] == -np.inf and q[1, 1] == 1e-7\n\
+            u = np.load(d + '/u.npy'); assert u.dtype == np.uint32 and u.tolist() == [[1, 2], [3, 4]]\n\
+            z = np.load(d + '/a.npz'); assert (z['q'] == q).all() and z['done'].tolist() == [True, False]\n\
+            np.save(d + '/f.npy', np.asfortranarray(np.arange(6.0).reshape(2, 3)))\n";
+        let out = std::process::Command::new(&python).args(["-c", script]).arg(dir.path()).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let f = std::fs::read(dir.path().join("f.npy")).unwrap();
+        let back = parse_qtable_npy(&f, "f.npy").unwrap();
+        assert_eq!(back.values(), &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
+    }
+}

@@ -1,0 +1,115 @@
+//! No parser panics: random bytes, and random mutations of valid files.
+
+use carrot_formats::detect::{detect_content, ModelFormat};
+use carrot_formats::load::parse_model;
+use carrot_formats::qtable_io::{
+    parse_npy, parse_policy, parse_qtable_csv, parse_qtable_json, parse_qtable_npy, TableFormat,
+};
+use proptest::prelude::*;
+
+const COURSE: &str =
+    "# personality\nstates: happy sad mad bored\nactions: smile hit\npercepts: smile cry glare snore\n\
+terminal: 1 2 3\nstart: 0\ndiscount: 0.9\nmax_steps: 50\n0 0 0 0 0.8 It makes me happy when you smile\n\
+0 0 2 2 0.2 Argh! Quit smiling at me!!!\n0 1 0 0 0.1 Oh, Im so happy I dont care if you hit me\n\
+0 1 2 2 0.6 HEY!!! Quit hitting me\n0 1 1 1 0.3 Boo hoo, dont be hitting me\n0 10\n1 -10\n2 -5\n3 0\n";
+
+const TOML: &str = "name = \"two\"\ndiscount = 0.9\nstates = [\"a\", \"b\"]\nactions = [\"go\"]\nterminal = [\"b\"]\n\
+start = { a = 1.0 }\n[state_rewards]\nb = 1\n[[transition]]\nfrom = \"a\"\naction = \"go\"\nto = \"b\"\nprobability = 1.0\n";
+
+const GRID: &str =
+    "// grid\nactions: f b l r\nlegend: m=-5\nslip: 0.1\nhazard: reset\nmax_steps: 9\nS . m\n. X .\n# . G\n";
+
+const CSV: &str = "state,up,down\ns1,0,-0.1\ns2,-0.271,4.58\n";
+const JSON: &str = "{\"env\": \"x\", \"states\": [\"a\"], \"actions\": [\"x\", \"y\"], \"q\": [[1.5, \"-inf\"]]}";
+
+const FORMATS: [ModelFormat; 5] =
+    [ModelFormat::Course, ModelFormat::Toml, ModelFormat::Grid, ModelFormat::Cassandra, ModelFormat::GymJson];
+
+fn all_parsers(text: &str) {
+    for f in [ModelFormat::Course, ModelFormat::Toml, ModelFormat::Grid] {
+        let _ = parse_model(text, "fuzz", f);
+    }
+    let _ = carrot_formats::course::parse_course_files(text, "t", text, "r");
+    let _ = carrot_formats::grid::parse_grid_world(text, "fuzz");
+    let _ = detect_content(text);
+    let _ = parse_qtable_csv(text, "q.csv");
+    let _ = parse_qtable_json(text, "q.json");
+    let _ = parse_policy(text, "p.csv", TableFormat::Csv);
+    let _ = parse_policy(text, "p.json", TableFormat::Json);
+    let _ = parse_qtable_npy(text.as_bytes(), "q.npy");
+}
+
+/// A valid file with a few bytes replaced, inserted or removed.
+fn mutated(base: &'static str) -> impl Strategy<Value = String> {
+    let pool: Vec<char> = " \n\t:=#.-0123456789eE[]{}\"',SGXabc\u{e9}\u{1F955}".chars().collect();
+    prop::collection::vec((any::<prop::sample::Index>(), 0u8..3, prop::sample::select(pool)), 1..6).prop_map(
+        move |edits| {
+            let mut chars: Vec<char> = base.chars().collect();
+            for (at, op, c) in edits {
+                let i = at.index(chars.len() + 1);
+                match op {
+                    0 if i < chars.len() => chars[i] = c,
+                    1 => chars.insert(i, c),
+                    _ if i < chars.len() => {
+                        chars.remove(i);
+                    }
+                    _ => {}
+                }
+            }
+            chars.into_iter().collect()
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..200)) {
+        let text = String::from_utf8_lossy(&bytes);
+        all_parsers(&text);
+        let _ = parse_npy(&bytes, "x.npy");
+        let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+        npy.extend_from_slice(&bytes);
+        let _ = parse_npy(&npy, "x.npy");
+    }
+
+    #[test]
+    fn mutated_course_files_never_panic(text in mutated(COURSE)) { all_parsers(&text); }
+
+    #[test]
+    fn mutated_toml_files_never_panic(text in mutated(TOML)) { all_parsers(&text); }
+
+    #[test]
+    fn mutated_grid_files_never_panic(text in mutated(GRID)) { all_parsers(&text); }
+
+    #[test]
+    fn mutated_tables_never_panic(csv in mutated(CSV), json in mutated(JSON)) {
+        all_parsers(&csv);
+        all_parsers(&json);
+    }
+
+    #[test]
+    fn mutated_npy_never_panics(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6)) {
+        let mut b = carrot_formats::qtable_io::npy_bytes(&carrot_formats::qtable_io::NpyArray::F64 {
+            shape: vec![2, 3],
+            data: vec![0.5; 6],
+        })
+        .unwrap();
+        for (i, v) in edits {
+            let i = i.index(b.len());
+            b[i] = v;
+        }
+        let _ = parse_npy(&b, "x.npy");
+        let _ = parse_qtable_npy(&b, "x.npy");
+    }
+
+    /// The parsers other modules own, through the same entry point.
+    #[test]
+    fn every_model_format_survives_random_text(text in mutated(COURSE), bytes in prop::collection::vec(any::<u8>(), 0..120)) {
+        for f in FORMATS {
+            let _ = parse_model(&text, "fuzz", f);
+            let _ = parse_model(&String::from_utf8_lossy(&bytes), "fuzz", f);
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! [`RemoteError`]: everything that can go wrong while driving or serving an
+//! environment program. Every variant that concerns a request names it (the
+//! request line as sent) and, where a reply was at fault, quotes that line.
+
+use std::time::Duration;
+
+use thiserror::Error;
+
+/// A failure of the protocol, of the program, or of the connection.
+#[derive(Debug, Error)]
+pub enum RemoteError {
+    /// The command line could not be split into words.
+    #[error("cannot run the environment command {command:?}: {what}")]
+    BadCommand {
+        /// The command line.
+        command: String,
+        /// What is wrong with it.
+        what: String,
+    },
+    /// The program could not be started.
+    #[error("cannot start the environment program `{command}`: {source}")]
+    Spawn {
+        /// The command line.
+        command: String,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// No connection to the server.
+    #[error("cannot connect to the environment server at {addr}: {source}")]
+    Connect {
+        /// The address.
+        addr: String,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// The program exited (or closed its output) before it answered.
+    #[error("the environment program `{command}` exited ({status}) before it answered the request {request}{}", stderr_tail(.stderr))]
+    Exited {
+        /// The command line.
+        command: String,
+        /// The request line that went unanswered.
+        request: String,
+        /// The exit status, as the system reports it.
+        status: String,
+        /// The last lines the program wrote to its standard error.
+        stderr: String,
+    },
+    /// The server closed the connection before it answered.
+    #[error("the environment server at {addr} closed the connection before it answered the request {request}")]
+    Closed {
+        /// The address.
+        addr: String,
+        /// The request line.
+        request: String,
+    },
+    /// The reply is not a JSON object.
+    #[error("the request {request} got a reply that is not JSON ({error}): {line}")]
+    NotJson {
+        /// The request line.
+        request: String,
+        /// The reply, quoted (cut after 200 characters).
+        line: String,
+        /// What the JSON parser said.
+        error: String,
+    },
+    /// No reply within the timeout.
+    #[error("the request {request} got no reply within {} s", fmt_secs(*.timeout))]
+    Timeout {
+        /// The request line.
+        request: String,
+        /// The timeout.
+        timeout: Duration,
+    },
+    /// The reply is JSON but breaks the protocol (a missing field, a state out of range).
+    #[error("the request {request} got a reply that breaks the protocol: {what}: {line}")]
+    Protocol {
+        /// The request line.
+        request: String,
+        /// What is wrong.
+        what: String,
+        /// The reply, quoted (cut after 200 characters).
+        line: String,
+    },
+    /// The environment answered with an error reply.
+    #[error("the request {request} was refused with error `{code}`: {message}")]
+    Reply {
+        /// The request line.
+        request: String,
+        /// The error code (see [`crate::ErrorCode`]).
+        code: String,
+        /// The environment's message.
+        message: String,
+    },
+    /// The reply is longer than the line limit.
+    #[error("the request {request} got a reply longer than {max} bytes")]
+    LineTooLong {
+        /// The request line.
+        request: String,
+        /// The limit.
+        max: usize,
+    },
+    /// The agent asked for an action the spec does not have.
+    #[error("action {action} is out of range: the environment's spec has actions 0..{actions}")]
+    ActionOutOfRange {
+        /// The action.
+        action: usize,
+        /// Number of actions in the spec.
+        actions: usize,
+    },
+    /// Reading or writing failed.
+    #[error("the request {request} failed: {source}")]
+    Io {
+        /// The request line.
+        request: String,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// An earlier failure left the connection in an unknown state.
+    #[error("the environment cannot be used after an earlier failure: {0}")]
+    Broken(String),
+    /// The model reply does not describe a valid model.
+    #[error("the request {request} got a model that is not valid: {what}")]
+    Model {
+        /// The request line.
+        request: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// The server could not bind.
+    #[error("cannot listen on {addr}: {source}")]
+    Bind {
+        /// The address.
+        addr: String,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// A non-loopback address without the public flag.
+    #[error("refusing to listen on {addr}: it is not a loopback address (allow it with the public flag)")]
+    NotLoopback {
+        /// The address.
+        addr: String,
+    },
+    /// The signal handler could not be installed.
+    #[error("cannot install the SIGINT/SIGTERM handler: {0}")]
+    Signal(String),
+}
+
+fn stderr_tail(s: &str) -> String {
+    if s.trim().is_empty() {
+        String::from("; it wrote nothing to stderr")
+    } else {
+        format!("; its stderr ends with:\n{}", s.trim_end())
+    }
+}
+
+fn fmt_secs(d: Duration) -> String {
+    let s = d.as_secs_f64();
+    if s.fract() == 0.0 {
+        format!("{}", s as u64)
+    } else {
+        format!("{s:.3}")
+    }
+}
+
+/// A line quoted for an error message: JSON-style escapes, cut after 200 characters.
+pub(crate) fn quote(line: &[u8]) -> String {
+    let text = String::from_utf8_lossy(line);
+    let mut cut: String = text.chars().take(200).collect();
+    if text.chars().nth(200).is_some() {
+        cut.push_str("...");
+    }
+    format!("{cut:?}")
+}
