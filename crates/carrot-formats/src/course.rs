@@ -1,0 +1,1099 @@
+//! The course format: an environment as rows of numbers, as the course
+//! project defines it ("Define S x A x S x P with probabilities and output
+//! string", "Define S x [-10, 10]").
+//!
+//! ```text
+//! # Agent_with_Personality
+//! states: happy sad mad bored
+//! actions: smile hit tell-joke tickle
+//! percepts: smile cry glare snore
+//! 0 0 0 0 0.8 It makes me happy when you smile
+//! 0 0 2 2 0.2 Argh! Quit smiling at me!!!
+//! 0 1 0 0 0.1 Oh, Im so happy I dont care if you hit me
+//! 0 1 2 2 0.6 HEY!!! Quit hitting me
+//! 0 1 1 1 0.3 Boo hoo, dont be hitting me
+//! 0 10
+//! 1 -10
+//! 2 -5
+//! 3 0
+//! ```
+//!
+//! # Rows
+//!
+//! * A **transition row** is `state action next-state percept probability
+//!   output...`: five fields, then the output string, which is the rest of
+//!   the line with the whitespace around it trimmed. It may be empty, and its
+//!   inner text is kept byte for byte. The percept may be `-` in every row of
+//!   a file, for models without percepts.
+//! * A **reward row** is `state reward`: the reward received on *entering* the
+//!   state. The course asks for rewards in [-10, 10]; any finite number is
+//!   accepted. A state without a reward row pays 0.
+//!
+//! States, actions and percepts are 0-based integer indices, as in the
+//! course text. Once declared (below), they may also be written by name: a
+//! field made only of digits is always an index, anything else is a name.
+//!
+//! The rows may come in one file, or in two ([`parse_course_files`]): one of
+//! transition rows and one of reward rows.
+//!
+//! # Declarations and comments
+//!
+//! Optional lines of the form `key: value`, anywhere in a file, each at most
+//! once:
+//!
+//! | key | value | default |
+//! |---|---|---|
+//! | `states:` | one name per state, in index order | `0 1 2 ...`, as many as the largest index + 1 |
+//! | `actions:` | one name per action | likewise |
+//! | `percepts:` | one name per percept | likewise |
+//! | `terminal:` | states (indices or names) in which no action is taken | none |
+//! | `start:` | `s` (certain), `s t u` (uniform) or `s=0.5 t=0.5` | `0` |
+//! | `discount:` | γ in [0, 1] | [`DEFAULT_DISCOUNT`] (0.9) |
+//! | `max_steps:` | a time limit, a positive integer | none |
+//! | `name:` | the rest of the line | the file's stem |
+//!
+//! A line whose first non-blank character is `#` is a comment. Only whole
+//! lines are comments: output strings may contain `#` (`I'm #1!`).
+//!
+//! # Validation
+//!
+//! The rows of each (state, action) must sum to 1 within 1e-9 (the error gives
+//! the sum and the lines of the rows); every (state, action) must have rows
+//! unless its state is declared terminal, and a terminal state has none (the
+//! error lists every missing pair); numbers must be finite; indices must be in
+//! range of the declarations; a state has at most one reward row.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, MAX_STATES};
+
+use crate::error::{quoted, ErrorKind, FormatError};
+
+/// The discount of a course file that declares none.
+pub const DEFAULT_DISCOUNT: f64 = 0.9;
+
+/// The most percepts a file may use without declaring them.
+const MAX_UNDECLARED_PERCEPTS: usize = 1 << 20;
+
+/// The most missing pairs named in an error message.
+const MAX_LISTED_PAIRS: usize = 200;
+
+/// Parses one file holding declarations, transition rows and reward rows.
+/// `name` is the file name used in error messages; its stem names the model
+/// unless the file declares `name:`.
+pub fn parse_course(text: &str, name: &str) -> Result<Mdp, FormatError> {
+    let mut st = Staging::default();
+    st.read(0, name, text, Allow::Both)?;
+    st.finish(&[name])
+}
+
+/// Parses a model given as two files: transition rows (and declarations) in
+/// the first, reward rows (and declarations) in the second. A declaration may
+/// appear in either file, but only once.
+pub fn parse_course_files(
+    transitions_text: &str,
+    transitions_name: &str,
+    rewards_text: &str,
+    rewards_name: &str,
+) -> Result<Mdp, FormatError> {
+    let mut st = Staging::default();
+    st.read(0, transitions_name, transitions_text, Allow::Transitions)?;
+    st.read(1, rewards_name, rewards_text, Allow::Rewards)?;
+    st.finish(&[transitions_name, rewards_name])
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Allow {
+    Both,
+    Transitions,
+    Rewards,
+}
+
+/// Where something was written: file index, line, column.
+#[derive(Clone, Copy, Debug)]
+struct Loc {
+    file: usize,
+    line: usize,
+    col: usize,
+}
+
+/// A state, action or percept as written: an index or a name.
+#[derive(Clone, Debug)]
+struct Ref {
+    text: String,
+    index: Option<usize>,
+    loc: Loc,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    State,
+    Action,
+    Percept,
+}
+
+impl Kind {
+    fn word(self) -> &'static str {
+        match self {
+            Kind::State => "state",
+            Kind::Action => "action",
+            Kind::Percept => "percept",
+        }
+    }
+    fn key(self) -> &'static str {
+        match self {
+            Kind::State => "states",
+            Kind::Action => "actions",
+            Kind::Percept => "percepts",
+        }
+    }
+}
+
+struct TransitionRow {
+    state: Ref,
+    action: Ref,
+    next: Ref,
+    percept: Option<Ref>,
+    prob: f64,
+    prob_loc: Loc,
+    text: String,
+}
+
+struct RewardRow {
+    state: Ref,
+    reward: f64,
+}
+
+struct Decl<T> {
+    value: T,
+    loc: Loc,
+}
+
+/// Start states as written, each with its probability if one was given.
+type StartList = Vec<(Ref, Option<f64>)>;
+
+#[derive(Default)]
+struct Staging {
+    names: [Option<Decl<Vec<String>>>; 3],
+    terminal: Option<Decl<Vec<Ref>>>,
+    start: Option<Decl<StartList>>,
+    discount: Option<Decl<f64>>,
+    max_steps: Option<Decl<u32>>,
+    model_name: Option<Decl<String>>,
+    transitions: Vec<TransitionRow>,
+    rewards: Vec<RewardRow>,
+    /// The names of the files read so far.
+    files: Vec<String>,
+    /// Whether rows give percepts (`Some(true)`), `-` (`Some(false)`), or no row yet.
+    with_percepts: Option<bool>,
+}
+
+/// One whitespace-separated field of a line.
+struct Field<'a> {
+    text: &'a str,
+    col: usize,
+    end: usize,
+}
+
+fn fields(line: &str) -> Vec<Field<'_>> {
+    let mut out = Vec::new();
+    let mut start: Option<(usize, usize)> = None;
+    for (col, (i, c)) in line.char_indices().enumerate() {
+        if c.is_whitespace() {
+            if let Some((b, sc)) = start.take() {
+                out.push(Field { text: &line[b..i], col: sc + 1, end: i });
+            }
+        } else if start.is_none() {
+            start = Some((i, col));
+        }
+    }
+    if let Some((b, sc)) = start {
+        out.push(Field { text: &line[b..], col: sc + 1, end: line.len() });
+    }
+    out
+}
+
+/// The declaration key of a line (`states` in `states: a b`), and the byte
+/// offset just after its colon.
+fn declaration_key(line: &str) -> Option<(&str, usize)> {
+    let t = line.trim_start();
+    let lead = line.len() - t.len();
+    let first = t.chars().next()?;
+    if !(first.is_ascii_alphabetic() || first == '_') {
+        return None;
+    }
+    let end = t.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))?;
+    let key = &t[..end];
+    let rest = &t[end..];
+    let after_space = rest.trim_start();
+    if !after_space.starts_with(':') {
+        return None;
+    }
+    let colon = lead + end + (rest.len() - after_space.len());
+    Some((key, colon + 1))
+}
+
+fn col_of(line: &str, byte: usize) -> usize {
+    line[..byte.min(line.len())].chars().count() + 1
+}
+
+fn parse_ref(f: &Field<'_>, file: usize, line: usize, what: Kind, names: &str) -> Result<Ref, FormatError> {
+    let loc = Loc { file, line, col: f.col };
+    if f.text.bytes().all(|b| b.is_ascii_digit()) {
+        return match f.text.parse::<usize>() {
+            Ok(i) if i < MAX_STATES => Ok(Ref { text: f.text.to_string(), index: Some(i), loc }),
+            _ => Err(FormatError::expected(
+                names,
+                line,
+                f.col,
+                &format!("a {} index below {MAX_STATES}", what.word()),
+                &quoted(f.text),
+            )),
+        };
+    }
+    Ok(Ref { text: f.text.to_string(), index: None, loc })
+}
+
+fn parse_number(f: &Field<'_>, file: &str, line: usize, what: &str) -> Result<f64, FormatError> {
+    match f.text.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(FormatError::expected(file, line, f.col, &format!("a finite {what}"), &quoted(f.text))),
+        Err(_) => Err(FormatError::expected(file, line, f.col, &format!("a {what} (a number)"), &quoted(f.text))),
+    }
+}
+
+impl Staging {
+    fn read(&mut self, file: usize, name: &str, text: &str, allow: Allow) -> Result<(), FormatError> {
+        self.files.push(name.to_string());
+        for (i, raw) in text.split('\n').enumerate() {
+            let line_no = i + 1;
+            let line = raw.strip_suffix('\r').unwrap_or(raw);
+            let trimmed = line.trim_start();
+            if trimmed.is_empty() || trimmed.starts_with('#') {
+                continue;
+            }
+            if let Some((key, after)) = declaration_key(line) {
+                self.declaration(file, name, line, line_no, key, after)?;
+                continue;
+            }
+            let fs = fields(line);
+            match fs.len() {
+                2 if allow != Allow::Transitions => {
+                    let state = parse_ref(&fs[0], file, line_no, Kind::State, name)?;
+                    let reward = parse_number(&fs[1], name, line_no, "reward")?;
+                    self.rewards.push(RewardRow { state, reward });
+                }
+                n if n >= 5 && allow != Allow::Rewards => {
+                    let state = parse_ref(&fs[0], file, line_no, Kind::State, name)?;
+                    let action = parse_ref(&fs[1], file, line_no, Kind::Action, name)?;
+                    let next = parse_ref(&fs[2], file, line_no, Kind::State, name)?;
+                    let has = fs[3].text != "-";
+                    match self.with_percepts {
+                        Some(prev) if prev != has => {
+                            let (e, f) = if prev {
+                                ("a percept, as in the rows before", quoted(fs[3].text))
+                            } else {
+                                ("\"-\" (no percept), as in the rows before", quoted(fs[3].text))
+                            };
+                            return Err(FormatError::expected(name, line_no, fs[3].col, e, &f));
+                        }
+                        _ => self.with_percepts = Some(has),
+                    }
+                    let percept = if has { Some(parse_ref(&fs[3], file, line_no, Kind::Percept, name)?) } else { None };
+                    let prob = match fs[4].text.parse::<f64>() {
+                        Ok(p) if (0.0..=1.0).contains(&p) => p,
+                        _ => {
+                            return Err(FormatError::expected(
+                                name,
+                                line_no,
+                                fs[4].col,
+                                "a probability (a number in [0, 1])",
+                                &quoted(fs[4].text),
+                            ))
+                        }
+                    };
+                    let text = line[fs[4].end..].trim().to_string();
+                    self.transitions.push(TransitionRow {
+                        state,
+                        action,
+                        next,
+                        percept,
+                        prob,
+                        prob_loc: Loc { file, line: line_no, col: fs[4].col },
+                        text,
+                    });
+                }
+                n => {
+                    let expected = match allow {
+                        Allow::Both => {
+                            "a reward row `state reward` (2 fields) or a transition row \
+                                        `state action next-state percept probability output` (at least 5 fields)"
+                        }
+                        Allow::Transitions => {
+                            "a transition row `state action next-state percept probability output` (at least 5 fields)"
+                        }
+                        Allow::Rewards => "a reward row `state reward` (2 fields)",
+                    };
+                    let col = fs.first().map_or(1, |f| f.col);
+                    return Err(FormatError::expected(
+                        name,
+                        line_no,
+                        col,
+                        expected,
+                        &format!("{n} field{}", if n == 1 { "" } else { "s" }),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn declaration(
+        &mut self,
+        file: usize,
+        name: &str,
+        line: &str,
+        line_no: usize,
+        key: &str,
+        after: usize,
+    ) -> Result<(), FormatError> {
+        let key_col = col_of(line, line.len() - line.trim_start().len());
+        let loc = Loc { file, line: line_no, col: key_col };
+        let value = &line[after..];
+        let value_fields: Vec<Field<'_>> = fields(value)
+            .into_iter()
+            .map(|f| Field { text: f.text, col: f.col + col_of(line, after) - 1, end: f.end + after })
+            .collect();
+        let end_col = col_of(line, line.len());
+        let files = self.files.clone();
+        let duplicate = |prev: Option<Loc>| -> Result<(), FormatError> {
+            match prev {
+                Some(p) => Err(FormatError::invalid(
+                    name,
+                    line_no,
+                    key_col,
+                    format!(
+                        "`{key}:` is declared twice (first on line {} of {})",
+                        p.line,
+                        files.get(p.file).map_or(name, |f| f.as_str())
+                    ),
+                )),
+                None => Ok(()),
+            }
+        };
+        let need_some = |what: &str| -> Result<(), FormatError> {
+            if value_fields.is_empty() {
+                Err(FormatError::expected(name, line_no, end_col, what, "the end of the line"))
+            } else {
+                Ok(())
+            }
+        };
+        let single = |what: &str| -> Result<&Field<'_>, FormatError> {
+            need_some(what)?;
+            if let Some(extra) = value_fields.get(1) {
+                return Err(FormatError::expected(
+                    name,
+                    line_no,
+                    extra.col,
+                    "the end of the line",
+                    &quoted(extra.text),
+                ));
+            }
+            Ok(&value_fields[0])
+        };
+        match key {
+            "states" | "actions" | "percepts" => {
+                let k = match key {
+                    "states" => Kind::State,
+                    "actions" => Kind::Action,
+                    _ => Kind::Percept,
+                };
+                let slot = k as usize;
+                duplicate(self.names[slot].as_ref().map(|d| d.loc))?;
+                need_some(&format!("{} names", k.word()))?;
+                let mut seen: HashMap<&str, usize> = HashMap::new();
+                for f in &value_fields {
+                    if seen.insert(f.text, f.col).is_some() {
+                        return Err(FormatError::invalid(
+                            name,
+                            line_no,
+                            f.col,
+                            format!("{} name {} is used twice", k.word(), quoted(f.text)),
+                        ));
+                    }
+                }
+                self.names[slot] = Some(Decl { value: value_fields.iter().map(|f| f.text.to_string()).collect(), loc });
+            }
+            "terminal" => {
+                duplicate(self.terminal.as_ref().map(|d| d.loc))?;
+                need_some("terminal states")?;
+                let refs = value_fields
+                    .iter()
+                    .map(|f| parse_ref(f, file, line_no, Kind::State, name))
+                    .collect::<Result<Vec<_>, _>>()?;
+                self.terminal = Some(Decl { value: refs, loc });
+            }
+            "start" => {
+                duplicate(self.start.as_ref().map(|d| d.loc))?;
+                need_some("start states (`s`, `s t`, or `s=0.5 t=0.5`)")?;
+                let mut dist = Vec::new();
+                let mut weighted = None;
+                for f in &value_fields {
+                    let (state_text, prob) = match f.text.split_once('=') {
+                        Some((s, p)) => (s, Some(p)),
+                        None => (f.text, None),
+                    };
+                    if weighted.is_some_and(|w| w != prob.is_some()) {
+                        return Err(FormatError::expected(
+                            name,
+                            line_no,
+                            f.col,
+                            "every start state with a probability (`s=0.5`) or none",
+                            &quoted(f.text),
+                        ));
+                    }
+                    weighted = Some(prob.is_some());
+                    let sf = Field { text: state_text, col: f.col, end: f.end };
+                    let r = parse_ref(&sf, file, line_no, Kind::State, name)?;
+                    let p = match prob {
+                        None => None,
+                        Some(p) => {
+                            let pcol = f.col + state_text.chars().count() + 1;
+                            match p.parse::<f64>() {
+                                Ok(x) if (0.0..=1.0).contains(&x) => Some(x),
+                                _ => {
+                                    return Err(FormatError::expected(
+                                        name,
+                                        line_no,
+                                        pcol,
+                                        "a start probability (a number in [0, 1])",
+                                        &quoted(p),
+                                    ))
+                                }
+                            }
+                        }
+                    };
+                    dist.push((r, p));
+                }
+                self.start = Some(Decl { value: dist, loc });
+            }
+            "discount" => {
+                duplicate(self.discount.as_ref().map(|d| d.loc))?;
+                let f = single("a discount in [0, 1]")?;
+                match f.text.parse::<f64>() {
+                    Ok(g) if (0.0..=1.0).contains(&g) => self.discount = Some(Decl { value: g, loc }),
+                    _ => {
+                        return Err(FormatError::expected(
+                            name,
+                            line_no,
+                            f.col,
+                            "a discount in [0, 1]",
+                            &quoted(f.text),
+                        ))
+                    }
+                }
+            }
+            "max_steps" => {
+                duplicate(self.max_steps.as_ref().map(|d| d.loc))?;
+                let f = single("a positive number of steps")?;
+                match f.text.parse::<u32>() {
+                    Ok(n) if n > 0 => self.max_steps = Some(Decl { value: n, loc }),
+                    _ => {
+                        return Err(FormatError::expected(
+                            name,
+                            line_no,
+                            f.col,
+                            "a positive number of steps (at most 4294967295)",
+                            &quoted(f.text),
+                        ))
+                    }
+                }
+            }
+            "name" => {
+                duplicate(self.model_name.as_ref().map(|d| d.loc))?;
+                need_some("a model name")?;
+                self.model_name = Some(Decl { value: value.trim().to_string(), loc });
+            }
+            other => {
+                return Err(FormatError::expected(
+                    name,
+                    line_no,
+                    key_col,
+                    "a declaration (states, actions, percepts, terminal, start, discount, max_steps, name) or a row",
+                    &quoted(&format!("{other}:")),
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    /// Every reference of one kind, in no particular order.
+    fn refs(&self, k: Kind) -> Vec<&Ref> {
+        let mut v: Vec<&Ref> = Vec::new();
+        match k {
+            Kind::State => {
+                for t in &self.transitions {
+                    v.push(&t.state);
+                    v.push(&t.next);
+                }
+                v.extend(self.rewards.iter().map(|r| &r.state));
+                if let Some(d) = &self.terminal {
+                    v.extend(d.value.iter());
+                }
+                if let Some(d) = &self.start {
+                    v.extend(d.value.iter().map(|(r, _)| r));
+                }
+            }
+            Kind::Action => v.extend(self.transitions.iter().map(|t| &t.action)),
+            Kind::Percept => v.extend(self.transitions.iter().filter_map(|t| t.percept.as_ref())),
+        }
+        v
+    }
+
+    fn count(&self, k: Kind) -> usize {
+        match &self.names[k as usize] {
+            Some(d) => d.value.len(),
+            None => self.refs(k).iter().filter_map(|r| r.index).max().map_or(0, |m| m + 1),
+        }
+    }
+
+    fn finish(self, files: &[&str]) -> Result<Mdp, FormatError> {
+        let counts = [self.count(Kind::State), self.count(Kind::Action), self.count(Kind::Percept)];
+        let lookups: Vec<Option<HashMap<&str, usize>>> = self
+            .names
+            .iter()
+            .map(|d| d.as_ref().map(|d| d.value.iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect()))
+            .collect();
+        if self.names[Kind::Percept as usize].is_none() && counts[2] > MAX_UNDECLARED_PERCEPTS {
+            let r = self.refs(Kind::Percept).into_iter().max_by_key(|r| r.index).cloned();
+            if let Some(r) = r {
+                return Err(FormatError::expected(
+                    files[r.loc.file],
+                    r.loc.line,
+                    r.loc.col,
+                    &format!("a percept index below {MAX_UNDECLARED_PERCEPTS} (or a `percepts:` declaration)"),
+                    &quoted(&r.text),
+                ));
+            }
+        }
+        let resolve = |r: &Ref, k: Kind| -> Result<usize, FormatError> {
+            let file = files[r.loc.file];
+            let decl = self.names[k as usize].as_ref();
+            match (r.index, &lookups[k as usize]) {
+                (Some(i), _) if i < counts[k as usize] => Ok(i),
+                (Some(_), _) => {
+                    let d = decl.map_or(0, |d| d.loc.line);
+                    Err(FormatError::invalid(
+                        file,
+                        r.loc.line,
+                        r.loc.col,
+                        format!(
+                            "expected a {} index in 0..{} ({} {} declared on line {d}), found {}",
+                            k.word(),
+                            counts[k as usize],
+                            counts[k as usize],
+                            k.key(),
+                            r.text
+                        ),
+                    ))
+                }
+                (None, Some(map)) => map.get(r.text.as_str()).copied().ok_or_else(|| {
+                    FormatError::invalid(
+                        file,
+                        r.loc.line,
+                        r.loc.col,
+                        format!(
+                            "expected a {} index or a name declared in `{}:`, found {}",
+                            k.word(),
+                            k.key(),
+                            quoted(&r.text)
+                        ),
+                    )
+                }),
+                (None, None) => Err(FormatError::expected(
+                    file,
+                    r.loc.line,
+                    r.loc.col,
+                    &format!("a {} index (a 0-based integer; names need a `{}:` declaration)", k.word(), k.key()),
+                    &quoted(&r.text),
+                )),
+            }
+        };
+
+        let (ns, na) = (counts[0], counts[1]);
+        // Terminal states.
+        let mut terminal_line: HashMap<usize, usize> = HashMap::new();
+        if let Some(d) = &self.terminal {
+            for r in &d.value {
+                let s = resolve(r, Kind::State)?;
+                terminal_line.insert(s, r.loc.line);
+            }
+        }
+        // Transition rows, resolved in file order.
+        let mut rows = Vec::with_capacity(self.transitions.len());
+        let mut pairs: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+        let mut first_of_pair: Vec<(usize, usize)> = Vec::new();
+        for (i, t) in self.transitions.iter().enumerate() {
+            let s = resolve(&t.state, Kind::State)?;
+            let a = resolve(&t.action, Kind::Action)?;
+            let n = resolve(&t.next, Kind::State)?;
+            let p = match &t.percept {
+                Some(r) => Some(resolve(r, Kind::Percept)?),
+                None => None,
+            };
+            if let Some(l) = terminal_line.get(&s) {
+                return Err(FormatError::invalid(
+                    files[t.state.loc.file],
+                    t.state.loc.line,
+                    t.state.loc.col,
+                    format!(
+                        "state {} is declared terminal (line {l}), so no action is taken there; \
+                         expected no transition row from it",
+                        t.state.text
+                    ),
+                ));
+            }
+            rows.push((s, a, n, p));
+            let e = pairs.entry((s, a)).or_default();
+            if e.is_empty() {
+                first_of_pair.push((s, a));
+            }
+            e.push(i);
+        }
+        // Sums, checked in the order pairs first appear.
+        for key in &first_of_pair {
+            let idx = &pairs[key];
+            let sum: f64 = idx.iter().map(|&i| self.transitions[i].prob).sum();
+            if (sum - 1.0).abs() > carrot_core::PROBABILITY_TOLERANCE {
+                let first = &self.transitions[idx[0]];
+                let lines: Vec<String> = idx.iter().map(|&i| self.transitions[i].prob_loc.line.to_string()).collect();
+                return Err(FormatError::invalid(
+                    files[first.prob_loc.file],
+                    first.prob_loc.line,
+                    first.prob_loc.col,
+                    format!(
+                        "the rows of state {}, action {} have probabilities summing to {sum}, expected 1 \
+                         (within 1e-9); the rows are on line{} {}",
+                        self.label(Kind::State, key.0),
+                        self.label(Kind::Action, key.1),
+                        if lines.len() == 1 { "" } else { "s" },
+                        lines.join(", ")
+                    ),
+                ));
+            }
+        }
+        // Missing pairs.
+        let nonterminal = ns - terminal_line.len();
+        let present = pairs.len();
+        let missing_total = (nonterminal as u128 * na as u128).saturating_sub(present as u128);
+        if missing_total > 0 {
+            let mut listed = Vec::new();
+            'outer: for s in 0..ns {
+                if terminal_line.contains_key(&s) {
+                    continue;
+                }
+                for a in 0..na {
+                    if !pairs.contains_key(&(s, a)) {
+                        listed.push(format!("({}, {})", self.label(Kind::State, s), self.label(Kind::Action, a)));
+                        if listed.len() >= MAX_LISTED_PAIRS {
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+            let more = if missing_total > listed.len() as u128 {
+                format!(" and {} more", missing_total - listed.len() as u128)
+            } else {
+                String::new()
+            };
+            return Err(FormatError::whole_file(
+                ErrorKind::Invalid,
+                files[0],
+                format!(
+                    "expected transition rows for every (state, action) whose state is not declared terminal; \
+                     {missing_total} pair{} ha{} none: {}{more}",
+                    if missing_total == 1 { "" } else { "s" },
+                    if missing_total == 1 { "s" } else { "ve" },
+                    listed.join(" ")
+                ),
+            ));
+        }
+        // Rewards.
+        let mut state_reward = vec![0.0; ns];
+        let mut reward_line: HashMap<usize, (usize, usize)> = HashMap::new();
+        for r in &self.rewards {
+            let s = resolve(&r.state, Kind::State)?;
+            if let Some((f, l)) = reward_line.get(&s) {
+                return Err(FormatError::invalid(
+                    files[r.state.loc.file],
+                    r.state.loc.line,
+                    r.state.loc.col,
+                    format!("state {} already has a reward row (line {l} of {})", r.state.text, files[*f]),
+                ));
+            }
+            reward_line.insert(s, (r.state.loc.file, r.state.loc.line));
+            state_reward[s] = r.reward;
+        }
+        // Start.
+        let start = match &self.start {
+            None => vec![(0, 1.0)],
+            Some(d) => {
+                let mut v = Vec::new();
+                let n = d.value.len() as f64;
+                for (r, p) in &d.value {
+                    v.push((resolve(r, Kind::State)?, p.unwrap_or(1.0 / n)));
+                }
+                v
+            }
+        };
+
+        let model_name = match &self.model_name {
+            Some(d) => d.value.clone(),
+            None => stem(files[0]),
+        };
+        let mut b = MdpBuilder::new(ns, na);
+        b.name(model_name)
+            .discount(self.discount.as_ref().map_or(DEFAULT_DISCOUNT, |d| d.value))
+            .max_steps(self.max_steps.as_ref().map(|d| d.value))
+            .start(start)
+            .state_rewards(state_reward);
+        for (k, slot) in [Kind::State, Kind::Action, Kind::Percept].into_iter().zip(0..) {
+            if let Some(d) = &self.names[slot] {
+                match k {
+                    Kind::State => b.state_names(d.value.clone()),
+                    Kind::Action => b.action_names(d.value.clone()),
+                    Kind::Percept => b.percept_names(d.value.clone()),
+                };
+            }
+        }
+        for s in terminal_line.keys() {
+            b.terminal(*s);
+        }
+        for (t, &(s, a, n, p)) in self.transitions.iter().zip(&rows) {
+            let mut o = OutcomeSpec::new(n, t.prob, 0.0).text(t.text.clone());
+            o.percept = p;
+            b.outcome(s, a, o);
+        }
+        let start_line = self.start.as_ref().map(|d| (d.loc.file, d.loc.line));
+        b.build().map_err(|e| match (&e, start_line) {
+            (carrot_core::ModelError::StartDistribution(_), Some((f, l))) => FormatError::model(files[f], Some(l), e),
+            _ => FormatError::model(files[0], None, e),
+        })
+    }
+
+    /// `3` or `3 (bored)` when the kind is named.
+    fn label(&self, k: Kind, i: usize) -> String {
+        match self.names[k as usize].as_ref().and_then(|d| d.value.get(i)) {
+            Some(n) => format!("{i} ({n})"),
+            None => i.to_string(),
+        }
+    }
+}
+
+/// The stem of a file name (`personality` for `examples/personality.course`).
+pub(crate) fn stem(file: &str) -> String {
+    Path::new(file).file_stem().map_or_else(|| file.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The reward received on entering each state, if the model's rewards can be
+/// written that way: every outcome that enters `s'` pays the same reward.
+pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, String> {
+    let ns = mdp.num_states();
+    let mut seen: Vec<Option<(f64, usize, usize)>> = vec![None; ns];
+    if let Some(sr) = mdp.state_rewards() {
+        for (s, r) in sr.iter().enumerate() {
+            seen[s] = Some((*r, usize::MAX, 0));
+        }
+    }
+    for s in 0..ns {
+        for a in 0..mdp.num_actions() {
+            for o in mdp.outcomes(s, a) {
+                match seen[o.next] {
+                    Some((r, s0, a0)) if r != o.reward => {
+                        let first = if s0 == usize::MAX {
+                            format!("the model's reward for entering it is {r}")
+                        } else {
+                            format!("state {s0}, action {a0} pays {r} for entering it")
+                        };
+                        return Err(format!(
+                            "state {s}, action {a} pays {} for entering state {}, but {first}: the rewards are \
+                             not rewards per state entered, which is all the course format can write \
+                             (use the TOML format)",
+                            o.reward, o.next
+                        ));
+                    }
+                    Some(_) => {}
+                    None => seen[o.next] = Some((o.reward, s, a)),
+                }
+            }
+        }
+    }
+    Ok(seen.into_iter().map(|x| x.map_or(0.0, |(r, _, _)| r)).collect())
+}
+
+fn check_token(what: &str, name: &str) -> Result<(), String> {
+    if name.is_empty() || name.chars().any(char::is_whitespace) || name.starts_with('#') {
+        return Err(format!(
+            "{what} name {} cannot be written in the course format (names are single words, not starting with `#`)",
+            quoted(name)
+        ));
+    }
+    Ok(())
+}
+
+/// Writes a model in the course format: declarations, then the transition
+/// rows in model order, then one reward row per state. Probabilities and
+/// rewards are printed in their shortest form that reads back to the same
+/// number (`0.8`, `-10`), so rows read from a file come back as they were.
+///
+/// Fails, saying why, for models the format cannot express: rewards that are
+/// not per state entered, outcomes that end the episode without entering a
+/// terminal state, names with spaces, output texts with line breaks.
+pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
+    let file = mdp.name();
+    let fail = |m: String| FormatError::unsupported(file, m);
+    let rewards = entry_rewards(mdp).map_err(fail)?;
+    let mut out = String::new();
+    let model_name = mdp.name();
+    if model_name.contains(['\n', '\r']) || model_name.trim() != model_name {
+        return Err(fail(format!("model name {} cannot be written on one line", quoted(model_name))));
+    }
+    out.push_str("# carrot course format\n# transition rows: state action next-state percept probability output\n");
+    out.push_str("# reward rows: state reward (received on entering the state)\n");
+    if !model_name.is_empty() {
+        let _ = writeln!(out, "name: {model_name}");
+    }
+    let lists: [(&str, &str, &[String]); 3] = [
+        ("states", "state", mdp.state_names()),
+        ("actions", "action", mdp.action_names()),
+        ("percepts", "percept", mdp.percept_names()),
+    ];
+    for (key, what, names) in lists {
+        if names.is_empty() {
+            continue;
+        }
+        for n in names {
+            check_token(what, n).map_err(fail)?;
+        }
+        let _ = writeln!(out, "{key}: {}", names.join(" "));
+    }
+    let terminal: Vec<String> = (0..mdp.num_states()).filter(|&s| mdp.is_terminal(s)).map(|s| s.to_string()).collect();
+    if !terminal.is_empty() {
+        let _ = writeln!(out, "terminal: {}", terminal.join(" "));
+    }
+    match mdp.start() {
+        [(s, p)] if *p == 1.0 => {
+            let _ = writeln!(out, "start: {s}");
+        }
+        d => {
+            let parts: Vec<String> = d.iter().map(|(s, p)| format!("{s}={p}")).collect();
+            let _ = writeln!(out, "start: {}", parts.join(" "));
+        }
+    }
+    let _ = writeln!(out, "discount: {}", mdp.discount());
+    if let Some(n) = mdp.max_steps() {
+        let _ = writeln!(out, "max_steps: {n}");
+    }
+    out.push('\n');
+    for s in 0..mdp.num_states() {
+        for a in 0..mdp.num_actions() {
+            for k in mdp.range(s, a) {
+                let o = mdp.outcome(s, a, k);
+                if o.terminated && !mdp.is_terminal(o.next) {
+                    return Err(fail(format!(
+                        "state {s}, action {a}: an outcome ends the episode in state {}, which is not terminal; \
+                         the course format cannot express this (use the TOML format)",
+                        o.next
+                    )));
+                }
+                if o.text.contains(['\n', '\r']) || o.text.trim() != o.text {
+                    return Err(fail(format!(
+                        "state {s}, action {a}: output text {} has line breaks or surrounding spaces, \
+                         which the course format cannot keep",
+                        quoted(o.text)
+                    )));
+                }
+                let percept = o.percept.map_or_else(|| "-".to_string(), |p| p.to_string());
+                let _ = write!(out, "{s} {a} {} {percept} {}", o.next, o.prob);
+                if !o.text.is_empty() {
+                    out.push(' ');
+                    out.push_str(o.text);
+                }
+                out.push('\n');
+            }
+        }
+    }
+    out.push('\n');
+    for (s, r) in rewards.iter().enumerate() {
+        let _ = writeln!(out, "{s} {r}");
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The five transition rows and four reward rows given in the course text.
+    const TEXT_ROWS: &str = "\
+0 0 0 0 0.8 It makes me happy when you smile
+0 0 2 2 0.2 Argh! Quit smiling at me!!!
+0 1 0 0 0.1 Oh, Im so happy I dont care if you hit me
+0 1 2 2 0.6 HEY!!! Quit hitting me
+0 1 1 1 0.3 Boo hoo, dont be hitting me
+";
+    const TEXT_REWARDS: &str = "0 10\n1 -10\n2 -5\n3 0\n";
+
+    /// A complete model around the text's rows: states 1..3 terminal.
+    fn personality_head() -> String {
+        format!(
+            "# the text's rows\nstates: happy sad mad bored\nactions: smile hit\npercepts: smile cry glare snore\n\
+             terminal: 1 2 3\n{TEXT_ROWS}{TEXT_REWARDS}"
+        )
+    }
+
+    fn err(text: &str) -> String {
+        parse_course(text, "m.course").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn the_texts_rows_parse_exactly() {
+        let m = parse_course(&personality_head(), "p.course").unwrap();
+        assert_eq!(m.name(), "p");
+        assert_eq!(m.num_states(), 4);
+        assert_eq!(m.num_actions(), 2);
+        assert_eq!(m.discount(), DEFAULT_DISCOUNT);
+        let rows: Vec<_> = (0..2)
+            .flat_map(|a| m.outcomes(0, a).map(move |o| (a, o.next, o.percept, o.prob, o.text.to_string())))
+            .collect();
+        let want = [
+            (0, 0, Some(0), 0.8, "It makes me happy when you smile"),
+            (0, 2, Some(2), 0.2, "Argh! Quit smiling at me!!!"),
+            (1, 0, Some(0), 0.1, "Oh, Im so happy I dont care if you hit me"),
+            (1, 2, Some(2), 0.6, "HEY!!! Quit hitting me"),
+            (1, 1, Some(1), 0.3, "Boo hoo, dont be hitting me"),
+        ];
+        assert_eq!(rows.len(), 5);
+        for (got, w) in rows.iter().zip(want) {
+            assert_eq!((got.0, got.1, got.2, got.3, got.4.as_str()), w);
+        }
+        assert_eq!(m.state_rewards().unwrap(), &[10.0, -10.0, -5.0, 0.0]);
+        // rewards are received on entering: 0 -> 2 pays mad's -5
+        let o: Vec<_> = m.outcomes(0, 0).map(|o| o.reward).collect();
+        assert_eq!(o, vec![10.0, -5.0]);
+        assert_eq!(m.state_names(), ["happy", "sad", "mad", "bored"]);
+        assert_eq!(m.percept_names(), ["smile", "cry", "glare", "snore"]);
+    }
+
+    #[test]
+    fn the_writer_prints_the_texts_rows_back_and_round_trips() {
+        let m = parse_course(&personality_head(), "p.course").unwrap();
+        let out = write_course(&m).unwrap();
+        assert!(out.contains(TEXT_ROWS), "{out}");
+        assert!(out.contains(TEXT_REWARDS), "{out}");
+        let back = parse_course(&out, "other-name.course").unwrap();
+        assert_eq!(back, m);
+        assert_eq!(write_course(&back).unwrap(), out);
+    }
+
+    #[test]
+    fn two_files_and_names_in_rows() {
+        let t = "states: a b\nactions: go\na go b - 1 moved\n";
+        let r = "# rewards\nb 5\n";
+        // without `terminal: b`, state b has no rows
+        let e = parse_course_files(t, "t.course", r, "r.course").unwrap_err();
+        assert_eq!(e.to_string(), "t.course: expected transition rows for every (state, action) whose state is not declared terminal; 1 pair has none: (1 (b), 0 (go))");
+        let m = parse_course_files(&format!("{t}terminal: b\n"), "t.course", r, "r.course").unwrap();
+        assert_eq!(m.num_states(), 2);
+        assert!(m.is_terminal(1));
+        assert_eq!(m.num_percepts(), None);
+        let o: Vec<_> = m.outcomes(0, 0).collect();
+        assert_eq!((o[0].next, o[0].reward, o[0].terminated, o[0].text), (1, 5.0, true, "moved"));
+        assert_eq!(parse_course(&write_course(&m).unwrap(), "t.course").unwrap(), m);
+    }
+
+    #[test]
+    fn output_strings_keep_inner_text_and_hash_signs() {
+        let m = parse_course("0 0 0 0 1   I'm  #1!  \t\n0 3\n", "m").unwrap();
+        assert_eq!(m.text(0), "I'm  #1!");
+        let m = parse_course("0 0 0 0 1\n", "m").unwrap();
+        assert_eq!(m.text(0), "");
+        let m = parse_course("start: 0\r\n0 0 0 0 1 crlf\r\n", "m").unwrap();
+        assert_eq!(m.text(0), "crlf");
+    }
+
+    #[test]
+    fn declarations_set_start_discount_and_limit() {
+        let m = parse_course(
+            "discount: 0.5\nmax_steps: 7\nstart: 0=0.25 1=0.75\nname: two\n0 0 1 0 1\n1 0 0 0 1\n",
+            "m.course",
+        )
+        .unwrap();
+        assert_eq!((m.discount(), m.max_steps(), m.name()), (0.5, Some(7), "two"));
+        assert_eq!(m.start(), &[(0, 0.25), (1, 0.75)]);
+        let m = parse_course("start: 0 1\n0 0 1 0 1\n1 0 0 0 1\n", "m").unwrap();
+        assert_eq!(m.start(), &[(0, 0.5), (1, 0.5)]);
+        assert_eq!(parse_course(&write_course(&m).unwrap(), "m").unwrap(), m);
+    }
+
+    #[test]
+    fn errors_say_what_and_where() {
+        let cases: &[(&str, &str)] = &[
+            ("0 0 0 0 0.8x hi\n", "m.course:1:9: expected a probability (a number in [0, 1]), found \"0.8x\""),
+            ("0 0 0 0 1.5\n", "m.course:1:9: expected a probability (a number in [0, 1]), found \"1.5\""),
+            ("0 0 0\n", "m.course:1:1: expected a reward row `state reward` (2 fields) or a transition row `state action next-state percept probability output` (at least 5 fields), found 3 fields"),
+            ("0 inf\n", "m.course:1:3: expected a finite reward, found \"inf\""),
+            ("0 ten\n", "m.course:1:3: expected a reward (a number), found \"ten\""),
+            ("  colour: red\n", "m.course:1:3: expected a declaration (states, actions, percepts, terminal, start, discount, max_steps, name) or a row, found \"colour:\""),
+            ("discount: 1.5\n", "m.course:1:11: expected a discount in [0, 1], found \"1.5\""),
+            ("discount: 0.5 0.6\n", "m.course:1:15: expected the end of the line, found \"0.6\""),
+            ("discount:\n", "m.course:1:10: expected a discount in [0, 1], found the end of the line"),
+            ("max_steps: 0\n", "m.course:1:12: expected a positive number of steps (at most 4294967295), found \"0\""),
+            ("states: a b\nstates: c\n", "m.course:2:1: `states:` is declared twice (first on line 1 of m.course)"),
+            ("states: a b a\n", "m.course:1:13: state name \"a\" is used twice"),
+            ("start: 0=0.5 1\n", "m.course:1:14: expected every start state with a probability (`s=0.5`) or none, found \"1\""),
+            ("start: 0=x\n", "m.course:1:10: expected a start probability (a number in [0, 1]), found \"x\""),
+            ("0 0 0 0 0.5 a\n0 0 0 - 0.5 b\n", "m.course:2:7: expected a percept, as in the rows before, found \"-\""),
+            ("99999999999999999999 0 0 0 1\n", "m.course:1:1: expected a state index below 2147483647, found \"99999999999999999999\""),
+            ("happy 0 0 0 1\n", "m.course:1:1: expected a state index (a 0-based integer; names need a `states:` declaration), found \"happy\""),
+            ("states: a b\n0 0 c 0 1\n", "m.course:2:5: expected a state index or a name declared in `states:`, found \"c\""),
+            ("states: a b\n0 0 2 0 1\n", "m.course:2:5: expected a state index in 0..2 (2 states declared on line 1), found 2"),
+            ("terminal: 1\n0 0 1 0 1\n1 0 0 0 1\n", "m.course:3:1: state 1 is declared terminal (line 1), so no action is taken there; expected no transition row from it"),
+            ("0 0 0 0 0.5 a\n\n0 0 0 0 0.4 b\n", "m.course:1:9: the rows of state 0, action 0 have probabilities summing to 0.9, expected 1 (within 1e-9); the rows are on lines 1, 3"),
+            ("0 1 1 0 1\n", "m.course: expected transition rows for every (state, action) whose state is not declared terminal; 3 pairs have none: (0, 0) (1, 0) (1, 1)"),
+            ("states: a b\nactions: x y\n0 1 1 0 1\nterminal: b\n", "m.course: expected transition rows for every (state, action) whose state is not declared terminal; 1 pair has none: (0 (a), 0 (x))"),
+            ("0 0 0 0 1\n0 1\n0 2\n", "m.course:3:1: state 0 already has a reward row (line 2 of m.course)"),
+            ("start: 0=0.5\n0 0 0 0 1\n", "m.course:1: the start distribution must be non-negative and sum to 1 (found 0.5)"),
+        ];
+        for (text, want) in cases {
+            assert_eq!(&err(text), want, "for {text:?}");
+        }
+        // two files: rows of the wrong kind
+        let e = parse_course_files("0 0 0 0 1\n0 5\n", "t", "0 1\n", "r").unwrap_err();
+        assert_eq!(e.to_string(), "t:2:1: expected a transition row `state action next-state percept probability output` (at least 5 fields), found 2 fields");
+        let e = parse_course_files("0 0 0 0 1\n", "t", "0 1\n0 0 0 0 1\n", "r").unwrap_err();
+        assert_eq!(e.to_string(), "r:2:1: expected a reward row `state reward` (2 fields), found 5 fields");
+        let e = parse_course_files("0 0 0 0 1\n0 1\n", "t", "0 2\n", "r");
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn absurd_indices_fail_without_allocating() {
+        let e = err("2000000000 1000000000 0 0 1\n");
+        assert!(e.starts_with("m.course: expected transition rows"), "{e}");
+        assert!(e.ends_with("more"), "{e}");
+        let e = err("0 0 0 2000000000 1\n");
+        assert!(e.starts_with("m.course:1:7: expected a percept index below 1048576"), "{e}");
+    }
+
+    #[test]
+    fn writer_refuses_rewards_per_transition() {
+        let mut b = MdpBuilder::new(2, 2);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 1.0)).outcome(0, 1, OutcomeSpec::new(1, 1.0, 2.0)).terminal(1);
+        let e = write_course(&b.build().unwrap()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Unsupported);
+        assert!(e.message.contains("state 0, action 1 pays 2 for entering state 1, but state 0, action 0 pays 1"));
+    }
+}
