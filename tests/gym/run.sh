@@ -15,7 +15,7 @@ python=${PYTHON:-python3}
 
 if ! "$venv/bin/python" -c 'import gymnasium, sys; sys.exit(gymnasium.__version__ != "1.4.0")' 2>/dev/null; then
     "$python" -m venv "$venv"
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "gymnasium==1.4.0" "numpy>=1.21,<3"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$here/requirements.txt"
 fi
 
 if [ "$#" -eq 0 ]; then

@@ -290,9 +290,14 @@ fn shutdown_closes_idle_connections_and_returns() {
 
 #[test]
 fn the_gymnasium_wrapper_passes_gymnasiums_env_checker() {
-    let have = Command::new("python3").args(["-c", "import gymnasium"]).output().is_ok_and(|o| o.status.success());
+    // CI points CARROT_TEST_PYTHON at a venv with gymnasium; there, a missing
+    // gymnasium is a failure, not a skip.
+    let chosen = std::env::var("CARROT_TEST_PYTHON").ok();
+    let python = chosen.clone().unwrap_or_else(|| "python3".into());
+    let have = Command::new(&python).args(["-c", "import gymnasium"]).output().is_ok_and(|o| o.status.success());
     if !have {
-        eprintln!("gymnasium is not installed: the wrapper is not checked");
+        assert!(chosen.is_none(), "CARROT_TEST_PYTHON={python} has no gymnasium");
+        eprintln!("gymnasium is not installed: the wrapper is not checked (set CARROT_TEST_PYTHON)");
         return;
     }
     let server = Running::start(personality(), ServerConfig::default());
@@ -311,7 +316,7 @@ fn the_gymnasium_wrapper_passes_gymnasiums_env_checker() {
         python = format!("{}/../../python", env!("CARGO_MANIFEST_DIR")),
         port = server.addr.port()
     );
-    let out = Command::new("python3").args(["-c", &script]).output().unwrap();
+    let out = Command::new(&python).args(["-c", &script]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "ok");
     server.stop();
