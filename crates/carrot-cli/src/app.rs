@@ -77,6 +77,7 @@ Examples:
   carrot learn delivery-grid --first-actions right --steps 1   replay the refresher's first update
   carrot learn FrozenLake8x8-v1 --seed 3 --out q.npy
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
+  carrot learn delivery-grid --from transitions.csv --offline model   learn offline from a training set
 
 Epsilon-greedy: eps_t = max(eps_min, eps0 * decay^t); t counts episodes (or steps with --decay-per step).
 Update: Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no bootstrap from a terminal S',
@@ -253,6 +254,12 @@ pub struct LearnArgs {
     /// Write the output file even when the run fails part-way (with a warning).
     #[arg(long)]
     pub keep_partial: bool,
+    /// Learn offline from a training set (`carrot sample` writes one) instead of running the environment.
+    #[arg(long, value_name = "TRANSITIONS")]
+    pub from: Option<PathBuf>,
+    /// With --from: replay the log by batch Q-learning, or plan in the maximum-likelihood model.
+    #[arg(long, value_enum, default_value_t, requires = "from")]
+    pub offline: crate::cmd::offline::OfflineMethod,
 }
 
 /// `carrot eval`.

@@ -18,16 +18,6 @@ pub enum Loaded {
     Remote(Box<RemoteEnv>),
 }
 
-impl Loaded {
-    /// The model, if this is one.
-    pub fn model(&self) -> Option<&Mdp> {
-        match self {
-            Loaded::Model(m) => Some(m),
-            Loaded::Remote(_) => None,
-        }
-    }
-}
-
 /// Load an explicit model: a built-in name or a file.
 pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
     let mut mdp = if let Some(rewards) = &opts.rewards {

@@ -36,8 +36,9 @@ pub fn qtable(q: &QTable, precision: usize) -> String {
 }
 
 /// A policy drawn on its grid: an arrow per cell for the action taken,
-/// `#` for walls, the cell's letter (`G`, `X`, `H`...) for terminal cells,
-/// and the action's initial when it does not move.
+/// `#` for walls, the cell's letter (`G`, `H`...) for terminal cells and for
+/// hazards (`X`, which may send the agent back to the start instead), and
+/// the action's initial when it does not move.
 pub fn policy_grid(layout: &GridLayout, actions: &[usize], terminal: &[bool], action_names: &[String]) -> String {
     let mut out = String::new();
     for r in 0..layout.rows {
@@ -45,7 +46,7 @@ pub fn policy_grid(layout: &GridLayout, actions: &[usize], terminal: &[bool], ac
             let i = r * layout.cols + c;
             let ch = match layout.cell_state[i] {
                 None => '#',
-                Some(s) if terminal[s as usize] => layout.cells[i],
+                Some(s) if terminal[s as usize] || layout.cells[i] == 'X' => layout.cells[i],
                 Some(s) => {
                     let a = actions[s as usize];
                     match layout.action_dirs.get(a).copied().flatten() {
