@@ -76,5 +76,20 @@ impl From<std::io::Error> for CliError {
     }
 }
 
+/// Render an error and its chain of causes, each once.
+pub fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let m = c.to_string();
+        if !s.contains(&m) {
+            s.push_str(": ");
+            s.push_str(&m);
+        }
+        cur = c.source();
+    }
+    s
+}
+
 /// Result alias.
 pub type Result<T> = std::result::Result<T, CliError>;

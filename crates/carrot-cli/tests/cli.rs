@@ -216,3 +216,21 @@ fn npy_q_tables_have_a_numpy_header() {
     assert!(header.contains("'descr': '<f8'") && header.contains("(9, 4)"), "{header}");
     assert_eq!(bytes.len(), 128 + 9 * 4 * 8);
 }
+
+#[test]
+fn the_personality_example_file_is_the_builtin_model() {
+    let file = repo().join("examples/personality.course").display().to_string();
+    for fmt in ["gymnasium-json", "course"] {
+        assert_eq!(ok(&["export", &file, "--format", fmt]), ok(&["export", "personality", "--format", fmt]), "{fmt}");
+    }
+}
+
+#[test]
+fn every_example_file_checks() {
+    for entry in std::fs::read_dir(repo().join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        let file = path.display().to_string();
+        let out = ok(&["check", &file]);
+        assert!(out.contains(": valid"), "{out}");
+    }
+}
