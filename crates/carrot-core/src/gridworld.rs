@@ -15,6 +15,12 @@
 //!   episode. Entering a hazard either ends the episode or sends the agent
 //!   back to the start distribution ([`HazardMode`]), paying the hazard's
 //!   reward either way.
+//! * Since every move pays the reward of the cell it enters, the model keeps
+//!   the cell rewards as its [`Mdp::state_rewards`] (the outcomes carry no
+//!   reward of their own), and a resetting hazard is one of its
+//!   [`Mdp::reset_states`]: the model's outcomes go straight from the move
+//!   into the hazard to the start states, and file formats can still write
+//!   the move as entering the hazard.
 
 use crate::error::ModelError;
 use crate::mdp::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec};
@@ -175,19 +181,22 @@ impl GridWorld {
                     vec![(d, 1.0)]
                 };
                 for (dir, p) in moves {
-                    let j = target(i, dir);
-                    let entered = self.cells[j];
-                    let next = cell_state[j].unwrap_or(s as u32) as usize;
-                    if entered.kind == CellKind::Hazard && self.hazard == HazardMode::Reset {
-                        for &st in &starts {
-                            b.outcome(s, a, OutcomeSpec::new(st, p * p_start, entered.reward));
-                        }
-                    } else {
-                        b.outcome(s, a, OutcomeSpec::new(next, p, entered.reward));
-                    }
+                    // `target` never lands on a wall, so `j` always has a state.
+                    let next = cell_state[target(i, dir)].unwrap_or(s as u32) as usize;
+                    b.outcome(s, a, OutcomeSpec::new(next, p, 0.0));
                 }
             }
         }
+        if self.hazard == HazardMode::Reset {
+            for (i, c) in self.cells.iter().enumerate() {
+                if let (CellKind::Hazard, Some(s)) = (c.kind, cell_state[i]) {
+                    b.reset_state(s as usize);
+                }
+            }
+        }
+        b.state_rewards(
+            self.cells.iter().zip(&cell_state).filter(|(_, st)| st.is_some()).map(|(c, _)| c.reward).collect(),
+        );
         b.layout(GridLayout {
             rows,
             cols,
@@ -255,5 +264,10 @@ mod tests {
         assert_eq!(o, vec![(0, 0.8, -10.0, false), (0, 0.1, -1.0, false), (2, 0.1, -1.0, false)]);
         assert!(!m.is_terminal(1));
         assert!(m.is_terminal(3));
+        // the hazard is a reset state; as given, the move enters it
+        assert_eq!(m.reset_states(), [1]);
+        assert_eq!(m.state_rewards(), Some(&[-1.0, -10.0, -1.0, 10.0][..]));
+        let given: Vec<_> = m.given_outcomes(0, 3).map(|o| (o.next, o.prob, o.reward)).collect();
+        assert_eq!(given, vec![(1, 0.8, -10.0), (0, 0.1, -1.0), (2, 0.1, -1.0)]);
     }
 }

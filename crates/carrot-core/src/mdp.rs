@@ -25,6 +25,21 @@
 //! is bootstrapped through it. A *terminal state* is one in which no action is
 //! taken; its value is 0. Every outcome that enters a terminal state
 //! terminates, and outcomes may terminate on their own (Taxi's drop-off).
+//!
+//! # Reset states
+//!
+//! A *reset state* sends the agent back to the start distribution the moment
+//! it is entered, and the episode goes on (the hazard of a grid world in
+//! [`crate::HazardMode::Reset`]). The builder is given outcomes that enter the
+//! reset state ([`MdpBuilder::reset_state`]); at [`MdpBuilder::build`] each
+//! of them is expanded, in place, into one outcome per start state, in start
+//! order: probability `p * p_start`, the same reward (the outcome's own plus
+//! the reset state's entry reward), percept and text, terminating when the
+//! outcome does or the start state is terminal. So [`Mdp::outcomes`] are what
+//! an agent experiences, and planners and learners need not know about reset
+//! states at all. The model remembers which outcomes came from which reset
+//! state, so that [`Mdp::given_outcomes`] gives the outcomes as they were
+//! given, for writers of file formats that can name reset states.
 
 use std::collections::HashMap;
 
@@ -117,6 +132,21 @@ pub struct Outcome<'a> {
     pub text: &'a str,
 }
 
+/// A run of stored outcomes that expands one given outcome into a reset state.
+#[derive(Debug, Clone, PartialEq)]
+struct ResetGroup {
+    /// Index of the first stored transition of the run.
+    first: u64,
+    /// Number of stored transitions (one per start state).
+    len: u32,
+    /// The reset state the given outcome entered.
+    reset: u32,
+    /// The probability of the given outcome.
+    prob: f64,
+    /// Whether the given outcome terminated on its own.
+    terminates: bool,
+}
+
 /// An explicit tabular MDP. Build one with [`MdpBuilder`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mdp {
@@ -140,6 +170,8 @@ pub struct Mdp {
     max_steps: Option<u32>,
     state_reward: Option<Vec<f64>>,
     layout: Option<GridLayout>,
+    reset: Vec<u32>,
+    reset_groups: Vec<ResetGroup>,
 }
 
 impl Mdp {
@@ -222,6 +254,50 @@ impl Mdp {
     /// Rewards per state entered, when the model was defined that way.
     pub fn state_rewards(&self) -> Option<&[f64]> {
         self.state_reward.as_deref()
+    }
+    /// The reset states, in increasing order (empty for most models): entering
+    /// one sends the agent back to the start distribution at once. See the
+    /// [module documentation](self#reset-states).
+    pub fn reset_states(&self) -> &[u32] {
+        &self.reset
+    }
+    /// Whether `s` is a reset state.
+    pub fn is_reset_state(&self, s: usize) -> bool {
+        u32::try_from(s).is_ok_and(|s| self.reset.binary_search(&s).is_ok())
+    }
+    /// The reset state that stored transition `k` was expanded from, if it
+    /// was (its next state is then a start state).
+    pub fn reset_origin(&self, k: usize) -> Option<usize> {
+        let g = self.reset_groups.partition_point(|g| g.first as usize <= k).checked_sub(1)?;
+        let grp = &self.reset_groups[g];
+        (k < grp.first as usize + grp.len as usize).then_some(grp.reset as usize)
+    }
+    /// The outcomes of `(s, a)` as they were given to the builder: each run
+    /// of outcomes expanded from an outcome entering a reset state comes back
+    /// as that one outcome (next state the reset state, its own probability
+    /// and terminated flag; reward, percept and text as stored). Equal to
+    /// [`Mdp::outcomes`] when the model has no reset states.
+    pub fn given_outcomes(&self, s: usize, a: usize) -> impl Iterator<Item = Outcome<'_>> + '_ {
+        let r = self.range(s, a);
+        let mut k = r.start;
+        let mut g = self.reset_groups.partition_point(|grp| (grp.first as usize) < r.start);
+        std::iter::from_fn(move || {
+            if k >= r.end {
+                return None;
+            }
+            let mut o = self.outcome(s, a, k);
+            match self.reset_groups.get(g) {
+                Some(grp) if grp.first as usize == k => {
+                    o.next = grp.reset as usize;
+                    o.prob = grp.prob;
+                    o.terminated = grp.terminates;
+                    k += (grp.len as usize).max(1);
+                    g += 1;
+                }
+                _ => k += 1,
+            }
+            Some(o)
+        })
     }
     /// The grid layout, for grid worlds.
     pub fn layout(&self) -> Option<&GridLayout> {
@@ -331,6 +407,8 @@ impl Mdp {
             + self.percept.as_ref().map_or(0, |v| v.len() * 4)
             + self.text.as_ref().map_or(0, |v| v.len() * 4)
             + self.terminal.len()
+            + self.reset.len() * 4
+            + self.reset_groups.len() * std::mem::size_of::<ResetGroup>()
     }
     /// Sample the outcome of `(s, a)` from one uniform draw `u` in `[0, 1)`,
     /// by Gymnasium's rule: the first outcome whose cumulative probability
@@ -469,6 +547,8 @@ impl Mdp {
             max_steps: None,
             state_reward: None,
             layout: None,
+            reset: Vec::new(),
+            reset_groups: Vec::new(),
         };
         mdp.validate()?;
         Ok(mdp)
@@ -597,6 +677,7 @@ pub struct MdpBuilder {
     max_steps: Option<u32>,
     state_reward: Option<Vec<f64>>,
     layout: Option<GridLayout>,
+    reset: Vec<bool>,
 }
 
 impl MdpBuilder {
@@ -617,6 +698,7 @@ impl MdpBuilder {
             max_steps: None,
             state_reward: None,
             layout: None,
+            reset: vec![false; num_states.min(MAX_STATES)],
         }
     }
     /// Name the model.
@@ -648,6 +730,16 @@ impl MdpBuilder {
     pub fn terminal(&mut self, s: usize) -> &mut Self {
         if s < self.terminal.len() {
             self.terminal[s] = true;
+        }
+        self
+    }
+    /// Declare `s` a reset state: every outcome that enters it is replaced,
+    /// at [`MdpBuilder::build`], by one outcome per start state (see the
+    /// [module documentation](self#reset-states)). A reset state cannot be
+    /// terminal.
+    pub fn reset_state(&mut self, s: usize) -> &mut Self {
+        if s < self.reset.len() {
+            self.reset[s] = true;
         }
         self
     }
@@ -732,14 +824,33 @@ impl MdpBuilder {
             }
         }
         order.sort_by_key(|&i| self.outcomes[i].0); // stable: keeps the given order within a pair
+        let start = self.start_distribution(ns);
+        let reset: Vec<u32> = (0..ns).filter(|&s| self.reset[s]).map(|s| s as u32).collect();
+        // The start states an outcome into a reset state is expanded into.
+        let reset_to: &[(u32, f64)] = if reset.is_empty() {
+            &[]
+        } else {
+            if let Some(&s) = reset.iter().find(|&&s| self.terminal[s as usize]) {
+                return Err(ModelError::Shape(format!(
+                    "state {s} is both terminal and a reset state; a reset state sends the agent back to the \
+                     start, so the episode goes on"
+                )));
+            }
+            match &start {
+                Ok(v) if v.is_empty() => return Err(ModelError::StartDistribution(0.0)),
+                Ok(v) => v,
+                Err(e) => return Err(e.clone()),
+            }
+        };
+        let width = |o: &OutcomeSpec| if self.reset[o.next] { reset_to.len() as u64 } else { 1 };
         let mut offsets = vec![0u64; pairs + 1];
-        for &(sa, _) in &self.outcomes {
-            offsets[sa + 1] += 1;
+        for &(sa, ref o) in &self.outcomes {
+            offsets[sa + 1] += width(o);
         }
         for i in 0..pairs {
             offsets[i + 1] += offsets[i];
         }
-        let n = self.outcomes.len();
+        let n = offsets[pairs] as usize;
         let mut next = Vec::with_capacity(n);
         let mut prob = Vec::with_capacity(n);
         let mut reward = Vec::with_capacity(n);
@@ -748,24 +859,42 @@ impl MdpBuilder {
         let mut texts = vec![String::new()];
         let mut text_index: HashMap<&str, u32> = HashMap::new();
         text_index.insert("", 0);
+        let mut reset_groups = Vec::new();
         for &i in &order {
             let o = &self.outcomes[i].1;
-            let mut word = o.next as u32;
-            if o.terminates || self.terminal[o.next] {
-                word |= DONE_BIT;
-            }
-            next.push(word);
-            prob.push(o.prob);
             let entry = self.state_reward.as_ref().map_or(0.0, |r| r[o.next]);
-            reward.push(o.reward + entry);
-            if uses_percepts {
-                percept.push(o.percept.unwrap_or(o.next) as u32);
-            }
             let id = *text_index.entry(o.text.as_str()).or_insert_with(|| {
                 texts.push(o.text.clone());
                 (texts.len() - 1) as u32
             });
-            text_ids.push(id);
+            let first = next.len() as u64;
+            let mut push = |to: usize, p: f64| {
+                let mut word = to as u32;
+                if o.terminates || self.terminal[to] {
+                    word |= DONE_BIT;
+                }
+                next.push(word);
+                prob.push(p);
+                reward.push(o.reward + entry);
+                if uses_percepts {
+                    percept.push(o.percept.unwrap_or(o.next) as u32);
+                }
+                text_ids.push(id);
+            };
+            if self.reset[o.next] {
+                reset_groups.push(ResetGroup {
+                    first,
+                    len: reset_to.len() as u32,
+                    reset: o.next as u32,
+                    prob: o.prob,
+                    terminates: o.terminates,
+                });
+                for &(st, ps) in reset_to {
+                    push(st as usize, o.prob * ps);
+                }
+            } else {
+                push(o.next, o.prob);
+            }
         }
         let mut pair_reward = vec![0.0; pairs];
         let mut constant = true;
@@ -782,25 +911,7 @@ impl MdpBuilder {
                 pair_reward[sa] = r.map(|k| prob[k] * reward[k]).sum();
             }
         }
-        let start = match &self.start {
-            Some(d) => {
-                let mut v = Vec::with_capacity(d.len());
-                for &(s, p) in d {
-                    if s >= ns {
-                        return Err(ModelError::StateOutOfRange { what: "a start state".into(), state: s, states: ns });
-                    }
-                    if !p.is_finite() || p < 0.0 {
-                        return Err(ModelError::StartDistribution(p));
-                    }
-                    if p > 0.0 {
-                        v.push((s as u32, p));
-                    }
-                }
-                v.sort_by_key(|&(s, _)| s);
-                v
-            }
-            None => vec![(0, 1.0)],
-        };
+        let start = start?;
         let mdp = Mdp {
             name: self.name.clone(),
             num_states: ns,
@@ -822,9 +933,35 @@ impl MdpBuilder {
             max_steps: self.max_steps,
             state_reward: self.state_reward.clone(),
             layout: self.layout.clone(),
+            reset,
+            reset_groups,
         };
         mdp.validate()?;
         Ok(mdp)
+    }
+
+    /// The start distribution as stored: states in range, probabilities
+    /// finite and non-negative, zeros dropped, in increasing state order.
+    fn start_distribution(&self, ns: usize) -> Result<Vec<(u32, f64)>, ModelError> {
+        match &self.start {
+            Some(d) => {
+                let mut v = Vec::with_capacity(d.len());
+                for &(s, p) in d {
+                    if s >= ns {
+                        return Err(ModelError::StateOutOfRange { what: "a start state".into(), state: s, states: ns });
+                    }
+                    if !p.is_finite() || p < 0.0 {
+                        return Err(ModelError::StartDistribution(p));
+                    }
+                    if p > 0.0 {
+                        v.push((s as u32, p));
+                    }
+                }
+                v.sort_by_key(|&(s, _)| s);
+                Ok(v)
+            }
+            None => Ok(vec![(0, 1.0)]),
+        }
     }
 }
 
@@ -879,5 +1016,66 @@ mod tests {
         // exactly the outcome reward, not 0.1*-1 + 0.2*-1 + 0.7*-1
         assert_eq!(m.reward(0, 1), -1.0);
         assert_eq!(m.memory_bytes(), 3 * 8 + 3 * 12 + 2 * 8 + 2);
+    }
+
+    /// States 0 and 1 start (0.25, 0.75); entering 2 resets; 3 is terminal.
+    fn with_reset() -> MdpBuilder {
+        let mut b = MdpBuilder::new(4, 1);
+        b.outcome(0, 0, OutcomeSpec::new(3, 0.5, 1.0).text("home"))
+            .outcome(0, 0, OutcomeSpec::new(2, 0.5, 0.5).text("ouch"))
+            .outcome(1, 0, OutcomeSpec::new(1, 0.2, 0.0))
+            .outcome(1, 0, OutcomeSpec::new(2, 0.8, 0.0))
+            .outcome(2, 0, OutcomeSpec::new(0, 1.0, 0.0))
+            .state_rewards(vec![-1.0, -1.0, -10.0, 5.0])
+            .start(vec![(1, 0.75), (0, 0.25)])
+            .terminal(3)
+            .reset_state(2);
+        b
+    }
+
+    #[test]
+    fn outcomes_into_a_reset_state_go_to_every_start_state_in_place() {
+        let m = with_reset().build().unwrap();
+        assert_eq!(m.reset_states(), [2]);
+        assert!(m.is_reset_state(2) && !m.is_reset_state(0) && !m.is_reset_state(usize::MAX));
+        let o: Vec<_> = m.outcomes(0, 0).map(|o| (o.next, o.prob, o.reward, o.terminated, o.text)).collect();
+        assert_eq!(
+            o,
+            vec![(3, 0.5, 6.0, true, "home"), (0, 0.125, -9.5, false, "ouch"), (1, 0.375, -9.5, false, "ouch")]
+        );
+        let o: Vec<_> = m.outcomes(1, 0).map(|o| (o.next, o.prob, o.reward)).collect();
+        assert_eq!(o, vec![(1, 0.2, -1.0), (0, 0.2, -10.0), (1, 0.6000000000000001, -10.0)]);
+        assert_eq!(m.num_transitions(), 7);
+        let origins: Vec<_> = (0..7).map(|k| m.reset_origin(k)).collect();
+        assert_eq!(origins, [None, Some(2), Some(2), None, Some(2), Some(2), None]);
+        // the outcomes as given come back, exact probabilities included
+        let given: Vec<_> = m.given_outcomes(1, 0).map(|o| (o.next, o.prob, o.reward, o.terminated)).collect();
+        assert_eq!(given, vec![(1, 0.2, -1.0, false), (2, 0.8, -10.0, false)]);
+        let given: Vec<_> = m.given_outcomes(0, 0).map(|o| (o.next, o.prob, o.text)).collect();
+        assert_eq!(given, vec![(3, 0.5, "home"), (2, 0.5, "ouch")]);
+        let given: Vec<_> = m.given_outcomes(2, 0).map(|o| o.next).collect();
+        assert_eq!(given, vec![0]);
+        assert_eq!(m.state_rewards(), Some(&[-1.0, -1.0, -10.0, 5.0][..]));
+    }
+
+    #[test]
+    fn a_reset_state_cannot_be_terminal_and_needs_a_start() {
+        let mut b = with_reset();
+        b.terminal(2);
+        assert!(matches!(b.build(), Err(ModelError::Shape(m)) if m.contains("state 2 is both terminal and a reset")));
+        let mut b = with_reset();
+        b.start(vec![(9, 1.0)]);
+        assert!(matches!(b.build(), Err(ModelError::StateOutOfRange { state: 9, .. })));
+        let mut b = with_reset();
+        b.start(vec![(0, 0.0)]);
+        assert_eq!(b.build().unwrap_err(), ModelError::StartDistribution(0.0));
+    }
+
+    #[test]
+    fn without_reset_states_given_outcomes_are_the_outcomes() {
+        let m = chain();
+        assert!(m.reset_states().is_empty());
+        assert!(m.given_outcomes(0, 0).eq(m.outcomes(0, 0)));
+        assert_eq!(m.reset_origin(0), None);
     }
 }

@@ -47,10 +47,33 @@
 //! | `actions:` | one name per action | likewise |
 //! | `percepts:` | one name per percept | likewise |
 //! | `terminal:` | states (indices or names) in which no action is taken | none |
+//! | `reset:` | reset states (indices or names); see below | none |
 //! | `start:` | `s` (certain), `s t u` (uniform) or `s=0.5 t=0.5` | `0` |
 //! | `discount:` | γ in [0, 1] | [`DEFAULT_DISCOUNT`] (0.9) |
 //! | `max_steps:` | a time limit, a positive integer | none |
 //! | `name:` | the rest of the line | the file's stem |
+//!
+//! ## Reset states
+//!
+//! `reset:` is an extension of the course text's format, and optional: a
+//! file without it means what the course text says. Entering a state listed
+//! in `reset:` pays its reward row and sends the agent back to the start
+//! distribution at once; the episode goes on (the hazard s5 of the delivery
+//! grid). Rows say that a move *enters* the reset state, and the model sends
+//! the agent on to the start states (see [`carrot_core::mdp`]):
+//!
+//! ```text
+//! # s2 (state 1), down: enters s5 (state 4), which pays -10; the robot is
+//! # then back at the start, s1 (state 0)
+//! reset: 4
+//! 1 1 4 - 1
+//! 4 -10
+//! ```
+//!
+//! A reset state cannot be terminal. [`write_course`] writes `reset:` for
+//! models that have reset states, and the rows into them as they were given.
+//!
+//! ## Comments
 //!
 //! A line whose first non-blank character is `#` is a comment. Only whole
 //! lines are comments: output strings may contain `#` (`I'm #1!`).
@@ -178,6 +201,7 @@ type StartList = Vec<(Ref, Option<f64>)>;
 struct Staging {
     names: [Option<Decl<Vec<String>>>; 3],
     terminal: Option<Decl<Vec<Ref>>>,
+    reset: Option<Decl<Vec<Ref>>>,
     start: Option<Decl<StartList>>,
     discount: Option<Decl<f64>>,
     max_steps: Option<Decl<u32>>,
@@ -435,6 +459,15 @@ impl Staging {
                     .collect::<Result<Vec<_>, _>>()?;
                 self.terminal = Some(Decl { value: refs, loc });
             }
+            "reset" => {
+                duplicate(self.reset.as_ref().map(|d| d.loc))?;
+                need_some("reset states")?;
+                let refs = value_fields
+                    .iter()
+                    .map(|f| parse_ref(f, file, line_no, Kind::State, name))
+                    .collect::<Result<Vec<_>, _>>()?;
+                self.reset = Some(Decl { value: refs, loc });
+            }
             "start" => {
                 duplicate(self.start.as_ref().map(|d| d.loc))?;
                 need_some("start states (`s`, `s t`, or `s=0.5 t=0.5`)")?;
@@ -516,15 +549,13 @@ impl Staging {
                 need_some("a model name")?;
                 self.model_name = Some(Decl { value: value.trim().to_string(), loc });
             }
-            other => {
-                return Err(FormatError::expected(
-                    name,
-                    line_no,
-                    key_col,
-                    "a declaration (states, actions, percepts, terminal, start, discount, max_steps, name) or a row",
-                    &quoted(&format!("{other}:")),
-                ))
-            }
+            other => return Err(FormatError::expected(
+                name,
+                line_no,
+                key_col,
+                "a declaration (states, actions, percepts, terminal, reset, start, discount, max_steps, name) or a row",
+                &quoted(&format!("{other}:")),
+            )),
         }
         Ok(())
     }
@@ -539,7 +570,7 @@ impl Staging {
                     v.push(&t.next);
                 }
                 v.extend(self.rewards.iter().map(|r| &r.state));
-                if let Some(d) = &self.terminal {
+                for d in [&self.terminal, &self.reset].into_iter().flatten() {
                     v.extend(d.value.iter());
                 }
                 if let Some(d) = &self.start {
@@ -629,6 +660,26 @@ impl Staging {
             for r in &d.value {
                 let s = resolve(r, Kind::State)?;
                 terminal_line.insert(s, r.loc.line);
+            }
+        }
+        // Reset states.
+        let mut reset_states = Vec::new();
+        if let Some(d) = &self.reset {
+            for r in &d.value {
+                let s = resolve(r, Kind::State)?;
+                if let Some(l) = terminal_line.get(&s) {
+                    return Err(FormatError::invalid(
+                        files[r.loc.file],
+                        r.loc.line,
+                        r.loc.col,
+                        format!(
+                            "state {} is declared terminal (line {l}); a reset state sends the agent back to the \
+                             start and the episode goes on, so it cannot be terminal",
+                            r.text
+                        ),
+                    ));
+                }
+                reset_states.push(s);
             }
         }
         // Transition rows, resolved in file order.
@@ -771,6 +822,9 @@ impl Staging {
         for s in terminal_line.keys() {
             b.terminal(*s);
         }
+        for &s in &reset_states {
+            b.reset_state(s);
+        }
         for (t, &(s, a, n, p)) in self.transitions.iter().zip(&rows) {
             let mut o = OutcomeSpec::new(n, t.prob, 0.0).text(t.text.clone());
             o.percept = p;
@@ -799,6 +853,8 @@ pub(crate) fn stem(file: &str) -> String {
 
 /// The reward received on entering each state, if the model's rewards can be
 /// written that way: every outcome that enters `s'` pays the same reward.
+/// Outcomes are taken as given ([`Mdp::given_outcomes`]): a move into a reset
+/// state enters the reset state.
 pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, String> {
     let ns = mdp.num_states();
     let mut seen: Vec<Option<(f64, usize, usize)>> = vec![None; ns];
@@ -807,9 +863,11 @@ pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, String> {
             seen[s] = Some((*r, usize::MAX, 0));
         }
     }
-    for s in 0..ns {
+    // No action is taken in a terminal state, so its rows (such as
+    // Gymnasium's self-loops on holes and goals) pay nothing anyone receives.
+    for s in (0..ns).filter(|&s| !mdp.is_terminal(s)) {
         for a in 0..mdp.num_actions() {
-            for o in mdp.outcomes(s, a) {
+            for o in mdp.given_outcomes(s, a) {
                 match seen[o.next] {
                     Some((r, s0, a0)) if r != o.reward => {
                         let first = if s0 == usize::MAX {
@@ -844,9 +902,15 @@ fn check_token(what: &str, name: &str) -> Result<(), String> {
 }
 
 /// Writes a model in the course format: declarations, then the transition
-/// rows in model order, then one reward row per state. Probabilities and
+/// rows in model order, then one reward row per state. A model with reset
+/// states gets a `reset:` declaration, and its rows into a reset state are
+/// written as given, entering the reset state. Probabilities and
 /// rewards are printed in their shortest form that reads back to the same
 /// number (`0.8`, `-10`), so rows read from a file come back as they were.
+///
+/// Terminal states get no rows: no action is taken in them, and the format
+/// declares them with `terminal:` (rows such as Gymnasium's self-loops on
+/// FrozenLake's holes are dropped).
 ///
 /// Fails, saying why, for models the format cannot express: rewards that are
 /// not per state entered, outcomes that end the episode without entering a
@@ -883,6 +947,10 @@ pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
     if !terminal.is_empty() {
         let _ = writeln!(out, "terminal: {}", terminal.join(" "));
     }
+    if !mdp.reset_states().is_empty() {
+        let reset: Vec<String> = mdp.reset_states().iter().map(|s| s.to_string()).collect();
+        let _ = writeln!(out, "reset: {}", reset.join(" "));
+    }
     match mdp.start() {
         [(s, p)] if *p == 1.0 => {
             let _ = writeln!(out, "start: {s}");
@@ -897,10 +965,9 @@ pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
         let _ = writeln!(out, "max_steps: {n}");
     }
     out.push('\n');
-    for s in 0..mdp.num_states() {
+    for s in (0..mdp.num_states()).filter(|&s| !mdp.is_terminal(s)) {
         for a in 0..mdp.num_actions() {
-            for k in mdp.range(s, a) {
-                let o = mdp.outcome(s, a, k);
+            for o in mdp.given_outcomes(s, a) {
                 if o.terminated && !mdp.is_terminal(o.next) {
                     return Err(fail(format!(
                         "state {s}, action {a}: an outcome ends the episode in state {}, which is not terminal; \
@@ -1046,7 +1113,7 @@ mod tests {
             ("0 0 0\n", "m.course:1:1: expected a reward row `state reward` (2 fields) or a transition row `state action next-state percept probability output` (at least 5 fields), found 3 fields"),
             ("0 inf\n", "m.course:1:3: expected a finite reward, found \"inf\""),
             ("0 ten\n", "m.course:1:3: expected a reward (a number), found \"ten\""),
-            ("  colour: red\n", "m.course:1:3: expected a declaration (states, actions, percepts, terminal, start, discount, max_steps, name) or a row, found \"colour:\""),
+            ("  colour: red\n", "m.course:1:3: expected a declaration (states, actions, percepts, terminal, reset, start, discount, max_steps, name) or a row, found \"colour:\""),
             ("discount: 1.5\n", "m.course:1:11: expected a discount in [0, 1], found \"1.5\""),
             ("discount: 0.5 0.6\n", "m.course:1:15: expected the end of the line, found \"0.6\""),
             ("discount:\n", "m.course:1:10: expected a discount in [0, 1], found the end of the line"),
@@ -1079,6 +1146,48 @@ mod tests {
         assert!(e.is_err());
     }
 
+    /// A corridor a - b - c: going right from a enters the reset state b,
+    /// which pays -10 and sends the agent back to a; c is the goal.
+    const CORRIDOR: &str = "states: a b c\nactions: left right\nterminal: c\nreset: b\n\
+        a left a - 1\na right b - 0.5 zap\na right a - 0.5\nb left a - 1\nb right c - 1\n\
+        a -1\nb -10\nc 10\n";
+
+    #[test]
+    fn reset_states_send_the_agent_to_the_start_and_round_trip() {
+        let m = parse_course(CORRIDOR, "c.course").unwrap();
+        assert_eq!(m.reset_states(), [1]);
+        let o: Vec<_> = m.outcomes(0, 1).map(|o| (o.next, o.prob, o.reward, o.terminated, o.text)).collect();
+        assert_eq!(o, vec![(0, 0.5, -10.0, false, "zap"), (0, 0.5, -1.0, false, "")]);
+        let out = write_course(&m).unwrap();
+        assert!(out.contains("\nreset: 1\n"), "{out}");
+        assert!(out.contains("\n0 1 1 - 0.5 zap\n0 1 0 - 0.5\n"), "{out}");
+        assert!(out.contains("\n1 -10\n"), "{out}");
+        let back = parse_course(&out, "other.course").unwrap();
+        assert_eq!(back, m);
+        assert_eq!(write_course(&back).unwrap(), out);
+        // by index, several at once
+        let m2 =
+            parse_course("reset: 1 2\nstart: 0\n0 0 1 - 0.5\n0 0 2 - 0.5\n1 0 0 - 1\n2 0 0 - 1\n2 -1\n", "m").unwrap();
+        assert_eq!(m2.reset_states(), [1, 2]);
+        assert_eq!(m2.given_outcomes(0, 0).map(|o| o.next).collect::<Vec<_>>(), [1, 2]);
+        assert_eq!(m2.outcomes(0, 0).map(|o| (o.next, o.reward)).collect::<Vec<_>>(), [(0, 0.0), (0, -1.0)]);
+    }
+
+    #[test]
+    fn bad_reset_declarations_say_where() {
+        let cases: &[(&str, &str)] = &[
+            ("states: a b\nreset: a z\n", "m.course:2:10: expected a state index or a name declared in `states:`, found \"z\""),
+            ("states: a b\nreset: 5\n", "m.course:2:8: expected a state index in 0..2 (2 states declared on line 1), found 5"),
+            ("reset: b\n0 0 0 - 1\n", "m.course:1:8: expected a state index (a 0-based integer; names need a `states:` declaration), found \"b\""),
+            ("reset:\n", "m.course:1:7: expected reset states, found the end of the line"),
+            ("reset: 0\nreset: 1\n", "m.course:2:1: `reset:` is declared twice (first on line 1 of m.course)"),
+            ("terminal: 1\nreset: 0 1\n0 0 1 - 1\n", "m.course:2:10: state 1 is declared terminal (line 1); a reset state sends the agent back to the start and the episode goes on, so it cannot be terminal"),
+        ];
+        for (text, want) in cases {
+            assert_eq!(&err(text), want, "for {text:?}");
+        }
+    }
+
     #[test]
     fn absurd_indices_fail_without_allocating() {
         let e = err("2000000000 1000000000 0 0 1\n");
@@ -1095,5 +1204,18 @@ mod tests {
         let e = write_course(&b.build().unwrap()).unwrap_err();
         assert_eq!(e.kind, ErrorKind::Unsupported);
         assert!(e.message.contains("state 0, action 1 pays 2 for entering state 1, but state 0, action 0 pays 1"));
+    }
+
+    #[test]
+    fn terminal_states_rows_are_not_written() {
+        // like FrozenLake's goal: reward 1 on entering, a self-loop paying 0 from it
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 1.0)).outcome(1, 0, OutcomeSpec::new(1, 1.0, 0.0)).terminal(1);
+        let text = write_course(&b.build().unwrap()).unwrap();
+        assert!(text.contains("\n0 0 1 - 1\n") && !text.contains("\n1 0 1"), "{text}");
+        let back = parse_course(&text, "m.course").unwrap();
+        assert_eq!(back.num_transitions(), 1);
+        assert_eq!(back.outcomes(0, 0).next().unwrap().reward, 1.0);
+        assert!(back.is_terminal(1));
     }
 }

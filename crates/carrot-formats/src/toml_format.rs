@@ -8,6 +8,7 @@
 //! actions = ["stay", "go"]
 //! percepts = ["dim", "bright"]   # optional; then every transition names one
 //! terminal = ["b"]          # optional: no action is taken in these states
+//! reset = []                # optional: reset states (below)
 //! start = { a = 1.0 }       # or start = "a"; default: the first state
 //!
 //! [state_rewards]           # optional: received on entering a state
@@ -29,6 +30,11 @@
 //! must sum to 1 within 1e-9, and every (state, action) of a state that is not
 //! terminal needs at least one. Errors point at the line and column of the
 //! offending value.
+//!
+//! Entering a state listed in `reset` pays its reward and sends the agent
+//! back to the start distribution at once; the episode goes on (see
+//! [`carrot_core::mdp`]). Transitions say that they go `to` the reset state.
+//! A reset state cannot be terminal.
 
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
@@ -53,6 +59,7 @@ struct Doc {
     actions: Spanned<Vec<Spanned<String>>>,
     percepts: Option<Spanned<Vec<Spanned<String>>>>,
     terminal: Option<Vec<Spanned<String>>>,
+    reset: Option<Vec<Spanned<String>>>,
     start: Option<Spanned<toml::Value>>,
     state_rewards: Option<BTreeMap<Spanned<String>, Spanned<f64>>>,
     #[serde(default, rename = "transition")]
@@ -145,6 +152,20 @@ pub fn parse_toml(text: &str, file: &str) -> Result<Mdp, FormatError> {
     }
 
     let mut b = MdpBuilder::new(ns, na);
+    for r in doc.reset.iter().flatten() {
+        let s = lookup(&ctx, &states, r, "state", "states")?;
+        if let Some(l) = terminal.get(&s) {
+            return Err(ctx.at(
+                r.span(),
+                format!(
+                    "state {} is terminal (line {l}); a reset state sends the agent back to the start and the \
+                     episode goes on, so it cannot be terminal",
+                    quoted(r.get_ref())
+                ),
+            ));
+        }
+        b.reset_state(s);
+    }
     let mut pairs: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
     let mut order: Vec<(usize, usize)> = Vec::new();
     for (i, t) in doc.transitions.iter().enumerate() {
@@ -370,7 +391,9 @@ fn str_list(names: &[String]) -> String {
 
 /// Writes a model in the TOML format. Rewards per state entered, when the
 /// model has them, go to `[state_rewards]`, and each transition carries only
-/// the rest of its reward. Grid layouts are not written.
+/// the rest of its reward. Reset states go to `reset`, and the transitions
+/// into them are written as given, going `to` the reset state. Grid layouts
+/// are not written.
 pub fn write_toml(mdp: &Mdp) -> String {
     let mut o = String::new();
     let sn = mdp.state_names();
@@ -390,6 +413,10 @@ pub fn write_toml(mdp: &Mdp) -> String {
     if !terminal.is_empty() {
         let _ = writeln!(o, "terminal = {}", str_list(&terminal));
     }
+    if !mdp.reset_states().is_empty() {
+        let reset: Vec<String> = mdp.reset_states().iter().map(|&s| sn[s as usize].clone()).collect();
+        let _ = writeln!(o, "reset = {}", str_list(&reset));
+    }
     let start: Vec<String> =
         mdp.start().iter().map(|&(s, p)| format!("{} = {}", toml_key(&sn[s as usize]), toml_float(p))).collect();
     let _ = writeln!(o, "start = {{ {} }}", start.join(", "));
@@ -402,7 +429,7 @@ pub fn write_toml(mdp: &Mdp) -> String {
     }
     for s in 0..mdp.num_states() {
         for (a, action) in an.iter().enumerate() {
-            for out in mdp.outcomes(s, a) {
+            for out in mdp.given_outcomes(s, a) {
                 let _ = write!(
                     o,
                     "\n[[transition]]\nfrom = {}\naction = {}\nto = {}\nprobability = {}\n",
@@ -501,7 +528,7 @@ terminates = true
     fn errors_point_at_the_value() {
         let cases: &[(&str, &str)] = &[
             ("states = [\"a\"]\n", "m.toml:1:1: missing field `actions`"),
-            ("states = [\"a\"]\nactions = [\"x\"]\ncolour = 1\n", "m.toml:3:1: unknown field `colour`, expected one of `name`, `discount`, `max_steps`, `states`, `actions`, `percepts`, `terminal`, `start`, `state_rewards`, `transition`"),
+            ("states = [\"a\"]\nactions = [\"x\"]\ncolour = 1\n", "m.toml:3:1: unknown field `colour`, expected one of `name`, `discount`, `max_steps`, `states`, `actions`, `percepts`, `terminal`, `reset`, `start`, `state_rewards`, `transition`"),
             ("states = [\"a\"\n", "m.toml:2:1: invalid array, expected `]`"),
             ("states = []\nactions = [\"x\"]\n", "m.toml:1:10: expected at least one state name, found an empty list"),
             ("states = [\"a\", \"a\"]\nactions = [\"x\"]\n", "m.toml:1:16: state name \"a\" is used twice"),
@@ -523,5 +550,53 @@ terminates = true
         for (text, want) in cases {
             assert_eq!(&err(text), want, "for {text:?}");
         }
+    }
+
+    const CORRIDOR: &str = r#"states = ["a", "b", "c"]
+actions = ["right"]
+terminal = ["c"]
+reset = ["b"]
+start = "a"
+
+[state_rewards]
+a = -1
+b = -10
+c = 10
+
+[[transition]]
+from = "a"
+action = "right"
+to = "b"
+
+[[transition]]
+from = "b"
+action = "right"
+to = "c"
+"#;
+
+    #[test]
+    fn reset_states_round_trip() {
+        let m = parse_toml(CORRIDOR, "c.toml").unwrap();
+        assert_eq!(m.reset_states(), [1]);
+        let o: Vec<_> = m.outcomes(0, 0).map(|o| (o.next, o.prob, o.reward, o.terminated)).collect();
+        assert_eq!(o, vec![(0, 1.0, -10.0, false)]);
+        let text = write_toml(&m);
+        assert!(text.contains("reset = [\"b\"]\n"), "{text}");
+        assert!(text.contains("from = \"a\"\naction = \"right\"\nto = \"b\"\nprobability = 1\n\n"), "{text}");
+        assert_eq!(parse_toml(&text, "c.toml").unwrap(), m, "{text}");
+    }
+
+    #[test]
+    fn bad_reset_lists_say_where() {
+        let e = err(&CORRIDOR.replace("reset = [\"b\"]", "reset = [\"b\", \"q\"]"));
+        assert_eq!(e, "m.toml:4:15: expected a state named in `states`, found \"q\"");
+        let e = err(&CORRIDOR.replace("reset = [\"b\"]", "reset = [\"c\"]"));
+        assert_eq!(
+            e,
+            "m.toml:4:10: state \"c\" is terminal (line 3); a reset state sends the agent back to the start and \
+             the episode goes on, so it cannot be terminal"
+        );
+        let e = err(&CORRIDOR.replace("reset = [\"b\"]", "reset = \"b\""));
+        assert!(e.starts_with("m.toml:4:9: invalid type: string \"b\", expected a sequence"), "{e}");
     }
 }
