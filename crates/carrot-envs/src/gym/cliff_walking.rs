@@ -7,6 +7,10 @@
 //! puts the agent back at the start, without ending the episode. Entering
 //! the goal terminates. There is no time limit.
 //!
+//! In carrot's model the cliff cells are *reset states* paying -100 on
+//! entering, and every other cell pays -1 on entering, which gives exactly
+//! Gymnasium's outcomes and lets the course format write the model.
+//!
 //! Gymnasium gives every cell, the cliff and the goal included, ordinary
 //! moves in `P`; carrot keeps them all, and marks the goal terminal (every
 //! outcome entering it terminates, so nothing changes but that no action is
@@ -88,17 +92,18 @@ pub fn cliff_walking(opts: &CliffWalkingOptions) -> Result<Mdp, GymError> {
                 let (dr, dc) = DELTA[d];
                 let nr = (r as isize + dr).clamp(0, ROWS as isize - 1) as usize;
                 let nc = (c as isize + dc).clamp(0, COLS as isize - 1) as usize;
-                let o = if is_cliff(nr, nc) {
-                    OutcomeSpec::new(START, prob, -100.0)
-                } else {
-                    let n = nr * COLS + nc;
-                    OutcomeSpec::new(n, prob, -1.0).terminates(n == GOAL)
-                };
-                b.outcome(s, a, o);
+                // Rewards are paid on entering (-1, the cliff -100); the cliff
+                // is a reset state, so the outcome becomes (START, prob, -100).
+                let n = nr * COLS + nc;
+                b.outcome(s, a, OutcomeSpec::new(n, prob, 0.0).terminates(n == GOAL));
             }
         }
     }
     b.terminal(GOAL);
+    for s in (0..ns).filter(|&s| is_cliff(s / COLS, s % COLS)) {
+        b.reset_state(s);
+    }
+    b.state_rewards((0..ns).map(|s| if is_cliff(s / COLS, s % COLS) { -100.0 } else { -1.0 }).collect());
     b.start(vec![(START, 1.0)]);
     b.state_names((0..ns).map(|s| format!("r{}c{}", s / COLS, s % COLS)).collect());
     b.action_names(ACTIONS.iter().map(|s| s.to_string()).collect());
