@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use carrot_algos::evaluation::evaluate;
+use carrot_algos::evaluation::grade::{default_horizon, Grade, Optimum};
 use carrot_core::{Env, EnvSpec, Mdp, MdpEnv, Observe, QTable};
+use serde_json::{json, Value};
 
 use crate::app::{EvalArgs, ObserveKind};
 use crate::cmd::learn::{eval_json, eval_text};
@@ -58,11 +60,94 @@ fn run_in<E: Env>(
     let (mut a, mut e) = envarg::rngs(args.seed, args.rng);
     let report = evaluate(env, q, observe, args.episodes, args.max_episode_steps, &mut a, &mut e, goal_rule(model))
         .map_err(|e| CliError::env(e.to_string()))?;
+    // Exact grading: only for explicit models, with a table keyed on states.
+    let grade = match model {
+        Some(m) if observe == Observe::State && q.rows() == m.num_states() => Some(exact_grade(m, q)),
+        _ => None,
+    };
     if args.json {
-        let v = eval_json(&report);
+        let mut v = eval_json(&report);
+        if let Some((horizon, discount, g)) = &grade {
+            add_grade_json(&mut v, *horizon, *discount, g);
+        }
         return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
-    output::print(&format!("Greedy evaluation of {qfile}, {} episodes\n{}", report.episodes, eval_text(&report)))
+    let mut out = format!("Greedy evaluation of {qfile}, {} episodes\n{}", report.episodes, eval_text(&report));
+    if let Some((horizon, discount, g)) = &grade {
+        out.push_str(&grade_text(*horizon, *discount, g));
+    }
+    output::print(&out)
+}
+
+/// The grade of `q` on `m` under the environment's time limit (if any) and
+/// discount: `(horizon, discount, grade or the reason there is none)`.
+pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Result<Grade, String>) {
+    let horizon = default_horizon(m);
+    let g = Optimum::compute(m, horizon).and_then(|o| o.grade_q_table(m, q)).map_err(|e| crate::error::chain(&e));
+    (horizon, m.discount(), g)
+}
+
+/// Add the exact grade to an evaluation's JSON object, under the documented
+/// keys: `policy_value`, `optimal_value`, `ratio`, `regret`,
+/// `optimal_action_share`, `max_q_error`, `grade_horizon` (null: infinite),
+/// `grade_discount`, `reachable_states`, and `grade_error` (null unless the
+/// grade could not be computed, when the others are null).
+pub fn add_grade_json(v: &mut Value, horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) {
+    let Value::Object(map) = v else { return };
+    let fields = match g {
+        Ok(g) => json!({
+            "policy_value": finite(g.policy_value), "optimal_value": finite(g.optimal_value),
+            "ratio": g.ratio.map(finite), "regret": finite(g.regret),
+            "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error.map(finite),
+            "reachable_states": g.reachable_states, "grade_error": null,
+        }),
+        Err(e) => json!({
+            "policy_value": null, "optimal_value": null, "ratio": null, "regret": null,
+            "optimal_action_share": null, "max_q_error": null, "reachable_states": null, "grade_error": e,
+        }),
+    };
+    if let Value::Object(f) = fields {
+        map.extend(f);
+    }
+    map.insert("grade_horizon".into(), json!(horizon));
+    map.insert("grade_discount".into(), json!(discount));
+}
+
+/// A number for JSON: finite values as numbers, others as the strings
+/// `"inf"`, `"-inf"` and `"NaN"` (as Q-table JSON files write them).
+pub fn finite(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else if x.is_nan() {
+        json!("NaN")
+    } else if x > 0.0 {
+        json!("inf")
+    } else {
+        json!("-inf")
+    }
+}
+
+/// The exact grade as the text report's closing lines.
+pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) -> String {
+    let under = match horizon {
+        Some(h) => format!("within the {h}-step time limit, discount {discount}"),
+        None => format!("infinite horizon, discount {discount}"),
+    };
+    match g {
+        Ok(g) => {
+            let ratio = g.ratio.map_or("undefined (the optimum is 0)".to_string(), |r| format!("{r:.4}"));
+            format!(
+                "\nExact grade ({under}; greedy policy, ties uniform)\n  policy_value            {:.6}\n  optimal_value           {:.6}\n  ratio                   {ratio}\n  regret                  {:.6}\n  optimal_action_share    {:.4} (of {} reachable states)\n  max_q_error             {:.6}\n",
+                g.policy_value,
+                g.optimal_value,
+                g.regret,
+                g.optimal_action_share,
+                g.reachable_states,
+                g.max_q_error.unwrap_or(f64::NAN)
+            )
+        }
+        Err(e) => format!("\nExact grade ({under}): not available: {e}\n"),
+    }
 }
 
 /// Check that a Q-table fits an environment: its shape, and its names where

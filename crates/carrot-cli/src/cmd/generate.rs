@@ -1,11 +1,262 @@
-//! (in progress)
+//! `carrot generate`: models made by a rule, so that benchmarks and
+//! comparisons use identical MDPs: seeded random sparse MDPs, and
+//! pymdptoolbox's forest-management example.
+
+use std::path::{Path, PathBuf};
+
+use carrot_core::Mdp;
+use carrot_formats::qtable_io::NpyArray;
 
 use crate::error::{CliError, Result};
+use crate::output;
 
-/// Arguments.
+const EXAMPLES: &str = "\
+Examples:
+  carrot generate random --states 1000000 --actions 4 --successors 6 --seed 1 --out random-1m.npz
+  carrot generate random --states 100 --actions 3 --successors 4 --out small.toml
+  carrot generate forest --states 3 --out forest.json
+  carrot generate forest --states 10 --r1 4 --r2 2 --p 0.1 --out forest.npz
+
+The format follows the extension of --out: .npz (NumPy arrays), .json (gymnasium-json:
+{\"states\", \"actions\", \"P\", \"initial\"}), .toml (carrot's TOML) or .course (the course format).
+Every format reads back as an ENV (`carrot solve small.toml`), except .npz, which is for numpy/scipy.
+gymnasium-json has no discount (it reads back with discount 1): pass --discount to planners.
+
+random: for each pair (s, a) in order, K distinct next states uniformly without replacement, weights
+1 - u normalized, a reward uniform in [0, 1); seeded, so the same flags give the same model. No terminal
+states, start state 0, discount 0.95. forest: pymdptoolbox's mdptoolbox.example.forest(S, r1, r2, p),
+actions wait and cut, discount 0.9.
+
+The .npz archive (numpy.load) holds, with S states, A actions and T transitions (outcomes):
+  offsets     int64   (S*A+1,)  outcomes of pair (s, a) are k in offsets[s*A+a] .. offsets[s*A+a+1]
+  next        uint32  (T,)      next state of outcome k
+  prob        float64 (T,)      probability of outcome k
+  terminates  bool    (T,)      whether outcome k ends the episode
+  reward      float64 (S, A)    expected reward of (s, a)
+  terminal    bool    (S,)      terminal states (no action taken, value 0)
+  start       float64 (S,)      start distribution
+  discount    float64 ()        the model's discount
+In scipy: P = scipy.sparse.csr_matrix((z['prob'], z['next'], z['offsets']), shape=(S*A, S)), so that
+row s*A + a of P is the distribution of the next state (duplicate entries are summed);
+pymdptoolbox's P[a] is P[a::A] and its R is z['reward'].";
+
+/// `carrot generate`.
 #[derive(Debug, clap::Args)]
-pub struct GenerateArgs {}
+#[command(after_help = EXAMPLES)]
+pub struct GenerateArgs {
+    /// The model to generate.
+    #[command(subcommand)]
+    pub model: GenerateModel,
+}
 
-pub fn run(_args: GenerateArgs) -> Result<()> {
-    Err(CliError::runtime("not yet implemented"))
+/// The generators.
+#[derive(Debug, clap::Subcommand)]
+pub enum GenerateModel {
+    /// A seeded random sparse MDP: N states, A actions, K successors per pair.
+    #[command(after_help = EXAMPLES)]
+    Random(RandomArgs),
+    /// pymdptoolbox's forest-management example.
+    #[command(after_help = EXAMPLES)]
+    Forest(ForestArgs),
+}
+
+/// `carrot generate random`.
+#[derive(Debug, clap::Args)]
+pub struct RandomArgs {
+    /// N, the number of states.
+    #[arg(long, value_name = "N")]
+    pub states: usize,
+    /// A, the number of actions.
+    #[arg(long, value_name = "A", default_value_t = 4)]
+    pub actions: usize,
+    /// K, the number of distinct next states of each (state, action).
+    #[arg(long, value_name = "K", default_value_t = 6)]
+    pub successors: usize,
+    /// Seed of the generator.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Override the discount (default 0.95).
+    #[arg(long, value_name = "G")]
+    pub discount: Option<f64>,
+    /// The file to write (.npz, .json, .toml or .course).
+    #[arg(long, short, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// `carrot generate forest`.
+#[derive(Debug, clap::Args)]
+pub struct ForestArgs {
+    /// S, the number of states (ages of the forest).
+    #[arg(long, value_name = "S", default_value_t = 3)]
+    pub states: usize,
+    /// Reward for waiting in the oldest state.
+    #[arg(long, value_name = "R1", default_value_t = 4.0)]
+    pub r1: f64,
+    /// Reward for cutting in the oldest state.
+    #[arg(long, value_name = "R2", default_value_t = 2.0)]
+    pub r2: f64,
+    /// Probability of a fire each year.
+    #[arg(long, value_name = "P", default_value_t = 0.1)]
+    pub p: f64,
+    /// Override the discount (default 0.9).
+    #[arg(long, value_name = "G")]
+    pub discount: Option<f64>,
+    /// The file to write (.npz, .json, .toml or .course).
+    #[arg(long, short, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// The formats `carrot generate` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutFormat {
+    Npz,
+    GymJson,
+    Toml,
+    Course,
+}
+
+fn out_format(path: &Path) -> Result<OutFormat> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    match ext.as_str() {
+        "npz" => Ok(OutFormat::Npz),
+        "json" => Ok(OutFormat::GymJson),
+        "toml" => Ok(OutFormat::Toml),
+        "course" => Ok(OutFormat::Course),
+        other => Err(CliError::usage(format!(
+            "{}: expected a file name ending in .npz, .json, .toml or .course, found {}",
+            path.display(),
+            if other.is_empty() { "no extension".to_string() } else { format!("\".{other}\"") }
+        ))),
+    }
+}
+
+/// Bytes of working memory per transition and per pair while generating
+/// and writing, by format (the model takes 12 and 16; writing an archive
+/// copies the arrays and builds the file in memory; text takes ~100 bytes per outcome).
+fn bytes_needed(format: OutFormat, pairs: u128, transitions: u128) -> u128 {
+    match format {
+        OutFormat::Npz => transitions * (12 + 13 + 13) + pairs * (16 + 16 + 16),
+        _ => transitions * (12 + 120) + pairs * 16,
+    }
+}
+
+/// Memory the system says is available, if it says.
+fn available_memory() -> Option<u128> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u128 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn gib(b: u128) -> String {
+    format!("{:.1} GiB", b as f64 / (1u128 << 30) as f64)
+}
+
+/// Refuse sizes that cannot be built: overflow, the model's index limits,
+/// an archive member past 4 GiB, or more memory than the machine has.
+fn check_size(states: usize, actions: usize, successors: usize, format: OutFormat) -> Result<()> {
+    if states == 0 || actions == 0 || successors == 0 {
+        return Err(CliError::usage(format!(
+            "--states, --actions and --successors must be at least 1, found {states}, {actions} and {successors}"
+        )));
+    }
+    if successors > states {
+        return Err(CliError::usage(format!(
+            "--successors {successors} is more than the number of states ({states}): the next states of a pair are distinct"
+        )));
+    }
+    if states > carrot_core::MAX_STATES {
+        return Err(CliError::usage(format!(
+            "--states {states} is more than a model can index ({})",
+            carrot_core::MAX_STATES
+        )));
+    }
+    let pairs = states as u128 * actions as u128;
+    let transitions = pairs * successors as u128;
+    let what = format!("{states} states x {actions} actions x {successors} successors = {transitions} transitions");
+    if format == OutFormat::Npz && transitions * 8 >= 1u128 << 32 {
+        return Err(CliError::usage(format!(
+            "{what}: too large for an .npz archive (each member must stay under 4 GiB: at most 536,870,911 transitions)"
+        )));
+    }
+    let need = bytes_needed(format, pairs, transitions);
+    let have = available_memory().unwrap_or(u64::MAX as u128);
+    if need > have || transitions > usize::MAX as u128 / 16 {
+        return Err(CliError::usage(format!(
+            "{what}: generating and writing it needs about {} of memory, and {} is available \
+             (the model alone takes 12 bytes per transition and 16 per pair{})",
+            gib(need),
+            gib(have),
+            if format == OutFormat::Npz { "" } else { "; text formats take about 100 bytes more per transition" }
+        )));
+    }
+    Ok(())
+}
+
+pub fn run(args: GenerateArgs) -> Result<()> {
+    let (mut m, out, discount) = match args.model {
+        GenerateModel::Random(a) => {
+            let format = out_format(&a.out)?;
+            check_size(a.states, a.actions, a.successors, format)?;
+            let m = carrot_envs::generate::random(a.states, a.actions, a.successors, a.seed)
+                .map_err(|e| CliError::usage(format!("generate random: {e}")))?;
+            (m, a.out, a.discount)
+        }
+        GenerateModel::Forest(a) => {
+            let format = out_format(&a.out)?;
+            check_size(a.states, 2, 2.min(a.states), format)?;
+            let m = carrot_envs::generate::forest(a.states, a.r1, a.r2, a.p)
+                .map_err(|e| CliError::usage(format!("generate forest: {e}")))?;
+            (m, a.out, a.discount)
+        }
+    };
+    if let Some(g) = discount {
+        if !(0.0..=1.0).contains(&g) {
+            return Err(CliError::usage(format!("--discount must be in [0, 1], found {g}")));
+        }
+        m.set_discount(g);
+    }
+    write_model(&m, &out)?;
+    output::print(&format!(
+        "wrote {}: {} ({} states x {} actions, {} transitions, discount {})\n",
+        out.display(),
+        m.name(),
+        m.num_states(),
+        m.num_actions(),
+        m.num_transitions(),
+        m.discount()
+    ))
+}
+
+/// Write any model in the format of `path`'s extension.
+pub fn write_model(m: &Mdp, path: &Path) -> Result<()> {
+    match out_format(path)? {
+        OutFormat::Npz => Ok(carrot_formats::qtable_io::write_npz(path, &npz_members(m))?),
+        OutFormat::GymJson => {
+            Ok(carrot_formats::qtable_io::write_atomic(path, carrot_formats::gym_json::to_string(m).as_bytes())?)
+        }
+        OutFormat::Toml => {
+            Ok(carrot_formats::qtable_io::write_atomic(path, carrot_formats::toml_format::write_toml(m).as_bytes())?)
+        }
+        OutFormat::Course => {
+            let text = carrot_formats::course::write_course(m)?;
+            Ok(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())?)
+        }
+    }
+}
+
+/// The arrays of a model, as `carrot generate --help` documents them.
+pub fn npz_members(m: &Mdp) -> Vec<(&'static str, NpyArray)> {
+    let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
+    let raw = m.raw_next();
+    vec![
+        ("offsets", NpyArray::I64 { shape: vec![ns * na + 1], data: m.offsets().iter().map(|&o| o as i64).collect() }),
+        ("next", NpyArray::U32 { shape: vec![nt], data: raw.iter().map(|&w| w & Mdp::NEXT_MASK).collect() }),
+        ("prob", NpyArray::F64 { shape: vec![nt], data: m.probabilities().to_vec() }),
+        ("terminates", NpyArray::Bool { shape: vec![nt], data: (0..nt).map(|k| m.terminates(k)).collect() }),
+        ("reward", NpyArray::F64 { shape: vec![ns, na], data: m.expected_rewards().to_vec() }),
+        ("terminal", NpyArray::Bool { shape: vec![ns], data: m.terminal_states().to_vec() }),
+        ("start", NpyArray::F64 { shape: vec![ns], data: m.start_dense() }),
+        ("discount", NpyArray::F64 { shape: vec![], data: vec![m.discount()] }),
+    ]
 }

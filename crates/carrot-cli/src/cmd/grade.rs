@@ -1,11 +1,216 @@
-//! (in progress)
+//! `carrot grade`: many Q-tables (a class's submissions) graded exactly
+//! against one optimum, into one ranked table.
+//!
+//! The optimum is computed once. A file that cannot be read, or that does
+//! not fit the environment, gets a row with the reason; the others are
+//! still graded.
 
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use carrot_algos::evaluation::grade::{Grade, Optimum};
+use carrot_core::{EnvSpec, Observe};
+use serde_json::{json, Value};
+
+use crate::app::EnvOpts;
+use crate::cmd::eval::{check_fit, finite};
+use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
+use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::output;
 
-/// Arguments.
+const EXAMPLES: &str = "\
+Examples:
+  carrot grade delivery-grid submissions/*.csv
+  carrot grade FrozenLake8x8-v1 alice.npy bob.json carol.csv --format csv --out grades.csv
+  carrot grade Taxi-v3 *.json --format json
+
+Each Q-table's greedy policy (ties uniform, as rollouts break them at random) is evaluated exactly,
+with the environment's discount, under its time limit if it has one (--horizon overrides), and
+set beside the optimum, which is computed once. Rows are ranked by policy_value, highest first;
+files that cannot be read or do not fit the environment come last, with the reason.
+Columns: rank, file, policy_value, ratio, regret, optimal_action_share, max_q_error, error.
+The JSON object has env, optimal_value, horizon, discount and grades (one object per file).
+The exit code is 0 when the environment and the optimum could be computed, whatever the files.";
+
+/// How `carrot grade` prints its table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum GradeFormat {
+    /// An aligned table.
+    #[default]
+    Text,
+    /// CSV with a header row.
+    Csv,
+    /// One JSON object.
+    Json,
+}
+
+/// `carrot grade`.
 #[derive(Debug, clap::Args)]
-pub struct GradeArgs {}
+#[command(after_help = EXAMPLES)]
+pub struct GradeArgs {
+    /// The environment (an explicit model).
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    /// The Q-table files (.csv, .json or .npy).
+    #[arg(value_name = "Q-FILE", required = true, num_args = 1..)]
+    pub files: Vec<PathBuf>,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// Output format.
+    #[arg(long, short, value_enum, default_value_t)]
+    pub format: GradeFormat,
+    /// Write the table here instead of standard output.
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Grade over the first H steps (`none`: infinite horizon) [default: the environment's time limit].
+    #[arg(long, value_name = "H", value_parser = parse_horizon)]
+    pub horizon: Option<HorizonArg>,
+}
 
-pub fn run(_args: GradeArgs) -> Result<()> {
-    Err(CliError::runtime("not yet implemented"))
+/// One row of the table.
+struct Row {
+    file: String,
+    grade: std::result::Result<Grade, String>,
+}
+
+pub fn run(args: GradeArgs) -> Result<()> {
+    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
+    let optimum = Optimum::compute(&m, horizon).map_err(|e| plan_error(&args.env, e))?;
+    let spec = EnvSpec::of(&m);
+    let mut rows: Vec<Row> = args
+        .files
+        .iter()
+        .map(|path| {
+            let file = path.display().to_string();
+            let grade = carrot_formats::qtable_io::read_qtable(path)
+                .map_err(|e| e.to_string())
+                .and_then(|q| check_fit(&q, &spec, Observe::State, &file).map(|_| q).map_err(|e| e.message))
+                .and_then(|q| optimum.grade_q_table(&m, &q).map_err(|e| crate::error::chain(&e)));
+            Row { file, grade }
+        })
+        .collect();
+    // graded rows by policy value (highest first, then by file name), then the failures in the order given
+    rows.sort_by(|a, b| match (&a.grade, &b.grade) {
+        (Ok(x), Ok(y)) => y.policy_value.total_cmp(&x.policy_value).then_with(|| a.file.cmp(&b.file)),
+        (Ok(_), Err(_)) => std::cmp::Ordering::Less,
+        (Err(_), Ok(_)) => std::cmp::Ordering::Greater,
+        (Err(_), Err(_)) => std::cmp::Ordering::Equal,
+    });
+    let text = match args.format {
+        GradeFormat::Text => text_table(&args.env, &optimum, &rows),
+        GradeFormat::Csv => csv_table(&rows),
+        GradeFormat::Json => json_table(&args.env, &optimum, &rows),
+    };
+    match &args.out {
+        Some(p) => carrot_formats::qtable_io::write_atomic(p, text.as_bytes()).map_err(CliError::from),
+        None => output::print(&text),
+    }
+}
+
+/// One line's message: the first line of an error, with what follows joined by "; ".
+fn one_line(e: &str) -> String {
+    e.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
+}
+
+fn under(o: &Optimum) -> String {
+    match o.horizon {
+        Some(h) => format!("within {h} steps, discount {}", o.discount),
+        None => format!("infinite horizon, discount {}", o.discount),
+    }
+}
+
+fn text_table(env: &str, o: &Optimum, rows: &[Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "Grades on {env} ({}): optimal value {:.6}", under(o), o.value);
+    let fw = rows.iter().map(|r| r.file.chars().count()).max().unwrap_or(4).max(4);
+    let _ = writeln!(
+        out,
+        "{:>4}  {:<fw$}  {:>12}  {:>8}  {:>12}  {:>14}  {:>11}",
+        "rank", "file", "policy_value", "ratio", "regret", "optimal_action", "max_q_error"
+    );
+    let mut rank = 0;
+    for r in rows {
+        match &r.grade {
+            Ok(g) => {
+                rank += 1;
+                let ratio = g.ratio.map_or("-".to_string(), |x| format!("{x:.4}"));
+                let _ = writeln!(
+                    out,
+                    "{rank:>4}  {:<fw$}  {:>12.6}  {ratio:>8}  {:>12.6}  {:>14.4}  {:>11.4}",
+                    r.file,
+                    g.policy_value,
+                    g.regret,
+                    g.optimal_action_share,
+                    g.max_q_error.unwrap_or(f64::NAN)
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(out, "{:>4}  {:<fw$}  not graded: {}", "-", r.file, one_line(e));
+            }
+        }
+    }
+    out
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn csv_table(rows: &[Row]) -> String {
+    let mut out = String::from("rank,file,policy_value,ratio,regret,optimal_action_share,max_q_error,error\n");
+    let mut rank = 0;
+    for r in rows {
+        match &r.grade {
+            Ok(g) => {
+                rank += 1;
+                let _ = writeln!(
+                    out,
+                    "{rank},{},{},{},{},{},{},",
+                    csv_field(&r.file),
+                    g.policy_value,
+                    g.ratio.map_or(String::new(), |x| x.to_string()),
+                    g.regret,
+                    g.optimal_action_share,
+                    g.max_q_error.map_or(String::new(), |x| x.to_string())
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(out, ",{},,,,,,{}", csv_field(&r.file), csv_field(&one_line(e)));
+            }
+        }
+    }
+    out
+}
+
+fn json_table(env: &str, o: &Optimum, rows: &[Row]) -> String {
+    let mut rank = 0;
+    let grades: Vec<Value> = rows
+        .iter()
+        .map(|r| match &r.grade {
+            Ok(g) => {
+                rank += 1;
+                json!({
+                    "rank": rank, "file": r.file, "policy_value": finite(g.policy_value),
+                    "ratio": g.ratio.map(finite), "regret": finite(g.regret),
+                    "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error.map(finite),
+                    "error": null,
+                })
+            }
+            Err(e) => json!({
+                "rank": null, "file": r.file, "policy_value": null, "ratio": null, "regret": null,
+                "optimal_action_share": null, "max_q_error": null, "error": one_line(e),
+            }),
+        })
+        .collect();
+    let v = json!({
+        "env": env, "optimal_value": finite(o.value), "horizon": o.horizon, "discount": o.discount,
+        "graded": rank, "files": rows.len(), "grades": grades,
+    });
+    format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
 }

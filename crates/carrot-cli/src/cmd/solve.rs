@@ -1,11 +1,500 @@
-//! (in progress)
+//! `carrot solve`: plan V*, Q* and an optimal policy on an explicit model,
+//! by value iteration (Jacobi or Gauss-Seidel), policy iteration, modified
+//! policy iteration, or backward induction under a finite horizon.
 
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use carrot_algos::planners::{
+    FiniteHorizon, ModifiedPolicyIteration, PlanError, PolicyIteration, Solution, Sweep, TerminationReason,
+    ValueIteration,
+};
+use carrot_core::{Mdp, QTable};
+use serde_json::{json, Map, Value};
+
+use crate::app::{EnvOpts, ProgressKind};
+use crate::cmd::eval::finite;
+use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::output::{self, Progress};
 
-/// Arguments.
+const SOLVE_EXAMPLES: &str = "\
+Examples:
+  carrot solve delivery-grid                          V*, Q* and the optimal policy on the grid
+  carrot solve delivery-grid --method pi --out q_star.csv --values v.csv --policy policy.csv
+  carrot solve FrozenLake-v1 --horizon 100 --json     the optimum within the 100-step time limit
+  carrot solve FrozenLake8x8-v1 --horizon limit       the same, with the environment's own time limit
+  carrot solve model.npz.toml --method gs --tolerance 1e-10 --progress json
+  carrot solve forest:states=3 --method pi
+
+Methods: vi (value iteration, Jacobi sweeps, parallel), gs (value iteration, Gauss-Seidel sweeps),
+pi (policy iteration, exact evaluation), mpi (modified policy iteration, --sweeps partial sweeps).
+With 0 < γ < 1, vi/gs/mpi stop on the first sweep with residual < T (1-γ)/(2γ), which guarantees
+||V - V*|| <= T; with γ = 1 they stop when the residual is below T. A model whose values diverge
+(γ = 1 and a reward cycle that never ends) is an error (exit code 1), never an endless loop.
+See docs/algorithms.md.
+
+Without --horizon the problem is the infinite-horizon one: a time limit is ignored (it truncates,
+it does not change the dynamics). With --horizon H the optimum is over the first H steps, by backward
+induction, and the optimal policy depends on the time step t = 0..H-1; then --out and --values
+write Q_0 and V_0 (the whole horizon ahead), and --policy writes one column per time step:
+CSV `state,t0,t1,...` (the action name to take in each state after t steps), or JSON
+{\"state\": [action at t0, action at t1, ...]}.
+
+Files by extension. --out: .csv (state,<actions>), .json (with metadata) or .npy (S x A float64).
+--values: .csv (state,value), .json ({\"states\": [...], \"values\": [...]}) or .npy (S float64).
+--policy: .csv (state,action) or .json ({\"state\": \"action\"}), in state order.";
+
+/// Which planner `carrot solve` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum Method {
+    /// Value iteration with Jacobi sweeps (parallel over states).
+    #[default]
+    Vi,
+    /// Value iteration with Gauss-Seidel sweeps (in place, in state order).
+    Gs,
+    /// Policy iteration (exact evaluation, greedy improvement).
+    Pi,
+    /// Modified policy iteration (a greedy backup, then --sweeps partial evaluation sweeps).
+    Mpi,
+}
+
+/// A horizon given on the command line: a number of steps, `limit` (the
+/// environment's time limit) or `none` (infinite).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HorizonArg {
+    /// H steps.
+    Steps(u32),
+    /// The environment's time limit (infinite if it has none).
+    Limit,
+    /// Infinite.
+    Infinite,
+}
+
+impl HorizonArg {
+    /// The horizon for model `m` (`None`: infinite).
+    pub fn resolve(self, m: &Mdp) -> Option<u32> {
+        match self {
+            HorizonArg::Steps(h) => Some(h),
+            HorizonArg::Limit => m.max_steps(),
+            HorizonArg::Infinite => None,
+        }
+    }
+}
+
+/// Parse `--horizon`: a positive number of steps, `limit` or `none`.
+pub fn parse_horizon(s: &str) -> std::result::Result<HorizonArg, String> {
+    match s.trim() {
+        "limit" => Ok(HorizonArg::Limit),
+        "none" | "inf" | "infinite" => Ok(HorizonArg::Infinite),
+        t => match t.parse::<u32>() {
+            Ok(0) => Err("the horizon must be at least 1 step (use `none` for an infinite horizon)".into()),
+            Ok(h) => Ok(HorizonArg::Steps(h)),
+            Err(_) => Err(format!(
+                "expected a number of steps, `limit` (the environment's time limit) or `none`, found '{t}'"
+            )),
+        },
+    }
+}
+
+/// `carrot solve`.
 #[derive(Debug, clap::Args)]
-pub struct SolveArgs {}
+#[command(after_help = SOLVE_EXAMPLES)]
+pub struct SolveArgs {
+    /// The environment (an explicit model: a built-in or a model file).
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// The planner.
+    #[arg(long, value_enum, default_value_t)]
+    pub method: Method,
+    /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
+    #[arg(long, value_name = "T", default_value_t = 1e-8)]
+    pub tolerance: f64,
+    /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi).
+    #[arg(long, value_name = "N")]
+    pub max_iterations: Option<u64>,
+    /// Partial evaluation sweeps per step of modified policy iteration.
+    #[arg(long, value_name = "M", default_value_t = 5)]
+    pub sweeps: u32,
+    /// Plan over the first H steps by backward induction (`limit`: the environment's time limit).
+    #[arg(long, value_name = "H", value_parser = parse_horizon)]
+    pub horizon: Option<HorizonArg>,
+    /// Discount γ in [0, 1] [default: the environment's].
+    #[arg(long, visible_alias = "gamma", value_name = "G")]
+    pub discount: Option<f64>,
+    /// Write Q* here (.csv, .json or .npy); Q_0 with --horizon.
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Write V* here (.csv, .json or .npy); V_0 with --horizon.
+    #[arg(long, value_name = "FILE")]
+    pub values: Option<PathBuf>,
+    /// Write the optimal policy here, state names to action names (.csv or .json).
+    #[arg(long, value_name = "FILE")]
+    pub policy: Option<PathBuf>,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Progress reporting on stderr (one line per sweep with `json`).
+    #[arg(long, value_enum, default_value_t)]
+    pub progress: ProgressKind,
+    /// Digits after the decimal point in the report.
+    #[arg(long, default_value_t = 3)]
+    pub precision: usize,
+}
 
-pub fn run(_args: SolveArgs) -> Result<()> {
-    Err(CliError::runtime("not yet implemented"))
+/// Largest model whose tables the text report prints in full.
+const PRINT_LIMIT: usize = 100;
+
+/// What a solve produced, whatever the planner.
+struct Planned {
+    method: String,
+    discount: f64,
+    horizon: Option<u32>,
+    values: Vec<f64>,
+    q: QTable,
+    /// Stationary policy, or the policy at t = 0 under a horizon.
+    policy: Vec<usize>,
+    /// `actions[t][s]` under a horizon.
+    timed: Option<Vec<Vec<usize>>>,
+    iterations: u64,
+    residual: Option<f64>,
+    termination: &'static str,
+    start_value: f64,
+}
+
+/// A planner error as a CLI error: settings are usage errors, the rest runtime failures.
+pub fn plan_error(env: &str, e: PlanError) -> CliError {
+    match e {
+        PlanError::InvalidSetting(_) => CliError::usage(format!("{env}: {e}")),
+        PlanError::InvalidPolicy(_) => CliError::input(format!("{env}: {e}")),
+        _ => CliError::runtime(format!("{env}: {e}")),
+    }
+}
+
+fn termination(t: TerminationReason) -> &'static str {
+    match t {
+        TerminationReason::Converged => "converged",
+        TerminationReason::MaxIterations => "max-iterations",
+    }
+}
+
+pub fn run(args: SolveArgs) -> Result<()> {
+    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    if !(args.tolerance > 0.0 && args.tolerance.is_finite()) {
+        return Err(CliError::usage(format!("--tolerance must be positive, found {}", args.tolerance)));
+    }
+    let horizon = args.horizon.and_then(|h| h.resolve(&m));
+    if args.horizon == Some(HorizonArg::Limit) && horizon.is_none() {
+        eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
+    }
+    let progress_kind =
+        if args.json && args.progress == ProgressKind::Auto { ProgressKind::None } else { args.progress };
+    let started = Instant::now();
+    let planned = match horizon {
+        Some(h) => {
+            let fh = FiniteHorizon { horizon: h, discount: args.discount, keep_all_q: false }
+                .solve(&m)
+                .map_err(|e| plan_error(&args.env, e))?;
+            let values = fh.values.first().cloned().unwrap_or_default();
+            let q = fh.q.into_iter().next().ok_or_else(|| CliError::runtime("backward induction returned no table"))?;
+            Planned {
+                method: "backward induction".into(),
+                discount: fh.discount,
+                horizon: Some(h),
+                policy: fh.policy.0.first().cloned().unwrap_or_default(),
+                timed: Some(fh.policy.0),
+                values,
+                q,
+                iterations: h as u64,
+                residual: None,
+                termination: "exact",
+                start_value: fh.start_value,
+            }
+        }
+        None => {
+            let mut progress = Progress::new(progress_kind, args.max_iterations, "sweeps");
+            let result = solve_stationary(&m, &args, &mut progress);
+            progress.finish();
+            let (name, sol) = result.map_err(|e| plan_error(&args.env, e))?;
+            let start_value = sol.start_value(&m);
+            Planned {
+                method: name.into(),
+                discount: sol.discount,
+                horizon: None,
+                policy: sol.policy.0,
+                timed: None,
+                values: sol.values,
+                q: sol.q,
+                iterations: sol.iterations,
+                residual: Some(sol.residual),
+                termination: termination(sol.termination),
+                start_value,
+            }
+        }
+    };
+    let secs = started.elapsed().as_secs_f64();
+    if planned.termination == "max-iterations" {
+        eprintln!(
+            "warning: the planner stopped after {} iterations without meeting its stopping rule \
+             (residual {:e}); raise --max-iterations",
+            planned.iterations,
+            planned.residual.unwrap_or(f64::NAN)
+        );
+    }
+    let meta = metadata(&args, &planned);
+    if let Some(p) = &args.out {
+        carrot_formats::qtable_io::write_qtable(p, &planned.q, &meta)?;
+    }
+    if let Some(p) = &args.values {
+        write_values(p, m.state_names(), &planned.values, &meta)?;
+    }
+    if let Some(p) = &args.policy {
+        match &planned.timed {
+            Some(t) => write_timed_policy(p, m.state_names(), m.action_names(), t)?,
+            None => {
+                let names: Vec<String> = planned.policy.iter().map(|&a| m.action_names()[a].clone()).collect();
+                carrot_formats::qtable_io::write_policy(p, m.state_names(), &names)?;
+            }
+        }
+    }
+    if args.json {
+        let mut v = Value::Object(meta);
+        v["seconds"] = json!(secs);
+        v["start_value"] = finite(planned.start_value);
+        v["states"] = json!(m.state_names());
+        v["actions"] = json!(m.action_names());
+        v["values"] = Value::Array(planned.values.iter().map(|&x| finite(x)).collect());
+        v["q"] = Value::Array(
+            (0..planned.q.rows())
+                .map(|s| Value::Array(planned.q.row(s).iter().map(|&x| finite(x)).collect()))
+                .collect(),
+        );
+        v["policy"] = json!(planned.policy.iter().map(|&a| m.action_names()[a].as_str()).collect::<Vec<_>>());
+        if let Some(t) = &planned.timed {
+            v["timed_policy"] = json!(t
+                .iter()
+                .map(|row| row.iter().map(|&a| m.action_names()[a].as_str()).collect::<Vec<_>>())
+                .collect::<Vec<_>>());
+        }
+        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
+    }
+    output::print(&report(&m, &args, &planned, secs))
+}
+
+fn solve_stationary(
+    m: &Mdp,
+    args: &SolveArgs,
+    progress: &mut Progress,
+) -> std::result::Result<(&'static str, Solution), PlanError> {
+    let vi = |sweep| ValueIteration {
+        tolerance: args.tolerance,
+        max_iterations: args.max_iterations.unwrap_or(100_000),
+        sweep,
+        discount: args.discount,
+        initial: None,
+    };
+    match args.method {
+        Method::Vi => Ok(("value iteration (Jacobi)", vi(Sweep::Jacobi).solve(m, progress)?)),
+        Method::Gs => Ok(("value iteration (Gauss-Seidel)", vi(Sweep::GaussSeidel).solve(m, progress)?)),
+        Method::Pi => {
+            let pi = PolicyIteration {
+                max_iterations: args.max_iterations.unwrap_or(10_000),
+                discount: args.discount,
+                initial: None,
+            };
+            Ok(("policy iteration", pi.solve(m, progress)?))
+        }
+        Method::Mpi => {
+            let mpi = ModifiedPolicyIteration {
+                sweeps: args.sweeps,
+                tolerance: args.tolerance,
+                max_iterations: args.max_iterations.unwrap_or(100_000),
+                sweep: Sweep::Jacobi,
+                discount: args.discount,
+            };
+            Ok(("modified policy iteration", mpi.solve(m, progress)?))
+        }
+    }
+}
+
+fn metadata(args: &SolveArgs, p: &Planned) -> Map<String, Value> {
+    let mut m = Map::new();
+    m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    m.insert("env".into(), json!(args.env));
+    let method = match (p.horizon, args.method) {
+        (Some(_), _) => "backward-induction",
+        (None, Method::Vi) => "vi",
+        (None, Method::Gs) => "gs",
+        (None, Method::Pi) => "pi",
+        (None, Method::Mpi) => "mpi",
+    };
+    m.insert("algorithm".into(), json!(method));
+    m.insert("discount".into(), json!(p.discount));
+    m.insert("horizon".into(), json!(p.horizon));
+    if p.horizon.is_none() {
+        m.insert("tolerance".into(), json!(args.tolerance));
+    }
+    m.insert("iterations".into(), json!(p.iterations));
+    m.insert("residual".into(), p.residual.map_or(Value::Null, finite));
+    m.insert("termination".into(), json!(p.termination));
+    m
+}
+
+fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
+    let mut out = String::new();
+    let prec = args.precision;
+    let _ = write!(out, "carrot solve {}: {}, discount {}", args.env, p.method, p.discount);
+    match p.horizon {
+        Some(h) => {
+            let _ = writeln!(out, ", horizon {h} steps (exact) in {secs:.3} s");
+        }
+        None => {
+            let what = if args.method == Method::Pi { "improvement steps" } else { "sweeps" };
+            let _ = writeln!(
+                out,
+                ", {} after {} {what} (residual {:.3e}) in {secs:.3} s",
+                p.termination,
+                p.iterations,
+                p.residual.unwrap_or(0.0)
+            );
+        }
+    }
+    let horizon_note = match (p.horizon, m.max_steps()) {
+        (None, Some(t)) => {
+            format!(" (infinite horizon; the environment's time limit is {t} steps: `--horizon limit` plans within it)")
+        }
+        (Some(h), _) => format!(" (V_0: the first {h} steps)"),
+        _ => String::new(),
+    };
+    let _ = writeln!(out, "start value {:.6}{horizon_note}", p.start_value);
+    if m.num_states() <= PRINT_LIMIT {
+        let label = if p.horizon.is_some() { "V_0" } else { "V*" };
+        let _ = writeln!(out, "\n{label}");
+        let w = m.state_names().iter().map(|n| n.chars().count()).max().unwrap_or(0).max(5);
+        let _ = writeln!(out, "{:<w$}  value", "state");
+        for (n, v) in m.state_names().iter().zip(&p.values) {
+            let _ = writeln!(out, "{n:<w$}  {v:.prec$}");
+        }
+        let _ = writeln!(out, "\n{}", if p.horizon.is_some() { "Q_0" } else { "Q*" });
+        out.push_str(&carrot_report::qtable(&p.q, prec));
+        let title = if p.horizon.is_some() { "Optimal policy at t = 0" } else { "Optimal policy" };
+        let _ = writeln!(out, "\n{title} (ties to the first action)");
+        out.push_str(&match m.layout() {
+            Some(l) => carrot_report::policy_grid(l, &p.policy, m.terminal_states(), m.action_names()),
+            None => carrot_report::policy_list(m.state_names(), &p.policy, m.terminal_states(), m.action_names()),
+        });
+    } else {
+        let _ = writeln!(
+            out,
+            "\n({} states: the tables are not printed; write them with --out, --values and --policy)",
+            m.num_states()
+        );
+    }
+    for (flag, p) in [("Q", &args.out), ("V", &args.values), ("policy", &args.policy)] {
+        if let Some(p) = p {
+            let _ = writeln!(out, "wrote {flag} to {}", p.display());
+        }
+    }
+    out
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// A number as CSV text: shortest round-trip form, `inf`, `-inf`, `NaN`.
+fn csv_number(x: f64) -> String {
+    if x.is_nan() {
+        "NaN".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x}")
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+}
+
+/// Write a value per state: CSV `state,value`, JSON `{..metadata, "states": [...], "values": [...]}`
+/// or an `.npy` float64 vector.
+pub fn write_values(path: &Path, states: &[String], values: &[f64], meta: &Map<String, Value>) -> Result<()> {
+    let bytes = match extension(path).as_str() {
+        "csv" => {
+            let mut o = String::from("state,value\n");
+            for (s, v) in states.iter().zip(values) {
+                let _ = writeln!(o, "{},{}", csv_field(s), csv_number(*v));
+            }
+            o.into_bytes()
+        }
+        "json" => {
+            let mut v = Value::Object(meta.clone());
+            v["states"] = json!(states);
+            v["values"] = Value::Array(values.iter().map(|&x| finite(x)).collect());
+            format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()).into_bytes()
+        }
+        "npy" => {
+            let arr = carrot_formats::qtable_io::NpyArray::F64 { shape: vec![values.len()], data: values.to_vec() };
+            carrot_formats::qtable_io::npy_bytes(&arr).map_err(CliError::runtime)?
+        }
+        other => {
+            return Err(CliError::usage(format!(
+                "{}: expected a values file ending in .csv, .json or .npy, found {}",
+                path.display(),
+                if other.is_empty() { "no extension".to_string() } else { format!("\".{other}\"") }
+            )))
+        }
+    };
+    Ok(carrot_formats::qtable_io::write_atomic(path, &bytes)?)
+}
+
+/// Write a time-dependent policy: CSV `state,t0,...,t{H-1}` with one action
+/// name per cell, or JSON `{"state": [action at t0, ...]}` in state order.
+pub fn write_timed_policy(path: &Path, states: &[String], actions: &[String], timed: &[Vec<usize>]) -> Result<()> {
+    let name = |a: usize| actions.get(a).map_or("?", |n| n.as_str());
+    let text = match extension(path).as_str() {
+        "csv" => {
+            let mut o = String::from("state");
+            for t in 0..timed.len() {
+                let _ = write!(o, ",t{t}");
+            }
+            o.push('\n');
+            for (s, sn) in states.iter().enumerate() {
+                o.push_str(&csv_field(sn));
+                for row in timed {
+                    o.push(',');
+                    o.push_str(&csv_field(name(row[s])));
+                }
+                o.push('\n');
+            }
+            o
+        }
+        "json" => {
+            let items: Vec<String> = states
+                .iter()
+                .enumerate()
+                .map(|(s, sn)| {
+                    let acts: Vec<String> = timed.iter().map(|row| json!(name(row[s])).to_string()).collect();
+                    format!("  {}: [{}]", json!(sn), acts.join(", "))
+                })
+                .collect();
+            format!("{{\n{}\n}}\n", items.join(",\n"))
+        }
+        other => {
+            return Err(CliError::usage(format!(
+                "{}: expected a policy file ending in .csv or .json, found {}",
+                path.display(),
+                if other.is_empty() { "no extension".to_string() } else { format!("\".{other}\"") }
+            )))
+        }
+    };
+    Ok(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())?)
 }
