@@ -319,6 +319,24 @@ static BUILTINS: &[Builtin] = &[
         keys: &["discount"],
         build: build_personality,
     },
+    Builtin {
+        info: EnvInfo {
+            name: "random",
+            summary: "a seeded random sparse MDP (carrot generate random): no terminals, start 0, discount 0.95",
+            options: "states=N (100), actions=A (4), successors=K (6), seed=S (0), discount=G (0.95)",
+        },
+        keys: &["states", "actions", "successors", "seed", "discount"],
+        build: build_random,
+    },
+    Builtin {
+        info: EnvInfo {
+            name: "forest",
+            summary: "pymdptoolbox's forest management: actions wait/cut, fire resets the age, discount 0.9",
+            options: "states=S (3), r1=R (4), r2=R (2), p=P (0.1), discount=G (0.9)",
+        },
+        keys: &["states", "r1", "r2", "p", "discount"],
+        build: build_forest,
+    },
     // ---- plug-in point: more environments go here, one `Builtin` each ----
     // The generators (crate::generate: random MDPs, forest management) add
     // their entries here, with their keys and a
@@ -566,4 +584,39 @@ mod tests {
             assert!((start - 1.0).abs() <= 1e-9, "{}: start sums to {start}", info.name);
         }
     }
+}
+
+/// Most transitions a `random` spec may ask for (about 2.4 GiB of model).
+const RANDOM_MAX_TRANSITIONS: u128 = 200_000_000;
+
+fn build_random(o: &Options) -> Result<Mdp, EnvsError> {
+    let states = o.usize_or("states", 100)?;
+    let actions = o.usize_or("actions", 4)?;
+    let successors = o.usize_or("successors", 6)?;
+    let transitions = states as u128 * actions as u128 * successors as u128;
+    if transitions > RANDOM_MAX_TRANSITIONS {
+        return Err(EnvsError::model(
+            o.env(),
+            ModelError::Shape(format!(
+                "{states} x {actions} x {successors} = {transitions} transitions is more than the {RANDOM_MAX_TRANSITIONS} \
+                 a spec may build (12 bytes each)"
+            )),
+        ));
+    }
+    let mut m = crate::generate::random(states, actions, successors, o.u64_or("seed", 0)?)
+        .map_err(|e| EnvsError::model(o.env(), e))?;
+    m.set_discount(o.probability_or("discount", crate::generate::RANDOM_DISCOUNT)?);
+    Ok(m)
+}
+
+fn build_forest(o: &Options) -> Result<Mdp, EnvsError> {
+    let mut m = crate::generate::forest(
+        o.usize_or("states", 3)?,
+        o.f64_or("r1", 4.0)?,
+        o.f64_or("r2", 2.0)?,
+        o.probability_or("p", 0.1)?,
+    )
+    .map_err(|e| EnvsError::model(o.env(), e))?;
+    m.set_discount(o.probability_or("discount", 0.9)?);
+    Ok(m)
 }

@@ -104,7 +104,13 @@ fn personality_round_trips_with_percepts_and_texts() {
 fn every_registered_builtin_exports_in_both_formats() {
     for b in carrot_envs::registry::table() {
         let m = carrot_envs::make(b.info.name).unwrap().unwrap();
-        course_round_trip(&m);
+        // random MDPs and forest pay rewards per (state, action), which the
+        // course format cannot write; it must say so rather than write them
+        if matches!(b.info.name, "random" | "forest") {
+            assert!(carrot_formats::course::write_course(&m).is_err(), "{}", b.info.name);
+        } else {
+            course_round_trip(&m);
+        }
         toml_round_trip(&m);
     }
 }

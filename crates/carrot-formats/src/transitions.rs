@@ -162,14 +162,7 @@ impl TransitionWriter {
     /// Start writing `path` in `format` (the CSV header is written now).
     pub fn create(path: &Path, format: TransitionFormat) -> Result<TransitionWriter, FormatError> {
         let name = path.display().to_string();
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let tmp = tempfile::Builder::new()
-            .prefix(".carrot-partial-")
-            .tempfile_in(&dir)
-            .map_err(|e| FormatError::io(&name, &e))?;
+        let tmp = crate::qtable_io::temp_beside(path).map_err(|e| FormatError::io(&name, &e))?;
         let mut w = TransitionWriter { out: BufWriter::new(tmp), path: path.to_path_buf(), format, rows: 0 };
         if format == TransitionFormat::Csv {
             let header = format!("{}\n", COLUMNS.join(","));

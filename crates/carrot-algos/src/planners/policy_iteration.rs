@@ -28,7 +28,10 @@ pub struct PolicyIteration {
     pub discount: Option<f64>,
     /// The starting policy (default: greedy with respect to V = 0, i.e. the
     /// best immediate reward). With γ = 1 an improper start is allowed when
-    /// improper policies only collect costs.
+    /// improper policies only collect costs; when such a start leaves states
+    /// worth -∞ that no single improvement can rescue (a slippery world where
+    /// every action risks the improper region), the default start is instead
+    /// value iteration's greedy policy, which is proper.
     pub initial: Option<TabularPolicy>,
 }
 
@@ -66,7 +69,14 @@ impl PolicyIteration {
                 v.iter().zip(&previous).map(|(a, b)| if a == b { 0.0 } else { (a - b).abs() }).fold(0.0, f64::max);
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             let changed = improve(&raw, gamma, &v, &mut policy.0);
+            let stuck = changed == 0 && v.iter().any(|x| x.is_infinite());
             previous = v;
+            if stuck && self.initial.is_none() && iterations == 1 {
+                // Restart from a proper policy: value iteration's greedy one.
+                let vi = ValueIteration { discount: Some(gamma), ..ValueIteration::default() }.solve(mdp, &mut ())?;
+                policy = vi.policy;
+                continue;
+            }
             if changed == 0 {
                 termination = TerminationReason::Converged;
                 break previous;
