@@ -446,6 +446,41 @@ pub fn make(spec: &str) -> Result<Option<Mdp>, EnvsError> {
     Ok(None)
 }
 
+/// Most transitions a `random` spec may ask for (about 2.4 GiB of model).
+const RANDOM_MAX_TRANSITIONS: u128 = 200_000_000;
+
+fn build_random(o: &Options) -> Result<Mdp, EnvsError> {
+    let states = o.usize_or("states", 100)?;
+    let actions = o.usize_or("actions", 4)?;
+    let successors = o.usize_or("successors", 6)?;
+    let transitions = states as u128 * actions as u128 * successors as u128;
+    if transitions > RANDOM_MAX_TRANSITIONS {
+        return Err(EnvsError::model(
+            o.env(),
+            ModelError::Shape(format!(
+                "{states} x {actions} x {successors} = {transitions} transitions is more than the {RANDOM_MAX_TRANSITIONS} \
+                 a spec may build (12 bytes each)"
+            )),
+        ));
+    }
+    let mut m = crate::generate::random(states, actions, successors, o.u64_or("seed", 0)?)
+        .map_err(|e| EnvsError::model(o.env(), e))?;
+    m.set_discount(o.probability_or("discount", crate::generate::RANDOM_DISCOUNT)?);
+    Ok(m)
+}
+
+fn build_forest(o: &Options) -> Result<Mdp, EnvsError> {
+    let mut m = crate::generate::forest(
+        o.usize_or("states", 3)?,
+        o.f64_or("r1", 4.0)?,
+        o.f64_or("r2", 2.0)?,
+        o.probability_or("p", 0.1)?,
+    )
+    .map_err(|e| EnvsError::model(o.env(), e))?;
+    m.set_discount(o.probability_or("discount", 0.9)?);
+    Ok(m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -584,39 +619,4 @@ mod tests {
             assert!((start - 1.0).abs() <= 1e-9, "{}: start sums to {start}", info.name);
         }
     }
-}
-
-/// Most transitions a `random` spec may ask for (about 2.4 GiB of model).
-const RANDOM_MAX_TRANSITIONS: u128 = 200_000_000;
-
-fn build_random(o: &Options) -> Result<Mdp, EnvsError> {
-    let states = o.usize_or("states", 100)?;
-    let actions = o.usize_or("actions", 4)?;
-    let successors = o.usize_or("successors", 6)?;
-    let transitions = states as u128 * actions as u128 * successors as u128;
-    if transitions > RANDOM_MAX_TRANSITIONS {
-        return Err(EnvsError::model(
-            o.env(),
-            ModelError::Shape(format!(
-                "{states} x {actions} x {successors} = {transitions} transitions is more than the {RANDOM_MAX_TRANSITIONS} \
-                 a spec may build (12 bytes each)"
-            )),
-        ));
-    }
-    let mut m = crate::generate::random(states, actions, successors, o.u64_or("seed", 0)?)
-        .map_err(|e| EnvsError::model(o.env(), e))?;
-    m.set_discount(o.probability_or("discount", crate::generate::RANDOM_DISCOUNT)?);
-    Ok(m)
-}
-
-fn build_forest(o: &Options) -> Result<Mdp, EnvsError> {
-    let mut m = crate::generate::forest(
-        o.usize_or("states", 3)?,
-        o.f64_or("r1", 4.0)?,
-        o.f64_or("r2", 2.0)?,
-        o.probability_or("p", 0.1)?,
-    )
-    .map_err(|e| EnvsError::model(o.env(), e))?;
-    m.set_discount(o.probability_or("discount", 0.9)?);
-    Ok(m)
 }
