@@ -12,15 +12,16 @@ learn a Q-table, plan the optimum, grade what was learned, show it.";
 
 const TOP_EXAMPLES: &str = "\
 Examples:
-  carrot learn                               learn the 3x3 delivery grid, print Q-table, policy, grade
-  carrot learn personality --out q.csv       learn Agent_with_Personality, save the Q-table
-  carrot eval personality q.csv              run the greedy policy of q.csv and report its return
+  carrot learn                              learn the 3x3 delivery grid and grade it
+  carrot learn personality --out q.csv      learn Agent_with_Personality, save Q
+  carrot eval personality q.csv             run q.csv's greedy policy, report return
   carrot solve delivery-grid --out q_star.csv
-  carrot check examples/personality.course   validate a model file and summarise it
-  carrot envs                                list the built-in environments
+  carrot check examples/personality.course  validate a model file, summarise it
+  carrot envs                               list the built-in environments
 
-An ENV is a built-in name (`carrot envs`), a name with options (`frozen-lake:map=8x8,slippery=false`)
-or a model file (course format, TOML, ASCII grid, Cassandra .POMDP/.MDP, gymnasium-json).";
+An ENV is a built-in name (see `carrot envs`), a name with options
+(frozen-lake:map=8x8,slippery=false) or a model file: course format, TOML,
+ASCII grid, Cassandra .POMDP/.MDP or gymnasium-json.";
 
 /// carrot: carrots for good behaviour, sticks for bad.
 #[derive(Debug, Parser)]
@@ -146,6 +147,34 @@ pub struct EnvOpts {
     /// Override the environment's time limit (steps per episode; 0 removes it).
     #[arg(long, value_name = "N")]
     pub time_limit: Option<u32>,
+}
+
+/// Options of commands that need an explicit model (a built-in or a file):
+/// the file-side subset of [`EnvOpts`].
+#[derive(Debug, Args, Clone, Default)]
+pub struct ModelOpts {
+    /// Rewards file, when ENV is a course-format transitions file given separately.
+    #[arg(long, value_name = "FILE")]
+    pub rewards: Option<PathBuf>,
+    /// States to treat as terminal (for formats without terminal states, such as Cassandra's).
+    #[arg(long, value_name = "STATE", num_args = 1..)]
+    pub terminal: Vec<String>,
+    /// Override the environment's time limit (steps per episode; 0 removes it).
+    #[arg(long, value_name = "N")]
+    pub time_limit: Option<u32>,
+}
+
+impl ModelOpts {
+    /// The same options, with no environment program.
+    pub fn to_env_opts(&self) -> EnvOpts {
+        EnvOpts {
+            rewards: self.rewards.clone(),
+            terminal: self.terminal.clone(),
+            time_limit: self.time_limit,
+            env_timeout: 10.0,
+            ..EnvOpts::default()
+        }
+    }
 }
 
 /// Which random stream the environment draws from.
@@ -311,7 +340,7 @@ pub struct CheckArgs {
     #[arg(value_name = "FILE")]
     pub file: String,
     #[command(flatten)]
-    pub env_opts: EnvOpts,
+    pub env_opts: ModelOpts,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -345,7 +374,7 @@ pub struct ExportArgs {
     #[arg(value_name = "ENV")]
     pub env: String,
     #[command(flatten)]
-    pub env_opts: EnvOpts,
+    pub env_opts: ModelOpts,
     /// The format.
     #[arg(long, short, value_enum)]
     pub format: ExportFormat,
@@ -361,7 +390,7 @@ pub struct RolloutArgs {
     #[arg(value_name = "ENV")]
     pub env: String,
     #[command(flatten)]
-    pub env_opts: EnvOpts,
+    pub env_opts: ModelOpts,
     /// The actions, comma-separated (names or indices).
     #[arg(long, value_name = "A,B,...", value_delimiter = ',', required = true)]
     pub actions: Vec<String>,

@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::output;
 
 pub fn run(args: CheckArgs) -> Result<()> {
-    let m = envarg::load_model(&args.file, &args.env_opts)?;
+    let m = envarg::load_model(&args.file, &args.env_opts.to_env_opts())?;
     let terminals = m.terminal_states().iter().filter(|&&t| t).count();
     let (lo, hi) = m.reward_range();
     let starts: Vec<&str> = m.start().iter().map(|&(s, _)| m.state_names()[s as usize].as_str()).collect();

@@ -15,7 +15,7 @@ use carrot_algos::planners::{
 use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
 use serde_json::{json, Value};
 
-use crate::app::EnvOpts;
+use crate::app::ModelOpts;
 use crate::cmd::eval::finite;
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
@@ -49,7 +49,7 @@ pub struct EvaluatePolicyArgs {
     #[arg(value_name = "POLICY-OR-Q-FILE")]
     pub file: PathBuf,
     #[command(flatten)]
-    pub env_opts: EnvOpts,
+    pub env_opts: ModelOpts,
     /// Evaluate over the first H steps (`none`: infinite horizon) [default: the environment's time limit].
     #[arg(long, value_name = "H", value_parser = parse_horizon)]
     pub horizon: Option<HorizonArg>,
@@ -241,7 +241,7 @@ pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
 }
 
 pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
-    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let policy = load_policy(&m, &args.file)?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
     let values = match (&policy, horizon) {

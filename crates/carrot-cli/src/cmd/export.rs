@@ -6,7 +6,7 @@ use crate::error::{CliError, Result};
 use crate::output;
 
 pub fn run(args: ExportArgs) -> Result<()> {
-    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let text = match args.format {
         ExportFormat::Course => carrot_formats::course::write_course(&m)?,
         ExportFormat::Toml => carrot_formats::toml_format::write_toml(&m),

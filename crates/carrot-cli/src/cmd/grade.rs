@@ -12,7 +12,7 @@ use carrot_algos::evaluation::grade::{Grade, Optimum};
 use carrot_core::{EnvSpec, Observe};
 use serde_json::{json, Value};
 
-use crate::app::EnvOpts;
+use crate::app::ModelOpts;
 use crate::cmd::eval::{check_fit, finite};
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
@@ -56,7 +56,7 @@ pub struct GradeArgs {
     #[arg(value_name = "Q-FILE", required = true, num_args = 1..)]
     pub files: Vec<PathBuf>,
     #[command(flatten)]
-    pub env_opts: EnvOpts,
+    pub env_opts: ModelOpts,
     /// Output format.
     #[arg(long, short, value_enum, default_value_t)]
     pub format: GradeFormat,
@@ -75,7 +75,7 @@ struct Row {
 }
 
 pub fn run(args: GradeArgs) -> Result<()> {
-    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
     let optimum = Optimum::compute(&m, horizon).map_err(|e| plan_error(&args.env, e))?;
     let spec = EnvSpec::of(&m);

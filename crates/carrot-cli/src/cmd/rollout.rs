@@ -10,7 +10,7 @@ use crate::error::{CliError, Result};
 use crate::output;
 
 pub fn run(args: RolloutArgs) -> Result<()> {
-    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let actions = envarg::parse_actions(&args.actions, m.action_names(), m.num_actions())?;
     let (_, mut rng) = envarg::rngs(args.seed, args.rng);
     let mut env = MdpEnv::new(&m);

@@ -13,7 +13,7 @@ use carrot_algos::planners::{
 use carrot_core::{Mdp, QTable};
 use serde_json::{json, Map, Value};
 
-use crate::app::{EnvOpts, ProgressKind};
+use crate::app::{ModelOpts, ProgressKind};
 use crate::cmd::eval::finite;
 use crate::envarg;
 use crate::error::{CliError, Result};
@@ -106,7 +106,7 @@ pub struct SolveArgs {
     #[arg(value_name = "ENV")]
     pub env: String,
     #[command(flatten)]
-    pub env_opts: EnvOpts,
+    pub env_opts: ModelOpts,
     /// The planner.
     #[arg(long, value_enum, default_value_t)]
     pub method: Method,
@@ -182,7 +182,7 @@ fn termination(t: TerminationReason) -> &'static str {
 }
 
 pub fn run(args: SolveArgs) -> Result<()> {
-    let m = envarg::load_model(&args.env, &args.env_opts)?;
+    let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     if !(args.tolerance > 0.0 && args.tolerance.is_finite()) {
         return Err(CliError::usage(format!("--tolerance must be positive, found {}", args.tolerance)));
     }
