@@ -27,6 +27,8 @@
 //! distribution. Every T row and O row must sum to 1 within 1e-5, as
 //! pomdp-solve checks; rows within that tolerance but not within carrot's
 //! 1e-9 are rescaled to sum to 1. The start distribution defaults to uniform.
+//! A file may expand to at most [`MAX_OUTCOMES`] outcomes (`T: * uniform`
+//! over 7000 states would be 49 million).
 //!
 //! In MDP mode (no `observations:` line) O entries are an error, and R
 //! entries take `*` (or nothing) in the observation position: `R: a : s : s'`
@@ -64,6 +66,11 @@ pub const MAX_COUNT: usize = 1_000_000;
 
 /// Largest number of dense T and O entries the reader allocates.
 pub const MAX_ENTRIES: usize = 50_000_000;
+
+/// Largest number of outcomes (nonzero `T * O` products) a file may expand
+/// to: `T: * uniform` over a few thousand states, or a dense T times a dense
+/// O, would otherwise make a file of a few lines build a model of gigabytes.
+pub const MAX_OUTCOMES: usize = 8_000_000;
 
 #[derive(Debug, Clone)]
 struct Token<'a> {
@@ -571,6 +578,31 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
         }
     }
 
+    // Count the outcomes before building them: each nonzero T entry gives
+    // one outcome per nonzero O entry of its (action, next state).
+    let o_nonzero: Vec<usize> = if pomdp {
+        o.chunks_exact(no).map(|row| row.iter().filter(|&&x| x > 0.0).count()).collect()
+    } else {
+        Vec::new()
+    };
+    let mut outcomes = 0usize;
+    for a in 0..na {
+        for s in 0..ns {
+            for n in 0..ns {
+                if t[ti(a, s, n)] > 0.0 {
+                    outcomes += if pomdp { o_nonzero[a * ns + n] } else { 1 };
+                }
+            }
+        }
+    }
+    if outcomes > MAX_OUTCOMES {
+        return Err(FormatError::whole_file(
+            ErrorKind::Unsupported,
+            file,
+            format!("expected at most {MAX_OUTCOMES} outcomes (nonzero T x O entries), found {outcomes}"),
+        ));
+    }
+
     let mut b = MdpBuilder::new(ns, na);
     b.name(file);
     for s in 0..ns {
@@ -950,5 +982,20 @@ mod tests {
             let text = format!("states: a b\nactions: 2\nobservations: 2\n{}", words.join(" "));
             let _ = parse(&text, "fuzz.POMDP", &[]);
         }
+    }
+
+    #[test]
+    fn dense_expansions_past_the_outcome_limit_fail_before_building() {
+        // 49 million outcomes from three short lines: refused, not built.
+        let e = parse("states: 7000\nactions: 1\nT: * uniform\n", "u.mdp", &[]).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Unsupported);
+        assert_eq!(e.to_string(), "u.mdp: expected at most 8000000 outcomes (nonzero T x O entries), found 49000000");
+        // a dense T times a dense O counts every product
+        let text = "states: 300\nactions: 1\nobservations: 100\nT: * uniform\nO: * uniform\n";
+        let e = parse(text, "u.pomdp", &[]).unwrap_err();
+        assert!(e.to_string().ends_with("found 9000000"), "{e}");
+        // just under the limit builds
+        let m = parse("states: 2000\nactions: 1\nT: * identity\n", "i.mdp", &[]).unwrap();
+        assert_eq!(m.num_transitions(), 2000);
     }
 }

@@ -101,7 +101,7 @@ pub const DEFAULT_DISCOUNT: f64 = 0.9;
 const MAX_UNDECLARED_PERCEPTS: usize = 1 << 20;
 
 /// The most missing pairs named in an error message.
-const MAX_LISTED_PAIRS: usize = 200;
+pub(crate) const MAX_LISTED_PAIRS: usize = 200;
 
 /// Parses one file holding declarations, transition rows and reward rows.
 /// `name` is the file name used in error messages; its stem names the model
@@ -772,7 +772,7 @@ impl Staging {
             ));
         }
         // Rewards.
-        let mut state_reward = vec![0.0; ns];
+        let mut given_rewards = Vec::with_capacity(self.rewards.len());
         let mut reward_line: HashMap<usize, (usize, usize)> = HashMap::new();
         for r in &self.rewards {
             let s = resolve(&r.state, Kind::State)?;
@@ -785,7 +785,7 @@ impl Staging {
                 ));
             }
             reward_line.insert(s, (r.state.loc.file, r.state.loc.line));
-            state_reward[s] = r.reward;
+            given_rewards.push((s, r.reward));
         }
         // Start.
         let start = match &self.start {
@@ -800,6 +800,16 @@ impl Staging {
             }
         };
 
+        // A file without rows and without `actions:` has no action: the model
+        // is empty. Say so before sizing anything by the state count, which a
+        // lone `start: 1999999999` makes absurd.
+        if ns == 0 || na == 0 {
+            return Err(FormatError::model(files[0], None, carrot_core::ModelError::Empty { states: ns, actions: na }));
+        }
+        let mut state_reward = vec![0.0; ns];
+        for (s, r) in given_rewards {
+            state_reward[s] = r;
+        }
         let model_name = match &self.model_name {
             Some(d) => d.value.clone(),
             None => stem(files[0]),
@@ -1193,6 +1203,11 @@ mod tests {
         let e = err("2000000000 1000000000 0 0 1\n");
         assert!(e.starts_with("m.course: expected transition rows"), "{e}");
         assert!(e.ends_with("more"), "{e}");
+        // no row and no `actions:`: an empty model, said before sizing anything by the state count
+        for text in ["start: 1999999999\n", "1999999999 5\n", "terminal: 1999999999\n", ""] {
+            let e = err(text);
+            assert!(e.starts_with("m.course: a model needs at least one state and one action"), "{e}");
+        }
         let e = err("0 0 0 2000000000 1\n");
         assert!(e.starts_with("m.course:1:7: expected a percept index below 1048576"), "{e}");
     }

@@ -94,7 +94,7 @@ pub(crate) fn temp_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFil
 }
 
 fn read_text(path: &Path) -> Result<String, FormatError> {
-    std::fs::read_to_string(path).map_err(|e| FormatError::io(&display(path), &e))
+    crate::load::read_text(path).map(|(text, _)| text)
 }
 
 // ---------------------------------------------------------------- Q-tables

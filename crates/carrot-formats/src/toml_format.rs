@@ -238,24 +238,27 @@ pub fn parse_toml(text: &str, file: &str) -> Result<Mdp, FormatError> {
             ));
         }
     }
-    let mut missing = Vec::new();
-    for s in (0..ns).filter(|s| !terminal.contains_key(s)) {
-        for (a, action) in action_names.iter().enumerate() {
-            if !pairs.contains_key(&(s, a)) {
-                missing.push(format!("({}, {action})", state_names[s]));
-            }
-        }
-    }
-    if !missing.is_empty() {
+    let missing_total = (ns - terminal.len()) * na - pairs.len();
+    if missing_total > 0 {
+        // At most MAX_LISTED_PAIRS are named, as in the course format.
+        let missing: Vec<String> = (0..ns)
+            .filter(|s| !terminal.contains_key(s))
+            .flat_map(|s| (0..na).map(move |a| (s, a)))
+            .filter(|key| !pairs.contains_key(key))
+            .take(crate::course::MAX_LISTED_PAIRS)
+            .map(|(s, a)| format!("({}, {})", state_names[s], action_names[a]))
+            .collect();
+        let more = missing_total - missing.len();
         return Err(FormatError::whole_file(
             ErrorKind::Invalid,
             file,
             format!(
-                "expected a transition for every (state, action) whose state is not terminal; {} pair{} ha{} none: {}",
-                missing.len(),
-                if missing.len() == 1 { "" } else { "s" },
-                if missing.len() == 1 { "s" } else { "ve" },
-                missing.join(" ")
+                "expected a transition for every (state, action) whose state is not terminal; {missing_total} pair{} \
+                 ha{} none: {}{}",
+                if missing_total == 1 { "" } else { "s" },
+                if missing_total == 1 { "s" } else { "ve" },
+                missing.join(" "),
+                if more > 0 { format!(" and {more} more") } else { String::new() }
             ),
         ));
     }
@@ -598,5 +601,14 @@ to = "c"
         );
         let e = err(&CORRIDOR.replace("reset = [\"b\"]", "reset = \"b\""));
         assert!(e.starts_with("m.toml:4:9: invalid type: string \"b\", expected a sequence"), "{e}");
+    }
+
+    #[test]
+    fn missing_pairs_are_counted_and_listed_up_to_a_limit() {
+        let names = |p: &str, n: usize| (0..n).map(|i| format!("\"{p}{i}\"")).collect::<Vec<_>>().join(", ");
+        let text = format!("states = [{}]\nactions = [{}]\n", names("s", 300), names("a", 300));
+        let e = parse_toml(&text, "m.toml").unwrap_err().to_string();
+        assert!(e.starts_with("m.toml: expected a transition for every (state, action) whose state is not terminal; 90000 pairs have none: (s0, a0) (s0, a1) "), "{e}");
+        assert!(e.ends_with(" (s0, a199) and 89800 more"), "{e}");
     }
 }

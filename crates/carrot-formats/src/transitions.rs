@@ -27,14 +27,13 @@
 // FormatError is the crate's one error type; its size is the crate's choice.
 #![allow(clippy::result_large_err)]
 
-use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use carrot_core::Transition;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{line_col, quoted, ErrorKind, FormatError};
+use crate::error::{quoted, ErrorKind, FormatError};
 
 /// The column names, in order.
 pub const COLUMNS: [&str; 10] =
@@ -209,12 +208,7 @@ pub fn write_transitions(path: &Path, rows: &[Transition]) -> Result<(), FormatE
 /// Read a training set; the format comes from the extension, or from the
 /// content when the extension is neither (a first character `{` is JSON Lines).
 pub fn read_transitions(path: &Path) -> Result<Vec<Transition>, FormatError> {
-    let name = path.display().to_string();
-    let bytes = fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let (line, col) = line_col(&String::from_utf8_lossy(e.as_bytes()), e.utf8_error().valid_up_to());
-        FormatError::expected(&name, line, col, "UTF-8 text", "bytes that are not UTF-8")
-    })?;
+    let (text, name) = crate::load::read_text(path)?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let jsonl = match ext.as_deref() {
         Some("jsonl" | "ndjson" | "json") => true,
@@ -444,7 +438,7 @@ mod tests {
         w.write(&rows()[0]).unwrap();
         drop(w); // a failed run
         assert!(!path.exists());
-        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file is left behind");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file is left behind");
         write_transitions(&path, &rows()).unwrap();
         assert_eq!(read_transitions(&path).unwrap(), rows());
         let path = dir.path().join("log.jsonl");
