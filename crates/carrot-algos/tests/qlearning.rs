@@ -1,7 +1,10 @@
 //! Q-learning against the refresher's worked example and closed forms.
 
 use carrot_algos::learners::{Budget, QLearning};
-use carrot_core::{seeded, Mdp, MdpBuilder, MdpEnv, Observe, OutcomeSpec, QTable, Schedule};
+use carrot_core::{
+    seeded, Env, EnvError, EnvSpec, Mdp, MdpBuilder, MdpEnv, Observe, OutcomeSpec, QTable, Reset, Schedule, Step,
+};
+use rand::Rng;
 
 fn delivery() -> Mdp {
     carrot_envs::delivery::delivery_grid()
@@ -140,4 +143,47 @@ fn bad_hyperparameters_and_scripts_are_errors_not_panics() {
     let l = QLearning { script: vec![9], ..QLearning::default() };
     let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
     assert!(e.to_string().contains("scripted action 9"), "{e}");
+}
+
+/// An environment that declares 2 states and then reports state 5.
+struct Liar(EnvSpec, usize);
+
+impl Env for Liar {
+    fn spec(&self) -> &EnvSpec {
+        &self.0
+    }
+    fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R) -> Result<Reset, EnvError> {
+        Ok(Reset { state: 0, percept: None })
+    }
+    fn step<R: Rng + ?Sized>(&mut self, _action: usize, _rng: &mut R) -> Result<Step, EnvError> {
+        Ok(Step { state: self.1, percept: None, reward: 1.0, terminated: false, truncated: false })
+    }
+}
+
+fn liar(actions: usize, next: usize) -> Liar {
+    let spec = EnvSpec {
+        states: Some(2),
+        actions,
+        percepts: None,
+        state_names: vec![],
+        action_names: vec![],
+        percept_names: vec![],
+        discount: 0.9,
+        max_steps: None,
+    };
+    Liar(spec, next)
+}
+
+#[test]
+fn an_observation_past_the_declared_count_is_an_error_not_a_panic() {
+    let l = QLearning { budget: Budget::Steps(3), ..QLearning::default() };
+    let mut env = liar(2, 5);
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "environment failed during episode 0, step 0: observation 5 is out of range: the environment declared 0..2"
+    );
+    let mut env = liar(0, 1);
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    assert_eq!(e.to_string(), "the environment has no actions");
 }

@@ -135,7 +135,9 @@ pub trait Env {
 
 /// An [`Mdp`] run as an [`Env`]: one uniform draw per reset and one per
 /// step, each turned into an outcome by [`Mdp::sample_index`]. Truncates at
-/// the model's time limit, if it has one.
+/// the model's time limit, if it has one. No action is taken in a terminal
+/// state: stepping in one (a start distribution can put the agent there) is
+/// an error.
 #[derive(Debug, Clone)]
 pub struct MdpEnv<'a> {
     mdp: &'a Mdp,
@@ -198,6 +200,12 @@ impl Env for MdpEnv<'_> {
             )));
         }
         let s = self.state;
+        if self.mdp.is_terminal(s) {
+            // Only a start distribution that puts mass on a terminal state gets here.
+            return Err(EnvError::new(format!(
+                "state {s} is terminal (the start distribution begins the episode there): no action can be taken"
+            )));
+        }
         let u: f64 = rng.random();
         let k = self.mdp.sample_index(s, action, u);
         let sa = s * self.mdp.num_actions() + action;
@@ -213,5 +221,39 @@ impl Env for MdpEnv<'_> {
 
     fn text(&self) -> &str {
         self.last.map_or("", |k| self.mdp.text(k))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{seeded, MdpBuilder, OutcomeSpec};
+
+    #[test]
+    fn a_step_in_a_terminal_start_state_is_an_error_not_a_panic() {
+        // State 1 is terminal and the last pair, so it has no outcome to sample.
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 1.0)).terminal(1).start(vec![(1, 1.0)]);
+        let m = b.build().unwrap();
+        let mut env = MdpEnv::new(&m);
+        let mut rng = seeded(0);
+        assert_eq!(env.reset(&mut rng).unwrap().state, 1);
+        let e = env.step(0, &mut rng).unwrap_err();
+        assert!(e.message.contains("state 1 is terminal"), "{e}");
+    }
+
+    #[test]
+    fn the_time_limit_truncates_on_the_last_allowed_step() {
+        let mut b = MdpBuilder::new(1, 1);
+        b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1.0)).max_steps(Some(2));
+        let m = b.build().unwrap();
+        let mut env = MdpEnv::new(&m);
+        let mut rng = seeded(0);
+        env.reset(&mut rng).unwrap();
+        let first = env.step(0, &mut rng).unwrap();
+        assert!(!first.truncated && !first.terminated);
+        let second = env.step(0, &mut rng).unwrap();
+        assert!(second.truncated && !second.terminated);
+        assert!(env.step(0, &mut rng).is_err());
     }
 }

@@ -486,9 +486,11 @@ impl Mdp {
     /// Build a model straight from CSR arrays (the path for generated
     /// million-state models, which would not fit a builder's staging area).
     ///
-    /// `next` holds plain state indices, `terminates` the per-transition flag
-    /// (or `None` for "enters a terminal state"), `pair_reward` one reward per
-    /// pair paid whatever the outcome.
+    /// `next` holds plain state indices (an outcome terminates when it enters
+    /// a terminal state), `offsets` must start at 0, never decrease and end at
+    /// the number of transitions, `pair_reward` is one reward per pair paid
+    /// whatever the outcome, and `start` lists `(state, probability)` in any
+    /// order (stored in increasing state order, zeros dropped).
     #[allow(clippy::too_many_arguments)]
     pub fn from_csr(
         name: impl Into<String>,
@@ -513,6 +515,30 @@ impl Mdp {
         {
             return Err(ModelError::Shape("CSR arrays do not agree in length".to_string()));
         }
+        if let Some(i) = offsets.windows(2).position(|w| w[0] > w[1]) {
+            return Err(ModelError::Shape(format!(
+                "CSR offsets must not decrease, but offset {} is {} and offset {} is {}",
+                i,
+                offsets[i],
+                i + 1,
+                offsets[i + 1]
+            )));
+        }
+        let mut start = start;
+        for &(s, p) in &start {
+            if s as usize >= num_states {
+                return Err(ModelError::StateOutOfRange {
+                    what: "a start state".into(),
+                    state: s as usize,
+                    states: num_states,
+                });
+            }
+            if !p.is_finite() || p < 0.0 {
+                return Err(ModelError::StartDistribution(p));
+            }
+        }
+        start.retain(|&(_, p)| p > 0.0);
+        start.sort_by_key(|&(s, _)| s);
         let mut next = next;
         for (i, n) in next.iter_mut().enumerate() {
             if *n as usize >= num_states {
@@ -678,6 +704,9 @@ pub struct MdpBuilder {
     state_reward: Option<Vec<f64>>,
     layout: Option<GridLayout>,
     reset: Vec<bool>,
+    /// The first outcome given for an action past the end (it would
+    /// otherwise land on the next state's pair).
+    bad_action: Option<(usize, usize)>,
 }
 
 impl MdpBuilder {
@@ -699,6 +728,7 @@ impl MdpBuilder {
             state_reward: None,
             layout: None,
             reset: vec![false; num_states.min(MAX_STATES)],
+            bad_action: None,
         }
     }
     /// Name the model.
@@ -723,6 +753,9 @@ impl MdpBuilder {
     }
     /// Add an outcome to the pair `(s, a)`.
     pub fn outcome(&mut self, s: usize, a: usize, o: OutcomeSpec) -> &mut Self {
+        if a >= self.num_actions && self.bad_action.is_none() {
+            self.bad_action = Some((s, a));
+        }
         self.outcomes.push((s.saturating_mul(self.num_actions).saturating_add(a), o));
         self
     }
@@ -804,6 +837,11 @@ impl MdpBuilder {
             Vec::new()
         };
 
+        if let Some((s, a)) = self.bad_action {
+            return Err(ModelError::Shape(format!(
+                "an outcome of state {s} is given for action {a}, but the model has actions 0..{na}"
+            )));
+        }
         let pairs = ns * na;
         let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
         for &(sa, ref o) in &self.outcomes {
@@ -1069,6 +1107,47 @@ mod tests {
         let mut b = with_reset();
         b.start(vec![(0, 0.0)]);
         assert_eq!(b.build().unwrap_err(), ModelError::StartDistribution(0.0));
+    }
+
+    #[test]
+    fn an_action_past_the_end_is_an_error_not_the_next_states_pair() {
+        // (0, 2) with 2 actions would be slot 2, the slot of (1, 0).
+        let mut b = MdpBuilder::new(2, 2);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0))
+            .outcome(0, 1, OutcomeSpec::new(1, 1.0, 0.0))
+            .outcome(0, 2, OutcomeSpec::new(1, 1.0, 0.0))
+            .terminal(1);
+        assert_eq!(
+            b.build().unwrap_err().to_string(),
+            "an outcome of state 0 is given for action 2, but the model has actions 0..2"
+        );
+    }
+
+    #[test]
+    fn from_csr_rejects_decreasing_offsets_and_bad_start_states() {
+        let csr = |offsets: Vec<u64>, start: Vec<(u32, f64)>| {
+            Mdp::from_csr("t", 2, 1, offsets, vec![1, 1], vec![1.0, 1.0], vec![0.0, 0.0], vec![false; 2], start, 0.9)
+        };
+        // Offset 1 past the end of the arrays used to be read as the range 0..5.
+        let err = Mdp::from_csr(
+            "t",
+            2,
+            1,
+            vec![0, 5, 3],
+            vec![0, 0, 0],
+            vec![0.5, 0.5, 1.0],
+            vec![0.0; 2],
+            vec![false; 2],
+            vec![(0, 1.0)],
+            0.9,
+        )
+        .unwrap_err();
+        assert_eq!(err.to_string(), "CSR offsets must not decrease, but offset 1 is 5 and offset 2 is 3");
+        assert!(matches!(csr(vec![0, 1, 2], vec![(5, 1.0)]), Err(ModelError::StateOutOfRange { state: 5, .. })));
+        assert_eq!(csr(vec![0, 1, 2], vec![(0, 1.5), (1, -0.5)]).unwrap_err(), ModelError::StartDistribution(-0.5));
+        let m = csr(vec![0, 1, 2], vec![(1, 0.25), (0, 0.0), (0, 0.75)]).unwrap();
+        assert_eq!(m.start(), [(0, 0.75), (1, 0.25)]);
+        assert_eq!(m.start_dense(), [0.75, 0.25]);
     }
 
     #[test]

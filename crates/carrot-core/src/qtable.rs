@@ -105,10 +105,18 @@ impl QTable {
     }
 }
 
-/// Index of the largest value, lowest index on ties.
+/// The first index whose value is not NaN (0 if every value is NaN): the
+/// starting point of the argmax scans, so that NaN never wins against a number.
+#[inline]
+fn first_number(row: &[f64]) -> usize {
+    row.iter().position(|v| !v.is_nan()).unwrap_or(0)
+}
+
+/// Index of the largest value, lowest index on ties. NaN values are never
+/// chosen unless every value is NaN (then 0).
 pub fn argmax_first(row: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in row.iter().enumerate().skip(1) {
+    let mut best = first_number(row);
+    for (i, &v) in row.iter().enumerate().skip(best + 1) {
         if v > row[best] {
             best = i;
         }
@@ -117,12 +125,13 @@ pub fn argmax_first(row: &[f64]) -> usize {
 }
 
 /// Index of the largest value, ties broken uniformly at random. Draws one
-/// number only when there is a tie.
+/// number only when there is a tie. NaN values are never chosen unless every
+/// value is NaN (then 0).
 #[inline]
 pub fn argmax_random_ties<R: Rng + ?Sized>(row: &[f64], rng: &mut R) -> usize {
-    let mut best = 0;
+    let mut best = first_number(row);
     let mut ties = 1u32;
-    for (i, &v) in row.iter().enumerate().skip(1) {
+    for (i, &v) in row.iter().enumerate().skip(best + 1) {
         if v > row[best] {
             best = i;
             ties = 1;
@@ -162,5 +171,18 @@ mod tests {
         assert!(counts[1] > 1800 && counts[3] > 1800, "{counts:?}");
         assert_eq!(argmax_random_ties(&[0.0, 2.0, 1.0], &mut rng), 1);
         assert_eq!(argmax_first(&[1.0, 3.0, 3.0]), 1);
+    }
+
+    #[test]
+    fn nan_never_beats_a_number() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        assert_eq!(argmax_first(&[f64::NAN, 1.0, 2.0]), 2);
+        assert_eq!(argmax_first(&[f64::NAN, f64::NAN]), 0);
+        assert_eq!(argmax_first(&[]), 0);
+        for _ in 0..50 {
+            assert_eq!(argmax_random_ties(&[f64::NAN, 1.0, 2.0, f64::NAN], &mut rng), 2);
+            assert_ne!(argmax_random_ties(&[f64::NAN, 4.0, 0.0, 4.0], &mut rng), 0);
+        }
+        assert_eq!(argmax_random_ties(&[f64::NAN, f64::NAN], &mut rng), 0);
     }
 }

@@ -138,6 +138,15 @@ impl Optimum {
     /// Grade a stationary policy (deterministic or stochastic).
     pub fn grade_policy<'a>(&self, mdp: &Mdp, policy: impl Into<PolicyRef<'a>>) -> Result<Grade, PlanError> {
         let policy = policy.into();
+        if mdp.num_states() != self.values.len() || mdp.num_actions() != self.q.actions() {
+            return Err(PlanError::InvalidSetting(format!(
+                "the optimum was computed for {} states x {} actions, the model has {} x {}",
+                self.values.len(),
+                self.q.actions(),
+                mdp.num_states(),
+                mdp.num_actions()
+            )));
+        }
         let values = match self.horizon {
             Some(h) => evaluate_finite_horizon(mdp, policy, h, None)?,
             None => evaluate_exact(mdp, policy, None)?.values,

@@ -25,7 +25,7 @@
 
 use std::collections::BTreeMap;
 
-use carrot_core::{EnvSpec, Mdp, MdpBuilder, ModelError, OutcomeSpec, QTable, Transition};
+use carrot_core::{EnvSpec, Mdp, MdpBuilder, ModelError, OutcomeSpec, QTable, Transition, MAX_STATES};
 
 /// Why offline learning failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -78,8 +78,12 @@ pub struct Coverage {
 impl Coverage {
     /// Count the pairs of `log` (checked against `states` x `actions`).
     pub fn of(log: &[Transition], states: usize, actions: usize) -> Result<Coverage, OfflineError> {
+        let pairs = states
+            .checked_mul(actions)
+            .filter(|_| states <= MAX_STATES)
+            .ok_or_else(|| OfflineError::Config(format!("{states} states x {actions} actions is too large a table")))?;
         check(log, states, actions)?;
-        let mut counts = vec![0u64; states * actions];
+        let mut counts = vec![0u64; pairs];
         let mut left = vec![false; states];
         let mut ended = vec![false; states];
         let mut entered_live = vec![false; states];
@@ -110,8 +114,8 @@ impl Coverage {
 
 /// The number of states and actions a log implies (largest index + 1).
 pub fn infer_shape(log: &[Transition]) -> (usize, usize) {
-    let states = log.iter().map(|t| t.state.max(t.next_state) + 1).max().unwrap_or(0);
-    let actions = log.iter().map(|t| t.action + 1).max().unwrap_or(0);
+    let states = log.iter().map(|t| t.state.max(t.next_state).saturating_add(1)).max().unwrap_or(0);
+    let actions = log.iter().map(|t| t.action.saturating_add(1)).max().unwrap_or(0);
     (states, actions)
 }
 
@@ -438,6 +442,37 @@ mod tests {
         assert_eq!(q.get(0, 0), 1.0);
         let q = batch_q_learning(&[row(false, true), stay], &spec, &cfg).unwrap().q;
         assert!((q.get(0, 0) - (1.0 + 0.5 * 4.0)).abs() < 1e-6, "{}", q.get(0, 0));
+    }
+
+    #[test]
+    fn absurd_indices_in_a_log_are_errors_not_overflows() {
+        let row = Transition {
+            episode: 0,
+            t: 0,
+            state: usize::MAX,
+            action: 0,
+            reward: 0.0,
+            next_state: 0,
+            percept: None,
+            terminated: true,
+            truncated: false,
+            text: String::new(),
+        };
+        assert_eq!(infer_shape(std::slice::from_ref(&row)), (usize::MAX, 1));
+        let spec = EnvSpec {
+            states: None,
+            actions: 0,
+            percepts: None,
+            state_names: vec![],
+            action_names: vec![],
+            percept_names: vec![],
+            discount: 0.9,
+            max_steps: None,
+        };
+        let err = batch_q_learning(std::slice::from_ref(&row), &spec, &BatchConfig::default()).unwrap_err();
+        assert!(err.to_string().contains("too large a table"), "{err}");
+        let err = certainty_equivalence(&[row], &spec, None).unwrap_err();
+        assert!(err.to_string().contains("too large a table"), "{err}");
     }
 
     #[test]

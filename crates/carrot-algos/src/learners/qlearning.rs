@@ -152,11 +152,17 @@ enum Rows {
 }
 
 impl Rows {
+    /// The row of `obs`; an error when the environment reports an
+    /// observation past the count it declared.
     #[inline]
-    fn row(&mut self, obs: usize, q: &mut QTable, init: f64) -> usize {
+    fn row(&mut self, obs: usize, q: &mut QTable, init: f64) -> Result<usize, EnvError> {
         match self {
-            Rows::Known => obs,
-            Rows::Growing(map) => *map.entry(obs).or_insert_with(|| q.push_row(obs.to_string(), init)),
+            Rows::Known if obs < q.rows() => Ok(obs),
+            Rows::Known => Err(EnvError::new(format!(
+                "observation {obs} is out of range: the environment declared 0..{}",
+                q.rows()
+            ))),
+            Rows::Growing(map) => Ok(*map.entry(obs).or_insert_with(|| q.push_row(obs.to_string(), init))),
         }
     }
 }
@@ -204,6 +210,9 @@ impl QLearning {
         self.check()?;
         let spec = env.spec().clone();
         let na = spec.actions;
+        if na == 0 {
+            return Err(LearnError::Config("the environment has no actions".into()));
+        }
         if let Some(&action) = self.script.iter().find(|&&a| a >= na) {
             return Err(LearnError::ScriptedAction { action, actions: na });
         }
@@ -255,7 +264,10 @@ impl QLearning {
                 Ok(s) => s,
                 Err(source) => return Err(LearnError::Env { episode, step: 0, source, partial: Some(Box::new(q)) }),
             };
-            let mut s = rows.row(self.observe.of_reset(&start), &mut q, self.initial_q);
+            let mut s = match rows.row(self.observe.of_reset(&start), &mut q, self.initial_q) {
+                Ok(s) => s,
+                Err(source) => return Err(LearnError::Env { episode, step: 0, source, partial: Some(Box::new(q)) }),
+            };
             let (mut ret, mut disc_ret, mut discount_acc) = (0.0, 0.0, 1.0);
             let mut t = 0u64;
             let mut eps;
@@ -267,15 +279,17 @@ impl QLearning {
                     None if z < eps => agent_rng.random_range(0..na),
                     None => q.greedy(s, agent_rng),
                 };
-                let step = match env.step(a, env_rng) {
-                    Ok(s) => s,
+                let stepped = env
+                    .step(a, env_rng)
+                    .and_then(|step| Ok((rows.row(self.observe.of_step(&step), &mut q, self.initial_q)?, step)));
+                let (s2, step) = match stepped {
+                    Ok(x) => x,
                     Err(source) => {
                         return Err(LearnError::Env { episode, step: t, source, partial: Some(Box::new(q)) })
                     }
                 };
                 t += 1;
                 out.steps += 1;
-                let s2 = rows.row(self.observe.of_step(&step), &mut q, self.initial_q);
                 let bootstrap = if step.terminated { 0.0 } else { gamma * q.max(s2) };
                 let cell = s * na + a;
                 let values = q.values_mut();

@@ -118,13 +118,16 @@ pub fn evaluate_timed(
     if policy.0.is_empty() && horizon > 0 {
         return Err(PlanError::InvalidPolicy("the time-dependent policy has no rows".into()));
     }
+    // Each row used is checked once, not once per step it is used.
+    let used = policy.0.len().min(horizon as usize);
+    for row in &policy.0[..used] {
+        PolicyRef::Deterministic(row).check(mdp)?;
+    }
     let raw = Raw::new(mdp);
     let mut v = vec![0.0; mdp.num_states()];
     let mut next = v.clone();
     for t in (0..horizon as usize).rev() {
-        let row = &policy.0[t.min(policy.0.len() - 1)];
-        let p = PolicyRef::Deterministic(row);
-        p.check(mdp)?;
+        let p = PolicyRef::Deterministic(&policy.0[t.min(policy.0.len() - 1)]);
         std::mem::swap(&mut v, &mut next);
         v.par_iter_mut().enumerate().for_each(|(s, x)| *x = raw.policy_backup(s, gamma, &next, &p));
     }

@@ -33,6 +33,7 @@ pub mod policy_iteration;
 pub mod value_iteration;
 
 use carrot_core::{Mdp, QTable, TabularPolicy};
+use rayon::prelude::*;
 use thiserror::Error;
 
 pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon, FiniteHorizonSolution};
@@ -193,7 +194,8 @@ impl StochasticPolicy {
     pub fn from_deterministic(policy: &TabularPolicy) -> StochasticPolicy {
         StochasticPolicy {
             offsets: (0..=policy.0.len()).collect(),
-            actions: policy.0.iter().map(|&a| a as u32).collect(),
+            // An action past u32::MAX stays out of range rather than wrapping to a valid one.
+            actions: policy.0.iter().map(|&a| u32::try_from(a).unwrap_or(u32::MAX)).collect(),
             probs: vec![1.0; policy.0.len()],
         }
     }
@@ -213,7 +215,8 @@ impl StochasticPolicy {
 /// Indices within `tol · max(1, |max|)` of the row maximum (never empty for a non-empty row).
 pub fn argmax_set(row: &[f64], tol: f64) -> Vec<usize> {
     let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let slack = tol * m.abs().max(1.0);
+    // An infinite maximum has no slack (0 · inf would be NaN and tie nothing).
+    let slack = if m.is_finite() { tol * m.abs().max(1.0) } else { 0.0 };
     let set: Vec<usize> = (0..row.len()).filter(|&a| row[a] >= m - slack).collect();
     if set.is_empty() {
         vec![0]
@@ -422,6 +425,53 @@ pub(crate) fn resolve_discount(mdp: &Mdp, discount: Option<f64>) -> Result<f64, 
         return Err(PlanError::InvalidSetting(format!("the discount must be in [0, 1], found {g}")));
     }
     Ok(g)
+}
+
+/// The tolerance ε of an iterative planner: positive and finite.
+pub(crate) fn check_tolerance(tolerance: f64) -> Result<(), PlanError> {
+    if tolerance > 0.0 && tolerance.is_finite() {
+        Ok(())
+    } else {
+        Err(PlanError::InvalidSetting(format!("the tolerance must be positive, found {tolerance}")))
+    }
+}
+
+/// States per parallel chunk of a Jacobi sweep.
+pub(crate) const CHUNK: usize = 4096;
+
+/// One Jacobi sweep, `out[s] = update(s)` for every state, in parallel over
+/// fixed chunks of states; `update` reads only the previous values `v`.
+/// Returns the residual `max_s |out[s] - v[s]|`, which does not depend on the
+/// number of threads (each value is one call, the residual a max).
+#[inline]
+pub(crate) fn sweep_jacobi(v: &[f64], out: &mut [f64], update: impl Fn(usize) -> f64 + Sync) -> f64 {
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut res = 0.0f64;
+            for (i, x) in chunk.iter_mut().enumerate() {
+                let s = c * CHUNK + i;
+                let new = update(s);
+                res = res.max((new - v[s]).abs());
+                *x = new;
+            }
+            res
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// One Gauss-Seidel sweep in place, in state order: `v[s] = update(s, v)`,
+/// each update seeing the ones before it. Returns the residual
+/// `max_s |V_new(s) - V_old(s)|`.
+#[inline]
+pub(crate) fn sweep_in_place(v: &mut [f64], update: impl Fn(usize, &[f64]) -> f64) -> f64 {
+    let mut res = 0.0f64;
+    for s in 0..v.len() {
+        let new = update(s, v);
+        res = res.max((new - v[s]).abs());
+        v[s] = new;
+    }
+    res
 }
 
 pub(crate) fn max_abs_reward(mdp: &Mdp) -> f64 {

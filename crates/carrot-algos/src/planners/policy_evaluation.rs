@@ -21,9 +21,11 @@
 use std::collections::VecDeque;
 
 use carrot_core::{Event, Mdp, Observer};
-use rayon::prelude::*;
 
-use super::{resolve_discount, DivergenceGuard, PlanError, PolicyRef, Raw, Sweep, TerminationReason, DONE};
+use super::{
+    check_tolerance, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard, PlanError, PolicyRef, Raw, Sweep,
+    TerminationReason, DONE,
+};
 use crate::planners::value_iteration::ValueIteration;
 
 /// Largest number of unknowns solved by dense LU; larger systems are solved iteratively.
@@ -333,6 +335,7 @@ impl IterativeEvaluation {
         let policy = policy.into();
         policy.check(mdp)?;
         let gamma = resolve_discount(mdp, self.discount)?;
+        check_tolerance(self.tolerance)?;
         let threshold = ValueIteration::threshold(self.tolerance, gamma);
         let mut v = vec![0.0; mdp.num_states()];
         let mut scratch = vec![0.0; if self.sweep == Sweep::Jacobi { v.len() } else { 0 }];
@@ -362,31 +365,12 @@ impl IterativeEvaluation {
 
 /// One Jacobi sweep of `T_π`, parallel over chunks; returns the residual.
 pub(crate) fn policy_sweep_jacobi(mdp: &Mdp, gamma: f64, policy: &PolicyRef<'_>, v: &[f64], out: &mut [f64]) -> f64 {
-    const CHUNK: usize = 4096;
     let raw = Raw::new(mdp);
-    out.par_chunks_mut(CHUNK)
-        .enumerate()
-        .map(|(c, chunk)| {
-            let mut res = 0.0f64;
-            for (i, x) in chunk.iter_mut().enumerate() {
-                let s = c * CHUNK + i;
-                let new = raw.policy_backup(s, gamma, v, policy);
-                res = res.max((new - v[s]).abs());
-                *x = new;
-            }
-            res
-        })
-        .reduce(|| 0.0, f64::max)
+    sweep_jacobi(v, out, |s| raw.policy_backup(s, gamma, v, policy))
 }
 
 /// One in-place sweep of `T_π`; returns the residual.
 pub(crate) fn policy_sweep_gauss_seidel(mdp: &Mdp, gamma: f64, policy: &PolicyRef<'_>, v: &mut [f64]) -> f64 {
     let raw = Raw::new(mdp);
-    let mut res = 0.0f64;
-    for s in 0..v.len() {
-        let new = raw.policy_backup(s, gamma, v, policy);
-        res = res.max((new - v[s]).abs());
-        v[s] = new;
-    }
-    res
+    sweep_in_place(v, |s, v| raw.policy_backup(s, gamma, v, policy))
 }

@@ -17,7 +17,10 @@ use rayon::prelude::*;
 
 use super::policy_evaluation::{evaluate_exact, policy_sweep_gauss_seidel, policy_sweep_jacobi};
 use super::value_iteration::{finish, ValueIteration};
-use super::{resolve_discount, DivergenceGuard, PlanError, PolicyRef, Raw, Solution, Sweep, TerminationReason};
+use super::{
+    check_tolerance, resolve_discount, DivergenceGuard, PlanError, PolicyRef, Raw, Solution, Sweep, TerminationReason,
+    CHUNK,
+};
 
 /// Policy iteration's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -157,9 +160,7 @@ impl ModifiedPolicyIteration {
     /// Run modified policy iteration from V = 0; each step reports the greedy backup's residual.
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
-        if self.tolerance <= 0.0 || !self.tolerance.is_finite() {
-            return Err(PlanError::InvalidSetting(format!("the tolerance must be positive, found {}", self.tolerance)));
-        }
+        check_tolerance(self.tolerance)?;
         let threshold = ValueIteration::threshold(self.tolerance, gamma);
         let raw = Raw::new(mdp);
         let n = mdp.num_states();
@@ -199,7 +200,6 @@ impl ModifiedPolicyIteration {
 
 /// `out = T v` with the first maximizing actions, in parallel; returns the residual.
 fn greedy_sweep(raw: &Raw<'_>, gamma: f64, v: &[f64], out: &mut [f64], actions: &mut [usize]) -> f64 {
-    const CHUNK: usize = 4096;
     out.par_chunks_mut(CHUNK)
         .zip(actions.par_chunks_mut(CHUNK))
         .enumerate()

@@ -305,6 +305,55 @@ fn invalid_policies_and_settings_are_rejected() {
     assert!(FiniteHorizon::default().solve(&m).is_err());
 }
 
+#[test]
+fn iterative_evaluation_rejects_a_tolerance_that_can_never_be_met() {
+    let m = delivery_grid(0.9);
+    let pol = TabularPolicy(vec![3; 9]);
+    for tolerance in [f64::NAN, 0.0, -1.0] {
+        let e = IterativeEvaluation { tolerance, ..Default::default() }.evaluate(&m, &pol, &mut ()).unwrap_err();
+        assert!(e.to_string().contains("the tolerance must be positive"), "{e}");
+    }
+}
+
+#[test]
+fn value_iteration_rejects_initial_values_that_are_not_numbers() {
+    let m = delivery_grid(0.9);
+    let mut init = vec![0.0; 9];
+    init[2] = f64::NAN;
+    let e = ValueIteration { initial: Some(init), ..Default::default() }.solve(&m, &mut ()).unwrap_err();
+    assert_eq!(e.to_string(), "invalid setting: initial value of state 2 is NaN, not a finite number");
+}
+
+#[test]
+fn an_action_past_u32_is_out_of_range_not_wrapped() {
+    let m = delivery_grid(0.9);
+    // 2^32 + 3 would wrap to action 3, a valid one.
+    let wide = TabularPolicy(vec![(1usize << 32) + 3; 9]);
+    let p = StochasticPolicy::from_deterministic(&wide);
+    assert!(matches!(evaluate_exact(&m, &p, None), Err(PlanError::InvalidPolicy(_))));
+}
+
+#[test]
+fn infinite_maxima_tie_like_finite_ones() {
+    let inf = f64::INFINITY;
+    assert_eq!(argmax_set(&[-inf, -inf, -inf], 0.0), vec![0, 1, 2]);
+    assert_eq!(argmax_set(&[inf, 1.0, inf], 0.0), vec![0, 2]);
+    assert_eq!(argmax_set(&[-inf, -inf], 1e-9), vec![0, 1]);
+    assert_eq!(argmax_set(&[1.0, 1.0 - 1e-12, 0.5], 1e-9), vec![0, 1]);
+}
+
+#[test]
+fn an_optimum_refuses_a_model_of_another_shape() {
+    let m = delivery_grid(0.9);
+    let opt = Optimum::compute(&m, None).unwrap();
+    let other = bellman_exercise();
+    let e = opt.grade_policy(&other, &TabularPolicy(vec![0; 4])).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "invalid setting: the optimum was computed for 9 states x 4 actions, the model has 4 x 1"
+    );
+}
+
 /// Value of a time-dependent policy by forward propagation of the state distribution.
 fn forward_value(m: &Mdp, policy: &[Vec<usize>], gamma: f64) -> f64 {
     let mut dist = m.start_dense();

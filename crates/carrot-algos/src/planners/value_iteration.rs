@@ -20,14 +20,11 @@
 //! values grow is reported as [`PlanError::Diverged`].
 
 use carrot_core::{Event, Mdp, Observer, TabularPolicy};
-use rayon::prelude::*;
 
 use super::{
-    greedy_policy, q_from_values, resolve_discount, DivergenceGuard, PlanError, Raw, Solution, Sweep, TerminationReason,
+    check_tolerance, greedy_policy, q_from_values, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard,
+    PlanError, Raw, Solution, Sweep, TerminationReason,
 };
-
-/// States per parallel chunk of a Jacobi sweep.
-const CHUNK: usize = 4096;
 
 /// Value iteration's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,9 +63,7 @@ impl ValueIteration {
     /// Run value iteration on `mdp`, reporting every sweep to `observer`.
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
-        if self.tolerance <= 0.0 || !self.tolerance.is_finite() {
-            return Err(PlanError::InvalidSetting(format!("the tolerance must be positive, found {}", self.tolerance)));
-        }
+        check_tolerance(self.tolerance)?;
         let n = mdp.num_states();
         let mut v = match &self.initial {
             Some(init) if init.len() != n => {
@@ -77,7 +72,15 @@ impl ValueIteration {
                     init.len()
                 )))
             }
-            Some(init) => init.clone(),
+            Some(init) => match init.iter().position(|x| !x.is_finite()) {
+                Some(s) => {
+                    return Err(PlanError::InvalidSetting(format!(
+                        "initial value of state {s} is {}, not a finite number",
+                        init[s]
+                    )))
+                }
+                None => init.clone(),
+            },
             None => vec![0.0; n],
         };
         for (s, x) in v.iter_mut().enumerate() {
@@ -132,31 +135,12 @@ pub(crate) fn finish(
 /// `v` and `out` must both have one entry per state.
 pub fn jacobi_sweep(mdp: &Mdp, gamma: f64, v: &[f64], out: &mut [f64]) -> f64 {
     let raw = Raw::new(mdp);
-    out.par_chunks_mut(CHUNK)
-        .enumerate()
-        .map(|(c, chunk)| {
-            let base = c * CHUNK;
-            let mut res = 0.0f64;
-            for (i, x) in chunk.iter_mut().enumerate() {
-                let s = base + i;
-                let new = raw.backup(s, gamma, v).0;
-                res = res.max((new - v[s]).abs());
-                *x = new;
-            }
-            res
-        })
-        .reduce(|| 0.0, f64::max)
+    sweep_jacobi(v, out, |s| raw.backup(s, gamma, v).0)
 }
 
 /// One Gauss-Seidel sweep in place, in state order. Returns the residual
 /// `max_s |V_new(s) - V_old(s)|`.
 pub fn gauss_seidel_sweep(mdp: &Mdp, gamma: f64, v: &mut [f64]) -> f64 {
     let raw = Raw::new(mdp);
-    let mut res = 0.0f64;
-    for s in 0..v.len() {
-        let new = raw.backup(s, gamma, v).0;
-        res = res.max((new - v[s]).abs());
-        v[s] = new;
-    }
-    res
+    sweep_in_place(v, |s, v| raw.backup(s, gamma, v).0)
 }
