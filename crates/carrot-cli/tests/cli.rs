@@ -234,3 +234,13 @@ fn every_example_file_checks() {
         assert!(out.contains(": valid"), "{out}");
     }
 }
+
+#[test]
+fn a_model_that_starts_in_a_terminal_state_is_refused_with_its_file() {
+    let d = tmp();
+    let f = path(&d, "t.course");
+    std::fs::write(&f, "terminal: 1\nstart: 1\n0 0 1 0 1 go\n1 5\n").unwrap();
+    let o = carrot(&["check", &f]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("t.course") && stderr(&o).contains("start state 1 is terminal"), "{}", stderr(&o));
+}

@@ -230,16 +230,18 @@ mod tests {
     use crate::{seeded, MdpBuilder, OutcomeSpec};
 
     #[test]
-    fn a_step_in_a_terminal_start_state_is_an_error_not_a_panic() {
-        // State 1 is terminal and the last pair, so it has no outcome to sample.
+    fn a_terminal_start_state_is_refused_when_the_model_is_built() {
+        // State 1 is terminal and the last pair, so it has no outcome to sample:
+        // an episode starting there could take no action.
         let mut b = MdpBuilder::new(2, 1);
         b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 1.0)).terminal(1).start(vec![(1, 1.0)]);
+        assert_eq!(b.build().unwrap_err(), crate::ModelError::TerminalStart { state: 1 });
+        // and a step from a terminal state is an error, not a read of the next pair
+        b.start(vec![(0, 1.0)]);
         let m = b.build().unwrap();
         let mut env = MdpEnv::new(&m);
-        let mut rng = seeded(0);
-        assert_eq!(env.reset(&mut rng).unwrap().state, 1);
-        let e = env.step(0, &mut rng).unwrap_err();
-        assert!(e.message.contains("state 1 is terminal"), "{e}");
+        env.set_state(1);
+        assert!(env.step(0, &mut seeded(0)).is_err());
     }
 
     #[test]

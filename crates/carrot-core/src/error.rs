@@ -73,6 +73,13 @@ pub enum ModelError {
     /// Start distribution empty or not summing to 1.
     #[error("the start distribution must be non-negative and sum to 1 (found {0})")]
     StartDistribution(f64),
+    /// The start distribution puts the agent in a terminal state, where no
+    /// action can be taken.
+    #[error("start state {state} is terminal: an episode starting there could take no action")]
+    TerminalStart {
+        /// The state.
+        state: usize,
+    },
     /// Discount outside [0, 1].
     #[error("the discount must be in [0, 1], found {0}")]
     Discount(f64),

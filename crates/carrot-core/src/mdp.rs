@@ -632,6 +632,9 @@ impl Mdp {
         if self.start.is_empty() || (start_sum - 1.0).abs() > PROBABILITY_TOLERANCE {
             return Err(ModelError::StartDistribution(start_sum));
         }
+        if let Some(&(s, _)) = self.start.iter().find(|&&(s, _)| self.terminal[s as usize]) {
+            return Err(ModelError::TerminalStart { state: s as usize });
+        }
         Ok(())
     }
 }
@@ -758,6 +761,10 @@ impl MdpBuilder {
         }
         self.outcomes.push((s.saturating_mul(self.num_actions).saturating_add(a), o));
         self
+    }
+    /// Whether `s` has been declared terminal.
+    pub fn is_terminal(&self, s: usize) -> bool {
+        self.terminal.get(s).copied().unwrap_or(false)
     }
     /// Declare `s` terminal.
     pub fn terminal(&mut self, s: usize) -> &mut Self {

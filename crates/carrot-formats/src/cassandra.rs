@@ -26,7 +26,8 @@
 //! matching line wins. `reset` makes a transition row equal to the start
 //! distribution. Every T row and O row must sum to 1 within 1e-5, as
 //! pomdp-solve checks; rows within that tolerance but not within carrot's
-//! 1e-9 are rescaled to sum to 1. The start distribution defaults to uniform.
+//! 1e-9 are rescaled to sum to 1. The start distribution defaults to uniform
+//! (over the states not named terminal).
 //! A file may expand to at most [`MAX_OUTCOMES`] outcomes (`T: * uniform`
 //! over 7000 states would be 49 million).
 //!
@@ -334,6 +335,7 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
 
     // Start distribution.
     let mut start: Vec<f64> = vec![1.0 / ns as f64; ns];
+    let start_given = p.peek_text(0) == Some("start");
     if p.peek_text(0) == Some("start") {
         p.pos += 1;
         let mode = p.peek_text(0);
@@ -643,6 +645,17 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
             }
         }
     }
+    if !start_given {
+        // The default is uniform over the states an episode can start in:
+        // those not named terminal (no action is taken in a terminal state).
+        let live: Vec<usize> = (0..ns).filter(|&s| !b.is_terminal(s)).collect();
+        if !live.is_empty() && live.len() < ns {
+            start = vec![0.0; ns];
+            for &s in &live {
+                start[s] = 1.0 / live.len() as f64;
+            }
+        }
+    }
     b.start(start.into_iter().enumerate().collect());
     b.discount(discount.unwrap_or(1.0));
     b.state_names(states);
@@ -927,6 +940,8 @@ mod tests {
         let m = parse(text, "m.MDP", &["g".to_string()]).unwrap();
         assert_eq!(m.num_percepts(), None);
         assert!(m.is_terminal(2));
+        // no start line: uniform over the states that are not terminal
+        assert_eq!(m.start(), &[(0, 0.5), (1, 0.5)]);
         assert_eq!(m.outcomes(0, 0).map(|o| o.reward).collect::<Vec<_>>(), [-1.0]);
         let o: Vec<_> = m.outcomes(1, 0).map(|o| (o.next, o.reward, o.terminated)).collect();
         assert_eq!(o, [(2, -5.0, true)]);

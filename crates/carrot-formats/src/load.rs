@@ -98,7 +98,7 @@ mod tests {
         assert_eq!((m.name(), m.num_states()), ("chain", 2));
         let m = load_model(&write("maze.map", "S.G\n")).unwrap();
         assert_eq!((m.name(), m.num_states()), ("maze", 3));
-        let m = load_model(&write("t.toml", "states = [\"a\"]\nactions = [\"x\"]\nterminal = [\"a\"]\n")).unwrap();
+        let m = load_model(&write("t.toml", "states = [\"a\", \"b\"]\nactions = [\"x\"]\nterminal = [\"b\"]\n[[transition]]\nfrom = \"a\"\naction = \"x\"\nto = \"b\"\n")).unwrap();
         assert_eq!(m.name(), "t");
         let m = load_model_pair(&write("p.course", "0 0 0 0 1\n"), &write("p.rewards", "0 3\n")).unwrap();
         assert_eq!(m.expected_reward(0, 0), 3.0);
