@@ -607,8 +607,10 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
 
     let mut b = MdpBuilder::new(ns, na);
     b.name(file);
+    let mut rewards = RewardTable::new(&rules, ns, if pomdp { no } else { 1 });
     for s in 0..ns {
         for a in 0..na {
+            let r = rewards.fill(&rules, a, s);
             for n in 0..ns {
                 let tp = t[ti(a, s, n)];
                 if tp <= 0.0 {
@@ -618,12 +620,11 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
                     for x in 0..no {
                         let op = o[oi(a, n, x)];
                         if op > 0.0 {
-                            let r = reward(&rules, a, s, n, x);
-                            b.outcome(s, a, OutcomeSpec::new(n, tp * op, r).percept(x));
+                            b.outcome(s, a, OutcomeSpec::new(n, tp * op, r[n * no + x]).percept(x));
                         }
                     }
                 } else {
-                    b.outcome(s, a, OutcomeSpec::new(n, tp, reward(&rules, a, s, n, 0)));
+                    b.outcome(s, a, OutcomeSpec::new(n, tp, r[n]));
                 }
             }
         }
@@ -719,12 +720,59 @@ fn normalize(row: &mut [f64], file: &str, what: impl Fn() -> String) -> Result<(
     Ok(())
 }
 
-fn reward(rules: &[RewardRule], a: usize, s: usize, n: usize, o: usize) -> f64 {
-    rules
-        .iter()
-        .rev()
-        .find(|r| r.a.matches(a) && r.s.matches(s) && r.next.matches(n) && r.o.matches(o))
-        .map_or(0.0, |r| r.value)
+/// R(a, s, ., .) as a dense table over (next state, observation), built by
+/// applying the matching rules in file order, so the last matching rule wins.
+/// Rules are bucketed by the state they name, so filling one (a, s) touches
+/// only the rules that can match it and the cells each one names.
+struct RewardTable {
+    by_state: Vec<Vec<usize>>,
+    any_state: Vec<usize>,
+    cells: Vec<f64>,
+    ns: usize,
+    no: usize,
+}
+
+impl RewardTable {
+    fn new(rules: &[RewardRule], ns: usize, no: usize) -> RewardTable {
+        let mut by_state = vec![Vec::new(); ns];
+        let mut any_state = Vec::new();
+        for (i, r) in rules.iter().enumerate() {
+            match r.s {
+                Ref::One(s) if s < ns => by_state[s].push(i),
+                Ref::One(_) => {}
+                Ref::All => any_state.push(i),
+            }
+        }
+        RewardTable { by_state, any_state, cells: vec![0.0; ns * no], ns, no }
+    }
+
+    /// The rewards of (a, s), indexed `next * no + observation`.
+    fn fill(&mut self, rules: &[RewardRule], a: usize, s: usize) -> &[f64] {
+        self.cells.fill(0.0);
+        let (mut i, mut j) = (0, 0);
+        let (one, all) = (&self.by_state[s], &self.any_state);
+        // merge the two index lists to apply the rules in file order
+        while i < one.len() || j < all.len() {
+            let k = if j >= all.len() || (i < one.len() && one[i] < all[j]) {
+                i += 1;
+                one[i - 1]
+            } else {
+                j += 1;
+                all[j - 1]
+            };
+            let r = &rules[k];
+            if !r.a.matches(a) {
+                continue;
+            }
+            // (an observation index past `no` matches nothing: MDP mode has one)
+            for n in r.next.range(self.ns).filter(|&n| n < self.ns) {
+                for x in r.o.range(self.no).filter(|&x| x < self.no) {
+                    self.cells[n * self.no + x] = r.value;
+                }
+            }
+        }
+        &self.cells
+    }
 }
 
 fn writable_names(names: &[String]) -> bool {
