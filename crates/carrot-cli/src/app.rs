@@ -236,19 +236,19 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N")]
     pub max_episode_steps: Option<u64>,
     /// Learning rate alpha.
-    #[arg(long, visible_alias = "learning-rate", value_name = "ALPHA")]
+    #[arg(long, visible_alias = "learning-rate", value_name = "ALPHA", allow_negative_numbers = true)]
     pub alpha: Option<f64>,
     /// Discount gamma [default: the environment's, unless its recipe says otherwise].
-    #[arg(long, visible_alias = "discount", value_name = "GAMMA")]
+    #[arg(long, visible_alias = "discount", value_name = "GAMMA", allow_negative_numbers = true)]
     pub gamma: Option<f64>,
     /// Initial epsilon eps0.
-    #[arg(long, value_name = "EPS0")]
+    #[arg(long, value_name = "EPS0", allow_negative_numbers = true)]
     pub epsilon: Option<f64>,
     /// Floor eps_min.
-    #[arg(long, value_name = "EPS_MIN")]
+    #[arg(long, value_name = "EPS_MIN", allow_negative_numbers = true)]
     pub epsilon_min: Option<f64>,
     /// Decay factor per episode (or per step).
-    #[arg(long, value_name = "DECAY")]
+    #[arg(long, value_name = "DECAY", allow_negative_numbers = true)]
     pub epsilon_decay: Option<f64>,
     /// What t in eps_t counts.
     #[arg(long, value_enum, value_name = "UNIT")]

@@ -59,9 +59,21 @@ fn load_with_terminals(path: &Path, terminal: &[String]) -> Result<Mdp> {
     }
 }
 
+/// `--env-timeout` as a duration: a positive, finite number of seconds (at
+/// most a day; a longer wait is no timeout at all).
+pub fn env_timeout(opts: &EnvOpts) -> Result<Duration> {
+    let s = opts.env_timeout;
+    if !(s.is_finite() && s > 0.0 && s <= 86_400.0) {
+        return Err(CliError::usage(format!(
+            "--env-timeout must be a positive number of seconds, at most 86400 (a day), found {s}"
+        )));
+    }
+    Ok(Duration::from_secs_f64(s.max(0.001)))
+}
+
 /// Load whatever the options name: a program, a server, or ENV.
 pub fn load(spec: Option<&str>, default: Option<&str>, opts: &EnvOpts) -> Result<Loaded> {
-    let timeout = Duration::from_secs_f64(opts.env_timeout.max(0.001));
+    let timeout = env_timeout(opts)?;
     if let Some(cmd) = &opts.env_cmd {
         let env = RemoteEnv::spawn(cmd, timeout).map_err(|e| CliError::env(e.to_string()))?;
         return Ok(Loaded::Remote(Box::new(env)));

@@ -76,6 +76,23 @@ impl From<std::io::Error> for CliError {
     }
 }
 
+/// A failure to write an output file as a CLI error: an I/O failure (no such
+/// directory, no permission) is a runtime failure (exit code 1), a file name
+/// whose extension names no format it can be written in is a usage error
+/// (exit code 2), anything else an invalid input (exit code 3).
+pub fn written<T>(r: std::result::Result<T, carrot_formats::FormatError>) -> Result<T> {
+    use carrot_formats::ErrorKind;
+    r.map_err(|e| match e.kind {
+        ErrorKind::Io => {
+            // The system's reason, without the name of the temporary file it was writing.
+            let reason = e.message.split(" at path \"").next().unwrap_or(&e.message);
+            CliError::runtime(format!("cannot write {}: {reason}", e.file))
+        }
+        ErrorKind::Unsupported => CliError::usage(e.to_string()),
+        _ => CliError::from(e),
+    })
+}
+
 /// Render an error and its chain of causes, each once.
 pub fn chain(e: &dyn std::error::Error) -> String {
     let mut s = e.to_string();

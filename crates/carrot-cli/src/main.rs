@@ -15,7 +15,7 @@ fn main() {
         Ok(()) => error::EXIT_OK,
         Err(e) if output::is_broken_pipe(&e) => error::EXIT_OK,
         Err(e) => {
-            eprintln!("error: {e}");
+            output::eprint_line(&format!("error: {e}"));
             e.code
         }
     };

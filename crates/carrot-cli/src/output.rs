@@ -24,6 +24,13 @@ pub fn print(text: &str) -> crate::error::Result<()> {
     }
 }
 
+/// Write one line to standard error, ignoring failures: progress lines and
+/// warnings must not stop a run (or panic) when stderr is a closed pipe.
+pub fn eprint_line(line: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(line.as_bytes()).and_then(|_| err.write_all(b"\n"));
+}
+
 /// Reports learner episodes and planner sweeps on stderr.
 pub struct Progress {
     kind: ProgressKind,
@@ -86,11 +93,11 @@ impl Observer for Progress {
                 match self.kind {
                     ProgressKind::None => {}
                     ProgressKind::Json => {
-                        eprintln!(
-                            "{}",
-                            serde_json::json!({"event":"episode","episode":st.episode,"steps":st.steps,
+                        eprint_line(
+                            &serde_json::json!({"event":"episode","episode":st.episode,"steps":st.steps,
                                 "total_steps":st.total_steps,"return":st.return_,"epsilon":st.epsilon,
                                 "mean_return_100":mean,"terminated":st.terminated,"truncated":st.truncated})
+                            .to_string(),
                         );
                     }
                     ProgressKind::Auto => {
@@ -106,9 +113,9 @@ impl Observer for Progress {
             }
             Event::Sweep { iteration, residual } => match self.kind {
                 ProgressKind::None => {}
-                ProgressKind::Json => {
-                    eprintln!("{}", serde_json::json!({"event":"sweep","iteration":iteration,"residual":residual}))
-                }
+                ProgressKind::Json => eprint_line(
+                    &serde_json::json!({"event":"sweep","iteration":iteration,"residual":residual}).to_string(),
+                ),
                 ProgressKind::Auto => {
                     self.maybe_show();
                     self.bar.set_position(iteration);

@@ -33,7 +33,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
             return Err(CliError::usage("expected an environment and a Q-table file: carrot eval ENV Q-FILE"))
         }
     };
-    let q = carrot_formats::qtable_io::read_qtable(Path::new(&qfile))?;
+    if args.episodes == 0 || args.max_episode_steps == 0 {
+        return Err(CliError::usage("--episodes and --max-episode-steps must be at least 1"));
+    }
+    let q = crate::cmd::read_policy_table(Path::new(&qfile))?;
     let observe = match args.observe {
         ObserveKind::State => Observe::State,
         ObserveKind::Percept => Observe::Percept,
@@ -83,6 +86,9 @@ fn run_in<E: Env>(
 /// discount: `(horizon, discount, grade or the reason there is none)`.
 pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Result<Grade, String>) {
     let horizon = default_horizon(m);
+    if let Err(e) = crate::cmd::solve::check_horizon(m, horizon) {
+        return (horizon, m.discount(), Err(e.message));
+    }
     let g = Optimum::compute(m, horizon).and_then(|o| o.grade_q_table(m, q)).map_err(|e| crate::error::chain(&e));
     (horizon, m.discount(), g)
 }

@@ -228,7 +228,7 @@ pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
     let file = path.display().to_string();
     match kind_of(path)? {
         FileKind::QTable => {
-            let q = carrot_formats::qtable_io::read_qtable(path)?;
+            let q = crate::cmd::read_policy_table(path)?;
             crate::cmd::eval::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
             Ok(LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0)))
         }

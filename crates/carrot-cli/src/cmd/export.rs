@@ -2,7 +2,7 @@
 
 use crate::app::{ExportArgs, ExportFormat};
 use crate::envarg;
-use crate::error::{CliError, Result};
+use crate::error::Result;
 use crate::output;
 
 pub fn run(args: ExportArgs) -> Result<()> {
@@ -14,7 +14,7 @@ pub fn run(args: ExportArgs) -> Result<()> {
         ExportFormat::Cassandra => carrot_formats::cassandra::to_string(&m, &args.env)?,
     };
     match &args.out {
-        Some(path) => carrot_formats::qtable_io::write_atomic(path, text.as_bytes()).map_err(CliError::from),
+        Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())),
         None => output::print(&text),
     }
 }

@@ -141,14 +141,14 @@ fn bytes_needed(format: OutFormat, pairs: u128, transitions: u128) -> u128 {
 }
 
 /// Memory the system says is available, if it says.
-fn available_memory() -> Option<u128> {
+pub fn available_memory() -> Option<u128> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kb: u128 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
 }
 
-fn gib(b: u128) -> String {
+pub fn gib(b: u128) -> String {
     format!("{:.1} GiB", b as f64 / (1u128 << 30) as f64)
 }
 
@@ -231,16 +231,18 @@ pub fn run(args: GenerateArgs) -> Result<()> {
 /// Write any model in the format of `path`'s extension.
 pub fn write_model(m: &Mdp, path: &Path) -> Result<()> {
     match out_format(path)? {
-        OutFormat::Npz => Ok(carrot_formats::qtable_io::write_npz(path, &npz_members(m))?),
-        OutFormat::GymJson => {
-            Ok(carrot_formats::qtable_io::write_atomic(path, carrot_formats::gym_json::to_string(m).as_bytes())?)
-        }
-        OutFormat::Toml => {
-            Ok(carrot_formats::qtable_io::write_atomic(path, carrot_formats::toml_format::write_toml(m).as_bytes())?)
-        }
+        OutFormat::Npz => crate::error::written(carrot_formats::qtable_io::write_npz(path, &npz_members(m))),
+        OutFormat::GymJson => crate::error::written(carrot_formats::qtable_io::write_atomic(
+            path,
+            carrot_formats::gym_json::to_string(m).as_bytes(),
+        )),
+        OutFormat::Toml => crate::error::written(carrot_formats::qtable_io::write_atomic(
+            path,
+            carrot_formats::toml_format::write_toml(m).as_bytes(),
+        )),
         OutFormat::Course => {
             let text = carrot_formats::course::write_course(m)?;
-            Ok(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())?)
+            crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes()))
         }
     }
 }

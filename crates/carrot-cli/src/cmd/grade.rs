@@ -16,7 +16,7 @@ use crate::app::ModelOpts;
 use crate::cmd::eval::{check_fit, finite};
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
-use crate::error::{CliError, Result};
+use crate::error::Result;
 use crate::output;
 
 const EXAMPLES: &str = "\
@@ -77,6 +77,7 @@ struct Row {
 pub fn run(args: GradeArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
+    crate::cmd::solve::check_horizon(&m, horizon)?;
     let optimum = Optimum::compute(&m, horizon).map_err(|e| plan_error(&args.env, e))?;
     let spec = EnvSpec::of(&m);
     let mut rows: Vec<Row> = args
@@ -84,8 +85,8 @@ pub fn run(args: GradeArgs) -> Result<()> {
         .iter()
         .map(|path| {
             let file = path.display().to_string();
-            let grade = carrot_formats::qtable_io::read_qtable(path)
-                .map_err(|e| e.to_string())
+            let grade = crate::cmd::read_policy_table(path)
+                .map_err(|e| e.message)
                 .and_then(|q| check_fit(&q, &spec, Observe::State, &file).map(|_| q).map_err(|e| e.message))
                 .and_then(|q| optimum.grade_q_table(&m, &q).map_err(|e| crate::error::chain(&e)));
             Row { file, grade }
@@ -104,14 +105,14 @@ pub fn run(args: GradeArgs) -> Result<()> {
         GradeFormat::Json => json_table(&args.env, &optimum, &rows),
     };
     match &args.out {
-        Some(p) => carrot_formats::qtable_io::write_atomic(p, text.as_bytes()).map_err(CliError::from),
+        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes())),
         None => output::print(&text),
     }
 }
 
 /// One line's message: the first line of an error, with what follows joined by "; ".
 fn one_line(e: &str) -> String {
-    e.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
+    e.lines().map(|l| l.trim().trim_end_matches(':')).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
 }
 
 fn under(o: &Optimum) -> String {

@@ -28,6 +28,12 @@ pub fn run(args: LearnArgs) -> Result<()> {
         ObserveKind::State => Observe::State,
         ObserveKind::Percept => Observe::Percept,
     };
+    if args.episodes == Some(0) || args.steps == Some(0) {
+        return Err(CliError::usage("--episodes and --steps must be at least 1"));
+    }
+    if let Some(p) = &args.out {
+        crate::error::written(carrot_formats::qtable_io::table_format(p))?;
+    }
     let budget = match (args.steps, args.episodes) {
         (Some(s), _) => Budget::Steps(s),
         (None, Some(e)) => Budget::Episodes(e),
@@ -88,7 +94,7 @@ fn run_in<E: Env>(
             let msg = format!("environment failed during episode {episode}, step {step}: {source}");
             if let (Some(path), true, Some(q)) = (&args.out, args.keep_partial, partial) {
                 let meta = metadata(name, learner, args, gamma, None);
-                carrot_formats::qtable_io::write_qtable(path, &q, &meta)?;
+                crate::error::written(carrot_formats::qtable_io::write_qtable(path, &q, &meta))?;
                 eprintln!("warning: the run failed; wrote the partial Q-table to {} (--keep-partial)", path.display());
             }
             return Err(CliError::env(msg));
@@ -97,7 +103,7 @@ fn run_in<E: Env>(
     };
     let meta = metadata(name, learner, args, gamma, Some(&outcome));
     if let Some(path) = &args.out {
-        carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta)?;
+        crate::error::written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
     }
     let evaluation = if args.eval_episodes > 0 {
         let (mut a, mut e) = envarg::rngs(args.seed.wrapping_add(1), args.rng);
@@ -112,6 +118,7 @@ fn run_in<E: Env>(
     // Beside the optimum, exactly, when the environment is an explicit model.
     let grade = match model {
         Some(m) if learner.observe == Observe::State => {
+            crate::cmd::solve::check_horizon(m, default_horizon(m))?;
             Some(grade_q_table(m, &outcome.q, default_horizon(m)).map_err(|e| CliError::runtime(e.to_string()))?)
         }
         _ => None,

@@ -144,7 +144,7 @@ fn learn_from<E: Env>(
     meta.insert("stats".into(), learned.stats.clone());
     meta.insert("coverage".into(), coverage_json);
     if let Some(path) = &args.out {
-        carrot_formats::qtable_io::write_qtable(path, q, &meta)?;
+        crate::error::written(carrot_formats::qtable_io::write_qtable(path, q, &meta))?;
     }
 
     let evaluation = match env {

@@ -110,7 +110,7 @@ impl Behaviour {
         if !path.is_file() {
             return Err(bad(format!("there is no file '{file}'")));
         }
-        let q = carrot_formats::qtable_io::read_qtable(path)?;
+        let q = crate::cmd::read_policy_table(path)?;
         Ok(Behaviour::Greedy { q, epsilon })
     }
 
@@ -131,6 +131,9 @@ impl Behaviour {
 }
 
 pub fn run(args: SampleArgs) -> Result<()> {
+    if args.episodes == 0 || args.max_episode_steps == 0 {
+        return Err(CliError::usage("--episodes and --max-episode-steps must be at least 1"));
+    }
     let behaviour = Behaviour::parse(&args.policy)?;
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
     if remote && args.env.is_some() {
@@ -155,7 +158,8 @@ fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Resu
     if let Behaviour::Greedy { q, .. } = behaviour {
         crate::cmd::eval::check_fit(q, &spec, observe, &args.policy)?;
     }
-    let mut writer = TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out))?;
+    let mut writer =
+        crate::error::written(TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out)))?;
     let (mut agent_rng, mut env_rng) = envarg::rngs(args.seed, args.rng);
     let mut episodes_done = 0u64;
     let mut failure = None;
@@ -178,7 +182,7 @@ fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Resu
                 }
             };
             let capped = t + 1 == args.max_episode_steps && !step.terminated;
-            writer.write(&Transition {
+            crate::error::written(writer.write(&Transition {
                 episode,
                 t,
                 state,
@@ -189,7 +193,7 @@ fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Resu
                 terminated: step.terminated,
                 truncated: step.truncated || capped,
                 text: env.text().to_string(),
-            })?;
+            }))?;
             state = step.state;
             obs = observe.of_step(&step);
             if step.terminated || step.truncated {
@@ -201,13 +205,13 @@ fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Resu
     let out = args.out.display();
     if let Some(msg) = failure {
         if args.keep_partial {
-            let rows = writer.finish()?;
+            let rows = crate::error::written(writer.finish())?;
             eprintln!(
                 "warning: the run failed; wrote the {rows} transitions sampled before the failure ({episodes_done} complete episodes) to {out} (--keep-partial)"
             );
         }
         return Err(CliError::env(msg));
     }
-    let rows = writer.finish()?;
+    let rows = crate::error::written(writer.finish())?;
     output::print(&format!("wrote {rows} transitions ({episodes_done} episodes) to {out}\n"))
 }

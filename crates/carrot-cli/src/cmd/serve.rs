@@ -54,12 +54,15 @@ pub struct ServeArgs {
 }
 
 pub fn run(args: ServeArgs) -> Result<()> {
-    if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
-        return Err(CliError::usage(format!(
-            "--idle-timeout must be a positive number of seconds, found {}",
-            args.idle_timeout
-        )));
-    }
+    let idle_timeout = match Duration::try_from_secs_f64(args.idle_timeout) {
+        Ok(d) if args.idle_timeout > 0.0 => d,
+        _ => {
+            return Err(CliError::usage(format!(
+                "--idle-timeout must be a positive number of seconds, found {}",
+                args.idle_timeout
+            )))
+        }
+    };
     if args.max_connections == 0 || args.max_line == 0 {
         return Err(CliError::usage("--max-connections and --max-line must be at least 1"));
     }
@@ -67,7 +70,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
     if (opts.env_cmd.is_some() || opts.env_tcp.is_some()) && args.env.is_some() {
         return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));
     }
-    let timeout = Duration::from_secs_f64(opts.env_timeout.max(0.001));
+    let timeout = envarg::env_timeout(opts)?;
     let (factory, what) = if let Some(cmd) = &opts.env_cmd {
         // Start the program once now, so that a program that cannot start fails here, not per connection.
         let probe = RemoteEnv::spawn(cmd, timeout).map_err(|e| CliError::env(e.to_string()))?;
@@ -92,7 +95,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
     let config = ServerConfig {
         public: args.public,
         max_connections: args.max_connections,
-        idle_timeout: Duration::from_secs_f64(args.idle_timeout),
+        idle_timeout,
         max_line: args.max_line,
     };
     let server = Server::bind(&args.listen, config).map_err(|e| match e {

@@ -181,12 +181,46 @@ fn termination(t: TerminationReason) -> &'static str {
     }
 }
 
+/// Refuse a horizon whose backward induction cannot fit in memory: the
+/// time-dependent policy keeps one action per state and time step.
+pub fn check_horizon(m: &Mdp, horizon: Option<u32>) -> Result<()> {
+    let Some(h) = horizon else { return Ok(()) };
+    let need = h as u128 * (24 + 8 * m.num_states() as u128);
+    let have = crate::cmd::generate::available_memory().unwrap_or(u64::MAX as u128);
+    if need > have {
+        return Err(CliError::usage(format!(
+            "a horizon of {h} steps on {} states needs about {} of memory for the time-dependent policy, \
+             and {} is available",
+            m.num_states(),
+            crate::cmd::generate::gib(need),
+            crate::cmd::generate::gib(have)
+        )));
+    }
+    Ok(())
+}
+
 pub fn run(args: SolveArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     if !(args.tolerance > 0.0 && args.tolerance.is_finite()) {
         return Err(CliError::usage(format!("--tolerance must be positive, found {}", args.tolerance)));
     }
     let horizon = args.horizon.and_then(|h| h.resolve(&m));
+    check_horizon(&m, horizon)?;
+    // Refuse unwritable file names before the work, not after it.
+    if let Some(p) = &args.out {
+        crate::error::written(carrot_formats::qtable_io::table_format(p))?;
+    }
+    for (p, exts) in [(&args.values, &["csv", "json", "npy"][..]), (&args.policy, &["csv", "json"][..])] {
+        if let Some(p) = p {
+            if !exts.contains(&extension(p).as_str()) {
+                return Err(CliError::usage(format!(
+                    "{}: expected a file name ending in .{}",
+                    p.display(),
+                    exts.join(", .")
+                )));
+            }
+        }
+    }
     if args.horizon == Some(HorizonArg::Limit) && horizon.is_none() {
         eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
     }
@@ -246,7 +280,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
     }
     let meta = metadata(&args, &planned);
     if let Some(p) = &args.out {
-        carrot_formats::qtable_io::write_qtable(p, &planned.q, &meta)?;
+        crate::error::written(carrot_formats::qtable_io::write_qtable(p, &planned.q, &meta))?;
     }
     if let Some(p) = &args.values {
         write_values(p, m.state_names(), &planned.values, &meta)?;
@@ -256,7 +290,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
             Some(t) => write_timed_policy(p, m.state_names(), m.action_names(), t)?,
             None => {
                 let names: Vec<String> = planned.policy.iter().map(|&a| m.action_names()[a].clone()).collect();
-                carrot_formats::qtable_io::write_policy(p, m.state_names(), &names)?;
+                crate::error::written(carrot_formats::qtable_io::write_policy(p, m.state_names(), &names))?;
             }
         }
     }
@@ -453,7 +487,7 @@ pub fn write_values(path: &Path, states: &[String], values: &[f64], meta: &Map<S
             )))
         }
     };
-    Ok(carrot_formats::qtable_io::write_atomic(path, &bytes)?)
+    crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 
 /// Write a time-dependent policy: CSV `state,t0,...,t{H-1}` with one action
@@ -496,5 +530,5 @@ pub fn write_timed_policy(path: &Path, states: &[String], actions: &[String], ti
             )))
         }
     };
-    Ok(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())?)
+    crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes()))
 }

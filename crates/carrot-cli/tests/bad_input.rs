@@ -1,0 +1,89 @@
+//! Bad input through the binary: each gives a clear error with its
+//! documented exit code, never a panic, and writes nothing.
+
+use std::process::{Command, Output, Stdio};
+
+fn carrot(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_carrot")).args(args).output().expect("run carrot")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn fails(args: &[&str], code: i32, says: &str) {
+    let o = carrot(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "carrot {args:?}: {err}");
+    assert!(err.contains(says), "carrot {args:?}: expected {says:?} in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn an_unbounded_env_timeout_is_a_usage_error_not_a_panic() {
+    for t in ["inf", "1e300", "0", "NaN"] {
+        fails(&["learn", "--env-cmd", "python3 -c pass", "--env-timeout", t], 2, "--env-timeout must be");
+    }
+}
+
+#[test]
+fn a_horizon_too_large_for_memory_is_a_usage_error_not_an_abort() {
+    fails(&["solve", "FrozenLake-v1", "--horizon", "4000000000"], 2, "needs about");
+    fails(&["grade", "FrozenLake-v1", "q.csv", "--horizon", "4000000000"], 2, "needs about");
+}
+
+#[test]
+fn a_nan_in_a_q_table_is_an_invalid_input_naming_the_entry() {
+    let d = tempfile::tempdir().unwrap();
+    let q = d.path().join("nan.csv");
+    let mut csv = String::from("state,up,down,left,right\ns1,NaN,0,0,0\n");
+    for s in 2..=9 {
+        csv.push_str(&format!("s{s},0,0,0,0\n"));
+    }
+    std::fs::write(&q, csv).unwrap();
+    let q = q.display().to_string();
+    fails(&["eval", "delivery-grid", &q], 3, "Q(s1, up) is NaN");
+    fails(&["evaluate-policy", "delivery-grid", &q], 3, "Q(s1, up) is NaN");
+}
+
+#[test]
+fn zero_episodes_are_usage_errors() {
+    fails(&["learn", "--episodes", "0"], 2, "at least 1");
+    fails(&["eval", "delivery-grid", "q.csv", "--episodes", "0"], 2, "at least 1");
+}
+
+#[test]
+fn an_output_in_a_missing_directory_is_a_runtime_error_and_a_bad_extension_a_usage_error_before_the_run() {
+    let d = tempfile::tempdir().unwrap();
+    let missing = d.path().join("no-such-dir/q.csv").display().to_string();
+    let o = carrot(&["learn", "--out", &missing]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("cannot write {missing}: No such file")), "{}", stderr(&o));
+    assert!(!stderr(&o).contains(".carrot-partial"), "{}", stderr(&o));
+    let txt = d.path().join("q.txt").display().to_string();
+    fails(&["learn", "--out", &txt], 2, "expected a file name ending in .csv, .json or .npy");
+    // the learner did not run: nothing on stdout
+    assert!(carrot(&["learn", "--out", &txt]).stdout.is_empty());
+    fails(&["solve", "delivery-grid", "--out", &missing], 1, "cannot write");
+    let q = d.path().join("q.csv").display().to_string();
+    fails(&["solve", "delivery-grid", "--out", &q, "--values", &txt], 2, "expected a file name ending in .csv");
+    assert!(!std::path::Path::new(&q).exists(), "--out was written before --values was refused");
+}
+
+#[test]
+fn negative_rates_reach_the_learners_own_check() {
+    fails(&["learn", "--epsilon", "-1"], 2, "must be in [0, 1], found -1");
+}
+
+#[test]
+fn json_progress_into_a_closed_pipe_is_not_a_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_carrot"))
+        .args(["learn", "grid4x4", "--progress", "json", "--eval-episodes", "0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0));
+}
