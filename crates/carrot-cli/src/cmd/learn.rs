@@ -3,13 +3,13 @@
 use std::fmt::Write;
 use std::time::Instant;
 
-use carrot_algos::evaluation::grade::{default_horizon, grade_q_table, Grade};
 use carrot_algos::evaluation::{evaluate, EvalReport};
 use carrot_algos::learners::{Budget, DecayPer, LearnError, LearnOutcome, QLearning};
 use carrot_core::{Env, Mdp, MdpEnv, Observe, Schedule};
 use serde_json::{json, Map, Value};
 
 use crate::app::{DecayPerKind, LearnArgs, ObserveKind, ProgressKind};
+use crate::cmd::eval;
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output::{self, Progress};
@@ -116,17 +116,19 @@ fn run_in<E: Env>(
         None
     };
     // Beside the optimum, exactly, when the environment is an explicit model.
+    // A grade that cannot be computed is reported as data, as `carrot eval` does.
     let grade = match model {
-        Some(m) if learner.observe == Observe::State => {
-            crate::cmd::solve::check_horizon(m, default_horizon(m))?;
-            Some(grade_q_table(m, &outcome.q, default_horizon(m)).map_err(|e| CliError::runtime(e.to_string()))?)
-        }
+        Some(m) if learner.observe == Observe::State => Some(eval::exact_grade(m, &outcome.q)),
         _ => None,
     };
     if args.json {
         let mut v = Value::Object(meta);
         v["evaluation"] = evaluation.as_ref().map_or(Value::Null, eval_json);
-        v["grade"] = grade.as_ref().map_or(Value::Null, grade_json);
+        v["grade"] = grade.as_ref().map_or(Value::Null, |(horizon, discount, g)| {
+            let mut obj = json!({});
+            eval::add_grade_json(&mut obj, *horizon, *discount, g);
+            obj
+        });
         v["seconds"] = json!(secs);
         if let Some(p) = &args.out {
             v["out"] = json!(p.display().to_string());
@@ -161,9 +163,8 @@ fn run_in<E: Env>(
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
         out.push_str(&eval_text(ev));
     }
-    if let Some(g) = &grade {
-        let _ = writeln!(out, "\nExact grade against the optimum{}", horizon_note(g));
-        out.push_str(&grade_text(g));
+    if let Some((horizon, discount, g)) = &grade {
+        out.push_str(&eval::grade_text(*horizon, *discount, g));
     }
     if let Some(p) = &args.out {
         let _ = writeln!(out, "\nwrote {}", p.display());
@@ -218,32 +219,6 @@ pub fn eval_json(r: &EvalReport) -> Value {
         "mean_discounted_return": r.mean_discounted_return, "mean_length": r.mean_length,
         "goal_rate": r.goal_rate, "episodes": r.episodes,
     })
-}
-
-/// The exact grade as JSON, under its documented keys.
-pub fn grade_json(g: &Grade) -> Value {
-    json!({
-        "policy_value": g.policy_value, "optimal_value": g.optimal_value, "ratio": g.ratio, "regret": g.regret,
-        "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error,
-        "grade_horizon": g.horizon, "grade_discount": g.discount,
-    })
-}
-
-/// Which horizon and discount a grade used, for its heading.
-pub fn horizon_note(g: &Grade) -> String {
-    match g.horizon {
-        Some(h) => format!(" (within the time limit of {h} steps, discount {})", g.discount),
-        None => format!(" (discount {})", g.discount),
-    }
-}
-
-/// The exact grade as text.
-pub fn grade_text(g: &Grade) -> String {
-    let ratio = g.ratio.map_or("n/a".to_string(), |r| format!("{r:.4}"));
-    format!(
-        "  policy_value            {:.4}\n  optimal_value           {:.4}\n  ratio                   {ratio}\n  regret                  {:.4}\n  optimal_action_share    {:.4}\n",
-        g.policy_value, g.optimal_value, g.regret, g.optimal_action_share
-    )
 }
 
 /// The evaluation report as text.
