@@ -155,14 +155,6 @@ fn text_table(env: &str, o: &Optimum, rows: &[Row]) -> String {
     out
 }
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 fn csv_table(rows: &[Row]) -> String {
     let mut out = String::from("rank,file,policy_value,ratio,regret,optimal_action_share,max_q_error,error\n");
     let mut rank = 0;
@@ -173,7 +165,7 @@ fn csv_table(rows: &[Row]) -> String {
                 let _ = writeln!(
                     out,
                     "{rank},{},{},{},{},{},{},",
-                    csv_field(&r.file),
+                    crate::cmd::solve::csv_field(&r.file),
                     g.policy_value,
                     g.ratio.map_or(String::new(), |x| x.to_string()),
                     g.regret,
@@ -182,7 +174,12 @@ fn csv_table(rows: &[Row]) -> String {
                 );
             }
             Err(e) => {
-                let _ = writeln!(out, ",{},,,,,,{}", csv_field(&r.file), csv_field(&one_line(e)));
+                let _ = writeln!(
+                    out,
+                    ",{},,,,,,{}",
+                    crate::cmd::solve::csv_field(&r.file),
+                    crate::cmd::solve::csv_field(&one_line(e))
+                );
             }
         }
     }

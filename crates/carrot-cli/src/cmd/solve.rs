@@ -435,7 +435,9 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
     out
 }
 
-fn csv_field(s: &str) -> String {
+/// A CSV field, quoted when it holds a comma, a quote, a line break or
+/// surrounding spaces.
+pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
