@@ -1,23 +1,11 @@
 //! Bad input through the binary: each gives a clear error with its
 //! documented exit code, never a panic, and writes nothing.
 
-use std::process::{Command, Output, Stdio};
+mod util;
 
-fn carrot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carrot")).args(args).output().expect("run carrot")
-}
+use std::process::{Command, Stdio};
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn fails(args: &[&str], code: i32, says: &str) {
-    let o = carrot(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(code), "carrot {args:?}: {err}");
-    assert!(err.contains(says), "carrot {args:?}: expected {says:?} in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-}
+use util::{carrot, fails, stderr};
 
 #[test]
 fn an_unbounded_env_timeout_is_a_usage_error_not_a_panic() {

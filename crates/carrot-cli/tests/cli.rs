@@ -1,41 +1,8 @@
 //! End-to-end runs of the `carrot` binary.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod util;
 
-fn carrot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carrot")).args(args).output().expect("run carrot")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = carrot(args);
-    assert!(o.status.success(), "carrot {args:?} failed: {}", stderr(&o));
-    stdout(&o)
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    serde_json::from_str(&ok(args)).expect("JSON output")
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tmp() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
-}
-
-fn path(dir: &tempfile::TempDir, name: &str) -> String {
-    dir.path().join(name).display().to_string()
-}
+use util::{carrot, json, ok, path, repo, stderr, tmp};
 
 #[test]
 fn learn_with_no_arguments_learns_the_delivery_grid_and_grades_it() {

@@ -1,40 +1,12 @@
 //! End-to-end runs of planning and grading: `carrot solve`, `evaluate-policy`,
 //! `eval` (its exact grade), `grade` and `generate`.
 
+mod util;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 use serde_json::Value;
-
-fn carrot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carrot")).args(args).output().expect("run carrot")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = carrot(args);
-    assert!(o.status.success(), "carrot {args:?} failed: {}", stderr(&o));
-    stdout(&o)
-}
-
-fn json(args: &[&str]) -> Value {
-    serde_json::from_str(&ok(args)).expect("JSON output")
-}
-
-fn tmp() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
-}
-
-fn path(dir: &tempfile::TempDir, name: &str) -> String {
-    dir.path().join(name).display().to_string()
-}
+use util::{carrot, json, ok, path, stderr, tmp};
 
 fn num(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("expected a number, found {v}"))
