@@ -990,15 +990,18 @@ mod tests {
         assert_eq!(parse_npy(data, "q.npy").unwrap(), NpyArray::F64 { shape: vec![1, 2], data: vec![1.5, -2.0] });
     }
 
-    /// numpy itself loads what we write (skipped when python3 has no numpy;
-    /// set CARROT_TEST_PYTHON to choose the interpreter).
+    /// numpy itself loads what we write. CARROT_TEST_PYTHON chooses the
+    /// interpreter (CI points it at a venv with numpy, where a missing numpy
+    /// fails); without it the check is skipped when python3 has no numpy.
     #[test]
     fn numpy_loads_our_files() {
-        let python = std::env::var("CARROT_TEST_PYTHON").unwrap_or_else(|_| "python3".into());
+        let chosen = std::env::var("CARROT_TEST_PYTHON").ok();
+        let python = chosen.clone().unwrap_or_else(|| "python3".into());
         let ok =
             std::process::Command::new(&python).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success());
         if !ok {
-            eprintln!("numpy not available to {python}; skipping");
+            assert!(chosen.is_none(), "CARROT_TEST_PYTHON={python} has no numpy");
+            eprintln!("numpy not available to {python}; skipping (set CARROT_TEST_PYTHON)");
             return;
         }
         let dir = tempfile::tempdir().unwrap();
