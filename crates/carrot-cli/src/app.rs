@@ -78,7 +78,7 @@ Examples:
   carrot learn delivery-grid --first-actions right --steps 1   replay the refresher's first update
   carrot learn FrozenLake8x8-v1 --seed 3 --out q.npy
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
-  carrot learn delivery-grid --from transitions.csv --offline model   learn offline from a training set
+  carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
 
 Epsilon-greedy: eps_t = max(eps_min, eps0 * decay^t); t counts episodes (or steps with --decay-per step).
 Update: Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no bootstrap from a terminal S',
@@ -187,6 +187,25 @@ pub enum RngKind {
     Numpy,
 }
 
+/// Where random draws come from. Shared by every command that draws.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct Seeding {
+    /// Seed of every random draw (fixed by default, so runs are reproducible).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The environment's random stream.
+    #[arg(long, value_enum, default_value_t)]
+    pub rng: RngKind,
+}
+
+impl Seeding {
+    /// The agent's and the environment's streams ([`crate::envarg::rngs`]),
+    /// for the seed moved on by `offset` (evaluation after learning uses 1).
+    pub fn streams(&self, offset: u64) -> (carrot_core::CarrotRng, carrot_core::CarrotRng) {
+        crate::envarg::rngs(self.seed.wrapping_add(offset), self.rng)
+    }
+}
+
 /// How progress is reported on stderr.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
 pub enum ProgressKind {
@@ -262,12 +281,8 @@ pub struct LearnArgs {
     /// Force the first actions of the run (names or indices, comma-separated), e.g. to replay a worked example.
     #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
     pub first_actions: Vec<String>,
-    /// Seed of every random draw.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// The environment's random stream.
-    #[arg(long, value_enum, default_value_t)]
-    pub rng: RngKind,
+    #[command(flatten)]
+    pub seeding: Seeding,
     /// Write the Q-table here (.csv, .json or .npy).
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -308,12 +323,8 @@ pub struct EvalArgs {
     /// Observe states or percepts (must match how the table was learned).
     #[arg(long, value_enum, default_value_t)]
     pub observe: ObserveKind,
-    /// Seed of every random draw.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// The environment's random stream.
-    #[arg(long, value_enum, default_value_t)]
-    pub rng: RngKind,
+    #[command(flatten)]
+    pub seeding: Seeding,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -394,12 +405,8 @@ pub struct RolloutArgs {
     /// The actions, comma-separated (names or indices).
     #[arg(long, value_name = "A,B,...", value_delimiter = ',', required = true)]
     pub actions: Vec<String>,
-    /// Seed.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// The environment's random stream.
-    #[arg(long, value_enum, default_value_t)]
-    pub rng: RngKind,
+    #[command(flatten)]
+    pub seeding: Seeding,
     /// Print JSON: {"states": [...], "rewards": [...], "terminated": [...], "truncated": [...]}.
     #[arg(long)]
     pub json: bool,

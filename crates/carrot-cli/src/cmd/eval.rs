@@ -60,7 +60,7 @@ fn run_in<E: Env>(
     args: &EvalArgs,
 ) -> Result<()> {
     check_fit(q, env.spec(), observe, qfile)?;
-    let (mut a, mut e) = envarg::rngs(args.seed, args.rng);
+    let (mut a, mut e) = args.seeding.streams(0);
     let report = evaluate(env, q, observe, args.episodes, args.max_episode_steps, &mut a, &mut e, goal_rule(model))
         .map_err(|e| CliError::env(e.to_string()))?;
     // Exact grading: only for explicit models, with a table keyed on states.

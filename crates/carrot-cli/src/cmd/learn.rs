@@ -76,7 +76,7 @@ fn run_in<E: Env>(
     let spec = env.spec().clone();
     learner.script = envarg::parse_actions(&args.first_actions, &spec.action_names, spec.actions)?;
     let gamma = learner.discount.unwrap_or(spec.discount);
-    let (mut agent_rng, mut env_rng) = envarg::rngs(args.seed, args.rng);
+    let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
     let total = match learner.budget {
         Budget::Episodes(n) => Some(n),
         Budget::Steps(_) => None,
@@ -106,7 +106,7 @@ fn run_in<E: Env>(
         crate::error::written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
     }
     let evaluation = if args.eval_episodes > 0 {
-        let (mut a, mut e) = envarg::rngs(args.seed.wrapping_add(1), args.rng);
+        let (mut a, mut e) = args.seeding.streams(1);
         let is_goal = crate::cmd::eval::goal_rule(model);
         Some(
             evaluate(env, &outcome.q, learner.observe, args.eval_episodes, 10_000, &mut a, &mut e, is_goal)
@@ -147,7 +147,7 @@ fn run_in<E: Env>(
     let _ = writeln!(
         out,
         "recipe: alpha {}, gamma {gamma}, epsilon max({}, {} * {}^t) per {per}, Q0 {}, seed {}",
-        learner.learning_rate, e.min, e.start, e.decay, learner.initial_q, args.seed
+        learner.learning_rate, e.min, e.start, e.decay, learner.initial_q, args.seeding.seed
     );
     let _ = writeln!(out, "\nQ-table");
     out.push_str(&carrot_report::qtable(&outcome.q, 3));
@@ -196,10 +196,10 @@ fn metadata(name: &str, l: &QLearning, args: &LearnArgs, gamma: f64, o: Option<&
             "budget": match l.budget { Budget::Episodes(n) => json!({"episodes": n}), Budget::Steps(n) => json!({"steps": n}) },
             "max_episode_steps": l.max_episode_steps,
             "observe": if l.observe == Observe::Percept { "percept" } else { "state" },
-            "rng": format!("{:?}", args.rng).to_lowercase(),
+            "rng": format!("{:?}", args.seeding.rng).to_lowercase(),
         }),
     );
-    m.insert("seed".into(), json!(args.seed));
+    m.insert("seed".into(), json!(args.seeding.seed));
     if let Some(o) = o {
         m.insert(
             "stats".into(),

@@ -150,7 +150,7 @@ fn learn_from<E: Env>(
     let evaluation = match env {
         Some(e) if args.eval_episodes > 0 && spec.states.is_some() => {
             crate::cmd::eval::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
-            let (mut a, mut r) = envarg::rngs(args.seed.wrapping_add(1), args.rng);
+            let (mut a, mut r) = args.seeding.streams(1);
             let is_goal = crate::cmd::eval::goal_rule(model);
             Some(
                 evaluate(e, q, Observe::State, args.eval_episodes, 10_000, &mut a, &mut r, is_goal)

@@ -12,7 +12,7 @@ use crate::output;
 pub fn run(args: RolloutArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let actions = envarg::parse_actions(&args.actions, m.action_names(), m.num_actions())?;
-    let (_, mut rng) = envarg::rngs(args.seed, args.rng);
+    let (_, mut rng) = args.seeding.streams(0);
     let mut env = MdpEnv::new(&m);
     let fail = |e: carrot_core::EnvError| CliError::runtime(e.to_string());
     let (mut states, mut rewards, mut terminated, mut truncated) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());

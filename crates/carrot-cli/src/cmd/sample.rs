@@ -13,7 +13,7 @@ use carrot_core::{Env, MdpEnv, Observe, QTable, Transition};
 use carrot_formats::transitions::{TransitionFormat, TransitionWriter};
 use rand::Rng;
 
-use crate::app::{EnvOpts, ObserveKind, RngKind};
+use crate::app::{EnvOpts, ObserveKind, Seeding};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output;
@@ -51,12 +51,8 @@ pub struct SampleArgs {
     /// What a Q-table policy is keyed on: states or percepts.
     #[arg(long, value_enum, default_value_t)]
     pub observe: ObserveKind,
-    /// Seed of every random draw.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// The environment's random stream.
-    #[arg(long, value_enum, default_value_t)]
-    pub rng: RngKind,
+    #[command(flatten)]
+    pub seeding: Seeding,
     /// Write the training set here (.csv or .jsonl).
     #[arg(long, short, value_name = "FILE")]
     pub out: PathBuf,
@@ -160,7 +156,7 @@ fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Resu
     }
     let mut writer =
         crate::error::written(TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out)))?;
-    let (mut agent_rng, mut env_rng) = envarg::rngs(args.seed, args.rng);
+    let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
     let mut episodes_done = 0u64;
     let mut failure = None;
     'episodes: for episode in 0..args.episodes {
