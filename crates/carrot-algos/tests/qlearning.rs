@@ -1,22 +1,62 @@
 //! Q-learning against the refresher's worked example and closed forms.
 
-use carrot_algos::learners::{Budget, QLearning};
+use carrot_algos::learners::{learn as learn_with, Budget, Exploration, LearnOutcome, QLearning, Run, Settings};
 use carrot_core::{
     seeded, Env, EnvError, EnvSpec, Mdp, MdpBuilder, MdpEnv, Observe, OutcomeSpec, QTable, Reset, Schedule, Step,
+    TimeLimit,
 };
 use rand::Rng;
+
+/// Q-learning's settings and run, as the tests write them.
+struct QL {
+    settings: Settings,
+    run: Run,
+}
+
+impl Default for QL {
+    fn default() -> QL {
+        QL { settings: Settings::default(), run: Run::new(Budget::Episodes(1000)) }
+    }
+}
+
+impl QL {
+    fn budget(mut self, b: Budget) -> QL {
+        self.run.budget = b;
+        self
+    }
+    fn alpha(mut self, a: f64) -> QL {
+        self.settings.alpha = Schedule::constant(a);
+        self
+    }
+    fn epsilon(mut self, e: Schedule) -> QL {
+        self.settings.exploration = Exploration::EpsilonGreedy(e);
+        self
+    }
+    fn learn<E: Env>(
+        &self,
+        env: &mut E,
+        initial: Option<QTable>,
+        a: &mut carrot_core::CarrotRng,
+        e: &mut carrot_core::CarrotRng,
+    ) -> Result<LearnOutcome, carrot_algos::learners::LearnError> {
+        let mut env = TimeLimit::new(env);
+        learn_with::<QLearning, _, _, _, _>(&self.settings, &mut env, &self.run, initial, a, e, &mut ())
+    }
+}
 
 fn delivery() -> Mdp {
     carrot_envs::delivery::delivery_grid()
 }
 
-fn one_step_right() -> QLearning {
-    QLearning { budget: Budget::Steps(1), script: vec![3], ..QLearning::default() }
+fn one_step_right() -> QL {
+    let mut l = QL::default().budget(Budget::Steps(1));
+    l.run.script = vec![3];
+    l
 }
 
-fn learn(l: &QLearning, m: &Mdp, initial: Option<QTable>, seed: u64) -> carrot_algos::learners::LearnOutcome {
+fn learn(l: &QL, m: &Mdp, initial: Option<QTable>, seed: u64) -> LearnOutcome {
     let mut env = MdpEnv::new(m);
-    l.learn(&mut env, initial, &mut seeded(seed), &mut seeded(seed + 1000), &mut ()).unwrap()
+    l.learn(&mut env, initial, &mut seeded(seed), &mut seeded(seed + 1000)).unwrap()
 }
 
 #[test]
@@ -45,12 +85,7 @@ fn the_second_episode_update_goes_from_minus_0_19_to_minus_0_271() {
 fn converges_to_the_optimal_q_values_and_goes_around_the_hazard() {
     let m = delivery();
     // Q-learning is off-policy: a fully exploring behaviour learns Q*.
-    let l = QLearning {
-        learning_rate: 0.5,
-        epsilon: Schedule::constant(1.0),
-        budget: Budget::Episodes(3000),
-        ..QLearning::default()
-    };
+    let l = QL::default().alpha(0.5).epsilon(Schedule::constant(1.0)).budget(Budget::Episodes(3000));
     let out = learn(&l, &m, None, 7);
     // Q*(s1, right) = -1 - 0.9 - 0.81 + 0.729 * 10 = 4.58
     assert!((out.q.get(0, 3) - 4.58).abs() < 1e-3, "{}", out.q.get(0, 3));
@@ -75,7 +110,7 @@ fn converges_to_the_optimal_q_values_and_goes_around_the_hazard() {
 #[test]
 fn the_same_seed_gives_identical_tables_and_another_seed_does_not() {
     let m = delivery();
-    let l = QLearning { budget: Budget::Episodes(50), ..QLearning::default() };
+    let l = QL::default().budget(Budget::Episodes(50));
     let a = learn(&l, &m, None, 3);
     let b = learn(&l, &m, None, 3);
     let c = learn(&l, &m, None, 4);
@@ -94,12 +129,7 @@ fn loop_with_time_limit() -> Mdp {
 
 #[test]
 fn truncation_bootstraps_and_termination_does_not() {
-    let l = QLearning {
-        learning_rate: 0.5,
-        epsilon: Schedule::constant(0.0),
-        budget: Budget::Episodes(200),
-        ..QLearning::default()
-    };
+    let l = QL::default().alpha(0.5).epsilon(Schedule::constant(0.0)).budget(Budget::Episodes(200));
     // truncated every step: Q -> 1 / (1 - 0.5) = 2
     let out = learn(&l, &loop_with_time_limit(), None, 0);
     assert!((out.q.get(0, 0) - 2.0).abs() < 1e-9, "{}", out.q.get(0, 0));
@@ -115,11 +145,7 @@ fn truncation_bootstraps_and_termination_does_not() {
 #[test]
 fn epsilon_decays_per_episode_by_default() {
     let m = delivery();
-    let l = QLearning {
-        epsilon: Schedule { start: 1.0, min: 0.1, decay: 0.5 },
-        budget: Budget::Episodes(3),
-        ..QLearning::default()
-    };
+    let l = QL::default().epsilon(Schedule::exponential(1.0, 0.5, 0.1)).budget(Budget::Episodes(3));
     let out = learn(&l, &m, None, 0);
     assert_eq!(out.final_epsilon, 0.25);
 }
@@ -127,7 +153,8 @@ fn epsilon_decays_per_episode_by_default() {
 #[test]
 fn learning_over_percepts_keys_the_table_on_percepts() {
     let m = carrot_envs::personality::personality();
-    let l = QLearning { observe: Observe::Percept, budget: Budget::Episodes(20), ..QLearning::default() };
+    let mut l = QL::default().budget(Budget::Episodes(20));
+    l.run.observe = Observe::Percept;
     let out = learn(&l, &m, None, 0);
     assert_eq!(out.q.rows(), 4);
     assert_eq!(out.q.row_names(), ["smile", "cry", "glare", "snore"]);
@@ -137,11 +164,12 @@ fn learning_over_percepts_keys_the_table_on_percepts() {
 fn bad_hyperparameters_and_scripts_are_errors_not_panics() {
     let m = delivery();
     let mut env = MdpEnv::new(&m);
-    let l = QLearning { learning_rate: 0.0, ..QLearning::default() };
-    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    let l = QL::default().alpha(0.0);
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
     assert!(e.to_string().contains("learning rate"), "{e}");
-    let l = QLearning { script: vec![9], ..QLearning::default() };
-    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    let mut l = QL::default();
+    l.run.script = vec![9];
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
     assert!(e.to_string().contains("scripted action 9"), "{e}");
 }
 
@@ -176,14 +204,14 @@ fn liar(actions: usize, next: usize) -> Liar {
 
 #[test]
 fn an_observation_past_the_declared_count_is_an_error_not_a_panic() {
-    let l = QLearning { budget: Budget::Steps(3), ..QLearning::default() };
+    let l = QL::default().budget(Budget::Steps(3));
     let mut env = liar(2, 5);
-    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
     assert_eq!(
         e.to_string(),
         "environment failed during episode 0, step 0: observation 5 is out of range: the environment declared 0..2"
     );
     let mut env = liar(0, 1);
-    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1), &mut ()).unwrap_err();
+    let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
     assert_eq!(e.to_string(), "the environment has no actions");
 }

@@ -134,29 +134,28 @@ pub trait Env {
 }
 
 /// An [`Mdp`] run as an [`Env`]: one uniform draw per reset and one per
-/// step, each turned into an outcome by [`Mdp::sample_index`]. Truncates at
-/// the model's time limit, if it has one. No action is taken in a terminal
-/// state: stepping in one (a start distribution can put the agent there) is
-/// an error.
+/// step, each turned into an outcome by [`Mdp::sample_index`]. It never
+/// truncates: wrap it in a [`TimeLimit`] for the model's time limit (as
+/// [`MdpEnv::timed`] does). No action is taken in a terminal state:
+/// stepping in one (a start distribution can put the agent there) is an
+/// error.
 #[derive(Debug, Clone)]
 pub struct MdpEnv<'a> {
     mdp: &'a Mdp,
     spec: EnvSpec,
     state: usize,
-    elapsed: u64,
     last: Option<usize>,
     running: bool,
 }
 
 impl<'a> MdpEnv<'a> {
-    /// Run `mdp`, with its own time limit.
+    /// Run `mdp`. Its time limit is in the spec, for a [`TimeLimit`] to apply.
     pub fn new(mdp: &'a Mdp) -> MdpEnv<'a> {
-        MdpEnv { mdp, spec: EnvSpec::of(mdp), state: 0, elapsed: 0, last: None, running: false }
+        MdpEnv { mdp, spec: EnvSpec::of(mdp), state: 0, last: None, running: false }
     }
-    /// Override the time limit.
-    pub fn with_max_steps(mut self, max_steps: Option<u32>) -> Self {
-        self.spec.max_steps = max_steps;
-        self
+    /// Run `mdp` under its own time limit.
+    pub fn timed(mdp: &'a Mdp) -> TimeLimit<MdpEnv<'a>> {
+        TimeLimit::new(MdpEnv::new(mdp))
     }
     /// The model.
     pub fn mdp(&self) -> &'a Mdp {
@@ -169,7 +168,6 @@ impl<'a> MdpEnv<'a> {
     /// Put the environment in state `s` (for tests and scripted examples).
     pub fn set_state(&mut self, s: usize) {
         self.state = s;
-        self.elapsed = 0;
         self.running = !self.mdp.is_terminal(s);
     }
 }
@@ -182,7 +180,6 @@ impl Env for MdpEnv<'_> {
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError> {
         let u: f64 = rng.random();
         self.state = self.mdp.sample_start(u);
-        self.elapsed = 0;
         self.last = None;
         self.running = true;
         Ok(Reset { state: self.state, percept: self.mdp.num_percepts().map(|_| self.state) })
@@ -211,16 +208,107 @@ impl Env for MdpEnv<'_> {
         let sa = s * self.mdp.num_actions() + action;
         let next = self.mdp.next_state(k);
         let terminated = self.mdp.terminates(k);
-        self.elapsed += 1;
-        let truncated = self.spec.max_steps.is_some_and(|m| self.elapsed >= m as u64);
         self.state = next;
         self.last = Some(k);
-        self.running = !(terminated || truncated);
-        Ok(Step { state: next, percept: self.mdp.percept(k), reward: self.mdp.reward(sa, k), terminated, truncated })
+        self.running = !terminated;
+        Ok(Step { state: next, percept: self.mdp.percept(k), reward: self.mdp.reward(sa, k), terminated, truncated: false })
     }
 
     fn text(&self) -> &str {
         self.last.map_or("", |k| self.mdp.text(k))
+    }
+}
+
+/// The one place where a time limit truncates an episode, as Gymnasium's
+/// `TimeLimit` wrapper: the step that reaches the limit comes back with
+/// `truncated` set (unless it terminated), and stepping again before a
+/// reset is an error. The limit is in the wrapper's spec (`max_steps`).
+#[derive(Debug, Clone)]
+pub struct TimeLimit<E> {
+    env: E,
+    spec: EnvSpec,
+    elapsed: u64,
+    done: bool,
+}
+
+impl<E: Env> TimeLimit<E> {
+    /// Wrap `env` under the time limit its spec declares (none: never truncate).
+    pub fn new(env: E) -> TimeLimit<E> {
+        let limit = env.spec().max_steps;
+        TimeLimit::with_limit(env, limit)
+    }
+    /// Wrap `env` under `limit` steps per episode instead (`None`: no limit).
+    pub fn with_limit(env: E, limit: Option<u32>) -> TimeLimit<E> {
+        let mut spec = env.spec().clone();
+        spec.max_steps = limit;
+        TimeLimit { env, spec, elapsed: 0, done: true }
+    }
+    /// The time limit in force.
+    pub fn limit(&self) -> Option<u32> {
+        self.spec.max_steps
+    }
+    /// Steps taken in the current episode.
+    pub fn elapsed(&self) -> u64 {
+        self.elapsed
+    }
+    /// The wrapped environment.
+    pub fn inner(&self) -> &E {
+        &self.env
+    }
+    /// The wrapped environment, mutable.
+    pub fn inner_mut(&mut self) -> &mut E {
+        &mut self.env
+    }
+    /// Unwrap.
+    pub fn into_inner(self) -> E {
+        self.env
+    }
+}
+
+impl<E: Env> Env for TimeLimit<E> {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError> {
+        let r = self.env.reset(rng)?;
+        self.elapsed = 0;
+        self.done = false;
+        Ok(r)
+    }
+
+    #[inline]
+    fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError> {
+        if self.done {
+            return Err(EnvError::new("step called before reset or after the episode ended"));
+        }
+        let mut step = self.env.step(action, rng)?;
+        self.elapsed += 1;
+        if !step.terminated && self.spec.max_steps.is_some_and(|m| self.elapsed >= u64::from(m)) {
+            step.truncated = true;
+        }
+        self.done = step.terminated || step.truncated;
+        Ok(step)
+    }
+
+    fn text(&self) -> &str {
+        self.env.text()
+    }
+}
+
+impl<E: Env + ?Sized> Env for &mut E {
+    fn spec(&self) -> &EnvSpec {
+        (**self).spec()
+    }
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError> {
+        (**self).reset(rng)
+    }
+    #[inline]
+    fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError> {
+        (**self).step(action, rng)
+    }
+    fn text(&self) -> &str {
+        (**self).text()
     }
 }
 
@@ -249,7 +337,7 @@ mod tests {
         let mut b = MdpBuilder::new(1, 1);
         b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1.0)).max_steps(Some(2));
         let m = b.build().unwrap();
-        let mut env = MdpEnv::new(&m);
+        let mut env = MdpEnv::timed(&m);
         let mut rng = seeded(0);
         env.reset(&mut rng).unwrap();
         let first = env.step(0, &mut rng).unwrap();
@@ -257,5 +345,13 @@ mod tests {
         let second = env.step(0, &mut rng).unwrap();
         assert!(second.truncated && !second.terminated);
         assert!(env.step(0, &mut rng).is_err());
+        // the model alone never truncates; a reset starts the clock again
+        let mut bare = MdpEnv::new(&m);
+        bare.reset(&mut rng).unwrap();
+        for _ in 0..5 {
+            assert!(!bare.step(0, &mut rng).unwrap().truncated);
+        }
+        env.reset(&mut rng).unwrap();
+        assert!(!env.step(0, &mut rng).unwrap().truncated);
     }
 }

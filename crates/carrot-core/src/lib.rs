@@ -5,7 +5,9 @@
 //! * [`Env`]: the sample-only view (`reset`, `step`), which every [`Mdp`] gets
 //!   through [`MdpEnv`]. `terminated` and `truncated` are kept apart.
 //! * [`QTable`]: Q(S x A); [`Policy`]: how actions are chosen.
-//! * [`Schedule`]: ε decay, `eps_t = max(eps_min, eps0 * decay^t)`.
+//! * [`Schedule`]: ε, α or a temperature over time, such as the texts'
+//!   `eps_t = max(eps_min, eps0 * decay^t)`.
+//! * [`TimeLimit`]: the one place an episode is truncated.
 //! * [`Observer`] and [`Event`]: progress reported as data.
 //!
 //! This crate does no I/O and never prints. All randomness comes from an RNG
@@ -23,12 +25,12 @@ pub mod schedule;
 pub mod transition;
 pub use transition::Transition;
 
-pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step};
+pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step, TimeLimit};
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, MAX_STATES, PROBABILITY_TOLERANCE};
-pub use observer::{EpisodeStats, Event, Observer};
+pub use observer::{EpisodeStats, Event, Experience, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
 pub use qtable::{argmax_first, argmax_random_ties, QTable};
 pub use rng::{seeded, CarrotRng};
-pub use schedule::Schedule;
+pub use schedule::{Curve, Per, Schedule, ScheduleError, SCHEDULE_FORMS};

@@ -1,9 +1,284 @@
 //! Learners: algorithms that learn a Q-table from sampled experience.
 //!
-//! * [`qlearning`]: Q-learning, exactly the refresher's algorithm.
+//! Each learner is an update rule in one file, an [`Agent`] that the one
+//! episode loop ([`crate::driver::run_episodes`]) drives, plus one line in
+//! [`registry`]. They share [`Settings`] (each reads the fields it needs)
+//! and [`Tabular`], the table with its learning rate, discount and
+//! exploration. [`learn`] runs any of them.
+//!
+//! * [`q_learning`]: Q-learning, exactly the refresher's algorithm.
 //! * [`offline`]: learning from a logged training set.
+//!
+//! # Adding a learner
+//!
+//! Write `learners/NAME.rs` with a struct holding a [`Tabular`] (and what
+//! else the rule needs), implement [`Agent`] (`act`, `update`, `finish`)
+//! and [`Learner`] (`build`, `table`, `into_table`), and add one line to
+//! the `registry!` call in [`registry`]. The CLI's `--algorithm` and
+//! `carrot compare` pick it up from there.
 
+pub mod explore;
 pub mod offline;
-pub mod qlearning;
+pub mod q_learning;
+pub mod registry;
+pub mod tabular;
 
-pub use qlearning::{Budget, DecayPer, LearnError, LearnOutcome, QLearning};
+use carrot_core::{Env, EnvError, EnvSpec, EpisodeStats, Event, Observe, Observer, QTable, Schedule, TimeLimit};
+use rand::Rng;
+
+pub use crate::driver::{Agent, Budget, Clock, Run, RunError, RunSummary, Stop};
+pub use explore::{Exploration, Explorer};
+pub use q_learning::QLearning;
+pub use registry::{with_learner, LearnerInfo, WithLearner, LEARNERS};
+pub use tabular::Tabular;
+
+/// How eligibility traces grow on a visit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Traces {
+    /// `e(s, a) <- 1` (the default: stable with large α).
+    #[default]
+    Replacing,
+    /// `e(s, a) <- e(s, a) + 1`.
+    Accumulating,
+}
+
+/// Which visits of a pair Monte Carlo control averages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Visits {
+    /// Only the first visit of the pair in each episode.
+    First,
+    /// Every visit (the default).
+    #[default]
+    Every,
+}
+
+/// The hyperparameters of every learner; each reads the fields it needs
+/// (the registry says which).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// α, the learning rate (a schedule; `visits:1` is the sample average).
+    pub alpha: Schedule,
+    /// γ; `None` uses the environment's discount.
+    pub gamma: Option<f64>,
+    /// How actions are chosen while learning.
+    pub exploration: Exploration,
+    /// The initial value of every Q(s, a) (high values explore: optimistic initial values).
+    pub initial_q: f64,
+    /// n, the number of rewards of an n-step return.
+    pub n: usize,
+    /// λ of eligibility traces.
+    pub lambda: f64,
+    /// How traces grow.
+    pub traces: Traces,
+    /// Planning updates per real step (Dyna-Q).
+    pub planning_steps: usize,
+    /// Which visits Monte Carlo control averages.
+    pub visits: Visits,
+}
+
+impl Default for Settings {
+    /// α 0.1, the environment's γ, ε = max(0.05, 0.99^episode), Q0 = 0, n 4, λ 0.9
+    /// with replacing traces, 10 planning steps, every-visit Monte Carlo.
+    fn default() -> Settings {
+        Settings {
+            alpha: Schedule::constant(0.1),
+            gamma: None,
+            exploration: Exploration::EpsilonGreedy(Schedule::exponential(1.0, 0.99, 0.05)),
+            initial_q: 0.0,
+            n: 4,
+            lambda: 0.9,
+            traces: Traces::Replacing,
+            planning_steps: 10,
+            visits: Visits::Every,
+        }
+    }
+}
+
+/// Why learning failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    /// The environment failed.
+    #[error("environment failed during episode {episode}, step {step}: {source}")]
+    Env {
+        /// Episode number.
+        episode: u64,
+        /// Step within the episode.
+        step: u64,
+        /// The failure.
+        #[source]
+        source: EnvError,
+        /// The table as it was when the environment failed.
+        partial: Option<Box<QTable>>,
+    },
+    /// The loop could not start (no actions, a bad script).
+    #[error(transparent)]
+    Run(RunError),
+    /// The given Q-table does not fit the environment.
+    #[error("the initial Q-table is {rows} x {actions}, the environment needs {need_rows} x {need_actions}")]
+    Shape {
+        /// Rows given.
+        rows: usize,
+        /// Actions given.
+        actions: usize,
+        /// Rows needed.
+        need_rows: usize,
+        /// Actions needed.
+        need_actions: usize,
+    },
+    /// A hyperparameter outside its range.
+    #[error("{0}")]
+    Config(String),
+    /// A schedule outside its range.
+    #[error(transparent)]
+    Schedule(#[from] carrot_core::ScheduleError),
+    /// No learner has this name.
+    #[error("unknown algorithm '{name}': expected one of {known}")]
+    UnknownAlgorithm {
+        /// The name given.
+        name: String,
+        /// The names known.
+        known: String,
+    },
+}
+
+/// A learner: an [`Agent`] that keeps a Q-table and is built from [`Settings`].
+pub trait Learner: Agent + Sized {
+    /// Build for the environment `spec`, observed through `observe`,
+    /// starting from `initial` (or a table of [`Settings::initial_q`]).
+    fn build(settings: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>)
+        -> Result<Self, LearnError>;
+    /// The table as it stands (what the learner would answer now).
+    fn table(&self) -> QTable;
+    /// The finished table.
+    fn into_table(self) -> QTable {
+        self.table()
+    }
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnOutcome {
+    /// The learned table.
+    pub q: QTable,
+    /// Episodes run (the last one may have been cut short by a step budget).
+    pub episodes: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Undiscounted return of each episode, in order.
+    pub returns: Vec<f64>,
+    /// Length of each episode.
+    pub lengths: Vec<u64>,
+    /// Episodes that ended by termination.
+    pub terminated: u64,
+    /// ε (or the exploration parameter) at the end.
+    pub final_epsilon: f64,
+    /// Why the run stopped.
+    pub stop: Stop,
+}
+
+/// Records each episode's return and length, and passes everything on.
+struct Record<'o, O: ?Sized> {
+    inner: &'o mut O,
+    returns: Vec<f64>,
+    lengths: Vec<u64>,
+    last_epsilon: Option<f64>,
+}
+
+impl<O: Observer + ?Sized> Observer for Record<'_, O> {
+    fn observe(&mut self, event: &Event) {
+        if let Event::Episode(EpisodeStats { return_, steps, epsilon, .. }) = *event {
+            self.returns.push(return_);
+            self.lengths.push(steps);
+            self.last_epsilon = Some(epsilon);
+        }
+        self.inner.observe(event);
+    }
+    #[inline]
+    fn step(&mut self, e: &carrot_core::Experience<'_>) {
+        self.inner.step(e);
+    }
+    fn should_stop(&self) -> bool {
+        self.inner.should_stop()
+    }
+}
+
+/// Drive `learner` through `run` in `env` (under its time limit) and
+/// collect the outcome. On an environment failure the error carries the
+/// table as it was.
+pub fn run_learner<L, E, RA, RE, O>(
+    mut learner: L,
+    env: &mut TimeLimit<E>,
+    run: &Run,
+    agent_rng: &mut RA,
+    env_rng: &mut RE,
+    observer: &mut O,
+) -> Result<LearnOutcome, LearnError>
+where
+    L: Learner,
+    E: Env,
+    RA: Rng + ?Sized,
+    RE: Rng + ?Sized,
+    O: Observer + ?Sized,
+{
+    let mut rec = Record { inner: observer, returns: Vec::new(), lengths: Vec::new(), last_epsilon: None };
+    let result = crate::driver::run_episodes(env, &mut learner, run, agent_rng, env_rng, &mut rec);
+    let summary = match result {
+        Ok(s) => s,
+        Err(RunError::Env { episode, step, source }) => {
+            return Err(LearnError::Env { episode, step, source, partial: Some(Box::new(learner.table())) })
+        }
+        Err(e) => return Err(LearnError::Run(e)),
+    };
+    let final_epsilon = rec.last_epsilon.unwrap_or(0.0);
+    Ok(LearnOutcome {
+        q: learner.into_table(),
+        episodes: summary.episodes,
+        steps: summary.steps,
+        returns: rec.returns,
+        lengths: rec.lengths,
+        terminated: summary.terminated,
+        final_epsilon,
+        stop: summary.stop,
+    })
+}
+
+/// Build the learner `L` from `settings` and run it: the whole of a
+/// learning run in one call.
+///
+/// ```
+/// use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
+/// use carrot_core::{seeded, MdpEnv};
+///
+/// let m = carrot_envs::delivery::delivery_grid();
+/// let out = learn::<QLearning, _, _, _, _>(
+///     &Settings::default(),
+///     &mut MdpEnv::timed(&m),
+///     &Run::new(Budget::Episodes(500)),
+///     None,
+///     &mut seeded(0),
+///     &mut seeded(1),
+///     &mut (),
+/// )
+/// .unwrap();
+/// assert_eq!(out.episodes, 500);
+/// assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+/// ```
+pub fn learn<L, E, RA, RE, O>(
+    settings: &Settings,
+    env: &mut TimeLimit<E>,
+    run: &Run,
+    initial: Option<QTable>,
+    agent_rng: &mut RA,
+    env_rng: &mut RE,
+    observer: &mut O,
+) -> Result<LearnOutcome, LearnError>
+where
+    L: Learner,
+    E: Env,
+    RA: Rng + ?Sized,
+    RE: Rng + ?Sized,
+    O: Observer + ?Sized,
+{
+    let learner = L::build(settings, env.spec(), run.observe, initial)?;
+    run_learner(learner, env, run, agent_rng, env_rng, observer)
+}

@@ -1,0 +1,413 @@
+//! The one episode loop. Everything that acts in an environment runs
+//! through [`run_episodes`]: learners, greedy evaluation, logging a
+//! behaviour policy, scripted rollouts and trajectory replays.
+//!
+//! The loop is POMDPs.jl's simulation loop with Gymnasium's flags:
+//!
+//! ```text
+//! while the budget lasts and the observer does not ask to stop:
+//!     S <- reset();  agent.start(S)
+//!     repeat:
+//!         A <- the next scripted action, else agent.act(S)
+//!         R, S', terminated, truncated <- step(A)      (the TimeLimit truncates)
+//!         agent.update(S, A, R, S', terminated, truncated);  observer.step(...)
+//!         return += R;  discounted += d * R;  d *= gamma
+//!         S <- S'
+//!     until terminated or truncated
+//!     agent.finish(stats);  observer.observe(Episode(stats))
+//! ```
+//!
+//! No action is taken in a terminal state. A step budget that runs out in
+//! the middle of an episode ends it there, marked truncated (the agent
+//! bootstraps, as at a time limit). The environment is a [`TimeLimit`], the
+//! one place where time limits truncate.
+//!
+//! An [`Agent`] holds what it learns and its hyperparameters; the loop holds
+//! the clock. The agent's random stream and the environment's are separate,
+//! so that an environment which draws nothing (a remote program) leaves the
+//! agent's choices unchanged.
+
+use std::collections::HashMap;
+
+use carrot_core::{Env, EnvError, EpisodeStats, Event, Experience, Observe, Observer, TimeLimit};
+use rand::Rng;
+
+/// Where the loop is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Clock {
+    /// The episode, from 0.
+    pub episode: u64,
+    /// Steps taken in this episode before the current one.
+    pub t: u64,
+    /// Steps taken in the whole run before the current one.
+    pub total_steps: u64,
+}
+
+/// Something that acts in an environment and, perhaps, learns from it.
+///
+/// Observations are table rows: the loop maps the environment's states (or
+/// percepts) to rows and checks them. Only [`Agent::act`] is required; a
+/// fixed policy needs nothing else.
+pub trait Agent {
+    /// An episode starts in observation `obs`.
+    #[inline]
+    fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {}
+    /// The action to take in observation `obs`.
+    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize;
+    /// Learn from one transition (`clock` is the step's, before it was counted).
+    #[inline]
+    fn update<R: Rng + ?Sized>(&mut self, _clock: &Clock, _exp: &Experience<'_>, _rng: &mut R) {}
+    /// The episode ended: finish what needs the whole episode, and fill in
+    /// `epsilon`, `alpha` and `mean_abs_td` of its statistics.
+    #[inline]
+    fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, _stats: &mut EpisodeStats, _rng: &mut R) {}
+    /// The number of rows the agent's table has, for environments that
+    /// cannot count their states (`None`: the agent keeps no table).
+    fn rows(&self) -> Option<usize> {
+        None
+    }
+    /// A new observation appeared: add a row named `name` (environments
+    /// that cannot count their states).
+    fn add_row(&mut self, _name: String) {}
+}
+
+/// How long to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Budget {
+    /// This many episodes.
+    Episodes(u64),
+    /// This many steps in all (the last episode may be cut short).
+    Steps(u64),
+}
+
+impl Budget {
+    /// The episode count, when the budget is one.
+    pub fn episodes(self) -> Option<u64> {
+        match self {
+            Budget::Episodes(n) => Some(n),
+            Budget::Steps(_) => None,
+        }
+    }
+}
+
+/// The loop's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// How long to run.
+    pub budget: Budget,
+    /// Whether the agent sees states or percepts.
+    pub observe: Observe,
+    /// Actions forced at the first steps of the run (to replay a worked
+    /// example); a scripted step asks nothing of the agent.
+    pub script: Vec<usize>,
+    /// The discount of the statistics' discounted return (`None`: the environment's).
+    pub discount: Option<f64>,
+}
+
+impl Run {
+    /// `budget`, over states, no script, the environment's discount.
+    pub fn new(budget: Budget) -> Run {
+        Run { budget, observe: Observe::State, script: Vec::new(), discount: None }
+    }
+    /// Over `observe`.
+    pub fn observing(mut self, observe: Observe) -> Run {
+        self.observe = observe;
+        self
+    }
+    /// With the discount `discount` for the statistics.
+    pub fn discounted(mut self, discount: f64) -> Run {
+        self.discount = Some(discount);
+        self
+    }
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// The budget was spent.
+    Budget,
+    /// The observer asked to stop (an interrupt, a failed write).
+    Observer,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// Episodes run (the last one may have been cut short by a step budget).
+    pub episodes: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Episodes that ended by termination.
+    pub terminated: u64,
+    /// Why it stopped.
+    pub stop: Stop,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The environment failed.
+    #[error("environment failed during episode {episode}, step {step}: {source}")]
+    Env {
+        /// Episode number.
+        episode: u64,
+        /// Step within the episode.
+        step: u64,
+        /// The failure.
+        #[source]
+        source: EnvError,
+    },
+    /// The environment has no actions.
+    #[error("the environment has no actions")]
+    NoActions,
+    /// A scripted action out of range.
+    #[error("scripted action {action} is out of range: the environment has actions 0..{actions}")]
+    ScriptedAction {
+        /// The action.
+        action: usize,
+        /// Number of actions.
+        actions: usize,
+    },
+}
+
+/// Maps observed indices to rows of the agent's table.
+enum Rows {
+    /// The environment declared `n` observations: rows are observations.
+    Known(usize),
+    /// The environment cannot count its states, and the agent keeps a
+    /// table: rows are added as observations appear.
+    Growing(HashMap<usize, usize>),
+    /// Rows are observations, unchecked (a policy that handles any index).
+    Identity,
+}
+
+impl Rows {
+    #[inline]
+    fn row<A: Agent>(&mut self, obs: usize, agent: &mut A) -> Result<usize, EnvError> {
+        match self {
+            Rows::Known(n) if obs < *n => Ok(obs),
+            Rows::Known(n) => {
+                Err(EnvError::new(format!("observation {obs} is out of range: the environment declared 0..{n}")))
+            }
+            Rows::Identity => Ok(obs),
+            Rows::Growing(map) => {
+                let next = map.len();
+                Ok(*map.entry(obs).or_insert_with(|| {
+                    agent.add_row(obs.to_string());
+                    next
+                }))
+            }
+        }
+    }
+}
+
+/// Run `agent` in `env` for `run.budget`, reporting every transition and
+/// episode to `observer`. See the module documentation for the loop.
+pub fn run_episodes<E, A, RA, RE, O>(
+    env: &mut TimeLimit<E>,
+    agent: &mut A,
+    run: &Run,
+    agent_rng: &mut RA,
+    env_rng: &mut RE,
+    observer: &mut O,
+) -> Result<RunSummary, RunError>
+where
+    E: Env,
+    A: Agent,
+    RA: Rng + ?Sized,
+    RE: Rng + ?Sized,
+    O: Observer + ?Sized,
+{
+    let spec = env.spec();
+    let na = spec.actions;
+    if na == 0 {
+        return Err(RunError::NoActions);
+    }
+    if let Some(&action) = run.script.iter().find(|&&a| a >= na) {
+        return Err(RunError::ScriptedAction { action, actions: na });
+    }
+    let gamma = run.discount.unwrap_or(spec.discount);
+    let mut rows = match (run.observe.count(spec), agent.rows()) {
+        (Some(n), _) => Rows::Known(n),
+        (None, Some(have)) => Rows::Growing((0..have).map(|i| (i, i)).collect()),
+        (None, None) => Rows::Identity,
+    };
+    let (max_episodes, max_steps) = match run.budget {
+        Budget::Episodes(n) => (n, u64::MAX),
+        Budget::Steps(n) => (u64::MAX, n),
+    };
+    let mut script = run.script.iter().copied();
+    let mut summary = RunSummary { episodes: 0, steps: 0, terminated: 0, stop: Stop::Budget };
+    while summary.episodes < max_episodes && summary.steps < max_steps {
+        if observer.should_stop() {
+            summary.stop = Stop::Observer;
+            break;
+        }
+        let episode = summary.episodes;
+        let fail = |step, source| RunError::Env { episode, step, source };
+        let start = env.reset(env_rng).map_err(|e| fail(0, e))?;
+        let mut obs = rows.row(run.observe.of_reset(&start), agent).map_err(|e| fail(0, e))?;
+        let mut state = start.state;
+        let mut clock = Clock { episode, t: 0, total_steps: summary.steps };
+        agent.start(&clock, obs, agent_rng);
+        let (mut ret, mut disc, mut d) = (0.0, 0.0, 1.0);
+        let (terminated, truncated, last_reward) = loop {
+            let action = match script.next() {
+                Some(a) => a,
+                None => agent.act(&clock, obs, agent_rng),
+            };
+            let step = env.step(action, env_rng).map_err(|e| fail(clock.t, e))?;
+            let next_obs = rows.row(run.observe.of_step(&step), agent).map_err(|e| fail(clock.t, e))?;
+            let cut = summary.steps + 1 >= max_steps;
+            let exp = Experience {
+                episode,
+                t: clock.t,
+                state,
+                obs,
+                action,
+                reward: step.reward,
+                next_state: step.state,
+                next_obs,
+                percept: step.percept,
+                terminated: step.terminated,
+                truncated: !step.terminated && (step.truncated || cut),
+                text: env.text(),
+            };
+            agent.update(&clock, &exp, agent_rng);
+            observer.step(&exp);
+            summary.steps += 1;
+            clock.t += 1;
+            clock.total_steps = summary.steps;
+            ret += step.reward;
+            disc += d * step.reward;
+            d *= gamma;
+            state = step.state;
+            obs = next_obs;
+            if exp.terminated || exp.truncated {
+                break (exp.terminated, exp.truncated, step.reward);
+            }
+        };
+        summary.episodes += 1;
+        summary.terminated += terminated as u64;
+        let mut stats = EpisodeStats {
+            episode,
+            steps: clock.t,
+            total_steps: summary.steps,
+            return_: ret,
+            discounted_return: disc,
+            epsilon: 0.0,
+            alpha: 0.0,
+            mean_abs_td: 0.0,
+            terminated,
+            truncated,
+            final_state: state,
+            final_reward: last_reward,
+        };
+        agent.finish(&clock, &mut stats, agent_rng);
+        observer.observe(&Event::Episode(stats));
+    }
+    Ok(summary)
+}
+
+/// A fixed [`carrot_core::Policy`] as an agent: it acts and learns nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct Acting<'a, P>(pub &'a P);
+
+impl<P: carrot_core::Policy> Agent for Acting<'_, P> {
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        self.0.action(obs, clock.t as usize, rng)
+    }
+}
+
+/// The actions of a list, in order, restarting no matter how episodes end.
+#[derive(Debug, Clone)]
+pub struct Scripted<'a> {
+    actions: &'a [usize],
+    next: usize,
+}
+
+impl<'a> Scripted<'a> {
+    /// Play `actions`; run it for `Budget::Steps(actions.len())`.
+    pub fn new(actions: &'a [usize]) -> Scripted<'a> {
+        Scripted { actions, next: 0 }
+    }
+}
+
+impl Agent for Scripted<'_> {
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) -> usize {
+        let a = self.actions.get(self.next).copied().unwrap_or(0);
+        self.next += 1;
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use carrot_core::{seeded, MdpBuilder, MdpEnv, OutcomeSpec, RandomPolicy};
+
+    /// One state that pays 1 per step and never ends, under a time limit of 3.
+    fn endless() -> carrot_core::Mdp {
+        let mut b = MdpBuilder::new(1, 2);
+        b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1.0)).outcome(0, 1, OutcomeSpec::new(0, 1.0, 1.0));
+        b.max_steps(Some(3)).discount(0.5);
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn the_time_limit_ends_every_episode_as_truncated_and_the_returns_add_up() {
+        let m = endless();
+        let mut env = MdpEnv::timed(&m);
+        let mut episodes = Vec::new();
+        let mut obs = |e: &Event| {
+            if let Event::Episode(s) = e {
+                episodes.push(*s)
+            }
+        };
+        let run = Run::new(Budget::Episodes(4));
+        let s = run_episodes(&mut env, &mut Acting(&RandomPolicy(2)), &run, &mut seeded(0), &mut seeded(1), &mut obs)
+            .unwrap();
+        assert_eq!((s.episodes, s.steps, s.terminated, s.stop), (4, 12, 0, Stop::Budget));
+        for st in &episodes {
+            assert!(st.truncated && !st.terminated);
+            assert_eq!((st.steps, st.return_, st.discounted_return), (3, 3.0, 1.75));
+        }
+    }
+
+    #[test]
+    fn a_step_budget_cuts_the_last_episode_as_truncated() {
+        let m = endless();
+        let mut env = MdpEnv::timed(&m);
+        let mut last = None;
+        let mut obs = |e: &Event| {
+            if let Event::Episode(s) = e {
+                last = Some(*s)
+            }
+        };
+        let s = run_episodes(
+            &mut env,
+            &mut Acting(&RandomPolicy(2)),
+            &Run::new(Budget::Steps(4)),
+            &mut seeded(0),
+            &mut seeded(1),
+            &mut obs,
+        )
+        .unwrap();
+        assert_eq!((s.episodes, s.steps), (2, 4));
+        let last = last.unwrap();
+        assert_eq!(last.steps, 1);
+        assert!(last.truncated);
+    }
+
+    #[test]
+    fn scripted_actions_out_of_range_and_no_actions_are_errors() {
+        let m = endless();
+        let mut env = MdpEnv::timed(&m);
+        let run = Run { script: vec![5], ..Run::new(Budget::Steps(1)) };
+        let e = run_episodes(&mut env, &mut Acting(&RandomPolicy(2)), &run, &mut seeded(0), &mut seeded(1), &mut ())
+            .unwrap_err();
+        assert!(matches!(e, RunError::ScriptedAction { action: 5, actions: 2 }), "{e}");
+    }
+}

@@ -1,0 +1,232 @@
+//! How a learner chooses its actions: ε-greedy, softmax (Boltzmann) with a
+//! temperature, or a UCB-style count bonus. Optimistic initial values are
+//! the fourth strategy, and need nothing here: start the table high
+//! ([`super::Settings::initial_q`]) and act greedily.
+//!
+//! Every strategy breaks ties between equal values uniformly at random,
+//! drawing from the agent's stream only when there is a tie.
+
+use carrot_core::{argmax_random_ties, Schedule};
+use rand::Rng;
+
+use crate::driver::Clock;
+
+/// An exploration strategy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exploration {
+    /// With probability ε a uniform action, else a greedy one. One uniform
+    /// draw per decision, then one more for the random action or a tie.
+    EpsilonGreedy(Schedule),
+    /// `P(a) ∝ exp(Q(s, a) / τ)` with the temperature τ from the schedule.
+    Softmax(Schedule),
+    /// `argmax_a Q(s, a) + c sqrt(ln N(s) / N(s, a))`, every untried action first.
+    Ucb(f64),
+}
+
+impl Exploration {
+    /// The CLI's name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Exploration::EpsilonGreedy(_) => "epsilon-greedy",
+            Exploration::Softmax(_) => "softmax",
+            Exploration::Ucb(_) => "ucb",
+        }
+    }
+}
+
+/// An [`Exploration`] at work: its counts and the value in force.
+#[derive(Debug, Clone)]
+pub struct Explorer {
+    kind: Exploration,
+    actions: usize,
+    /// Per-pair action counts (UCB), or per-state visit counts (a schedule counted per visit).
+    counts: Vec<u64>,
+    /// ε or τ at the last decision (the bonus weight c for UCB).
+    last: f64,
+    buf: Vec<f64>,
+}
+
+impl Explorer {
+    /// The strategy over `actions` actions.
+    pub fn new(kind: Exploration, actions: usize) -> Explorer {
+        let last = match kind {
+            Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => s.value(0),
+            Exploration::Ucb(c) => c,
+        };
+        Explorer { kind, actions, counts: Vec::new(), last, buf: vec![0.0; actions] }
+    }
+
+    /// The strategy.
+    pub fn kind(&self) -> &Exploration {
+        &self.kind
+    }
+
+    /// ε (or τ, or c) at the last decision.
+    pub fn last(&self) -> f64 {
+        self.last
+    }
+
+    fn per_visit(&self) -> bool {
+        match self.kind {
+            Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => s.counts_visits(),
+            Exploration::Ucb(_) => true,
+        }
+    }
+
+    /// Count a decision in `s` (with action `a`, for UCB) and return the count the schedule sees.
+    #[inline]
+    fn count(&mut self, s: usize, a: Option<usize>) -> u64 {
+        if !self.per_visit() {
+            return 0;
+        }
+        let i = match a {
+            Some(a) => s * self.actions + a,
+            None => s,
+        };
+        if i >= self.counts.len() {
+            self.counts.resize(i + 1, 0);
+        }
+        self.counts[i] += 1;
+        self.counts[i]
+    }
+
+    /// The schedule's value for a decision in `s`.
+    #[inline]
+    fn param(&mut self, schedule: Schedule, clock: &Clock, s: usize) -> f64 {
+        let visits = if schedule.counts_visits() { self.count(s, None) } else { 0 };
+        let v = schedule.at(clock.episode, clock.total_steps, visits);
+        self.last = v;
+        v
+    }
+
+    /// Choose an action in state `s`, whose values are `row`.
+    #[inline]
+    pub fn choose<R: Rng + ?Sized>(&mut self, row: &[f64], s: usize, clock: &Clock, rng: &mut R) -> usize {
+        match self.kind {
+            Exploration::EpsilonGreedy(schedule) => {
+                let eps = self.param(schedule, clock, s);
+                let z: f64 = rng.random();
+                if z < eps {
+                    rng.random_range(0..self.actions)
+                } else {
+                    argmax_random_ties(row, rng)
+                }
+            }
+            Exploration::Softmax(schedule) => {
+                let tau = self.param(schedule, clock, s);
+                softmax_into(row, tau, &mut self.buf);
+                let u: f64 = rng.random();
+                sample(&self.buf, u)
+            }
+            Exploration::Ucb(c) => {
+                let base = s * self.actions;
+                if base + self.actions > self.counts.len() {
+                    self.counts.resize(base + self.actions, 0);
+                }
+                let n_s: u64 = self.counts[base..base + self.actions].iter().sum();
+                let ln = ((n_s + 1) as f64).ln();
+                for (a, b) in self.buf.iter_mut().enumerate() {
+                    let n = self.counts[base + a];
+                    *b = if n == 0 { f64::INFINITY } else { row[a] + c * (ln / n as f64).sqrt() };
+                }
+                let a = argmax_random_ties(&self.buf, rng);
+                self.count(s, Some(a));
+                a
+            }
+        }
+    }
+
+    /// `Σ_a π(a|s) Q(s, a)` under the strategy as it stands (the expectation
+    /// of Expected SARSA); UCB's policy counts as greedy here.
+    #[inline]
+    pub fn expected(&mut self, row: &[f64], clock: &Clock) -> f64 {
+        let greedy = |row: &[f64]| row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        match self.kind {
+            Exploration::EpsilonGreedy(schedule) => {
+                let eps = schedule.at(clock.episode, clock.total_steps, 1);
+                let n = row.len() as f64;
+                let mean = row.iter().sum::<f64>() / n;
+                eps * mean + (1.0 - eps) * greedy(row)
+            }
+            Exploration::Softmax(schedule) => {
+                let tau = schedule.at(clock.episode, clock.total_steps, 1);
+                softmax_into(row, tau, &mut self.buf);
+                self.buf.iter().zip(row).map(|(p, q)| p * q).sum()
+            }
+            Exploration::Ucb(_) => greedy(row),
+        }
+    }
+
+    /// Whether `a` is greedy in `row` (its value ties the maximum).
+    #[inline]
+    pub fn is_greedy(row: &[f64], a: usize) -> bool {
+        row[a] >= row.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// `out[a] = exp((row[a] - max) / tau) / Σ` (τ <= 0 is greedy, uniform over ties).
+#[inline]
+pub fn softmax_into(row: &[f64], tau: f64, out: &mut [f64]) {
+    let max = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if tau <= 0.0 || !max.is_finite() {
+        let ties = row.iter().filter(|&&v| v >= max).count().max(1) as f64;
+        for (o, &v) in out.iter_mut().zip(row) {
+            *o = if v >= max { 1.0 / ties } else { 0.0 };
+        }
+        return;
+    }
+    let mut sum = 0.0;
+    for (o, &v) in out.iter_mut().zip(row) {
+        *o = ((v - max) / tau).exp();
+        sum += *o;
+    }
+    for o in out.iter_mut() {
+        *o /= sum;
+    }
+}
+
+/// The index whose cumulative probability first exceeds `u`.
+#[inline]
+fn sample(p: &[f64], u: f64) -> usize {
+    let mut acc = 0.0;
+    for (i, &x) in p.iter().enumerate() {
+        acc += x;
+        if u < acc {
+            return i;
+        }
+    }
+    p.iter().rposition(|&x| x > 0.0).unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use carrot_core::seeded;
+
+    #[test]
+    fn softmax_prefers_higher_values_and_zero_temperature_is_greedy() {
+        let mut p = [0.0; 3];
+        softmax_into(&[0.0, 1.0, 0.0], 1.0, &mut p);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!(p[1] > p[0] && (p[0] - p[2]).abs() < 1e-15);
+        softmax_into(&[0.0, 1.0, 1.0], 0.0, &mut p);
+        assert_eq!(p, [0.0, 0.5, 0.5]);
+    }
+
+    #[test]
+    fn ucb_tries_every_action_before_repeating_one() {
+        let mut e = Explorer::new(Exploration::Ucb(1.0), 4);
+        let mut rng = seeded(3);
+        let mut seen = [false; 4];
+        for _ in 0..4 {
+            seen[e.choose(&[5.0, 0.0, 0.0, 0.0], 0, &Clock::default(), &mut rng)] = true;
+        }
+        assert_eq!(seen, [true; 4]);
+    }
+
+    #[test]
+    fn the_expected_value_of_epsilon_greedy_mixes_mean_and_max() {
+        let mut e = Explorer::new(Exploration::EpsilonGreedy(Schedule::constant(0.5)), 2);
+        assert_eq!(e.expected(&[0.0, 2.0], &Clock::default()), 0.5 * 1.0 + 0.5 * 2.0);
+    }
+}

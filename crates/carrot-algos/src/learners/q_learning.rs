@@ -1,0 +1,80 @@
+//! Q-learning, exactly as the refresher defines it.
+//!
+//! ```text
+//! initialise Q(s, a) = q0 for all s, a
+//! for each episode:
+//!     S <- reset()
+//!     repeat:
+//!         Z ~ U[0, 1);  A <- random action if Z < eps_t, else argmax_a Q(S, a)  (ties at random)
+//!         R, S', terminated, truncated <- step(A)
+//!         Q(S, A) <- Q(S, A) + alpha [R + gamma max_a Q(S', a) - Q(S, A)]
+//!                    (no bootstrap term when S' is terminal; a truncation does bootstrap)
+//!         S <- S'
+//!     until terminated or truncated
+//! ```
+//! with `eps_t = max(eps_min, eps0 * decay^t)`, where `t` counts episodes by
+//! default (steps with a schedule counted `@step`).
+//!
+//! ```
+//! use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
+//! use carrot_core::{seeded, MdpEnv, QTable, Schedule};
+//!
+//! // The refresher's first update: from s1, right, into s2 paying -1.
+//! let m = carrot_envs::delivery::delivery_grid();
+//! let run = Run { script: vec![3], ..Run::new(Budget::Steps(1)) };
+//! let out = learn::<QLearning, _, _, _, _>(
+//!     &Settings::default(), &mut MdpEnv::timed(&m), &run, None, &mut seeded(0), &mut seeded(1), &mut (),
+//! ).unwrap();
+//! assert!((out.q.get(0, 3) - -0.1).abs() < 1e-15);
+//! ```
+
+use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
+use rand::Rng;
+
+use super::{LearnError, Learner, Settings, Tabular};
+use crate::driver::{Agent, Clock};
+
+/// Q-learning: off-policy TD control with the greedy target `max_a Q(S', a)`.
+#[derive(Debug, Clone)]
+pub struct QLearning {
+    t: Tabular,
+}
+
+impl Agent for QLearning {
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        self.t.choose(clock, obs, rng)
+    }
+
+    #[inline]
+    fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, _rng: &mut R) {
+        let bootstrap = if e.terminated { 0.0 } else { self.t.gamma * self.t.max(e.next_obs) };
+        let sa = e.obs * self.t.actions + e.action;
+        let delta = e.reward + bootstrap - self.t.q.values()[sa];
+        self.t.apply(clock, sa, delta);
+    }
+
+    fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
+        self.t.finish(stats);
+    }
+
+    fn rows(&self) -> Option<usize> {
+        Some(self.t.rows())
+    }
+
+    fn add_row(&mut self, name: String) {
+        self.t.add_row(name);
+    }
+}
+
+impl Learner for QLearning {
+    fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
+        Ok(QLearning { t: Tabular::new(s, spec, observe, initial)? })
+    }
+    fn table(&self) -> QTable {
+        self.t.q.clone()
+    }
+    fn into_table(self) -> QTable {
+        self.t.q
+    }
+}

@@ -1,0 +1,59 @@
+//! The registry of learners: one line each. [`LEARNERS`] lists them (for
+//! `--help`, `carrot compare` and the docs); [`with_learner`] builds one by
+//! name and hands it, as its own type, to a [`WithLearner`], so that the
+//! episode loop is compiled for each learner with no dynamic dispatch.
+
+use carrot_core::{EnvSpec, Observe, QTable};
+
+use super::{LearnError, Learner, Settings};
+
+/// A learner's name, summary and the settings it reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LearnerInfo {
+    /// The name `--algorithm` takes.
+    pub name: &'static str,
+    /// One line for `--help`.
+    pub summary: &'static str,
+    /// The [`Settings`] fields it reads beyond α, γ, exploration and Q0.
+    pub settings: &'static [&'static str],
+}
+
+/// Something to do with a learner once it is built.
+pub trait WithLearner {
+    /// What it produces.
+    type Output;
+    /// Do it with `learner`.
+    fn run<L: Learner>(self, learner: L) -> Self::Output;
+}
+
+macro_rules! registry {
+    ($($name:literal => $ty:ty, [$($setting:literal),*], $summary:literal;)*) => {
+        /// Every learner, in the order `--help` lists them.
+        pub const LEARNERS: &[LearnerInfo] = &[
+            $(LearnerInfo { name: $name, summary: $summary, settings: &[$($setting),*] },)*
+        ];
+
+        /// Build the learner `name` and give it to `w`.
+        pub fn with_learner<W: WithLearner>(
+            name: &str,
+            settings: &Settings,
+            spec: &EnvSpec,
+            observe: Observe,
+            initial: Option<QTable>,
+            w: W,
+        ) -> Result<W::Output, LearnError> {
+            match name {
+                $($name => Ok(w.run(<$ty as Learner>::build(settings, spec, observe, initial)?)),)*
+                _ => Err(LearnError::UnknownAlgorithm {
+                    name: name.to_string(),
+                    known: LEARNERS.iter().map(|l| l.name).collect::<Vec<_>>().join(", "),
+                }),
+            }
+        }
+    };
+}
+
+registry! {
+    "q-learning" => super::q_learning::QLearning, [],
+        "Q-learning: off-policy TD control, target R + gamma max_a Q(S',a) (the refresher's algorithm)";
+}
