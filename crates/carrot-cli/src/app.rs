@@ -138,9 +138,12 @@ pub struct EnvOpts {
     /// Connect to an environment server (`carrot serve`) instead of ENV.
     #[arg(long, value_name = "HOST:PORT")]
     pub env_tcp: Option<String>,
-    /// Seconds to wait for each reply of an environment program.
+    /// Seconds an environment program or server has for each request: to take it and to send its whole reply.
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
     pub env_timeout: f64,
+    /// The most states an environment program or server may declare (its Q-table is sized from them).
+    #[arg(long, value_name = "N", default_value_t = carrot_remote::limits::DEFAULT_MAX_STATES)]
+    pub env_max_states: usize,
     /// States to treat as terminal (for formats without terminal states, such as Cassandra's).
     #[arg(long, value_name = "STATE", num_args = 1..)]
     pub terminal: Vec<String>,
@@ -172,6 +175,7 @@ impl ModelOpts {
             terminal: self.terminal.clone(),
             time_limit: self.time_limit,
             env_timeout: 10.0,
+            env_max_states: carrot_remote::limits::DEFAULT_MAX_STATES,
             ..EnvOpts::default()
         }
     }

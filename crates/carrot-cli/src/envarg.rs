@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use carrot_core::{CarrotRng, Mdp};
-use carrot_remote::RemoteEnv;
+use carrot_remote::{Limits, RemoteEnv};
 
 use crate::app::{EnvOpts, RngKind};
 use crate::error::{CliError, Result};
@@ -71,15 +71,24 @@ pub fn env_timeout(opts: &EnvOpts) -> Result<Duration> {
     Ok(Duration::from_secs_f64(s.max(0.001)))
 }
 
+/// The caps on a remote environment's replies, with `--env-max-states`.
+pub fn env_limits(opts: &EnvOpts) -> Result<Limits> {
+    if opts.env_max_states == 0 {
+        return Err(CliError::usage("--env-max-states must be at least 1"));
+    }
+    Ok(Limits { max_states: opts.env_max_states, ..Limits::default() })
+}
+
 /// Load whatever the options name: a program, a server, or ENV.
 pub fn load(spec: Option<&str>, default: Option<&str>, opts: &EnvOpts) -> Result<Loaded> {
     let timeout = env_timeout(opts)?;
+    let limits = env_limits(opts)?;
     if let Some(cmd) = &opts.env_cmd {
-        let env = RemoteEnv::spawn(cmd, timeout).map_err(|e| CliError::env(e.to_string()))?;
+        let env = RemoteEnv::spawn_with(cmd, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
         return Ok(Loaded::Remote(Box::new(env)));
     }
     if let Some(addr) = &opts.env_tcp {
-        let env = RemoteEnv::connect(addr, timeout).map_err(|e| CliError::env(e.to_string()))?;
+        let env = RemoteEnv::connect_with(addr, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
         return Ok(Loaded::Remote(Box::new(env)));
     }
     let spec = spec.or(default).ok_or_else(|| CliError::usage("no environment given: name one, or use --env-cmd"))?;

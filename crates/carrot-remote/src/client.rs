@@ -15,8 +15,9 @@
 
 use std::io::{self, BufReader, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
-use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
@@ -24,35 +25,72 @@ use std::time::{Duration, Instant};
 use carrot_core::{Env, EnvError, EnvSpec, Mdp, Reset, Step};
 use rand::Rng;
 use serde::de::DeserializeOwned;
+use serde::Deserialize;
+use serde_json::value::RawValue;
 use serde_json::Value;
 
+use crate::deadline::{write_all_until, DeadlineStream};
 use crate::error::{quote, RemoteError};
-use crate::protocol::{self, read_line_bounded, LineRead, ResetReply, SpecReply, StepReply, DEFAULT_MAX_REPLY_LINE};
+use crate::limits::Limits;
+use crate::protocol::{self, read_line_bounded, LineRead, ResetReply, SpecReply, StepReply};
 
 /// How many bytes of the program's standard error are kept for error messages.
 const STDERR_TAIL: usize = 2048;
 
-/// A line (or the end) read from the child by the reader thread.
-enum ChildLine {
+/// The read buffer on a program's output or a connection.
+pub(crate) const READ_BUFFER: usize = 64 * 1024;
+
+/// How long a program has to exit after its input is closed before its
+/// process group is killed.
+const EXIT_GRACE: Duration = Duration::from_millis(200);
+
+/// What the I/O thread of a child reports for one request.
+enum ChildEvent {
+    /// The request line has been written to the program's stdin.
+    Written,
+    /// The reply line.
     Line(Vec<u8>),
     TooLong,
     Eof,
-    Failed(io::Error),
+    ReadFailed(io::Error),
+    WriteFailed,
+}
+
+/// Reply bytes handed from the I/O thread to the caller and not yet taken,
+/// and the most there ever were.
+#[derive(Debug, Default)]
+struct Queued {
+    now: AtomicUsize,
+    peak: AtomicUsize,
+}
+
+impl Queued {
+    fn add(&self, n: usize) {
+        let now = self.now.fetch_add(n, Ordering::SeqCst) + n;
+        self.peak.fetch_max(now, Ordering::SeqCst);
+    }
+    fn take(&self, n: usize) {
+        self.now.fetch_sub(n, Ordering::SeqCst);
+    }
 }
 
 struct ChildTransport {
     command: String,
     child: Child,
-    stdin: Option<ChildStdin>,
-    lines: Receiver<ChildLine>,
+    /// Request lines for the I/O thread; `None` once closed (the thread then
+    /// drops the program's stdin, which the program sees as the end of input).
+    requests: Option<Sender<Vec<u8>>>,
+    events: Receiver<ChildEvent>,
+    queued: Arc<Queued>,
     stderr: Arc<Mutex<Vec<u8>>>,
     stderr_done: Receiver<()>,
+    reaped: bool,
 }
 
 struct TcpTransport {
     addr: String,
     writer: TcpStream,
-    reader: BufReader<TcpStream>,
+    reader: BufReader<DeadlineStream>,
     buf: Vec<u8>,
 }
 
@@ -65,7 +103,7 @@ enum Transport {
 pub struct RemoteEnv {
     transport: Transport,
     timeout: Duration,
-    max_line: usize,
+    limits: Limits,
     reply: SpecReply,
     spec: EnvSpec,
     text: String,
@@ -78,11 +116,72 @@ impl std::fmt::Debug for RemoteEnv {
     }
 }
 
+/// The I/O thread of a child: for each request, write it, say so, read one
+/// reply line and hand it over. It reads nothing that was not asked for, so
+/// at most one reply line is ever queued.
+fn child_io(
+    mut stdin: ChildStdin,
+    stdout: ChildStdout,
+    requests: Receiver<Vec<u8>>,
+    events: Sender<ChildEvent>,
+    queued: Arc<Queued>,
+    max_line: usize,
+) {
+    let mut r = BufReader::with_capacity(READ_BUFFER, stdout);
+    let mut buf = Vec::new();
+    while let Ok(request) = requests.recv() {
+        if stdin.write_all(&request).and_then(|_| stdin.flush()).is_err() {
+            let _ = events.send(ChildEvent::WriteFailed);
+            return;
+        }
+        if events.send(ChildEvent::Written).is_err() {
+            return;
+        }
+        buf.clear();
+        let event = match read_line_bounded(&mut r, &mut buf, max_line) {
+            Ok(LineRead::Line) => {
+                queued.add(buf.len());
+                ChildEvent::Line(std::mem::take(&mut buf))
+            }
+            Ok(LineRead::Eof) => ChildEvent::Eof,
+            Ok(LineRead::TooLong) => ChildEvent::TooLong,
+            Err(e) => ChildEvent::ReadFailed(e),
+        };
+        let last = !matches!(event, ChildEvent::Line(_));
+        if events.send(event).is_err() || last {
+            return;
+        }
+    }
+}
+
+/// Kill every process in the group `pgid` (the program and whatever it started).
+fn kill_group(pgid: u32) {
+    if let Ok(pgid) = libc::pid_t::try_from(pgid) {
+        if pgid > 1 {
+            // SAFETY: kill(2) has no memory-safety preconditions; a negative
+            // pid names the process group the program leads.
+            unsafe {
+                libc::kill(-pgid, libc::SIGKILL);
+            }
+        }
+    }
+}
+
 impl RemoteEnv {
     /// Start `command_line` (split into words as a POSIX shell would, without
-    /// running a shell) and ask for its spec. Its standard error is kept
-    /// (the last 2 KiB) for error messages.
+    /// running a shell) and ask for its spec, with the default [`Limits`].
+    /// Its standard error is kept (the last 2 KiB) for error messages.
     pub fn spawn(command_line: &str, timeout: Duration) -> Result<RemoteEnv, RemoteError> {
+        RemoteEnv::spawn_with(command_line, timeout, Limits::default())
+    }
+
+    /// [`spawn`](RemoteEnv::spawn) with the given caps.
+    ///
+    /// The program runs in a process group of its own; when the
+    /// `RemoteEnv` is dropped (or the program fails) the whole group is
+    /// killed, so that a program started through `bash -c` leaves nothing behind.
+    pub fn spawn_with(command_line: &str, timeout: Duration, limits: Limits) -> Result<RemoteEnv, RemoteError> {
+        use std::os::unix::process::CommandExt;
         let words = shell_words::split(command_line)
             .map_err(|e| RemoteError::BadCommand { command: command_line.to_string(), what: e.to_string() })?;
         let Some((program, args)) = words.split_first() else {
@@ -93,11 +192,13 @@ impl RemoteEnv {
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
+            .process_group(0)
             .spawn()
             .map_err(|source| RemoteError::Spawn { command: command_line.to_string(), source })?;
         let (stdin, stdout, stderr) = match (child.stdin.take(), child.stdout.take(), child.stderr.take()) {
             (Some(a), Some(b), Some(c)) => (a, b, c),
             _ => {
+                kill_group(child.id());
                 let _ = child.kill();
                 let _ = child.wait();
                 return Err(RemoteError::Spawn {
@@ -106,24 +207,12 @@ impl RemoteEnv {
                 });
             }
         };
-        let max_line = DEFAULT_MAX_REPLY_LINE;
-        let (tx, lines) = mpsc::channel();
-        thread::spawn(move || {
-            let mut r = BufReader::with_capacity(64 * 1024, stdout);
-            let mut buf = Vec::new();
-            loop {
-                let msg = match read_line_bounded(&mut r, &mut buf, max_line) {
-                    Ok(LineRead::Line) => ChildLine::Line(std::mem::take(&mut buf)),
-                    Ok(LineRead::Eof) => ChildLine::Eof,
-                    Ok(LineRead::TooLong) => ChildLine::TooLong,
-                    Err(e) => ChildLine::Failed(e),
-                };
-                let last = !matches!(msg, ChildLine::Line(_));
-                if tx.send(msg).is_err() || last {
-                    return;
-                }
-            }
-        });
+        let (requests, requests_rx) = mpsc::channel();
+        let (events_tx, events) = mpsc::channel();
+        let queued = Arc::new(Queued::default());
+        let q = Arc::clone(&queued);
+        let max_line = limits.max_reply_line;
+        thread::spawn(move || child_io(stdin, stdout, requests_rx, events_tx, q, max_line));
         let tail = Arc::new(Mutex::new(Vec::new()));
         let (done_tx, stderr_done) = mpsc::channel();
         let keep = Arc::clone(&tail);
@@ -147,17 +236,24 @@ impl RemoteEnv {
         let transport = Transport::Child(Box::new(ChildTransport {
             command: command_line.to_string(),
             child,
-            stdin: Some(stdin),
-            lines,
+            requests: Some(requests),
+            events,
+            queued,
             stderr: tail,
             stderr_done,
+            reaped: false,
         }));
-        RemoteEnv::start(transport, timeout, max_line)
+        RemoteEnv::start(transport, timeout, limits)
     }
 
     /// Connect to a server (`carrot serve`, or any program speaking protocol
-    /// 1 over TCP) and ask for its spec.
+    /// 1 over TCP) and ask for its spec, with the default [`Limits`].
     pub fn connect(addr: &str, timeout: Duration) -> Result<RemoteEnv, RemoteError> {
+        RemoteEnv::connect_with(addr, timeout, Limits::default())
+    }
+
+    /// [`connect`](RemoteEnv::connect) with the given caps.
+    pub fn connect_with(addr: &str, timeout: Duration, limits: Limits) -> Result<RemoteEnv, RemoteError> {
         let connect_err = |source| RemoteError::Connect { addr: addr.to_string(), source };
         let mut last = io::Error::new(io::ErrorKind::NotFound, "the address resolves to nothing");
         let mut stream = None;
@@ -172,13 +268,14 @@ impl RemoteEnv {
         }
         let stream = stream.ok_or_else(|| connect_err(last))?;
         let _ = stream.set_nodelay(true);
-        let reader = BufReader::with_capacity(64 * 1024, stream.try_clone().map_err(connect_err)?);
+        let reader =
+            BufReader::with_capacity(READ_BUFFER, DeadlineStream::new(stream.try_clone().map_err(connect_err)?));
         let transport =
             Transport::Tcp(TcpTransport { addr: addr.to_string(), writer: stream, reader, buf: Vec::new() });
-        RemoteEnv::start(transport, timeout, DEFAULT_MAX_REPLY_LINE)
+        RemoteEnv::start(transport, timeout, limits)
     }
 
-    fn start(transport: Transport, timeout: Duration, max_line: usize) -> Result<RemoteEnv, RemoteError> {
+    fn start(transport: Transport, timeout: Duration, limits: Limits) -> Result<RemoteEnv, RemoteError> {
         let placeholder = SpecReply {
             protocol: protocol::PROTOCOL_VERSION,
             states: None,
@@ -193,7 +290,7 @@ impl RemoteEnv {
         let mut env = RemoteEnv {
             transport,
             timeout,
-            max_line,
+            limits,
             spec: placeholder.to_env_spec(),
             reply: placeholder,
             text: String::new(),
@@ -201,8 +298,8 @@ impl RemoteEnv {
         };
         let request = protocol::spec_request();
         let (reply, line): (SpecReply, Vec<u8>) = env.call(&request)?;
-        if let Err(what) = reply.check() {
-            return Err(env.fail(RemoteError::Protocol { request, what, line: quote(&line) }));
+        if let Err(source) = reply.check(&env.limits) {
+            return Err(env.fail(RemoteError::Spec { request, source, line: quote(&line) }));
         }
         env.spec = reply.to_env_spec();
         env.reply = reply;
@@ -214,12 +311,29 @@ impl RemoteEnv {
         &self.reply
     }
 
+    /// The caps this environment's replies are held to.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The most reply bytes that were ever queued between the thread reading
+    /// a program's output and the caller (0 over TCP, where the caller reads
+    /// itself). The reader reads only the reply a request waits for, so this
+    /// is at most one reply line: at most [`Limits::max_reply_line`].
+    pub fn peak_queued_bytes(&self) -> usize {
+        match &self.transport {
+            Transport::Child(c) => c.queued.peak.load(Ordering::SeqCst),
+            Transport::Tcp(_) => 0,
+        }
+    }
+
     /// The time each request may take.
     pub fn timeout(&self) -> Duration {
         self.timeout
     }
 
-    /// Change the time each request may take (the `spec` request of
+    /// Change the time each request may take, writing the request and
+    /// reading the whole reply (the `spec` request of
     /// [`spawn`](RemoteEnv::spawn) and [`connect`](RemoteEnv::connect) used the
     /// one given there, which also covers the program's start-up).
     pub fn set_timeout(&mut self, timeout: Duration) {
@@ -258,17 +372,23 @@ impl RemoteEnv {
     }
 
     /// The program's explicit model as gymnasium-json text, or `None` when it
-    /// answers `no_model`.
+    /// answers `no_model`. The text is taken from the reply as it is, not
+    /// decoded and encoded again.
     pub fn model_json(&mut self) -> Result<Option<String>, RemoteError> {
+        #[derive(Deserialize)]
+        struct ModelReply {
+            model: Box<RawValue>,
+        }
         let request = protocol::model_request();
-        match self.call::<Value>(&request) {
-            Ok((v, line)) => match v.get("model") {
-                Some(m) if m.is_object() => Ok(Some(m.to_string())),
-                _ => {
+        match self.call::<ModelReply>(&request) {
+            Ok((r, line)) => {
+                if r.model.get().starts_with('{') {
+                    Ok(Some(r.model.get().to_string()))
+                } else {
                     let what = String::from("expected an object in field `model`");
                     Err(self.fail(RemoteError::Protocol { request, what, line: quote(&line) }))
                 }
-            },
+            }
             Err(RemoteError::Reply { code, .. }) if code == protocol::ErrorCode::NoModel.as_str() => Ok(None),
             Err(e) => Err(e),
         }
@@ -288,14 +408,8 @@ impl RemoteEnv {
         self.call::<Value>(&request)?;
         self.broken = Some(String::from("the connection was closed"));
         if let Transport::Child(c) = &mut self.transport {
-            c.stdin = None;
-            let deadline = Instant::now() + self.timeout;
-            while Instant::now() < deadline {
-                if let Ok(Some(_)) = c.child.try_wait() {
-                    return Ok(());
-                }
-                thread::sleep(Duration::from_millis(5));
-            }
+            c.requests = None;
+            c.wait_for_exit(self.timeout);
         }
         Ok(())
     }
@@ -335,24 +449,31 @@ impl RemoteEnv {
             Ok(l) => l,
             Err(e) => return Err(self.fail(e)),
         };
-        let value: Value = match serde_json::from_slice(&line) {
-            Ok(v @ Value::Object(_)) => v,
-            Ok(_) => {
-                let e = RemoteError::NotJson {
-                    request: request.to_string(),
-                    line: quote(&line),
-                    error: String::from("expected a JSON object"),
-                };
-                return Err(self.fail(e));
-            }
+        // A reply is decoded twice, straight into fields: once for `error`
+        // (everything else is skipped, not kept), once as `T`. No JSON tree
+        // of the whole reply is built.
+        #[derive(Deserialize)]
+        struct Envelope {
+            #[serde(default)]
+            error: Option<Value>,
+        }
+        let not_json = |error: String| RemoteError::NotJson { request: request.to_string(), line: quote(&line), error };
+        if line.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+            let e = match serde_json::from_slice::<serde::de::IgnoredAny>(&line) {
+                Ok(_) => not_json(String::from("expected a JSON object")),
+                Err(err) => not_json(err.to_string()),
+            };
+            return Err(self.fail(e));
+        }
+        let envelope: Envelope = match serde_json::from_slice(&line) {
+            Ok(e) => e,
             Err(err) => {
-                let e =
-                    RemoteError::NotJson { request: request.to_string(), line: quote(&line), error: err.to_string() };
+                let e = not_json(err.to_string());
                 return Err(self.fail(e));
             }
         };
-        if let Some(err) = value.get("error") {
-            return match serde_json::from_value::<protocol::ErrorBody>(err.clone()) {
+        if let Some(err) = envelope.error {
+            return match serde_json::from_value::<protocol::ErrorBody>(err) {
                 // A refusal leaves the connection in step: no `fail`.
                 Ok(b) => Err(RemoteError::Reply { request: request.to_string(), code: b.code, message: b.message }),
                 Err(e) => Err(self.fail(RemoteError::Protocol {
@@ -362,7 +483,7 @@ impl RemoteEnv {
                 })),
             };
         }
-        match serde_json::from_value::<T>(value) {
+        match serde_json::from_slice::<T>(&line) {
             Ok(t) => Ok((t, line)),
             Err(e) => Err(self.fail(RemoteError::Protocol {
                 request: request.to_string(),
@@ -372,48 +493,67 @@ impl RemoteEnv {
         }
     }
 
-    /// Write the request line and read the reply line, within the timeout.
+    /// Write the request line and read the reply line, both within one
+    /// deadline, `timeout` from now: a program or server that reads slowly,
+    /// or trickles its reply a byte at a time, is cut off at the deadline.
     fn exchange(&mut self, request: &str) -> Result<Vec<u8>, RemoteError> {
         let timeout = self.timeout;
-        let max = self.max_line;
+        let max = self.limits.max_reply_line;
+        let deadline = Instant::now() + timeout;
         let req = || request.to_string();
+        let mut line = Vec::with_capacity(request.len() + 1);
+        line.extend_from_slice(request.as_bytes());
+        line.push(b'\n');
         match &mut self.transport {
             Transport::Child(c) => {
-                let written = match c.stdin.as_mut() {
-                    Some(stdin) => stdin
-                        .write_all(request.as_bytes())
-                        .and_then(|_| stdin.write_all(b"\n"))
-                        .and_then(|_| stdin.flush()),
-                    None => Err(io::Error::new(io::ErrorKind::BrokenPipe, "stdin closed")),
-                };
-                if written.is_err() {
+                let sent = c.requests.as_ref().is_some_and(|r| r.send(line).is_ok());
+                if !sent {
                     return Err(c.exited(request));
                 }
-                match c.lines.recv_timeout(timeout) {
-                    Ok(ChildLine::Line(l)) => Ok(l),
-                    Ok(ChildLine::TooLong) => Err(RemoteError::LineTooLong { request: req(), max }),
-                    Ok(ChildLine::Failed(source)) => Err(RemoteError::Io { request: req(), source }),
-                    Ok(ChildLine::Eof) | Err(RecvTimeoutError::Disconnected) => Err(c.exited(request)),
-                    Err(RecvTimeoutError::Timeout) => Err(RemoteError::Timeout { request: req(), timeout }),
+                let mut written = false;
+                loop {
+                    let left = deadline.saturating_duration_since(Instant::now());
+                    match c.events.recv_timeout(left) {
+                        Ok(ChildEvent::Written) => written = true,
+                        Ok(ChildEvent::Line(l)) => {
+                            c.queued.take(l.len());
+                            return Ok(l);
+                        }
+                        Ok(ChildEvent::TooLong) => return Err(RemoteError::LineTooLong { request: req(), max }),
+                        Ok(ChildEvent::ReadFailed(source)) => return Err(RemoteError::Io { request: req(), source }),
+                        Ok(ChildEvent::Eof | ChildEvent::WriteFailed) | Err(RecvTimeoutError::Disconnected) => {
+                            return Err(c.exited(request))
+                        }
+                        Err(RecvTimeoutError::Timeout) if written => {
+                            return Err(RemoteError::Timeout { request: req(), timeout })
+                        }
+                        Err(RecvTimeoutError::Timeout) => {
+                            return Err(RemoteError::WriteTimeout { request: req(), timeout })
+                        }
+                    }
                 }
             }
             Transport::Tcp(t) => {
                 let io_err = |source| RemoteError::Io { request: req(), source };
-                let mut w = &t.writer;
-                w.write_all(format!("{request}\n").as_bytes()).map_err(io_err)?;
-                let deadline = Instant::now() + timeout;
+                match write_all_until(&t.writer, &line, deadline, timeout, &|| false) {
+                    Ok(()) => {}
+                    Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+                        return Err(RemoteError::WriteTimeout { request: req(), timeout })
+                    }
+                    Err(e) => return Err(io_err(e)),
+                }
+                t.reader.get_mut().set_deadline(deadline, timeout);
                 t.buf.clear();
                 loop {
-                    let left = deadline.saturating_duration_since(Instant::now());
-                    if left.is_zero() {
-                        return Err(RemoteError::Timeout { request: req(), timeout });
-                    }
-                    t.writer.set_read_timeout(Some(left)).map_err(io_err)?;
                     match read_line_bounded(&mut t.reader, &mut t.buf, max) {
                         Ok(LineRead::Line) => return Ok(std::mem::take(&mut t.buf)),
                         Ok(LineRead::Eof) => return Err(RemoteError::Closed { addr: t.addr.clone(), request: req() }),
                         Ok(LineRead::TooLong) => return Err(RemoteError::LineTooLong { request: req(), max }),
-                        Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => continue,
+                        Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+                            if Instant::now() >= deadline {
+                                return Err(RemoteError::Timeout { request: req(), timeout });
+                            }
+                        }
                         Err(e) if e.kind() == io::ErrorKind::ConnectionReset => {
                             return Err(RemoteError::Closed { addr: t.addr.clone(), request: req() })
                         }
@@ -426,21 +566,57 @@ impl RemoteEnv {
 }
 
 impl ChildTransport {
+    /// Whether the program has exited, without reaping it: while it is not
+    /// reaped, its pid (and so its process group's id) cannot be reused,
+    /// and [`kill_group`] cannot hit another process.
+    fn has_exited(&self) -> bool {
+        if self.reaped {
+            return true;
+        }
+        let pid: libc::id_t = self.child.id();
+        // SAFETY: `info` is a zeroed siginfo_t that waitid fills in; WNOWAIT
+        // leaves the child waitable, so std's Child still reaps it.
+        unsafe {
+            let mut info: libc::siginfo_t = std::mem::zeroed();
+            let r = libc::waitid(libc::P_PID, pid, &mut info, libc::WEXITED | libc::WNOHANG | libc::WNOWAIT);
+            r != 0 || info.si_pid() != 0
+        }
+    }
+
+    /// Wait up to `grace` for the program to exit; true if it did.
+    fn wait_for_exit(&mut self, grace: Duration) -> bool {
+        let deadline = Instant::now() + grace;
+        loop {
+            if self.has_exited() {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// Kill the program's process group (what it started goes with it, also
+    /// when the program itself has exited) and reap the program.
+    fn kill(&mut self) -> Option<std::process::ExitStatus> {
+        if self.reaped {
+            return None;
+        }
+        kill_group(self.child.id());
+        let _ = self.child.kill();
+        self.reaped = true;
+        self.child.wait().ok()
+    }
+
     /// The program has gone: collect its exit status and the tail of its stderr.
     fn exited(&mut self, request: &str) -> RemoteError {
-        self.stdin = None;
-        let deadline = Instant::now() + Duration::from_secs(2);
-        let status = loop {
-            match self.child.try_wait() {
-                Ok(Some(s)) => break s.to_string(),
-                Ok(None) if Instant::now() < deadline => thread::sleep(Duration::from_millis(5)),
-                Ok(None) => {
-                    let _ = self.child.kill();
-                    let _ = self.child.wait();
-                    break String::from("it closed its output and was killed");
-                }
-                Err(e) => break format!("its status is unknown: {e}"),
-            }
+        self.requests = None;
+        let exited = self.wait_for_exit(Duration::from_secs(2));
+        let status = match (self.kill(), exited) {
+            (Some(s), true) => s.to_string(),
+            (_, false) => String::from("it closed its output and was killed"),
+            (None, true) => String::from("its status is unknown"),
         };
         let _ = self.stderr_done.recv_timeout(Duration::from_millis(500));
         let stderr = self.stderr.lock().map(|t| String::from_utf8_lossy(&t).into_owned()).unwrap_or_default();
@@ -449,33 +625,28 @@ impl ChildTransport {
 }
 
 impl Drop for RemoteEnv {
+    /// Says `close` if the connection is in step, then: a program gets its
+    /// input closed and [`EXIT_GRACE`] to exit, then its whole process group
+    /// is killed (also when it exited: what it started goes too); a
+    /// connection is shut down.
     fn drop(&mut self) {
         match &mut self.transport {
             Transport::Child(c) => {
-                if let Ok(Some(_)) = c.child.try_wait() {
-                    return;
-                }
-                if self.broken.is_none() {
-                    if let Some(stdin) = c.stdin.as_mut() {
-                        let _ = stdin.write_all(b"{\"op\":\"close\"}\n");
-                        let _ = stdin.flush();
+                if let Some(requests) = c.requests.take() {
+                    if self.broken.is_none() && !c.has_exited() {
+                        let _ = requests.send(format!("{}\n", protocol::close_request()).into_bytes());
                     }
                 }
-                c.stdin = None;
-                let deadline = Instant::now() + Duration::from_millis(200);
-                while Instant::now() < deadline {
-                    if let Ok(Some(_)) = c.child.try_wait() {
-                        return;
-                    }
-                    thread::sleep(Duration::from_millis(2));
-                }
-                let _ = c.child.kill();
-                let _ = c.child.wait();
+                c.wait_for_exit(EXIT_GRACE);
+                c.kill();
             }
             Transport::Tcp(t) => {
                 if self.broken.is_none() {
-                    let mut w = &t.writer;
-                    let _ = w.write_all(b"{\"op\":\"close\"}\n");
+                    let close = format!("{}\n", protocol::close_request());
+                    let _ =
+                        write_all_until(&t.writer, close.as_bytes(), Instant::now() + EXIT_GRACE, EXIT_GRACE, &|| {
+                            false
+                        });
                 }
                 let _ = t.writer.shutdown(std::net::Shutdown::Both);
             }

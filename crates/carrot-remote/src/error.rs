@@ -6,6 +6,8 @@ use std::time::Duration;
 
 use thiserror::Error;
 
+use crate::limits::Cap;
+
 /// A failure of the protocol, of the program, or of the connection.
 #[derive(Debug, Error)]
 pub enum RemoteError {
@@ -91,8 +93,26 @@ pub enum RemoteError {
         /// The environment's message.
         message: String,
     },
-    /// The reply is longer than the line limit.
-    #[error("the request {request} got a reply longer than {max} bytes")]
+    /// The spec is not one carrot can use: inconsistent, or over a cap of [`crate::Limits`].
+    #[error("the request {request} got a spec that is refused: {source}: {line}")]
+    Spec {
+        /// The request line.
+        request: String,
+        /// What is wrong.
+        source: SpecError,
+        /// The reply, quoted (cut after 200 characters).
+        line: String,
+    },
+    /// The request could not be written within the timeout: the other side is not reading.
+    #[error("the request {request} could not be sent within {} s: the environment is not reading its input", fmt_secs(*.timeout))]
+    WriteTimeout {
+        /// The request line.
+        request: String,
+        /// The timeout.
+        timeout: Duration,
+    },
+    /// The reply is longer than the line limit ([`crate::Limits::max_reply_line`]).
+    #[error("the request {request} got a reply longer than {max} bytes (the cap {}; raise it with {})", Cap::ReplyLine, Cap::ReplyLine.how_to_raise())]
     LineTooLong {
         /// The request line.
         request: String,
@@ -143,6 +163,67 @@ pub enum RemoteError {
     /// The signal handler could not be installed.
     #[error("cannot install the SIGINT/SIGTERM handler: {0}")]
     Signal(String),
+}
+
+/// What is wrong with a spec reply ([`crate::SpecReply::check`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SpecError {
+    /// `protocol` is not 1.
+    #[error("protocol {0} is not supported (this side speaks protocol 1)")]
+    Protocol(u64),
+    /// `actions` is 0.
+    #[error("`actions` must be at least 1")]
+    NoActions,
+    /// `states` is 0.
+    #[error("`states` must be at least 1 (or null)")]
+    NoStates,
+    /// `discount` is outside [0, 1].
+    #[error("`discount` must be in [0, 1], found {0}")]
+    Discount(f64),
+    /// A name list does not have as many names as its count.
+    #[error("`{what}` has {found} names, expected {expected}")]
+    NameCount {
+        /// The list (`state_names`).
+        what: &'static str,
+        /// Names found.
+        found: usize,
+        /// The count.
+        expected: usize,
+    },
+    /// A count is over its cap.
+    #[error("it declares {value} {what}, more than the cap of {limit} ({cap}); raise it with {}", .cap.how_to_raise())]
+    OverCap {
+        /// What is counted (`states`).
+        what: &'static str,
+        /// The count declared.
+        value: usize,
+        /// The cap.
+        cap: Cap,
+        /// The cap's value.
+        limit: usize,
+    },
+    /// A name is longer than [`crate::Limits::max_name_bytes`].
+    #[error("`{what}[{index}]` is {len} bytes long, more than the cap of {limit} ({}); raise it with {}", Cap::NameBytes, Cap::NameBytes.how_to_raise())]
+    NameTooLong {
+        /// The list (`state_names`).
+        what: &'static str,
+        /// The name's index.
+        index: usize,
+        /// Its length in bytes.
+        len: usize,
+        /// The cap's value.
+        limit: usize,
+    },
+    /// A name contains a control character (such as a terminal escape code).
+    #[error("`{what}[{index}]` contains a control character, which would reach the terminal raw: \"{name}\"")]
+    ControlCharacter {
+        /// The list (`state_names`).
+        what: &'static str,
+        /// The name's index.
+        index: usize,
+        /// The name, with its control characters escaped ([`crate::limits::display_safe`]).
+        name: String,
+    },
 }
 
 fn stderr_tail(s: &str) -> String {

@@ -9,6 +9,8 @@
 //!   connection, made by an [`EnvFactory`]: an explicit model, a child
 //!   program (as a proxy), or any [`Session`].
 //! * [`protocol`] holds the messages, the error codes and the bounded line reader.
+//! * [`limits`] holds the caps on what a remote environment can make carrot
+//!   hold ([`Limits`]); every read and write has a deadline.
 //!
 //! ```no_run
 //! use std::time::Duration;
@@ -24,11 +26,14 @@
 //! ```
 
 pub mod client;
+mod deadline;
 pub mod error;
+pub mod limits;
 pub mod protocol;
 pub mod server;
 
 pub use client::RemoteEnv;
-pub use error::RemoteError;
+pub use error::{RemoteError, SpecError};
+pub use limits::{display_safe, Cap, Limits};
 pub use protocol::{ErrorCode, SpecReply, DEFAULT_TIMEOUT, PROTOCOL_VERSION};
 pub use server::{EnvFactory, SeededEnv, ServeSummary, Server, ServerConfig, Session, ShutdownHandle};

@@ -12,6 +12,9 @@ use carrot_core::{EnvSpec, Reset, Step};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
+use crate::error::SpecError;
+use crate::limits::{display_safe, Cap, Limits};
+
 /// The protocol version this crate speaks.
 pub const PROTOCOL_VERSION: u64 = 1;
 
@@ -123,31 +126,57 @@ pub struct SpecReply {
 }
 
 impl SpecReply {
-    /// Check the reply's own consistency; `Err` says what is wrong.
-    pub fn check(&self) -> Result<(), String> {
+    /// Check the reply's own consistency and its counts and names against
+    /// `limits`. A name with a control character (a terminal escape code, a
+    /// newline) is refused: names end up on terminals and in table headers.
+    pub fn check(&self, limits: &Limits) -> Result<(), SpecError> {
         if self.protocol != PROTOCOL_VERSION {
-            return Err(format!("protocol {} is not supported (this side speaks protocol 1)", self.protocol));
+            return Err(SpecError::Protocol(self.protocol));
         }
         if self.actions == 0 {
-            return Err(String::from("`actions` must be at least 1"));
+            return Err(SpecError::NoActions);
         }
         if self.states == Some(0) {
-            return Err(String::from("`states` must be at least 1 (or null)"));
+            return Err(SpecError::NoStates);
         }
         if let Some(g) = self.discount {
             if !(0.0..=1.0).contains(&g) {
-                return Err(format!("`discount` must be in [0, 1], found {g}"));
+                return Err(SpecError::Discount(g));
             }
         }
         let counts = [
-            ("state_names", &self.state_names, self.states),
-            ("action_names", &self.action_names, Some(self.actions)),
-            ("percept_names", &self.percept_names, self.percepts),
+            ("states", "state_names", &self.state_names, self.states, Cap::States),
+            ("actions", "action_names", &self.action_names, Some(self.actions), Cap::Actions),
+            ("percepts", "percept_names", &self.percept_names, self.percepts, Cap::Percepts),
         ];
-        for (what, names, n) in counts {
-            if let (Some(names), Some(n)) = (names, n) {
-                if names.len() != n {
-                    return Err(format!("`{what}` has {} names, expected {n}", names.len()));
+        for (what, list, names, n, cap) in counts {
+            if let Some(value) = n {
+                let limit = limits.get(cap);
+                if value > limit {
+                    return Err(SpecError::OverCap { what, value, cap, limit });
+                }
+            }
+            let Some(names) = names else { continue };
+            if let Some(expected) = n {
+                if names.len() != expected {
+                    return Err(SpecError::NameCount { what: list, found: names.len(), expected });
+                }
+            }
+            for (index, name) in names.iter().enumerate() {
+                if name.len() > limits.max_name_bytes {
+                    return Err(SpecError::NameTooLong {
+                        what: list,
+                        index,
+                        len: name.len(),
+                        limit: limits.max_name_bytes,
+                    });
+                }
+                if name.chars().any(char::is_control) {
+                    return Err(SpecError::ControlCharacter {
+                        what: list,
+                        index,
+                        name: display_safe(name).into_owned(),
+                    });
                 }
             }
         }
@@ -307,9 +336,15 @@ pub fn step_reply(s: &Step, text: &str) -> String {
         .finish()
 }
 
-/// The reply line to `model`, given the gymnasium-json text of the model.
+/// What comes before the model's text in a `model` reply.
+pub const MODEL_REPLY_OPEN: &str = r#"{"model":"#;
+/// What comes after it.
+pub const MODEL_REPLY_CLOSE: &str = "}";
+
+/// The reply line to `model`, given the gymnasium-json text of the model
+/// (the server writes the same three parts without joining them).
 pub fn model_reply(model_json: &str) -> String {
-    format!(r#"{{"model":{}}}"#, model_json.trim())
+    [MODEL_REPLY_OPEN, model_json.trim(), MODEL_REPLY_CLOSE].concat()
 }
 
 /// An error reply line.

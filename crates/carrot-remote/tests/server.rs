@@ -1,53 +1,16 @@
 //! Serving environments over TCP, to Rust and Python clients, under faults.
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{SocketAddr, TcpStream};
+mod common;
+
+use std::io::{BufRead, Read, Write};
 use std::process::Command;
 use std::sync::Arc;
-use std::thread::{self, JoinHandle};
+use std::thread;
 use std::time::Duration;
 
 use carrot_core::{seeded, Env, MdpEnv};
-use carrot_remote::{EnvFactory, RemoteEnv, RemoteError, ServeSummary, Server, ServerConfig, ShutdownHandle};
-
-const TIMEOUT: Duration = Duration::from_secs(10);
-
-struct Running {
-    addr: SocketAddr,
-    stop: ShutdownHandle,
-    thread: JoinHandle<ServeSummary>,
-}
-
-impl Running {
-    fn start(factory: EnvFactory, config: ServerConfig) -> Running {
-        let server = Server::bind("127.0.0.1:0", config).unwrap();
-        let addr = server.local_addr();
-        assert!(addr.ip().is_loopback() && addr.port() != 0);
-        let stop = server.shutdown_handle();
-        let thread = thread::spawn(move || server.run(factory).unwrap());
-        Running { addr, stop, thread }
-    }
-    fn connect(&self) -> RemoteEnv {
-        RemoteEnv::connect(&self.addr.to_string(), TIMEOUT).unwrap()
-    }
-    fn raw(&self) -> (TcpStream, BufReader<TcpStream>) {
-        let s = TcpStream::connect(self.addr).unwrap();
-        s.set_read_timeout(Some(TIMEOUT)).unwrap();
-        let r = BufReader::new(s.try_clone().unwrap());
-        (s, r)
-    }
-    fn stop(self) -> ServeSummary {
-        self.stop.shutdown();
-        self.thread.join().unwrap()
-    }
-}
-
-fn ask(s: &mut TcpStream, r: &mut BufReader<TcpStream>, line: &str) -> String {
-    s.write_all(format!("{line}\n").as_bytes()).unwrap();
-    let mut reply = String::new();
-    r.read_line(&mut reply).unwrap();
-    reply.trim_end().to_string()
-}
+use carrot_remote::{EnvFactory, RemoteEnv, RemoteError, Server, ServerConfig};
+use common::{ask, Running, TIMEOUT};
 
 fn personality() -> EnvFactory {
     EnvFactory::model(Arc::new(carrot_envs::personality::personality()))
@@ -339,7 +302,7 @@ impl carrot_remote::Session for Slow {
     fn text(&self) -> &str {
         ""
     }
-    fn model_json(&mut self) -> Result<Option<String>, carrot_core::EnvError> {
+    fn model_json(&mut self) -> Result<Option<Arc<str>>, carrot_core::EnvError> {
         Ok(None)
     }
 }

@@ -42,15 +42,19 @@ pub struct ServeArgs {
     /// Allow an address that is not loopback (anyone who can reach it can connect).
     #[arg(long)]
     pub public: bool,
-    /// Connections served at once; more are refused with the error `busy`.
-    #[arg(long, value_name = "N", default_value_t = 64)]
+    /// Connections served at once. At the limit, a new client takes the place of the connection idle the
+    /// longest (if idle for 1 s or more); otherwise it is refused with the error `busy`.
+    #[arg(long, value_name = "N", default_value_t = carrot_remote::server::DEFAULT_MAX_CONNECTIONS)]
     pub max_connections: usize,
-    /// Seconds a connection may stay silent before it is closed.
+    /// Seconds a connection may stay silent (or take to send one request line) before it is closed.
     #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
     pub idle_timeout: f64,
     /// The longest request line accepted, in bytes.
     #[arg(long, value_name = "BYTES", default_value_t = carrot_remote::protocol::DEFAULT_MAX_REQUEST_LINE)]
     pub max_line: usize,
+    /// The largest reply built for one connection, in bytes (a served model is sent from one shared copy).
+    #[arg(long, value_name = "BYTES", default_value_t = carrot_remote::server::DEFAULT_MAX_REPLY_BUFFER)]
+    pub max_reply_buffer: usize,
 }
 
 pub fn run(args: ServeArgs) -> Result<()> {
@@ -63,25 +67,26 @@ pub fn run(args: ServeArgs) -> Result<()> {
             )))
         }
     };
-    if args.max_connections == 0 || args.max_line == 0 {
-        return Err(CliError::usage("--max-connections and --max-line must be at least 1"));
+    if args.max_connections == 0 || args.max_line == 0 || args.max_reply_buffer == 0 {
+        return Err(CliError::usage("--max-connections, --max-line and --max-reply-buffer must be at least 1"));
     }
     let opts = &args.env_opts;
     if (opts.env_cmd.is_some() || opts.env_tcp.is_some()) && args.env.is_some() {
         return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));
     }
     let timeout = envarg::env_timeout(opts)?;
+    let limits = envarg::env_limits(opts)?;
     let (factory, what) = if let Some(cmd) = &opts.env_cmd {
         // Start the program once now, so that a program that cannot start fails here, not per connection.
-        let probe = RemoteEnv::spawn(cmd, timeout).map_err(|e| CliError::env(e.to_string()))?;
+        let probe = RemoteEnv::spawn_with(cmd, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
         let _ = probe.close();
-        (EnvFactory::program(cmd.clone(), timeout), format!("the program `{cmd}`"))
+        (EnvFactory::program_with(cmd.clone(), timeout, limits), format!("the program `{cmd}`"))
     } else if let Some(addr) = &opts.env_tcp {
-        let probe = RemoteEnv::connect(addr, timeout).map_err(|e| CliError::env(e.to_string()))?;
+        let probe = RemoteEnv::connect_with(addr, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
         let _ = probe.close();
         let upstream = addr.clone();
         let factory = EnvFactory::custom(move || {
-            RemoteEnv::connect(&upstream, timeout)
+            RemoteEnv::connect_with(&upstream, timeout, limits)
                 .map(|e| Box::new(e) as Box<dyn Session>)
                 .map_err(|e| carrot_core::EnvError::new(e.to_string()))
         });
@@ -97,6 +102,8 @@ pub fn run(args: ServeArgs) -> Result<()> {
         max_connections: args.max_connections,
         idle_timeout,
         max_line: args.max_line,
+        max_reply_buffer: args.max_reply_buffer,
+        ..ServerConfig::default()
     };
     let server = Server::bind(&args.listen, config).map_err(|e| match e {
         RemoteError::NotLoopback { addr } => CliError::usage(format!(
@@ -112,6 +119,9 @@ pub fn run(args: ServeArgs) -> Result<()> {
     }
     eprintln!("serving {what} (protocol 1); stop with Ctrl-C or SIGTERM");
     let summary = server.run(factory).map_err(|e| CliError::runtime(e.to_string()))?;
-    eprintln!("stopped after serving {} connections ({} refused as busy)", summary.served, summary.refused);
+    eprintln!(
+        "stopped after serving {} connections ({} refused as busy, {} idle ones closed to make room)",
+        summary.served, summary.refused, summary.evicted
+    );
     Ok(())
 }

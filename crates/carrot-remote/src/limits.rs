@@ -1,0 +1,171 @@
+//! [`Limits`]: the caps on what a remote environment may make carrot hold.
+//!
+//! Everything carrot allocates because of a program's or a server's reply is
+//! sized from a value checked against one of these caps first. A reply over
+//! a cap is an error ([`crate::RemoteError::Limit`]) that names the cap, its
+//! value and how to raise it; it never becomes an allocation, a panic or an
+//! abort. `docs/protocol.md` lists the same caps.
+//!
+//! | cap | default | what it bounds | raised by |
+//! |---|---|---|---|
+//! | [`Limits::max_states`] | 2^24 | `states` in a spec, so the Q-table a learner allocates | `--env-max-states` |
+//! | [`Limits::max_actions`] | 2^16 | `actions` in a spec | [`Limits`] only |
+//! | [`Limits::max_percepts`] | 2^24 | `percepts` in a spec | [`Limits`] only |
+//! | [`Limits::max_name_bytes`] | 1024 | the length of one state, action or percept name | [`Limits`] only |
+//! | [`Limits::max_reply_line`] | 256 MiB | one reply line, so the bytes held per environment | [`Limits`] only |
+//!
+//! The name lists of a spec must be exactly as long as the counts they name
+//! (they are read within the reply line's cap, then checked).
+//!
+//! # Memory per environment
+//!
+//! The client reads a reply only when a request waits for it: at most one
+//! reply line (at most [`Limits::max_reply_line`] bytes) is queued between
+//! the thread that reads a program's output and the caller, plus a 64 KiB
+//! read buffer. A program that floods replies blocks on its own full pipe
+//! instead of filling carrot's memory. Replies are decoded straight into
+//! their fields (a `model` reply is kept as its text until the model parser
+//! reads it), so decoding costs about the reply's size again.
+
+use std::fmt;
+
+/// Default cap on the states a spec may declare (2^24 = 16 777 216).
+pub const DEFAULT_MAX_STATES: usize = 1 << 24;
+
+/// Default cap on the actions a spec may declare (2^16 = 65 536).
+pub const DEFAULT_MAX_ACTIONS: usize = 1 << 16;
+
+/// Default cap on the percepts a spec may declare (2^24).
+pub const DEFAULT_MAX_PERCEPTS: usize = 1 << 24;
+
+/// Default cap on the length of one name in a spec, in bytes.
+pub const DEFAULT_MAX_NAME_BYTES: usize = 1024;
+
+pub use crate::protocol::DEFAULT_MAX_REPLY_LINE;
+
+/// One of the caps of [`Limits`] (or of [`crate::ServerConfig`]), as named in errors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cap {
+    /// [`Limits::max_states`].
+    States,
+    /// [`Limits::max_actions`].
+    Actions,
+    /// [`Limits::max_percepts`].
+    Percepts,
+    /// [`Limits::max_name_bytes`].
+    NameBytes,
+    /// [`Limits::max_reply_line`].
+    ReplyLine,
+}
+
+impl Cap {
+    /// Every cap: its setting and how a user raises it.
+    const TABLE: [(Cap, &'static str, &'static str); 5] = [
+        (Cap::States, "max_states", "--env-max-states"),
+        (Cap::Actions, "max_actions", "Limits::max_actions"),
+        (Cap::Percepts, "max_percepts", "Limits::max_percepts"),
+        (Cap::NameBytes, "max_name_bytes", "Limits::max_name_bytes"),
+        (Cap::ReplyLine, "max_reply_line", "Limits::max_reply_line"),
+    ];
+
+    fn row(self) -> (&'static str, &'static str) {
+        let (_, setting, raise) = Cap::TABLE.iter().find(|(c, ..)| *c == self).copied().unwrap_or((self, "", ""));
+        (setting, raise)
+    }
+
+    /// The name of the setting (`max_states`).
+    pub fn setting(self) -> &'static str {
+        self.row().0
+    }
+
+    /// How to raise it (a carrot flag where there is one, else the [`Limits`] field).
+    pub fn how_to_raise(self) -> &'static str {
+        self.row().1
+    }
+}
+
+impl fmt::Display for Cap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.setting())
+    }
+}
+
+/// The caps a client applies to a remote environment's replies. See the module documentation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// The most states a spec may declare.
+    pub max_states: usize,
+    /// The most actions a spec may declare.
+    pub max_actions: usize,
+    /// The most percepts a spec may declare.
+    pub max_percepts: usize,
+    /// The longest name in a spec, in bytes.
+    pub max_name_bytes: usize,
+    /// The longest reply line, in bytes (a `model` reply can be large).
+    pub max_reply_line: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_states: DEFAULT_MAX_STATES,
+            max_actions: DEFAULT_MAX_ACTIONS,
+            max_percepts: DEFAULT_MAX_PERCEPTS,
+            max_name_bytes: DEFAULT_MAX_NAME_BYTES,
+            max_reply_line: DEFAULT_MAX_REPLY_LINE,
+        }
+    }
+}
+
+impl Limits {
+    /// The value of `cap`.
+    pub fn get(&self, cap: Cap) -> usize {
+        match cap {
+            Cap::States => self.max_states,
+            Cap::Actions => self.max_actions,
+            Cap::Percepts => self.max_percepts,
+            Cap::NameBytes => self.max_name_bytes,
+            Cap::ReplyLine => self.max_reply_line,
+        }
+    }
+}
+
+/// A name as it is safe to print on a terminal: control characters
+/// (escape sequences, newlines, C1 controls, DEL) are written as `\u{..}`
+/// escapes; anything else is unchanged.
+pub fn display_safe(name: &str) -> std::borrow::Cow<'_, str> {
+    if !name.chars().any(char::is_control) {
+        return std::borrow::Cow::Borrowed(name);
+    }
+    let mut out = String::with_capacity(name.len() + 8);
+    for c in name.chars() {
+        if c.is_control() {
+            out.push_str(&c.escape_unicode().to_string());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_cap_has_a_setting_and_a_way_to_raise_it() {
+        for (cap, setting, raise) in Cap::TABLE {
+            assert_eq!(cap.setting(), setting);
+            assert_eq!(cap.how_to_raise(), raise);
+            assert!(!setting.is_empty() && !raise.is_empty());
+        }
+    }
+
+    #[test]
+    fn display_safe_escapes_terminal_escape_codes_and_keeps_plain_names() {
+        assert_eq!(display_safe("left"), "left");
+        assert_eq!(display_safe("été ←"), "été ←");
+        assert_eq!(display_safe("\u{1b}[31mred\u{7}"), "\\u{1b}[31mred\\u{7}");
+        assert_eq!(display_safe("a\nb\u{9b}c\u{7f}"), "a\\u{a}b\\u{9b}c\\u{7f}");
+    }
+}
