@@ -214,11 +214,12 @@ impl EnvFactory {
     }
 }
 
-/// Limits of a [`Server`]. With the defaults, one connection holds at most
-/// `max_line` + `max_reply_buffer` + 64 KiB of its own (a request line, a
-/// reply being built, a read buffer); a served model's text and spec are
-/// shared by all connections, so the server's memory is bounded by
-/// `max_connections` times that, plus one model.
+/// Limits of a [`Server`]. One connection holds at most `max_line` +
+/// `max_reply_buffer` + 64 KiB of its own (a request line, a reply being
+/// built, a read buffer) plus its environment (for a served model,
+/// [`MdpEnv`] copies the spec's names); a served model's text and spec
+/// reply are shared by all connections, so the server's memory is bounded
+/// by `max_connections` times that, plus one model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ServerConfig {
     /// Allow addresses other than loopback.
@@ -324,11 +325,17 @@ const TICK: Duration = Duration::from_millis(50);
 /// One connection as the accept loop sees it.
 #[derive(Debug)]
 struct Slot {
-    /// Milliseconds after the server's start at which the last request came.
+    /// Milliseconds after the server's start at which the last request was
+    /// answered; [`IN_REQUEST`] while one is being answered.
     last_request_ms: AtomicU64,
     /// Set by the accept loop: close this connection to make room.
     evict: AtomicBool,
 }
+
+/// [`Slot::last_request_ms`] of a connection answering a request: it is never
+/// the longest idle, so a request in progress is not cut for a newcomer (a
+/// client slow to take its reply is bounded by the write deadline instead).
+const IN_REQUEST: u64 = u64::MAX;
 
 /// What the connections share.
 struct Shared {
@@ -436,9 +443,11 @@ fn evict_longest_idle(workers: &[(JoinHandle<()>, Arc<Slot>)], shared: &Shared) 
         .iter()
         .map(|(_, s)| s)
         .filter(|s| !s.evict.load(Ordering::SeqCst))
-        .min_by_key(|s| s.last_request_ms.load(Ordering::SeqCst));
+        .map(|s| (s, s.last_request_ms.load(Ordering::SeqCst)))
+        .filter(|&(_, last)| last != IN_REQUEST)
+        .min_by_key(|&(_, last)| last);
     match oldest {
-        Some(s) if now.saturating_sub(s.last_request_ms.load(Ordering::SeqCst)) >= min_idle => {
+        Some((s, last)) if now.saturating_sub(last) >= min_idle => {
             s.evict.store(true, Ordering::SeqCst);
             true
         }
@@ -590,14 +599,17 @@ fn run_session(conn: &Conn<'_>, session: &mut dyn Session) -> io::Result<Ending>
             }
             Ok(LineRead::Line) => {
                 last = Instant::now();
-                conn.slot.last_request_ms.store(conn.shared.now_ms(), Ordering::SeqCst);
                 let line = std::mem::take(&mut buf);
                 if line.iter().all(u8::is_ascii_whitespace) {
+                    conn.slot.last_request_ms.store(conn.shared.now_ms(), Ordering::SeqCst);
                     continue;
                 }
+                conn.slot.last_request_ms.store(IN_REQUEST, Ordering::SeqCst);
                 let (reply, after) = answer(&line, session, &mut phase, config.max_reply_buffer);
                 drop(line);
                 conn.send(&reply)?;
+                conn.slot.last_request_ms.store(conn.shared.now_ms(), Ordering::SeqCst);
+                last = Instant::now();
                 if let Some(ending) = after {
                     return Ok(ending);
                 }

@@ -11,6 +11,13 @@ use carrot_core::Env;
 use carrot_remote::{Limits, RemoteEnv, RemoteError};
 use common::{program, within, TIMEOUT};
 
+/// `f()` and how long it took (the time to drop what `f` used is not counted).
+fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
+    let start = Instant::now();
+    let v = f();
+    (v, start.elapsed())
+}
+
 fn hostile(mode: &str) -> String {
     program("hostile_env.py", mode)
 }
@@ -60,7 +67,7 @@ fn a_program_trickling_its_reply_times_out_within_twice_the_timeout() {
     let mut env = RemoteEnv::spawn(&hostile("trickle"), TIMEOUT).unwrap();
     let timeout = Duration::from_millis(500);
     env.set_timeout(timeout);
-    let (e, took) = within(4 * timeout, move || env.reset_seeded(None).unwrap_err());
+    let ((e, took), _) = within(4 * timeout, move || timed(|| env.reset_seeded(None).unwrap_err()));
     assert!(matches!(e, RemoteError::Timeout { .. }), "{e}");
     eprintln!("a trickling program timed out after {took:?} (timeout {timeout:?})");
     assert!(took < 2 * timeout, "the deadline took {took:?}");
@@ -88,7 +95,7 @@ fn a_tcp_server_trickling_a_byte_every_half_second_times_out_within_twice_the_ti
     let mut env = RemoteEnv::connect(&addr, TIMEOUT).unwrap();
     let timeout = Duration::from_secs(1);
     env.set_timeout(timeout);
-    let (e, took) = within(4 * timeout, move || env.reset_seeded(Some(1)).unwrap_err());
+    let ((e, took), _) = within(4 * timeout, move || timed(|| env.reset_seeded(Some(1)).unwrap_err()));
     assert_eq!(e.to_string(), r#"the request {"op":"reset","seed":1} got no reply within 1 s"#);
     eprintln!("a trickling server timed out after {took:?} (timeout {timeout:?})");
     assert!(took < 2 * timeout, "the deadline took {took:?}");
@@ -99,7 +106,7 @@ fn a_program_that_stops_reading_its_stdin_gets_a_write_deadline_within_twice_the
     let mut env = RemoteEnv::spawn(&hostile("no-read"), TIMEOUT).unwrap();
     let timeout = Duration::from_millis(500);
     env.set_timeout(timeout);
-    let (e, took) = within(4 * timeout, move || env.reset_seeded(None).unwrap_err());
+    let ((e, took), _) = within(4 * timeout, move || timed(|| env.reset_seeded(None).unwrap_err()));
     assert_eq!(
         e.to_string(),
         r#"the request {"op":"reset"} could not be sent within 0.500 s: the environment is not reading its input"#

@@ -193,3 +193,42 @@ fn unread_large_model_replies_are_not_copied_per_connection_and_others_are_still
     let _ = r.read_to_end(&mut rest);
     assert!(rest.len() < model_len + 20, "a stuck client gets at most its reply");
 }
+
+/// A session whose steps take a while.
+struct SlowStep(carrot_core::EnvSpec);
+
+impl carrot_remote::Session for SlowStep {
+    fn spec(&self) -> &carrot_core::EnvSpec {
+        &self.0
+    }
+    fn reset(&mut self, _seed: Option<u64>) -> Result<carrot_core::Reset, carrot_core::EnvError> {
+        Ok(carrot_core::Reset { state: 0, percept: None })
+    }
+    fn step(&mut self, _action: usize) -> Result<carrot_core::Step, carrot_core::EnvError> {
+        thread::sleep(Duration::from_millis(500));
+        Ok(carrot_core::Step { state: 1, percept: None, reward: 1.0, terminated: false, truncated: false })
+    }
+    fn text(&self) -> &str {
+        ""
+    }
+    fn model_json(&mut self) -> Result<Option<Arc<str>>, carrot_core::EnvError> {
+        Ok(None)
+    }
+}
+
+#[test]
+fn a_connection_answering_a_request_is_not_closed_for_a_newcomer() {
+    let spec = carrot_core::EnvSpec::of(&carrot_envs::personality::personality());
+    let factory = EnvFactory::custom(move || Ok(Box::new(SlowStep(spec.clone())) as Box<dyn carrot_remote::Session>));
+    let config = ServerConfig { max_connections: 1, evict_idle_after: Duration::ZERO, ..ServerConfig::default() };
+    let server = Running::start(factory, config);
+    let mut first = server.connect();
+    first.reset_seeded(Some(1)).unwrap();
+    let stepping = thread::spawn(move || first.step_action(0).map(|s| s.state));
+    thread::sleep(Duration::from_millis(150));
+    let e = RemoteEnv::connect(&server.addr.to_string(), TIMEOUT).unwrap_err();
+    assert!(e.to_string().contains("`busy`"), "{e}");
+    assert_eq!(stepping.join().unwrap().unwrap(), 1, "the step in progress got its reply");
+    let summary = server.stop();
+    assert_eq!((summary.refused, summary.evicted), (1, 0));
+}
