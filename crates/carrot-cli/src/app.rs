@@ -141,7 +141,8 @@ pub struct EnvOpts {
     /// Seconds an environment program or server has for each request: to take it and to send its whole reply.
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
     pub env_timeout: f64,
-    /// The most states an environment program or server may declare (its Q-table is sized from them).
+    /// The most states an environment program or server may declare (its Q-table is sized from them);
+    /// it also allows 16 Q-table cells (state × action) per state, or 2^28 cells if more.
     #[arg(long, value_name = "N", default_value_t = carrot_remote::limits::DEFAULT_MAX_STATES)]
     pub env_max_states: usize,
     /// States to treat as terminal (for formats without terminal states, such as Cassandra's).

@@ -76,7 +76,7 @@ pub fn env_limits(opts: &EnvOpts) -> Result<Limits> {
     if opts.env_max_states == 0 {
         return Err(CliError::usage("--env-max-states must be at least 1"));
     }
-    Ok(Limits { max_states: opts.env_max_states, ..Limits::default() })
+    Ok(Limits::with_max_states(opts.env_max_states))
 }
 
 /// Load whatever the options name: a program, a server, or ENV.

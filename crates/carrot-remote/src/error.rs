@@ -202,6 +202,18 @@ pub enum SpecError {
         /// The cap's value.
         limit: usize,
     },
+    /// The Q-table the spec implies is over [`crate::Limits::max_cells`].
+    #[error("it implies {rows} rows × {actions} actions = {cells} Q-table cells, more than the cap of {limit} ({}); raise it with {}", Cap::Cells, Cap::Cells.how_to_raise())]
+    OverCells {
+        /// States, or percepts if there are more.
+        rows: usize,
+        /// Actions.
+        actions: usize,
+        /// Their product (saturated).
+        cells: usize,
+        /// The cap's value.
+        limit: usize,
+    },
     /// A name is longer than [`crate::Limits::max_name_bytes`].
     #[error("`{what}[{index}]` is {len} bytes long, more than the cap of {limit} ({}); raise it with {}", Cap::NameBytes, Cap::NameBytes.how_to_raise())]
     NameTooLong {

@@ -11,6 +11,7 @@
 //! | [`Limits::max_states`] | 2^24 | `states` in a spec, so the Q-table a learner allocates | `--env-max-states` |
 //! | [`Limits::max_actions`] | 2^16 | `actions` in a spec | [`Limits`] only |
 //! | [`Limits::max_percepts`] | 2^24 | `percepts` in a spec | [`Limits`] only |
+//! | [`Limits::max_cells`] | 2^28 | `states` (or `percepts`) × `actions`: the cells of a learner's Q-table (2 GiB of `f64`) | `--env-max-states` (16 cells per state) |
 //! | [`Limits::max_name_bytes`] | 1024 | the length of one state, action or percept name | [`Limits`] only |
 //! | [`Limits::max_reply_line`] | 256 MiB | one reply line, so the bytes held per environment | [`Limits`] only |
 //!
@@ -38,6 +39,10 @@ pub const DEFAULT_MAX_ACTIONS: usize = 1 << 16;
 /// Default cap on the percepts a spec may declare (2^24).
 pub const DEFAULT_MAX_PERCEPTS: usize = 1 << 24;
 
+/// Default cap on the Q-table cells a spec implies, rows (states or
+/// percepts) times actions: 2^28, 2 GiB of `f64` values.
+pub const DEFAULT_MAX_CELLS: usize = 1 << 28;
+
 /// Default cap on the length of one name in a spec, in bytes.
 pub const DEFAULT_MAX_NAME_BYTES: usize = 1024;
 
@@ -52,6 +57,8 @@ pub enum Cap {
     Actions,
     /// [`Limits::max_percepts`].
     Percepts,
+    /// [`Limits::max_cells`].
+    Cells,
     /// [`Limits::max_name_bytes`].
     NameBytes,
     /// [`Limits::max_reply_line`].
@@ -60,10 +67,11 @@ pub enum Cap {
 
 impl Cap {
     /// Every cap: its setting and how a user raises it.
-    const TABLE: [(Cap, &'static str, &'static str); 5] = [
+    const TABLE: [(Cap, &'static str, &'static str); 6] = [
         (Cap::States, "max_states", "--env-max-states"),
         (Cap::Actions, "max_actions", "Limits::max_actions"),
         (Cap::Percepts, "max_percepts", "Limits::max_percepts"),
+        (Cap::Cells, "max_cells", "--env-max-states (it allows 16 cells per state)"),
         (Cap::NameBytes, "max_name_bytes", "Limits::max_name_bytes"),
         (Cap::ReplyLine, "max_reply_line", "Limits::max_reply_line"),
     ];
@@ -99,6 +107,9 @@ pub struct Limits {
     pub max_actions: usize,
     /// The most percepts a spec may declare.
     pub max_percepts: usize,
+    /// The most Q-table cells a spec may imply: states (or percepts, if
+    /// more) times actions.
+    pub max_cells: usize,
     /// The longest name in a spec, in bytes.
     pub max_name_bytes: usize,
     /// The longest reply line, in bytes (a `model` reply can be large).
@@ -111,6 +122,7 @@ impl Default for Limits {
             max_states: DEFAULT_MAX_STATES,
             max_actions: DEFAULT_MAX_ACTIONS,
             max_percepts: DEFAULT_MAX_PERCEPTS,
+            max_cells: DEFAULT_MAX_CELLS,
             max_name_bytes: DEFAULT_MAX_NAME_BYTES,
             max_reply_line: DEFAULT_MAX_REPLY_LINE,
         }
@@ -118,12 +130,24 @@ impl Default for Limits {
 }
 
 impl Limits {
+    /// Q-table cells allowed per allowed state when the state cap is raised
+    /// ([`Limits::with_max_states`]).
+    pub const CELLS_PER_STATE: usize = 16;
+
+    /// The default caps with `max_states` states, and at least 16 cells per
+    /// state (what `--env-max-states` sets).
+    pub fn with_max_states(max_states: usize) -> Limits {
+        let d = Limits::default();
+        Limits { max_states, max_cells: d.max_cells.max(max_states.saturating_mul(Limits::CELLS_PER_STATE)), ..d }
+    }
+
     /// The value of `cap`.
     pub fn get(&self, cap: Cap) -> usize {
         match cap {
             Cap::States => self.max_states,
             Cap::Actions => self.max_actions,
             Cap::Percepts => self.max_percepts,
+            Cap::Cells => self.max_cells,
             Cap::NameBytes => self.max_name_bytes,
             Cap::ReplyLine => self.max_reply_line,
         }
@@ -159,6 +183,14 @@ mod tests {
             assert_eq!(cap.how_to_raise(), raise);
             assert!(!setting.is_empty() && !raise.is_empty());
         }
+    }
+
+    #[test]
+    fn raising_max_states_raises_the_cells_cap_with_it() {
+        assert_eq!(Limits::with_max_states(10), Limits { max_states: 10, ..Limits::default() });
+        let big = Limits::with_max_states(1 << 30);
+        assert_eq!((big.max_states, big.max_cells), (1 << 30, 1 << 34));
+        assert_eq!(Limits::with_max_states(usize::MAX).max_cells, usize::MAX);
     }
 
     #[test]

@@ -180,6 +180,11 @@ impl SpecReply {
                 }
             }
         }
+        let rows = self.states.unwrap_or(0).max(self.percepts.unwrap_or(0));
+        let cells = rows.saturating_mul(self.actions);
+        if cells > limits.max_cells {
+            return Err(SpecError::OverCells { rows, actions: self.actions, cells, limit: limits.max_cells });
+        }
         Ok(())
     }
 

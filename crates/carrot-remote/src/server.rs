@@ -395,6 +395,7 @@ impl Server {
         });
         let config = &shared.config;
         let mut workers: Vec<(JoinHandle<()>, Arc<Slot>)> = Vec::new();
+        let refusing = Arc::new(AtomicUsize::new(0));
         let mut summary = ServeSummary::default();
         while !self.shutdown.is_shut_down() {
             match self.listener.accept() {
@@ -408,7 +409,7 @@ impl Server {
                             summary.evicted += 1;
                         } else {
                             summary.refused += 1;
-                            refuse_busy(&stream, config.max_connections);
+                            refuse_busy(stream, config.max_connections, &refusing);
                             continue;
                         }
                     }
@@ -455,12 +456,27 @@ fn evict_longest_idle(workers: &[(JoinHandle<()>, Arc<Slot>)], shared: &Shared) 
     }
 }
 
-/// Tell a client over the limit that the server is busy, and close.
-fn refuse_busy(stream: &TcpStream, max_connections: usize) {
-    let msg = format!("the server is serving its limit of {max_connections} connections, none of them idle");
-    let line = format!("{}\n", protocol::error_reply(ErrorCode::Busy, &msg));
-    let _ = write_all_until(stream, line.as_bytes(), Instant::now() + TICK * 4, TICK, &|| false);
-    linger_close(stream);
+/// At most this many `busy` replies are being delivered at once; past
+/// that, a client over the limit is closed without one.
+const MAX_REFUSING: usize = 16;
+
+/// Tell a client over the limit that the server is busy, and close, in a
+/// thread of its own, so that a client that does not read cannot slow the
+/// accept loop down.
+fn refuse_busy(stream: TcpStream, max_connections: usize, refusing: &Arc<AtomicUsize>) {
+    if refusing.fetch_add(1, Ordering::SeqCst) >= MAX_REFUSING {
+        refusing.fetch_sub(1, Ordering::SeqCst);
+        let _ = stream.shutdown(Shutdown::Both);
+        return;
+    }
+    let refusing = Arc::clone(refusing);
+    thread::spawn(move || {
+        let msg = format!("the server is serving its limit of {max_connections} connections, none of them idle");
+        let line = format!("{}\n", protocol::error_reply(ErrorCode::Busy, &msg));
+        let _ = write_all_until(&stream, line.as_bytes(), Instant::now() + TICK * 4, TICK, &|| false);
+        linger_close(&stream);
+        refusing.fetch_sub(1, Ordering::SeqCst);
+    });
 }
 
 /// At most this much of what a client is still sending is read (and

@@ -32,9 +32,22 @@ fn a_spec_declaring_four_billion_states_is_refused_naming_the_cap_and_how_to_rai
     );
     // The cap is the reason: raised, the same spec is taken (and nothing is
     // allocated for it here; a learner sizes its table from it).
-    let raised = Limits { max_states: 5_000_000_000, ..Limits::default() };
+    let raised = Limits::with_max_states(5_000_000_000);
     let env = RemoteEnv::spawn_with(&hostile("huge-states"), TIMEOUT, raised).unwrap();
     assert_eq!(env.spec().states, Some(4_000_000_000));
+}
+
+#[test]
+fn a_spec_whose_counts_pass_but_whose_q_table_is_too_large_is_refused() {
+    let e = RemoteEnv::spawn(&hostile("huge-table"), TIMEOUT).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains(
+            "it implies 16777216 rows × 65536 actions = 1099511627776 Q-table cells, more than the cap of \
+             268435456 (max_cells); raise it with --env-max-states (it allows 16 cells per state)"
+        ),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -4,6 +4,8 @@
 
 MODE:
   huge-states   the spec declares 4000000000 states
+  huge-table    the spec declares 2^24 states and 2^16 actions, each under
+                its cap, but 2^40 Q-table cells together
   escape-names  an action name carries a terminal escape code
   flood         every request after the spec is answered with 8 valid step
                 replies of about 1 MB each, written as fast as the pipe takes them
@@ -30,6 +32,8 @@ def spec():
     s = {"protocol": 1, "states": 5, "actions": 2}
     if mode == "huge-states":
         s["states"] = 4000000000
+    if mode == "huge-table":
+        s["states"], s["actions"] = 1 << 24, 1 << 16
     if mode == "escape-names":
         s["action_names"] = ["\x1b[2J\x1b[31mleft", "right"]
     send(s)
