@@ -30,7 +30,7 @@ use serde_json::value::RawValue;
 use serde_json::Value;
 
 use crate::deadline::{write_all_until, DeadlineStream};
-use crate::error::{quote, RemoteError};
+use crate::error::{quote, RemoteError, ReplyError};
 use crate::limits::Limits;
 use crate::protocol::{self, read_line_bounded, LineRead, ResetReply, SpecReply, StepReply};
 
@@ -449,48 +449,21 @@ impl RemoteEnv {
             Ok(l) => l,
             Err(e) => return Err(self.fail(e)),
         };
-        // A reply is decoded twice, straight into fields: once for `error`
-        // (everything else is skipped, not kept), once as `T`. No JSON tree
-        // of the whole reply is built.
-        #[derive(Deserialize)]
-        struct Envelope {
-            #[serde(default)]
-            error: Option<Value>,
-        }
-        let not_json = |error: String| RemoteError::NotJson { request: request.to_string(), line: quote(&line), error };
-        if line.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
-            let e = match serde_json::from_slice::<serde::de::IgnoredAny>(&line) {
-                Ok(_) => not_json(String::from("expected a JSON object")),
-                Err(err) => not_json(err.to_string()),
-            };
-            return Err(self.fail(e));
-        }
-        let envelope: Envelope = match serde_json::from_slice(&line) {
-            Ok(e) => e,
-            Err(err) => {
-                let e = not_json(err.to_string());
-                return Err(self.fail(e));
+        let protocol_error =
+            |what: String| RemoteError::Protocol { request: request.to_string(), what, line: quote(&line) };
+        let e = match protocol::decode_reply::<T>(&line) {
+            Ok(t) => return Ok((t, line)),
+            // A refusal leaves the connection in step: no `fail`.
+            Err(ReplyError::Refused { code, message }) => {
+                return Err(RemoteError::Reply { request: request.to_string(), code, message })
             }
+            Err(ReplyError::NotJson(error)) => {
+                RemoteError::NotJson { request: request.to_string(), line: quote(&line), error }
+            }
+            Err(ReplyError::BadErrorReply(e)) => protocol_error(format!("bad error reply: {e}")),
+            Err(ReplyError::Fields(e)) => protocol_error(e),
         };
-        if let Some(err) = envelope.error {
-            return match serde_json::from_value::<protocol::ErrorBody>(err) {
-                // A refusal leaves the connection in step: no `fail`.
-                Ok(b) => Err(RemoteError::Reply { request: request.to_string(), code: b.code, message: b.message }),
-                Err(e) => Err(self.fail(RemoteError::Protocol {
-                    request: request.to_string(),
-                    what: format!("bad error reply: {e}"),
-                    line: quote(&line),
-                })),
-            };
-        }
-        match serde_json::from_slice::<T>(&line) {
-            Ok(t) => Ok((t, line)),
-            Err(e) => Err(self.fail(RemoteError::Protocol {
-                request: request.to_string(),
-                what: e.to_string(),
-                line: quote(&line),
-            })),
-        }
+        Err(self.fail(e))
     }
 
     /// Write the request line and read the reply line, both within one

@@ -165,6 +165,28 @@ pub enum RemoteError {
     Signal(String),
 }
 
+/// Why a reply line did not decode ([`crate::protocol::decode_reply`]).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ReplyError {
+    /// The line is not a JSON object.
+    #[error("the reply is not a JSON object: {0}")]
+    NotJson(String),
+    /// An error reply.
+    #[error("the reply is the error `{code}`: {message}")]
+    Refused {
+        /// Its code.
+        code: String,
+        /// Its message.
+        message: String,
+    },
+    /// An error reply without a code.
+    #[error("the reply is an error reply that is not one: {0}")]
+    BadErrorReply(String),
+    /// A JSON object without the fields the request's reply has.
+    #[error("the reply misses or mistypes a field: {0}")]
+    Fields(String),
+}
+
 /// What is wrong with a spec reply ([`crate::SpecReply::check`]).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SpecError {

@@ -33,7 +33,7 @@ pub mod protocol;
 pub mod server;
 
 pub use client::RemoteEnv;
-pub use error::{RemoteError, SpecError};
+pub use error::{RemoteError, ReplyError, SpecError};
 pub use limits::{display_safe, Cap, Limits};
 pub use protocol::{ErrorCode, SpecReply, DEFAULT_TIMEOUT, PROTOCOL_VERSION};
 pub use server::{EnvFactory, SeededEnv, ServeSummary, Server, ServerConfig, Session, ShutdownHandle};

@@ -9,10 +9,11 @@ use std::io::{self, BufRead};
 use std::time::Duration;
 
 use carrot_core::{EnvSpec, Reset, Step};
+use serde::de::{DeserializeOwned, IgnoredAny};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
-use crate::error::SpecError;
+use crate::error::{ReplyError, SpecError};
 use crate::limits::{display_safe, Cap, Limits};
 
 /// The protocol version this crate speaks.
@@ -246,6 +247,32 @@ pub struct ErrorBody {
     /// A message for people.
     #[serde(default)]
     pub message: String,
+}
+
+/// Decode a reply line as `T`, or say why not. The line is decoded twice,
+/// straight into fields: once for `error` (everything else is skipped, not
+/// kept), once as `T`; no JSON tree of the whole line is built, so decoding
+/// costs about the size of what `T` keeps. Unknown fields are ignored.
+pub fn decode_reply<T: DeserializeOwned>(line: &[u8]) -> Result<T, ReplyError> {
+    #[derive(Deserialize)]
+    struct Envelope {
+        #[serde(default)]
+        error: Option<Value>,
+    }
+    if line.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+        return Err(match serde_json::from_slice::<IgnoredAny>(line) {
+            Ok(_) => ReplyError::NotJson(String::from("expected a JSON object")),
+            Err(e) => ReplyError::NotJson(e.to_string()),
+        });
+    }
+    let envelope: Envelope = serde_json::from_slice(line).map_err(|e| ReplyError::NotJson(e.to_string()))?;
+    if let Some(err) = envelope.error {
+        return Err(match serde_json::from_value::<ErrorBody>(err) {
+            Ok(b) => ReplyError::Refused { code: b.code, message: b.message },
+            Err(e) => ReplyError::BadErrorReply(e.to_string()),
+        });
+    }
+    serde_json::from_slice::<T>(line).map_err(|e| ReplyError::Fields(e.to_string()))
 }
 
 /// The request line for `spec`.

@@ -39,7 +39,9 @@ use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
 use carrot_core::{seeded, CarrotRng, Env, EnvError, EnvSpec, Mdp, MdpEnv, Reset, Step};
-use serde_json::Value;
+use serde::de::IgnoredAny;
+use serde::Deserialize;
+use serde_json::value::RawValue;
 
 use crate::client::{RemoteEnv, READ_BUFFER};
 use crate::deadline::{write_all_until, DeadlineStream};
@@ -666,24 +668,52 @@ fn answer(line: &[u8], session: &mut dyn Session, phase: &mut Phase, max_reply: 
     }
 }
 
+/// A request's fields, as raw JSON text: decoding one builds no JSON tree,
+/// so a request costs about its own length whatever it holds (other fields
+/// are skipped, not kept).
+#[derive(Deserialize)]
+struct RawRequest<'a> {
+    #[serde(borrow, default)]
+    op: Option<&'a RawValue>,
+    #[serde(borrow, default)]
+    seed: Option<&'a RawValue>,
+    #[serde(borrow, default)]
+    action: Option<&'a RawValue>,
+}
+
 fn answer_built(line: &[u8], session: &mut dyn Session, phase: &mut Phase) -> (Reply, Option<Ending>) {
     let bad = |msg: String| (Reply::error(ErrorCode::BadRequest, &msg), None);
-    let v: Value = match serde_json::from_slice(line) {
-        Ok(v) => v,
+    // A field's JSON text for a message, cut after 200 characters.
+    let raw = |v: &RawValue| {
+        let text = v.get();
+        match text.char_indices().nth(200) {
+            Some((i, _)) => format!("{}...", &text[..i]),
+            None => text.to_string(),
+        }
+    };
+    if line.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+        return match serde_json::from_slice::<IgnoredAny>(line) {
+            Ok(_) => bad(String::from("the request must be a JSON object")),
+            Err(e) => bad(format!("the request is not JSON: {e}")),
+        };
+    }
+    let req: RawRequest<'_> = match serde_json::from_slice(line) {
+        Ok(r) => r,
         Err(e) => return bad(format!("the request is not JSON: {e}")),
     };
-    let Some(obj) = v.as_object() else { return bad(String::from("the request must be a JSON object")) };
-    let Some(op) = obj.get("op") else { return bad(String::from("the request has no field `op`")) };
-    let Some(op) = op.as_str() else { return bad(format!("`op` must be a string, found {op}")) };
+    let Some(op) = req.op else { return bad(String::from("the request has no field `op`")) };
+    let Ok(op) = serde_json::from_str::<std::borrow::Cow<'_, str>>(op.get()) else {
+        return bad(format!("`op` must be a string, found {}", raw(op)));
+    };
     let failed = |e: EnvError| (Reply::error(ErrorCode::EnvFailed, &e.message), Some(Ending::Linger));
-    match op {
+    match op.as_ref() {
         "spec" => (Reply::Shared(session.spec_line()), None),
         "reset" => {
-            let seed = match obj.get("seed") {
-                None | Some(Value::Null) => None,
-                Some(s) => match s.as_u64() {
-                    Some(s) => Some(s),
-                    None => return bad(format!("`seed` must be a non-negative integer, found {s}")),
+            let seed = match req.seed {
+                None => None,
+                Some(s) => match serde_json::from_str::<u64>(s.get()) {
+                    Ok(s) => Some(s),
+                    Err(_) => return bad(format!("`seed` must be a non-negative integer, found {}", raw(s))),
                 },
             };
             match session.reset(seed) {
@@ -696,12 +726,13 @@ fn answer_built(line: &[u8], session: &mut dyn Session, phase: &mut Phase) -> (R
         }
         "step" => {
             let actions = session.spec().actions;
-            let action = match obj.get("action") {
+            let action = match req.action {
                 None => return bad(String::from("`step` needs the field `action`")),
-                Some(a) => match a.as_u64() {
-                    Some(a) if a < actions as u64 => a as usize,
+                Some(a) => match serde_json::from_str::<u64>(a.get()) {
+                    Ok(a) if a < actions as u64 => a as usize,
                     _ => {
-                        let msg = format!("action {a} is out of range: the environment has actions 0..{actions}");
+                        let msg =
+                            format!("action {} is out of range: the environment has actions 0..{actions}", raw(a));
                         return (Reply::error(ErrorCode::InvalidAction, &msg), None);
                     }
                 },
