@@ -257,8 +257,15 @@ impl RemoteEnv {
         let connect_err = |source| RemoteError::Connect { addr: addr.to_string(), source };
         let mut last = io::Error::new(io::ErrorKind::NotFound, "the address resolves to nothing");
         let mut stream = None;
+        // One deadline for all the addresses the name resolves to.
+        let deadline = Instant::now() + timeout;
         for a in addr.to_socket_addrs().map_err(connect_err)? {
-            match TcpStream::connect_timeout(&a, timeout) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                last = io::Error::new(io::ErrorKind::TimedOut, "no address answered within the timeout");
+                break;
+            }
+            match TcpStream::connect_timeout(&a, left) {
                 Ok(s) => {
                     stream = Some(s);
                     break;

@@ -460,7 +460,7 @@ fn evict_longest_idle(workers: &[(JoinHandle<()>, Arc<Slot>)], shared: &Shared) 
 
 /// At most this many `busy` replies are being delivered at once; past
 /// that, a client over the limit is closed without one.
-const MAX_REFUSING: usize = 16;
+const MAX_REFUSING: usize = 64;
 
 /// Tell a client over the limit that the server is busy, and close, in a
 /// thread of its own, so that a client that does not read cannot slow the

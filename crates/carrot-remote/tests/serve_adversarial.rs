@@ -232,3 +232,31 @@ fn a_connection_answering_a_request_is_not_closed_for_a_newcomer() {
     let summary = server.stop();
     assert_eq!((summary.refused, summary.evicted), (1, 0));
 }
+
+#[test]
+fn fifty_clients_over_the_limit_that_never_read_do_not_stall_the_server() {
+    let config =
+        ServerConfig { max_connections: 1, evict_idle_after: Duration::from_secs(3600), ..ServerConfig::default() };
+    let server = Running::start(personality(), config);
+    let mut holder = server.connect();
+    // Each is refused with `busy`; none reads its reply or closes.
+    let start = Instant::now();
+    let refused: Vec<_> = (0..50).map(|_| std::net::TcpStream::connect(server.addr).unwrap()).collect();
+    // Connections are accepted in order: once a 51st client has its `busy`, the 50 were refused.
+    let (mut s, mut r) = server.raw();
+    s.write_all(b"{\"op\":\"spec\"}\n").unwrap();
+    let mut reply = String::new();
+    r.read_line(&mut reply).unwrap();
+    assert_eq!(code(&reply), "busy", "{reply}");
+    holder.reset_seeded(Some(1)).unwrap();
+    for t in 0..20 {
+        holder.step_action(t % 4).unwrap();
+    }
+    drop(holder);
+    let (summary, _) = within(Duration::from_secs(5), move || server.stop());
+    let took = start.elapsed();
+    eprintln!("50 unread busy refusals, a 51st read, the holder's 21 requests and the stop took {took:?}");
+    assert!(took < Duration::from_secs(2), "{took:?}");
+    assert_eq!((summary.served, summary.refused), (1, 51));
+    drop(refused);
+}
