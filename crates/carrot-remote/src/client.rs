@@ -33,6 +33,7 @@ use crate::deadline::{write_all_until, DeadlineStream};
 use crate::error::{quote, RemoteError, ReplyError};
 use crate::limits::Limits;
 use crate::protocol::{self, read_line_bounded, LineRead, ResetReply, SpecReply, StepReply};
+use crate::server::ShutdownHandle;
 
 /// How many bytes of the program's standard error are kept for error messages.
 const STDERR_TAIL: usize = 2048;
@@ -108,7 +109,11 @@ pub struct RemoteEnv {
     spec: EnvSpec,
     text: String,
     broken: Option<String>,
+    stop: Option<ShutdownHandle>,
 }
+
+/// How often a request in progress looks at [`RemoteEnv::stop_on`]'s handle.
+const STOP_TICK: Duration = Duration::from_millis(50);
 
 impl std::fmt::Debug for RemoteEnv {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -302,6 +307,7 @@ impl RemoteEnv {
             reply: placeholder,
             text: String::new(),
             broken: None,
+            stop: None,
         };
         let request = protocol::spec_request();
         let (reply, line): (SpecReply, Vec<u8>) = env.call(&request)?;
@@ -345,6 +351,13 @@ impl RemoteEnv {
     /// one given there, which also covers the program's start-up).
     pub fn set_timeout(&mut self, timeout: Duration) {
         self.timeout = timeout;
+    }
+
+    /// Give up a request in progress within about 50 ms once `stop` is shut
+    /// down ([`RemoteError::Stopped`]), instead of waiting out the timeout: a
+    /// server proxying this environment stops promptly.
+    pub fn stop_on(&mut self, stop: ShutdownHandle) {
+        self.stop = Some(stop);
     }
 
     /// Start an episode, with the given seed (or none: the program continues its own stream).
@@ -481,6 +494,9 @@ impl RemoteEnv {
         let max = self.limits.max_reply_line;
         let deadline = Instant::now() + timeout;
         let req = || request.to_string();
+        let stop = self.stop.clone();
+        let stopping = || stop.as_ref().is_some_and(ShutdownHandle::is_shut_down);
+        let tick = if stop.is_some() { STOP_TICK.min(timeout) } else { timeout };
         let mut line = Vec::with_capacity(request.len() + 1);
         line.extend_from_slice(request.as_bytes());
         line.push(b'\n');
@@ -492,8 +508,12 @@ impl RemoteEnv {
                 }
                 let mut written = false;
                 loop {
-                    let left = deadline.saturating_duration_since(Instant::now());
-                    match c.events.recv_timeout(left) {
+                    if stopping() {
+                        return Err(RemoteError::Stopped { request: req() });
+                    }
+                    let now = Instant::now();
+                    let left = deadline.saturating_duration_since(now);
+                    match c.events.recv_timeout(left.min(tick)) {
                         Ok(ChildEvent::Written) => written = true,
                         Ok(ChildEvent::Line(l)) => {
                             c.queued.take(l.len());
@@ -504,6 +524,7 @@ impl RemoteEnv {
                         Ok(ChildEvent::Eof | ChildEvent::WriteFailed) | Err(RecvTimeoutError::Disconnected) => {
                             return Err(c.exited(request))
                         }
+                        Err(RecvTimeoutError::Timeout) if Instant::now() < deadline => {}
                         Err(RecvTimeoutError::Timeout) if written => {
                             return Err(RemoteError::Timeout { request: req(), timeout })
                         }
@@ -515,16 +536,22 @@ impl RemoteEnv {
             }
             Transport::Tcp(t) => {
                 let io_err = |source| RemoteError::Io { request: req(), source };
-                match write_all_until(&t.writer, &line, deadline, timeout, &|| false) {
+                match write_all_until(&t.writer, &line, deadline, tick, &stopping) {
                     Ok(()) => {}
+                    Err(e) if e.kind() == io::ErrorKind::ConnectionAborted && stopping() => {
+                        return Err(RemoteError::Stopped { request: req() })
+                    }
                     Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
                         return Err(RemoteError::WriteTimeout { request: req(), timeout })
                     }
                     Err(e) => return Err(io_err(e)),
                 }
-                t.reader.get_mut().set_deadline(deadline, timeout);
+                t.reader.get_mut().set_deadline(deadline, tick);
                 t.buf.clear();
                 loop {
+                    if stopping() {
+                        return Err(RemoteError::Stopped { request: req() });
+                    }
                     match read_line_bounded(&mut t.reader, &mut t.buf, max) {
                         Ok(LineRead::Line) => return Ok(std::mem::take(&mut t.buf)),
                         Ok(LineRead::Eof) => return Err(RemoteError::Closed { addr: t.addr.clone(), request: req() }),

@@ -135,6 +135,12 @@ pub enum RemoteError {
         /// The system's reason.
         source: std::io::Error,
     },
+    /// A request in progress was given up because its server is stopping.
+    #[error("the request {request} was given up: the server is stopping")]
+    Stopped {
+        /// The request line.
+        request: String,
+    },
     /// An earlier failure left the connection in an unknown state.
     #[error("the environment cannot be used after an earlier failure: {0}")]
     Broken(String),

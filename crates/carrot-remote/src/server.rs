@@ -69,6 +69,10 @@ pub trait Session {
     fn spec_line(&self) -> Arc<str> {
         protocol::spec_reply(self.spec()).into()
     }
+    /// The server's stop handle, given when the session opens: a session
+    /// whose calls can block (a proxied program) gives up when it is shut
+    /// down. The default ignores it.
+    fn stop_on(&mut self, _stop: &ShutdownHandle) {}
 }
 
 /// Any [`Env`] with a generator of its own: the session for built-in
@@ -135,6 +139,9 @@ impl Session for RemoteEnv {
     }
     fn model_json(&mut self) -> Result<Option<Arc<str>>, EnvError> {
         RemoteEnv::model_json(self).map(|m| m.map(Arc::from)).map_err(|e| EnvError::new(e.to_string()))
+    }
+    fn stop_on(&mut self, stop: &ShutdownHandle) {
+        RemoteEnv::stop_on(self, stop.clone());
     }
 }
 
@@ -385,8 +392,9 @@ impl Server {
     }
 
     /// Serve until shut down; returns after every connection has closed
-    /// (within about [`TICK`] of the stop, plus what a proxied program's
-    /// reply in progress takes).
+    /// (within about [`TICK`] of the stop; a proxied program's request in
+    /// progress is given up, and the program gets 0.2 s to exit before its
+    /// process group is killed).
     pub fn run(self, factory: EnvFactory) -> Result<ServeSummary, RemoteError> {
         let shared = Arc::new(Shared {
             factory,
@@ -584,6 +592,7 @@ enum Phase {
 }
 
 fn run_session(conn: &Conn<'_>, session: &mut dyn Session) -> io::Result<Ending> {
+    session.stop_on(&conn.shared.stop);
     let config = &conn.shared.config;
     let mut reader = BufReader::with_capacity(READ_BUFFER, DeadlineStream::new(conn.stream.try_clone()?));
     let mut buf = Vec::new();

@@ -260,3 +260,22 @@ fn fifty_clients_over_the_limit_that_never_read_do_not_stall_the_server() {
     assert_eq!((summary.served, summary.refused), (1, 51));
     drop(refused);
 }
+
+#[test]
+fn a_stop_does_not_wait_for_a_hanging_proxied_program() {
+    let hang = common::program("fault_env.py", "hang");
+    let server = Running::start(EnvFactory::program(hang, TIMEOUT), ServerConfig::default());
+    let mut env = server.connect();
+    env.reset_seeded(None).unwrap();
+    env.step_action(1).unwrap();
+    // The program never answers this one (it sleeps for a minute); the proxy would wait 10 s.
+    let stepping = thread::spawn(move || env.step_action(1).map(|s| s.state));
+    thread::sleep(Duration::from_millis(200));
+    let start = Instant::now();
+    let (summary, _) = within(Duration::from_secs(5), move || server.stop());
+    let took = start.elapsed();
+    eprintln!("with a proxied program hanging mid-request, the stop took {took:?}");
+    assert!(took < Duration::from_secs(2), "the stop took {took:?}");
+    assert_eq!(summary.served, 1);
+    assert!(stepping.join().unwrap().is_err(), "the client's request ended with the connection");
+}
