@@ -1,11 +1,21 @@
 //! [`RemoteEnv`]: an environment that lives in another program, driven
 //! over protocol 1, either as a child process (stdin/stdout) or over TCP.
 //!
-//! Every call sends one request line and waits at most the timeout for one
-//! reply line. A reply that is late, is not JSON, misses a field, or names a
-//! state outside the spec is an error that names the request and quotes the
+//! Every call sends one request line and reads one reply line, both within
+//! one deadline, the timeout from the call's start (a program that stops
+//! reading, or trickles its reply, is cut off there). A reply that is late,
+//! is not JSON, misses a field, names a state outside the spec, or is over a
+//! cap of [`Limits`] is an error that names the request and quotes the
 //! reply; after such an error the connection is out of step and every later
 //! call fails with [`RemoteError::Broken`].
+//!
+//! # Programs
+//!
+//! A program runs in a process group of its own, with one I/O thread that
+//! writes each request and then reads its one reply (nothing is read ahead,
+//! so at most one reply line is queued) and one thread that keeps the tail
+//! of its standard error. Dropping the environment closes its input, gives
+//! it 0.2 s to exit and kills the whole group.
 //!
 //! # Seeds
 //!
@@ -633,7 +643,7 @@ impl ChildTransport {
 
 impl Drop for RemoteEnv {
     /// Says `close` if the connection is in step, then: a program gets its
-    /// input closed and [`EXIT_GRACE`] to exit, then its whole process group
+    /// input closed and 0.2 s to exit, then its whole process group
     /// is killed (also when it exited: what it started goes too); a
     /// connection is shut down.
     fn drop(&mut self) {

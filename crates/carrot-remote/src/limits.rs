@@ -2,9 +2,10 @@
 //!
 //! Everything carrot allocates because of a program's or a server's reply is
 //! sized from a value checked against one of these caps first. A reply over
-//! a cap is an error ([`crate::RemoteError::Limit`]) that names the cap, its
-//! value and how to raise it; it never becomes an allocation, a panic or an
-//! abort. `docs/protocol.md` lists the same caps.
+//! a cap is an error ([`crate::RemoteError::Spec`],
+//! [`crate::RemoteError::LineTooLong`]) that names the cap, its value and
+//! how to raise it; it never becomes an allocation, a panic or an abort.
+//! `docs/protocol.md` lists the same caps.
 //!
 //! | cap | default | what it bounds | raised by |
 //! |---|---|---|---|

@@ -392,7 +392,7 @@ impl Server {
     }
 
     /// Serve until shut down; returns after every connection has closed
-    /// (within about [`TICK`] of the stop; a proxied program's request in
+    /// (within about 50 ms of the stop; a proxied program's request in
     /// progress is given up, and the program gets 0.2 s to exit before its
     /// process group is killed).
     pub fn run(self, factory: EnvFactory) -> Result<ServeSummary, RemoteError> {
