@@ -7,10 +7,11 @@
 //! * Each action moves in one [`Direction`]. Walking into a wall or the edge
 //!   keeps the agent in place; it still "enters" its own cell and receives
 //!   that cell's reward.
-//! * With slip probability `p`, the intended move happens with probability
-//!   `1 - p` and each perpendicular move with `p / 2` (outcomes listed in
-//!   that order: intended, counter-clockwise, clockwise; equal next states
-//!   are not merged).
+//! * With slip probability `p` (the *total* probability of not moving as
+//!   intended), the intended move happens with probability `1 - p` and each
+//!   perpendicular move with `p / 2` (outcomes listed in that order:
+//!   intended, counter-clockwise, clockwise; equal next states are not
+//!   merged). The textbooks' "0.8 intended, 0.1 to each side" is `p = 0.2`.
 //! * Entering a cell pays the cell's reward. Entering a goal ends the
 //!   episode. Entering a hazard either ends the episode or sends the agent
 //!   back to the start distribution ([`HazardMode`]), paying the hazard's
@@ -23,7 +24,7 @@
 //!   the move as entering the hazard.
 
 use crate::error::ModelError;
-use crate::mdp::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec};
+use crate::mdp::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec, RewardTiming};
 
 /// What a cell is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,7 +82,7 @@ pub struct GridWorld {
     pub cols: usize,
     /// Cells, row-major.
     pub cells: Vec<Cell>,
-    /// Probability of slipping to a perpendicular direction.
+    /// Total probability of slipping to a perpendicular direction (half to each side).
     pub slip: f64,
     /// What hazards do.
     pub hazard: HazardMode,
@@ -93,6 +94,9 @@ pub struct GridWorld {
     pub state_names: Option<Vec<String>>,
     /// A time limit.
     pub max_steps: Option<u32>,
+    /// When a cell's reward is paid: on entering it (the default) or for
+    /// being in it (Russell & Norvig); see [`RewardTiming`].
+    pub reward_timing: RewardTiming,
 }
 
 impl GridWorld {
@@ -141,7 +145,7 @@ impl GridWorld {
         }
         let p_start = 1.0 / starts.len() as f64;
         let mut b = MdpBuilder::new(ns, na);
-        b.name(name).discount(self.discount).max_steps(self.max_steps);
+        b.name(name).discount(self.discount).max_steps(self.max_steps).reward_timing(self.reward_timing);
         b.start(starts.iter().map(|&s| (s, p_start)).collect());
         let names = match &self.state_names {
             Some(v) => v.clone(),
@@ -228,6 +232,7 @@ mod tests {
             actions: GridWorld::compass_actions(),
             state_names: None,
             max_steps: None,
+            reward_timing: RewardTiming::OnEntering,
         };
         let m = g.build("t").unwrap();
         assert_eq!(m.num_states(), 2);
@@ -256,6 +261,7 @@ mod tests {
             actions: GridWorld::compass_actions(),
             state_names: None,
             max_steps: None,
+            reward_timing: RewardTiming::OnEntering,
         };
         let m = g.build("t").unwrap();
         // from the start, "right": 0.8 into the hazard (back to start, -10),

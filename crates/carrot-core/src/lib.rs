@@ -26,7 +26,9 @@ pub use transition::Transition;
 pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step};
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
-pub use mdp::{Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, MAX_STATES, PROBABILITY_TOLERANCE};
+pub use mdp::{
+    Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, RewardTiming, MAX_STATES, PROBABILITY_TOLERANCE,
+};
 pub use observer::{EpisodeStats, Event, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
 pub use qtable::{argmax_first, argmax_random_ties, QTable};

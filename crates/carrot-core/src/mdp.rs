@@ -40,6 +40,20 @@
 //! states at all. The model remembers which outcomes came from which reset
 //! state, so that [`Mdp::given_outcomes`] gives the outcomes as they were
 //! given, for writers of file formats that can name reset states.
+//!
+//! # Reward conventions
+//!
+//! The outcomes always carry the reward an agent receives on the step: with
+//! rewards per state, `R(s')` on *entering* `s'` (the course format's rule,
+//! Sutton & Barto's `R_{t+1}`). The values planners compute from them are
+//! `V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]`. A model may instead declare
+//! that a state's reward is paid *for being in* it ([`RewardTiming::ForBeingIn`],
+//! Russell & Norvig's `U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s')`). The dynamics
+//! and every sampled reward are the same; only the values *reported* differ,
+//! by `U(s) = R(s) + γ V(s)` ([`Mdp::values_in_convention`]). The action
+//! values `Q(s,a) = Σ P(s'|s,a) [R(s') + γ V(s')] = Σ P(s'|s,a) U(s')` are the
+//! same number in both conventions (Russell & Norvig's expected utility of an
+//! action), so Q-tables never need converting.
 
 use std::collections::HashMap;
 
@@ -53,6 +67,46 @@ pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
 pub const MAX_STATES: usize = (u32::MAX >> 1) as usize;
 
 const DONE_BIT: u32 = 1 << 31;
+
+/// When a state's reward is paid; see the [module documentation](self#reward-conventions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum RewardTiming {
+    /// On entering the state: `V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]`
+    /// (the course format's rule; the default).
+    #[default]
+    OnEntering,
+    /// For being in the state, Russell & Norvig's `R(s)`:
+    /// `U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s') = R(s) + γ V(s)`. Only a model
+    /// whose rewards are per state (and whose outcomes pay nothing of their
+    /// own) can declare it.
+    ForBeingIn,
+}
+
+impl RewardTiming {
+    /// The name used in files and reports: `on_entering` or `for_being_in`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardTiming::OnEntering => "on_entering",
+            RewardTiming::ForBeingIn => "for_being_in",
+        }
+    }
+
+    /// The timing named `name` (see [`RewardTiming::name`]).
+    pub fn from_name(name: &str) -> Option<RewardTiming> {
+        [RewardTiming::OnEntering, RewardTiming::ForBeingIn].into_iter().find(|t| t.name() == name)
+    }
+
+    /// How values are reported under this timing, for headers:
+    /// `V(s) = max_a Σ P (R(s') + γ V(s'))` or `U(s) = R(s) + γ V(s)`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            RewardTiming::OnEntering => "rewards paid on entering a state: V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]",
+            RewardTiming::ForBeingIn => {
+                "rewards paid for being in a state (Russell & Norvig): U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s')"
+            }
+        }
+    }
+}
 
 /// A grid layout, so that policies can be drawn as arrows on the grid.
 #[derive(Debug, Clone, PartialEq)]
@@ -172,6 +226,7 @@ pub struct Mdp {
     layout: Option<GridLayout>,
     reset: Vec<u32>,
     reset_groups: Vec<ResetGroup>,
+    reward_timing: RewardTiming,
 }
 
 impl Mdp {
@@ -254,6 +309,50 @@ impl Mdp {
     /// Rewards per state entered, when the model was defined that way.
     pub fn state_rewards(&self) -> Option<&[f64]> {
         self.state_reward.as_deref()
+    }
+    /// When a state's reward is paid (see the [module documentation](self#reward-conventions)).
+    pub fn reward_timing(&self) -> RewardTiming {
+        self.reward_timing
+    }
+    /// Declare when a state's reward is paid. [`RewardTiming::ForBeingIn`]
+    /// needs rewards per state ([`MdpBuilder::state_rewards`]) and outcomes
+    /// that pay nothing of their own.
+    pub fn set_reward_timing(&mut self, timing: RewardTiming) -> Result<(), ModelError> {
+        if timing == RewardTiming::ForBeingIn {
+            let Some(r) = &self.state_reward else {
+                return Err(ModelError::Shape(
+                    "rewards paid for being in a state need a reward per state, and this model has none".into(),
+                ));
+            };
+            for s in 0..self.num_states {
+                for a in 0..self.num_actions {
+                    let sa = s * self.num_actions + a;
+                    for k in self.range(s, a) {
+                        let entered = self.reset_origin(k).unwrap_or_else(|| self.next_state(k));
+                        if self.reward(sa, k) != r[entered] {
+                            return Err(ModelError::Shape(format!(
+                                "rewards paid for being in a state need outcomes that pay only the reward of \
+                                 the state entered, but an outcome of state {s}, action {a} pays {} and the \
+                                 state it enters pays {}",
+                                self.reward(sa, k),
+                                r[entered]
+                            )));
+                        }
+                    }
+                }
+            }
+        }
+        self.reward_timing = timing;
+        Ok(())
+    }
+    /// Values `V` (rewards paid on entering, what planners compute) in the
+    /// model's own convention: `V` itself, or `U(s) = R(s) + γ V(s)` when
+    /// rewards are paid for being in a state. `values` has one entry per state.
+    pub fn values_in_convention(&self, discount: f64, values: &[f64]) -> Vec<f64> {
+        match (self.reward_timing, &self.state_reward) {
+            (RewardTiming::ForBeingIn, Some(r)) => values.iter().zip(r).map(|(v, r)| r + discount * v).collect(),
+            _ => values.to_vec(),
+        }
     }
     /// The reset states, in increasing order (empty for most models): entering
     /// one sends the agent back to the start distribution at once. See the
@@ -575,6 +674,7 @@ impl Mdp {
             layout: None,
             reset: Vec::new(),
             reset_groups: Vec::new(),
+            reward_timing: RewardTiming::OnEntering,
         };
         mdp.validate()?;
         Ok(mdp)
@@ -707,6 +807,7 @@ pub struct MdpBuilder {
     state_reward: Option<Vec<f64>>,
     layout: Option<GridLayout>,
     reset: Vec<bool>,
+    reward_timing: RewardTiming,
     /// The first outcome given for an action past the end (it would
     /// otherwise land on the next state's pair).
     bad_action: Option<(usize, usize)>,
@@ -731,6 +832,7 @@ impl MdpBuilder {
             state_reward: None,
             layout: None,
             reset: vec![false; num_states.min(MAX_STATES)],
+            reward_timing: RewardTiming::OnEntering,
             bad_action: None,
         }
     }
@@ -801,6 +903,12 @@ impl MdpBuilder {
     /// Rewards received on entering each state (added to transition rewards).
     pub fn state_rewards(&mut self, r: Vec<f64>) -> &mut Self {
         self.state_reward = Some(r);
+        self
+    }
+    /// When a state's reward is paid (checked at [`MdpBuilder::build`], see
+    /// [`Mdp::set_reward_timing`]).
+    pub fn reward_timing(&mut self, timing: RewardTiming) -> &mut Self {
+        self.reward_timing = timing;
         self
     }
     /// A grid layout.
@@ -980,8 +1088,11 @@ impl MdpBuilder {
             layout: self.layout.clone(),
             reset,
             reset_groups,
+            reward_timing: RewardTiming::OnEntering,
         };
         mdp.validate()?;
+        let mut mdp = mdp;
+        mdp.set_reward_timing(self.reward_timing)?;
         Ok(mdp)
     }
 
@@ -1163,5 +1274,33 @@ mod tests {
         assert!(m.reset_states().is_empty());
         assert!(m.given_outcomes(0, 0).eq(m.outcomes(0, 0)));
         assert_eq!(m.reset_origin(0), None);
+    }
+
+    #[test]
+    fn rewards_for_being_in_a_state_report_u_as_r_plus_gamma_v() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0)).terminal(1).state_rewards(vec![-0.5, 2.0]).discount(0.9);
+        b.reward_timing(RewardTiming::ForBeingIn);
+        let m = b.build().unwrap();
+        assert_eq!(m.reward_timing(), RewardTiming::ForBeingIn);
+        // V = (2, 0) on entering; U = R + γ V = (-0.5 + 1.8, 2)
+        assert_eq!(m.values_in_convention(0.9, &[2.0, 0.0]), [-0.5 + 0.9 * 2.0, 2.0]);
+        assert_eq!(RewardTiming::from_name("for_being_in"), Some(RewardTiming::ForBeingIn));
+        assert_eq!(RewardTiming::from_name("sometimes"), None);
+    }
+
+    #[test]
+    fn rewards_for_being_in_a_state_need_rewards_per_state() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 3.0)).terminal(1);
+        let mut m = b.build().unwrap();
+        assert!(m.set_reward_timing(RewardTiming::ForBeingIn).is_err());
+        b.state_rewards(vec![0.0, 1.0]);
+        let mut m2 = b.build().unwrap();
+        // the outcome pays 3 of its own on top of the state's 1
+        let e = m2.set_reward_timing(RewardTiming::ForBeingIn).unwrap_err().to_string();
+        assert!(e.contains("pays 4 and the state it enters pays 1"), "{e}");
+        assert_eq!(m.values_in_convention(1.0, &[5.0, 0.0]), [5.0, 0.0]);
+        m.set_reward_timing(RewardTiming::OnEntering).unwrap();
     }
 }

@@ -22,7 +22,7 @@
 //! The optimal policy goes around the hazard in four moves, for example
 //! s1 → s2 → s3 → s6 → s9: Q*(s1, right) = -1 - 0.9 - 0.81 + 0.729 × 10 = 4.58.
 
-use carrot_core::{Cell, CellKind, GridWorld, HazardMode, Mdp, ModelError};
+use carrot_core::{Cell, CellKind, GridWorld, HazardMode, Mdp, ModelError, RewardTiming};
 
 /// The registry name.
 pub const NAME: &str = "delivery-grid";
@@ -87,6 +87,7 @@ pub(crate) fn numbered_grid(map: &[&str], step: f64, hazard: f64, goal: f64, sli
         discount,
         actions: GridWorld::compass_actions(),
         max_steps: None,
+        reward_timing: RewardTiming::OnEntering,
     }
 }
 

@@ -28,13 +28,15 @@
 //!   including the cell the robot stays in when it bumps.
 //! * Start (1,1); discount γ = 1 (option `discount=G`).
 //!
-//! Russell & Norvig pay R(s) on *being in* s, so that their utility
-//! U(1,1) = 0.705 counts the -0.04 of the start cell. Here rewards are paid
-//! on entering, so the optimal value of the start state is
-//! V(1,1) = U(1,1) - R(1,1) = 0.745 (likewise V = U + 0.04 for every
-//! non-terminal cell); the optimal policies are the same.
+//! Russell & Norvig pay R(s) for *being in* s, and the model declares that
+//! convention ([`RewardTiming::ForBeingIn`]): `carrot solve robot-nav`
+//! reports their utilities U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s'), so
+//! U(1,1) = 0.705 as in Fig. 17.3. The agent still receives R(s') on
+//! entering s' step by step (that is what a learner samples); the value
+//! of those rewards, V(s), is one step short of U: U(s) = R(s) + γ V(s)
+//! (V(1,1) = 0.745 at γ = 1). The optimal policies are the same.
 
-use carrot_core::{Cell, CellKind, Direction, GridWorld, HazardMode, Mdp, ModelError};
+use carrot_core::{Cell, CellKind, Direction, GridWorld, HazardMode, Mdp, ModelError, RewardTiming};
 
 /// The registry name.
 pub const NAME: &str = "robot-nav";
@@ -98,6 +100,7 @@ impl RobotNav {
             actions: RobotNav::actions(),
             state_names: Some(names),
             max_steps: None,
+            reward_timing: RewardTiming::ForBeingIn,
         }
     }
 
@@ -183,14 +186,17 @@ mod tests {
         assert_eq!(m.discount(), 0.9);
     }
 
-    /// Russell & Norvig's utilities (Fig. 17.3), shifted by the reward of the
-    /// state itself because rewards here are paid on entering.
+    /// Russell & Norvig's utilities (Fig. 17.3), in the model's own
+    /// convention: U(s) = R(s) + γ V(s) from the values of the rewards on entering.
     #[test]
-    fn optimal_values_match_the_book() {
+    fn optimal_utilities_in_the_models_convention_are_figure_17_3() {
         let m = robot_nav();
+        assert_eq!(m.reward_timing(), RewardTiming::ForBeingIn);
         let q = optimal_q(&m);
-        let v = |n: &str| (0..4).map(|a| q[state(&m, n) * 4 + a]).fold(f64::NEG_INFINITY, f64::max);
-        for (cell, u) in [
+        let v: Vec<f64> =
+            (0..m.num_states()).map(|s| (0..4).map(|a| q[s * 4 + a]).fold(f64::NEG_INFINITY, f64::max)).collect();
+        let u = m.values_in_convention(m.discount(), &v);
+        for (cell, book) in [
             ("(1,1)", 0.705),
             ("(1,2)", 0.762),
             ("(1,3)", 0.812),
@@ -200,8 +206,14 @@ mod tests {
             ("(3,1)", 0.611),
             ("(3,2)", 0.660),
             ("(4,1)", 0.388),
+            ("(4,3)", 1.0),
+            ("(4,2)", -1.0),
         ] {
-            assert!((v(cell) - 0.04 - u).abs() < 6e-4, "{cell}: {} vs {u}", v(cell) - 0.04);
+            let got = u[state(&m, cell)];
+            // the book prints three decimals
+            assert!((got - book).abs() <= 5e-4, "{cell}: {got} vs {book}");
+            // and V, the value of the rewards on entering, is one step short
+            assert!((v[state(&m, cell)] - (got + 0.04)).abs() < 1e-12 || m.is_terminal(state(&m, cell)));
         }
         // the book's policy at (3,1) and (4,1): west, away from the pit
         let best = |n: &str| (0..4).max_by(|&a, &b| q[state(&m, n) * 4 + a].total_cmp(&q[state(&m, n) * 4 + b]));

@@ -51,6 +51,7 @@
 //! | `start:` | `s` (certain), `s t u` (uniform) or `s=0.5 t=0.5` | `0` |
 //! | `discount:` | γ in [0, 1] | [`DEFAULT_DISCOUNT`] (0.9) |
 //! | `max_steps:` | a time limit, a positive integer | none |
+//! | `reward_paid:` | `on_entering`, or `for_being_in` (Russell & Norvig's R(s): values are reported as U(s) = R(s) + γ V(s), see [`carrot_core::RewardTiming`]) | `on_entering` |
 //! | `name:` | the rest of the line | the file's stem |
 //!
 //! ## Reset states
@@ -90,7 +91,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::path::Path;
 
-use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, MAX_STATES};
+use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, RewardTiming, MAX_STATES};
 
 use crate::error::{quoted, ErrorKind, FormatError};
 
@@ -205,6 +206,7 @@ struct Staging {
     start: Option<Decl<StartList>>,
     discount: Option<Decl<f64>>,
     max_steps: Option<Decl<u32>>,
+    reward_paid: Option<Decl<RewardTiming>>,
     model_name: Option<Decl<String>>,
     transitions: Vec<TransitionRow>,
     rewards: Vec<RewardRow>,
@@ -544,6 +546,15 @@ impl Staging {
                     }
                 }
             }
+            "reward_paid" => {
+                duplicate(self.reward_paid.as_ref().map(|d| d.loc))?;
+                let want = "`on_entering` or `for_being_in`";
+                let f = single(want)?;
+                match RewardTiming::from_name(f.text) {
+                    Some(t) => self.reward_paid = Some(Decl { value: t, loc }),
+                    None => return Err(FormatError::expected(name, line_no, f.col, want, &quoted(f.text))),
+                }
+            }
             "name" => {
                 duplicate(self.model_name.as_ref().map(|d| d.loc))?;
                 need_some("a model name")?;
@@ -553,7 +564,7 @@ impl Staging {
                 name,
                 line_no,
                 key_col,
-                "a declaration (states, actions, percepts, terminal, reset, start, discount, max_steps, name) or a row",
+                "a declaration (states, actions, percepts, terminal, reset, start, discount, max_steps, reward_paid, name) or a row",
                 &quoted(&format!("{other}:")),
             )),
         }
@@ -818,6 +829,7 @@ impl Staging {
         b.name(model_name)
             .discount(self.discount.as_ref().map_or(DEFAULT_DISCOUNT, |d| d.value))
             .max_steps(self.max_steps.as_ref().map(|d| d.value))
+            .reward_timing(self.reward_paid.as_ref().map_or(RewardTiming::OnEntering, |d| d.value))
             .start(start)
             .state_rewards(state_reward);
         for (k, slot) in [Kind::State, Kind::Action, Kind::Percept].into_iter().zip(0..) {
@@ -974,6 +986,9 @@ pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
     if let Some(n) = mdp.max_steps() {
         let _ = writeln!(out, "max_steps: {n}");
     }
+    if mdp.reward_timing() != RewardTiming::OnEntering {
+        let _ = writeln!(out, "reward_paid: {}", mdp.reward_timing().name());
+    }
     out.push('\n');
     for s in (0..mdp.num_states()).filter(|&s| !mdp.is_terminal(s)) {
         for a in 0..mdp.num_actions() {
@@ -1123,7 +1138,7 @@ mod tests {
             ("0 0 0\n", "m.course:1:1: expected a reward row `state reward` (2 fields) or a transition row `state action next-state percept probability output` (at least 5 fields), found 3 fields"),
             ("0 inf\n", "m.course:1:3: expected a finite reward, found \"inf\""),
             ("0 ten\n", "m.course:1:3: expected a reward (a number), found \"ten\""),
-            ("  colour: red\n", "m.course:1:3: expected a declaration (states, actions, percepts, terminal, reset, start, discount, max_steps, name) or a row, found \"colour:\""),
+            ("  colour: red\n", "m.course:1:3: expected a declaration (states, actions, percepts, terminal, reset, start, discount, max_steps, reward_paid, name) or a row, found \"colour:\""),
             ("discount: 1.5\n", "m.course:1:11: expected a discount in [0, 1], found \"1.5\""),
             ("discount: 0.5 0.6\n", "m.course:1:15: expected the end of the line, found \"0.6\""),
             ("discount:\n", "m.course:1:10: expected a discount in [0, 1], found the end of the line"),

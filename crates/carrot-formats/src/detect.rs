@@ -15,7 +15,8 @@
 //! 2. a Cassandra entry (`T:`, `O:`, `R:`, `E:`, `values:`, `observations:`): Cassandra;
 //! 3. a TOML table header (`[[transition]]`) or a `key = value` line: TOML;
 //! 4. a grid header key (`step_reward:`, `goal_reward:`, `hazard_reward:`,
-//!    `hazard:`, `slip:`, `legend:`) or a `//` comment: grid;
+//!    `hazard:`, `slip:`, `move:`, `slip_each_side:`, `legend:`) or a `//`
+//!    comment: grid;
 //! 5. otherwise the first line that is not a `key: value` header: a row of
 //!    numbers is the course format, a row of map cells (`S . # G X`) a grid.
 
@@ -68,7 +69,8 @@ pub fn detect(path: &Path, text: &str) -> Option<ModelFormat> {
     format_of_extension(path).or_else(|| detect_content(text))
 }
 
-const GRID_KEYS: [&str; 6] = ["step_reward", "goal_reward", "hazard_reward", "hazard", "slip", "legend"];
+const GRID_KEYS: [&str; 8] =
+    ["step_reward", "goal_reward", "hazard_reward", "hazard", "slip", "move", "slip_each_side", "legend"];
 const CASSANDRA_KEYS: [&str; 6] = ["T", "O", "R", "E", "values", "observations"];
 
 fn key_before(line: &str, sep: char) -> Option<&str> {

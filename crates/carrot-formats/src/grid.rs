@@ -36,7 +36,9 @@
 //! | `goal_reward:` | reward for entering a goal | 10 |
 //! | `hazard_reward:` | reward for entering a hazard | -10 |
 //! | `hazard:` | `end` or `reset` (back to the start) | `end` |
-//! | `slip:` | probability of moving to one of the two perpendicular directions instead (half each) | 0 |
+//! | `move:` | probability of moving as intended; the rest is split evenly between the two perpendicular directions | 1 |
+//! | `slip_each_side:` | probability of moving to *each* perpendicular direction (at most 0.5); the intended move gets the rest | 0 |
+//! | `reward_paid:` | `on_entering` or `for_being_in` (Russell & Norvig's R(s)); see below | `on_entering` |
 //! | `discount:` | γ in [0, 1] | 0.9 |
 //! | `max_steps:` | a time limit | none |
 //! | `legend:` | `a=-5 b=2`: letters standing for open cells with that reward | none |
@@ -44,11 +46,43 @@
 //!
 //! Movement is [`carrot_core::GridWorld`]'s: walking into a wall or the edge
 //! keeps you in place and pays the reward of your own cell.
+//!
+//! # Slip
+//!
+//! The textbooks' robot "moves as intended with probability 0.8 and at right
+//! angles with probability 0.1 to each side" is `move: 0.8` or, equally,
+//! `slip_each_side: 0.1`; give at most one of the two. The bare `slip:` of
+//! earlier versions meant the *total* probability of slipping (`slip: 0.1`
+//! was 0.9 / 0.05 / 0.05), which reads the other way to anyone who learned
+//! it from a textbook. A silent reading would be wrong for half of the
+//! files, so `slip:` with a value other than 0 (where both readings agree)
+//! is refused, with both readings in the message; old files need one line
+//! changed. `slip_each_side:` is exact in binary (`0.1` gives exactly the
+//! probabilities 0.8, 0.1, 0.1 that the same numbers written by hand give);
+//! `move: 0.8` gives each side `(1 - 0.8) / 2`, within 3e-17 of 0.1.
+//!
+//! # When rewards are paid
+//!
+//! `reward_paid: on_entering` (the default) pays a cell's reward to the move
+//! that enters it, and `carrot solve` reports `V(s) = max_a Σ P(s'|s,a)
+//! [R(s') + γ V(s')]`. `reward_paid: for_being_in` is Russell & Norvig's
+//! convention, `U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s')`: the moves and the
+//! rewards an agent receives are the same, and values are reported as
+//! `U(s) = R(s) + γ V(s)` (see [`carrot_core::RewardTiming`]).
+//!
+//! # Size
+//!
+//! A grid may have at most [`MAX_GRID_CELLS`] cells (walls included), a
+//! limit that [`GridLimits`] raises. Reading costs memory proportional to
+//! the file: about 1 KB per cell at the peak (the model keeps up to 12
+//! outcomes per state, and its builder stages them), so the default cap
+//! keeps a file's cost under about 1 GB. The check is made while the map is
+//! read, before anything per cell is built.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
-use carrot_core::{Cell, CellKind, Direction, GridWorld, HazardMode, Mdp};
+use carrot_core::{Cell, CellKind, Direction, GridWorld, HazardMode, Mdp, RewardTiming};
 
 use crate::error::{quoted, FormatError};
 
@@ -61,20 +95,42 @@ pub const DEFAULT_HAZARD_REWARD: f64 = -10.0;
 /// Default discount of a grid file.
 pub const DEFAULT_DISCOUNT: f64 = 0.9;
 
-const KEYS: &str =
-    "name, actions, step_reward, goal_reward, hazard_reward, hazard, slip, discount, max_steps, legend, states";
+/// Largest number of cells (walls included) a grid file may have unless
+/// [`GridLimits::max_cells`] raises it: a 1000 x 1000 map.
+pub const MAX_GRID_CELLS: usize = 1_000_000;
+
+/// Limits on what a grid file may make the reader allocate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GridLimits {
+    /// Largest number of cells, walls included ([`MAX_GRID_CELLS`]).
+    pub max_cells: usize,
+}
+
+impl Default for GridLimits {
+    fn default() -> Self {
+        GridLimits { max_cells: MAX_GRID_CELLS }
+    }
+}
+
+const KEYS: &str = "name, actions, step_reward, goal_reward, hazard_reward, hazard, move, slip_each_side, \
+                    reward_paid, discount, max_steps, legend, states";
 const DIRS: [Direction; 4] = [Direction::Up, Direction::Down, Direction::Left, Direction::Right];
 
 /// Parses a grid map into a model; the header's `name:` or the file's stem names it.
 pub fn parse_grid(text: &str, file: &str) -> Result<Mdp, FormatError> {
-    let (world, name) = read(text, file)?;
+    parse_grid_with(text, file, &GridLimits::default())
+}
+
+/// [`parse_grid`] under explicit [`GridLimits`].
+pub fn parse_grid_with(text: &str, file: &str, limits: &GridLimits) -> Result<Mdp, FormatError> {
+    let (world, name) = read(text, file, limits)?;
     let name = name.unwrap_or_else(|| crate::course::stem(file));
     world.build(&name).map_err(|e| FormatError::model(file, None, e))
 }
 
 /// Parses a grid map into its [`GridWorld`] description (the header's `name:` is dropped).
 pub fn parse_grid_world(text: &str, file: &str) -> Result<GridWorld, FormatError> {
-    read(text, file).map(|(w, _)| w)
+    read(text, file, &GridLimits::default()).map(|(w, _)| w)
 }
 
 struct Header {
@@ -85,7 +141,9 @@ struct Header {
     goal: f64,
     hazard_reward: f64,
     hazard: HazardMode,
-    slip: f64,
+    /// The total probability of slipping, and the line that set it.
+    slip: Option<(f64, usize)>,
+    reward_timing: RewardTiming,
     discount: f64,
     max_steps: Option<u32>,
     legend: HashMap<char, f64>,
@@ -124,7 +182,7 @@ fn value_fields(line: &str, from: usize) -> Vec<(&str, usize)> {
     out
 }
 
-fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatError> {
+fn read(text: &str, file: &str, limits: &GridLimits) -> Result<(GridWorld, Option<String>), FormatError> {
     let mut h = Header {
         seen: HashMap::new(),
         name: None,
@@ -133,14 +191,18 @@ fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatErr
         goal: DEFAULT_GOAL_REWARD,
         hazard_reward: DEFAULT_HAZARD_REWARD,
         hazard: HazardMode::End,
-        slip: 0.0,
+        slip: None,
+        reward_timing: RewardTiming::OnEntering,
         discount: DEFAULT_DISCOUNT,
         max_steps: None,
         legend: HashMap::new(),
         states: None,
     };
-    // (line number, cells with their columns)
-    let mut rows: Vec<(usize, Vec<(char, usize)>)> = Vec::new();
+    // The cells are read straight into the world's own vector, one line at a
+    // time: nothing per cell is kept but the cell.
+    let mut cells: Vec<Cell> = Vec::new();
+    // (line number of the first row, cells per row, rows)
+    let mut shape: Option<(usize, usize, usize)> = None;
     for (i, raw) in text.split('\n').enumerate() {
         let ln = i + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw);
@@ -150,7 +212,7 @@ fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatErr
         }
         if let Some((key, after)) = header_key(line) {
             let key_col = line[..line.len() - t.len()].chars().count() + 1;
-            if !rows.is_empty() {
+            if shape.is_some() {
                 return Err(FormatError::expected(
                     file,
                     ln,
@@ -162,32 +224,37 @@ fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatErr
             header_line(&mut h, file, line, ln, key, key_col, after)?;
             continue;
         }
-        let cells: Vec<(char, usize)> =
-            line.chars().enumerate().filter(|(_, c)| !c.is_whitespace()).map(|(i, c)| (c, i + 1)).collect();
-        rows.push((ln, cells));
-    }
-    let Some((first_line, first)) = rows.first() else {
-        let ln = text.split('\n').count();
-        return Err(FormatError::expected(file, ln, 1, "a map (rows of S . # G X cells)", "the end of the file"));
-    };
-    let cols = first.len();
-    let _ = first_line;
-    let mut cells = Vec::new();
-    for (ln, row) in &rows {
-        if row.len() != cols {
-            let col = if row.len() > cols { row[cols].1 } else { row.last().map_or(1, |c| c.1 + 1) };
+        let cells_here = || line.chars().enumerate().filter(|(_, c)| !c.is_whitespace()).map(|(i, c)| (c, i + 1));
+        let n = cells_here().count();
+        let (first_line, cols, rows) = shape.get_or_insert((ln, n, 0));
+        if n != *cols {
+            let col = if n > *cols {
+                cells_here().nth(*cols).map_or(1, |c| c.1)
+            } else {
+                cells_here().last().map_or(1, |c| c.1 + 1)
+            };
             return Err(FormatError::invalid(
                 file,
-                *ln,
+                ln,
                 col,
+                format!("expected {cols} cells in every row, as in the first (line {first_line}), found {n}"),
+            ));
+        }
+        if cells.len() + n > limits.max_cells {
+            return Err(FormatError::invalid(
+                file,
+                ln,
+                1,
                 format!(
-                    "expected {cols} cells in every row, as in the first (line {}), found {}",
-                    rows[0].0,
-                    row.len()
+                    "the map has more than {} cells (the grid reader's limit, MAX_GRID_CELLS; \
+                     GridLimits::max_cells raises it)",
+                    limits.max_cells
                 ),
             ));
         }
-        for &(c, col) in row {
+        *rows += 1;
+        cells.reserve(n);
+        for (c, col) in cells_here() {
             let cell = match c {
                 'S' => Cell { kind: CellKind::Start, reward: h.step },
                 '.' => Cell { kind: CellKind::Open, reward: h.step },
@@ -199,7 +266,7 @@ fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatErr
                     None => {
                         return Err(FormatError::expected(
                             file,
-                            *ln,
+                            ln,
                             col,
                             "a cell (S start, . open, # wall, G goal, X hazard, or a letter of `legend:`)",
                             &format!("{c:?}"),
@@ -210,8 +277,12 @@ fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatErr
             cells.push(cell);
         }
     }
+    let Some((first_line, cols, rows)) = shape else {
+        let ln = text.split('\n').count();
+        return Err(FormatError::expected(file, ln, 1, "a map (rows of S . # G X cells)", "the end of the file"));
+    };
     if !cells.iter().any(|c| c.kind == CellKind::Start) {
-        return Err(FormatError::expected(file, rows[0].0, 1, "a start cell `S` in the map", "none"));
+        return Err(FormatError::expected(file, first_line, 1, "a start cell `S` in the map", "none"));
     }
     let states_count = cells.iter().filter(|c| c.kind != CellKind::Wall).count();
     if let Some((names, ln)) = &h.states {
@@ -229,17 +300,43 @@ fn read(text: &str, file: &str) -> Result<(GridWorld, Option<String>), FormatErr
         None => GridWorld::compass_actions(),
     };
     let world = GridWorld {
-        rows: rows.len(),
+        rows,
         cols,
         cells,
-        slip: h.slip,
+        slip: h.slip.map_or(0.0, |(p, _)| p),
         hazard: h.hazard,
         discount: h.discount,
         actions,
         state_names: h.states.map(|(n, _)| n),
         max_steps: h.max_steps,
+        reward_timing: h.reward_timing,
     };
     Ok((world, h.name))
+}
+
+/// Both readings of a bare `slip: p`, for the message that refuses it.
+fn slip_readings(p: f64) -> String {
+    let total = format!(
+        "as the total probability of slipping: intended {}, each side {}",
+        fmt_prob(1.0 - p),
+        fmt_prob(p / 2.0)
+    );
+    let each = if p <= 0.5 {
+        format!("as the probability of each side: intended {}, each side {}", fmt_prob(1.0 - 2.0 * p), fmt_prob(p))
+    } else {
+        "as the probability of each side it is more than 0.5, which cannot be".to_string()
+    };
+    format!(
+        "`slip: {p}` is ambiguous: read {total} (`move: {}`); read {each} (`slip_each_side: {p}`). \
+         Write `move:` (the intended-move probability) or `slip_each_side:` instead",
+        fmt_prob(1.0 - p)
+    )
+}
+
+/// A probability rounded to 12 significant digits, for messages (0.8, not 0.8000000000000000444).
+fn fmt_prob(p: f64) -> String {
+    let r: f64 = format!("{p:.12}").parse().unwrap_or(p);
+    format!("{r}")
 }
 
 fn header_line(
@@ -302,13 +399,40 @@ fn header_line(
                 _ => return Err(FormatError::expected(file, ln, col, "`end` or `reset`", &quoted(v))),
             };
         }
-        "slip" => {
-            let x = number("a slip probability in [0, 1]")?;
-            if !(0.0..=1.0).contains(&x) {
-                let col = vals[0].1;
-                return Err(FormatError::expected(file, ln, col, "a slip probability in [0, 1]", &quoted(vals[0].0)));
+        "slip" | "move" | "slip_each_side" => {
+            let (what, hi) = match key {
+                "slip_each_side" => ("a probability in [0, 0.5] for each side", 0.5),
+                "move" => ("an intended-move probability in [0, 1]", 1.0),
+                _ => ("0 (`slip:` is refused otherwise; write `move:` or `slip_each_side:`)", 0.0),
+            };
+            let x = number(what)?;
+            let col = vals[0].1;
+            if key == "slip" && (0.0..=1.0).contains(&x) && x != 0.0 {
+                return Err(FormatError::invalid(file, ln, col, slip_readings(x)));
             }
-            h.slip = x;
+            if !(0.0..=hi).contains(&x) {
+                return Err(FormatError::expected(file, ln, col, what, &quoted(vals[0].0)));
+            }
+            if let Some((_, prev)) = h.slip {
+                return Err(FormatError::invalid(
+                    file,
+                    ln,
+                    key_col,
+                    format!("the slip is already given on line {prev}; give one of `move:` and `slip_each_side:`"),
+                ));
+            }
+            let total = match key {
+                "move" => 1.0 - x,
+                "slip_each_side" => 2.0 * x,
+                _ => 0.0,
+            };
+            h.slip = Some((total, ln));
+        }
+        "reward_paid" => {
+            let want = "`on_entering` or `for_being_in`";
+            let (v, col) = one(want)?;
+            h.reward_timing =
+                RewardTiming::from_name(v).ok_or_else(|| FormatError::expected(file, ln, col, want, &quoted(v)))?;
         }
         "discount" => {
             let x = number("a discount in [0, 1]")?;
@@ -471,7 +595,10 @@ pub fn write_grid(world: &GridWorld) -> Result<String, FormatError> {
     let _ = writeln!(o, "goal_reward: {goal}");
     let _ = writeln!(o, "hazard_reward: {hazard}");
     let _ = writeln!(o, "hazard: {}", if world.hazard == HazardMode::Reset { "reset" } else { "end" });
-    let _ = writeln!(o, "slip: {}", world.slip);
+    let _ = writeln!(o, "slip_each_side: {}", world.slip / 2.0);
+    if world.reward_timing != RewardTiming::OnEntering {
+        let _ = writeln!(o, "reward_paid: {}", world.reward_timing.name());
+    }
     let _ = writeln!(o, "discount: {}", world.discount);
     if let Some(n) = world.max_steps {
         let _ = writeln!(o, "max_steps: {n}");
@@ -524,12 +651,12 @@ S . .
 
     #[test]
     fn cells_together_or_apart_legend_and_slip() {
-        let a = parse_grid_world("legend: m=-5\nslip: 0.2\nS#m\n..G\n", "m").unwrap();
-        let b = parse_grid_world("legend: m=-5\nslip: 0.2\nS # m\n. . G\n", "m").unwrap();
+        let a = parse_grid_world("legend: m=-5\nslip_each_side: 0.1\nS#m\n..G\n", "m").unwrap();
+        let b = parse_grid_world("legend: m=-5\nslip_each_side: 0.1\nS # m\n. . G\n", "m").unwrap();
         assert_eq!(a, b);
         assert_eq!((a.rows, a.cols, a.slip), (2, 3, 0.2));
         assert_eq!(a.cells[2], Cell { kind: CellKind::Open, reward: -5.0 });
-        let m = parse_grid("slip: 0.2\nS.G\n", "m").unwrap();
+        let m = parse_grid("slip_each_side: 0.1\nS.G\n", "m").unwrap();
         let o: Vec<_> = m.outcomes(0, 3).map(|o| (o.next, o.prob)).collect();
         assert_eq!(o, vec![(1, 0.8), (0, 0.1), (0, 0.1)]);
     }
@@ -542,7 +669,62 @@ S . .
             assert_eq!(parse_grid_world(&out, "m").unwrap(), w, "{out}");
         }
         let out = write_grid(&parse_grid_world("legend: m=-5\nS.m#\n..XG\n", "m").unwrap()).unwrap();
-        assert_eq!(out, "step_reward: -1\ngoal_reward: 10\nhazard_reward: -10\nhazard: end\nslip: 0\ndiscount: 0.9\nlegend: a=-5\nS . a #\n. . X G\n");
+        assert_eq!(out, "step_reward: -1\ngoal_reward: 10\nhazard_reward: -10\nhazard: end\nslip_each_side: 0\ndiscount: 0.9\nlegend: a=-5\nS . a #\n. . X G\n");
+        for text in ["slip_each_side: 0.1\nreward_paid: for_being_in\nS.G\n", "move: 0.7\nS.G\n"] {
+            let w = parse_grid_world(text, "m").unwrap();
+            let out = write_grid(&w).unwrap();
+            assert_eq!(parse_grid_world(&out, "m").unwrap(), w, "{out}");
+        }
+    }
+
+    #[test]
+    fn textbook_slip_keys_give_point_eight_and_point_one_to_each_side() {
+        for key in ["move: 0.8", "slip_each_side: 0.1"] {
+            let m = parse_grid(&format!("{key}\nS.G\n"), "m").unwrap();
+            let o: Vec<_> = m.outcomes(0, 3).map(|o| (o.next, o.prob)).collect();
+            assert_eq!(o.len(), 3, "{key}");
+            for ((next, p), (want_next, want_p)) in o.into_iter().zip([(1, 0.8), (0, 0.1), (0, 0.1)]) {
+                assert_eq!(next, want_next, "{key}");
+                assert!((p - want_p).abs() < 1e-16, "{key}: {p} vs {want_p}");
+            }
+        }
+        // slip_each_side is exact
+        let m = parse_grid("slip_each_side: 0.1\nS.G\n", "m").unwrap();
+        let o: Vec<_> = m.outcomes(0, 3).map(|o| o.prob).collect();
+        assert_eq!(o, [0.8, 0.1, 0.1]);
+    }
+
+    #[test]
+    fn ambiguous_slip_is_refused_with_both_readings() {
+        let e = err("slip: 0.1\nS.G\n");
+        assert_eq!(
+            e,
+            "m.grid:1:7: `slip: 0.1` is ambiguous: read as the total probability of slipping: intended 0.9, \
+             each side 0.05 (`move: 0.9`); read as the probability of each side: intended 0.8, each side 0.1 \
+             (`slip_each_side: 0.1`). Write `move:` (the intended-move probability) or `slip_each_side:` instead"
+        );
+        assert!(err("slip: 0.8\nS.G\n").contains("more than 0.5, which cannot be"));
+        // 0 reads the same either way, so files written with `slip: 0` still load
+        assert_eq!(parse_grid_world("slip: 0\nS.G\n", "m").unwrap().slip, 0.0);
+    }
+
+    #[test]
+    fn reward_paid_declares_the_convention() {
+        let m = parse_grid("reward_paid: for_being_in\nS.G\n", "m").unwrap();
+        assert_eq!(m.reward_timing(), RewardTiming::ForBeingIn);
+        assert_eq!(parse_grid("S.G\n", "m").unwrap().reward_timing(), RewardTiming::OnEntering);
+    }
+
+    #[test]
+    fn grids_past_the_cell_limit_are_refused_while_reading() {
+        let limits = GridLimits { max_cells: 6 };
+        assert!(parse_grid_with("S.G\n...\n", "m.grid", &limits).is_ok());
+        let e = parse_grid_with("S.G\n...\n...\n", "m.grid", &limits).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "m.grid:3:1: the map has more than 6 cells (the grid reader's limit, MAX_GRID_CELLS; \
+             GridLimits::max_cells raises it)"
+        );
     }
 
     #[test]
@@ -553,8 +735,12 @@ S . .
             ("S.\n. . G\n", "m.grid:2:5: expected 2 cells in every row, as in the first (line 1), found 3"),
             ("...\n.G.\n", "m.grid:1:1: expected a start cell `S` in the map, found none"),
             ("// nothing\n", "m.grid:2:1: expected a map (rows of S . # G X cells), found the end of the file"),
-            ("slip: 2\nS.G\n", "m.grid:1:7: expected a slip probability in [0, 1], found \"2\""),
-            ("slip: x\nS.G\n", "m.grid:1:7: expected a slip probability in [0, 1], found \"x\""),
+            ("slip: 2\nS.G\n", "m.grid:1:7: expected 0 (`slip:` is refused otherwise; write `move:` or `slip_each_side:`), found \"2\""),
+            ("move: x\nS.G\n", "m.grid:1:7: expected an intended-move probability in [0, 1], found \"x\""),
+            ("move: 1.5\nS.G\n", "m.grid:1:7: expected an intended-move probability in [0, 1], found \"1.5\""),
+            ("slip_each_side: 0.6\nS.G\n", "m.grid:1:17: expected a probability in [0, 0.5] for each side, found \"0.6\""),
+            ("move: 0.8\nslip_each_side: 0.1\nS.G\n", "m.grid:2:1: the slip is already given on line 1; give one of `move:` and `slip_each_side:`"),
+            ("reward_paid: later\nS.G\n", "m.grid:1:14: expected `on_entering` or `for_being_in`, found \"later\""),
             ("discount: 0.9 1\nS.G\n", "m.grid:1:15: expected the end of the line, found \"1\""),
             ("hazard: maybe\nS.G\n", "m.grid:1:9: expected `end` or `reset`, found \"maybe\""),
             ("step_reward:\nS.G\n", "m.grid:1:13: expected a finite reward, found the end of the line"),
@@ -564,9 +750,9 @@ S . .
             ("legend: S=1\nS.G\n", "m.grid:1:9: expected a legend entry `letter=reward` (a letter other than S, G, X), found \"S=1\""),
             ("legend: a=x\nS.G\n", "m.grid:1:11: expected a finite reward, found \"x\""),
             ("legend: a=1 a=2\nS.G\n", "m.grid:1:13: legend letter 'a' is defined twice"),
-            ("slip: 0\nslip: 0.1\nS.G\n", "m.grid:2:1: `slip:` is given twice (first on line 1)"),
-            ("colour: red\nS.G\n", "m.grid:1:1: expected a header key (name, actions, step_reward, goal_reward, hazard_reward, hazard, slip, discount, max_steps, legend, states) or a map row, found \"colour:\""),
-            ("S.G\nslip: 0.1\n", "m.grid:2:1: expected a map row (header lines come before the map), found \"slip:\""),
+            ("move: 1\nmove: 0.9\nS.G\n", "m.grid:2:1: `move:` is given twice (first on line 1)"),
+            ("colour: red\nS.G\n", "m.grid:1:1: expected a header key (name, actions, step_reward, goal_reward, hazard_reward, hazard, move, slip_each_side, reward_paid, discount, max_steps, legend, states) or a map row, found \"colour:\""),
+            ("S.G\nmove: 0.9\n", "m.grid:2:1: expected a map row (header lines come before the map), found \"move:\""),
             ("states: a b\nS.G\n", "m.grid:1:1: expected 3 state names (one per cell that is not a wall), found 2"),
             ("states: a a b\nS.G\n", "m.grid: state name \"a\" is used twice"),
         ];

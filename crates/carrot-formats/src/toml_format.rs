@@ -4,6 +4,7 @@
 //! name = "two-state"
 //! discount = 0.9            # default 0.9
 //! max_steps = 100           # optional time limit
+//! reward_paid = "on_entering"    # or "for_being_in" (Russell & Norvig's R(s)); default on_entering
 //! states = ["a", "b"]
 //! actions = ["stay", "go"]
 //! percepts = ["dim", "bright"]   # optional; then every transition names one
@@ -40,7 +41,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::ops::Range;
 
-use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, PROBABILITY_TOLERANCE};
+use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, RewardTiming, PROBABILITY_TOLERANCE};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -55,6 +56,7 @@ struct Doc {
     name: Option<String>,
     discount: Option<Spanned<f64>>,
     max_steps: Option<Spanned<i64>>,
+    reward_paid: Option<Spanned<String>>,
     states: Spanned<Vec<Spanned<String>>>,
     actions: Spanned<Vec<Spanned<String>>>,
     percepts: Option<Spanned<Vec<Spanned<String>>>>,
@@ -329,9 +331,16 @@ pub fn parse_toml(text: &str, file: &str) -> Result<Mdp, FormatError> {
         },
         None => None,
     };
+    let reward_timing = match &doc.reward_paid {
+        Some(t) => RewardTiming::from_name(t.get_ref()).ok_or_else(|| {
+            ctx.at(t.span(), format!("expected \"on_entering\" or \"for_being_in\", found {}", quoted(t.get_ref())))
+        })?,
+        None => RewardTiming::OnEntering,
+    };
     b.name(doc.name.clone().unwrap_or_else(|| crate::course::stem(file)))
         .discount(doc.discount.as_ref().map_or(DEFAULT_DISCOUNT, |g| *g.get_ref()))
         .max_steps(max_steps)
+        .reward_timing(reward_timing)
         .state_names(state_names)
         .action_names(action_names);
     if let Some((p, _)) = percepts {
@@ -406,6 +415,9 @@ pub fn write_toml(mdp: &Mdp) -> String {
     let _ = writeln!(o, "discount = {}", toml_float(mdp.discount()));
     if let Some(n) = mdp.max_steps() {
         let _ = writeln!(o, "max_steps = {n}");
+    }
+    if mdp.reward_timing() != RewardTiming::OnEntering {
+        let _ = writeln!(o, "reward_paid = {}", toml_str(mdp.reward_timing().name()));
     }
     let _ = writeln!(o, "states = {}", str_list(sn));
     let _ = writeln!(o, "actions = {}", str_list(an));
@@ -531,7 +543,7 @@ terminates = true
     fn errors_point_at_the_value() {
         let cases: &[(&str, &str)] = &[
             ("states = [\"a\"]\n", "m.toml:1:1: missing field `actions`"),
-            ("states = [\"a\"]\nactions = [\"x\"]\ncolour = 1\n", "m.toml:3:1: unknown field `colour`, expected one of `name`, `discount`, `max_steps`, `states`, `actions`, `percepts`, `terminal`, `reset`, `start`, `state_rewards`, `transition`"),
+            ("states = [\"a\"]\nactions = [\"x\"]\ncolour = 1\n", "m.toml:3:1: unknown field `colour`, expected one of `name`, `discount`, `max_steps`, `reward_paid`, `states`, `actions`, `percepts`, `terminal`, `reset`, `start`, `state_rewards`, `transition`"),
             ("states = [\"a\"\n", "m.toml:2:1: invalid array, expected `]`"),
             ("states = []\nactions = [\"x\"]\n", "m.toml:1:10: expected at least one state name, found an empty list"),
             ("states = [\"a\", \"a\"]\nactions = [\"x\"]\n", "m.toml:1:16: state name \"a\" is used twice"),

@@ -17,7 +17,7 @@ const TOML: &str = "name = \"two\"\ndiscount = 0.9\nstates = [\"a\", \"b\"]\nact
 start = { a = 1.0 }\n[state_rewards]\nb = 1\n[[transition]]\nfrom = \"a\"\naction = \"go\"\nto = \"b\"\nprobability = 1.0\n";
 
 const GRID: &str =
-    "// grid\nactions: f b l r\nlegend: m=-5\nslip: 0.1\nhazard: reset\nmax_steps: 9\nS . m\n. X .\n# . G\n";
+    "// grid\nactions: f b l r\nlegend: m=-5\nslip_each_side: 0.05\nhazard: reset\nmax_steps: 9\nS . m\n. X .\n# . G\n";
 
 const CSV: &str = "state,up,down\ns1,0,-0.1\ns2,-0.271,4.58\n";
 const JSON: &str = "{\"env\": \"x\", \"states\": [\"a\"], \"actions\": [\"x\", \"y\"], \"q\": [[1.5, \"-inf\"]]}";
