@@ -7,6 +7,7 @@
 //! | 2 | usage error (bad flags, unknown environment name, bad option) |
 //! | 3 | invalid input file (malformed model, Q-table or policy; names that do not match) |
 //! | 4 | an environment program failed (crashed, timed out, broke the protocol) |
+//! | 5 | `solve` stopped at its iteration limit before its stopping rule (results are still written; `--allow-unconverged` exits 0) |
 
 use std::fmt;
 
@@ -20,6 +21,8 @@ pub const EXIT_USAGE: i32 = 2;
 pub const EXIT_INPUT: i32 = 3;
 /// An environment program that failed.
 pub const EXIT_ENV: i32 = 4;
+/// A planner that stopped at its iteration limit before its stopping rule.
+pub const EXIT_UNCONVERGED: i32 = 5;
 
 /// The help text's table of exit codes.
 pub const EXIT_CODES_HELP: &str = "\
@@ -28,7 +31,8 @@ Exit codes:
   1  runtime failure
   2  usage error (bad flag, unknown environment, bad option)
   3  invalid input file (malformed model, Q-table or policy, names that do not match)
-  4  environment program failure (crashed, timed out, broke the protocol)";
+  4  environment program failure (crashed, timed out, broke the protocol)
+  5  solve stopped at its iteration limit before its stopping rule (see --allow-unconverged)";
 
 /// An error with the exit code it maps to.
 #[derive(Debug)]
@@ -55,6 +59,10 @@ impl CliError {
     /// Exit code 4.
     pub fn env(m: impl Into<String>) -> CliError {
         CliError { code: EXIT_ENV, message: m.into() }
+    }
+    /// Exit code 5.
+    pub fn unconverged(m: impl Into<String>) -> CliError {
+        CliError { code: EXIT_UNCONVERGED, message: m.into() }
     }
 }
 

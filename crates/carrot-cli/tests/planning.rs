@@ -88,7 +88,7 @@ fn forest_matches_pymdptoolbox() {
     }
     assert_eq!(v["policy"], serde_json::json!(["wait", "wait", "wait"]));
     // ValueIteration(P, R, 0.96) ends after 4 sweeps with V = (5.93215488, 9.38815488, 13.38815488)
-    let v = json(&["solve", forest, "--discount", "0.96", "--max-iterations", "4", "--json"]);
+    let v = json(&["solve", forest, "--discount", "0.96", "--max-iterations", "4", "--allow-unconverged", "--json"]);
     for (got, want) in values(&v).iter().zip([5.93215488, 9.38815488, 13.38815488]) {
         assert!(close(*got, want, 1e-9), "{v}");
     }
@@ -176,7 +176,10 @@ fn grade_ranks_the_good_and_explains_the_rest() {
     assert!(reason(&misfit).contains("4 rows, the environment has 9 states"), "{}", reason(&misfit));
     let csv = ok(&["grade", "delivery-grid", &good, &broken, "--format", "csv"]);
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "rank,file,policy_value,ratio,regret,optimal_action_share,max_q_error,error");
+    assert_eq!(
+        lines[0],
+        "rank,file,policy_value,ratio,regret,optimal_action_share,max_q_error,max_q_error_greedy,grade_from,error"
+    );
     assert!(lines[1].starts_with(&format!("1,{good},4.58")), "{csv}");
     assert!(lines[2].starts_with(&format!(",{broken},,")), "{csv}");
     let out_file = path(&d, "grades.txt");

@@ -17,6 +17,20 @@
 //!
 //! Build an [`Optimum`] once and grade many Q-tables against it (a class's
 //! submissions); [`grade_q_table`] does both in one call.
+//!
+//! A grade is taken twice ([`GradeFrom`]): from the model's start
+//! distribution, which says how well the policy does where it is started,
+//! and from all reachable states (a uniform start over the non-terminal
+//! states reachable from the start distribution), which says whether it is
+//! right everywhere it can be. A table that is optimal along the path from
+//! the start and wrong elsewhere gets ratio 1 from the start and less from
+//! all states.
+//!
+//! Values are those of the rewards as the agent receives them step by step
+//! (paid on entering a state). For a model whose rewards are paid for being
+//! in a state ([`carrot_core::RewardTiming::ForBeingIn`]) the utilities
+//! `U = R + γV` would add the same `R(s)` to the policy's value and the
+//! optimum, which changes nothing the policy chose; grades stay on `V`.
 
 use carrot_core::{Mdp, QTable};
 
@@ -27,6 +41,61 @@ use crate::planners::{
 
 /// Relative tolerance within which an action counts as optimal.
 pub const OPTIMAL_ACTION_TOLERANCE: f64 = 1e-9;
+
+/// Where a grade's values are taken from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum GradeFrom {
+    /// The model's start distribution (the default).
+    #[default]
+    Start,
+    /// A uniform start over the non-terminal states reachable from the start distribution.
+    All,
+}
+
+impl GradeFrom {
+    /// `start` or `all`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GradeFrom::Start => "start",
+            GradeFrom::All => "all",
+        }
+    }
+
+    /// In words, for reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            GradeFrom::Start => "from the start distribution",
+            GradeFrom::All => "from all reachable states (uniform)",
+        }
+    }
+}
+
+/// The values of a grade from one start distribution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FromValues {
+    /// Exact value of the graded policy.
+    pub policy_value: f64,
+    /// The optimal value.
+    pub optimal_value: f64,
+    /// `1 - regret / |optimal_value|` (see [`Grade::ratio`]).
+    pub ratio: Option<f64>,
+    /// `optimal_value - policy_value`.
+    pub regret: f64,
+}
+
+impl FromValues {
+    fn new(policy_value: f64, optimal_value: f64) -> FromValues {
+        let regret = optimal_value - policy_value;
+        let ratio = if optimal_value != 0.0 {
+            Some(1.0 - regret / optimal_value.abs())
+        } else if regret.abs() <= 1e-12 {
+            Some(1.0)
+        } else {
+            None
+        };
+        FromValues { policy_value, optimal_value, ratio, regret }
+    }
+}
 
 /// The grade of one Q-table or policy. Plain data, for the CLI to serialize.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,15 +116,39 @@ pub struct Grade {
     /// i.e. its `Q*` is within 1e-9 (relative) of `V*`. A state with tied
     /// greedy actions counts the share of them that are optimal.
     pub optimal_action_share: f64,
-    /// `max |Q(s, a) - Q*(s, a)|` over non-terminal states and all actions
-    /// (`None` when a policy, not a Q-table, was graded).
+    /// `max |Q(s, a) - Q*(s, a)|` over the reachable pairs: non-terminal
+    /// states reachable from the start distribution, every action with
+    /// outcomes (`None` when a policy, not a Q-table, was graded).
     pub max_q_error: Option<f64>,
+    /// `max |Q(s, a) - Q*(s, a)|` over the greedy actions (every tied
+    /// maximum of the table's row) of the reachable non-terminal states:
+    /// the error in the values the policy acts on (`None` for a policy).
+    pub max_q_error_greedy: Option<f64>,
+    /// The grade from all reachable states: a uniform start over the
+    /// non-terminal states reachable from the start distribution (the
+    /// fields above are from the start distribution).
+    pub all_states: FromValues,
     /// The horizon used (`None`: infinite).
     pub horizon: Option<u32>,
     /// The discount used.
     pub discount: f64,
     /// How many non-terminal states are reachable from the start distribution.
     pub reachable_states: usize,
+}
+
+impl Grade {
+    /// The values of the grade taken `from` the start distribution or all reachable states.
+    pub fn from(&self, from: GradeFrom) -> FromValues {
+        match from {
+            GradeFrom::Start => FromValues {
+                policy_value: self.policy_value,
+                optimal_value: self.optimal_value,
+                ratio: self.ratio,
+                regret: self.regret,
+            },
+            GradeFrom::All => self.all_states,
+        }
+    }
 }
 
 /// The optimum of a model, computed once for many grades.
@@ -106,6 +199,23 @@ impl Optimum {
         Ok(Optimum { value: start_value(mdp, &values), values, q, horizon, discount, reachable })
     }
 
+    /// The optimal value graded against `from` the start distribution or all
+    /// reachable states (the mean of `V*` over them).
+    pub fn value_from(&self, mdp: &Mdp, from: GradeFrom) -> f64 {
+        match from {
+            GradeFrom::Start => self.value,
+            GradeFrom::All => self.mean_over_reachable(mdp, &self.values).unwrap_or(self.value),
+        }
+    }
+
+    /// The mean of `values` over the non-terminal reachable states (`None` if there is none).
+    fn mean_over_reachable(&self, mdp: &Mdp, values: &[f64]) -> Option<f64> {
+        let (n, sum) = (0..mdp.num_states())
+            .filter(|&s| self.reachable[s] && !mdp.is_terminal(s))
+            .fold((0usize, 0.0), |(n, sum), s| (n + 1, sum + values[s]));
+        (n > 0).then(|| sum / n as f64)
+    }
+
     /// Grade the greedy policy of `q` (uniform over tied maxima).
     pub fn grade_q_table(&self, mdp: &Mdp, q: &QTable) -> Result<Grade, PlanError> {
         if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
@@ -119,19 +229,23 @@ impl Optimum {
         }
         let policy = StochasticPolicy::uniform_greedy(q, 0.0);
         let mut grade = self.grade_policy(mdp, &policy)?;
-        let mut err = 0.0f64;
+        let (mut all, mut greedy) = (0.0f64, 0.0f64);
+        let worst = |e: f64, d: f64| if d.is_nan() { f64::INFINITY } else { e.max(d) };
         for s in 0..mdp.num_states() {
-            if mdp.is_terminal(s) {
+            if mdp.is_terminal(s) || !self.reachable[s] {
                 continue;
             }
             for (a, (&x, &y)) in q.row(s).iter().zip(self.q.row(s)).enumerate() {
                 if mdp.has_outcomes(s, a) {
-                    let d = (x - y).abs();
-                    err = if d.is_nan() { f64::INFINITY } else { err.max(d) };
+                    all = worst(all, (x - y).abs());
                 }
             }
+            for (a, _) in policy.row(s) {
+                greedy = worst(greedy, (q.get(s, a) - self.q.get(s, a)).abs());
+            }
         }
-        grade.max_q_error = Some(err);
+        grade.max_q_error = Some(all);
+        grade.max_q_error_greedy = Some(greedy);
         Ok(grade)
     }
 
@@ -151,14 +265,10 @@ impl Optimum {
             Some(h) => evaluate_finite_horizon(mdp, policy, h, None)?,
             None => evaluate_exact(mdp, policy, None)?.values,
         };
-        let policy_value = start_value(mdp, &values);
-        let regret = self.value - policy_value;
-        let ratio = if self.value != 0.0 {
-            Some(1.0 - regret / self.value.abs())
-        } else if regret.abs() <= 1e-12 {
-            Some(1.0)
-        } else {
-            None
+        let start = FromValues::new(start_value(mdp, &values), self.value);
+        let all_states = match (self.mean_over_reachable(mdp, &values), self.mean_over_reachable(mdp, &self.values)) {
+            (Some(p), Some(o)) => FromValues::new(p, o),
+            _ => start,
         };
         let mut counted = 0usize;
         let mut optimal = 0.0;
@@ -177,12 +287,14 @@ impl Optimum {
         }
         let optimal_action_share = if counted == 0 { 1.0 } else { optimal / counted as f64 };
         Ok(Grade {
-            policy_value,
-            optimal_value: self.value,
-            ratio,
-            regret,
+            policy_value: start.policy_value,
+            optimal_value: start.optimal_value,
+            ratio: start.ratio,
+            regret: start.regret,
             optimal_action_share,
             max_q_error: None,
+            max_q_error_greedy: None,
+            all_states,
             horizon: self.horizon,
             discount: self.discount,
             reachable_states: counted,

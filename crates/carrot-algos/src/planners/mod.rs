@@ -46,8 +46,8 @@ pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, ValueIteration};
 pub enum PlanError {
     /// The values grow without bound (γ = 1 with a reward cycle that never ends).
     #[error(
-        "values diverge: after {iteration} sweeps V({state}) = {value} and still growing; \
-         with discount 1 some policy collects reward forever without terminating"
+        "values diverge: after {iteration} sweeps V({state}) = {value} and still growing; {}",
+        diverge_cause(*discount)
     )]
     Diverged {
         /// Sweep at which divergence was detected.
@@ -56,6 +56,8 @@ pub enum PlanError {
         state: usize,
         /// Its value.
         value: f64,
+        /// The discount of the run.
+        discount: f64,
     },
     /// Under the evaluated policy a state never terminates and keeps
     /// collecting positive (or mixed-sign) reward, so with discount 1 its value is unbounded.
@@ -83,6 +85,108 @@ pub enum PlanError {
     /// A setting out of range (tolerance, discount, horizon).
     #[error("invalid setting: {0}")]
     InvalidSetting(String),
+}
+
+/// The stopping rule of the iterative planners (value iteration, modified
+/// policy iteration, iterative policy evaluation); see `docs/algorithms.md`.
+///
+/// Let `δ_k = ||V_{k+1} - V_k||_∞` be a sweep's residual.
+///
+/// * 0 < γ < 1: stop when `δ_k < ε (1 - γ) / (2 γ)`; then
+///   `||V_{k+1} - V*||_∞ ≤ γ/(1-γ) · δ_k < ε/2` (a guarantee).
+/// * γ = 0: one sweep is exact.
+/// * γ = 1: there is no contraction, and `δ_k < ε` alone can stop far from
+///   `V*` (about 2e-7 with ε = 1e-8 on FrozenLake-v1, where the residual
+///   shrinks by ρ ≈ 0.95 a sweep). The run stops when `δ_k < ε` *and* the
+///   geometric estimate of the distance still to go, `δ_k · ρ/(1 - ρ)` with
+///   `ρ = δ_k / δ_{k-1}` the observed rate, is below ε too (an estimate,
+///   not a guarantee: exact once the rate has settled, as it does on
+///   problems where every policy terminates), or when `δ_k` is at the
+///   rounding level of the values (`δ_k ≤ 8 ε_mach · max|V|`), or 0.
+#[derive(Debug, Clone)]
+pub struct StoppingRule {
+    tolerance: f64,
+    gamma: f64,
+    last: Option<f64>,
+}
+
+impl StoppingRule {
+    /// The rule for tolerance ε and discount γ.
+    pub fn new(tolerance: f64, gamma: f64) -> StoppingRule {
+        StoppingRule { tolerance, gamma, last: None }
+    }
+
+    /// Whether the sweep that gave `residual` and `values` meets the rule
+    /// (call once per sweep, in order).
+    pub fn met(&mut self, residual: f64, values: &[f64]) -> bool {
+        let prev = self.last.replace(residual);
+        if self.gamma < 1.0 {
+            return residual < ValueIteration::threshold(self.tolerance, self.gamma);
+        }
+        if residual == 0.0 {
+            return true;
+        }
+        // (a NaN residual never meets the rule)
+        if residual.is_nan() || residual >= self.tolerance {
+            return false;
+        }
+        let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if residual <= 8.0 * f64::EPSILON * scale {
+            return true;
+        }
+        match prev {
+            Some(p) if p > 0.0 && residual < p => {
+                let rho = residual / p;
+                residual * rho / (1.0 - rho) < self.tolerance
+            }
+            _ => false,
+        }
+    }
+
+    /// The rule in words, for reports: `residual < ε(1-γ)/(2γ) = 5.56e-10,
+    /// so ||V - V*|| < ε/2 = 5.0e-9` and the like.
+    pub fn describe(tolerance: f64, gamma: f64) -> String {
+        if gamma <= 0.0 {
+            "γ = 0: one sweep is exact".to_string()
+        } else if gamma < 1.0 {
+            format!(
+                "residual < ε(1-γ)/(2γ) = {:.2e}, so ||V - V*|| < ε/2 = {:.1e}",
+                ValueIteration::threshold(tolerance, gamma),
+                tolerance / 2.0
+            )
+        } else {
+            format!(
+                "residual < ε = {tolerance:.1e} and estimated distance to V* residual·ρ/(1-ρ) < ε, \
+                 ρ the last ratio of residuals (γ = 1: an estimate, no bound)"
+            )
+        }
+    }
+
+    /// What is known of `||V - V*||_∞` after a sweep with `residual`: the
+    /// bound `γ/(1-γ) · residual` when γ < 1, nothing when γ = 1.
+    pub fn error_bound(gamma: f64, residual: f64) -> Option<f64> {
+        if gamma <= 0.0 {
+            Some(0.0)
+        } else if gamma < 1.0 {
+            Some(gamma / (1.0 - gamma) * residual)
+        } else {
+            None
+        }
+    }
+}
+
+/// Why values diverge, by discount: a reward cycle that never ends (γ = 1),
+/// or rewards too large for floating point (γ < 1, where values are bounded
+/// by max|r| / (1 - γ)).
+fn diverge_cause(discount: f64) -> String {
+    if discount >= 1.0 {
+        "with discount 1 some policy collects reward forever without terminating".to_string()
+    } else {
+        format!(
+            "with discount {discount} the values are bounded by max|r|/(1-γ), so the rewards are too large \
+             for floating point"
+        )
+    }
 }
 
 /// Why an iterative planner stopped.
@@ -487,6 +591,7 @@ pub(crate) struct DivergenceGuard {
     history: std::collections::VecDeque<f64>,
     limit: f64,
     active: bool,
+    gamma: f64,
 }
 
 impl DivergenceGuard {
@@ -497,6 +602,7 @@ impl DivergenceGuard {
             history: std::collections::VecDeque::new(),
             limit: 1e15 * max_abs_reward(mdp).max(1.0),
             active: gamma >= 1.0,
+            gamma,
         }
     }
 
@@ -510,7 +616,7 @@ impl DivergenceGuard {
             }
         });
         if !value.is_finite() || value.abs() > self.limit || !residual.is_finite() {
-            return Err(PlanError::Diverged { iteration, state, value });
+            return Err(PlanError::Diverged { iteration, state, value, discount: self.gamma });
         }
         if !self.active {
             return Ok(());
@@ -519,7 +625,7 @@ impl DivergenceGuard {
         if self.history.len() as u64 > self.window {
             let old = self.history.pop_front().unwrap_or(0.0);
             if residual > 0.0 && residual >= old * (1.0 - 1e-12) {
-                return Err(PlanError::Diverged { iteration, state, value });
+                return Err(PlanError::Diverged { iteration, state, value, discount: self.gamma });
             }
         }
         Ok(())

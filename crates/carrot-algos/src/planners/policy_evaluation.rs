@@ -22,11 +22,11 @@ use std::collections::VecDeque;
 
 use carrot_core::{Event, Mdp, Observer};
 
+use super::StoppingRule;
 use super::{
     check_tolerance, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard, PlanError, PolicyRef, Raw, Sweep,
     TerminationReason, DONE,
 };
-use crate::planners::value_iteration::ValueIteration;
 
 /// Largest number of unknowns solved by dense LU; larger systems are solved iteratively.
 pub const DIRECT_LIMIT: usize = 1000;
@@ -336,7 +336,7 @@ impl IterativeEvaluation {
         policy.check(mdp)?;
         let gamma = resolve_discount(mdp, self.discount)?;
         check_tolerance(self.tolerance)?;
-        let threshold = ValueIteration::threshold(self.tolerance, gamma);
+        let mut stop = StoppingRule::new(self.tolerance, gamma);
         let mut v = vec![0.0; mdp.num_states()];
         let mut scratch = vec![0.0; if self.sweep == Sweep::Jacobi { v.len() } else { 0 }];
         let mut guard = DivergenceGuard::new(mdp, gamma);
@@ -354,7 +354,7 @@ impl IterativeEvaluation {
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if residual < threshold {
+            if stop.met(residual, &v) {
                 termination = TerminationReason::Converged;
                 break;
             }

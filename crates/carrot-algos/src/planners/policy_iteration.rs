@@ -18,8 +18,8 @@ use rayon::prelude::*;
 use super::policy_evaluation::{evaluate_exact, policy_sweep_gauss_seidel, policy_sweep_jacobi};
 use super::value_iteration::{finish, ValueIteration};
 use super::{
-    check_tolerance, resolve_discount, DivergenceGuard, PlanError, PolicyRef, Raw, Solution, Sweep, TerminationReason,
-    CHUNK,
+    check_tolerance, resolve_discount, DivergenceGuard, PlanError, PolicyRef, Raw, Solution, StoppingRule, Sweep,
+    TerminationReason, CHUNK,
 };
 
 /// Policy iteration's settings.
@@ -63,7 +63,12 @@ impl PolicyIteration {
             let v = match evaluate_exact(mdp, &policy, Some(gamma)) {
                 Ok(v) => v.values,
                 Err(PlanError::UnboundedValue { state, .. }) => {
-                    return Err(PlanError::Diverged { iteration: iterations, state, value: f64::INFINITY })
+                    return Err(PlanError::Diverged {
+                        iteration: iterations,
+                        state,
+                        value: f64::INFINITY,
+                        discount: gamma,
+                    })
                 }
                 Err(e) => return Err(e),
             };
@@ -89,7 +94,7 @@ impl PolicyIteration {
             }
         };
         if let Some((state, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(PlanError::Diverged { iteration: iterations, state, value });
+            return Err(PlanError::Diverged { iteration: iterations, state, value, discount: gamma });
         }
         let mut sol = finish(mdp, gamma, values, iterations, 0.0, termination);
         sol.policy = policy;
@@ -161,7 +166,7 @@ impl ModifiedPolicyIteration {
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         check_tolerance(self.tolerance)?;
-        let threshold = ValueIteration::threshold(self.tolerance, gamma);
+        let mut stop = StoppingRule::new(self.tolerance, gamma);
         let raw = Raw::new(mdp);
         let n = mdp.num_states();
         let mut v = vec![0.0; n];
@@ -177,7 +182,7 @@ impl ModifiedPolicyIteration {
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if residual < threshold {
+            if stop.met(residual, &v) {
                 termination = TerminationReason::Converged;
                 break;
             }

@@ -120,7 +120,8 @@ fn diverging_values_are_a_clear_error() {
     let m = positive_cycle();
     for sweep in [Sweep::Jacobi, Sweep::GaussSeidel] {
         match (ValueIteration { sweep, ..Default::default() }).solve(&m, &mut ()) {
-            Err(PlanError::Diverged { iteration, state: 0, value }) => {
+            Err(PlanError::Diverged { iteration, state: 0, value, discount }) => {
+                assert_eq!(discount, 1.0);
                 assert!(iteration > 1000 && iteration < 1100, "{iteration}");
                 assert_eq!(value, iteration as f64);
             }
@@ -257,7 +258,16 @@ fn grading_the_optimum_and_worse_tables() {
     let exact = evaluate_exact(&m, &uniform, None).unwrap();
     assert!(close(g0.policy_value, exact.values[0], 1e-12));
     assert!(g0.ratio.unwrap() < 0.0 && g0.regret > 4.58);
-    assert!(close(g0.max_q_error.unwrap(), pi.q.values().iter().fold(0.0f64, |a, x| a.max(x.abs())), 1e-12));
+    // max_q_error counts only the reachable pairs: not s5, never occupied, nor the terminal s9
+    let reachable = m.reachable();
+    let reachable_max = (0..9)
+        .filter(|&s| reachable[s] && !m.is_terminal(s))
+        .flat_map(|s| pi.q.row(s).to_vec())
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(!reachable[4]);
+    assert!(close(g0.max_q_error.unwrap(), reachable_max, 1e-12));
+    // every action is greedy in a row of zeros
+    assert_eq!(g0.max_q_error_greedy, g0.max_q_error);
     assert!(g0.optimal_action_share > 0.0 && g0.optimal_action_share < 1.0);
 
     let wrong = QTable::new(3, 4, 0.0, vec![], vec![]);
@@ -442,4 +452,60 @@ proptest! {
         prop_assert!(close(start_value(&m, &timed), best, 1e-9));
         prop_assert!(close(forward_value(&m, &fh.policy.0, gamma), best, 1e-9));
     }
+}
+
+#[test]
+fn divergence_at_a_discount_below_one_does_not_blame_discount_one() {
+    // rewards near the top of f64: values pass the guard's limit at γ = 0.9
+    let mut b = MdpBuilder::new(2, 1);
+    b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1e308)).outcome(1, 0, OutcomeSpec::new(1, 1.0, 0.0)).discount(0.9);
+    let m = b.build().unwrap();
+    let e = ValueIteration::default().solve(&m, &mut ()).unwrap_err();
+    assert!(matches!(e, PlanError::Diverged { discount: 0.9, .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(!text.contains("discount 1"), "{text}");
+    assert!(text.contains("with discount 0.9"), "{text}");
+}
+
+#[test]
+fn value_iteration_at_discount_one_stops_within_tolerance_of_v_star_on_frozen_lake() {
+    let m = frozen_lake();
+    let exact = PolicyIteration::default().solve(&m, &mut ()).unwrap();
+    let vi = ValueIteration { tolerance: 1e-8, ..Default::default() }.solve(&m, &mut ()).unwrap();
+    assert_eq!(vi.termination, TerminationReason::Converged);
+    let dist = vi.values.iter().zip(&exact.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    // a stop on the residual alone (< 1e-8) leaves about 2e-7 to go here
+    assert!(dist < 1e-8, "||V - V*|| = {dist:e} after {} sweeps", vi.iterations);
+}
+
+/// From state 0, `go` ends the episode with +1 and `detour` leads to state 1,
+/// which offers the same choice (`go`: +1 and the end; `stay`: 0, and stay).
+fn detour() -> Mdp {
+    let mut b = MdpBuilder::new(3, 2);
+    b.outcome(0, 0, OutcomeSpec::new(2, 1.0, 1.0))
+        .outcome(0, 1, OutcomeSpec::new(1, 1.0, 0.0))
+        .outcome(1, 0, OutcomeSpec::new(2, 1.0, 1.0))
+        .outcome(1, 1, OutcomeSpec::new(1, 1.0, 0.0))
+        .terminal(2)
+        .discount(0.9);
+    b.build().unwrap()
+}
+
+#[test]
+fn a_table_optimal_from_the_start_but_wrong_elsewhere_gets_two_different_grades() {
+    let m = detour();
+    // right in state 0 (go), wrong in state 1 (stay for ever), which only a detour reaches
+    let q = QTable::from_values(3, 2, vec![1.0, 0.9, 0.5, 0.95, 0.0, 0.0], vec![], vec![]).unwrap();
+    let g = grade_q_table(&m, &q, None).unwrap();
+    use crate::evaluation::grade::GradeFrom;
+    let start = g.from(GradeFrom::Start);
+    assert!(close(start.ratio.unwrap(), 1.0, 1e-12) && start.regret.abs() < 1e-12, "{g:?}");
+    // from all reachable states, uniform over {0, 1}: the policy gets (1 + 0) / 2, the optimum 1
+    let all = g.from(GradeFrom::All);
+    assert!(close(all.policy_value, 0.5, 1e-12) && close(all.optimal_value, 1.0, 1e-12), "{g:?}");
+    assert!(close(all.ratio.unwrap(), 0.5, 1e-12));
+    assert_eq!((g.optimal_action_share, g.reachable_states), (0.5, 2));
+    // the worst pair is (1, go), 0.5 off; of the actions the policy takes, (1, stay), 0.05 off
+    assert!(close(g.max_q_error.unwrap(), 0.5, 1e-12));
+    assert!(close(g.max_q_error_greedy.unwrap(), 0.05, 1e-12));
 }

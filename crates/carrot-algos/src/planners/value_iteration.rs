@@ -16,14 +16,15 @@
 //! (Puterman Thm 6.3.1; Williams & Baird 1993). The Gauss-Seidel operator is
 //! also a γ-contraction in the sup norm (Puterman §6.3.3), so the same bound
 //! holds for its residual. With γ = 1 there is no such bound: the run stops
-//! when the residual is below ε, and a residual that stops shrinking while
-//! values grow is reported as [`PlanError::Diverged`].
+//! when the residual and the estimated distance still to go are both below ε
+//! ([`StoppingRule`]), and a residual that stops shrinking while values grow
+//! is reported as [`PlanError::Diverged`].
 
 use carrot_core::{Event, Mdp, Observer, TabularPolicy};
 
 use super::{
     check_tolerance, greedy_policy, q_from_values, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard,
-    PlanError, Raw, Solution, Sweep, TerminationReason,
+    PlanError, Raw, Solution, StoppingRule, Sweep, TerminationReason,
 };
 
 /// Value iteration's settings.
@@ -88,7 +89,7 @@ impl ValueIteration {
                 *x = 0.0;
             }
         }
-        let threshold = Self::threshold(self.tolerance, gamma);
+        let mut stop = StoppingRule::new(self.tolerance, gamma);
         let mut guard = DivergenceGuard::new(mdp, gamma);
         let mut scratch = if self.sweep == Sweep::Jacobi { vec![0.0; n] } else { Vec::new() };
         let mut iterations = 0;
@@ -106,7 +107,7 @@ impl ValueIteration {
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if residual < threshold {
+            if stop.met(residual, &v) {
                 termination = TerminationReason::Converged;
                 break;
             }

@@ -1,10 +1,11 @@
 //! `carrot eval`: run a Q-table's greedy policy and report the reward it
 //! collects; on explicit models, also grade it exactly against the optimum.
 
+use std::fmt::Write as _;
 use std::path::Path;
 
 use carrot_algos::evaluation::evaluate;
-use carrot_algos::evaluation::grade::{default_horizon, Grade, Optimum};
+use carrot_algos::evaluation::grade::{default_horizon, Grade, GradeFrom, Optimum};
 use carrot_core::{Env, EnvSpec, Mdp, MdpEnv, Observe, QTable};
 use serde_json::{json, Value};
 
@@ -94,22 +95,32 @@ pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Resul
 }
 
 /// Add the exact grade to an evaluation's JSON object, under the documented
-/// keys: `policy_value`, `optimal_value`, `ratio`, `regret`,
-/// `optimal_action_share`, `max_q_error`, `grade_horizon` (null: infinite),
-/// `grade_discount`, `reachable_states`, and `grade_error` (null unless the
-/// grade could not be computed, when the others are null).
+/// keys: from the start distribution `policy_value`, `optimal_value`,
+/// `ratio`, `regret`; from all reachable states (a uniform start over them)
+/// `policy_value_all`, `optimal_value_all`, `ratio_all`, `regret_all`; then
+/// `optimal_action_share`, `max_q_error` (over reachable pairs),
+/// `max_q_error_greedy` (over the greedy actions of reachable states),
+/// `grade_horizon` (null: infinite), `grade_discount`, `reachable_states`,
+/// and `grade_error` (null unless the grade could not be computed, when the
+/// others are null).
 pub fn add_grade_json(v: &mut Value, horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) {
     let Value::Object(map) = v else { return };
     let fields = match g {
         Ok(g) => json!({
             "policy_value": finite(g.policy_value), "optimal_value": finite(g.optimal_value),
             "ratio": g.ratio.map(finite), "regret": finite(g.regret),
+            "policy_value_all": finite(g.all_states.policy_value),
+            "optimal_value_all": finite(g.all_states.optimal_value),
+            "ratio_all": g.all_states.ratio.map(finite), "regret_all": finite(g.all_states.regret),
             "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error.map(finite),
+            "max_q_error_greedy": g.max_q_error_greedy.map(finite),
             "reachable_states": g.reachable_states, "grade_error": null,
         }),
         Err(e) => json!({
             "policy_value": null, "optimal_value": null, "ratio": null, "regret": null,
-            "optimal_action_share": null, "max_q_error": null, "reachable_states": null, "grade_error": e,
+            "policy_value_all": null, "optimal_value_all": null, "ratio_all": null, "regret_all": null,
+            "optimal_action_share": null, "max_q_error": null, "max_q_error_greedy": null,
+            "reachable_states": null, "grade_error": e,
         }),
     };
     if let Value::Object(f) = fields {
@@ -133,7 +144,14 @@ pub fn finite(x: f64) -> Value {
     }
 }
 
-/// The exact grade as the text report's closing lines.
+/// A ratio for text: four decimals, or why there is none.
+pub fn ratio_text(r: Option<f64>) -> String {
+    r.map_or("undefined (the optimum is 0)".to_string(), |r| format!("{r:.4}"))
+}
+
+/// The exact grade as the text report's closing lines: a summary line with
+/// the ratio from the start distribution and from all reachable states and
+/// the optimal-action share beside them, then each number.
 pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) -> String {
     let under = match horizon {
         Some(h) => format!("within the {h}-step time limit, discount {discount}"),
@@ -141,16 +159,40 @@ pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<G
     };
     match g {
         Ok(g) => {
-            let ratio = g.ratio.map_or("undefined (the optimum is 0)".to_string(), |r| format!("{r:.4}"));
-            format!(
-                "\nExact grade ({under}; greedy policy, ties uniform)\n  policy_value            {:.6}\n  optimal_value           {:.6}\n  ratio                   {ratio}\n  regret                  {:.6}\n  optimal_action_share    {:.4} (of {} reachable states)\n  max_q_error             {:.6}\n",
-                g.policy_value,
-                g.optimal_value,
-                g.regret,
-                g.optimal_action_share,
+            let (start, all) = (g.from(GradeFrom::Start), g.from(GradeFrom::All));
+            let mut out = format!("\nExact grade ({under}; greedy policy, ties uniform)\n");
+            let _ = writeln!(
+                out,
+                "  ratio {} from the start, {} from all {} reachable states; optimal_action_share {:.4}",
+                ratio_text(start.ratio),
+                ratio_text(all.ratio),
                 g.reachable_states,
-                g.max_q_error.unwrap_or(f64::NAN)
-            )
+                g.optimal_action_share
+            );
+            let rows: [(&str, String); 12] = [
+                ("policy_value", format!("{:.6} (from the start distribution)", start.policy_value)),
+                ("optimal_value", format!("{:.6}", start.optimal_value)),
+                ("ratio", ratio_text(start.ratio)),
+                ("regret", format!("{:.6}", start.regret)),
+                ("policy_value_all", format!("{:.6} (uniform over the reachable states)", all.policy_value)),
+                ("optimal_value_all", format!("{:.6}", all.optimal_value)),
+                ("ratio_all", ratio_text(all.ratio)),
+                ("regret_all", format!("{:.6}", all.regret)),
+                (
+                    "optimal_action_share",
+                    format!("{:.4} (of {} reachable states)", g.optimal_action_share, g.reachable_states),
+                ),
+                ("max_q_error", format!("{:.6} (over reachable pairs)", g.max_q_error.unwrap_or(f64::NAN))),
+                (
+                    "max_q_error_greedy",
+                    format!("{:.6} (over the greedy actions)", g.max_q_error_greedy.unwrap_or(f64::NAN)),
+                ),
+                ("reachable_states", format!("{}", g.reachable_states)),
+            ];
+            for (k, v) in rows {
+                let _ = writeln!(out, "  {k:<22}  {v}");
+            }
+            out
         }
         Err(e) => format!("\nExact grade ({under}): not available: {e}\n"),
     }

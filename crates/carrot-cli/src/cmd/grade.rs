@@ -8,7 +8,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use carrot_algos::evaluation::grade::{Grade, Optimum};
+use carrot_algos::evaluation::grade::{Grade, GradeFrom, Optimum};
 use carrot_core::{EnvSpec, Observe};
 use serde_json::{json, Value};
 
@@ -27,10 +27,15 @@ Examples:
 
 Each Q-table's greedy policy (ties uniform, as rollouts break them at random) is evaluated exactly,
 with the environment's discount, under its time limit if it has one (--horizon overrides), and
-set beside the optimum, which is computed once. Rows are ranked by policy_value, highest first;
-files that cannot be read or do not fit the environment come last, with the reason.
-Columns: rank, file, policy_value, ratio, regret, optimal_action_share, max_q_error, error.
-The JSON object has env, optimal_value, horizon, discount and grades (one object per file).
+set beside the optimum, which is computed once. --grade-from says where the values start:
+`start` (the default) from the environment's start distribution, `all` from a uniform start over
+every non-terminal state reachable from it, which also judges the states a good run never visits.
+The output says which was used. Rows are ranked by that policy_value, highest first; files that
+cannot be read or do not fit the environment come last, with the reason.
+Columns: rank, file, policy_value, ratio, regret (all three from --grade-from), optimal_action_share
+(over the reachable states), max_q_error (over reachable pairs), max_q_error_greedy (over the
+greedy actions of the reachable states), grade_from, error.
+The JSON object has env, grade_from, optimal_value, horizon, discount and grades (one object per file).
 The exit code is 0 when the environment and the optimum could be computed, whatever the files.";
 
 /// How `carrot grade` prints its table.
@@ -66,6 +71,28 @@ pub struct GradeArgs {
     /// Grade over the first H steps (`none`: infinite horizon) [default: the environment's time limit].
     #[arg(long, value_name = "H", value_parser = parse_horizon)]
     pub horizon: Option<HorizonArg>,
+    /// Rank by the value from the start distribution, or from all reachable states (uniform).
+    #[arg(long, value_enum, default_value_t)]
+    pub grade_from: GradeFromArg,
+}
+
+/// `--grade-from`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum GradeFromArg {
+    /// From the environment's start distribution.
+    #[default]
+    Start,
+    /// From a uniform start over the non-terminal states reachable from the start distribution.
+    All,
+}
+
+impl From<GradeFromArg> for GradeFrom {
+    fn from(a: GradeFromArg) -> GradeFrom {
+        match a {
+            GradeFromArg::Start => GradeFrom::Start,
+            GradeFromArg::All => GradeFrom::All,
+        }
+    }
 }
 
 /// One row of the table.
@@ -92,17 +119,20 @@ pub fn run(args: GradeArgs) -> Result<()> {
             Row { file, grade }
         })
         .collect();
+    let from = GradeFrom::from(args.grade_from);
     // graded rows by policy value (highest first, then by file name), then the failures in the order given
     rows.sort_by(|a, b| match (&a.grade, &b.grade) {
-        (Ok(x), Ok(y)) => y.policy_value.total_cmp(&x.policy_value).then_with(|| a.file.cmp(&b.file)),
+        (Ok(x), Ok(y)) => {
+            y.from(from).policy_value.total_cmp(&x.from(from).policy_value).then_with(|| a.file.cmp(&b.file))
+        }
         (Ok(_), Err(_)) => std::cmp::Ordering::Less,
         (Err(_), Ok(_)) => std::cmp::Ordering::Greater,
         (Err(_), Err(_)) => std::cmp::Ordering::Equal,
     });
     let text = match args.format {
-        GradeFormat::Text => text_table(&args.env, &optimum, &rows),
-        GradeFormat::Csv => csv_table(&rows),
-        GradeFormat::Json => json_table(&args.env, &optimum, &rows),
+        GradeFormat::Text => text_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
+        GradeFormat::Csv => csv_table(&rows, from),
+        GradeFormat::Json => json_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
     };
     match &args.out {
         Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes())),
@@ -122,29 +152,31 @@ fn under(o: &Optimum) -> String {
     }
 }
 
-fn text_table(env: &str, o: &Optimum, rows: &[Row]) -> String {
+fn text_table(env: &str, o: &Optimum, optimal_value: f64, rows: &[Row], from: GradeFrom) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "Grades on {env} ({}): optimal value {:.6}", under(o), o.value);
+    let _ = writeln!(out, "Grades on {env} ({}), {}: optimal value {:.6}", under(o), from.describe(), optimal_value);
     let fw = rows.iter().map(|r| r.file.chars().count()).max().unwrap_or(4).max(4);
     let _ = writeln!(
         out,
-        "{:>4}  {:<fw$}  {:>12}  {:>8}  {:>12}  {:>14}  {:>11}",
-        "rank", "file", "policy_value", "ratio", "regret", "optimal_action", "max_q_error"
+        "{:>4}  {:<fw$}  {:>12}  {:>8}  {:>12}  {:>14}  {:>11}  {:>11}",
+        "rank", "file", "policy_value", "ratio", "regret", "optimal_action", "max_q_error", "greedy_q_err"
     );
     let mut rank = 0;
     for r in rows {
         match &r.grade {
             Ok(g) => {
                 rank += 1;
-                let ratio = g.ratio.map_or("-".to_string(), |x| format!("{x:.4}"));
+                let v = g.from(from);
+                let ratio = v.ratio.map_or("-".to_string(), |x| format!("{x:.4}"));
                 let _ = writeln!(
                     out,
-                    "{rank:>4}  {:<fw$}  {:>12.6}  {ratio:>8}  {:>12.6}  {:>14.4}  {:>11.4}",
+                    "{rank:>4}  {:<fw$}  {:>12.6}  {ratio:>8}  {:>12.6}  {:>14.4}  {:>11.4}  {:>11.4}",
                     r.file,
-                    g.policy_value,
-                    g.regret,
+                    v.policy_value,
+                    v.regret,
                     g.optimal_action_share,
-                    g.max_q_error.unwrap_or(f64::NAN)
+                    g.max_q_error.unwrap_or(f64::NAN),
+                    g.max_q_error_greedy.unwrap_or(f64::NAN)
                 );
             }
             Err(e) => {
@@ -155,29 +187,35 @@ fn text_table(env: &str, o: &Optimum, rows: &[Row]) -> String {
     out
 }
 
-fn csv_table(rows: &[Row]) -> String {
-    let mut out = String::from("rank,file,policy_value,ratio,regret,optimal_action_share,max_q_error,error\n");
+fn csv_table(rows: &[Row], from: GradeFrom) -> String {
+    let mut out = String::from(
+        "rank,file,policy_value,ratio,regret,optimal_action_share,max_q_error,max_q_error_greedy,grade_from,error\n",
+    );
     let mut rank = 0;
     for r in rows {
         match &r.grade {
             Ok(g) => {
                 rank += 1;
+                let v = g.from(from);
                 let _ = writeln!(
                     out,
-                    "{rank},{},{},{},{},{},{},",
+                    "{rank},{},{},{},{},{},{},{},{},",
                     crate::cmd::solve::csv_field(&r.file),
-                    g.policy_value,
-                    g.ratio.map_or(String::new(), |x| x.to_string()),
-                    g.regret,
+                    v.policy_value,
+                    v.ratio.map_or(String::new(), |x| x.to_string()),
+                    v.regret,
                     g.optimal_action_share,
-                    g.max_q_error.map_or(String::new(), |x| x.to_string())
+                    g.max_q_error.map_or(String::new(), |x| x.to_string()),
+                    g.max_q_error_greedy.map_or(String::new(), |x| x.to_string()),
+                    from.name()
                 );
             }
             Err(e) => {
                 let _ = writeln!(
                     out,
-                    ",{},,,,,,{}",
+                    ",{},,,,,,,{},{}",
                     crate::cmd::solve::csv_field(&r.file),
+                    from.name(),
                     crate::cmd::solve::csv_field(&one_line(e))
                 );
             }
@@ -186,29 +224,32 @@ fn csv_table(rows: &[Row]) -> String {
     out
 }
 
-fn json_table(env: &str, o: &Optimum, rows: &[Row]) -> String {
+fn json_table(env: &str, o: &Optimum, optimal_value: f64, rows: &[Row], from: GradeFrom) -> String {
     let mut rank = 0;
     let grades: Vec<Value> = rows
         .iter()
         .map(|r| match &r.grade {
             Ok(g) => {
                 rank += 1;
+                let v = g.from(from);
                 json!({
-                    "rank": rank, "file": r.file, "policy_value": finite(g.policy_value),
-                    "ratio": g.ratio.map(finite), "regret": finite(g.regret),
+                    "rank": rank, "file": r.file, "policy_value": finite(v.policy_value),
+                    "ratio": v.ratio.map(finite), "regret": finite(v.regret),
                     "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error.map(finite),
+                    "max_q_error_greedy": g.max_q_error_greedy.map(finite),
                     "error": null,
                 })
             }
             Err(e) => json!({
                 "rank": null, "file": r.file, "policy_value": null, "ratio": null, "regret": null,
-                "optimal_action_share": null, "max_q_error": null, "error": one_line(e),
+                "optimal_action_share": null, "max_q_error": null, "max_q_error_greedy": null,
+                "error": one_line(e),
             }),
         })
         .collect();
     let v = json!({
-        "env": env, "optimal_value": finite(o.value), "horizon": o.horizon, "discount": o.discount,
-        "graded": rank, "files": rows.len(), "grades": grades,
+        "env": env, "grade_from": from.name(), "optimal_value": finite(optimal_value),
+        "horizon": o.horizon, "discount": o.discount, "graded": rank, "files": rows.len(), "grades": grades,
     });
     format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
 }

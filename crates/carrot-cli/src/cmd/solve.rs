@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use carrot_algos::planners::{
-    FiniteHorizon, ModifiedPolicyIteration, PlanError, PolicyIteration, Solution, Sweep, TerminationReason,
-    ValueIteration,
+    FiniteHorizon, ModifiedPolicyIteration, PlanError, PolicyIteration, Solution, StoppingRule, Sweep,
+    TerminationReason, ValueIteration,
 };
-use carrot_core::{Mdp, QTable};
+use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
 
 use crate::app::{ModelOpts, ProgressKind};
@@ -31,9 +31,19 @@ Examples:
 Methods: vi (value iteration, Jacobi sweeps, parallel), gs (value iteration, Gauss-Seidel sweeps),
 pi (policy iteration, exact evaluation), mpi (modified policy iteration, --sweeps partial sweeps).
 With 0 < γ < 1, vi/gs/mpi stop on the first sweep with residual < T (1-γ)/(2γ), which guarantees
-||V - V*|| <= T; with γ = 1 they stop when the residual is below T. A model whose values diverge
-(γ = 1 and a reward cycle that never ends) is an error (exit code 1), never an endless loop.
+||V - V*|| <= T/2. With γ = 1 there is no such bound: they stop when the residual is below T and
+the estimated distance still to go, residual·ρ/(1-ρ) with ρ the ratio of the last two residuals,
+is below T too (an estimate; the residual alone can stop 20x T away from V*). The report says which
+rule was used. A model whose values diverge (γ = 1 and a reward cycle that never ends) is an error
+(exit code 1), never an endless loop. A run that reaches --max-iterations before its stopping rule
+writes its results, says \"stopped at the iteration limit\" with the residual and the bound on
+||V - V*|| it gives (γ/(1-γ)·residual), and exits with code 5 unless --allow-unconverged.
 See docs/algorithms.md.
+
+Values are reported in the model's own reward convention: V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]
+when rewards are paid on entering a state (the default), Russell & Norvig's utilities
+U(s) = R(s) + γ V(s) when the model declares `reward_paid: for_being_in` (robot-nav does). Q is the
+same number in both: Q(s,a) = Σ P(s'|s,a) [R(s') + γ V(s')] = Σ P(s'|s,a) U(s').
 
 Without --horizon the problem is the infinite-horizon one: a time limit is ignored (it truncates,
 it does not change the dynamics). With --horizon H the optimum is over the first H steps, by backward
@@ -116,6 +126,9 @@ pub struct SolveArgs {
     /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi).
     #[arg(long, value_name = "N")]
     pub max_iterations: Option<u64>,
+    /// Exit 0 when the budget runs out before the stopping rule (otherwise exit code 5).
+    #[arg(long)]
+    pub allow_unconverged: bool,
     /// Partial evaluation sweeps per step of modified policy iteration.
     #[arg(long, value_name = "M", default_value_t = 5)]
     pub sweeps: u32,
@@ -270,15 +283,15 @@ pub fn run(args: SolveArgs) -> Result<()> {
         }
     };
     let secs = started.elapsed().as_secs_f64();
-    if planned.termination == "max-iterations" {
-        eprintln!(
-            "warning: the planner stopped after {} iterations without meeting its stopping rule \
-             (residual {:e}); raise --max-iterations",
-            planned.iterations,
-            planned.residual.unwrap_or(f64::NAN)
-        );
+    // Report V in the model's own convention (U = R + γV when rewards are paid for being in a state).
+    let mut planned = planned;
+    planned.values = m.values_in_convention(planned.discount, &planned.values);
+    planned.start_value = carrot_algos::planners::start_value(&m, &planned.values);
+    let unconverged = (planned.termination == "max-iterations").then(|| stop_text(&args, &planned));
+    if let (Some(t), true) = (&unconverged, args.allow_unconverged) {
+        eprintln!("warning: {}: {t} (--allow-unconverged)", args.env);
     }
-    let meta = metadata(&args, &planned);
+    let meta = metadata(&args, &m, &planned);
     if let Some(p) = &args.out {
         crate::error::written(carrot_formats::qtable_io::write_qtable(p, &planned.q, &meta))?;
     }
@@ -313,9 +326,30 @@ pub fn run(args: SolveArgs) -> Result<()> {
                 .map(|row| row.iter().map(|&a| m.action_names()[a].as_str()).collect::<Vec<_>>())
                 .collect::<Vec<_>>());
         }
-        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
+        output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()))?;
+    } else {
+        output::print(&report(&m, &args, &planned, secs))?;
     }
-    output::print(&report(&m, &args, &planned, secs))
+    match unconverged {
+        Some(t) if !args.allow_unconverged => Err(CliError::unconverged(format!(
+            "{}: {t}; the results above are not converged (raise --max-iterations, or pass --allow-unconverged \
+             to accept them)",
+            args.env
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// "stopped at the iteration limit (50 sweeps), residual 8.1e-2, bound ||V - V*|| <= 1.5e0".
+fn stop_text(args: &SolveArgs, p: &Planned) -> String {
+    let what = if args.method == Method::Pi { "improvement steps" } else { "sweeps" };
+    let residual = p.residual.unwrap_or(f64::NAN);
+    let bound = match (args.method, StoppingRule::error_bound(p.discount, residual)) {
+        (Method::Pi, _) => "the policy was still changing".to_string(),
+        (_, Some(b)) => format!("bound ||V - V*|| <= γ/(1-γ)·residual = {b:.1e}"),
+        (_, None) => "no bound on ||V - V*|| at γ = 1".to_string(),
+    };
+    format!("stopped at the iteration limit ({} {what}), residual {residual:.1e}, {bound}", p.iterations)
 }
 
 fn solve_stationary(
@@ -354,7 +388,7 @@ fn solve_stationary(
     }
 }
 
-fn metadata(args: &SolveArgs, p: &Planned) -> Map<String, Value> {
+fn metadata(args: &SolveArgs, model: &Mdp, p: &Planned) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
     m.insert("env".into(), json!(args.env));
@@ -370,10 +404,16 @@ fn metadata(args: &SolveArgs, p: &Planned) -> Map<String, Value> {
     m.insert("horizon".into(), json!(p.horizon));
     if p.horizon.is_none() {
         m.insert("tolerance".into(), json!(args.tolerance));
+        if args.method != Method::Pi {
+            m.insert("stopping_rule".into(), json!(StoppingRule::describe(args.tolerance, p.discount)));
+            let bound = p.residual.and_then(|r| StoppingRule::error_bound(p.discount, r));
+            m.insert("error_bound".into(), bound.map_or(Value::Null, finite));
+        }
     }
     m.insert("iterations".into(), json!(p.iterations));
     m.insert("residual".into(), p.residual.map_or(Value::Null, finite));
     m.insert("termination".into(), json!(p.termination));
+    m.insert("reward_paid".into(), json!(model.reward_timing().name()));
     m
 }
 
@@ -384,6 +424,9 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
     match p.horizon {
         Some(h) => {
             let _ = writeln!(out, ", horizon {h} steps (exact) in {secs:.3} s");
+        }
+        None if p.termination == "max-iterations" => {
+            let _ = writeln!(out, ", {} in {secs:.3} s", stop_text(args, p));
         }
         None => {
             let what = if args.method == Method::Pi { "improvement steps" } else { "sweeps" };
@@ -396,6 +439,17 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
             );
         }
     }
+    if p.horizon.is_none() && args.method != Method::Pi {
+        let _ = writeln!(out, "stopping rule: {}", StoppingRule::describe(args.tolerance, p.discount));
+    }
+    let utilities = m.reward_timing() == RewardTiming::ForBeingIn;
+    if utilities {
+        let _ = writeln!(
+            out,
+            "rewards are paid for being in a state (reward_paid: for_being_in): values are the utilities \
+             U(s) = R(s) + γ max_a Q(s,a), with Q(s,a) = Σ P(s'|s,a) U(s')"
+        );
+    }
     let horizon_note = match (p.horizon, m.max_steps()) {
         (None, Some(t)) => {
             format!(" (infinite horizon; the environment's time limit is {t} steps: `--horizon limit` plans within it)")
@@ -405,7 +459,12 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
     };
     let _ = writeln!(out, "start value {:.6}{horizon_note}", p.start_value);
     if m.num_states() <= PRINT_LIMIT {
-        let label = if p.horizon.is_some() { "V_0" } else { "V*" };
+        let label = match (p.horizon.is_some(), utilities) {
+            (true, false) => "V_0",
+            (true, true) => "U_0",
+            (false, false) => "V*",
+            (false, true) => "U* (utilities, Russell & Norvig's convention)",
+        };
         let _ = writeln!(out, "\n{label}");
         let w = m.state_names().iter().map(|n| n.chars().count()).max().unwrap_or(0).max(5);
         let _ = writeln!(out, "{:<w$}  value", "state");
