@@ -212,19 +212,19 @@ fn grid_files_with_the_ambiguous_slip_are_refused_showing_both_readings() {
 fn grid_files_past_the_cell_cap_are_refused_naming_the_cap() {
     let d = tmp();
     let f = path(&d, "big.grid");
-    // 1001 rows of 1000 cells: one row past MAX_GRID_CELLS
+    // 501 rows of 500 cells: one row past MAX_GRID_CELLS
     let mut text = String::from("S");
-    text.push_str(&".".repeat(999));
+    text.push_str(&".".repeat(499));
     text.push('\n');
-    for _ in 0..1000 {
-        text.push_str(&".".repeat(1000));
+    for _ in 0..500 {
+        text.push_str(&".".repeat(500));
         text.push('\n');
     }
     std::fs::write(&f, text).unwrap();
     fails(
         &["check", &f],
         3,
-        "big.grid:1001:1: the map has more than 1000000 cells (the grid reader's limit, MAX_GRID_CELLS",
+        "big.grid:501:1: the map has more than 250000 cells (the grid reader's limit, MAX_GRID_CELLS",
     );
 }
 

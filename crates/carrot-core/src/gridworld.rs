@@ -156,6 +156,17 @@ impl GridWorld {
         };
         b.state_names(names);
         b.action_names(self.actions.iter().map(|(n, _)| n.clone()).collect());
+        let moves_per_action = if self.slip > 0.0 { 3 } else { 1 };
+        let acting = self
+            .cells
+            .iter()
+            .filter(|c| match c.kind {
+                CellKind::Wall | CellKind::Goal => false,
+                CellKind::Hazard => self.hazard == HazardMode::Reset,
+                _ => true,
+            })
+            .count();
+        b.reserve_outcomes(acting * na * moves_per_action);
         let target = |i: usize, d: Direction| -> usize {
             let (dr, dc) = d.delta();
             let (r, c) = ((i / cols) as isize + dr, (i % cols) as isize + dc);
@@ -179,12 +190,9 @@ impl GridWorld {
             }
             for (a, &(_, d)) in self.actions.iter().enumerate() {
                 let [ccw, cw] = d.perpendicular();
-                let moves: Vec<(Direction, f64)> = if self.slip > 0.0 {
-                    vec![(d, 1.0 - self.slip), (ccw, self.slip / 2.0), (cw, self.slip / 2.0)]
-                } else {
-                    vec![(d, 1.0)]
-                };
-                for (dir, p) in moves {
+                let moves = [(d, 1.0 - self.slip), (ccw, self.slip / 2.0), (cw, self.slip / 2.0)];
+                let moves = if self.slip > 0.0 { &moves[..] } else { &[(d, 1.0)][..] };
+                for &(dir, p) in moves {
                     // `target` never lands on a wall, so `j` always has a state.
                     let next = cell_state[target(i, dir)].unwrap_or(s as u32) as usize;
                     b.outcome(s, a, OutcomeSpec::new(next, p, 0.0));

@@ -789,8 +789,28 @@ impl OutcomeSpec {
     }
 }
 
+/// An outcome as the builder stages it, in 40 bytes (an [`OutcomeSpec`]
+/// takes 72): the text interned, the next state and the percept as `u32`
+/// (values that do not fit are kept aside in [`MdpBuilder::wide`]).
+#[derive(Debug, Clone)]
+struct Staged {
+    sa: usize,
+    prob: f64,
+    reward: f64,
+    next: u32,
+    /// The percept, or [`NO_PERCEPT`].
+    percept: u32,
+    /// Index into the builder's texts.
+    text: u32,
+    terminates: bool,
+}
+
+/// A staged outcome without a percept.
+const NO_PERCEPT: u32 = u32::MAX;
+
 /// Builds an [`Mdp`] from outcomes given in any order; within a pair the
-/// given order is kept.
+/// given order is kept. Staging costs 40 bytes per outcome
+/// ([`MdpBuilder::reserve_outcomes`] sizes it once when the count is known).
 #[derive(Debug, Clone)]
 pub struct MdpBuilder {
     name: String,
@@ -799,7 +819,17 @@ pub struct MdpBuilder {
     state_names: Option<Vec<String>>,
     action_names: Option<Vec<String>>,
     percept_names: Option<Vec<String>>,
-    outcomes: Vec<(usize, OutcomeSpec)>,
+    outcomes: Vec<Staged>,
+    /// The outcomes (by index) whose next state or percept does not fit a
+    /// `u32`, with the values given, in increasing index order.
+    wide: Vec<(usize, usize, Option<usize>)>,
+    /// Interned output texts ("" is 0).
+    texts: Vec<String>,
+    text_index: HashMap<String, u32>,
+    /// Whether some outcome has a percept, and the largest.
+    max_percept: Option<usize>,
+    /// Whether the outcomes were given in pair order (no sort needed).
+    in_order: bool,
     terminal: Vec<bool>,
     start: Option<Vec<(usize, f64)>>,
     discount: f64,
@@ -825,6 +855,11 @@ impl MdpBuilder {
             action_names: None,
             percept_names: None,
             outcomes: Vec::new(),
+            wide: Vec::new(),
+            texts: vec![String::new()],
+            text_index: HashMap::new(),
+            max_percept: None,
+            in_order: true,
             terminal: vec![false; num_states.min(MAX_STATES)],
             start: None,
             discount: 1.0,
@@ -856,13 +891,59 @@ impl MdpBuilder {
         self.percept_names = Some(names);
         self
     }
+    /// Make room for `n` more outcomes, so that staging them allocates once.
+    pub fn reserve_outcomes(&mut self, n: usize) -> &mut Self {
+        self.outcomes.reserve(n);
+        self
+    }
     /// Add an outcome to the pair `(s, a)`.
     pub fn outcome(&mut self, s: usize, a: usize, o: OutcomeSpec) -> &mut Self {
         if a >= self.num_actions && self.bad_action.is_none() {
             self.bad_action = Some((s, a));
         }
-        self.outcomes.push((s.saturating_mul(self.num_actions).saturating_add(a), o));
+        let sa = s.saturating_mul(self.num_actions).saturating_add(a);
+        if self.outcomes.last().is_some_and(|l| l.sa > sa) {
+            self.in_order = false;
+        }
+        let next = u32::try_from(o.next).ok().filter(|&n| n != u32::MAX);
+        let percept = match o.percept {
+            None => Some(NO_PERCEPT),
+            Some(p) => u32::try_from(p).ok().filter(|&p| p != NO_PERCEPT),
+        };
+        if next.is_none() || percept.is_none() {
+            self.wide.push((self.outcomes.len(), o.next, o.percept));
+        }
+        if let Some(p) = o.percept {
+            self.max_percept = Some(self.max_percept.map_or(p, |m| m.max(p)));
+        }
+        let text = match self.text_index.get(o.text.as_str()) {
+            _ if o.text.is_empty() => 0,
+            Some(&id) => id,
+            None => {
+                let id = self.texts.len() as u32;
+                self.texts.push(o.text.clone());
+                self.text_index.insert(o.text, id);
+                id
+            }
+        };
+        self.outcomes.push(Staged {
+            sa,
+            prob: o.prob,
+            reward: o.reward,
+            next: next.unwrap_or(u32::MAX),
+            percept: percept.unwrap_or(NO_PERCEPT - 1),
+            text,
+            terminates: o.terminates,
+        });
         self
+    }
+    /// The next state and percept of staged outcome `i`, as given.
+    fn given(&self, i: usize) -> (usize, Option<usize>) {
+        let o = &self.outcomes[i];
+        match self.wide.binary_search_by_key(&i, |w| w.0) {
+            Ok(k) => (self.wide[k].1, self.wide[k].2),
+            Err(_) => (o.next as usize, (o.percept != NO_PERCEPT).then_some(o.percept as usize)),
+        }
     }
     /// Whether `s` has been declared terminal.
     pub fn is_terminal(&self, s: usize) -> bool {
@@ -941,10 +1022,10 @@ impl MdpBuilder {
                 return Err(ModelError::NameCount { what: "state reward", expected: ns, found: r.len() });
             }
         }
-        let uses_percepts = self.outcomes.iter().any(|(_, o)| o.percept.is_some()) || self.percept_names.is_some();
+        let uses_percepts = self.max_percept.is_some() || self.percept_names.is_some();
         let num_percepts = match &self.percept_names {
             Some(v) => v.len(),
-            None => self.outcomes.iter().filter_map(|(_, o)| o.percept).max().map_or(0, |m| m + 1),
+            None => self.max_percept.map_or(0, |m| m + 1),
         };
         let percept_names = if uses_percepts {
             self.percept_names.clone().unwrap_or_else(|| (0..num_percepts).map(|i| i.to_string()).collect())
@@ -958,25 +1039,30 @@ impl MdpBuilder {
             )));
         }
         let pairs = ns * na;
-        let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
-        for &(sa, ref o) in &self.outcomes {
-            if sa >= pairs {
+        for (i, o) in self.outcomes.iter().enumerate() {
+            if o.sa >= pairs {
                 return Err(ModelError::StateOutOfRange {
                     what: "the state or action of an outcome".into(),
-                    state: sa / na,
+                    state: o.sa / na,
                     states: ns,
                 });
             }
-            if o.next >= ns {
-                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: o.next, states: ns });
+            let (next, percept) = self.given(i);
+            if next >= ns {
+                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: next, states: ns });
             }
-            if let Some(p) = o.percept {
+            if let Some(p) = percept {
                 if p >= num_percepts {
                     return Err(ModelError::PerceptOutOfRange { percept: p, percepts: num_percepts });
                 }
             }
         }
-        order.sort_by_key(|&i| self.outcomes[i].0); // stable: keeps the given order within a pair
+        // Every staged next state and percept now fits its `u32`.
+        let order: Option<Vec<usize>> = (!self.in_order).then(|| {
+            let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
+            order.sort_by_key(|&i| self.outcomes[i].sa); // stable: keeps the given order within a pair
+            order
+        });
         let start = self.start_distribution(ns);
         let reset: Vec<u32> = (0..ns).filter(|&s| self.reset[s]).map(|s| s as u32).collect();
         // The start states an outcome into a reset state is expanded into.
@@ -995,10 +1081,10 @@ impl MdpBuilder {
                 Err(e) => return Err(e.clone()),
             }
         };
-        let width = |o: &OutcomeSpec| if self.reset[o.next] { reset_to.len() as u64 } else { 1 };
+        let width = |o: &Staged| if self.reset[o.next as usize] { reset_to.len() as u64 } else { 1 };
         let mut offsets = vec![0u64; pairs + 1];
-        for &(sa, ref o) in &self.outcomes {
-            offsets[sa + 1] += width(o);
+        for o in &self.outcomes {
+            offsets[o.sa + 1] += width(o);
         }
         for i in 0..pairs {
             offsets[i + 1] += offsets[i];
@@ -1008,16 +1094,20 @@ impl MdpBuilder {
         let mut prob = Vec::with_capacity(n);
         let mut reward = Vec::with_capacity(n);
         let mut percept = Vec::with_capacity(if uses_percepts { n } else { 0 });
-        let mut text_ids = Vec::with_capacity(n);
+        let with_texts = self.texts.len() > 1;
+        let mut text_ids = Vec::with_capacity(if with_texts { n } else { 0 });
+        // Texts are numbered in the order the model's outcomes first use them.
         let mut texts = vec![String::new()];
-        let mut text_index: HashMap<&str, u32> = HashMap::new();
-        text_index.insert("", 0);
+        let mut renumber: Vec<Option<u32>> = vec![None; self.texts.len()];
+        renumber[0] = Some(0);
         let mut reset_groups = Vec::new();
-        for &i in &order {
-            let o = &self.outcomes[i].1;
-            let entry = self.state_reward.as_ref().map_or(0.0, |r| r[o.next]);
-            let id = *text_index.entry(o.text.as_str()).or_insert_with(|| {
-                texts.push(o.text.clone());
+        let count = self.outcomes.len();
+        for k in 0..count {
+            let o = &self.outcomes[order.as_ref().map_or(k, |v| v[k])];
+            let to_next = o.next as usize;
+            let entry = self.state_reward.as_ref().map_or(0.0, |r| r[to_next]);
+            let id = *renumber[o.text as usize].get_or_insert_with(|| {
+                texts.push(self.texts[o.text as usize].clone());
                 (texts.len() - 1) as u32
             });
             let first = next.len() as u64;
@@ -1030,15 +1120,17 @@ impl MdpBuilder {
                 prob.push(p);
                 reward.push(o.reward + entry);
                 if uses_percepts {
-                    percept.push(o.percept.unwrap_or(o.next) as u32);
+                    percept.push(if o.percept == NO_PERCEPT { o.next } else { o.percept });
                 }
-                text_ids.push(id);
+                if with_texts {
+                    text_ids.push(id);
+                }
             };
-            if self.reset[o.next] {
+            if self.reset[to_next] {
                 reset_groups.push(ResetGroup {
                     first,
                     len: reset_to.len() as u32,
-                    reset: o.next as u32,
+                    reset: o.next,
                     prob: o.prob,
                     terminates: o.terminates,
                 });
@@ -1046,7 +1138,7 @@ impl MdpBuilder {
                     push(st as usize, o.prob * ps);
                 }
             } else {
-                push(o.next, o.prob);
+                push(to_next, o.prob);
             }
         }
         let mut pair_reward = vec![0.0; pairs];
@@ -1078,7 +1170,7 @@ impl MdpBuilder {
             pair_reward,
             outcome_reward: if constant { None } else { Some(reward) },
             percept: if uses_percepts { Some(percept) } else { None },
-            text: if texts.len() > 1 { Some(text_ids) } else { None },
+            text: if with_texts { Some(text_ids) } else { None },
             texts,
             terminal: self.terminal.clone(),
             start,
@@ -1302,5 +1394,39 @@ mod tests {
         assert!(e.contains("pays 4 and the state it enters pays 1"), "{e}");
         assert_eq!(m.values_in_convention(1.0, &[5.0, 0.0]), [5.0, 0.0]);
         m.set_reward_timing(RewardTiming::OnEntering).unwrap();
+    }
+
+    #[test]
+    fn next_states_and_percepts_past_u32_are_reported_as_given() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0)).outcome(1, 0, OutcomeSpec::new(usize::MAX, 1.0, 0.0));
+        let e = b.build().unwrap_err();
+        assert_eq!(e, ModelError::StateOutOfRange { what: "a next state".into(), state: usize::MAX, states: 2 });
+        let mut b = MdpBuilder::new(2, 1);
+        b.percept_names(vec!["x".into(), "y".into()]);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0).percept(1)).outcome(
+            1,
+            0,
+            OutcomeSpec::new(0, 1.0, 0.0).percept(5_000_000_000),
+        );
+        assert_eq!(b.build().unwrap_err(), ModelError::PerceptOutOfRange { percept: 5_000_000_000, percepts: 2 });
+    }
+
+    #[test]
+    fn outcomes_given_out_of_pair_order_keep_their_order_within_a_pair_and_texts_number_by_first_use() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(1, 0, OutcomeSpec::new(0, 1.0, 0.0).text("b"))
+            .outcome(0, 0, OutcomeSpec::new(0, 0.5, 0.0).text("a"))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.5, 0.0).text("b"));
+        let m = b.build().unwrap();
+        let o: Vec<_> = m.outcomes(0, 0).map(|o| (o.next, o.text)).collect();
+        assert_eq!(o, [(0, "a"), (1, "b")]);
+        assert_eq!(m.outcomes(1, 0).next().unwrap().text, "b");
+        // the same model given in pair order is equal, texts and all
+        let mut c = MdpBuilder::new(2, 1);
+        c.outcome(0, 0, OutcomeSpec::new(0, 0.5, 0.0).text("a"))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.5, 0.0).text("b"))
+            .outcome(1, 0, OutcomeSpec::new(0, 1.0, 0.0).text("b"));
+        assert_eq!(c.build().unwrap(), m);
     }
 }

@@ -73,11 +73,13 @@
 //! # Size
 //!
 //! A grid may have at most [`MAX_GRID_CELLS`] cells (walls included), a
-//! limit that [`GridLimits`] raises. Reading costs memory proportional to
-//! the file: about 1 KB per cell at the peak (the model keeps up to 12
-//! outcomes per state, and its builder stages them), so the default cap
-//! keeps a file's cost under about 1 GB. The check is made while the map is
-//! read, before anything per cell is built.
+//! limit that [`GridLimits`] raises; the check is made row by row while the
+//! map is read, before anything per state is built. Reading costs memory
+//! proportional to the file: the reader keeps nothing per cell but the cell
+//! (16 bytes), and the model keeps up to 12 outcomes per state, which its
+//! builder stages at 40 bytes each. Measured peaks (`carrot check`, 500 x 500
+//! open cells): 124 MB without slip, 241 MB with it, about 460 and 930
+//! bytes per cell; so the default cap bounds a grid file at about 240 MB.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -96,8 +98,9 @@ pub const DEFAULT_HAZARD_REWARD: f64 = -10.0;
 pub const DEFAULT_DISCOUNT: f64 = 0.9;
 
 /// Largest number of cells (walls included) a grid file may have unless
-/// [`GridLimits::max_cells`] raises it: a 1000 x 1000 map.
-pub const MAX_GRID_CELLS: usize = 1_000_000;
+/// [`GridLimits::max_cells`] raises it: a 500 x 500 map, which reads in at
+/// most about 240 MB (see the [module documentation](self#size)).
+pub const MAX_GRID_CELLS: usize = 250_000;
 
 /// Limits on what a grid file may make the reader allocate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -96,8 +96,8 @@ pub enum PlanError {
 ///   `||V_{k+1} - V*||_∞ ≤ γ/(1-γ) · δ_k < ε/2` (a guarantee).
 /// * γ = 0: one sweep is exact.
 /// * γ = 1: there is no contraction, and `δ_k < ε` alone can stop far from
-///   `V*` (about 2e-7 with ε = 1e-8 on FrozenLake-v1, where the residual
-///   shrinks by ρ ≈ 0.95 a sweep). The run stops when `δ_k < ε` *and* the
+///   `V*` (4.0e-7 with ε = 1e-8 on FrozenLake-v1, where the residual
+///   shrinks by ρ ≈ 0.98 a sweep). The run stops when `δ_k < ε` *and* the
 ///   geometric estimate of the distance still to go, `δ_k · ρ/(1 - ρ)` with
 ///   `ρ = δ_k / δ_{k-1}` the observed rate, is below ε too (an estimate,
 ///   not a guarantee: exact once the rate has settled, as it does on

@@ -33,7 +33,7 @@ pi (policy iteration, exact evaluation), mpi (modified policy iteration, --sweep
 With 0 < γ < 1, vi/gs/mpi stop on the first sweep with residual < T (1-γ)/(2γ), which guarantees
 ||V - V*|| <= T/2. With γ = 1 there is no such bound: they stop when the residual is below T and
 the estimated distance still to go, residual·ρ/(1-ρ) with ρ the ratio of the last two residuals,
-is below T too (an estimate; the residual alone can stop 20x T away from V*). The report says which
+is below T too (an estimate; the residual alone stops 40x T away from V* on FrozenLake-v1). The report says which
 rule was used. A model whose values diverge (γ = 1 and a reward cycle that never ends) is an error
 (exit code 1), never an endless loop. A run that reaches --max-iterations before its stopping rule
 writes its results, says \"stopped at the iteration limit\" with the residual and the bound on
