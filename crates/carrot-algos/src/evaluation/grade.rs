@@ -32,7 +32,7 @@
 //! `U = R + γV` would add the same `R(s)` to the policy's value and the
 //! optimum, which changes nothing the policy chose; grades stay on `V`.
 
-use carrot_core::{Mdp, QTable};
+use carrot_core::{Mdp, QTable, RewardTiming};
 
 use crate::planners::{
     argmax_set, evaluate_exact, evaluate_finite_horizon, start_value, FiniteHorizon, PlanError, PolicyIteration,
@@ -134,6 +134,10 @@ pub struct Grade {
     pub discount: f64,
     /// How many non-terminal states are reachable from the start distribution.
     pub reachable_states: usize,
+    /// The model's reward convention. Grades are on the values of the
+    /// rewards as received (on entering) whatever it is; reports say so
+    /// when the model reports utilities `U = R + γV` instead.
+    pub reward_timing: RewardTiming,
 }
 
 impl Grade {
@@ -298,6 +302,7 @@ impl Optimum {
             horizon: self.horizon,
             discount: self.discount,
             reachable_states: counted,
+            reward_timing: mdp.reward_timing(),
         })
     }
 }

@@ -17,7 +17,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
             "file": args.file, "name": m.name(), "states": m.num_states(), "actions": m.num_actions(),
             "percepts": m.num_percepts(), "transitions": m.num_transitions(), "terminal_states": terminals,
             "reward_min": lo, "reward_max": hi, "discount": m.discount(), "time_limit": m.max_steps(),
-            "start_states": starts, "valid": true,
+            "start_states": starts, "reward_paid": m.reward_timing().name(), "valid": true,
         });
         return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
@@ -38,6 +38,9 @@ pub fn run(args: CheckArgs) -> Result<()> {
     out.push_str(&format!("  terminals    {terminals}\n"));
     out.push_str(&format!("  rewards      {lo} .. {hi}\n"));
     out.push_str(&format!("  discount     {}\n", m.discount()));
+    if m.reward_timing() != carrot_core::RewardTiming::OnEntering {
+        out.push_str("  rewards paid for being in a state (R(s)); solve reports U(s) = R(s) + γ V(s)\n");
+    }
     if let Some(t) = m.max_steps() {
         out.push_str(&format!("  time limit   {t} steps\n"));
     }

@@ -169,6 +169,12 @@ pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<G
                 g.reachable_states,
                 g.optimal_action_share
             );
+            if g.reward_timing == carrot_core::RewardTiming::ForBeingIn {
+                out.push_str(
+                    "  (values of the rewards as received, on entering each state; `carrot solve` reports this \
+                     model's utilities U = R + γV)\n",
+                );
+            }
             let rows: [(&str, String); 12] = [
                 ("policy_value", format!("{:.6} (from the start distribution)", start.policy_value)),
                 ("optimal_value", format!("{:.6}", start.optimal_value)),
