@@ -39,7 +39,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
     out.push_str(&format!("  rewards      {lo} .. {hi}\n"));
     out.push_str(&format!("  discount     {}\n", m.discount()));
     if m.reward_timing() != carrot_core::RewardTiming::OnEntering {
-        out.push_str("  rewards paid for being in a state (R(s)); solve reports U(s) = R(s) + γ V(s)\n");
+        out.push_str(&format!("  convention   {}\n", m.reward_timing().describe()));
     }
     if let Some(t) = m.max_steps() {
         out.push_str(&format!("  time limit   {t} steps\n"));
