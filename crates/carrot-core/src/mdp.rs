@@ -40,6 +40,20 @@
 //! states at all. The model remembers which outcomes came from which reset
 //! state, so that [`Mdp::given_outcomes`] gives the outcomes as they were
 //! given, for writers of file formats that can name reset states.
+//!
+//! # Reward conventions
+//!
+//! The outcomes always carry the reward an agent receives on the step: with
+//! rewards per state, `R(s')` on *entering* `s'` (the course format's rule,
+//! Sutton & Barto's `R_{t+1}`). The values planners compute from them are
+//! `V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]`. A model may instead declare
+//! that a state's reward is paid *for being in* it ([`RewardTiming::ForBeingIn`],
+//! Russell & Norvig's `U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s')`). The dynamics
+//! and every sampled reward are the same; only the values *reported* differ,
+//! by `U(s) = R(s) + γ V(s)` ([`Mdp::values_in_convention`]). The action
+//! values `Q(s,a) = Σ P(s'|s,a) [R(s') + γ V(s')] = Σ P(s'|s,a) U(s')` are the
+//! same number in both conventions (Russell & Norvig's expected utility of an
+//! action), so Q-tables never need converting.
 
 use std::collections::HashMap;
 
@@ -53,6 +67,46 @@ pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
 pub const MAX_STATES: usize = (u32::MAX >> 1) as usize;
 
 const DONE_BIT: u32 = 1 << 31;
+
+/// When a state's reward is paid; see the [module documentation](self#reward-conventions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum RewardTiming {
+    /// On entering the state: `V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]`
+    /// (the course format's rule; the default).
+    #[default]
+    OnEntering,
+    /// For being in the state, Russell & Norvig's `R(s)`:
+    /// `U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s') = R(s) + γ V(s)`. Only a model
+    /// whose rewards are per state (and whose outcomes pay nothing of their
+    /// own) can declare it.
+    ForBeingIn,
+}
+
+impl RewardTiming {
+    /// The name used in files and reports: `on_entering` or `for_being_in`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardTiming::OnEntering => "on_entering",
+            RewardTiming::ForBeingIn => "for_being_in",
+        }
+    }
+
+    /// The timing named `name` (see [`RewardTiming::name`]).
+    pub fn from_name(name: &str) -> Option<RewardTiming> {
+        [RewardTiming::OnEntering, RewardTiming::ForBeingIn].into_iter().find(|t| t.name() == name)
+    }
+
+    /// How values are reported under this timing, for headers:
+    /// `V(s) = max_a Σ P (R(s') + γ V(s'))` or `U(s) = R(s) + γ V(s)`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            RewardTiming::OnEntering => "rewards paid on entering a state: V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]",
+            RewardTiming::ForBeingIn => {
+                "rewards paid for being in a state (Russell & Norvig): U(s) = R(s) + γ max_a Σ P(s'|s,a) U(s')"
+            }
+        }
+    }
+}
 
 /// A grid layout, so that policies can be drawn as arrows on the grid.
 #[derive(Debug, Clone, PartialEq)]
@@ -172,6 +226,7 @@ pub struct Mdp {
     layout: Option<GridLayout>,
     reset: Vec<u32>,
     reset_groups: Vec<ResetGroup>,
+    reward_timing: RewardTiming,
 }
 
 impl Mdp {
@@ -254,6 +309,50 @@ impl Mdp {
     /// Rewards per state entered, when the model was defined that way.
     pub fn state_rewards(&self) -> Option<&[f64]> {
         self.state_reward.as_deref()
+    }
+    /// When a state's reward is paid (see the [module documentation](self#reward-conventions)).
+    pub fn reward_timing(&self) -> RewardTiming {
+        self.reward_timing
+    }
+    /// Declare when a state's reward is paid. [`RewardTiming::ForBeingIn`]
+    /// needs rewards per state ([`MdpBuilder::state_rewards`]) and outcomes
+    /// that pay nothing of their own.
+    pub fn set_reward_timing(&mut self, timing: RewardTiming) -> Result<(), ModelError> {
+        if timing == RewardTiming::ForBeingIn {
+            let Some(r) = &self.state_reward else {
+                return Err(ModelError::Shape(
+                    "rewards paid for being in a state need a reward per state, and this model has none".into(),
+                ));
+            };
+            for s in 0..self.num_states {
+                for a in 0..self.num_actions {
+                    let sa = s * self.num_actions + a;
+                    for k in self.range(s, a) {
+                        let entered = self.reset_origin(k).unwrap_or_else(|| self.next_state(k));
+                        if self.reward(sa, k) != r[entered] {
+                            return Err(ModelError::Shape(format!(
+                                "rewards paid for being in a state need outcomes that pay only the reward of \
+                                 the state entered, but an outcome of state {s}, action {a} pays {} and the \
+                                 state it enters pays {}",
+                                self.reward(sa, k),
+                                r[entered]
+                            )));
+                        }
+                    }
+                }
+            }
+        }
+        self.reward_timing = timing;
+        Ok(())
+    }
+    /// Values `V` (rewards paid on entering, what planners compute) in the
+    /// model's own convention: `V` itself, or `U(s) = R(s) + γ V(s)` when
+    /// rewards are paid for being in a state. `values` has one entry per state.
+    pub fn values_in_convention(&self, discount: f64, values: &[f64]) -> Vec<f64> {
+        match (self.reward_timing, &self.state_reward) {
+            (RewardTiming::ForBeingIn, Some(r)) => values.iter().zip(r).map(|(v, r)| r + discount * v).collect(),
+            _ => values.to_vec(),
+        }
     }
     /// The reset states, in increasing order (empty for most models): entering
     /// one sends the agent back to the start distribution at once. See the
@@ -575,6 +674,7 @@ impl Mdp {
             layout: None,
             reset: Vec::new(),
             reset_groups: Vec::new(),
+            reward_timing: RewardTiming::OnEntering,
         };
         mdp.validate()?;
         Ok(mdp)
@@ -689,8 +789,28 @@ impl OutcomeSpec {
     }
 }
 
+/// An outcome as the builder stages it, in 40 bytes (an [`OutcomeSpec`]
+/// takes 72): the text interned, the next state and the percept as `u32`
+/// (values that do not fit are kept aside in [`MdpBuilder::wide`]).
+#[derive(Debug, Clone)]
+struct Staged {
+    sa: usize,
+    prob: f64,
+    reward: f64,
+    next: u32,
+    /// The percept, or [`NO_PERCEPT`].
+    percept: u32,
+    /// Index into the builder's texts.
+    text: u32,
+    terminates: bool,
+}
+
+/// A staged outcome without a percept.
+const NO_PERCEPT: u32 = u32::MAX;
+
 /// Builds an [`Mdp`] from outcomes given in any order; within a pair the
-/// given order is kept.
+/// given order is kept. Staging costs 40 bytes per outcome
+/// ([`MdpBuilder::reserve_outcomes`] sizes it once when the count is known).
 #[derive(Debug, Clone)]
 pub struct MdpBuilder {
     name: String,
@@ -699,7 +819,17 @@ pub struct MdpBuilder {
     state_names: Option<Vec<String>>,
     action_names: Option<Vec<String>>,
     percept_names: Option<Vec<String>>,
-    outcomes: Vec<(usize, OutcomeSpec)>,
+    outcomes: Vec<Staged>,
+    /// The outcomes (by index) whose next state or percept does not fit a
+    /// `u32`, with the values given, in increasing index order.
+    wide: Vec<(usize, usize, Option<usize>)>,
+    /// Interned output texts ("" is 0).
+    texts: Vec<String>,
+    text_index: HashMap<String, u32>,
+    /// Whether some outcome has a percept, and the largest.
+    max_percept: Option<usize>,
+    /// Whether the outcomes were given in pair order (no sort needed).
+    in_order: bool,
     terminal: Vec<bool>,
     start: Option<Vec<(usize, f64)>>,
     discount: f64,
@@ -707,6 +837,7 @@ pub struct MdpBuilder {
     state_reward: Option<Vec<f64>>,
     layout: Option<GridLayout>,
     reset: Vec<bool>,
+    reward_timing: RewardTiming,
     /// The first outcome given for an action past the end (it would
     /// otherwise land on the next state's pair).
     bad_action: Option<(usize, usize)>,
@@ -724,6 +855,11 @@ impl MdpBuilder {
             action_names: None,
             percept_names: None,
             outcomes: Vec::new(),
+            wide: Vec::new(),
+            texts: vec![String::new()],
+            text_index: HashMap::new(),
+            max_percept: None,
+            in_order: true,
             terminal: vec![false; num_states.min(MAX_STATES)],
             start: None,
             discount: 1.0,
@@ -731,6 +867,7 @@ impl MdpBuilder {
             state_reward: None,
             layout: None,
             reset: vec![false; num_states.min(MAX_STATES)],
+            reward_timing: RewardTiming::OnEntering,
             bad_action: None,
         }
     }
@@ -754,13 +891,59 @@ impl MdpBuilder {
         self.percept_names = Some(names);
         self
     }
+    /// Make room for `n` more outcomes, so that staging them allocates once.
+    pub fn reserve_outcomes(&mut self, n: usize) -> &mut Self {
+        self.outcomes.reserve(n);
+        self
+    }
     /// Add an outcome to the pair `(s, a)`.
     pub fn outcome(&mut self, s: usize, a: usize, o: OutcomeSpec) -> &mut Self {
         if a >= self.num_actions && self.bad_action.is_none() {
             self.bad_action = Some((s, a));
         }
-        self.outcomes.push((s.saturating_mul(self.num_actions).saturating_add(a), o));
+        let sa = s.saturating_mul(self.num_actions).saturating_add(a);
+        if self.outcomes.last().is_some_and(|l| l.sa > sa) {
+            self.in_order = false;
+        }
+        let next = u32::try_from(o.next).ok().filter(|&n| n != u32::MAX);
+        let percept = match o.percept {
+            None => Some(NO_PERCEPT),
+            Some(p) => u32::try_from(p).ok().filter(|&p| p != NO_PERCEPT),
+        };
+        if next.is_none() || percept.is_none() {
+            self.wide.push((self.outcomes.len(), o.next, o.percept));
+        }
+        if let Some(p) = o.percept {
+            self.max_percept = Some(self.max_percept.map_or(p, |m| m.max(p)));
+        }
+        let text = match self.text_index.get(o.text.as_str()) {
+            _ if o.text.is_empty() => 0,
+            Some(&id) => id,
+            None => {
+                let id = self.texts.len() as u32;
+                self.texts.push(o.text.clone());
+                self.text_index.insert(o.text, id);
+                id
+            }
+        };
+        self.outcomes.push(Staged {
+            sa,
+            prob: o.prob,
+            reward: o.reward,
+            next: next.unwrap_or(u32::MAX),
+            percept: percept.unwrap_or(NO_PERCEPT - 1),
+            text,
+            terminates: o.terminates,
+        });
         self
+    }
+    /// The next state and percept of staged outcome `i`, as given.
+    fn given(&self, i: usize) -> (usize, Option<usize>) {
+        let o = &self.outcomes[i];
+        match self.wide.binary_search_by_key(&i, |w| w.0) {
+            Ok(k) => (self.wide[k].1, self.wide[k].2),
+            Err(_) => (o.next as usize, (o.percept != NO_PERCEPT).then_some(o.percept as usize)),
+        }
     }
     /// Whether `s` has been declared terminal.
     pub fn is_terminal(&self, s: usize) -> bool {
@@ -803,6 +986,12 @@ impl MdpBuilder {
         self.state_reward = Some(r);
         self
     }
+    /// When a state's reward is paid (checked at [`MdpBuilder::build`], see
+    /// [`Mdp::set_reward_timing`]).
+    pub fn reward_timing(&mut self, timing: RewardTiming) -> &mut Self {
+        self.reward_timing = timing;
+        self
+    }
     /// A grid layout.
     pub fn layout(&mut self, layout: GridLayout) -> &mut Self {
         self.layout = Some(layout);
@@ -833,10 +1022,10 @@ impl MdpBuilder {
                 return Err(ModelError::NameCount { what: "state reward", expected: ns, found: r.len() });
             }
         }
-        let uses_percepts = self.outcomes.iter().any(|(_, o)| o.percept.is_some()) || self.percept_names.is_some();
+        let uses_percepts = self.max_percept.is_some() || self.percept_names.is_some();
         let num_percepts = match &self.percept_names {
             Some(v) => v.len(),
-            None => self.outcomes.iter().filter_map(|(_, o)| o.percept).max().map_or(0, |m| m + 1),
+            None => self.max_percept.map_or(0, |m| m + 1),
         };
         let percept_names = if uses_percepts {
             self.percept_names.clone().unwrap_or_else(|| (0..num_percepts).map(|i| i.to_string()).collect())
@@ -850,25 +1039,30 @@ impl MdpBuilder {
             )));
         }
         let pairs = ns * na;
-        let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
-        for &(sa, ref o) in &self.outcomes {
-            if sa >= pairs {
+        for (i, o) in self.outcomes.iter().enumerate() {
+            if o.sa >= pairs {
                 return Err(ModelError::StateOutOfRange {
                     what: "the state or action of an outcome".into(),
-                    state: sa / na,
+                    state: o.sa / na,
                     states: ns,
                 });
             }
-            if o.next >= ns {
-                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: o.next, states: ns });
+            let (next, percept) = self.given(i);
+            if next >= ns {
+                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: next, states: ns });
             }
-            if let Some(p) = o.percept {
+            if let Some(p) = percept {
                 if p >= num_percepts {
                     return Err(ModelError::PerceptOutOfRange { percept: p, percepts: num_percepts });
                 }
             }
         }
-        order.sort_by_key(|&i| self.outcomes[i].0); // stable: keeps the given order within a pair
+        // Every staged next state and percept now fits its `u32`.
+        let order: Option<Vec<usize>> = (!self.in_order).then(|| {
+            let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
+            order.sort_by_key(|&i| self.outcomes[i].sa); // stable: keeps the given order within a pair
+            order
+        });
         let start = self.start_distribution(ns);
         let reset: Vec<u32> = (0..ns).filter(|&s| self.reset[s]).map(|s| s as u32).collect();
         // The start states an outcome into a reset state is expanded into.
@@ -887,10 +1081,10 @@ impl MdpBuilder {
                 Err(e) => return Err(e.clone()),
             }
         };
-        let width = |o: &OutcomeSpec| if self.reset[o.next] { reset_to.len() as u64 } else { 1 };
+        let width = |o: &Staged| if self.reset[o.next as usize] { reset_to.len() as u64 } else { 1 };
         let mut offsets = vec![0u64; pairs + 1];
-        for &(sa, ref o) in &self.outcomes {
-            offsets[sa + 1] += width(o);
+        for o in &self.outcomes {
+            offsets[o.sa + 1] += width(o);
         }
         for i in 0..pairs {
             offsets[i + 1] += offsets[i];
@@ -900,16 +1094,20 @@ impl MdpBuilder {
         let mut prob = Vec::with_capacity(n);
         let mut reward = Vec::with_capacity(n);
         let mut percept = Vec::with_capacity(if uses_percepts { n } else { 0 });
-        let mut text_ids = Vec::with_capacity(n);
+        let with_texts = self.texts.len() > 1;
+        let mut text_ids = Vec::with_capacity(if with_texts { n } else { 0 });
+        // Texts are numbered in the order the model's outcomes first use them.
         let mut texts = vec![String::new()];
-        let mut text_index: HashMap<&str, u32> = HashMap::new();
-        text_index.insert("", 0);
+        let mut renumber: Vec<Option<u32>> = vec![None; self.texts.len()];
+        renumber[0] = Some(0);
         let mut reset_groups = Vec::new();
-        for &i in &order {
-            let o = &self.outcomes[i].1;
-            let entry = self.state_reward.as_ref().map_or(0.0, |r| r[o.next]);
-            let id = *text_index.entry(o.text.as_str()).or_insert_with(|| {
-                texts.push(o.text.clone());
+        let count = self.outcomes.len();
+        for k in 0..count {
+            let o = &self.outcomes[order.as_ref().map_or(k, |v| v[k])];
+            let to_next = o.next as usize;
+            let entry = self.state_reward.as_ref().map_or(0.0, |r| r[to_next]);
+            let id = *renumber[o.text as usize].get_or_insert_with(|| {
+                texts.push(self.texts[o.text as usize].clone());
                 (texts.len() - 1) as u32
             });
             let first = next.len() as u64;
@@ -922,15 +1120,17 @@ impl MdpBuilder {
                 prob.push(p);
                 reward.push(o.reward + entry);
                 if uses_percepts {
-                    percept.push(o.percept.unwrap_or(o.next) as u32);
+                    percept.push(if o.percept == NO_PERCEPT { o.next } else { o.percept });
                 }
-                text_ids.push(id);
+                if with_texts {
+                    text_ids.push(id);
+                }
             };
-            if self.reset[o.next] {
+            if self.reset[to_next] {
                 reset_groups.push(ResetGroup {
                     first,
                     len: reset_to.len() as u32,
-                    reset: o.next as u32,
+                    reset: o.next,
                     prob: o.prob,
                     terminates: o.terminates,
                 });
@@ -938,7 +1138,7 @@ impl MdpBuilder {
                     push(st as usize, o.prob * ps);
                 }
             } else {
-                push(o.next, o.prob);
+                push(to_next, o.prob);
             }
         }
         let mut pair_reward = vec![0.0; pairs];
@@ -970,7 +1170,7 @@ impl MdpBuilder {
             pair_reward,
             outcome_reward: if constant { None } else { Some(reward) },
             percept: if uses_percepts { Some(percept) } else { None },
-            text: if texts.len() > 1 { Some(text_ids) } else { None },
+            text: if with_texts { Some(text_ids) } else { None },
             texts,
             terminal: self.terminal.clone(),
             start,
@@ -980,8 +1180,11 @@ impl MdpBuilder {
             layout: self.layout.clone(),
             reset,
             reset_groups,
+            reward_timing: RewardTiming::OnEntering,
         };
         mdp.validate()?;
+        let mut mdp = mdp;
+        mdp.set_reward_timing(self.reward_timing)?;
         Ok(mdp)
     }
 
@@ -1163,5 +1366,67 @@ mod tests {
         assert!(m.reset_states().is_empty());
         assert!(m.given_outcomes(0, 0).eq(m.outcomes(0, 0)));
         assert_eq!(m.reset_origin(0), None);
+    }
+
+    #[test]
+    fn rewards_for_being_in_a_state_report_u_as_r_plus_gamma_v() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0)).terminal(1).state_rewards(vec![-0.5, 2.0]).discount(0.9);
+        b.reward_timing(RewardTiming::ForBeingIn);
+        let m = b.build().unwrap();
+        assert_eq!(m.reward_timing(), RewardTiming::ForBeingIn);
+        // V = (2, 0) on entering; U = R + γ V = (-0.5 + 1.8, 2)
+        assert_eq!(m.values_in_convention(0.9, &[2.0, 0.0]), [-0.5 + 0.9 * 2.0, 2.0]);
+        assert_eq!(RewardTiming::from_name("for_being_in"), Some(RewardTiming::ForBeingIn));
+        assert_eq!(RewardTiming::from_name("sometimes"), None);
+    }
+
+    #[test]
+    fn rewards_for_being_in_a_state_need_rewards_per_state() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 3.0)).terminal(1);
+        let mut m = b.build().unwrap();
+        assert!(m.set_reward_timing(RewardTiming::ForBeingIn).is_err());
+        b.state_rewards(vec![0.0, 1.0]);
+        let mut m2 = b.build().unwrap();
+        // the outcome pays 3 of its own on top of the state's 1
+        let e = m2.set_reward_timing(RewardTiming::ForBeingIn).unwrap_err().to_string();
+        assert!(e.contains("pays 4 and the state it enters pays 1"), "{e}");
+        assert_eq!(m.values_in_convention(1.0, &[5.0, 0.0]), [5.0, 0.0]);
+        m.set_reward_timing(RewardTiming::OnEntering).unwrap();
+    }
+
+    #[test]
+    fn next_states_and_percepts_past_u32_are_reported_as_given() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0)).outcome(1, 0, OutcomeSpec::new(usize::MAX, 1.0, 0.0));
+        let e = b.build().unwrap_err();
+        assert_eq!(e, ModelError::StateOutOfRange { what: "a next state".into(), state: usize::MAX, states: 2 });
+        let mut b = MdpBuilder::new(2, 1);
+        b.percept_names(vec!["x".into(), "y".into()]);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0).percept(1)).outcome(
+            1,
+            0,
+            OutcomeSpec::new(0, 1.0, 0.0).percept(5_000_000_000),
+        );
+        assert_eq!(b.build().unwrap_err(), ModelError::PerceptOutOfRange { percept: 5_000_000_000, percepts: 2 });
+    }
+
+    #[test]
+    fn outcomes_given_out_of_pair_order_keep_their_order_within_a_pair_and_texts_number_by_first_use() {
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(1, 0, OutcomeSpec::new(0, 1.0, 0.0).text("b"))
+            .outcome(0, 0, OutcomeSpec::new(0, 0.5, 0.0).text("a"))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.5, 0.0).text("b"));
+        let m = b.build().unwrap();
+        let o: Vec<_> = m.outcomes(0, 0).map(|o| (o.next, o.text)).collect();
+        assert_eq!(o, [(0, "a"), (1, "b")]);
+        assert_eq!(m.outcomes(1, 0).next().unwrap().text, "b");
+        // the same model given in pair order is equal, texts and all
+        let mut c = MdpBuilder::new(2, 1);
+        c.outcome(0, 0, OutcomeSpec::new(0, 0.5, 0.0).text("a"))
+            .outcome(0, 0, OutcomeSpec::new(1, 0.5, 0.0).text("b"))
+            .outcome(1, 0, OutcomeSpec::new(0, 1.0, 0.0).text("b"));
+        assert_eq!(c.build().unwrap(), m);
     }
 }
