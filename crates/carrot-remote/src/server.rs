@@ -207,7 +207,7 @@ impl EnvFactory {
     pub fn with_session<T>(&self, f: impl FnOnce(&mut dyn Session) -> T) -> Result<T, EnvError> {
         match self {
             EnvFactory::Model { mdp, json, spec_line } => {
-                let mut s = SeededEnv::sharing(MdpEnv::new(mdp), Some(Arc::clone(json)), Arc::clone(spec_line));
+                let mut s = SeededEnv::sharing(MdpEnv::timed(mdp), Some(Arc::clone(json)), Arc::clone(spec_line));
                 Ok(f(&mut s))
             }
             EnvFactory::Program { command, timeout, limits } => {

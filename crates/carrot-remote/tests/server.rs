@@ -22,7 +22,7 @@ fn a_served_model_gives_the_same_episodes_as_in_process() {
     let mdp = carrot_envs::personality::personality();
     let mut remote = server.connect();
     assert_eq!(remote.spec(), MdpEnv::new(&mdp).spec());
-    let mut local = MdpEnv::new(&mdp);
+    let mut local = MdpEnv::timed(&mdp);
     // The remote env sends rng.random::<u64>() >> 11 as the seed; the server
     // runs the episode from seeded(seed), which the in-process run mirrors.
     let mut agent = seeded(42);
@@ -156,7 +156,7 @@ fn fifty_clients_at_once_are_all_served() {
     for c in clients {
         let (i, total) = c.join().unwrap();
         // Each connection has its own environment: the same seed gives the same return as in process.
-        let mut local = MdpEnv::new(&mdp);
+        let mut local = MdpEnv::timed(&mdp);
         let mut rng = seeded(i);
         local.reset(&mut rng).unwrap();
         let want: f64 = (0..20).map(|t| local.step(t % 4, &mut rng).unwrap().reward).sum();

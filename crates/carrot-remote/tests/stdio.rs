@@ -40,7 +40,7 @@ fn a_python_program_gives_the_same_steps_as_the_model_in_process() {
     let mdp = corridor(5);
     let mut remote = RemoteEnv::spawn(&program("python/examples/corridor_env.py 5"), TIMEOUT).unwrap();
     assert_eq!(remote.spec(), MdpEnv::new(&mdp).spec());
-    let mut local = MdpEnv::new(&mdp);
+    let mut local = MdpEnv::timed(&mdp);
     let (mut r1, mut r2) = (seeded(1), seeded(1));
     let script = [1, 0, 0, 1, 1, 1, 0, 1, 1];
     for _episode in 0..2 {
