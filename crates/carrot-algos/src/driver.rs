@@ -69,6 +69,11 @@ pub trait Agent {
     /// A new observation appeared: add a row named `name` (environments
     /// that cannot count their states).
     fn add_row(&mut self, _name: String) {}
+    /// The table as it stands, for an observer that asks to see it
+    /// ([`Observer::wants_table`]); `None` for an agent that keeps none.
+    fn snapshot(&self) -> Option<carrot_core::QTable> {
+        None
+    }
 }
 
 /// How long to run.
@@ -102,12 +107,15 @@ pub struct Run {
     pub script: Vec<usize>,
     /// The discount of the statistics' discounted return (`None`: the environment's).
     pub discount: Option<f64>,
+    /// Exploring starts: the first action of every episode is uniformly
+    /// random (from the agent's stream), whatever the agent would choose.
+    pub exploring_starts: bool,
 }
 
 impl Run {
     /// `budget`, over states, no script, the environment's discount.
     pub fn new(budget: Budget) -> Run {
-        Run { budget, observe: Observe::State, script: Vec::new(), discount: None }
+        Run { budget, observe: Observe::State, script: Vec::new(), discount: None, exploring_starts: false }
     }
     /// Over `observe`.
     pub fn observing(mut self, observe: Observe) -> Run {
@@ -254,6 +262,7 @@ where
         let (terminated, truncated, last_reward) = loop {
             let action = match script.next() {
                 Some(a) => a,
+                None if run.exploring_starts && clock.t == 0 => agent_rng.random_range(0..na),
                 None => agent.act(&clock, obs, agent_rng),
             };
             let step = env.step(action, env_rng).map_err(|e| fail(clock.t, e))?;
@@ -305,6 +314,11 @@ where
         };
         agent.finish(&clock, &mut stats, agent_rng);
         observer.observe(&Event::Episode(stats));
+        if observer.wants_table(episode) {
+            if let Some(q) = agent.snapshot() {
+                observer.table(episode, &q);
+            }
+        }
     }
     Ok(summary)
 }

@@ -148,8 +148,9 @@ pub struct EnvOpts {
     /// States to treat as terminal (for formats without terminal states, such as Cassandra's).
     #[arg(long, value_name = "STATE", num_args = 1..)]
     pub terminal: Vec<String>,
-    /// Override the environment's time limit (steps per episode; 0 removes it).
-    #[arg(long, value_name = "N")]
+    /// Override the environment's time limit (steps per episode; 0 removes it). Training, evaluation and
+    /// grading share it; an environment without one gets its recipe's (1000 steps unless the recipe says otherwise).
+    #[arg(long, visible_alias = "max-episode-steps", value_name = "N")]
     pub time_limit: Option<u32>,
 }
 
@@ -163,8 +164,9 @@ pub struct ModelOpts {
     /// States to treat as terminal (for formats without terminal states, such as Cassandra's).
     #[arg(long, value_name = "STATE", num_args = 1..)]
     pub terminal: Vec<String>,
-    /// Override the environment's time limit (steps per episode; 0 removes it).
-    #[arg(long, value_name = "N")]
+    /// Override the environment's time limit (steps per episode; 0 removes it). Training, evaluation and
+    /// grading share it; an environment without one gets its recipe's (1000 steps unless the recipe says otherwise).
+    #[arg(long, visible_alias = "max-episode-steps", value_name = "N")]
     pub time_limit: Option<u32>,
 }
 
@@ -233,13 +235,15 @@ pub enum ObserveKind {
     Percept,
 }
 
-/// What ε's t counts.
+/// Where learning episodes start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum DecayPerKind {
-    /// Episodes.
-    Episode,
-    /// Steps.
-    Step,
+pub enum StartKind {
+    /// The model's start distribution.
+    Model,
+    /// A uniformly random non-terminal state.
+    Uniform,
+    /// Exploring starts (Sutton & Barto): a uniformly random non-terminal state, then a uniformly random first action.
+    Exploring,
 }
 
 /// `carrot learn`.
@@ -250,36 +254,17 @@ pub struct LearnArgs {
     pub env: Option<String>,
     #[command(flatten)]
     pub env_opts: EnvOpts,
-    /// Number of episodes to learn for.
+    #[command(flatten)]
+    pub learner: crate::learner_opts::LearnerOpts,
+    /// Number of episodes to learn for [default: the recipe's].
     #[arg(long, value_name = "N", conflicts_with = "steps")]
     pub episodes: Option<u64>,
     /// Number of steps to learn for (instead of episodes).
     #[arg(long, value_name = "N")]
     pub steps: Option<u64>,
-    /// Cap on steps per episode (a truncation: it bootstraps).
-    #[arg(long, value_name = "N")]
-    pub max_episode_steps: Option<u64>,
-    /// Learning rate alpha.
-    #[arg(long, visible_alias = "learning-rate", value_name = "ALPHA", allow_negative_numbers = true)]
-    pub alpha: Option<f64>,
-    /// Discount gamma [default: the environment's, unless its recipe says otherwise].
-    #[arg(long, visible_alias = "discount", value_name = "GAMMA", allow_negative_numbers = true)]
-    pub gamma: Option<f64>,
-    /// Initial epsilon eps0.
-    #[arg(long, value_name = "EPS0", allow_negative_numbers = true)]
-    pub epsilon: Option<f64>,
-    /// Floor eps_min.
-    #[arg(long, value_name = "EPS_MIN", allow_negative_numbers = true)]
-    pub epsilon_min: Option<f64>,
-    /// Decay factor per episode (or per step).
-    #[arg(long, value_name = "DECAY", allow_negative_numbers = true)]
-    pub epsilon_decay: Option<f64>,
-    /// What t in eps_t counts.
-    #[arg(long, value_enum, value_name = "UNIT")]
-    pub decay_per: Option<DecayPerKind>,
-    /// Initial value of every Q(s,a).
-    #[arg(long, value_name = "Q0", default_value_t = 0.0, allow_negative_numbers = true)]
-    pub initial_q: f64,
+    /// Where episodes start [default: model; uniform for a model with no terminal state].
+    #[arg(long, value_enum, value_name = "WHERE")]
+    pub start: Option<StartKind>,
     /// Learn over states or over percepts.
     #[arg(long, value_enum, default_value_t)]
     pub observe: ObserveKind,
@@ -288,19 +273,39 @@ pub struct LearnArgs {
     pub first_actions: Vec<String>,
     #[command(flatten)]
     pub seeding: Seeding,
+    /// Run these seeds in parallel instead of --seed: a range 0..30 (30 excluded) or a list 1,5,9.
+    /// Each seed's files get `.seedN` before their extension and are byte-identical to a run of that seed alone.
+    #[arg(long, value_name = "SEEDS", conflicts_with = "first_actions")]
+    pub seeds: Option<String>,
+    /// Threads for --seeds [default: one per core].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
     /// Write the Q-table here (.csv, .json or .npy).
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Write per-episode metrics here (.csv or .jsonl): return, length, epsilon, alpha, mean |TD error|,
+    /// and the exact value of the greedy policy every --metrics-every episodes on explicit models.
+    #[arg(long, value_name = "FILE")]
+    pub metrics: Option<PathBuf>,
+    /// With --metrics: compute the greedy policy's exact value every K episodes (0: never).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub metrics_every: u64,
     /// Episodes of greedy evaluation after learning (0 to skip).
     #[arg(long, value_name = "N", default_value_t = 100)]
     pub eval_episodes: u64,
+    /// Skip the exact grade against the optimum (it is skipped anyway above 200,000 states).
+    #[arg(long)]
+    pub no_grade: bool,
     /// Print one JSON object instead of the report.
     #[arg(long)]
     pub json: bool,
+    /// Print only the summary: no Q-table and no policy map.
+    #[arg(long, short)]
+    pub quiet: bool,
     /// Progress reporting on stderr.
     #[arg(long, value_enum, default_value_t)]
     pub progress: ProgressKind,
-    /// Write the output file even when the run fails part-way (with a warning).
+    /// Write the output file even when the run fails or is interrupted part-way (with a warning).
     #[arg(long)]
     pub keep_partial: bool,
     /// Learn offline from a training set (`carrot sample` writes one) instead of running the environment.
@@ -322,9 +327,6 @@ pub struct EvalArgs {
     /// Number of episodes.
     #[arg(long, value_name = "N", default_value_t = 1000)]
     pub episodes: u64,
-    /// Cap on steps per episode.
-    #[arg(long, value_name = "N", default_value_t = 10_000)]
-    pub max_episode_steps: u64,
     /// Observe states or percepts (must match how the table was learned).
     #[arg(long, value_enum, default_value_t)]
     pub observe: ObserveKind,

@@ -8,6 +8,7 @@
 //! | 3 | invalid input file (malformed model, Q-table or policy; names that do not match) |
 //! | 4 | an environment program failed (crashed, timed out, broke the protocol) |
 //! | 5 | `solve` stopped at its iteration limit before its stopping rule (results are still written; `--allow-unconverged` exits 0) |
+//! | 130 | interrupted (Ctrl-C): a learning run stopped after the episode in progress; with `--keep-partial` its table was written |
 
 use std::fmt;
 
@@ -23,6 +24,8 @@ pub const EXIT_INPUT: i32 = 3;
 pub const EXIT_ENV: i32 = 4;
 /// A planner that stopped at its iteration limit before its stopping rule.
 pub const EXIT_UNCONVERGED: i32 = 5;
+/// Interrupted by Ctrl-C.
+pub const EXIT_INTERRUPTED: i32 = 130;
 
 /// The help text's table of exit codes.
 pub const EXIT_CODES_HELP: &str = "\
@@ -32,7 +35,8 @@ Exit codes:
   2  usage error (bad flag, unknown environment, bad option)
   3  invalid input file (malformed model, Q-table or policy, names that do not match)
   4  environment program failure (crashed, timed out, broke the protocol)
-  5  solve stopped at its iteration limit before its stopping rule (see --allow-unconverged)";
+  5  solve stopped at its iteration limit before its stopping rule (see --allow-unconverged)
+  130  interrupted (Ctrl-C); learn --keep-partial keeps the table learned so far";
 
 /// An error with the exit code it maps to.
 #[derive(Debug)]
@@ -55,6 +59,10 @@ impl CliError {
     /// Exit code 1.
     pub fn runtime(m: impl Into<String>) -> CliError {
         CliError { code: EXIT_RUNTIME, message: m.into() }
+    }
+    /// Exit code 130.
+    pub fn interrupted(m: impl Into<String>) -> CliError {
+        CliError { code: EXIT_INTERRUPTED, message: m.into() }
     }
     /// Exit code 4.
     pub fn env(m: impl Into<String>) -> CliError {

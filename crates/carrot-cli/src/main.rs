@@ -3,9 +3,13 @@
 mod app;
 mod cmd;
 mod envarg;
+mod grading;
+mod interrupt;
+mod learner_opts;
 mod error;
 mod output;
 mod recipes;
+mod suggest;
 
 use clap::Parser;
 

@@ -83,9 +83,44 @@ impl Progress {
     pub fn finish(&self) {
         self.bar.finish_and_clear();
     }
+
+    /// An observer for one of several runs sharing this bar: each episode
+    /// moves the bar by one (the bar counts the episodes of all runs).
+    pub fn ticker(&self) -> Ticker {
+        Ticker { bar: self.bar.clone(), kind: self.kind }
+    }
+
+    /// Show the bar now, when stderr is a terminal (runs that report through tickers).
+    pub fn show(&mut self) {
+        if !self.visible && self.kind == ProgressKind::Auto && std::io::stderr().is_terminal() {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.visible = true;
+        }
+    }
+}
+
+/// Moves a shared progress bar by one episode at a time; stops the run on Ctrl-C.
+pub struct Ticker {
+    bar: ProgressBar,
+    kind: ProgressKind,
+}
+
+impl Observer for Ticker {
+    fn observe(&mut self, event: &Event) {
+        if let (Event::Episode(_), ProgressKind::Auto) = (event, self.kind) {
+            self.bar.inc(1);
+        }
+    }
+    fn should_stop(&self) -> bool {
+        crate::interrupt::requested()
+    }
 }
 
 impl Observer for Progress {
+    fn should_stop(&self) -> bool {
+        crate::interrupt::requested()
+    }
+
     fn observe(&mut self, event: &Event) {
         match *event {
             Event::Episode(st) => {

@@ -1,11 +1,17 @@
 //! Default learning recipes: the hyperparameters `carrot learn` uses for an
-//! environment when no flag overrides them.
+//! environment when no flag overrides them, and the one rule for how long
+//! an episode may last.
 //!
 //! The discount a learner uses is part of its recipe, not of the
 //! environment: Gymnasium's environments are undiscounted (γ = 1), yet
 //! Q-learning on them works best with γ < 1.
+//!
+//! A recipe is chosen by the environment's name and by what its model is
+//! (its size, whether its moves slip), never by re-reading the option text:
+//! `frozen-lake:map=8x8,slippery=off` gets the deterministic lake's recipe
+//! because the model it builds does not slip.
 
-use carrot_core::Schedule;
+use carrot_core::{EnvSpec, Mdp, Schedule};
 
 /// One recipe.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,33 +24,20 @@ pub struct Recipe {
     pub gamma: Option<f64>,
     /// ε's schedule (per episode).
     pub epsilon: Schedule,
-    /// Cap on steps per episode, when the environment has no time limit.
-    pub max_episode_steps: u64,
+    /// Steps per episode when the environment has no time limit of its own.
+    pub time_limit: u32,
 }
+
+/// The steps an episode may last when neither the environment nor its recipe says otherwise.
+pub const DEFAULT_TIME_LIMIT: u32 = 1000;
 
 const GENERIC: Recipe = Recipe {
     episodes: 2000,
     alpha: 0.1,
     gamma: None,
-    epsilon: Schedule { start: 1.0, min: 0.05, decay: 0.995 },
-    max_episode_steps: 1000,
+    epsilon: Schedule::exponential(1.0, 0.995, 0.05),
+    time_limit: DEFAULT_TIME_LIMIT,
 };
-
-/// The value of option `key` (or its Gymnasium spelling `is_key`) in a spec
-/// `name:key=value,...`, if given.
-fn option<'a>(spec: &'a str, key: &str) -> Option<&'a str> {
-    let (_, options) = spec.split_once(':')?;
-    let gym = format!("is_{key}");
-    options
-        .split(',')
-        .filter_map(|kv| kv.split_once('='))
-        .find(|(k, _)| k.trim() == key || k.trim() == gym)
-        .map(|(_, v)| v.trim())
-}
-
-fn is_true(v: Option<&str>) -> bool {
-    matches!(v.map(str::to_ascii_lowercase).as_deref(), Some("true" | "1" | "yes" | "on"))
-}
 
 /// FrozenLake 8x8, slippery. γ = 0.999 rather than 0.99: the γ = 0.99
 /// optimal policy succeeds within the 200-step limit with probability 0.863
@@ -55,70 +48,91 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
     episodes: 300_000,
     alpha: 0.01,
     gamma: Some(0.999),
-    epsilon: Schedule { start: 1.0, min: 0.05, decay: 0.99999 },
-    max_episode_steps: 200,
+    epsilon: Schedule::exponential(1.0, 0.99999, 0.05),
+    time_limit: 200,
 };
 
-/// The recipe for an environment spec (its name before any `:options`;
-/// a few options, such as FrozenLake's `map=8x8`, Taxi's `rainy` and
-/// CliffWalking's `slippery`, pick a different recipe).
+/// Where an episode's time limit came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitSource {
+    /// The environment's own (or `--time-limit`).
+    Environment,
+    /// The recipe's, because the environment has none.
+    Recipe,
+}
+
+/// The time limit that training and evaluation share: the environment's
+/// own (which `--time-limit` sets), else the recipe's.
+pub fn time_limit(spec: &EnvSpec, recipe: &Recipe) -> (u32, LimitSource) {
+    match spec.max_steps {
+        Some(n) => (n, LimitSource::Environment),
+        None => (recipe.time_limit, LimitSource::Recipe),
+    }
+}
+
+/// Whether some pair of `m` has more than one outcome.
+fn slips(m: &Mdp) -> bool {
+    (0..m.num_states()).any(|s| (0..m.num_actions()).any(|a| m.range(s, a).len() > 1))
+}
+
+/// The recipe for an environment: its name (before any `:options`) and its
+/// model, when it has one (an environment program gets the generic recipe
+/// unless its name says otherwise).
 ///
 /// Measured with exact grading under the time limit (seeds 0..9):
 /// FrozenLake-v1 reaches 0.740 (optimum 0.744) and FrozenLake8x8-v1 at
 /// least 0.867 (optimum 0.913) in every seed; Taxi-v3/v4 and
 /// CliffWalking-v1 reach the optimum.
-pub fn recipe_for(spec: &str) -> Recipe {
+pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
     let name = spec.split(':').next().unwrap_or(spec).trim();
+    let slippery = model.is_some_and(slips);
     match name {
-        "delivery-grid" => {
-            Recipe { episodes: 500, epsilon: Schedule { start: 1.0, min: 0.05, decay: 0.99 }, ..GENERIC }
-        }
+        "delivery-grid" => Recipe { episodes: 500, epsilon: Schedule::exponential(1.0, 0.99, 0.05), ..GENERIC },
         "grid4x4" => Recipe { episodes: 1000, ..GENERIC },
         "robot-nav" => Recipe { episodes: 5000, alpha: 0.05, ..GENERIC },
-        "personality" => Recipe { episodes: 1000, max_episode_steps: 50, ..GENERIC },
+        "personality" => Recipe { episodes: 1000, time_limit: 50, ..GENERIC },
         "FrozenLake-v1" | "frozen-lake" | "FrozenLake8x8-v1" => {
-            let big = name == "FrozenLake8x8-v1" || option(spec, "map") == Some("8x8");
-            let slippery = option(spec, "slippery").is_none_or(|v| is_true(Some(v)));
-            if big && slippery {
+            let big = model.map_or(name == "FrozenLake8x8-v1", |m| m.num_states() > 16);
+            if big && (slippery || model.is_none()) {
                 FROZEN_LAKE_8X8
             } else {
                 Recipe {
                     episodes: 20_000,
                     alpha: 0.1,
                     gamma: Some(0.99),
-                    epsilon: Schedule { start: 1.0, min: 0.01, decay: 0.9995 },
-                    max_episode_steps: if big { 200 } else { 100 },
+                    epsilon: Schedule::exponential(1.0, 0.9995, 0.01),
+                    time_limit: if big { 200 } else { 100 },
                 }
             }
         }
         "CliffWalking-v1" | "CliffWalkingSlippery-v1" | "cliff-walking" => {
-            if name == "CliffWalkingSlippery-v1" || is_true(option(spec, "slippery")) {
+            if slippery {
                 // Slippery: noisy returns (the cliff costs -100), so a small α and many episodes.
                 Recipe {
                     episodes: 200_000,
                     alpha: 0.02,
                     gamma: Some(0.99),
-                    epsilon: Schedule { start: 1.0, min: 0.1, decay: 0.99998 },
-                    max_episode_steps: 500,
+                    epsilon: Schedule::exponential(1.0, 0.99998, 0.1),
+                    time_limit: 500,
                 }
             } else {
                 Recipe {
                     episodes: 3000,
                     alpha: 0.5,
                     gamma: Some(0.99),
-                    epsilon: Schedule { start: 1.0, min: 0.01, decay: 0.995 },
-                    max_episode_steps: 500,
+                    epsilon: Schedule::exponential(1.0, 0.995, 0.01),
+                    time_limit: 500,
                 }
             }
         }
         "Taxi-v3" | "Taxi-v4" | "taxi" => {
-            if is_true(option(spec, "rainy")) {
+            if slippery {
                 Recipe {
                     episodes: 100_000,
                     alpha: 0.1,
                     gamma: Some(0.99),
-                    epsilon: Schedule { start: 1.0, min: 0.1, decay: 0.9999 },
-                    max_episode_steps: 200,
+                    epsilon: Schedule::exponential(1.0, 0.9999, 0.1),
+                    time_limit: 200,
                 }
             } else {
                 // Dry Taxi is deterministic: α = 1 makes each update exact, and ε stays at 0.1
@@ -127,8 +141,8 @@ pub fn recipe_for(spec: &str) -> Recipe {
                     episodes: 20_000,
                     alpha: 1.0,
                     gamma: Some(0.99),
-                    epsilon: Schedule { start: 1.0, min: 0.1, decay: 0.9995 },
-                    max_episode_steps: 200,
+                    epsilon: Schedule::exponential(1.0, 0.9995, 0.1),
+                    time_limit: 200,
                 }
             }
         }
@@ -140,16 +154,21 @@ pub fn recipe_for(spec: &str) -> Recipe {
 mod tests {
     use super::*;
 
+    fn recipe(spec: &str) -> Recipe {
+        let m = carrot_envs::registry::make(spec).unwrap().unwrap();
+        recipe_for(spec, Some(&m))
+    }
+
     #[test]
-    fn options_pick_the_recipe() {
-        assert_eq!(recipe_for("FrozenLake8x8-v1"), FROZEN_LAKE_8X8);
-        assert_eq!(recipe_for("frozen-lake:map=8x8"), FROZEN_LAKE_8X8);
-        assert_eq!(recipe_for("frozen-lake:map=8x8,slippery=false").episodes, 20_000);
-        assert_eq!(recipe_for("FrozenLake-v1").gamma, Some(0.99));
-        assert_eq!(recipe_for("Taxi-v3").alpha, 1.0);
-        assert_eq!(recipe_for("taxi:rainy=true").alpha, 0.1);
-        assert_eq!(recipe_for("Taxi-v3:is_rainy=true").alpha, 0.1);
-        assert_eq!(recipe_for("cliff-walking:slippery=true"), recipe_for("CliffWalkingSlippery-v1"));
-        assert_eq!(recipe_for("no-such-env"), GENERIC);
+    fn the_model_not_the_option_text_picks_the_recipe() {
+        assert_eq!(recipe("FrozenLake8x8-v1"), FROZEN_LAKE_8X8);
+        assert_eq!(recipe("frozen-lake:map=8x8"), FROZEN_LAKE_8X8);
+        assert_eq!(recipe("frozen-lake:map=8x8,slippery=false").episodes, 20_000);
+        assert_eq!(recipe("frozen-lake:map=8x8,Slippery=off").episodes, 20_000);
+        assert_eq!(recipe("FrozenLake-v1").gamma, Some(0.99));
+        assert_eq!(recipe("Taxi-v3").alpha, 1.0);
+        assert_eq!(recipe("taxi:rainy=true").alpha, 0.1);
+        assert_eq!(recipe("cliff-walking:slippery=true"), recipe("CliffWalkingSlippery-v1"));
+        assert_eq!(recipe_for("no-such-env", None), GENERIC);
     }
 }

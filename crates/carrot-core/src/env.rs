@@ -146,12 +146,32 @@ pub struct MdpEnv<'a> {
     state: usize,
     last: Option<usize>,
     running: bool,
+    /// The states a uniform start draws from (empty: the model's start distribution).
+    uniform: Vec<u32>,
+}
+
+/// Where an [`MdpEnv`]'s episodes start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Start {
+    /// The model's start distribution.
+    #[default]
+    Model,
+    /// Uniformly over the non-terminal states (one draw per reset, as the model's start).
+    Uniform,
 }
 
 impl<'a> MdpEnv<'a> {
     /// Run `mdp`. Its time limit is in the spec, for a [`TimeLimit`] to apply.
     pub fn new(mdp: &'a Mdp) -> MdpEnv<'a> {
-        MdpEnv { mdp, spec: EnvSpec::of(mdp), state: 0, last: None, running: false }
+        MdpEnv { mdp, spec: EnvSpec::of(mdp), state: 0, last: None, running: false, uniform: Vec::new() }
+    }
+    /// Start episodes from `start` instead of the model's start distribution.
+    pub fn starting(mut self, start: Start) -> Self {
+        self.uniform = match start {
+            Start::Model => Vec::new(),
+            Start::Uniform => (0..self.mdp.num_states()).filter(|&s| !self.mdp.is_terminal(s)).map(|s| s as u32).collect(),
+        };
+        self
     }
     /// Run `mdp` under its own time limit.
     pub fn timed(mdp: &'a Mdp) -> TimeLimit<MdpEnv<'a>> {
@@ -179,7 +199,11 @@ impl Env for MdpEnv<'_> {
 
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError> {
         let u: f64 = rng.random();
-        self.state = self.mdp.sample_start(u);
+        self.state = if self.uniform.is_empty() {
+            self.mdp.sample_start(u)
+        } else {
+            self.uniform[((u * self.uniform.len() as f64) as usize).min(self.uniform.len() - 1)] as usize
+        };
         self.last = None;
         self.running = true;
         Ok(Reset { state: self.state, percept: self.mdp.num_percepts().map(|_| self.state) })

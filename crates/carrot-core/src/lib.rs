@@ -25,13 +25,13 @@ pub mod schedule;
 pub mod transition;
 pub use transition::Transition;
 
-pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Step, TimeLimit};
+pub use env::{Env, EnvSpec, MdpEnv, Observe, Reset, Start, Step, TimeLimit};
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{
     Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, RewardTiming, MAX_STATES, PROBABILITY_TOLERANCE,
 };
-pub use observer::{EpisodeStats, Event, Experience, Observer};
+pub use observer::{Also, EpisodeStats, Event, Experience, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
 pub use qtable::{argmax_first, argmax_random_ties, QTable};
 pub use rng::{seeded, CarrotRng};

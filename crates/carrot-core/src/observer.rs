@@ -91,6 +91,13 @@ pub trait Observer {
     fn should_stop(&self) -> bool {
         false
     }
+    /// Asked after each episode of a learner: whether to look at its table now.
+    #[inline]
+    fn wants_table(&self, _episode: u64) -> bool {
+        false
+    }
+    /// The learner's table after `episode`, when [`Observer::wants_table`] said so.
+    fn table(&mut self, _episode: u64, _q: &crate::QTable) {}
 }
 
 impl Observer for () {}
@@ -114,5 +121,64 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     }
     fn should_stop(&self) -> bool {
         self.0.should_stop() || self.1.should_stop()
+    }
+    fn wants_table(&self, episode: u64) -> bool {
+        self.0.wants_table(episode) || self.1.wants_table(episode)
+    }
+    fn table(&mut self, episode: u64, q: &crate::QTable) {
+        if self.0.wants_table(episode) {
+            self.0.table(episode, q);
+        }
+        if self.1.wants_table(episode) {
+            self.1.table(episode, q);
+        }
+    }
+}
+
+/// An observer that may be absent.
+impl<O: Observer> Observer for Option<O> {
+    fn observe(&mut self, event: &Event) {
+        if let Some(o) = self {
+            o.observe(event)
+        }
+    }
+    #[inline]
+    fn step(&mut self, experience: &Experience<'_>) {
+        if let Some(o) = self {
+            o.step(experience)
+        }
+    }
+    fn should_stop(&self) -> bool {
+        self.as_ref().is_some_and(|o| o.should_stop())
+    }
+    fn wants_table(&self, episode: u64) -> bool {
+        self.as_ref().is_some_and(|o| o.wants_table(episode))
+    }
+    fn table(&mut self, episode: u64, q: &crate::QTable) {
+        if let Some(o) = self {
+            o.table(episode, q)
+        }
+    }
+}
+
+/// A borrowed observer, to combine observers kept elsewhere: `(Also(&mut a), Also(&mut b))`.
+pub struct Also<'a, O: ?Sized>(pub &'a mut O);
+
+impl<O: Observer + ?Sized> Observer for Also<'_, O> {
+    fn observe(&mut self, event: &Event) {
+        self.0.observe(event)
+    }
+    #[inline]
+    fn step(&mut self, experience: &Experience<'_>) {
+        self.0.step(experience)
+    }
+    fn should_stop(&self) -> bool {
+        self.0.should_stop()
+    }
+    fn wants_table(&self, episode: u64) -> bool {
+        self.0.wants_table(episode)
+    }
+    fn table(&mut self, episode: u64, q: &crate::QTable) {
+        self.0.table(episode, q)
     }
 }

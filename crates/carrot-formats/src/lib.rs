@@ -7,6 +7,7 @@ pub mod error;
 pub mod grid;
 pub mod gym_json;
 pub mod load;
+pub mod metrics;
 pub mod qtable_io;
 pub mod toml_format;
 pub mod transitions;

@@ -200,13 +200,51 @@ impl<O: Observer + ?Sized> Observer for Record<'_, O> {
     fn should_stop(&self) -> bool {
         self.inner.should_stop()
     }
+    fn wants_table(&self, episode: u64) -> bool {
+        self.inner.wants_table(episode)
+    }
+    fn table(&mut self, episode: u64, q: &QTable) {
+        self.inner.table(episode, q)
+    }
+}
+
+/// A learner as the loop drives it: everything delegated, and its table
+/// shown to observers that ask.
+struct Learning<L>(L);
+
+impl<L: Learner> Agent for Learning<L> {
+    #[inline]
+    fn start<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) {
+        self.0.start(clock, obs, rng)
+    }
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        self.0.act(clock, obs, rng)
+    }
+    #[inline]
+    fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, exp: &carrot_core::Experience<'_>, rng: &mut R) {
+        self.0.update(clock, exp, rng)
+    }
+    #[inline]
+    fn finish<R: Rng + ?Sized>(&mut self, clock: &Clock, stats: &mut EpisodeStats, rng: &mut R) {
+        self.0.finish(clock, stats, rng)
+    }
+    fn rows(&self) -> Option<usize> {
+        self.0.rows()
+    }
+    fn add_row(&mut self, name: String) {
+        self.0.add_row(name)
+    }
+    fn snapshot(&self) -> Option<QTable> {
+        Some(self.0.table())
+    }
 }
 
 /// Drive `learner` through `run` in `env` (under its time limit) and
 /// collect the outcome. On an environment failure the error carries the
 /// table as it was.
 pub fn run_learner<L, E, RA, RE, O>(
-    mut learner: L,
+    learner: L,
     env: &mut TimeLimit<E>,
     run: &Run,
     agent_rng: &mut RA,
@@ -221,7 +259,9 @@ where
     O: Observer + ?Sized,
 {
     let mut rec = Record { inner: observer, returns: Vec::new(), lengths: Vec::new(), last_epsilon: None };
+    let mut learner = Learning(learner);
     let result = crate::driver::run_episodes(env, &mut learner, run, agent_rng, env_rng, &mut rec);
+    let learner = learner.0;
     let summary = match result {
         Ok(s) => s,
         Err(RunError::Env { episode, step, source }) => {

@@ -1,28 +1,18 @@
 //! `carrot eval`: run a Q-table's greedy policy and report the reward it
 //! collects; on explicit models, also grade it exactly against the optimum.
+//! Episodes last as long as `carrot learn`'s do: the environment's time
+//! limit, else its recipe's.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
-use carrot_algos::evaluation::evaluate;
-use carrot_algos::evaluation::grade::{default_horizon, Grade, GradeFrom, Optimum};
-use carrot_core::{Env, EnvSpec, Mdp, MdpEnv, Observe, QTable};
-use serde_json::{json, Value};
+use carrot_core::{Env, Mdp, MdpEnv, Observe, QTable, TimeLimit};
 
 use crate::app::{EvalArgs, ObserveKind};
-use crate::cmd::learn::{eval_json, eval_text};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
+use crate::grading::{add_grade_json, check_fit, eval_json, eval_text, exact_grade, grade_text, greedy_evaluation, has_goal};
 use crate::output;
-
-/// Which terminating transitions reached a goal: on a grid, entering a `G`
-/// cell; otherwise, terminating with a positive reward.
-pub fn goal_rule(model: Option<&Mdp>) -> impl Fn(usize, f64) -> bool + '_ {
-    move |s, r| match model.and_then(|m| m.layout()) {
-        Some(l) => l.cell_state.iter().position(|&c| c == Some(s as u32)).is_some_and(|i| l.cells[i] == 'G'),
-        None => r > 0.0,
-    }
-}
+use crate::recipes::{recipe_for, time_limit, LimitSource};
 
 pub fn run(args: EvalArgs) -> Result<()> {
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
@@ -34,209 +24,61 @@ pub fn run(args: EvalArgs) -> Result<()> {
             return Err(CliError::usage("expected an environment and a Q-table file: carrot eval ENV Q-FILE"))
         }
     };
-    if args.episodes == 0 || args.max_episode_steps == 0 {
-        return Err(CliError::usage("--episodes and --max-episode-steps must be at least 1"));
+    if args.episodes == 0 {
+        return Err(CliError::usage("--episodes must be at least 1"));
     }
     let q = crate::cmd::read_policy_table(Path::new(&qfile))?;
     let observe = match args.observe {
         ObserveKind::State => Observe::State,
         ObserveKind::Percept => Observe::Percept,
     };
+    let name = envarg::display_name(env_spec.as_deref(), "", &args.env_opts);
     let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
     match loaded {
-        Loaded::Model(m) => {
-            let mut env = MdpEnv::new(&m);
-            run_in(&mut env, Some(&m), &q, &qfile, observe, &args)
-        }
-        Loaded::Remote(mut r) => run_in(r.as_mut(), None, &q, &qfile, observe, &args),
+        Loaded::Model(m) => run_in(MdpEnv::new(&m), Some(&m), &name, &q, &qfile, observe, &args),
+        Loaded::Remote(mut r) => run_in(r.as_mut(), None, &name, &q, &qfile, observe, &args),
     }
 }
 
 fn run_in<E: Env>(
-    env: &mut E,
+    env: E,
     model: Option<&Mdp>,
+    name: &str,
     q: &QTable,
     qfile: &str,
     observe: Observe,
     args: &EvalArgs,
 ) -> Result<()> {
     check_fit(q, env.spec(), observe, qfile)?;
+    let (limit, source) = time_limit(env.spec(), &recipe_for(name, model));
+    let mut env = TimeLimit::with_limit(env, Some(limit));
     let (mut a, mut e) = args.seeding.streams(0);
-    let report = evaluate(env, q, observe, args.episodes, args.max_episode_steps, &mut a, &mut e, goal_rule(model))
-        .map_err(|e| CliError::env(e.to_string()))?;
+    let report = greedy_evaluation(&mut env, model, q, observe, args.episodes, (&mut a, &mut e))?;
     // Exact grading: only for explicit models, with a table keyed on states.
     let grade = match model {
         Some(m) if observe == Observe::State && q.rows() == m.num_states() => Some(exact_grade(m, q)),
         _ => None,
     };
+    let goal = has_goal(model);
     if args.json {
-        let mut v = eval_json(&report);
+        let mut v = eval_json(&report, goal);
+        v["time_limit"] = serde_json::json!(limit);
         if let Some((horizon, discount, g)) = &grade {
             add_grade_json(&mut v, *horizon, *discount, g);
         }
         return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
-    let mut out = format!("Greedy evaluation of {qfile}, {} episodes\n{}", report.episodes, eval_text(&report));
+    let whose = match source {
+        LimitSource::Environment => "the environment's time limit",
+        LimitSource::Recipe => "the recipe's time limit; the environment has none",
+    };
+    let mut out = format!(
+        "Greedy evaluation of {qfile}, {} episodes of at most {limit} steps ({whose})\n{}",
+        report.episodes,
+        eval_text(&report, goal)
+    );
     if let Some((horizon, discount, g)) = &grade {
         out.push_str(&grade_text(*horizon, *discount, g));
     }
     output::print(&out)
-}
-
-/// The grade of `q` on `m` under the environment's time limit (if any) and
-/// discount: `(horizon, discount, grade or the reason there is none)`.
-pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Result<Grade, String>) {
-    let horizon = default_horizon(m);
-    if let Err(e) = crate::cmd::solve::check_horizon(m, horizon) {
-        return (horizon, m.discount(), Err(e.message));
-    }
-    let g = Optimum::compute(m, horizon).and_then(|o| o.grade_q_table(m, q)).map_err(|e| crate::error::chain(&e));
-    (horizon, m.discount(), g)
-}
-
-/// Add the exact grade to an evaluation's JSON object, under the documented
-/// keys: from the start distribution `policy_value`, `optimal_value`,
-/// `ratio`, `regret`; from all reachable states (a uniform start over them)
-/// `policy_value_all`, `optimal_value_all`, `ratio_all`, `regret_all`; then
-/// `optimal_action_share`, `max_q_error` (over reachable pairs),
-/// `max_q_error_greedy` (over the greedy actions of reachable states),
-/// `grade_horizon` (null: infinite), `grade_discount`, `reachable_states`,
-/// and `grade_error` (null unless the grade could not be computed, when the
-/// others are null).
-pub fn add_grade_json(v: &mut Value, horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) {
-    let Value::Object(map) = v else { return };
-    let fields = match g {
-        Ok(g) => json!({
-            "policy_value": finite(g.policy_value), "optimal_value": finite(g.optimal_value),
-            "ratio": g.ratio.map(finite), "regret": finite(g.regret),
-            "policy_value_all": finite(g.all_states.policy_value),
-            "optimal_value_all": finite(g.all_states.optimal_value),
-            "ratio_all": g.all_states.ratio.map(finite), "regret_all": finite(g.all_states.regret),
-            "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error.map(finite),
-            "max_q_error_greedy": g.max_q_error_greedy.map(finite),
-            "reachable_states": g.reachable_states, "grade_error": null,
-        }),
-        Err(e) => json!({
-            "policy_value": null, "optimal_value": null, "ratio": null, "regret": null,
-            "policy_value_all": null, "optimal_value_all": null, "ratio_all": null, "regret_all": null,
-            "optimal_action_share": null, "max_q_error": null, "max_q_error_greedy": null,
-            "reachable_states": null, "grade_error": e,
-        }),
-    };
-    if let Value::Object(f) = fields {
-        map.extend(f);
-    }
-    map.insert("grade_horizon".into(), json!(horizon));
-    map.insert("grade_discount".into(), json!(discount));
-}
-
-/// A number for JSON: finite values as numbers, others as the strings
-/// `"inf"`, `"-inf"` and `"NaN"` (as Q-table JSON files write them).
-pub fn finite(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else if x.is_nan() {
-        json!("NaN")
-    } else if x > 0.0 {
-        json!("inf")
-    } else {
-        json!("-inf")
-    }
-}
-
-/// A ratio for text: four decimals, or why there is none.
-pub fn ratio_text(r: Option<f64>) -> String {
-    r.map_or("undefined (the optimum is 0)".to_string(), |r| format!("{r:.4}"))
-}
-
-/// The exact grade as the text report's closing lines: a summary line with
-/// the ratio from the start distribution and from all reachable states and
-/// the optimal-action share beside them, then each number.
-pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) -> String {
-    let under = match horizon {
-        Some(h) => format!("within the {h}-step time limit, discount {discount}"),
-        None => format!("infinite horizon, discount {discount}"),
-    };
-    match g {
-        Ok(g) => {
-            let (start, all) = (g.from(GradeFrom::Start), g.from(GradeFrom::All));
-            let mut out = format!("\nExact grade ({under}; greedy policy, ties uniform)\n");
-            let _ = writeln!(
-                out,
-                "  ratio {} from the start, {} from all {} reachable states; optimal_action_share {:.4}",
-                ratio_text(start.ratio),
-                ratio_text(all.ratio),
-                g.reachable_states,
-                g.optimal_action_share
-            );
-            if g.reward_timing == carrot_core::RewardTiming::ForBeingIn {
-                out.push_str(
-                    "  (values of the rewards as received, on entering each state; `carrot solve` reports this \
-                     model's utilities U = R + γV)\n",
-                );
-            }
-            let rows: [(&str, String); 12] = [
-                ("policy_value", format!("{:.6} (from the start distribution)", start.policy_value)),
-                ("optimal_value", format!("{:.6}", start.optimal_value)),
-                ("ratio", ratio_text(start.ratio)),
-                ("regret", format!("{:.6}", start.regret)),
-                ("policy_value_all", format!("{:.6} (uniform over the reachable states)", all.policy_value)),
-                ("optimal_value_all", format!("{:.6}", all.optimal_value)),
-                ("ratio_all", ratio_text(all.ratio)),
-                ("regret_all", format!("{:.6}", all.regret)),
-                (
-                    "optimal_action_share",
-                    format!("{:.4} (of {} reachable states)", g.optimal_action_share, g.reachable_states),
-                ),
-                ("max_q_error", format!("{:.6} (over reachable pairs)", g.max_q_error.unwrap_or(f64::NAN))),
-                (
-                    "max_q_error_greedy",
-                    format!("{:.6} (over the greedy actions)", g.max_q_error_greedy.unwrap_or(f64::NAN)),
-                ),
-                ("reachable_states", format!("{}", g.reachable_states)),
-            ];
-            for (k, v) in rows {
-                let _ = writeln!(out, "  {k:<22}  {v}");
-            }
-            out
-        }
-        Err(e) => format!("\nExact grade ({under}): not available: {e}\n"),
-    }
-}
-
-/// Check that a Q-table fits an environment: its shape, and its names where
-/// both have names. Says exactly what does not match.
-pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> Result<()> {
-    let mut problems = Vec::new();
-    if q.actions() != spec.actions {
-        problems.push(format!("it has {} actions, the environment has {}", q.actions(), spec.actions));
-    }
-    if let Some(n) = observe.count(spec) {
-        if q.rows() != n {
-            let what = if observe == Observe::Percept { "percepts" } else { "states" };
-            problems.push(format!("it has {} rows, the environment has {n} {what}", q.rows()));
-        }
-    }
-    let numbered = |names: &[String]| names.iter().enumerate().all(|(i, n)| *n == i.to_string());
-    let env_rows = observe.names(spec);
-    if problems.is_empty() && !numbered(q.row_names()) && !env_rows.is_empty() {
-        for (i, (a, b)) in q.row_names().iter().zip(env_rows).enumerate() {
-            if a != b {
-                problems.push(format!("row {i} is named '{a}', the environment calls it '{b}'"));
-            }
-        }
-    }
-    if q.actions() == spec.actions && !numbered(q.action_names()) && !spec.action_names.is_empty() {
-        for (i, (a, b)) in q.action_names().iter().zip(&spec.action_names).enumerate() {
-            if a != b {
-                problems.push(format!("action {i} is named '{a}', the environment calls it '{b}'"));
-            }
-        }
-    }
-    if problems.is_empty() {
-        return Ok(());
-    }
-    let shown: Vec<_> = problems.iter().take(10).cloned().collect();
-    let more = if problems.len() > 10 { format!("\n  ... and {} more", problems.len() - 10) } else { String::new() };
-    Err(CliError::input(format!("{qfile} does not fit the environment:\n  {}{more}", shown.join("\n  "))))
 }

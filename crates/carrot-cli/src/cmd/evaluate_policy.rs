@@ -31,7 +31,7 @@ use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::cmd::eval::finite;
+use crate::grading::finite;
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
@@ -272,7 +272,7 @@ pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
     match kind_of(path)? {
         FileKind::QTable => {
             let q = crate::cmd::read_policy_table(path)?;
-            crate::cmd::eval::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
+            crate::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
             Ok(LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0)))
         }
         FileKind::Policy => {

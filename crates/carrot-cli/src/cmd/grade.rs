@@ -13,7 +13,7 @@ use carrot_core::{EnvSpec, Observe};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::cmd::eval::{check_fit, finite};
+use crate::grading::{check_fit, finite};
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::Result;

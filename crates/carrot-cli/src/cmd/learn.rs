@@ -1,175 +1,479 @@
-//! `carrot learn`: Q-learning, then the table, the policy and its grade.
+//! `carrot learn`: any registered learner, then the table, the policy, its
+//! coverage and its grade; `--seeds` runs many seeds in parallel.
+//!
+//! Training, evaluation and grading share one time limit: the
+//! environment's own (which `--time-limit` sets), else the recipe's.
 
 use std::fmt::Write;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use carrot_algos::evaluation::{evaluate, EvalReport};
-use carrot_algos::learners::{Budget, DecayPer, LearnError, LearnOutcome, QLearning};
-use carrot_core::{Env, Mdp, MdpEnv, Observe, Schedule};
+use carrot_algos::driver::{Budget, Run, Stop};
+use carrot_algos::evaluation::grade::{default_horizon, Grade, Optimum};
+use carrot_algos::evaluation::EvalReport;
+use carrot_algos::learners::{run_learner, with_learner, LearnError, LearnOutcome, Learner, Settings, WithLearner};
+use carrot_core::{
+    Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, Start, TimeLimit,
+};
+use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
 use serde_json::{json, Map, Value};
 
-use crate::app::{DecayPerKind, LearnArgs, ObserveKind, ProgressKind};
-use crate::cmd::eval;
+use crate::app::{LearnArgs, ObserveKind, ProgressKind, Seeding, StartKind};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
+use crate::grading::{self, add_grade_json, eval_json, eval_text, grade_text, has_goal};
+use crate::learner_opts::{settings_json, settings_line};
 use crate::output::{self, Progress};
-use crate::recipes::recipe_for;
+use crate::recipes::{recipe_for, time_limit, LimitSource};
 
 const DEFAULT_ENV: &str = "delivery-grid";
+
+/// Above this many states the exact grade is skipped unless asked for (it
+/// solves the model, which takes minutes there); `--no-grade` skips it anywhere.
+pub const AUTO_GRADE_MAX_STATES: usize = 200_000;
+
+/// Above this many rows the report leaves out the Q-table and the policy
+/// (`carrot show` prints them); `--quiet` leaves them out anywhere.
+const PRINT_MAX_ROWS: usize = 64;
+
+/// Everything a run needs, resolved once from the flags, the recipe and the environment.
+struct Plan {
+    name: String,
+    algorithm: &'static str,
+    settings: Settings,
+    gamma: f64,
+    run: Run,
+    limit: u32,
+    limit_source: LimitSource,
+    start: StartKind,
+    start_is_default: bool,
+}
+
+impl Plan {
+    fn new(args: &LearnArgs, name: &str, model: Option<&Mdp>, spec: &EnvSpec) -> Result<Plan> {
+        let recipe = recipe_for(name, model);
+        let algorithm = args.learner.algorithm()?;
+        let settings = args.learner.settings(&recipe)?;
+        let observe = match args.observe {
+            ObserveKind::State => Observe::State,
+            ObserveKind::Percept => Observe::Percept,
+        };
+        let budget = match (args.steps, args.episodes) {
+            (Some(s), _) => Budget::Steps(s),
+            (None, Some(e)) => Budget::Episodes(e),
+            (None, None) => Budget::Episodes(recipe.episodes),
+        };
+        let (limit, limit_source) = time_limit(spec, &recipe);
+        let continuing = model.is_some() && !has_goal(model);
+        let (start, start_is_default) = match (args.start, model) {
+            (Some(s), _) => (s, false),
+            (None, _) if continuing => (StartKind::Uniform, true),
+            (None, _) => (StartKind::Model, true),
+        };
+        if start != StartKind::Model && model.is_none() {
+            return Err(CliError::usage("--start uniform|exploring needs an explicit model (a built-in or a file)"));
+        }
+        let script = envarg::parse_actions(&args.first_actions, &spec.action_names, spec.actions)?;
+        let gamma = settings.gamma.unwrap_or(spec.discount);
+        let run = Run {
+            budget,
+            observe,
+            script,
+            discount: Some(gamma),
+            exploring_starts: start == StartKind::Exploring,
+        };
+        Ok(Plan {
+            name: name.to_string(),
+            algorithm,
+            settings,
+            gamma,
+            run,
+            limit,
+            limit_source,
+            start,
+            start_is_default,
+        })
+    }
+
+    fn start_name(&self) -> &'static str {
+        match self.start {
+            StartKind::Model => "model",
+            StartKind::Uniform => "uniform",
+            StartKind::Exploring => "exploring",
+        }
+    }
+
+    fn metadata(&self, args: &LearnArgs, seed: u64, o: Option<&LearnOutcome>) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
+        m.insert("env".into(), json!(self.name));
+        m.insert("algorithm".into(), json!(self.algorithm));
+        let mut h = settings_json(self.algorithm, &self.settings, self.gamma);
+        h["budget"] = match self.run.budget {
+            Budget::Episodes(n) => json!({"episodes": n}),
+            Budget::Steps(n) => json!({"steps": n}),
+        };
+        h["time_limit"] = json!(self.limit);
+        h["start"] = json!(self.start_name());
+        h["observe"] = json!(if self.run.observe == Observe::Percept { "percept" } else { "state" });
+        h["rng"] = json!(format!("{:?}", args.seeding.rng).to_lowercase());
+        m.insert("hyperparameters".into(), h);
+        m.insert("seed".into(), json!(seed));
+        if let Some(o) = o {
+            m.insert(
+                "stats".into(),
+                json!({
+                    "episodes": o.episodes, "steps": o.steps, "terminated_episodes": o.terminated,
+                    "final_epsilon": o.final_epsilon, "mean_return_last_100": mean_last(&o.returns, 100),
+                }),
+            );
+        }
+        m
+    }
+}
+
+/// The path of seed `seed`'s copy of `path` in a multi-seed run: `q.csv` -> `q.seed3.csv`.
+pub fn seed_path(path: &Path, seed: u64) -> PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.seed{seed}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.seed{seed}"),
+    };
+    path.with_file_name(name)
+}
+
+/// Parse `--seeds`: `A..B` (B excluded) or a comma-separated list.
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>> {
+    let bad = || CliError::usage(format!("bad --seeds '{text}': expected a range such as 0..30 or a list such as 1,5,9"));
+    let seeds: Vec<u64> = if let Some((a, b)) = text.split_once("..") {
+        let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+        (a..b).collect()
+    } else {
+        text.split(',').map(|s| s.trim().parse::<u64>().map_err(|_| bad())).collect::<Result<_>>()?
+    };
+    if seeds.is_empty() {
+        return Err(CliError::usage(format!("--seeds '{text}' names no seed")));
+    }
+    if seeds.len() > 100_000 {
+        return Err(CliError::usage(format!("--seeds '{text}' names {} seeds; at most 100000", seeds.len())));
+    }
+    Ok(seeds)
+}
+
+/// Check that a file can be written where it is asked for, before the work.
+fn check_output(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(CliError::usage(format!(
+            "cannot write {}: there is no directory {}",
+            path.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
 
 pub fn run(args: LearnArgs) -> Result<()> {
     if args.from.is_some() {
         return crate::cmd::offline::run(&args);
     }
-    let name = envarg::display_name(args.env.as_deref(), DEFAULT_ENV, &args.env_opts);
-    let recipe = recipe_for(&name);
-    let loaded = envarg::load(args.env.as_deref(), Some(DEFAULT_ENV), &args.env_opts)?;
-    let observe = match args.observe {
-        ObserveKind::State => Observe::State,
-        ObserveKind::Percept => Observe::Percept,
-    };
     if args.episodes == Some(0) || args.steps == Some(0) {
         return Err(CliError::usage("--episodes and --steps must be at least 1"));
     }
+    if args.metrics_every > 0 && args.metrics.is_none() {
+        return Err(CliError::usage("--metrics-every needs --metrics FILE"));
+    }
     if let Some(p) = &args.out {
         crate::error::written(carrot_formats::qtable_io::table_format(p))?;
+        check_output(p)?;
     }
-    let budget = match (args.steps, args.episodes) {
-        (Some(s), _) => Budget::Steps(s),
-        (None, Some(e)) => Budget::Episodes(e),
-        (None, None) => Budget::Episodes(recipe.episodes),
-    };
-    let mut learner = QLearning {
-        learning_rate: args.alpha.unwrap_or(recipe.alpha),
-        discount: args.gamma.or(recipe.gamma),
-        epsilon: Schedule {
-            start: args.epsilon.unwrap_or(recipe.epsilon.start),
-            min: args.epsilon_min.unwrap_or(recipe.epsilon.min),
-            decay: args.epsilon_decay.unwrap_or(recipe.epsilon.decay),
-        },
-        decay_per: match args.decay_per {
-            Some(DecayPerKind::Step) => DecayPer::Step,
-            _ => DecayPer::Episode,
-        },
-        initial_q: args.initial_q,
-        budget,
-        max_episode_steps: Some(args.max_episode_steps.unwrap_or(recipe.max_episode_steps)),
-        observe,
-        script: Vec::new(),
-    };
-    match loaded {
+    if let Some(p) = &args.metrics {
+        check_output(p)?;
+    }
+    let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
+    if remote && args.env.is_some() {
+        return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));
+    }
+    let seeds = args.seeds.as_deref().map(parse_seeds).transpose()?;
+    let name = envarg::display_name(args.env.as_deref(), DEFAULT_ENV, &args.env_opts);
+    crate::interrupt::install();
+    match envarg::load(args.env.as_deref(), Some(DEFAULT_ENV), &args.env_opts)? {
         Loaded::Model(m) => {
-            let mut env = MdpEnv::new(&m);
-            run_in(&mut env, Some(&m), &mut learner, &args, &name)
+            let plan = Plan::new(&args, &name, Some(&m), &EnvSpec::of(&m))?;
+            match seeds {
+                Some(seeds) => run_seeds(&args, &plan, &m, &seeds),
+                None => {
+                    let env = model_env(&m, &plan);
+                    let mut progress = progress_for(&args, plan.run.budget.episodes());
+                    let r = run_seed(env, Some(&m), &plan, &args, args.seeding, &mut progress);
+                    progress.finish();
+                    report_one(&args, &plan, Some(&m), r?)
+                }
+            }
         }
-        Loaded::Remote(mut r) => run_in(r.as_mut(), None, &mut learner, &args, &name),
+        Loaded::Remote(mut r) => {
+            if seeds.is_some() {
+                return Err(CliError::usage("--seeds needs an explicit model (a built-in or a file)"));
+            }
+            let plan = Plan::new(&args, &name, None, &r.spec().clone())?;
+            let mut progress = progress_for(&args, plan.run.budget.episodes());
+            let result = run_seed(r.as_mut(), None, &plan, &args, args.seeding, &mut progress);
+            progress.finish();
+            report_one(&args, &plan, None, result?)
+        }
     }
 }
 
-fn run_in<E: Env>(
-    env: &mut E,
+fn progress_for(args: &LearnArgs, total: Option<u64>) -> Progress {
+    let kind = if args.json && args.progress == ProgressKind::Auto { ProgressKind::None } else { args.progress };
+    Progress::new(kind, total, "episodes")
+}
+
+fn model_env<'m>(m: &'m Mdp, plan: &Plan) -> MdpEnv<'m> {
+    let start = if plan.start == StartKind::Model { Start::Model } else { Start::Uniform };
+    MdpEnv::new(m).starting(start)
+}
+
+/// What one seed's run produced.
+struct SeedRun {
+    seed: u64,
+    outcome: LearnOutcome,
+    secs: f64,
+    coverage: Coverage,
+    evaluation: Option<EvalReport>,
+    grade: Option<(Option<u32>, f64, std::result::Result<Grade, String>)>,
+    out: Option<PathBuf>,
+    metrics: Option<PathBuf>,
+}
+
+/// How much of the table the run visited.
+#[derive(Debug, Clone, Default)]
+struct Coverage {
+    counts: Vec<u64>,
+    actions: usize,
+}
+
+impl Observer for Coverage {
+    #[inline]
+    fn step(&mut self, e: &Experience<'_>) {
+        let i = e.obs * self.actions + e.action;
+        if i >= self.counts.len() {
+            self.counts.resize(i + 1, 0);
+        }
+        self.counts[i] += 1;
+    }
+}
+
+impl Coverage {
+    /// `(states visited, pairs visited, the least-visited pair among the
+    /// pairs that matter, and its count)`: on a model, the pairs of the
+    /// reachable non-terminal states that have outcomes.
+    fn summary(&self, model: Option<&Mdp>, rows: usize) -> (usize, usize, usize, Option<(usize, usize, u64)>) {
+        let na = self.actions.max(1);
+        let count = |i: usize| self.counts.get(i).copied().unwrap_or(0);
+        let states = (0..rows).filter(|&s| (0..na).any(|a| count(s * na + a) > 0)).count();
+        let pairs = (0..rows * na).filter(|&i| count(i) > 0).count();
+        let reachable = model.map(|m| m.reachable());
+        let matters = |s: usize, a: usize| match (model, &reachable) {
+            (Some(m), Some(r)) => r[s] && !m.is_terminal(s) && m.has_outcomes(s, a),
+            _ => true,
+        };
+        let total = (0..rows).flat_map(|s| (0..na).map(move |a| (s, a))).filter(|&(s, a)| matters(s, a)).count();
+        let least = (0..rows)
+            .flat_map(|s| (0..na).map(move |a| (s, a)))
+            .filter(|&(s, a)| matters(s, a))
+            .map(|(s, a)| (s, a, count(s * na + a)))
+            .min_by_key(|&(_, _, n)| n);
+        (states, pairs, total, least)
+    }
+}
+
+/// Writes each episode's metrics, with the greedy policy's exact value every K episodes.
+struct Metrics<'m> {
+    writer: MetricsWriter,
+    every: u64,
+    optimum: Option<(&'m Mdp, Optimum)>,
+    pending: Option<EpisodeMetrics>,
+    failed: Option<CliError>,
+    returns: Vec<f64>,
+}
+
+impl Metrics<'_> {
+    fn flush(&mut self) {
+        if let Some(m) = self.pending.take() {
+            if let Err(e) = self.writer.write(&m) {
+                self.failed.get_or_insert(crate::error::written::<()>(Err(e)).unwrap_err());
+            }
+        }
+    }
+}
+
+impl Observer for Metrics<'_> {
+    fn observe(&mut self, event: &Event) {
+        if let Event::Episode(st) = event {
+            self.flush();
+            self.returns.push(st.return_);
+            self.pending = Some(EpisodeMetrics {
+                episode: st.episode,
+                return_: st.return_,
+                length: st.steps,
+                epsilon: st.epsilon,
+                alpha: st.alpha,
+                mean_abs_td: st.mean_abs_td,
+                terminated: st.terminated,
+                truncated: st.truncated,
+                greedy_value: None,
+            });
+        }
+    }
+    fn should_stop(&self) -> bool {
+        self.failed.is_some()
+    }
+    fn wants_table(&self, episode: u64) -> bool {
+        self.every > 0 && self.optimum.is_some() && (episode + 1) % self.every == 0
+    }
+    fn table(&mut self, _episode: u64, q: &QTable) {
+        if let (Some((m, opt)), Some(p)) = (&self.optimum, &mut self.pending) {
+            if q.rows() == m.num_states() {
+                p.greedy_value = opt.grade_q_table(m, q).ok().map(|g| g.policy_value);
+            }
+        }
+    }
+}
+
+/// Runs the learner it is handed: the registry's way of giving each learner its own compiled loop.
+struct Go<'a, E, O> {
+    env: &'a mut TimeLimit<E>,
+    run: &'a Run,
+    agent_rng: &'a mut CarrotRng,
+    env_rng: &'a mut CarrotRng,
+    observer: &'a mut O,
+}
+
+impl<E: Env, O: Observer> WithLearner for Go<'_, E, O> {
+    type Output = std::result::Result<LearnOutcome, LearnError>;
+    fn run<L: Learner>(self, learner: L) -> Self::Output {
+        run_learner(learner, self.env, self.run, self.agent_rng, self.env_rng, self.observer)
+    }
+}
+
+/// Learn with one seed; write its table and metrics; evaluate and grade it.
+fn run_seed<E: Env, P: Observer>(
+    env: E,
     model: Option<&Mdp>,
-    learner: &mut QLearning,
+    plan: &Plan,
     args: &LearnArgs,
-    name: &str,
-) -> Result<()> {
+    seeding: Seeding,
+    progress: &mut P,
+) -> Result<SeedRun> {
+    let seed = seeding.seed;
+    let mut env = TimeLimit::with_limit(env, Some(plan.limit));
     let spec = env.spec().clone();
-    learner.script = envarg::parse_actions(&args.first_actions, &spec.action_names, spec.actions)?;
-    let gamma = learner.discount.unwrap_or(spec.discount);
-    let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
-    let total = match learner.budget {
-        Budget::Episodes(n) => Some(n),
-        Budget::Steps(_) => None,
+    let multi = args.seeds.is_some();
+    let out = args.out.as_ref().map(|p| if multi { seed_path(p, seed) } else { p.clone() });
+    let metrics_path = args.metrics.as_ref().map(|p| if multi { seed_path(p, seed) } else { p.clone() });
+    let mut metrics = match &metrics_path {
+        Some(p) => {
+            let optimum = match model {
+                Some(m) if args.metrics_every > 0 && plan.run.observe == Observe::State => {
+                    Some((m, Optimum::compute(m, default_horizon(m)).map_err(|e| CliError::runtime(e.to_string()))?))
+                }
+                _ => None,
+            };
+            Some(Metrics {
+                writer: crate::error::written(MetricsWriter::create(p))?,
+                every: args.metrics_every,
+                optimum,
+                pending: None,
+                failed: None,
+                returns: Vec::new(),
+            })
+        }
+        None => None,
     };
-    let progress_kind =
-        if args.json && args.progress == ProgressKind::Auto { ProgressKind::None } else { args.progress };
-    let mut progress = Progress::new(progress_kind, total, "episodes");
+    let (mut agent_rng, mut env_rng) = seeding.streams(0);
+    let mut coverage = Coverage { counts: Vec::new(), actions: spec.actions };
     let started = Instant::now();
-    let result = learner.learn(env, None, &mut agent_rng, &mut env_rng, &mut progress);
-    progress.finish();
+    let result = {
+        let mut observers = (Also(&mut *progress), (Also(&mut coverage), Also(&mut metrics)));
+        let go = Go {
+            env: &mut env,
+            run: &plan.run,
+            agent_rng: &mut agent_rng,
+            env_rng: &mut env_rng,
+            observer: &mut observers,
+        };
+        with_learner(plan.algorithm, &plan.settings, &spec, plan.run.observe, None, go)
+            .map_err(|e| CliError::usage(e.to_string()))?
+    };
     let secs = started.elapsed().as_secs_f64();
+    if let Some(m) = &mut metrics {
+        m.flush();
+        if let Some(e) = m.failed.take() {
+            return Err(e);
+        }
+    }
     let outcome = match result {
         Ok(o) => o,
         Err(LearnError::Env { episode, step, source, partial }) => {
             let msg = format!("environment failed during episode {episode}, step {step}: {source}");
-            if let (Some(path), true, Some(q)) = (&args.out, args.keep_partial, partial) {
-                let meta = metadata(name, learner, args, gamma, None);
+            if let (Some(path), true, Some(q)) = (&out, args.keep_partial, partial) {
+                let meta = plan.metadata(args, seed, None);
                 crate::error::written(carrot_formats::qtable_io::write_qtable(path, &q, &meta))?;
-                eprintln!("warning: the run failed; wrote the partial Q-table to {} (--keep-partial)", path.display());
+                output::eprint_line(&format!(
+                    "warning: the run failed; wrote the partial Q-table to {} (--keep-partial)",
+                    path.display()
+                ));
             }
             return Err(CliError::env(msg));
         }
         Err(e) => return Err(CliError::usage(e.to_string())),
     };
-    let meta = metadata(name, learner, args, gamma, Some(&outcome));
-    if let Some(path) = &args.out {
+    if let (Some(m), Some(p)) = (metrics.take(), &metrics_path) {
+        crate::error::written(m.writer.finish())?;
+        let _ = p;
+    }
+    let meta = plan.metadata(args, seed, Some(&outcome));
+    if outcome.stop == Stop::Observer {
+        let done = format!("interrupted after {} episodes ({} steps)", outcome.episodes, outcome.steps);
+        return match (&out, args.keep_partial) {
+            (Some(path), true) => {
+                crate::error::written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
+                Err(CliError::interrupted(format!("{done}; wrote the table learned so far to {} (--keep-partial)", path.display())))
+            }
+            (Some(_), false) => Err(CliError::interrupted(format!("{done}; nothing written (--keep-partial keeps the table)"))),
+            (None, _) => Err(CliError::interrupted(done)),
+        };
+    }
+    if let Some(path) = &out {
         crate::error::written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
     }
     let evaluation = if args.eval_episodes > 0 {
-        let (mut a, mut e) = args.seeding.streams(1);
-        let is_goal = crate::cmd::eval::goal_rule(model);
-        Some(
-            evaluate(env, &outcome.q, learner.observe, args.eval_episodes, 10_000, &mut a, &mut e, is_goal)
-                .map_err(|e| CliError::env(e.to_string()))?,
-        )
+        let (mut a, mut e) = seeding.streams(1);
+        let report = match model {
+            // Evaluation starts where the model says, whatever the training starts were.
+            Some(m) => {
+                let mut fresh = TimeLimit::with_limit(MdpEnv::new(m), Some(plan.limit));
+                grading::greedy_evaluation(&mut fresh, model, &outcome.q, plan.run.observe, args.eval_episodes, (&mut a, &mut e))?
+            }
+            None => grading::greedy_evaluation(&mut env, model, &outcome.q, plan.run.observe, args.eval_episodes, (&mut a, &mut e))?,
+        };
+        Some(report)
     } else {
         None
     };
     // Beside the optimum, exactly, when the environment is an explicit model.
     // A grade that cannot be computed is reported as data, as `carrot eval` does.
     let grade = match model {
-        Some(m) if learner.observe == Observe::State => Some(eval::exact_grade(m, &outcome.q)),
+        Some(m) if plan.run.observe == Observe::State && !args.no_grade && m.num_states() <= AUTO_GRADE_MAX_STATES => {
+            Some(grading::exact_grade(m, &outcome.q))
+        }
         _ => None,
     };
-    if args.json {
-        let mut v = Value::Object(meta);
-        v["evaluation"] = evaluation.as_ref().map_or(Value::Null, eval_json);
-        v["grade"] = grade.as_ref().map_or(Value::Null, |(horizon, discount, g)| {
-            let mut obj = json!({});
-            eval::add_grade_json(&mut obj, *horizon, *discount, g);
-            obj
-        });
-        v["seconds"] = json!(secs);
-        if let Some(p) = &args.out {
-            v["out"] = json!(p.display().to_string());
-        }
-        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
-    }
-    let mut out = String::new();
-    let steps_per_sec = if secs > 0.0 { outcome.steps as f64 / secs } else { f64::INFINITY };
-    let _ = writeln!(
-        out,
-        "carrot learn {name}: Q-learning, {} episodes, {} steps in {secs:.2} s ({steps_per_sec:.0} steps/s)",
-        outcome.episodes, outcome.steps
-    );
-    let e = learner.epsilon;
-    let per = if learner.decay_per == DecayPer::Step { "step" } else { "episode" };
-    let _ = writeln!(
-        out,
-        "recipe: alpha {}, gamma {gamma}, epsilon max({}, {} * {}^t) per {per}, Q0 {}, seed {}",
-        learner.learning_rate, e.min, e.start, e.decay, learner.initial_q, args.seeding.seed
-    );
-    let _ = writeln!(out, "\nQ-table");
-    out.push_str(&carrot_report::qtable(&outcome.q, 3));
-    let _ = writeln!(out, "\nGreedy policy");
-    out.push_str(&crate::cmd::show::policy_text(&outcome.q, model, learner.observe));
-    let _ = writeln!(
-        out,
-        "\nReturn per episode: {}  (last 100: mean {:.3})",
-        carrot_report::sparkline(&outcome.returns, 60),
-        mean_last(&outcome.returns, 100)
-    );
-    if let Some(ev) = &evaluation {
-        let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
-        out.push_str(&eval_text(ev));
-    }
-    if let Some((horizon, discount, g)) = &grade {
-        out.push_str(&eval::grade_text(*horizon, *discount, g));
-    }
-    if let Some(p) = &args.out {
-        let _ = writeln!(out, "\nwrote {}", p.display());
-    }
-    output::print(&out)
+    Ok(SeedRun { seed, outcome, secs, coverage, evaluation, grade, out, metrics: metrics_path })
 }
 
 fn mean_last(v: &[f64], n: usize) -> f64 {
@@ -181,50 +485,266 @@ fn mean_last(v: &[f64], n: usize) -> f64 {
     }
 }
 
-fn metadata(name: &str, l: &QLearning, args: &LearnArgs, gamma: f64, o: Option<&LearnOutcome>) -> Map<String, Value> {
-    let mut m = Map::new();
-    m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
-    m.insert("env".into(), json!(name));
-    m.insert("algorithm".into(), json!("q-learning"));
-    m.insert(
-        "hyperparameters".into(),
-        json!({
-            "alpha": l.learning_rate, "gamma": gamma,
-            "epsilon": l.epsilon.start, "epsilon_min": l.epsilon.min, "epsilon_decay": l.epsilon.decay,
-            "decay_per": if l.decay_per == DecayPer::Step { "step" } else { "episode" },
-            "initial_q": l.initial_q,
-            "budget": match l.budget { Budget::Episodes(n) => json!({"episodes": n}), Budget::Steps(n) => json!({"steps": n}) },
-            "max_episode_steps": l.max_episode_steps,
-            "observe": if l.observe == Observe::Percept { "percept" } else { "state" },
-            "rng": format!("{:?}", args.seeding.rng).to_lowercase(),
-        }),
-    );
-    m.insert("seed".into(), json!(args.seeding.seed));
-    if let Some(o) = o {
-        m.insert(
-            "stats".into(),
-            json!({
-                "episodes": o.episodes, "steps": o.steps, "terminated_episodes": o.terminated,
-                "final_epsilon": o.final_epsilon, "mean_return_last_100": mean_last(&o.returns, 100),
-            }),
-        );
-    }
-    m
+fn limit_text(plan: &Plan) -> String {
+    let whose = match plan.limit_source {
+        LimitSource::Environment => "the environment's",
+        LimitSource::Recipe => "the recipe's; the environment has none",
+    };
+    let start = match (plan.start, plan.start_is_default) {
+        (StartKind::Uniform, true) => "uniform (the default for a model with no terminal state)".to_string(),
+        (s, _) => match s {
+            StartKind::Model => "the model's start distribution".to_string(),
+            StartKind::Uniform => "uniform over the non-terminal states".to_string(),
+            StartKind::Exploring => "exploring (a random state and first action)".to_string(),
+        },
+    };
+    format!("episodes: at most {} steps ({whose}); start: {start}", plan.limit)
 }
 
-/// The evaluation report as JSON, under its documented keys.
-pub fn eval_json(r: &EvalReport) -> Value {
+fn coverage_text(r: &SeedRun, model: Option<&Mdp>) -> String {
+    let rows = r.outcome.q.rows();
+    let (states, pairs, total, least) = r.coverage.summary(model, rows);
+    let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
+    let least = least.map_or(String::new(), |(s, a, n)| {
+        format!(
+            "; least visited: ({}, {}) {n} times",
+            name(r.outcome.q.row_names(), s),
+            name(r.outcome.q.action_names(), a)
+        )
+    });
+    format!("coverage: {states} of {rows} states and {pairs} pairs visited ({total} pairs that matter){least}")
+}
+
+fn coverage_json(r: &SeedRun, model: Option<&Mdp>) -> Value {
+    let (states, pairs, total, least) = r.coverage.summary(model, r.outcome.q.rows());
     json!({
-        "mean_return": r.mean_return, "std_return": r.std_return, "ci95": r.ci95,
-        "mean_discounted_return": r.mean_discounted_return, "mean_length": r.mean_length,
-        "goal_rate": r.goal_rate, "episodes": r.episodes,
+        "states_visited": states, "pairs_visited": pairs, "pairs_that_matter": total,
+        "least_visited": least.map(|(s, a, n)| json!({"state": s, "action": a, "visits": n})),
     })
 }
 
-/// The evaluation report as text.
-pub fn eval_text(r: &EvalReport) -> String {
-    format!(
-        "  mean_return             {:.4} ± {:.4} (95%)\n  std_return              {:.4}\n  mean_discounted_return  {:.4}\n  mean_length             {:.2}\n  goal_rate               {:.4}\n",
-        r.mean_return, r.ci95, r.std_return, r.mean_discounted_return, r.mean_length, r.goal_rate
-    )
+fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) -> Result<()> {
+    let outcome = &r.outcome;
+    let goal = has_goal(model);
+    if args.json {
+        let mut v = Value::Object(plan.metadata(args, r.seed, Some(outcome)));
+        v["evaluation"] = r.evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, goal));
+        v["grade"] = r.grade.as_ref().map_or(Value::Null, |(horizon, discount, g)| {
+            let mut obj = json!({});
+            add_grade_json(&mut obj, *horizon, *discount, g);
+            obj
+        });
+        v["coverage"] = coverage_json(&r, model);
+        v["seconds"] = json!(r.secs);
+        if let Some(p) = &r.out {
+            v["out"] = json!(p.display().to_string());
+        }
+        if let Some(p) = &r.metrics {
+            v["metrics"] = json!(p.display().to_string());
+        }
+        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
+    }
+    let mut out = String::new();
+    let secs = r.secs;
+    let steps_per_sec = if secs > 0.0 { outcome.steps as f64 / secs } else { f64::INFINITY };
+    let _ = writeln!(
+        out,
+        "carrot learn {}: {}, {} episodes, {} steps in {secs:.2} s ({steps_per_sec:.0} steps/s)",
+        plan.name, plan.algorithm, outcome.episodes, outcome.steps
+    );
+    let _ = writeln!(
+        out,
+        "recipe: {}, seed {}",
+        settings_line(plan.algorithm, &plan.settings, plan.gamma),
+        args.seeding.seed
+    );
+    let _ = writeln!(out, "{}", limit_text(plan));
+    let _ = writeln!(out, "{}", coverage_text(&r, model));
+    let rows = outcome.q.rows();
+    if args.quiet {
+    } else if rows <= PRINT_MAX_ROWS {
+        let _ = writeln!(out, "\nQ-table");
+        out.push_str(&carrot_report::qtable(&outcome.q, 3));
+        let _ = writeln!(out, "\nGreedy policy");
+        out.push_str(&crate::cmd::show::policy_text(&outcome.q, model, plan.run.observe));
+    } else {
+        let _ = writeln!(
+            out,
+            "\n(the Q-table has {rows} rows: not printed here; `carrot show` prints it{})",
+            if r.out.is_none() { " from the file --out writes" } else { "" }
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nReturn per episode: {}  (last 100: mean {:.3})",
+        carrot_report::sparkline(&outcome.returns, 60),
+        mean_last(&outcome.returns, 100)
+    );
+    if let Some(ev) = &r.evaluation {
+        let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
+        out.push_str(&eval_text(ev, goal));
+    }
+    match (&r.grade, model) {
+        (Some((horizon, discount, g)), _) => out.push_str(&grade_text(*horizon, *discount, g)),
+        (None, Some(m)) if plan.run.observe == Observe::State => {
+            let why = if args.no_grade {
+                "--no-grade".to_string()
+            } else {
+                format!("the model has {} states, over {AUTO_GRADE_MAX_STATES}", m.num_states())
+            };
+            let _ = writeln!(out, "\nExact grade: skipped ({why}); `carrot eval` grades a saved table");
+        }
+        _ => {}
+    }
+    if let Some(p) = &r.out {
+        let _ = writeln!(out, "\nwrote {}", p.display());
+    }
+    if let Some(p) = &r.metrics {
+        let _ = writeln!(out, "wrote {}", p.display());
+    }
+    output::print(&out)
+}
+
+/// The mean and the half-width of the normal 95% interval of `xs`.
+fn mean_ci(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, 1.96 * (var / n).sqrt())
+}
+
+/// The learning curve over seeds: at each episode, the mean return and its 95% interval.
+pub fn aggregate(env: &str, config: &str, returns: &[&[f64]]) -> Vec<CurvePoint> {
+    let len = returns.iter().map(|r| r.len()).max().unwrap_or(0);
+    let mut column = Vec::with_capacity(returns.len());
+    (0..len)
+        .map(|i| {
+            column.clear();
+            column.extend(returns.iter().filter_map(|r| r.get(i).copied()));
+            let (mean, ci95) = mean_ci(&column);
+            CurvePoint {
+                env: env.to_string(),
+                config: config.to_string(),
+                episode: i as u64,
+                n: column.len() as u64,
+                mean,
+                ci95,
+            }
+        })
+        .collect()
+}
+
+/// `--seeds`: every seed in parallel, each exactly as it would run alone.
+fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()> {
+    use rayon::prelude::*;
+    let total = plan.run.budget.episodes().map(|e| e * seeds.len() as u64);
+    let mut progress = progress_for(args, total);
+    progress.show();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::runtime(e.to_string()))?;
+    let results: Vec<Result<SeedRun>> = pool.install(|| {
+        seeds
+            .par_iter()
+            .map(|&seed| {
+                let mut ticker = progress.ticker();
+                let seeding = Seeding { seed, ..args.seeding };
+                run_seed(model_env(m, plan), Some(m), plan, args, seeding, &mut ticker)
+            })
+            .collect()
+    });
+    progress.finish();
+    let mut runs = Vec::new();
+    let mut errors = Vec::new();
+    for r in results {
+        match r {
+            Ok(r) => runs.push(r),
+            Err(e) => errors.push(e),
+        }
+    }
+    if let Some(p) = &args.metrics {
+        let returns: Vec<&[f64]> = runs.iter().map(|r| r.outcome.returns.as_slice()).collect();
+        let curve = aggregate(&plan.name, plan.algorithm, &returns);
+        let path = p.with_file_name(format!(
+            "{}.curve.csv",
+            p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+        ));
+        crate::error::written(carrot_formats::metrics::write_curves(&path, &curve))?;
+    }
+    let report = multi_report(args, plan, &runs);
+    output::print(&report)?;
+    match errors.into_iter().next() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
+    let ratio = |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.ratio);
+    let ratio_all = |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.all_states.ratio);
+    if args.json {
+        let rows: Vec<Value> = runs
+            .iter()
+            .map(|r| {
+                json!({
+                    "seed": r.seed, "episodes": r.outcome.episodes, "steps": r.outcome.steps,
+                    "mean_return_last_100": mean_last(&r.outcome.returns, 100),
+                    "evaluation": r.evaluation.as_ref().map(|e| e.mean_return),
+                    "ratio": ratio(r), "ratio_all": ratio_all(r),
+                    "out": r.out.as_ref().map(|p| p.display().to_string()),
+                })
+            })
+            .collect();
+        let v = json!({"env": plan.name, "algorithm": plan.algorithm, "seeds": rows});
+        return format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default());
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "carrot learn {}: {}, {} seeds; recipe: {}",
+        plan.name,
+        plan.algorithm,
+        runs.len(),
+        settings_line(plan.algorithm, &plan.settings, plan.gamma)
+    );
+    let _ = writeln!(out, "{}\n", limit_text(plan));
+    let _ = writeln!(out, "{:>6}  {:>9}  {:>10}  {:>14}  {:>8}  {:>9}", "seed", "episodes", "steps", "last-100 mean", "ratio", "ratio_all");
+    let fmt = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.4}"));
+    for r in runs {
+        let _ = writeln!(
+            out,
+            "{:>6}  {:>9}  {:>10}  {:>14.3}  {:>8}  {:>9}",
+            r.seed,
+            r.outcome.episodes,
+            r.outcome.steps,
+            mean_last(&r.outcome.returns, 100),
+            fmt(ratio(r)),
+            fmt(ratio_all(r))
+        );
+    }
+    let last: Vec<f64> = runs.iter().map(|r| mean_last(&r.outcome.returns, 100)).collect();
+    let (m, ci) = mean_ci(&last);
+    let _ = writeln!(out, "\nlast-100 mean return over seeds: {m:.3} ± {ci:.3} (95%)");
+    let ratios: Vec<f64> = runs.iter().filter_map(ratio).collect();
+    if !ratios.is_empty() {
+        let (m, ci) = mean_ci(&ratios);
+        let worst = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+        let good = ratios.iter().filter(|&&r| r >= 0.95).count();
+        let _ = writeln!(
+            out,
+            "exact grade ratio over seeds: {m:.4} ± {ci:.4} (95%), worst {worst:.4}, {good} of {} at 0.95 or better",
+            ratios.len()
+        );
+    }
+    if let Some(p) = &args.out {
+        let _ = writeln!(out, "\nwrote {} (one per seed)", seed_path(p, runs.first().map_or(0, |r| r.seed)).display());
+    }
+    out
 }

@@ -2,7 +2,7 @@
 
 mod check;
 mod envs;
-pub mod eval;
+mod eval;
 pub mod evaluate_policy;
 mod export;
 pub mod generate;

@@ -20,14 +20,13 @@ use std::fmt::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use carrot_algos::evaluation::evaluate;
 use carrot_algos::learners::offline::{batch_q_learning, certainty_equivalence, infer_shape, BatchConfig, Coverage};
 use carrot_algos::planners::{evaluate_exact, start_value, value_iteration, ValueIteration};
 use carrot_core::{Env, EnvSpec, Mdp, MdpEnv, Observe, QTable, TabularPolicy, Transition};
 use serde_json::{json, Map, Value};
 
 use crate::app::{LearnArgs, ObserveKind};
-use crate::cmd::learn::{eval_json, eval_text};
+use crate::grading::{eval_json, eval_text};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output;
@@ -114,7 +113,7 @@ fn learn_from<E: Env>(
             }
         }
     };
-    let gamma = args.gamma.or(name.and_then(|n| recipe_for(n).gamma)).unwrap_or(spec.discount);
+    let gamma = args.learner.gamma.or(name.and_then(|n| recipe_for(n, model).gamma)).unwrap_or(spec.discount);
     let started = Instant::now();
     let learned = match args.offline {
         OfflineMethod::Batch => batch(log, &spec, gamma, args, &file)?,
@@ -149,13 +148,12 @@ fn learn_from<E: Env>(
 
     let evaluation = match env {
         Some(e) if args.eval_episodes > 0 && spec.states.is_some() => {
-            crate::cmd::eval::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
+            crate::grading::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
             let (mut a, mut r) = args.seeding.streams(1);
-            let is_goal = crate::cmd::eval::goal_rule(model);
-            Some(
-                evaluate(e, q, Observe::State, args.eval_episodes, 10_000, &mut a, &mut r, is_goal)
-                    .map_err(|e| CliError::env(e.to_string()))?,
-            )
+            let recipe = recipe_for(name.unwrap_or(""), model);
+            let (limit, _) = crate::recipes::time_limit(e.spec(), &recipe);
+            let mut timed = carrot_core::TimeLimit::with_limit(e, Some(limit));
+            Some(crate::grading::greedy_evaluation(&mut timed, model, q, Observe::State, args.eval_episodes, (&mut a, &mut r))?)
         }
         _ => None,
     };
@@ -166,7 +164,7 @@ fn learn_from<E: Env>(
 
     if args.json {
         let mut v = Value::Object(meta);
-        v["evaluation"] = evaluation.as_ref().map_or(Value::Null, eval_json);
+        v["evaluation"] = evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, crate::grading::has_goal(model)));
         v["grade"] = grade.as_ref().map_or(Value::Null, Grade::json);
         v["seconds"] = json!(secs);
         if let Some(p) = &args.out {
@@ -183,7 +181,7 @@ fn learn_from<E: Env>(
         log.len()
     );
     let _ = writeln!(out, "{}", learned.summary);
-    let default_note = if args.gamma.is_none() && name.is_none() { " (default: no environment given)" } else { "" };
+    let default_note = if args.learner.gamma.is_none() && name.is_none() { " (default: no environment given)" } else { "" };
     let _ = writeln!(out, "gamma {gamma}{default_note}");
     let _ = write!(out, "coverage: {} of {} state-action pairs seen", cov.seen(), cov.counts.len());
     if missing.is_empty() {
@@ -211,7 +209,7 @@ fn learn_from<E: Env>(
     }
     if let Some(ev) = &evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
-        out.push_str(&eval_text(ev));
+        out.push_str(&eval_text(ev, crate::grading::has_goal(model)));
     }
     if let Some(p) = &args.out {
         let _ = writeln!(out, "\nwrote {}", p.display());
@@ -231,11 +229,16 @@ fn deterministic(log: &[Transition]) -> bool {
 fn batch(log: &[Transition], spec: &EnvSpec, gamma: f64, args: &LearnArgs, file: &str) -> Result<Learned> {
     let harmonic = !deterministic(log);
     let config = BatchConfig {
-        alpha: args.alpha.unwrap_or(BatchConfig::default().alpha),
+        alpha: match args.learner.alpha.as_deref() {
+            None => BatchConfig::default().alpha,
+            Some(t) => t.trim().parse::<f64>().map_err(|_| {
+                CliError::usage(format!("--alpha with --from takes a number (batch Q-learning has a constant rate), found '{t}'"))
+            })?,
+        },
         gamma: Some(gamma),
         tolerance: TOLERANCE,
         max_sweeps: (UPDATE_BUDGET / log.len().max(1)).clamp(100, 100_000),
-        initial: args.initial_q,
+        initial: args.learner.initial_q.unwrap_or(0.0),
         harmonic,
     };
     let o = batch_q_learning(log, spec, &config).map_err(|e| CliError::input(format!("{file}: {e}")))?;

@@ -9,7 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use carrot_core::{Env, MdpEnv, Observe, QTable, Transition};
+use carrot_algos::driver::{run_episodes, Agent, Budget, Clock, Run, RunError};
+use carrot_core::{Env, Experience, Mdp, MdpEnv, Observe, Observer, QTable, TimeLimit, Transition};
 use carrot_formats::transitions::{TransitionFormat, TransitionWriter};
 use rand::Rng;
 
@@ -17,6 +18,7 @@ use crate::app::{EnvOpts, ObserveKind, Seeding};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output;
+use crate::recipes::{recipe_for, time_limit};
 
 const SAMPLE_EXAMPLES: &str = "\
 Examples:
@@ -27,7 +29,8 @@ Examples:
 
 Columns: episode, t, state, action, reward, next_state, percept, terminated, truncated, text.
 The format follows the extension: .jsonl (or .ndjson, .json) is JSON Lines, anything else CSV.
-An episode cut by --max-episode-steps ends with a row marked truncated.
+Episodes last at most the environment's time limit (--time-limit sets it), else its recipe's
+(1000 steps unless the recipe says otherwise); a cut episode ends with a row marked truncated.
 A run that fails part-way writes nothing, unless --keep-partial is given.";
 
 /// `carrot sample`.
@@ -45,9 +48,6 @@ pub struct SampleArgs {
     /// The behaviour policy: `random`, a Q-table file (its greedy policy), or `epsilon:EPS:Q-FILE`.
     #[arg(long, value_name = "POLICY", default_value = "random")]
     pub policy: String,
-    /// Cap on steps per episode (the last step of a capped episode is marked truncated).
-    #[arg(long, value_name = "N", default_value_t = 1000)]
-    pub max_episode_steps: u64,
     /// What a Q-table policy is keyed on: states or percepts.
     #[arg(long, value_enum, default_value_t)]
     pub observe: ObserveKind,
@@ -110,14 +110,23 @@ impl Behaviour {
         Ok(Behaviour::Greedy { q, epsilon })
     }
 
-    /// The action in observation `obs` of an environment with `actions` actions.
+}
+
+/// The behaviour policy acting in an environment with `actions` actions.
+struct Acting<'b> {
+    behaviour: &'b Behaviour,
+    actions: usize,
+}
+
+impl Agent for Acting<'_> {
     /// An observation the table has no row for gets a uniform action.
-    fn choose<R: Rng + ?Sized>(&self, obs: usize, actions: usize, rng: &mut R) -> usize {
-        match self {
-            Behaviour::Random => rng.random_range(0..actions),
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, _clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        match self.behaviour {
+            Behaviour::Random => rng.random_range(0..self.actions),
             Behaviour::Greedy { q, epsilon } => {
                 if (*epsilon > 0.0 && rng.random::<f64>() < *epsilon) || obs >= q.rows() {
-                    rng.random_range(0..actions)
+                    rng.random_range(0..self.actions)
                 } else {
                     q.greedy(obs, rng)
                 }
@@ -126,23 +135,56 @@ impl Behaviour {
     }
 }
 
+/// Writes every transition as a row; a failed write stops the run.
+struct Log {
+    writer: TransitionWriter,
+    failed: Option<CliError>,
+}
+
+impl Observer for Log {
+    fn step(&mut self, e: &Experience<'_>) {
+        if self.failed.is_some() {
+            return;
+        }
+        let row = Transition {
+            episode: e.episode,
+            t: e.t,
+            state: e.state,
+            action: e.action,
+            reward: e.reward,
+            next_state: e.next_state,
+            percept: e.percept,
+            terminated: e.terminated,
+            truncated: e.truncated,
+            text: e.text.to_string(),
+        };
+        if let Err(err) = crate::error::written(self.writer.write(&row)) {
+            self.failed = Some(err);
+        }
+    }
+    fn should_stop(&self) -> bool {
+        self.failed.is_some()
+    }
+}
+
 pub fn run(args: SampleArgs) -> Result<()> {
-    if args.episodes == 0 || args.max_episode_steps == 0 {
-        return Err(CliError::usage("--episodes and --max-episode-steps must be at least 1"));
+    if args.episodes == 0 {
+        return Err(CliError::usage("--episodes must be at least 1"));
     }
     let behaviour = Behaviour::parse(&args.policy)?;
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
     if remote && args.env.is_some() {
         return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));
     }
+    let name = envarg::display_name(args.env.as_deref(), "", &args.env_opts);
     let loaded = envarg::load(args.env.as_deref(), None, &args.env_opts)?;
     match loaded {
-        Loaded::Model(m) => run_in(&mut MdpEnv::new(&m), &behaviour, &args),
-        Loaded::Remote(mut r) => run_in(r.as_mut(), &behaviour, &args),
+        Loaded::Model(m) => run_in(MdpEnv::new(&m), Some(&m), &name, &behaviour, &args),
+        Loaded::Remote(mut r) => run_in(r.as_mut(), None, &name, &behaviour, &args),
     }
 }
 
-fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Result<()> {
+fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour, args: &SampleArgs) -> Result<()> {
     let spec = env.spec().clone();
     if spec.actions == 0 {
         return Err(CliError::env("the environment has no actions"));
@@ -152,62 +194,35 @@ fn run_in<E: Env>(env: &mut E, behaviour: &Behaviour, args: &SampleArgs) -> Resu
         ObserveKind::Percept => Observe::Percept,
     };
     if let Behaviour::Greedy { q, .. } = behaviour {
-        crate::cmd::eval::check_fit(q, &spec, observe, &args.policy)?;
+        crate::grading::check_fit(q, &spec, observe, &args.policy)?;
     }
-    let mut writer =
+    let (limit, _) = time_limit(&spec, &recipe_for(name, model));
+    let mut env = TimeLimit::with_limit(env, Some(limit));
+    let writer =
         crate::error::written(TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out)))?;
+    let mut log = Log { writer, failed: None };
     let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
-    let mut episodes_done = 0u64;
-    let mut failure = None;
-    'episodes: for episode in 0..args.episodes {
-        let start = match env.reset(&mut env_rng) {
-            Ok(r) => r,
-            Err(e) => {
-                failure = Some(format!("environment failed at the reset of episode {episode}: {e}"));
-                break;
-            }
-        };
-        let (mut state, mut obs) = (start.state, observe.of_reset(&start));
-        for t in 0..args.max_episode_steps {
-            let action = behaviour.choose(obs, spec.actions, &mut agent_rng);
-            let step = match env.step(action, &mut env_rng) {
-                Ok(s) => s,
-                Err(e) => {
-                    failure = Some(format!("environment failed during episode {episode}, step {t}: {e}"));
-                    break 'episodes;
-                }
-            };
-            let capped = t + 1 == args.max_episode_steps && !step.terminated;
-            crate::error::written(writer.write(&Transition {
-                episode,
-                t,
-                state,
-                action,
-                reward: step.reward,
-                next_state: step.state,
-                percept: step.percept,
-                terminated: step.terminated,
-                truncated: step.truncated || capped,
-                text: env.text().to_string(),
-            }))?;
-            state = step.state;
-            obs = observe.of_step(&step);
-            if step.terminated || step.truncated {
-                break;
-            }
-        }
-        episodes_done += 1;
+    let run = Run::new(Budget::Episodes(args.episodes)).observing(observe);
+    let mut agent = Acting { behaviour, actions: spec.actions };
+    let result = run_episodes(&mut env, &mut agent, &run, &mut agent_rng, &mut env_rng, &mut log);
+    if let Some(e) = log.failed {
+        return Err(e);
     }
     let out = args.out.display();
-    if let Some(msg) = failure {
-        if args.keep_partial {
-            let rows = crate::error::written(writer.finish())?;
-            eprintln!(
-                "warning: the run failed; wrote the {rows} transitions sampled before the failure ({episodes_done} complete episodes) to {out} (--keep-partial)"
-            );
+    match result {
+        Ok(summary) => {
+            let rows = crate::error::written(log.writer.finish())?;
+            output::print(&format!("wrote {rows} transitions ({} episodes) to {out}\n", summary.episodes))
         }
-        return Err(CliError::env(msg));
+        Err(RunError::Env { episode, step, source }) => {
+            if args.keep_partial {
+                let rows = crate::error::written(log.writer.finish())?;
+                output::eprint_line(&format!(
+                    "warning: the run failed; wrote the {rows} transitions sampled before the failure ({episode} complete episodes) to {out} (--keep-partial)"
+                ));
+            }
+            Err(CliError::env(format!("environment failed during episode {episode}, step {step}: {source}")))
+        }
+        Err(e) => Err(CliError::env(e.to_string())),
     }
-    let rows = crate::error::written(writer.finish())?;
-    output::print(&format!("wrote {rows} transitions ({episodes_done} episodes) to {out}\n"))
 }

@@ -30,7 +30,7 @@ pub fn run(args: ShowArgs) -> Result<()> {
         None => None,
     };
     if let Some(m) = &model {
-        crate::cmd::eval::check_fit(
+        crate::grading::check_fit(
             &q,
             &carrot_core::EnvSpec::of(m),
             Observe::State,

@@ -14,7 +14,7 @@ use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
 
 use crate::app::{ModelOpts, ProgressKind};
-use crate::cmd::eval::finite;
+use crate::grading::finite;
 use crate::envarg;
 use crate::error::{CliError, Result};
 use crate::output::{self, Progress};

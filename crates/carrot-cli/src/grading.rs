@@ -1,0 +1,227 @@
+//! Evaluation and grading shared by the commands that report them (`eval`,
+//! `learn`, `compare`): greedy rollouts under the one time limit, the exact
+//! grade against the optimum, and their JSON keys and text.
+
+use std::fmt::Write as _;
+
+use carrot_algos::driver::{Budget, Run};
+use carrot_algos::evaluation::grade::{default_horizon, Grade, GradeFrom, Optimum};
+use carrot_algos::evaluation::{evaluate, EvalReport};
+use carrot_core::{CarrotRng, Env, EnvSpec, Mdp, Observe, QTable, TimeLimit};
+use serde_json::{json, Value};
+
+use crate::error::{CliError, Result};
+
+/// Run `q`'s greedy policy (ties at random) for `episodes` episodes in
+/// `env`, which is already under the shared time limit.
+pub fn greedy_evaluation<E: Env>(
+    env: &mut TimeLimit<E>,
+    model: Option<&Mdp>,
+    q: &QTable,
+    observe: Observe,
+    episodes: u64,
+    rngs: (&mut CarrotRng, &mut CarrotRng),
+) -> Result<EvalReport> {
+    let run = Run::new(Budget::Episodes(episodes)).observing(observe);
+    evaluate(env, q, &run, rngs.0, rngs.1, goal_rule(model)).map_err(|e| CliError::env(e.to_string()))
+}
+
+/// The evaluation report as JSON, under its documented keys. `goal_rate`
+/// is left out (null) when the model has no terminal state: there is no goal.
+pub fn eval_json(r: &EvalReport, has_goal: bool) -> Value {
+    json!({
+        "mean_return": r.mean_return, "std_return": r.std_return, "ci95": r.ci95,
+        "mean_discounted_return": r.mean_discounted_return, "mean_length": r.mean_length,
+        "mean_reward_per_step": if r.mean_length > 0.0 { r.mean_return / r.mean_length } else { 0.0 },
+        "goal_rate": if has_goal { json!(r.goal_rate) } else { Value::Null }, "episodes": r.episodes,
+    })
+}
+
+/// The evaluation report as text.
+pub fn eval_text(r: &EvalReport, has_goal: bool) -> String {
+    let per_step = if r.mean_length > 0.0 { r.mean_return / r.mean_length } else { 0.0 };
+    let mut s = format!(
+        "  mean_return             {:.4} ± {:.4} (95%)\n  std_return              {:.4}\n  mean_discounted_return  {:.4}\n  mean_length             {:.2}\n",
+        r.mean_return, r.ci95, r.std_return, r.mean_discounted_return, r.mean_length
+    );
+    if has_goal {
+        let _ = writeln!(s, "  goal_rate               {:.4}", r.goal_rate);
+    } else {
+        let _ = writeln!(s, "  mean_reward_per_step    {per_step:.4}  (a continuing task: no goal)");
+    }
+    s
+}
+
+/// Whether an environment's episodes can end: a model with a terminal
+/// state or a terminating outcome (an environment program is assumed to
+/// have one). A model without is a continuing task: it has no goal.
+pub fn has_goal(model: Option<&Mdp>) -> bool {
+    model.is_none_or(|m| m.terminal_states().iter().any(|&t| t) || (0..m.num_transitions()).any(|k| m.terminates(k)))
+}
+
+/// Which terminating transitions reached a goal: on a grid, entering a `G`
+/// cell; otherwise, terminating with a positive reward.
+pub fn goal_rule(model: Option<&Mdp>) -> impl Fn(usize, f64) -> bool + '_ {
+    move |s, r| match model.and_then(|m| m.layout()) {
+        Some(l) => l.cell_state.iter().position(|&c| c == Some(s as u32)).is_some_and(|i| l.cells[i] == 'G'),
+        None => r > 0.0,
+    }
+}
+
+/// The grade of `q` on `m` under the environment's time limit (if any) and
+/// discount: `(horizon, discount, grade or the reason there is none)`.
+pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Result<Grade, String>) {
+    let horizon = default_horizon(m);
+    if let Err(e) = crate::cmd::solve::check_horizon(m, horizon) {
+        return (horizon, m.discount(), Err(e.message));
+    }
+    let g = Optimum::compute(m, horizon).and_then(|o| o.grade_q_table(m, q)).map_err(|e| crate::error::chain(&e));
+    (horizon, m.discount(), g)
+}
+
+/// Add the exact grade to an evaluation's JSON object, under the documented
+/// keys: from the start distribution `policy_value`, `optimal_value`,
+/// `ratio`, `regret`; from all reachable states (a uniform start over them)
+/// `policy_value_all`, `optimal_value_all`, `ratio_all`, `regret_all`; then
+/// `optimal_action_share`, `max_q_error` (over reachable pairs),
+/// `max_q_error_greedy` (over the greedy actions of reachable states),
+/// `grade_horizon` (null: infinite), `grade_discount`, `reachable_states`,
+/// and `grade_error` (null unless the grade could not be computed, when the
+/// others are null).
+pub fn add_grade_json(v: &mut Value, horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) {
+    let Value::Object(map) = v else { return };
+    let fields = match g {
+        Ok(g) => json!({
+            "policy_value": finite(g.policy_value), "optimal_value": finite(g.optimal_value),
+            "ratio": g.ratio.map(finite), "regret": finite(g.regret),
+            "policy_value_all": finite(g.all_states.policy_value),
+            "optimal_value_all": finite(g.all_states.optimal_value),
+            "ratio_all": g.all_states.ratio.map(finite), "regret_all": finite(g.all_states.regret),
+            "optimal_action_share": g.optimal_action_share, "max_q_error": g.max_q_error.map(finite),
+            "max_q_error_greedy": g.max_q_error_greedy.map(finite),
+            "reachable_states": g.reachable_states, "grade_error": null,
+        }),
+        Err(e) => json!({
+            "policy_value": null, "optimal_value": null, "ratio": null, "regret": null,
+            "policy_value_all": null, "optimal_value_all": null, "ratio_all": null, "regret_all": null,
+            "optimal_action_share": null, "max_q_error": null, "max_q_error_greedy": null,
+            "reachable_states": null, "grade_error": e,
+        }),
+    };
+    if let Value::Object(f) = fields {
+        map.extend(f);
+    }
+    map.insert("grade_horizon".into(), json!(horizon));
+    map.insert("grade_discount".into(), json!(discount));
+}
+
+/// A number for JSON: finite values as numbers, others as the strings
+/// `"inf"`, `"-inf"` and `"NaN"` (as Q-table JSON files write them).
+pub fn finite(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else if x.is_nan() {
+        json!("NaN")
+    } else if x > 0.0 {
+        json!("inf")
+    } else {
+        json!("-inf")
+    }
+}
+
+/// A ratio for text: four decimals, or why there is none.
+pub fn ratio_text(r: Option<f64>) -> String {
+    r.map_or("undefined (the optimum is 0)".to_string(), |r| format!("{r:.4}"))
+}
+
+/// The exact grade as the text report's closing lines: a summary line with
+/// the ratio from the start distribution and from all reachable states and
+/// the optimal-action share beside them, then each number.
+pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) -> String {
+    let under = match horizon {
+        Some(h) => format!("within the {h}-step time limit, discount {discount}"),
+        None => format!("infinite horizon, discount {discount}"),
+    };
+    match g {
+        Ok(g) => {
+            let (start, all) = (g.from(GradeFrom::Start), g.from(GradeFrom::All));
+            let mut out = format!("\nExact grade ({under}; greedy policy, ties uniform)\n");
+            let _ = writeln!(
+                out,
+                "  ratio {} from the start, {} from all {} reachable states; optimal_action_share {:.4}",
+                ratio_text(start.ratio),
+                ratio_text(all.ratio),
+                g.reachable_states,
+                g.optimal_action_share
+            );
+            if g.reward_timing == carrot_core::RewardTiming::ForBeingIn {
+                out.push_str(
+                    "  (values of the rewards as received, on entering each state; `carrot solve` reports this \
+                     model's utilities U = R + γV)\n",
+                );
+            }
+            let rows: [(&str, String); 12] = [
+                ("policy_value", format!("{:.6} (from the start distribution)", start.policy_value)),
+                ("optimal_value", format!("{:.6}", start.optimal_value)),
+                ("ratio", ratio_text(start.ratio)),
+                ("regret", format!("{:.6}", start.regret)),
+                ("policy_value_all", format!("{:.6} (uniform over the reachable states)", all.policy_value)),
+                ("optimal_value_all", format!("{:.6}", all.optimal_value)),
+                ("ratio_all", ratio_text(all.ratio)),
+                ("regret_all", format!("{:.6}", all.regret)),
+                (
+                    "optimal_action_share",
+                    format!("{:.4} (of {} reachable states)", g.optimal_action_share, g.reachable_states),
+                ),
+                ("max_q_error", format!("{:.6} (over reachable pairs)", g.max_q_error.unwrap_or(f64::NAN))),
+                (
+                    "max_q_error_greedy",
+                    format!("{:.6} (over the greedy actions)", g.max_q_error_greedy.unwrap_or(f64::NAN)),
+                ),
+                ("reachable_states", format!("{}", g.reachable_states)),
+            ];
+            for (k, v) in rows {
+                let _ = writeln!(out, "  {k:<22}  {v}");
+            }
+            out
+        }
+        Err(e) => format!("\nExact grade ({under}): not available: {e}\n"),
+    }
+}
+
+/// Check that a Q-table fits an environment: its shape, and its names where
+/// both have names. Says exactly what does not match.
+pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> Result<()> {
+    let mut problems = Vec::new();
+    if q.actions() != spec.actions {
+        problems.push(format!("it has {} actions, the environment has {}", q.actions(), spec.actions));
+    }
+    if let Some(n) = observe.count(spec) {
+        if q.rows() != n {
+            let what = if observe == Observe::Percept { "percepts" } else { "states" };
+            problems.push(format!("it has {} rows, the environment has {n} {what}", q.rows()));
+        }
+    }
+    let numbered = |names: &[String]| names.iter().enumerate().all(|(i, n)| *n == i.to_string());
+    let env_rows = observe.names(spec);
+    if problems.is_empty() && !numbered(q.row_names()) && !env_rows.is_empty() {
+        for (i, (a, b)) in q.row_names().iter().zip(env_rows).enumerate() {
+            if a != b {
+                problems.push(format!("row {i} is named '{a}', the environment calls it '{b}'"));
+            }
+        }
+    }
+    if q.actions() == spec.actions && !numbered(q.action_names()) && !spec.action_names.is_empty() {
+        for (i, (a, b)) in q.action_names().iter().zip(&spec.action_names).enumerate() {
+            if a != b {
+                problems.push(format!("action {i} is named '{a}', the environment calls it '{b}'"));
+            }
+        }
+    }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<_> = problems.iter().take(10).cloned().collect();
+    let more = if problems.len() > 10 { format!("\n  ... and {} more", problems.len() - 10) } else { String::new() };
+    Err(CliError::input(format!("{qfile} does not fit the environment:\n  {}{more}", shown.join("\n  "))))
+}
