@@ -157,7 +157,7 @@ impl LearnerOpts {
         let d = Settings::default();
         let alpha = match &self.alpha {
             Some(t) => schedule("alpha", t)?,
-            None => Schedule::constant(recipe.alpha),
+            None => recipe.alpha,
         };
         let mut epsilon = match self.epsilon.as_deref() {
             Some(t) if t.trim().parse::<f64>().is_err() => schedule("epsilon", t)?,

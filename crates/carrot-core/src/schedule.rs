@@ -102,6 +102,10 @@ impl Schedule {
     pub const fn exponential(start: f64, decay: f64, min: f64) -> Schedule {
         Schedule { curve: Curve::Exponential { start, decay, min }, per: Per::Episode }
     }
+    /// `scale / n`, with `n` the visits of the pair (the sample average when `scale` is 1).
+    pub const fn visits(scale: f64) -> Schedule {
+        Schedule { curve: Curve::Visits { scale, power: 1.0 }, per: Per::Visit }
+    }
     /// The same curve, counting `per`.
     pub const fn per(mut self, per: Per) -> Schedule {
         self.per = per;
@@ -156,6 +160,17 @@ impl Schedule {
             }
         };
         (a, b)
+    }
+
+    /// Whether every value is above 0 (a learning rate must be).
+    pub fn positive(&self) -> bool {
+        match self.curve {
+            Curve::Constant(v) => v > 0.0,
+            Curve::Exponential { start, decay, min } => min > 0.0 || (start > 0.0 && decay > 0.0),
+            Curve::Linear { start, end, .. } => start > 0.0 && end > 0.0,
+            Curve::Polynomial { start, min, .. } => min > 0.0 || start > 0.0,
+            Curve::Visits { scale, .. } => scale > 0.0,
+        }
     }
 
     /// Check that every value lies in `[lo, hi]` (and every parameter is finite):

@@ -151,7 +151,7 @@ impl Tabular {
 /// The checks every learner shares.
 fn check(s: &Settings) -> Result<(), LearnError> {
     let (lo, hi) = s.alpha.range();
-    if !(lo > 0.0 && hi <= 1.0) || lo.is_nan() {
+    if !(s.alpha.positive() && lo >= 0.0 && hi <= 1.0) {
         let found = if lo == hi { format!("{lo}") } else { format!("{} (from {lo} to {hi})", s.alpha) };
         return Err(LearnError::Config(format!("the learning rate alpha must be in (0, 1], found {found}")));
     }
