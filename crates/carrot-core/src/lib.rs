@@ -29,6 +29,6 @@ pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, MAX_STATES, PROBABILITY_TOLERANCE};
 pub use observer::{EpisodeStats, Event, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
-pub use qtable::{argmax_first, argmax_random_ties, QTable};
+pub use qtable::{argmax_first, argmax_random_ties, QTable, TableError};
 pub use rng::{seeded, CarrotRng};
 pub use schedule::Schedule;

@@ -1,6 +1,93 @@
 //! [`QTable`]: the action-value function Q(S x A), one flat row per state.
+//!
+//! # Limits
+//!
+//! A table read from a file or sized from a log is built with
+//! [`QTable::try_new`] or [`QTable::from_values`], which refuse shapes past
+//! [`MAX_CELLS`] (`max(rows, 1) x actions`, so neither count alone can pass
+//! it) and tables without actions. The cap is raised with the environment
+//! variable [`MAX_CELLS_VAR`] (`CARROT_MAX_TABLE_CELLS=N`).
 
 use rand::Rng;
+use thiserror::Error;
+
+/// The default cap on the cells of a table built from untrusted sizes:
+/// `max(rows, 1) x actions`. 2^26 cells is 512 MiB of values.
+pub const MAX_CELLS: usize = 1 << 26;
+
+/// The environment variable that raises (or lowers) [`MAX_CELLS`].
+pub const MAX_CELLS_VAR: &str = "CARROT_MAX_TABLE_CELLS";
+
+/// The cap in force: [`MAX_CELLS_VAR`] when it holds a number, else [`MAX_CELLS`].
+pub fn max_cells() -> usize {
+    std::env::var(MAX_CELLS_VAR).ok().and_then(|v| v.trim().parse().ok()).unwrap_or(MAX_CELLS)
+}
+
+/// A shape or contents that cannot make a [`QTable`].
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum TableError {
+    /// No actions: no greedy action, no row to show.
+    #[error("a Q-table needs at least one action, found {rows} states x 0 actions")]
+    NoActions {
+        /// Rows given.
+        rows: usize,
+    },
+    /// Past the cap on cells.
+    #[error(
+        "{rows} states x {actions} actions is more than the cap of {cap} cells (MAX_CELLS); \
+         raise it with {MAX_CELLS_VAR}=N"
+    )]
+    TooLarge {
+        /// Rows given.
+        rows: usize,
+        /// Actions given.
+        actions: usize,
+        /// The cap in force.
+        cap: usize,
+    },
+    /// The values do not fill the shape.
+    #[error("{rows} states x {actions} actions needs {} values, found {found}", rows * actions)]
+    Values {
+        /// Rows given.
+        rows: usize,
+        /// Actions given.
+        actions: usize,
+        /// Values given.
+        found: usize,
+    },
+    /// A list of names that is neither empty nor one per row (or action).
+    #[error("expected {expected} {what} names (or none), found {found}")]
+    Names {
+        /// `state` or `action`.
+        what: &'static str,
+        /// The count of rows or actions.
+        expected: usize,
+        /// Names given.
+        found: usize,
+    },
+}
+
+fn check_names(rows: usize, actions: usize, row_names: &[String], action_names: &[String]) -> Result<(), TableError> {
+    for (what, expected, found) in [("state", rows, row_names.len()), ("action", actions, action_names.len())] {
+        if found != 0 && found != expected {
+            return Err(TableError::Names { what, expected, found });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a shape against [`max_cells`]: at least one action, and
+/// `max(rows, 1) x actions` within the cap. Returns `rows x actions`.
+pub fn check_shape(rows: usize, actions: usize) -> Result<usize, TableError> {
+    if actions == 0 {
+        return Err(TableError::NoActions { rows });
+    }
+    let cap = max_cells();
+    match rows.max(1).checked_mul(actions) {
+        Some(n) if n <= cap => Ok(rows * actions),
+        _ => Err(TableError::TooLarge { rows, actions, cap }),
+    }
+}
 
 /// Q(s, a) for `rows` observations and `actions` actions, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,26 +101,59 @@ pub struct QTable {
 
 impl QTable {
     /// A table filled with `init`, with names (numbers when a list is empty).
+    ///
+    /// For shapes taken from a model that is already built. A shape from a
+    /// file, a log or a remote program goes through [`QTable::try_new`]:
+    /// `new` allocates what it is asked for, and so aborts on a shape whose
+    /// cells do not fit in memory.
     pub fn new(rows: usize, actions: usize, init: f64, row_names: Vec<String>, action_names: Vec<String>) -> QTable {
+        QTable::named(rows, actions, vec![init; rows * actions], row_names, action_names)
+    }
+    /// A table filled with `init`, for a shape that is not trusted: checked
+    /// by [`check_shape`] before anything is allocated. Name lists must be
+    /// empty (numbered names) or one per row and per action.
+    pub fn try_new(
+        rows: usize,
+        actions: usize,
+        init: f64,
+        row_names: Vec<String>,
+        action_names: Vec<String>,
+    ) -> Result<QTable, TableError> {
+        let cells = check_shape(rows, actions)?;
+        check_names(rows, actions, &row_names, &action_names)?;
+        let mut values = Vec::new();
+        values.resize(cells, init);
+        Ok(QTable::named(rows, actions, values, row_names, action_names))
+    }
+
+    fn named(
+        rows: usize,
+        actions: usize,
+        values: Vec<f64>,
+        row_names: Vec<String>,
+        action_names: Vec<String>,
+    ) -> QTable {
         let row_names = if row_names.len() == rows { row_names } else { (0..rows).map(|i| i.to_string()).collect() };
         let action_names =
             if action_names.len() == actions { action_names } else { (0..actions).map(|i| i.to_string()).collect() };
-        QTable { rows, actions, values: vec![init; rows * actions], row_names, action_names }
+        QTable { rows, actions, values, row_names, action_names }
     }
-    /// A table from row-major values; `None` if the length is wrong.
+
+    /// A table from row-major values, checked like [`QTable::try_new`]; an
+    /// error when the values do not fill the shape.
     pub fn from_values(
         rows: usize,
         actions: usize,
         values: Vec<f64>,
         row_names: Vec<String>,
         action_names: Vec<String>,
-    ) -> Option<QTable> {
-        if values.len() != rows.checked_mul(actions)? {
-            return None;
+    ) -> Result<QTable, TableError> {
+        let cells = check_shape(rows, actions)?;
+        if values.len() != cells {
+            return Err(TableError::Values { rows, actions, found: values.len() });
         }
-        let mut q = QTable::new(rows, actions, 0.0, row_names, action_names);
-        q.values = values;
-        Some(q)
+        check_names(rows, actions, &row_names, &action_names)?;
+        Ok(QTable::named(rows, actions, values, row_names, action_names))
     }
     /// Number of rows (states or percepts).
     #[inline]
@@ -171,6 +291,46 @@ mod tests {
         assert!(counts[1] > 1800 && counts[3] > 1800, "{counts:?}");
         assert_eq!(argmax_random_ties(&[0.0, 2.0, 1.0], &mut rng), 1);
         assert_eq!(argmax_first(&[1.0, 3.0, 3.0]), 1);
+    }
+
+    #[test]
+    fn untrusted_shapes_are_errors_not_aborts() {
+        assert_eq!(QTable::try_new(3, 0, 0.0, vec![], vec![]), Err(TableError::NoActions { rows: 3 }));
+        assert!(matches!(QTable::try_new(0, usize::MAX, 0.0, vec![], vec![]), Err(TableError::TooLarge { .. })));
+        assert!(matches!(QTable::try_new(usize::MAX, 2, 0.0, vec![], vec![]), Err(TableError::TooLarge { .. })));
+        assert!(matches!(QTable::try_new(1_000_000_000, 1, 0.0, vec![], vec![]), Err(TableError::TooLarge { .. })));
+        assert_eq!(
+            QTable::from_values(1_000_000_000, 0, vec![], vec![], vec![]),
+            Err(TableError::NoActions { rows: 1_000_000_000 })
+        );
+        assert_eq!(
+            QTable::from_values(2, 2, vec![0.0; 3], vec![], vec![]),
+            Err(TableError::Values { rows: 2, actions: 2, found: 3 })
+        );
+        assert_eq!(
+            QTable::try_new(2, 1, 0.0, vec!["a".into()], vec![]),
+            Err(TableError::Names { what: "state", expected: 2, found: 1 })
+        );
+        let q = QTable::try_new(0, 3, 0.0, vec![], vec![]).unwrap();
+        assert_eq!((q.rows(), q.action_names().len()), (0, 3));
+        let e = check_shape(MAX_CELLS, 2).unwrap_err().to_string();
+        assert!(e.contains("(MAX_CELLS); raise it with CARROT_MAX_TABLE_CELLS=N"), "{e}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_shape_is_a_table_or_an_error(rows in proptest::num::usize::ANY, actions in proptest::num::usize::ANY,
+                                            small in 0usize..64, len in 0usize..8) {
+            for (r, a) in [(rows, actions), (small, actions), (rows, small), (small, len)] {
+                // (shapes that pass the cap but are large are checked, not allocated)
+                if check_shape(r, a).map_or(true, |n| n <= 1 << 16) {
+                    if let Ok(q) = QTable::try_new(r, a, 0.0, vec![], vec![]) {
+                        proptest::prop_assert_eq!(q.values().len(), r * a);
+                    }
+                }
+                let _ = QTable::from_values(r, a, vec![0.0; len], vec![], vec![]);
+            }
+        }
     }
 
     #[test]

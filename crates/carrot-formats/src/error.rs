@@ -11,7 +11,9 @@
 
 use std::fmt;
 
-use carrot_core::ModelError;
+use carrot_core::{ModelError, TableError};
+
+use crate::limits::LimitError;
 use thiserror::Error;
 
 /// What kind of failure a [`FormatError`] is.
@@ -30,6 +32,11 @@ pub enum ErrorKind {
     /// The format is not recognised or not supported, or the model cannot be
     /// written in the requested format.
     Unsupported,
+    /// The file's Q-table has a shape no table can have, or one past the cap
+    /// on cells ([`carrot_core::qtable::MAX_CELLS`]) (boxed, to keep errors small).
+    Table(Box<TableError>),
+    /// The file asks for more than a cap of [`crate::limits`] allows (boxed).
+    Limit(Box<LimitError>),
 }
 
 /// A failure to read or write a file, located at `file:line:column`.
@@ -95,6 +102,16 @@ impl FormatError {
             line,
             column: None,
         }
+    }
+
+    /// A Q-table that cannot be built from `file`.
+    pub fn table(file: &str, err: TableError) -> FormatError {
+        FormatError::whole_file(ErrorKind::Table(Box::new(err.clone())), file, err.to_string())
+    }
+
+    /// A cap passed by `file`.
+    pub fn limit(file: &str, err: LimitError) -> FormatError {
+        FormatError::whole_file(ErrorKind::Limit(Box::new(err.clone())), file, err.to_string())
     }
 
     /// An I/O failure on `file`.

@@ -6,6 +6,7 @@ pub mod detect;
 pub mod error;
 pub mod grid;
 pub mod gym_json;
+pub mod limits;
 pub mod load;
 pub mod qtable_io;
 pub mod toml_format;

@@ -219,8 +219,7 @@ pub fn parse_qtable_csv(text: &str, file: &str) -> Result<QTable, FormatError> {
         ));
     };
     let n = rows.len();
-    QTable::from_values(n, actions.len(), values, rows, actions)
-        .ok_or_else(|| FormatError::whole_file(ErrorKind::Invalid, file, "the table's shape does not match its values"))
+    QTable::from_values(n, actions.len(), values, rows, actions).map_err(|e| FormatError::table(file, e))
 }
 
 fn json_number(v: f64) -> String {
@@ -312,7 +311,8 @@ pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> 
     if rows.len() != states.len() {
         return Err(invalid(format!("expected {} rows in `q` (one per state), found {}", states.len(), rows.len())));
     }
-    let mut values = Vec::with_capacity(states.len().saturating_mul(actions.len()));
+    carrot_core::qtable::check_shape(states.len(), actions.len()).map_err(|e| FormatError::table(file, e))?;
+    let mut values = Vec::with_capacity(states.len() * actions.len());
     for (s, row) in rows.iter().enumerate() {
         let Value::Array(row) = row else {
             return Err(invalid(format!("q[{s}]: expected a list of {} numbers, found {row}", actions.len())));
@@ -338,8 +338,7 @@ pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> 
             values.push(x.ok_or_else(|| invalid(format!("q[{s}][{a}]: expected a number, found {v}")))?);
         }
     }
-    QTable::from_values(states.len(), actions.len(), values, states, actions)
-        .ok_or_else(|| invalid("the table's shape does not match its values".into()))
+    QTable::from_values(states.len(), actions.len(), values, states, actions).map_err(|e| FormatError::table(file, e))
 }
 
 /// Parses an `.npy` file holding an S x A array of float64 (or float32) as a
@@ -363,8 +362,7 @@ pub fn parse_qtable_npy(bytes: &[u8], file: &str) -> Result<QTable, FormatError>
             format!("expected a 2-dimensional array (states x actions), found shape {shape:?}"),
         ));
     };
-    QTable::from_values(rows, cols, data, Vec::new(), Vec::new())
-        .ok_or_else(|| FormatError::whole_file(ErrorKind::Invalid, file, "the array's shape does not match its data"))
+    QTable::from_values(rows, cols, data, Vec::new(), Vec::new()).map_err(|e| FormatError::table(file, e))
 }
 
 // ---------------------------------------------------------------- policies

@@ -2,6 +2,8 @@
 //! as arrows on the grid, learning curves as sparklines.
 //!
 //! Everything here returns a `String`; the CLI decides where it goes.
+//! Nothing here panics on a table without actions or a policy shorter than
+//! its states: a missing action is drawn `?` and listed `(no action)`.
 
 use std::fmt::Write;
 
@@ -46,14 +48,16 @@ pub fn policy_grid(layout: &GridLayout, actions: &[usize], terminal: &[bool], ac
             let i = r * layout.cols + c;
             let ch = match layout.cell_state[i] {
                 None => '#',
-                Some(s) if terminal[s as usize] || layout.cells[i] == 'X' => layout.cells[i],
-                Some(s) => {
-                    let a = actions[s as usize];
-                    match layout.action_dirs.get(a).copied().flatten() {
+                Some(s) if terminal.get(s as usize).copied().unwrap_or(false) || layout.cells[i] == 'X' => {
+                    layout.cells[i]
+                }
+                Some(s) => match actions.get(s as usize) {
+                    Some(&a) => match layout.action_dirs.get(a).copied().flatten() {
                         Some(d) => d.arrow(),
                         None => action_names.get(a).and_then(|n| n.chars().next()).unwrap_or('?'),
-                    }
-                }
+                    },
+                    None => '?',
+                },
             };
             if c > 0 {
                 out.push(' ');
@@ -73,7 +77,8 @@ pub fn policy_list(state_names: &[String], actions: &[usize], terminal: &[bool],
         if terminal.get(s).copied().unwrap_or(false) {
             let _ = writeln!(out, "{name:<w$}  (terminal)");
         } else {
-            let _ = writeln!(out, "{name:<w$}  {}", action_names[actions[s]]);
+            let action = actions.get(s).and_then(|&a| action_names.get(a)).map_or("(no action)", String::as_str);
+            let _ = writeln!(out, "{name:<w$}  {action}");
         }
     }
     out
@@ -129,6 +134,23 @@ mod tests {
         )
         .unwrap();
         assert_eq!(qtable(&q, 2), "state     up  right\ns1     -0.10   0.00\ns2      4.58  -1.00\n");
+    }
+
+    #[test]
+    fn tables_without_actions_render_without_panicking() {
+        let q = QTable::try_new(2, 1, 0.0, vec![], vec![]).unwrap();
+        assert_eq!(qtable(&q, 1), "state    0\n0      0.0\n1      0.0\n");
+        let names = vec!["a".to_string(), "b".to_string()];
+        assert_eq!(policy_list(&names, &[0, 0], &[], &[]), "a  (no action)\nb  (no action)\n");
+        assert_eq!(policy_list(&names, &[], &[], &[]), "a  (no action)\nb  (no action)\n");
+        let layout = GridLayout {
+            rows: 1,
+            cols: 2,
+            cells: vec!['S', 'G'],
+            cell_state: vec![Some(0), Some(1)],
+            action_dirs: vec![],
+        };
+        assert_eq!(policy_grid(&layout, &[], &[], &[]), "? ?\n");
     }
 
     #[test]

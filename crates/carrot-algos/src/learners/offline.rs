@@ -25,7 +25,7 @@
 
 use std::collections::BTreeMap;
 
-use carrot_core::{EnvSpec, Mdp, MdpBuilder, ModelError, OutcomeSpec, QTable, Transition, MAX_STATES};
+use carrot_core::{EnvSpec, Mdp, MdpBuilder, ModelError, OutcomeSpec, QTable, Transition};
 
 /// Why offline learning failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,6 +51,11 @@ pub enum OfflineError {
         /// The 0-based row.
         row: usize,
     },
+    /// The shape the log implies is past the cap on table cells
+    /// ([`carrot_core::qtable::MAX_CELLS`]): a log of a few rows naming
+    /// state 2000000000 would otherwise size tables of gigabytes.
+    #[error("too large a table: {0}")]
+    TooLarge(#[from] carrot_core::TableError),
     /// A hyperparameter outside its range.
     #[error("{0}")]
     Config(String),
@@ -78,10 +83,11 @@ pub struct Coverage {
 impl Coverage {
     /// Count the pairs of `log` (checked against `states` x `actions`).
     pub fn of(log: &[Transition], states: usize, actions: usize) -> Result<Coverage, OfflineError> {
-        let pairs = states
-            .checked_mul(actions)
-            .filter(|_| states <= MAX_STATES)
-            .ok_or_else(|| OfflineError::Config(format!("{states} states x {actions} actions is too large a table")))?;
+        if log.is_empty() {
+            return Err(OfflineError::Empty);
+        }
+        // The shape first: it sizes every table below.
+        let pairs = carrot_core::qtable::check_shape(states, actions)?;
         check(log, states, actions)?;
         let mut counts = vec![0u64; pairs];
         let mut left = vec![false; states];
@@ -471,8 +477,17 @@ mod tests {
         };
         let err = batch_q_learning(std::slice::from_ref(&row), &spec, &BatchConfig::default()).unwrap_err();
         assert!(err.to_string().contains("too large a table"), "{err}");
-        let err = certainty_equivalence(&[row], &spec, None).unwrap_err();
+        let err = certainty_equivalence(std::slice::from_ref(&row), &spec, None).unwrap_err();
         assert!(err.to_string().contains("too large a table"), "{err}");
+        // a state index a table could hold, but past the cap on cells: refused before allocating
+        let big = Transition { state: 2_000_000_000, ..row };
+        for err in [
+            batch_q_learning(std::slice::from_ref(&big), &spec, &BatchConfig::default()).unwrap_err(),
+            certainty_equivalence(std::slice::from_ref(&big), &spec, None).unwrap_err(),
+        ] {
+            assert!(matches!(err, OfflineError::TooLarge(carrot_core::TableError::TooLarge { .. })), "{err}");
+            assert!(err.to_string().contains("CARROT_MAX_TABLE_CELLS"), "{err}");
+        }
     }
 
     #[test]

@@ -1,0 +1,93 @@
+//! Caps on what a file may make carrot allocate.
+//!
+//! Every reader sizes its allocations from counts it has checked: against
+//! the length of the file (so memory stays proportional to the input), or,
+//! where a short file can describe a large model (`T: * uniform` in
+//! Cassandra's format, a Q-table's declared shape), against one of the caps
+//! below. Each cap is a named constant, raised (or lowered) by the
+//! environment variable it names; an error says which cap was passed and
+//! how to raise it.
+//!
+//! | cap | default | variable | what it bounds |
+//! |---|---|---|---|
+//! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
+//! | [`MAX_ENTRY_UPDATES`] | 100,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
+//! | [`carrot_core::qtable::MAX_CELLS`] | 67,108,864 | `CARROT_MAX_TABLE_CELLS` | cells of a Q-table read from a file or sized from a log |
+
+use thiserror::Error;
+
+use crate::error::FormatError;
+
+/// A cap: its name, default, the variable that overrides it and what it counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cap {
+    /// The constant's name, as errors and docs give it.
+    pub name: &'static str,
+    /// The default value.
+    pub default: usize,
+    /// The environment variable that overrides the default.
+    pub var: &'static str,
+    /// What is counted, plural (`outcomes`).
+    pub what: &'static str,
+}
+
+/// Outcomes (nonzero `T x O` products) a Cassandra file may expand to.
+/// Building costs about 120 bytes per outcome, so the default is about
+/// 500 MB; a 4-line file (`states: 2828`, `T: * uniform`, 8 million
+/// outcomes) is refused before anything is built.
+pub const MAX_OUTCOMES: Cap = Cap {
+    name: "MAX_OUTCOMES",
+    default: 1 << 22,
+    var: "CARROT_MAX_OUTCOMES",
+    what: "outcomes (nonzero T x O entries)",
+};
+
+/// Cells of T, O and R that the entries of a Cassandra file may touch in
+/// all (a wildcard entry touches one cell per matching row): a bound on
+/// the reader's time, since the sparse tables keep memory proportional to
+/// what is stored.
+pub const MAX_ENTRY_UPDATES: Cap = Cap {
+    name: "MAX_ENTRY_UPDATES",
+    default: 100_000_000,
+    var: "CARROT_MAX_ENTRY_UPDATES",
+    what: "entry updates (cells touched by T, O and R entries)",
+};
+
+/// Every cap of this crate, for docs and tests.
+pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES];
+
+/// A count past a cap.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("expected at most {limit} {what}, found {found} (the cap {name}; raise it with {var}=N)")]
+pub struct LimitError {
+    /// The cap's name.
+    pub name: &'static str,
+    /// What is counted.
+    pub what: &'static str,
+    /// The cap in force.
+    pub limit: usize,
+    /// The count found (at least `limit + 1`; counting may stop there).
+    pub found: usize,
+    /// The variable that raises it.
+    pub var: &'static str,
+}
+
+impl Cap {
+    /// The value in force: the variable when it holds a number, else the default.
+    pub fn value(&self) -> usize {
+        std::env::var(self.var).ok().and_then(|v| v.trim().parse().ok()).unwrap_or(self.default)
+    }
+
+    /// `found` if within the cap, else the error for `file`.
+    pub fn check(&self, found: usize, file: &str) -> Result<usize, FormatError> {
+        self.check_against(found, self.value(), file)
+    }
+
+    /// [`Cap::check`] against a value already read.
+    pub fn check_against(&self, found: usize, limit: usize, file: &str) -> Result<usize, FormatError> {
+        if found <= limit {
+            return Ok(found);
+        }
+        Err(FormatError::limit(file, LimitError { name: self.name, what: self.what, limit, found, var: self.var }))
+    }
+}

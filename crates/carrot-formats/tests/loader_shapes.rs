@@ -1,0 +1,118 @@
+//! Past the parsers: well-formed files of any declared shape or size load
+//! as a table or fail with an error, never a panic, an abort or an
+//! allocation past the caps (`carrot_core::qtable::MAX_CELLS`).
+
+use carrot_core::TableError;
+use carrot_formats::qtable_io::{npy_header, parse_qtable_csv, parse_qtable_json, parse_qtable_npy};
+use carrot_formats::transitions::{parse_csv, parse_jsonl};
+use carrot_formats::ErrorKind;
+use proptest::prelude::*;
+
+/// A well-formed `.npy` file: a header of `shape` and `bytes` of data.
+fn npy(shape: &[usize], bytes: usize) -> Vec<u8> {
+    let mut v = npy_header("<f8", shape);
+    v.resize(v.len() + bytes, 0);
+    v
+}
+
+fn table_error(e: &carrot_formats::FormatError) -> Option<&TableError> {
+    match &e.kind {
+        ErrorKind::Table(t) => Some(t.as_ref()),
+        _ => None,
+    }
+}
+
+#[test]
+fn npy_tables_without_actions_are_refused() {
+    let e = parse_qtable_npy(&npy(&[5, 0], 0), "q.npy").unwrap_err();
+    assert_eq!(table_error(&e), Some(&TableError::NoActions { rows: 5 }));
+    assert_eq!(e.to_string(), "q.npy: a Q-table needs at least one action, found 5 states x 0 actions");
+}
+
+#[test]
+fn npy_shaped_zero_by_u64_max_is_refused_without_overflow() {
+    let e = parse_qtable_npy(&npy(&[0, usize::MAX], 0), "q.npy").unwrap_err();
+    assert!(matches!(table_error(&e), Some(TableError::TooLarge { rows: 0, .. })), "{e}");
+    assert!(e.to_string().contains("raise it with CARROT_MAX_TABLE_CELLS=N"), "{e}");
+}
+
+#[test]
+fn npy_of_128_bytes_shaped_a_billion_by_zero_is_refused_without_allocating() {
+    let f = npy(&[1_000_000_000, 0], 0);
+    assert_eq!(f.len(), 128);
+    let e = parse_qtable_npy(&f, "q.npy").unwrap_err();
+    assert_eq!(table_error(&e), Some(&TableError::NoActions { rows: 1_000_000_000 }));
+}
+
+#[test]
+fn json_tables_with_no_actions_are_refused() {
+    let e = parse_qtable_json("{\"states\": [\"a\", \"b\"], \"actions\": [], \"q\": [[], []]}", "q.json").unwrap_err();
+    assert_eq!(table_error(&e), Some(&TableError::NoActions { rows: 2 }));
+}
+
+#[test]
+fn logs_with_huge_state_indices_parse_and_leave_the_cap_to_the_learner() {
+    // The log itself is small; the table it implies is checked where it is sized.
+    let text = "episode,t,state,action,reward,next_state,percept,terminated,truncated,text\n\
+                0,0,2000000000,0,1,0,,true,false,\n";
+    let rows = parse_csv("log.csv", text).unwrap();
+    assert_eq!(rows[0].state, 2_000_000_000);
+    assert!(matches!(carrot_core::qtable::check_shape(rows[0].state + 1, 1), Err(TableError::TooLarge { .. })));
+}
+
+fn dim() -> impl Strategy<Value = usize> {
+    prop_oneof![0usize..5, Just(usize::MAX), Just(1usize << 32), any::<usize>(), Just(1_000_000_000usize)]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Any shape with any amount of data: a table of that shape or an error.
+    #[test]
+    fn npy_of_any_shape_and_size_loads_or_fails(shape in prop::collection::vec(dim(), 0..4), bytes in 0usize..200) {
+        let f = npy(&shape, bytes);
+        if let Ok(q) = parse_qtable_npy(&f, "q.npy") {
+            prop_assert_eq!(q.values().len() * 8, bytes);
+            prop_assert!(q.actions() > 0);
+        }
+    }
+
+    /// CSV and JSON tables of any small shape, with rows of any length.
+    #[test]
+    fn csv_and_json_of_any_shape_load_or_fail(states in 0usize..6, actions in 0usize..6, lens in prop::collection::vec(0usize..7, 0..6)) {
+        let names: Vec<String> = (0..actions).map(|a| format!("a{a}")).collect();
+        let mut csv = format!("state{}\n", names.iter().map(|n| format!(",{n}")).collect::<String>());
+        let mut rows = Vec::new();
+        for s in 0..states {
+            let n = lens.get(s).copied().unwrap_or(actions);
+            csv.push_str(&format!("s{s}{}\n", ",1".repeat(n)));
+            rows.push(format!("[{}]", vec!["1"; n].join(",")));
+        }
+        let json = format!(
+            "{{\"states\": [{}], \"actions\": [{}], \"q\": [{}]}}",
+            (0..states).map(|s| format!("\"s{s}\"")).collect::<Vec<_>>().join(","),
+            names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(","),
+            rows.join(","),
+        );
+        for q in [parse_qtable_csv(&csv, "q.csv"), parse_qtable_json(&json, "q.json")].into_iter().flatten() {
+            prop_assert_eq!(q.values().len(), states * actions);
+            prop_assert!(q.actions() > 0);
+        }
+    }
+
+    /// Logs with any indices parse (they are checked where they size a table).
+    #[test]
+    fn logs_with_any_indices_parse_or_fail(state in any::<u64>(), action in any::<u64>(), next in any::<u64>()) {
+        let csv = format!("episode,t,state,action,reward,next_state,percept,terminated,truncated,text\n\
+                           0,0,{state},{action},0,{next},,false,false,\n");
+        let jsonl = format!("{{\"episode\":0,\"t\":0,\"state\":{state},\"action\":{action},\"reward\":0,\
+                             \"next_state\":{next},\"terminated\":false,\"truncated\":false}}\n");
+        for rows in [parse_csv("l.csv", &csv), parse_jsonl("l.jsonl", &jsonl)].into_iter().flatten() {
+            let t = &rows[0];
+            let shape = carrot_core::qtable::check_shape(t.state.max(t.next_state).saturating_add(1), t.action.saturating_add(1));
+            if let Ok(cells) = shape {
+                prop_assert!(cells <= carrot_core::qtable::MAX_CELLS);
+            }
+        }
+    }
+}
