@@ -28,8 +28,16 @@
 //! pomdp-solve checks; rows within that tolerance but not within carrot's
 //! 1e-9 are rescaled to sum to 1. The start distribution defaults to uniform
 //! (over the states not named terminal).
-//! A file may expand to at most [`MAX_OUTCOMES`] outcomes (`T: * uniform`
-//! over 7000 states would be 49 million).
+//!
+//! # Memory
+//!
+//! T and O are read sparsely: one row per (action, state), holding the
+//! entries the file sets (a `uniform` row holds none), so a large sparse
+//! file (7681 states x 6 actions x 9 observations) costs what it stores,
+//! not S x S x A. What the format can describe in a few bytes is capped
+//! ([`crate::limits`]): a file may expand to at most [`MAX_OUTCOMES`]
+//! outcomes (`T: * uniform` over 7000 states would be 49 million), and its
+//! wildcard entries may touch at most [`MAX_ENTRY_UPDATES`] cells.
 //!
 //! In MDP mode (no `observations:` line) O entries are an error, and R
 //! entries take `*` (or nothing) in the observation position: `R: a : s : s'`
@@ -58,20 +66,13 @@
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec};
 
 use crate::error::{quoted, ErrorKind, FormatError};
+use crate::limits::{Limits, MAX_ENTRY_UPDATES, MAX_OUTCOMES};
 
 /// pomdp-solve's tolerance on the sum of a probability row.
 pub const ROW_TOLERANCE: f64 = 1e-5;
 
 /// Largest number of states, actions or observations the reader accepts.
 pub const MAX_COUNT: usize = 1_000_000;
-
-/// Largest number of dense T and O entries the reader allocates.
-pub const MAX_ENTRIES: usize = 50_000_000;
-
-/// Largest number of outcomes (nonzero `T * O` products) a file may expand
-/// to: `T: * uniform` over a few thousand states, or a dense T times a dense
-/// O, would otherwise make a file of a few lines build a model of gigabytes.
-pub const MAX_OUTCOMES: usize = 8_000_000;
 
 #[derive(Debug, Clone)]
 struct Token<'a> {
@@ -273,8 +274,14 @@ fn is_start_keyword(p: &Parser<'_>, k: usize) -> bool {
 }
 
 /// Read a `.POMDP` or `.MDP` text; `file` names it in errors. `terminal`
-/// names the states to treat as terminal (names or indices).
+/// names the states to treat as terminal (names or indices). The caps are
+/// those of [`Limits::from_env`].
 pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatError> {
+    parse_with(text, file, terminal, &Limits::from_env())
+}
+
+/// [`parse`] under the caps of `limits`.
+pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) -> Result<Mdp, FormatError> {
     let mut comment_terminals = Vec::new();
     let toks = tokenize(text, &mut comment_terminals);
     let lines = text.lines().count().max(1);
@@ -323,15 +330,9 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
     let pomdp = observations.is_some();
     let obs = observations.unwrap_or_else(|| vec!["*".to_string()]);
     let (ns, na, no) = (states.len(), actions.len(), obs.len());
-    let too_large = ns.checked_mul(ns).and_then(|x| x.checked_mul(na)).is_none_or(|x| x > MAX_ENTRIES)
-        || ns.checked_mul(no).and_then(|x| x.checked_mul(na)).is_none_or(|x| x > MAX_ENTRIES);
-    if too_large {
-        return Err(FormatError::whole_file(
-            ErrorKind::Unsupported,
-            file,
-            format!("{ns} states x {na} actions x {no} observations is too large for the dense reader"),
-        ));
-    }
+    // Every pair has a T row (and O rows are per pair too), and every T row
+    // needs an outcome: a model past the cap on outcomes cannot be built.
+    MAX_OUTCOMES.check_against(ns.saturating_mul(na), limits.outcomes, file)?;
 
     // Start distribution.
     let mut start: Vec<f64> = vec![1.0 / ns as f64; ns];
@@ -402,12 +403,14 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
         }
     }
 
-    // Entries.
-    let mut t = vec![0.0f64; na * ns * ns];
-    let mut o = vec![0.0f64; if pomdp { na * ns * no } else { 0 }];
+    // Entries, into sparse rows: T over next states per (a, s), O over
+    // observations per (a, s'). Memory is what the file stores, plus one
+    // row per pair; wildcard expansions are counted against MAX_ENTRY_UPDATES.
+    let mut budget = Budget { used: 0, limit: limits.entry_updates, file };
+    let mut t = vec![Row::default(); na * ns];
+    let mut o = vec![Row::default(); if pomdp { na * ns } else { 0 }];
     let mut rules: Vec<RewardRule> = Vec::new();
-    let ti = |a: usize, s: usize, n: usize| (a * ns + s) * ns + n;
-    let oi = |a: usize, n: usize, x: usize| (a * ns + n) * no + x;
+    let ti = |a: usize, s: usize| a * ns + s;
     while let Some(tk) = p.next() {
         let kind = tk.text;
         if !["T", "O", "R"].contains(&kind) {
@@ -420,212 +423,143 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
         }
         p.colon()?;
         let a = p.reference(&actions, "an action")?;
-        match kind {
-            "T" => {
-                if p.peek_text(0) == Some(":") {
-                    p.pos += 1;
-                    let s = p.reference(&states, "a state")?;
-                    if p.peek_text(0) == Some(":") {
-                        p.pos += 1;
-                        let n = p.reference(&states, "a next state")?;
-                        let v = p.number("a probability")?;
-                        check_prob(&p, v)?;
-                        for a in a.range(na) {
-                            for s in s.range(ns) {
-                                for n in n.range(ns) {
-                                    t[ti(a, s, n)] = v;
-                                }
-                            }
-                        }
-                    } else {
-                        let row: Vec<f64> = match p.peek_text(0) {
-                            Some("uniform") => {
-                                p.pos += 1;
-                                vec![1.0 / ns as f64; ns]
-                            }
-                            Some("reset") => {
-                                p.pos += 1;
-                                start.clone()
-                            }
-                            _ => probs(&mut p, ns)?,
-                        };
-                        for a in a.range(na) {
-                            for s in s.range(ns) {
-                                t[ti(a, s, 0)..ti(a, s, 0) + ns].copy_from_slice(&row);
-                            }
-                        }
-                    }
-                } else {
-                    let m: Vec<f64> = match p.peek_text(0) {
-                        Some("uniform") => {
-                            p.pos += 1;
-                            vec![1.0 / ns as f64; ns * ns]
-                        }
-                        Some("identity") => {
-                            p.pos += 1;
-                            (0..ns * ns).map(|i| if i / ns == i % ns { 1.0 } else { 0.0 }).collect()
-                        }
-                        _ => probs(&mut p, ns * ns)?,
-                    };
-                    for a in a.range(na) {
-                        t[ti(a, 0, 0)..ti(a, 0, 0) + ns * ns].copy_from_slice(&m);
-                    }
-                }
-            }
-            "O" => {
-                if p.peek_text(0) == Some(":") {
-                    p.pos += 1;
-                    let n = p.reference(&states, "a next state")?;
-                    if p.peek_text(0) == Some(":") {
-                        p.pos += 1;
-                        let x = p.reference(&obs, "an observation")?;
-                        let v = p.number("a probability")?;
-                        check_prob(&p, v)?;
-                        for a in a.range(na) {
-                            for n in n.range(ns) {
-                                for x in x.range(no) {
-                                    o[oi(a, n, x)] = v;
-                                }
-                            }
-                        }
-                    } else {
-                        let row = if p.peek_text(0) == Some("uniform") {
-                            p.pos += 1;
-                            vec![1.0 / no as f64; no]
-                        } else {
-                            probs(&mut p, no)?
-                        };
-                        for a in a.range(na) {
-                            for n in n.range(ns) {
-                                o[oi(a, n, 0)..oi(a, n, 0) + no].copy_from_slice(&row);
-                            }
-                        }
-                    }
-                } else {
-                    let m = if p.peek_text(0) == Some("uniform") {
-                        p.pos += 1;
-                        vec![1.0 / no as f64; ns * no]
-                    } else {
-                        probs(&mut p, ns * no)?
-                    };
-                    for a in a.range(na) {
-                        o[oi(a, 0, 0)..oi(a, 0, 0) + ns * no].copy_from_slice(&m);
-                    }
-                }
-            }
+        // T and O share their grammar: `X: a : i : j v`, `X: a : i row`, `X: a matrix`,
+        // with rows over `width` items (next states for T, observations for O).
+        let (rows, width, items, what) = match kind {
+            "T" => (&mut t, ns, &states, "a next state"),
+            "O" => (&mut o, no, &obs, "an observation"),
             _ => {
-                // R: a [: s [: s' [: o]]] values
-                let mut refs = Vec::new();
-                while refs.len() < 3 && p.peek_text(0) == Some(":") {
+                parse_reward(&mut p, a, &states, &obs, pomdp, cost, &mut rules)?;
+                continue;
+            }
+        };
+        if p.peek_text(0) == Some(":") {
+            p.pos += 1;
+            let i = p.reference(&states, if kind == "T" { "a state" } else { "a next state" })?;
+            if p.peek_text(0) == Some(":") {
+                p.pos += 1;
+                let j = p.reference(items, what)?;
+                let v = p.number("a probability")?;
+                check_prob(&p, v)?;
+                let cells = a.range(na).len() * i.range(ns).len();
+                budget.spend(cells)?;
+                for a in a.range(na) {
+                    for i in i.range(ns) {
+                        match j {
+                            Ref::One(j) => rows[ti(a, i)].set(j, v),
+                            Ref::All => rows[ti(a, i)].fill_with(v),
+                        }
+                    }
+                }
+            } else {
+                let row = match p.peek_text(0) {
+                    Some("uniform") => {
+                        p.pos += 1;
+                        Row::filled(1.0 / width as f64)
+                    }
+                    Some("reset") if kind == "T" => {
+                        p.pos += 1;
+                        Row::dense(&start)
+                    }
+                    _ => Row::dense(&probs(&mut p, width)?),
+                };
+                budget.spend(a.range(na).len() * i.range(ns).len() * row.entries.len().max(1))?;
+                for a in a.range(na) {
+                    for i in i.range(ns) {
+                        rows[ti(a, i)] = row.clone();
+                    }
+                }
+            }
+        } else {
+            let matrix: Vec<Row> = match p.peek_text(0) {
+                Some("uniform") => {
                     p.pos += 1;
-                    match refs.len() {
-                        0 => refs.push(p.reference(&states, "a state")?),
-                        1 => refs.push(p.reference(&states, "a next state")?),
-                        _ => refs.push(if pomdp { p.reference(&obs, "an observation")? } else { star(&mut p)? }),
-                    }
+                    budget.spend(ns)?;
+                    vec![Row::filled(1.0 / width as f64); ns]
                 }
-                let sign = if cost { -1.0 } else { 1.0 };
-                let per_next = if pomdp { no } else { 1 };
-                match refs.len() {
-                    3 => {
-                        let v = p.number("a reward")?;
-                        rules.push(RewardRule { a, s: refs[0], next: refs[1], o: refs[2], value: sign * v });
-                    }
-                    2 => {
-                        let v = p.numbers(per_next, "a reward")?;
-                        for (x, v) in v.into_iter().enumerate() {
-                            let o = if pomdp { Ref::One(x) } else { Ref::All };
-                            rules.push(RewardRule { a, s: refs[0], next: refs[1], o, value: sign * v });
-                        }
-                    }
-                    1 => {
-                        let v = p.numbers(ns * per_next, "a reward")?;
-                        for (k, v) in v.into_iter().enumerate() {
-                            let o = if pomdp { Ref::One(k % no) } else { Ref::All };
-                            let next = Ref::One(k / per_next);
-                            rules.push(RewardRule { a, s: refs[0], next, o, value: sign * v });
-                        }
-                    }
-                    _ => {
-                        if pomdp {
-                            return Err(p.expected("':' (R: <action> alone is only for MDPs)"));
-                        }
-                        let v = p.numbers(ns * ns, "a reward")?;
-                        for (k, v) in v.into_iter().enumerate() {
-                            rules.push(RewardRule {
-                                a,
-                                s: Ref::One(k / ns),
-                                next: Ref::One(k % ns),
-                                o: Ref::All,
-                                value: sign * v,
-                            });
-                        }
-                    }
+                Some("identity") if kind == "T" => {
+                    p.pos += 1;
+                    budget.spend(ns)?;
+                    (0..ns).map(|s| Row { entries: vec![(s as u32, 1.0)], ..Row::default() }).collect()
                 }
+                _ => {
+                    let mut m = Vec::with_capacity(ns.min(1 << 16));
+                    for _ in 0..ns {
+                        m.push(Row::dense(&probs(&mut p, width)?));
+                    }
+                    m
+                }
+            };
+            let stored: usize = matrix.iter().map(|r| r.entries.len().max(1)).sum();
+            budget.spend(a.range(na).len() * stored)?;
+            for a in a.range(na) {
+                rows[ti(a, 0)..ti(a, 0) + ns].clone_from_slice(&matrix);
             }
         }
     }
+
+    // Count the outcomes before building them (and before the O(row)
+    // normalisation): each nonzero T entry gives one outcome per nonzero O
+    // entry of its (action, next state).
+    t.iter_mut().chain(o.iter_mut()).for_each(Row::compact);
+    let outcome_cap = limits.outcomes;
+    MAX_OUTCOMES.check_against(na.saturating_mul(ns), outcome_cap, file)?;
+    let t_nonzero = t.iter().fold(0usize, |n, r| n.saturating_add(r.nonzeros(ns)));
+    MAX_OUTCOMES.check_against(t_nonzero, outcome_cap, file)?;
+    let o_nonzero: Vec<usize> = o.iter().map(|r| r.nonzeros(no)).collect();
+    let mut outcomes = 0usize;
+    if pomdp {
+        for a in 0..na {
+            for s in 0..ns {
+                t[ti(a, s)].for_each(ns, |n, _| outcomes = outcomes.saturating_add(o_nonzero[ti(a, n)]));
+            }
+        }
+    } else {
+        outcomes = t_nonzero;
+    }
+    MAX_OUTCOMES.check_against(outcomes, outcome_cap, file)?;
 
     // Rows must be distributions.
     for a in 0..na {
         for s in 0..ns {
-            let row = &mut t[ti(a, s, 0)..ti(a, s, 0) + ns];
-            normalize(row, file, || format!("T: {} : {}", actions[a], states[s]))?;
+            t[ti(a, s)].normalize(ns, file, || format!("T: {} : {}", actions[a], states[s]))?;
         }
         if pomdp {
             for n in 0..ns {
-                let row = &mut o[oi(a, n, 0)..oi(a, n, 0) + no];
-                normalize(row, file, || format!("O: {} : {}", actions[a], states[n]))?;
+                o[ti(a, n)].normalize(no, file, || format!("O: {} : {}", actions[a], states[n]))?;
             }
         }
-    }
-
-    // Count the outcomes before building them: each nonzero T entry gives
-    // one outcome per nonzero O entry of its (action, next state).
-    let o_nonzero: Vec<usize> = if pomdp {
-        o.chunks_exact(no).map(|row| row.iter().filter(|&&x| x > 0.0).count()).collect()
-    } else {
-        Vec::new()
-    };
-    let mut outcomes = 0usize;
-    for a in 0..na {
-        for s in 0..ns {
-            for n in 0..ns {
-                if t[ti(a, s, n)] > 0.0 {
-                    outcomes += if pomdp { o_nonzero[a * ns + n] } else { 1 };
-                }
-            }
-        }
-    }
-    if outcomes > MAX_OUTCOMES {
-        return Err(FormatError::whole_file(
-            ErrorKind::Unsupported,
-            file,
-            format!("expected at most {MAX_OUTCOMES} outcomes (nonzero T x O entries), found {outcomes}"),
-        ));
     }
 
     let mut b = MdpBuilder::new(ns, na);
     b.name(file);
-    let mut rewards = RewardTable::new(&rules, ns, if pomdp { no } else { 1 });
+    let rewards = RewardIndex::new(&rules);
     for s in 0..ns {
         for a in 0..na {
-            let r = rewards.fill(&rules, a, s);
-            for n in 0..ns {
-                let tp = t[ti(a, s, n)];
-                if tp <= 0.0 {
-                    continue;
+            let lookup = rewards.pair(&rules, a, s, pomdp, &mut budget)?;
+            let mut failed = None;
+            t[ti(a, s)].for_each(ns, |n, tp| {
+                if failed.is_some() {
+                    return;
                 }
                 if pomdp {
-                    for x in 0..no {
-                        let op = o[oi(a, n, x)];
-                        if op > 0.0 {
-                            b.outcome(s, a, OutcomeSpec::new(n, tp * op, r[n * no + x]).percept(x));
+                    o[ti(a, n)].for_each(no, |x, op| match lookup.reward(&rules, n, x, &mut budget) {
+                        Ok(r) => {
+                            b.outcome(s, a, OutcomeSpec::new(n, tp * op, r).percept(x));
                         }
-                    }
+                        Err(e) => failed = Some(e),
+                    });
                 } else {
-                    b.outcome(s, a, OutcomeSpec::new(n, tp, r[n]));
+                    match lookup.reward(&rules, n, 0, &mut budget) {
+                        Ok(r) => {
+                            b.outcome(s, a, OutcomeSpec::new(n, tp, r));
+                        }
+                        Err(e) => failed = Some(e),
+                    }
                 }
+            });
+            if let Some(e) = failed {
+                return Err(e);
             }
         }
     }
@@ -676,6 +610,61 @@ fn star(p: &mut Parser<'_>) -> Result<Ref, FormatError> {
     }
 }
 
+/// `R: a [: s [: s' [: o]]] values`, after the action.
+fn parse_reward(
+    p: &mut Parser<'_>,
+    a: Ref,
+    states: &[String],
+    obs: &[String],
+    pomdp: bool,
+    cost: bool,
+    rules: &mut Vec<RewardRule>,
+) -> Result<(), FormatError> {
+    let (ns, no) = (states.len(), obs.len());
+    let mut refs = Vec::new();
+    while refs.len() < 3 && p.peek_text(0) == Some(":") {
+        p.pos += 1;
+        match refs.len() {
+            0 => refs.push(p.reference(states, "a state")?),
+            1 => refs.push(p.reference(states, "a next state")?),
+            _ => refs.push(if pomdp { p.reference(obs, "an observation")? } else { star(p)? }),
+        }
+    }
+    let sign = if cost { -1.0 } else { 1.0 };
+    let per_next = if pomdp { no } else { 1 };
+    match refs.len() {
+        3 => {
+            let v = p.number("a reward")?;
+            rules.push(RewardRule { a, s: refs[0], next: refs[1], o: refs[2], value: sign * v });
+        }
+        2 => {
+            let v = p.numbers(per_next, "a reward")?;
+            for (x, v) in v.into_iter().enumerate() {
+                let o = if pomdp { Ref::One(x) } else { Ref::All };
+                rules.push(RewardRule { a, s: refs[0], next: refs[1], o, value: sign * v });
+            }
+        }
+        1 => {
+            let v = p.numbers(ns * per_next, "a reward")?;
+            for (k, v) in v.into_iter().enumerate() {
+                let o = if pomdp { Ref::One(k % no) } else { Ref::All };
+                let next = Ref::One(k / per_next);
+                rules.push(RewardRule { a, s: refs[0], next, o, value: sign * v });
+            }
+        }
+        _ => {
+            if pomdp {
+                return Err(p.expected("':' (R: <action> alone is only for MDPs)"));
+            }
+            let v = p.numbers(ns * ns, "a reward")?;
+            for (k, v) in v.into_iter().enumerate() {
+                rules.push(RewardRule { a, s: Ref::One(k / ns), next: Ref::One(k % ns), o: Ref::All, value: sign * v });
+            }
+        }
+    }
+    Ok(())
+}
+
 fn check_prob(p: &Parser<'_>, v: f64) -> Result<(), FormatError> {
     if (0.0..=1.0).contains(&v) {
         return Ok(());
@@ -705,73 +694,242 @@ fn check_row(row: &mut [f64], file: &str, line: usize, col: usize, what: &str) -
     Ok(())
 }
 
-fn normalize(row: &mut [f64], file: &str, what: impl Fn() -> String) -> Result<(), FormatError> {
-    let sum: f64 = row.iter().sum();
-    if (sum - 1.0).abs() > ROW_TOLERANCE {
-        return Err(FormatError::whole_file(
-            ErrorKind::Invalid,
-            file,
-            format!("{} sums to {sum}, expected 1 (within 1e-5)", what()),
-        ));
-    }
-    if (sum - 1.0).abs() > carrot_core::PROBABILITY_TOLERANCE {
-        row.iter_mut().for_each(|x| *x /= sum);
-    }
-    Ok(())
+/// The work a file's wildcards and keywords expand to, against [`MAX_ENTRY_UPDATES`].
+struct Budget<'a> {
+    used: usize,
+    limit: usize,
+    file: &'a str,
 }
 
-/// R(a, s, ., .) as a dense table over (next state, observation), built by
-/// applying the matching rules in file order, so the last matching rule wins.
-/// Rules are bucketed by the state they name, so filling one (a, s) touches
-/// only the rules that can match it and the cells each one names.
-struct RewardTable {
-    by_state: Vec<Vec<usize>>,
-    any_state: Vec<usize>,
-    cells: Vec<f64>,
-    ns: usize,
-    no: usize,
+impl Budget<'_> {
+    fn spend(&mut self, cells: usize) -> Result<(), FormatError> {
+        self.used = self.used.saturating_add(cells);
+        MAX_ENTRY_UPDATES.check_against(self.used, self.limit, self.file).map(|_| ())
+    }
 }
 
-impl RewardTable {
-    fn new(rules: &[RewardRule], ns: usize, no: usize) -> RewardTable {
-        let mut by_state = vec![Vec::new(); ns];
-        let mut any_state = Vec::new();
-        for (i, r) in rules.iter().enumerate() {
-            match r.s {
-                Ref::One(s) if s < ns => by_state[s].push(i),
-                Ref::One(_) => {}
-                Ref::All => any_state.push(i),
+/// A row of T (over next states) or of O (over observations), stored
+/// sparsely: `fill` for every index not listed, and the listed entries.
+/// Entries are appended as the file sets them (the last one of an index
+/// wins) and compacted (sorted, one per index) when they double, so a row
+/// costs what the file stores in it, and `uniform` costs nothing.
+#[derive(Debug, Clone, Default)]
+struct Row {
+    fill: f64,
+    entries: Vec<(u32, f64)>,
+    /// Entries at the last compaction.
+    compacted: usize,
+}
+
+impl Row {
+    fn filled(v: f64) -> Row {
+        Row { fill: v, ..Row::default() }
+    }
+    /// The nonzero values of a dense row.
+    fn dense(values: &[f64]) -> Row {
+        let entries: Vec<(u32, f64)> =
+            values.iter().enumerate().filter(|&(_, &v)| v != 0.0).map(|(i, &v)| (i as u32, v)).collect();
+        Row { fill: 0.0, compacted: entries.len(), entries }
+    }
+    fn fill_with(&mut self, v: f64) {
+        *self = Row::filled(v);
+    }
+    fn set(&mut self, i: usize, v: f64) {
+        self.entries.push((i as u32, v));
+        if self.entries.len() > 2 * self.compacted + 16 {
+            self.compact();
+        }
+    }
+    /// Sorted by index, the last value given for each index.
+    fn compact(&mut self) {
+        // a stable sort keeps the file order within an index; keep the last
+        self.entries.sort_by_key(|e| e.0);
+        let mut out: Vec<(u32, f64)> = Vec::with_capacity(self.entries.len());
+        for &e in &self.entries {
+            match out.last_mut() {
+                Some(last) if last.0 == e.0 => *last = e,
+                _ => out.push(e),
             }
         }
-        RewardTable { by_state, any_state, cells: vec![0.0; ns * no], ns, no }
+        out.shrink_to_fit();
+        self.compacted = out.len();
+        self.entries = out;
     }
-
-    /// The rewards of (a, s), indexed `next * no + observation`.
-    fn fill(&mut self, rules: &[RewardRule], a: usize, s: usize) -> &[f64] {
-        self.cells.fill(0.0);
-        let (mut i, mut j) = (0, 0);
-        let (one, all) = (&self.by_state[s], &self.any_state);
-        // merge the two index lists to apply the rules in file order
-        while i < one.len() || j < all.len() {
-            let k = if j >= all.len() || (i < one.len() && one[i] < all[j]) {
-                i += 1;
-                one[i - 1]
-            } else {
-                j += 1;
-                all[j - 1]
-            };
-            let r = &rules[k];
-            if !r.a.matches(a) {
-                continue;
+    /// Nonzero values over `n` indices (after [`Row::compact`]).
+    fn nonzeros(&self, n: usize) -> usize {
+        let listed_nonzero = self.entries.iter().filter(|e| e.1 > 0.0).count();
+        if self.fill > 0.0 {
+            n - self.entries.len() + listed_nonzero
+        } else {
+            listed_nonzero
+        }
+    }
+    /// Calls `f(index, value)` for each nonzero value, in index order (after [`Row::compact`]).
+    fn for_each(&self, n: usize, mut f: impl FnMut(usize, f64)) {
+        if self.fill > 0.0 {
+            let mut listed = self.entries.iter().peekable();
+            for i in 0..n {
+                let v = match listed.peek() {
+                    Some(&&(j, v)) if j as usize == i => {
+                        listed.next();
+                        v
+                    }
+                    _ => self.fill,
+                };
+                if v > 0.0 {
+                    f(i, v);
+                }
             }
-            // (an observation index past `no` matches nothing: MDP mode has one)
-            for n in r.next.range(self.ns).filter(|&n| n < self.ns) {
-                for x in r.o.range(self.no).filter(|&x| x < self.no) {
-                    self.cells[n * self.no + x] = r.value;
+        } else {
+            for &(i, v) in &self.entries {
+                if v > 0.0 {
+                    f(i as usize, v);
                 }
             }
         }
-        &self.cells
+    }
+    /// Checks that the row sums to 1 within [`ROW_TOLERANCE`], and rescales
+    /// it when it is off by more than carrot's tolerance. The sum is taken
+    /// in index order, as over a dense row.
+    fn normalize(&mut self, n: usize, file: &str, what: impl Fn() -> String) -> Result<(), FormatError> {
+        let mut sum = 0.0;
+        self.for_each(n, |_, v| sum += v);
+        if (sum - 1.0).abs() > ROW_TOLERANCE {
+            return Err(FormatError::whole_file(
+                ErrorKind::Invalid,
+                file,
+                format!("{} sums to {sum}, expected 1 (within 1e-5)", what()),
+            ));
+        }
+        if (sum - 1.0).abs() > carrot_core::PROBABILITY_TOLERANCE {
+            self.fill /= sum;
+            self.entries.iter_mut().for_each(|e| e.1 /= sum);
+        }
+        Ok(())
+    }
+}
+
+/// The reward rules bucketed by what they name, so that the rules that can
+/// match a pair (a, s) are found without looking at the others.
+struct RewardIndex {
+    /// Rules naming one action and one state.
+    exact: std::collections::HashMap<(usize, usize), Vec<usize>>,
+    /// Rules naming one state, any action (indexed by state).
+    by_state: std::collections::HashMap<usize, Vec<usize>>,
+    /// Rules naming one action, any state.
+    by_action: std::collections::HashMap<usize, Vec<usize>>,
+    /// Rules for any action and any state.
+    any: Vec<usize>,
+}
+
+/// The rules matching one pair: those naming one next state and observation
+/// by cell, the others in file order. The last matching rule wins.
+struct PairRewards {
+    cells: std::collections::HashMap<(usize, usize), usize>,
+    wild: Vec<usize>,
+    pomdp: bool,
+}
+
+impl RewardIndex {
+    fn new(rules: &[RewardRule]) -> RewardIndex {
+        let mut ix = RewardIndex {
+            exact: Default::default(),
+            by_state: Default::default(),
+            by_action: Default::default(),
+            any: Vec::new(),
+        };
+        for (i, r) in rules.iter().enumerate() {
+            match (r.a, r.s) {
+                (Ref::One(a), Ref::One(s)) => ix.exact.entry((a, s)).or_default().push(i),
+                (Ref::All, Ref::One(s)) => ix.by_state.entry(s).or_default().push(i),
+                (Ref::One(a), Ref::All) => ix.by_action.entry(a).or_default().push(i),
+                (Ref::All, Ref::All) => ix.any.push(i),
+            }
+        }
+        ix
+    }
+
+    fn pair(
+        &self,
+        rules: &[RewardRule],
+        a: usize,
+        s: usize,
+        pomdp: bool,
+        budget: &mut Budget<'_>,
+    ) -> Result<PairRewards, FormatError> {
+        let none = Vec::new();
+        let lists = [
+            self.exact.get(&(a, s)).unwrap_or(&none),
+            self.by_state.get(&s).unwrap_or(&none),
+            self.by_action.get(&a).unwrap_or(&none),
+            &self.any,
+        ];
+        let mut all: Vec<usize> = lists.iter().flat_map(|l| l.iter().copied()).collect();
+        budget.spend(all.len())?;
+        all.sort_unstable();
+        let mut out = PairRewards { cells: Default::default(), wild: Vec::new(), pomdp };
+        for i in all {
+            let r = &rules[i];
+            let o = if pomdp { r.o } else { Ref::One(0) };
+            match (r.next, o) {
+                (Ref::One(n), Ref::One(x)) => {
+                    out.cells.insert((n, x), i);
+                }
+                _ => out.wild.push(i),
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl PairRewards {
+    /// R(a, s, n, x): the last rule matching the cell, 0 if none does.
+    fn reward(&self, rules: &[RewardRule], n: usize, x: usize, budget: &mut Budget<'_>) -> Result<f64, FormatError> {
+        let cell = self.cells.get(&(n, x)).copied();
+        let mut scanned = 0;
+        let mut best = cell;
+        for &i in self.wild.iter().rev() {
+            if cell.is_some_and(|c| i < c) {
+                break;
+            }
+            scanned += 1;
+            let r = &rules[i];
+            if r.next.matches(n) && (!self.pomdp || r.o.matches(x)) {
+                best = Some(i);
+                break;
+            }
+        }
+        if scanned > 1 {
+            budget.spend(scanned)?;
+        }
+        Ok(best.map_or(0.0, |i| rules[i].value))
+    }
+}
+
+/// A sum of probabilities rounded once (Neumaier's compensated sum), so that
+/// 0.1 + 0.2 + 0.7 is written 1, not 1.0000000000000002, which pomdp-solve
+/// and carrot refuse as a probability. One term is the term itself.
+#[derive(Debug, Clone, Copy, Default)]
+struct ExactSum {
+    sum: f64,
+    compensation: f64,
+}
+
+impl ExactSum {
+    fn of(x: f64) -> ExactSum {
+        ExactSum { sum: x, compensation: 0.0 }
+    }
+    fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        self.compensation += if self.sum.abs() >= x.abs() { (self.sum - t) + x } else { (x - t) + self.sum };
+        self.sum = t;
+    }
+    fn add_sum(&mut self, other: &ExactSum) {
+        self.add(other.sum);
+        self.add(other.compensation);
+    }
+    fn value(&self) -> f64 {
+        self.sum + self.compensation
     }
 }
 
@@ -803,7 +961,12 @@ fn names_line(key: &str, names: &[String]) -> String {
 /// Names are written when every name is a valid identifier, counts
 /// otherwise. Rewards are written per `(a, s, s', o)`; when two outcomes of a
 /// pair share `(s', o)` their probabilities are added and their rewards
-/// averaged by probability. Output texts, the time limit and per-outcome
+/// averaged by probability. A probability is written as stored when one
+/// outcome of the pair enters `s'`; a sum (of outcomes sharing `s'`, or of
+/// `T x O` over observations) is rounded once and never written above 1.
+/// In MDP mode the file follows pomdp-solve's MDP grammar: `start: s` for a
+/// single start state (a distribution otherwise, or with one state), and
+/// `R: a : s : s' r` without an observation field. Output texts, the time limit and per-outcome
 /// terminated flags of non-terminal states are not carried. Terminal states
 /// are written as absorbing self-loops with reward 0 and listed in a
 /// `# terminal:` comment. Fails when the observation probabilities depend on
@@ -829,11 +992,19 @@ pub fn to_string(mdp: &Mdp, file: &str) -> Result<String, FormatError> {
         let list: Vec<&str> = terminals.iter().map(|&s| sn[s].as_str()).collect();
         out.push_str(&format!("# terminal: {}\n", list.join(" ")));
     }
-    out.push_str("start:");
-    for p in mdp.start_dense() {
-        out.push_str(&format!(" {p}"));
+    let start = mdp.start();
+    match start {
+        // pomdp-solve's MDP grammar wants one start state written as a state
+        // (with one state, `start: 0` would read as a probability)
+        [(s0, _)] if !pomdp && ns > 1 => out.push_str(&format!("start: {}\n", sn[*s0 as usize])),
+        _ => {
+            out.push_str("start:");
+            for p in mdp.start_dense() {
+                out.push_str(&format!(" {p}"));
+            }
+            out.push('\n');
+        }
     }
-    out.push('\n');
 
     // O(a, s', o), checked to be independent of s.
     let mut obs = vec![f64::NAN; if pomdp { na * ns * no } else { 0 }];
@@ -845,35 +1016,46 @@ pub fn to_string(mdp: &Mdp, file: &str) -> Result<String, FormatError> {
                 body.push_str(&format!("T: {} : {} : {} 1\n", an[a], sn[s], sn[s]));
                 continue;
             }
-            // Merge outcomes by (s', o).
-            let mut merged: Vec<(usize, usize, f64, f64)> = Vec::new();
+            // Merge outcomes by (s', o): probabilities added, rewards averaged by probability.
+            let mut merged: Vec<(usize, usize, ExactSum, f64)> = Vec::new();
+            let mut at: std::collections::HashMap<(usize, usize), usize> = std::collections::HashMap::new();
             for oc in mdp.outcomes(s, a) {
                 let x = oc.percept.unwrap_or(0);
-                match merged.iter_mut().find(|m| m.0 == oc.next && m.1 == x) {
-                    Some(m) => {
-                        m.3 = (m.3 * m.2 + oc.reward * oc.prob) / (m.2 + oc.prob);
-                        m.2 += oc.prob;
+                match at.entry((oc.next, x)) {
+                    std::collections::hash_map::Entry::Occupied(e) => {
+                        let m = &mut merged[*e.get()];
+                        let before = m.2.value();
+                        m.2.add(oc.prob);
+                        m.3 = (m.3 * before + oc.reward * oc.prob) / m.2.value();
                     }
-                    None => merged.push((oc.next, x, oc.prob, oc.reward)),
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        e.insert(merged.len());
+                        merged.push((oc.next, x, ExactSum::of(oc.prob), oc.reward));
+                    }
                 }
             }
-            let mut tsum = vec![0.0; ns];
-            for m in &merged {
-                tsum[m.0] += m.2;
-            }
-            for (n, &tp) in tsum.iter().enumerate() {
-                if tp > 0.0 {
-                    body.push_str(&format!("T: {} : {} : {} {}\n", an[a], sn[s], sn[n], tp));
+            // T(s' | s, a) per next state, in state order: the stored probability
+            // when one outcome enters s', else the sum of the stored ones, rounded once.
+            let mut by_next: Vec<usize> = (0..merged.len()).collect();
+            by_next.sort_by_key(|&i| (merged[i].0, merged[i].1));
+            let mut k = 0;
+            while k < by_next.len() {
+                let n = merged[by_next[k]].0;
+                let end = k + by_next[k..].iter().take_while(|&&i| merged[i].0 == n).count();
+                let group = &by_next[k..end];
+                let mut tn = ExactSum::default();
+                for &i in group {
+                    tn.add_sum(&merged[i].2);
                 }
-            }
-            if pomdp {
-                for (n, &tn) in tsum.iter().enumerate() {
-                    if tn <= 0.0 {
-                        continue;
+                let tn = tn.value();
+                if tn > 0.0 {
+                    body.push_str(&format!("T: {} : {} : {} {}\n", an[a], sn[s], sn[n], tn.min(1.0)));
+                }
+                if pomdp && tn > 0.0 {
+                    let mut row = vec![0.0; no];
+                    for &i in group {
+                        row[merged[i].1] = merged[i].2.value() / tn;
                     }
-                    let row: Vec<f64> = (0..no)
-                        .map(|x| merged.iter().filter(|m| m.0 == n && m.1 == x).map(|m| m.2).sum::<f64>() / tn)
-                        .collect();
                     let slot = &mut obs[(a * ns + n) * no..(a * ns + n + 1) * no];
                     if slot[0].is_nan() {
                         slot.copy_from_slice(&row);
@@ -888,11 +1070,16 @@ pub fn to_string(mdp: &Mdp, file: &str) -> Result<String, FormatError> {
                         ));
                     }
                 }
+                k = end;
             }
             for &(n, x, _, r) in &merged {
                 if r != 0.0 {
-                    let o = if pomdp { on[x].as_str() } else { "*" };
-                    rewards.push_str(&format!("R: {} : {} : {} : {} {}\n", an[a], sn[s], sn[n], o, r));
+                    // pomdp-solve's MDP grammar: `R: a : s : s' r`, no observation field
+                    if pomdp {
+                        rewards.push_str(&format!("R: {} : {} : {} : {} {}\n", an[a], sn[s], sn[n], on[x], r));
+                    } else {
+                        rewards.push_str(&format!("R: {} : {} : {} {}\n", an[a], sn[s], sn[n], r));
+                    }
                 }
             }
         }
@@ -1020,7 +1207,57 @@ mod tests {
         let e = parse("states: 99999999\nactions: 99\n", "x.POMDP", &[]).unwrap_err();
         assert!(e.to_string().contains("expected a number of states from 1 to 1000000"), "{e}");
         let e = parse("states: 9999\nactions: 9999\n", "x.POMDP", &[]).unwrap_err();
-        assert!(e.to_string().contains("too large"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "x.POMDP: expected at most 4194304 outcomes (nonzero T x O entries), found 99980001 \
+             (the cap MAX_OUTCOMES; raise it with CARROT_MAX_OUTCOMES=N)"
+        );
+    }
+
+    #[test]
+    fn mdp_mode_writes_pomdp_solves_mdp_grammar() {
+        // one start state is written as a state; rewards have no observation field
+        let text = "discount: 0.9\nstates: a b c\nactions: go\nstart: b\n\
+                    T: go : a : b 1\nT: go : b : c 1\nT: go : c : a 1\nR: go : b : c : * 5\n";
+        let m = parse(text, "m.MDP", &[]).unwrap();
+        let written = to_string(&m, "m.MDP").unwrap();
+        assert!(written.contains("\nstart: b\n"), "{written}");
+        assert!(written.contains("\nR: go : b : c 5\n"), "{written}");
+        assert!(!written.contains(": *"), "{written}");
+        same(&m, &parse(&written, "m.MDP", &[]).unwrap());
+        // a start distribution stays a distribution; one state alone stays a probability
+        let m = parse("states: 2\nactions: 1\nT: 0 identity\n", "u.MDP", &[]).unwrap();
+        assert!(to_string(&m, "u.MDP").unwrap().contains("\nstart: 0.5 0.5\n"));
+        let m = parse("states: 1\nactions: 1\nT: 0 identity\n", "one.MDP", &[]).unwrap();
+        let written = to_string(&m, "one.MDP").unwrap();
+        assert!(written.contains("\nstart: 1\n"), "{written}");
+        same(&m, &parse(&written, "one.MDP", &[]).unwrap());
+    }
+
+    #[test]
+    fn written_probabilities_are_the_stored_ones_not_sums_that_pass_one() {
+        // three outcomes into the same state: 0.1 + 0.2 + 0.7 is 1.0000000000000002 when summed naively
+        let mut b = MdpBuilder::new(2, 1);
+        for p in [0.1, 0.2, 0.7] {
+            b.outcome(0, 0, OutcomeSpec::new(1, p, 1.0));
+        }
+        b.outcome(1, 0, OutcomeSpec::new(0, 0.3, 0.0)).outcome(1, 0, OutcomeSpec::new(1, 0.7, 0.0));
+        let m = b.build().unwrap();
+        let written = to_string(&m, "d.MDP").unwrap();
+        assert!(written.contains("\nT: 0 : 0 : 1 1\n"), "{written}");
+        // single outcomes: the stored value itself
+        assert!(written.contains("\nT: 0 : 1 : 0 0.3\nT: 0 : 1 : 1 0.7\n"), "{written}");
+        let back = parse(&written, "d.MDP", &[]).unwrap();
+        assert_eq!(back.outcomes(0, 0).map(|o| (o.next, o.prob)).collect::<Vec<_>>(), [(1, 1.0)]);
+        // and a POMDP whose T x O products sum past 1 is written within [0, 1]
+        let mut b = MdpBuilder::new(1, 1);
+        for (x, p) in [0.1, 0.2, 0.7].into_iter().enumerate() {
+            b.outcome(0, 0, OutcomeSpec::new(0, p, 0.0).percept(x));
+        }
+        b.percept_names(vec!["x".into(), "y".into(), "z".into()]);
+        let written = to_string(&b.build().unwrap(), "p.POMDP").unwrap();
+        assert!(written.contains("\nT: 0 : 0 : 0 1\n"), "{written}");
+        assert!(parse(&written, "p.POMDP", &[]).is_ok());
     }
 
     #[test]
@@ -1048,17 +1285,102 @@ mod tests {
     }
 
     #[test]
-    fn dense_expansions_past_the_outcome_limit_fail_before_building() {
+    fn dense_expansions_past_the_outcome_cap_fail_before_building() {
         // 49 million outcomes from three short lines: refused, not built.
         let e = parse("states: 7000\nactions: 1\nT: * uniform\n", "u.mdp", &[]).unwrap_err();
-        assert_eq!(e.kind, ErrorKind::Unsupported);
-        assert_eq!(e.to_string(), "u.mdp: expected at most 8000000 outcomes (nonzero T x O entries), found 49000000");
+        assert!(matches!(&e.kind, ErrorKind::Limit(l) if l.name == "MAX_OUTCOMES"), "{e:?}");
+        assert_eq!(
+            e.to_string(),
+            "u.mdp: expected at most 4194304 outcomes (nonzero T x O entries), found 49000000 \
+             (the cap MAX_OUTCOMES; raise it with CARROT_MAX_OUTCOMES=N)"
+        );
+        // the 4-line file that took 942 MB: 2828 states, 8 million outcomes
+        let e = parse("discount: 0.9\nstates: 2828\nactions: 1\nT: * uniform\n", "u.mdp", &[]).unwrap_err();
+        assert!(e.to_string().contains("found 7997584 (the cap MAX_OUTCOMES"), "{e}");
         // a dense T times a dense O counts every product
         let text = "states: 300\nactions: 1\nobservations: 100\nT: * uniform\nO: * uniform\n";
         let e = parse(text, "u.pomdp", &[]).unwrap_err();
-        assert!(e.to_string().ends_with("found 9000000"), "{e}");
-        // just under the limit builds
+        assert!(e.to_string().contains("found 9000000 (the cap"), "{e}");
+        // under the cap builds
         let m = parse("states: 2000\nactions: 1\nT: * identity\n", "i.mdp", &[]).unwrap();
         assert_eq!(m.num_transitions(), 2000);
+        let m = parse("states: 1000\nactions: 2\nT: * uniform\n", "u.mdp", &[]).unwrap();
+        assert_eq!(m.num_transitions(), 2_000_000);
+    }
+
+    /// A file shaped like pomdp-solve's baseball (7681 states x 6 actions x
+    /// 9 observations, a few successors per pair): a dense T alone would be
+    /// 7681^2 x 6 x 8 bytes = 2.8 GB; stored sparsely it is what the file holds.
+    /// And 200,000 states with one row each: a dense T would be 320 GB.
+    #[test]
+    fn large_sparse_files_are_read_sparsely() {
+        let (ns, na, no) = (7681, 6, 9);
+        let mut text = format!("discount: 0.95\nvalues: reward\nstates: {ns}\nactions: {na}\nobservations: {no}\n");
+        text.push_str("start: 0\n");
+        for a in 0..na {
+            for s in 0..ns {
+                let (n1, n2) = ((s + a + 1) % ns, (s * 7 + a) % ns);
+                if n1 == n2 {
+                    text.push_str(&format!("T: {a} : {s} : {n1} 1\n"));
+                } else {
+                    text.push_str(&format!("T: {a} : {s} : {n1} 0.25\nT: {a} : {s} : {n2} 0.75\n"));
+                }
+            }
+            for n in 0..ns {
+                text.push_str(&format!("O: {a} : {n} : {} 0.5\nO: {a} : {n} : {} 0.5\n", n % no, (n + 1) % no));
+            }
+        }
+        text.push_str("R: * : * : * : * -1\nR: 0 : 5 : * : * 10\n");
+        let m = parse(&text, "baseball.POMDP", &[]).unwrap();
+        assert_eq!((m.num_states(), m.num_actions(), m.num_percepts()), (ns, na, Some(no)));
+        let outs: Vec<_> = m.outcomes(5, 0).map(|o| (o.next, o.percept, o.prob, o.reward)).collect();
+        assert_eq!(
+            outs,
+            [
+                (6, Some(6), 0.125, 10.0),
+                (6, Some(7), 0.125, 10.0),
+                (35, Some(0), 0.375, 10.0),
+                (35, Some(8), 0.375, 10.0)
+            ]
+        );
+        assert_eq!(m.expected_reward(4, 1), -1.0);
+
+        let ns = 200_000;
+        let mut text = format!("states: {ns}\nactions: 1\n");
+        for s in 0..ns {
+            text.push_str(&format!("T: 0 : {s} : {} 1\n", (s + 1) % ns));
+        }
+        let m = parse(&text, "ring.MDP", &[]).unwrap();
+        assert_eq!(m.num_transitions(), ns);
+        assert_eq!(m.outcomes(ns - 1, 0).map(|o| o.next).collect::<Vec<_>>(), [0]);
+    }
+
+    #[test]
+    fn wildcard_work_past_the_update_cap_is_refused() {
+        // each line touches 100 x 100 rows: 30 lines are 300,000 updates
+        let mut text = String::from("states: 100\nactions: 100\n");
+        for _ in 0..30 {
+            text.push_str("T: * : * : 0 1\n");
+        }
+        let limits = Limits { entry_updates: 100_000, ..Limits::default() };
+        assert!(parse_with(&text[..text.len() - 15 * 20], "w.mdp", &[], &limits).is_ok());
+        let e = parse_with(&text, "w.mdp", &[], &limits).unwrap_err();
+        assert!(matches!(&e.kind, ErrorKind::Limit(l) if l.name == "MAX_ENTRY_UPDATES"), "{e:?}");
+        assert_eq!(
+            e.to_string(),
+            "w.mdp: expected at most 100000 entry updates (cells touched by T, O and R entries), found 110000 \
+             (the cap MAX_ENTRY_UPDATES; raise it with CARROT_MAX_ENTRY_UPDATES=N)"
+        );
+    }
+
+    #[test]
+    fn later_entries_overwrite_earlier_ones_in_sparse_rows() {
+        let text = "states: 3\nactions: 1\nT: 0 : 0 uniform\nT: 0 : 0 : 1 0\nT: 0 : 0 : 2 0.6666666666666667\n\
+                    T: 0 : 1 : 2 0.5\nT: 0 : 1 : 0 0.5\nT: 0 : 1 : 2 0.5\nT: 0 : 2 : * 0.5\nT: 0 : 2 : 1 0\n";
+        let m = parse(text, "o.mdp", &[]).unwrap();
+        let row = |s| m.outcomes(s, 0).map(|o| (o.next, o.prob)).collect::<Vec<_>>();
+        assert_eq!(row(0), [(0, 1.0 / 3.0), (2, 0.6666666666666667)]);
+        assert_eq!(row(1), [(0, 0.5), (2, 0.5)]);
+        assert_eq!(row(2), [(0, 0.5), (2, 0.5)]);
     }
 }

@@ -11,7 +11,7 @@
 //! | cap | default | variable | what it bounds |
 //! |---|---|---|---|
 //! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
-//! | [`MAX_ENTRY_UPDATES`] | 100,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
+//! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
 //! | [`carrot_core::qtable::MAX_CELLS`] | 67,108,864 | `CARROT_MAX_TABLE_CELLS` | cells of a Q-table read from a file or sized from a log |
 
 use thiserror::Error;
@@ -48,13 +48,37 @@ pub const MAX_OUTCOMES: Cap = Cap {
 /// what is stored.
 pub const MAX_ENTRY_UPDATES: Cap = Cap {
     name: "MAX_ENTRY_UPDATES",
-    default: 100_000_000,
+    default: 20_000_000,
     var: "CARROT_MAX_ENTRY_UPDATES",
     what: "entry updates (cells touched by T, O and R entries)",
 };
 
 /// Every cap of this crate, for docs and tests.
 pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES];
+
+/// The caps in force for one read: the defaults, or what the environment
+/// variables say ([`Limits::from_env`]), or what a caller sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// [`MAX_OUTCOMES`].
+    pub outcomes: usize,
+    /// [`MAX_ENTRY_UPDATES`].
+    pub entry_updates: usize,
+}
+
+impl Default for Limits {
+    /// The defaults of the constants, whatever the environment says.
+    fn default() -> Limits {
+        Limits { outcomes: MAX_OUTCOMES.default, entry_updates: MAX_ENTRY_UPDATES.default }
+    }
+}
+
+impl Limits {
+    /// The defaults, overridden by the environment variables that are set.
+    pub fn from_env() -> Limits {
+        Limits { outcomes: MAX_OUTCOMES.value(), entry_updates: MAX_ENTRY_UPDATES.value() }
+    }
+}
 
 /// A count past a cap.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
