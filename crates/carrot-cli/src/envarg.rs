@@ -20,8 +20,9 @@ pub enum Loaded {
 
 /// Load an explicit model: a built-in name or a file.
 pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
+    let read = carrot_formats::ReadOptions { terminal: opts.terminal.clone(), ..Default::default() };
     let mut mdp = if let Some(rewards) = &opts.rewards {
-        carrot_formats::load_model_pair(Path::new(spec), rewards)?
+        carrot_formats::load_model_pair_with(Path::new(spec), rewards, &read)?
     } else {
         match carrot_envs::registry::make(spec) {
             Ok(Some(m)) => m,
@@ -32,11 +33,13 @@ pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
                         "unknown environment '{spec}': it is neither a built-in (see `carrot envs`) nor an existing file"
                     )));
                 }
-                if opts.terminal.is_empty() {
-                    carrot_formats::load_model(path)?
-                } else {
-                    load_with_terminals(path, &opts.terminal)?
-                }
+                carrot_formats::load_model_with(path, &read).map_err(|e| match e.kind {
+                    // --terminal given for a format that declares its own
+                    carrot_formats::ErrorKind::Unsupported if !opts.terminal.is_empty() => {
+                        CliError::usage(e.to_string())
+                    }
+                    _ => CliError::from(e),
+                })?
             }
             Err(e) => return Err(CliError::usage(e.to_string())),
         }
@@ -45,18 +48,6 @@ pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
         mdp.set_max_steps(if limit == 0 { None } else { Some(limit) });
     }
     Ok(mdp)
-}
-
-/// `--terminal` names absorbing states of a Cassandra file as terminal.
-fn load_with_terminals(path: &Path, terminal: &[String]) -> Result<Mdp> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{file}: {e}")))?;
-    match carrot_formats::detect(path, &text) {
-        Some(carrot_formats::ModelFormat::Cassandra) => Ok(carrot_formats::cassandra::parse(&text, &file, terminal)?),
-        _ => Err(CliError::usage(format!(
-            "--terminal applies to Cassandra .POMDP/.MDP files, which have no terminal states; {file} declares its own"
-        ))),
-    }
 }
 
 /// `--env-timeout` as a duration: a positive, finite number of seconds (at

@@ -69,3 +69,64 @@ fn learn_from_a_log_naming_state_two_billion_is_refused_before_sizing_tables() {
     }
     assert!(!std::path::Path::new(&out).exists());
 }
+
+#[test]
+fn check_with_rewards_honours_terminal() {
+    let d = tmp();
+    let (t, r) = (path(&d, "trans.txt"), path(&d, "r.txt"));
+    // three states in a chain; state 2 has no rows, so it must be terminal
+    std::fs::write(&t, "0 0 1 0 1\n1 0 2 0 1\n").unwrap();
+    std::fs::write(&r, "0 0\n1 0\n2 10\n").unwrap();
+    fails(&["check", &t, "--rewards", &r], 3, "expected transition rows for every (state, action)");
+    let v = util::json(&["check", &t, "--rewards", &r, "--terminal", "2", "--json"]);
+    assert_eq!(v["terminal_states"], 1, "{v}");
+    let out = util::ok(&["check", &t, "--rewards", &r, "--terminal", "2"]);
+    assert!(out.contains("terminals    1\n"), "{out}");
+    // a file that declares its own terminal states as well: the declaration is given twice
+    std::fs::write(&t, "terminal: 2\n0 0 1 0 1\n1 0 2 0 1\n").unwrap();
+    fails(&["check", &t, "--rewards", &r, "--terminal", "2"], 3, "`terminal:` is declared twice");
+}
+
+#[test]
+fn terminal_is_refused_for_formats_that_declare_their_own() {
+    let d = tmp();
+    let f = path(&d, "m.toml");
+    std::fs::write(&f, "states = [\"a\"]\nactions = [\"x\"]\nterminal = [\"a\"]\n").unwrap();
+    fails(&["check", &f, "--terminal", "a"], 2, "--terminal applies to the cassandra and course formats");
+}
+
+#[test]
+fn generated_npz_models_check_and_solve_like_their_toml_twins() {
+    let d = tmp();
+    let (z, t) = (path(&d, "big.npz"), path(&d, "big.toml"));
+    let gen = ["generate", "random", "--states", "50", "--actions", "3", "--successors", "4", "--seed", "2"];
+    util::ok(&[&gen[..], &["--out", &z]].concat());
+    util::ok(&[&gen[..], &["--out", &t]].concat());
+    let c = util::json(&["check", &z, "--json"]);
+    assert_eq!(
+        (c["states"].as_u64(), c["actions"].as_u64(), c["transitions"].as_u64()),
+        (Some(50), Some(3), Some(600))
+    );
+    assert_eq!(c["discount"], 0.95);
+    let a = util::json(&["solve", &z, "--json"]);
+    let b = util::json(&["solve", &t, "--json"]);
+    assert_eq!(a["values"], b["values"]);
+    // a compressed archive is a clear error
+    let mut bytes = std::fs::read(&z).unwrap();
+    let n = bytes.len();
+    let cd = u32::from_le_bytes(bytes[n - 6..n - 2].try_into().unwrap()) as usize;
+    bytes[cd + 10] = 8;
+    std::fs::write(&z, bytes).unwrap();
+    fails(&["check", &z], 3, "is compressed (numpy.savez_compressed)");
+}
+
+#[test]
+fn export_writes_every_registry_writer_that_reads_back() {
+    let d = tmp();
+    for (format, ext) in [("course", "course"), ("toml", "toml"), ("gymnasium-json", "json"), ("cassandra", "mdp")] {
+        let f = path(&d, &format!("m.{ext}"));
+        util::ok(&["export", "delivery-grid", "--format", format, "--out", &f]);
+        let c = util::json(&["check", &f, "--json"]);
+        assert_eq!(c["states"], 9, "{format}: {c}");
+    }
+}

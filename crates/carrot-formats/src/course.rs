@@ -107,9 +107,27 @@ pub(crate) const MAX_LISTED_PAIRS: usize = 200;
 /// `name` is the file name used in error messages; its stem names the model
 /// unless the file declares `name:`.
 pub fn parse_course(text: &str, name: &str) -> Result<Mdp, FormatError> {
+    parse_course_with(text, name, &[])
+}
+
+/// The name errors give to the states of `--terminal`, read as a declaration.
+pub const TERMINAL_OPTION: &str = "--terminal";
+
+/// [`parse_course`], with `terminal` (names or indices, from `--terminal`)
+/// read as a `terminal:` declaration of its own: a file that declares
+/// `terminal:` too is an error (the declaration is given twice).
+pub fn parse_course_with(text: &str, name: &str, terminal: &[String]) -> Result<Mdp, FormatError> {
     let mut st = Staging::default();
     st.read(0, name, text, Allow::Both)?;
-    st.finish(&[name])
+    let option = declare_terminal(&mut st, 1, terminal)?;
+    st.finish(&[name, option])
+}
+
+fn declare_terminal(st: &mut Staging, file: usize, terminal: &[String]) -> Result<&'static str, FormatError> {
+    if !terminal.is_empty() {
+        st.read(file, TERMINAL_OPTION, &format!("terminal: {}\n", terminal.join(" ")), Allow::Both)?;
+    }
+    Ok(TERMINAL_OPTION)
 }
 
 /// Parses a model given as two files: transition rows (and declarations) in
@@ -121,10 +139,22 @@ pub fn parse_course_files(
     rewards_text: &str,
     rewards_name: &str,
 ) -> Result<Mdp, FormatError> {
+    parse_course_files_with(transitions_text, transitions_name, rewards_text, rewards_name, &[])
+}
+
+/// [`parse_course_files`], with `terminal` read as in [`parse_course_with`].
+pub fn parse_course_files_with(
+    transitions_text: &str,
+    transitions_name: &str,
+    rewards_text: &str,
+    rewards_name: &str,
+    terminal: &[String],
+) -> Result<Mdp, FormatError> {
     let mut st = Staging::default();
     st.read(0, transitions_name, transitions_text, Allow::Transitions)?;
     st.read(1, rewards_name, rewards_text, Allow::Rewards)?;
-    st.finish(&[transitions_name, rewards_name])
+    let option = declare_terminal(&mut st, 2, terminal)?;
+    st.finish(&[transitions_name, rewards_name, option])
 }
 
 #[derive(Clone, Copy, PartialEq)]

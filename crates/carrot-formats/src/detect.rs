@@ -1,77 +1,86 @@
 //! [`detect`]: which model format a file is in, by extension and then by content.
 //!
-//! | extension | format |
-//! |---|---|
-//! | `.course` | [`ModelFormat::Course`] |
-//! | `.toml` | [`ModelFormat::Toml`] |
-//! | `.grid`, `.map` | [`ModelFormat::Grid`] |
-//! | `.pomdp`, `.mdp` | [`ModelFormat::Cassandra`] |
-//! | `.json` | [`ModelFormat::GymJson`] |
+//! The extensions and the content sniffers are rows of
+//! [`crate::registry::FORMATS`]. Any extension that no row claims (`.txt`,
+//! none) is decided by the content, the sniffers asked in the table's order
+//! and looking at the lines that are not blank and not comments:
 //!
-//! Any other extension (`.txt`, none) is decided by the content, looking at
-//! the lines that are not blank and not comments:
-//!
-//! 1. a first character `{`: Gym JSON;
-//! 2. a Cassandra entry (`T:`, `O:`, `R:`, `E:`, `values:`, `observations:`): Cassandra;
-//! 3. a TOML table header (`[[transition]]`) or a `key = value` line: TOML;
-//! 4. a grid header key (`step_reward:`, `goal_reward:`, `hazard_reward:`,
-//!    `hazard:`, `slip:`, `legend:`) or a `//` comment: grid;
-//! 5. otherwise the first line that is not a `key: value` header: a row of
-//!    numbers is the course format, a row of map cells (`S . # G X`) a grid.
+//! 1. the bytes of a zip archive (`PK\x03\x04`): npz;
+//! 2. a first character `{`: gym-json;
+//! 3. a Cassandra entry (`T:`, `O:`, `R:`, `E:`, `values:`, `observations:`): Cassandra;
+//! 4. a TOML table header (`[[transition]]`) or a `key = value` line: TOML;
+//! 5. a grid header key (`step_reward:`, `goal_reward:`, `hazard_reward:`,
+//!    `hazard:`, `slip:`, `legend:`), a `//` comment, or a first line that is
+//!    not a `key: value` header and is a row of map cells (`S . # G X`): grid;
+//! 6. a first line that is not a `key: value` header and is a row of numbers,
+//!    or a `percepts:` or `terminal:` declaration: the course format.
 
 use std::path::Path;
 
-/// A model file format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ModelFormat {
-    /// The course format ([`crate::course`]).
-    Course,
-    /// The TOML format ([`crate::toml_format`]).
-    Toml,
-    /// ASCII grid maps ([`crate::grid`]).
-    Grid,
-    /// Cassandra's `.pomdp`/`.mdp` format ([`crate::cassandra`]).
-    Cassandra,
-    /// Gymnasium's `P[s][a]` table as JSON ([`crate::gym_json`]).
-    GymJson,
+use crate::registry::{Format, FORMATS};
+
+/// A model file format: a row of [`FORMATS`].
+pub type ModelFormat = &'static Format;
+
+/// What a sniffer looks at: the bytes, and the text when they are UTF-8.
+pub struct Content<'a> {
+    /// The file's bytes.
+    pub bytes: &'a [u8],
+    /// The text, without a byte-order mark, when the bytes are UTF-8.
+    pub text: Option<&'a str>,
+    lines: Vec<&'a str>,
 }
 
-impl ModelFormat {
-    /// A short lower-case name (`course`, `toml`, `grid`, `cassandra`, `gym-json`).
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelFormat::Course => "course",
-            ModelFormat::Toml => "toml",
-            ModelFormat::Grid => "grid",
-            ModelFormat::Cassandra => "cassandra",
-            ModelFormat::GymJson => "gym-json",
-        }
+impl<'a> Content<'a> {
+    /// The content of `bytes`.
+    pub fn new(bytes: &'a [u8]) -> Content<'a> {
+        let text = std::str::from_utf8(bytes).ok().map(|t| t.strip_prefix('\u{feff}').unwrap_or(t));
+        let lines = text.map_or_else(Vec::new, |t| t.lines().map(str::trim).filter(|l| !l.is_empty()).collect());
+        Content { bytes, text, lines }
+    }
+    /// The lines that are not blank, trimmed.
+    pub fn lines(&self) -> impl Iterator<Item = &'a str> + '_ {
+        self.lines.iter().copied()
+    }
+    /// The lines that are neither blank nor comments (`//`, or `#` not followed by a row of map cells).
+    pub fn content(&self) -> impl Iterator<Item = &'a str> + '_ {
+        let hash_comment = |l: &str| l.starts_with('#') && !l.chars().all(|c| c.is_whitespace() || "S.#GX".contains(c));
+        self.lines().filter(move |l| !l.starts_with("//") && !hash_comment(l))
+    }
+    /// The first content line that is not a `key: value` header.
+    pub fn first_row(&self) -> Option<&'a str> {
+        self.content().find(|l| key_before(l, ':').is_none())
     }
 }
 
 /// The format given by a path's extension alone.
 pub fn format_of_extension(path: &Path) -> Option<ModelFormat> {
     let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
-    match ext.as_str() {
-        "course" => Some(ModelFormat::Course),
-        "toml" => Some(ModelFormat::Toml),
-        "grid" | "map" => Some(ModelFormat::Grid),
-        "pomdp" | "mdp" => Some(ModelFormat::Cassandra),
-        "json" => Some(ModelFormat::GymJson),
-        _ => None,
-    }
+    FORMATS.iter().find(|f| f.extensions.contains(&ext.as_str()))
 }
 
 /// The format of a file: by extension first, then by content. `None` when
 /// neither tells.
-pub fn detect(path: &Path, text: &str) -> Option<ModelFormat> {
-    format_of_extension(path).or_else(|| detect_content(text))
+pub fn detect(path: &Path, bytes: &[u8]) -> Option<ModelFormat> {
+    format_of_extension(path).or_else(|| detect_bytes(bytes))
+}
+
+/// The format suggested by the bytes alone.
+pub fn detect_bytes(bytes: &[u8]) -> Option<ModelFormat> {
+    let c = Content::new(bytes);
+    FORMATS.iter().find(|f| (f.sniff)(&c))
+}
+
+/// The format suggested by the text alone.
+pub fn detect_content(text: &str) -> Option<ModelFormat> {
+    detect_bytes(text.as_bytes())
 }
 
 const GRID_KEYS: [&str; 6] = ["step_reward", "goal_reward", "hazard_reward", "hazard", "slip", "legend"];
 const CASSANDRA_KEYS: [&str; 6] = ["T", "O", "R", "E", "values", "observations"];
 
-fn key_before(line: &str, sep: char) -> Option<&str> {
+/// The key of a `key: value` (or `key = value`) line.
+pub fn key_before(line: &str, sep: char) -> Option<&str> {
     let t = line.trim_start();
     let end = t.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-')).unwrap_or(t.len());
     if end == 0 {
@@ -85,71 +94,72 @@ fn is_cell_row(line: &str) -> bool {
         && line.chars().any(|c| matches!(c, 'S' | '.' | '#' | 'G' | 'X'))
 }
 
-/// The format suggested by the text alone.
-pub fn detect_content(text: &str) -> Option<ModelFormat> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    if text.trim_start().starts_with('{') {
-        return Some(ModelFormat::GymJson);
-    }
-    let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-    let hash_comment = |l: &str| l.starts_with('#') && !l.chars().all(|c| c.is_whitespace() || "S.#GX".contains(c));
-    let content = || lines.iter().copied().filter(|l| !l.starts_with("//") && !hash_comment(l));
-    if content().any(|l| key_before(l, ':').is_some_and(|k| CASSANDRA_KEYS.contains(&k))) {
-        return Some(ModelFormat::Cassandra);
-    }
-    if content().any(|l| l.starts_with('[') || key_before(l, '=').is_some()) {
-        return Some(ModelFormat::Toml);
-    }
-    if lines.iter().any(|l| l.starts_with("//"))
-        || content().any(|l| key_before(l, ':').is_some_and(|k| GRID_KEYS.contains(&k)))
-    {
-        return Some(ModelFormat::Grid);
-    }
-    if let Some(row) = content().find(|l| key_before(l, ':').is_none()) {
-        if row.split_whitespace().next().is_some_and(|f| f.bytes().all(|b| b.is_ascii_digit())) {
-            return Some(ModelFormat::Course);
-        }
-        if is_cell_row(row) {
-            return Some(ModelFormat::Grid);
-        }
-    }
-    if content().any(|l| key_before(l, ':').is_some_and(|k| k == "percepts" || k == "terminal")) {
-        return Some(ModelFormat::Course);
-    }
-    None
+fn starts_with_brace(c: &Content<'_>) -> bool {
+    c.text.is_some_and(|t| t.trim_start().starts_with('{'))
+}
+
+/// gym-json: a JSON object.
+pub fn sniff_gym_json(c: &Content<'_>) -> bool {
+    starts_with_brace(c)
+}
+
+/// Cassandra: a `T:`, `O:`, `R:`, `E:`, `values:` or `observations:` line (and not JSON).
+pub fn sniff_cassandra(c: &Content<'_>) -> bool {
+    !starts_with_brace(c) && c.content().any(|l| key_before(l, ':').is_some_and(|k| CASSANDRA_KEYS.contains(&k)))
+}
+
+/// TOML: a table header or a `key = value` line.
+pub fn sniff_toml(c: &Content<'_>) -> bool {
+    c.content().any(|l| l.starts_with('[') || key_before(l, '=').is_some())
+}
+
+/// Grid: a `//` comment, a grid header key, or a first row of map cells.
+pub fn sniff_grid(c: &Content<'_>) -> bool {
+    c.lines().any(|l| l.starts_with("//"))
+        || c.content().any(|l| key_before(l, ':').is_some_and(|k| GRID_KEYS.contains(&k)))
+        || c.first_row().is_some_and(is_cell_row)
+}
+
+/// Course: a first row of numbers, or a `percepts:` or `terminal:` declaration.
+pub fn sniff_course(c: &Content<'_>) -> bool {
+    c.first_row()
+        .is_some_and(|row| row.split_whitespace().next().is_some_and(|f| f.bytes().all(|b| b.is_ascii_digit())))
+        || c.content().any(|l| key_before(l, ':').is_some_and(|k| k == "percepts" || k == "terminal"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::registry::by_name;
 
     #[test]
     fn by_extension_then_content() {
         let p = |s: &str| Path::new(s).to_path_buf();
-        assert_eq!(detect(&p("a.course"), "{"), Some(ModelFormat::Course));
-        assert_eq!(detect(&p("a.MAP"), ""), Some(ModelFormat::Grid));
-        assert_eq!(detect(&p("a.pomdp"), ""), Some(ModelFormat::Cassandra));
+        let f = |n: &str| Some(by_name(n).unwrap());
+        assert_eq!(detect(&p("a.course"), b"{"), f("course"));
+        assert_eq!(detect(&p("a.MAP"), b""), f("grid"));
+        assert_eq!(detect(&p("a.pomdp"), b""), f("cassandra"));
+        assert_eq!(detect(&p("a.npz"), b""), f("npz"));
         let cases: &[(&str, Option<ModelFormat>)] = &[
-            (
-                "# personality\nstates: happy sad\n0 0 0 0 0.8 It makes me happy when you smile\n",
-                Some(ModelFormat::Course),
-            ),
-            ("0 10\n1 -10\n", Some(ModelFormat::Course)),
-            ("states: a b\npercepts: x\n", Some(ModelFormat::Course)),
-            ("name = \"x\"\nstates = [\"a\"]\n", Some(ModelFormat::Toml)),
-            ("# model\n[[transition]]\nfrom = \"a\"\n", Some(ModelFormat::Toml)),
-            ("slip: 0.1\nS.G\n", Some(ModelFormat::Grid)),
-            ("#####\n#S.G#\n#####\n", Some(ModelFormat::Grid)),
-            ("// map\n#####\n", Some(ModelFormat::Grid)),
-            ("discount: 0.9\nactions: up\nS . G\n", Some(ModelFormat::Grid)),
-            ("discount: 0.95\nvalues: reward\nstates: 2\nactions: 2\nT: 0 identity\n", Some(ModelFormat::Cassandra)),
-            ("discount: 0.9\nstates: 3\nT : 0 : 1 : 2 1.0\n", Some(ModelFormat::Cassandra)),
-            ("  {\"P\": {}}", Some(ModelFormat::GymJson)),
+            ("# personality\nstates: happy sad\n0 0 0 0 0.8 It makes me happy when you smile\n", f("course")),
+            ("0 10\n1 -10\n", f("course")),
+            ("states: a b\npercepts: x\n", f("course")),
+            ("name = \"x\"\nstates = [\"a\"]\n", f("toml")),
+            ("# model\n[[transition]]\nfrom = \"a\"\n", f("toml")),
+            ("slip: 0.1\nS.G\n", f("grid")),
+            ("#####\n#S.G#\n#####\n", f("grid")),
+            ("// map\n#####\n", f("grid")),
+            ("discount: 0.9\nactions: up\nS . G\n", f("grid")),
+            ("discount: 0.95\nvalues: reward\nstates: 2\nactions: 2\nT: 0 identity\n", f("cassandra")),
+            ("discount: 0.9\nstates: 3\nT : 0 : 1 : 2 1.0\n", f("cassandra")),
+            ("  {\"P\": {}}", f("gym-json")),
+            ("{\nvalues: 1\n", f("gym-json")),
             ("hello world\n", None),
             ("", None),
         ];
         for (text, want) in cases {
-            assert_eq!(detect(&p("model.txt"), text), *want, "for {text:?}");
+            assert_eq!(detect(&p("model.txt"), text.as_bytes()), *want, "for {text:?}");
         }
+        assert_eq!(detect(&p("model.bin"), b"PK\x03\x04\x14\x00"), f("npz"));
     }
 }

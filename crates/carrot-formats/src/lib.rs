@@ -8,10 +8,13 @@ pub mod grid;
 pub mod gym_json;
 pub mod limits;
 pub mod load;
+pub mod npz;
 pub mod qtable_io;
+pub mod registry;
 pub mod toml_format;
 pub mod transitions;
 
 pub use detect::{detect, ModelFormat};
 pub use error::{ErrorKind, FormatError};
-pub use load::{load_model, load_model_pair};
+pub use load::{load_model, load_model_pair, load_model_pair_with, load_model_with, ReadOptions};
+pub use registry::{Format, FORMATS};

@@ -100,6 +100,31 @@ proptest! {
         }
     }
 
+    /// Model archives declaring any shape, with arrays of any small length.
+    #[test]
+    fn npz_models_of_any_shape_load_or_fail(ns in dim(), na in dim(), lens in prop::collection::vec(0usize..6, 6),
+                                            next in prop::collection::vec(any::<u32>(), 0..6)) {
+        use carrot_formats::qtable_io::{npz_bytes, NpyArray};
+        // a shape whose data fits a test: as drawn, or with one dimension 0
+        let (ns, na) = if ns.checked_mul(na).is_some_and(|n| n <= 64) { (ns, na) } else if ns % 2 == 0 { (ns, 0) } else { (0, na) };
+        let f64s = |n: usize| NpyArray::F64 { shape: vec![n], data: vec![0.5; n] };
+        let members = vec![
+            ("offsets", NpyArray::I64 { shape: vec![lens[0]], data: (0..lens[0] as i64).collect() }),
+            ("next", NpyArray::U32 { shape: vec![next.len()], data: next.clone() }),
+            ("prob", f64s(lens[1])),
+            ("terminates", NpyArray::Bool { shape: vec![lens[2]], data: vec![false; lens[2]] }),
+            ("reward", NpyArray::F64 { shape: vec![ns, na], data: vec![0.0; ns * na] }),
+            ("terminal", NpyArray::Bool { shape: vec![lens[3]], data: vec![false; lens[3]] }),
+            ("start", f64s(lens[4])),
+            ("discount", NpyArray::F64 { shape: vec![], data: vec![0.9] }),
+        ];
+        let bytes = npz_bytes(&members).unwrap();
+        let npz = carrot_formats::registry::by_name("npz").unwrap();
+        if let Ok(m) = carrot_formats::registry::parse_bytes(&bytes, "m.npz", npz, &Default::default()) {
+            prop_assert_eq!((m.num_states(), m.num_actions()), (ns, na));
+        }
+    }
+
     /// Logs with any indices parse (they are checked where they size a table).
     #[test]
     fn logs_with_any_indices_parse_or_fail(state in any::<u64>(), action in any::<u64>(), next in any::<u64>()) {

@@ -1,10 +1,12 @@
-//! No parser panics: random bytes, and random mutations of valid files.
+//! No parser panics: random bytes, and random mutations of valid files, for
+//! every row of the format registry.
 
-use carrot_formats::detect::{detect_content, ModelFormat};
+use carrot_formats::detect::{detect_bytes, detect_content};
 use carrot_formats::load::parse_model;
 use carrot_formats::qtable_io::{
     parse_npy, parse_policy, parse_qtable_csv, parse_qtable_json, parse_qtable_npy, TableFormat,
 };
+use carrot_formats::registry::{parse_bytes, ReadOptions, FORMATS};
 use proptest::prelude::*;
 
 const COURSE: &str =
@@ -22,11 +24,8 @@ const GRID: &str =
 const CSV: &str = "state,up,down\ns1,0,-0.1\ns2,-0.271,4.58\n";
 const JSON: &str = "{\"env\": \"x\", \"states\": [\"a\"], \"actions\": [\"x\", \"y\"], \"q\": [[1.5, \"-inf\"]]}";
 
-const FORMATS: [ModelFormat; 5] =
-    [ModelFormat::Course, ModelFormat::Toml, ModelFormat::Grid, ModelFormat::Cassandra, ModelFormat::GymJson];
-
 fn all_parsers(text: &str) {
-    for f in [ModelFormat::Course, ModelFormat::Toml, ModelFormat::Grid] {
+    for f in FORMATS {
         let _ = parse_model(text, "fuzz", f);
     }
     let _ = carrot_formats::course::parse_course_files(text, "t", text, "r");
@@ -104,12 +103,32 @@ proptest! {
         let _ = parse_qtable_npy(&b, "x.npy");
     }
 
-    /// The parsers other modules own, through the same entry point.
+    /// Every row of the registry, through the same entry point, with text and with bytes.
     #[test]
     fn every_model_format_survives_random_text(text in mutated(COURSE), bytes in prop::collection::vec(any::<u8>(), 0..120)) {
+        let opts = ReadOptions { terminal: vec!["0".into()], ..ReadOptions::default() };
         for f in FORMATS {
             let _ = parse_model(&text, "fuzz", f);
             let _ = parse_model(&String::from_utf8_lossy(&bytes), "fuzz", f);
+            let _ = parse_bytes(&bytes, "fuzz", f, &ReadOptions::default());
+            let _ = parse_bytes(text.as_bytes(), "fuzz", f, &opts);
+        }
+        let _ = detect_bytes(&bytes);
+    }
+
+    /// What every writer writes, mutated, read back by every reader.
+    #[test]
+    fn mutated_written_files_never_panic(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6)) {
+        let model = parse_model(COURSE, "p.course", carrot_formats::registry::by_name("course").unwrap()).unwrap();
+        for w in FORMATS.iter().filter(|f| f.write.is_some()) {
+            let Ok(mut b) = carrot_formats::registry::to_bytes(&model, w, "m") else { continue };
+            for (i, v) in &edits {
+                let i = i.index(b.len());
+                b[i] = *v;
+            }
+            for f in FORMATS {
+                let _ = parse_bytes(&b, "m", f, &ReadOptions::default());
+            }
         }
     }
 }

@@ -1,20 +1,21 @@
-//! `carrot export`: write an environment's model to a file format.
+//! `carrot export`: write an environment's model to a file format (a row
+//! of the format registry, named by `--format`).
 
-use crate::app::{ExportArgs, ExportFormat};
+use clap::ValueEnum;
+
+use crate::app::ExportArgs;
 use crate::envarg;
-use crate::error::Result;
+use crate::error::{CliError, Result};
 use crate::output;
 
 pub fn run(args: ExportArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
-    let text = match args.format {
-        ExportFormat::Course => carrot_formats::course::write_course(&m)?,
-        ExportFormat::Toml => carrot_formats::toml_format::write_toml(&m),
-        ExportFormat::GymnasiumJson => carrot_formats::gym_json::to_string(&m),
-        ExportFormat::Cassandra => carrot_formats::cassandra::to_string(&m, &args.env)?,
-    };
+    let name = args.format.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let format = carrot_formats::registry::by_name(&name)
+        .ok_or_else(|| CliError::usage(format!("--format {name}: no such format")))?;
+    let bytes = carrot_formats::registry::to_bytes(&m, format, &args.env)?;
     match &args.out {
-        Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())),
-        None => output::print(&text),
+        Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes)),
+        None => output::print(&String::from_utf8_lossy(&bytes)),
     }
 }

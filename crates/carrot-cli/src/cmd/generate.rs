@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use carrot_core::Mdp;
-use carrot_formats::qtable_io::NpyArray;
+use carrot_formats::Format;
 
 use crate::error::{CliError, Result};
 use crate::output;
@@ -18,8 +18,9 @@ Examples:
   carrot generate forest --states 10 --r1 4 --r2 2 --p 0.1 --out forest.npz
 
 The format follows the extension of --out: .npz (NumPy arrays), .json (gymnasium-json:
-{\"states\", \"actions\", \"P\", \"initial\"}), .toml (carrot's TOML) or .course (the course format).
-Every format reads back as an ENV (`carrot solve small.toml`), except .npz, which is for numpy/scipy.
+{\"states\", \"actions\", \"P\", \"initial\"}), .toml (carrot's TOML), .course (the course format)
+or .pomdp/.mdp (Cassandra's). Every format reads back as an ENV (`carrot solve random-1m.npz`);
+.npz keeps the expected reward of each pair, not the reward of each outcome.
 gymnasium-json has no discount (it reads back with discount 1): pass --discount to planners.
 
 random: for each pair (s, a) in order, K distinct next states uniformly without replacement, weights
@@ -106,38 +107,16 @@ pub struct ForestArgs {
     pub out: PathBuf,
 }
 
-/// The formats `carrot generate` writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum OutFormat {
-    Npz,
-    GymJson,
-    Toml,
-    Course,
+/// The registry's writer for `--out`, refused before the work (exit code 2).
+fn out_format(path: &Path) -> Result<&'static Format> {
+    crate::error::written(carrot_formats::registry::writer_for(path))
 }
 
-fn out_format(path: &Path) -> Result<OutFormat> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    match ext.as_str() {
-        "npz" => Ok(OutFormat::Npz),
-        "json" => Ok(OutFormat::GymJson),
-        "toml" => Ok(OutFormat::Toml),
-        "course" => Ok(OutFormat::Course),
-        other => Err(CliError::usage(format!(
-            "{}: expected a file name ending in .npz, .json, .toml or .course, found {}",
-            path.display(),
-            if other.is_empty() { "no extension".to_string() } else { format!("\".{other}\"") }
-        ))),
-    }
-}
-
-/// Bytes of working memory per transition and per pair while generating
-/// and writing, by format (the model takes 12 and 16; writing an archive
-/// copies the arrays and builds the file in memory; text takes ~100 bytes per outcome).
-fn bytes_needed(format: OutFormat, pairs: u128, transitions: u128) -> u128 {
-    match format {
-        OutFormat::Npz => transitions * (12 + 13 + 13) + pairs * (16 + 16 + 16),
-        _ => transitions * (12 + 120) + pairs * 16,
-    }
+/// Bytes of working memory while generating and writing, by the format's
+/// row ([`carrot_formats::registry::WriteCost`]).
+fn bytes_needed(format: &Format, pairs: u128, transitions: u128) -> u128 {
+    let c = format.write_cost;
+    transitions * c.per_transition as u128 + pairs * c.per_pair as u128
 }
 
 /// Memory the system says is available, if it says.
@@ -154,7 +133,7 @@ pub fn gib(b: u128) -> String {
 
 /// Refuse sizes that cannot be built: overflow, the model's index limits,
 /// an archive member past 4 GiB, or more memory than the machine has.
-fn check_size(states: usize, actions: usize, successors: usize, format: OutFormat) -> Result<()> {
+fn check_size(states: usize, actions: usize, successors: usize, format: &Format) -> Result<()> {
     if states == 0 || actions == 0 || successors == 0 {
         return Err(CliError::usage(format!(
             "--states, --actions and --successors must be at least 1, found {states}, {actions} and {successors}"
@@ -174,9 +153,10 @@ fn check_size(states: usize, actions: usize, successors: usize, format: OutForma
     let pairs = states as u128 * actions as u128;
     let transitions = pairs * successors as u128;
     let what = format!("{states} states x {actions} actions x {successors} successors = {transitions} transitions");
-    if format == OutFormat::Npz && transitions * 8 >= 1u128 << 32 {
+    if let Some(max) = format.max_transitions.filter(|&m| transitions > m as u128) {
         return Err(CliError::usage(format!(
-            "{what}: too large for an .npz archive (each member must stay under 4 GiB: at most 536,870,911 transitions)"
+            "{what}: too large for the {} format (at most {max} transitions; an .npz member must stay under 4 GiB)",
+            format.name
         )));
     }
     let need = bytes_needed(format, pairs, transitions);
@@ -187,7 +167,11 @@ fn check_size(states: usize, actions: usize, successors: usize, format: OutForma
              (the model alone takes 12 bytes per transition and 16 per pair{})",
             gib(need),
             gib(have),
-            if format == OutFormat::Npz { "" } else { "; text formats take about 100 bytes more per transition" }
+            if format.write_cost.per_transition < 100 {
+                ""
+            } else {
+                "; text formats take about 100 bytes more per transition"
+            }
         )));
     }
     Ok(())
@@ -228,37 +212,7 @@ pub fn run(args: GenerateArgs) -> Result<()> {
     ))
 }
 
-/// Write any model in the format of `path`'s extension.
+/// Write any model in the format of `path`'s extension: the registry's writer.
 pub fn write_model(m: &Mdp, path: &Path) -> Result<()> {
-    match out_format(path)? {
-        OutFormat::Npz => crate::error::written(carrot_formats::qtable_io::write_npz(path, &npz_members(m))),
-        OutFormat::GymJson => crate::error::written(carrot_formats::qtable_io::write_atomic(
-            path,
-            carrot_formats::gym_json::to_string(m).as_bytes(),
-        )),
-        OutFormat::Toml => crate::error::written(carrot_formats::qtable_io::write_atomic(
-            path,
-            carrot_formats::toml_format::write_toml(m).as_bytes(),
-        )),
-        OutFormat::Course => {
-            let text = carrot_formats::course::write_course(m)?;
-            crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes()))
-        }
-    }
-}
-
-/// The arrays of a model, as `carrot generate --help` documents them.
-pub fn npz_members(m: &Mdp) -> Vec<(&'static str, NpyArray)> {
-    let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
-    let raw = m.raw_next();
-    vec![
-        ("offsets", NpyArray::I64 { shape: vec![ns * na + 1], data: m.offsets().iter().map(|&o| o as i64).collect() }),
-        ("next", NpyArray::U32 { shape: vec![nt], data: raw.iter().map(|&w| w & Mdp::NEXT_MASK).collect() }),
-        ("prob", NpyArray::F64 { shape: vec![nt], data: m.probabilities().to_vec() }),
-        ("terminates", NpyArray::Bool { shape: vec![nt], data: (0..nt).map(|k| m.terminates(k)).collect() }),
-        ("reward", NpyArray::F64 { shape: vec![ns, na], data: m.expected_rewards().to_vec() }),
-        ("terminal", NpyArray::Bool { shape: vec![ns], data: m.terminal_states().to_vec() }),
-        ("start", NpyArray::F64 { shape: vec![ns], data: m.start_dense() }),
-        ("discount", NpyArray::F64 { shape: vec![], data: vec![m.discount()] }),
-    ]
+    crate::error::written(carrot_formats::registry::write_model(m, path))
 }

@@ -1,0 +1,267 @@
+//! Models as NumPy `.npz` archives: the arrays `carrot generate` writes,
+//! read back by carrot and by `numpy.load`.
+//!
+//! With S states, A actions and T transitions (outcomes), the archive holds:
+//!
+//! | member | dtype | shape | meaning |
+//! |---|---|---|---|
+//! | `offsets` | int64 | (S*A+1,) | the outcomes of pair (s, a) are k in `offsets[s*A+a] .. offsets[s*A+a+1]` |
+//! | `next` | uint32 | (T,) | next state of outcome k |
+//! | `prob` | float64 | (T,) | probability of outcome k |
+//! | `terminates` | bool | (T,) | whether outcome k ends the episode |
+//! | `reward` | float64 | (S, A) | expected reward of (s, a) |
+//! | `terminal` | bool | (S,) | terminal states (no action taken, value 0) |
+//! | `start` | float64 | (S,) | start distribution |
+//! | `discount` | float64 | () | the model's discount |
+//!
+//! In scipy: `P = scipy.sparse.csr_matrix((z['prob'], z['next'],
+//! z['offsets']), shape=(S*A, S))`; pymdptoolbox's `P[a]` is `P[a::A]` and
+//! its `R` is `z['reward']`.
+//!
+//! What the format carries: the transition structure, terminal states, the
+//! start distribution, the discount and the *expected* reward of each pair.
+//! Names, percepts, per-outcome rewards, output texts, reset states and the
+//! time limit are not written; read back, states and actions are numbered and
+//! every outcome of a pair pays the pair's expected reward (so planners give
+//! the same values). An outcome terminates exactly when it enters a terminal
+//! state; an archive whose `terminates` says otherwise is refused.
+//!
+//! Members are stored uncompressed, as `numpy.savez` writes them (not
+//! `numpy.savez_compressed`, which the reader refuses with a clear error).
+//! Reading costs about the file's size again (the arrays), plus the model.
+
+use carrot_core::Mdp;
+
+use crate::error::{ErrorKind, FormatError};
+use crate::qtable_io::{npz_bytes, parse_npy, NpyArray};
+
+/// The arrays of a model, as the module documentation lists them.
+pub fn members(m: &Mdp) -> Vec<(&'static str, NpyArray)> {
+    let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
+    let raw = m.raw_next();
+    vec![
+        ("offsets", NpyArray::I64 { shape: vec![ns * na + 1], data: m.offsets().iter().map(|&o| o as i64).collect() }),
+        ("next", NpyArray::U32 { shape: vec![nt], data: raw.iter().map(|&w| w & Mdp::NEXT_MASK).collect() }),
+        ("prob", NpyArray::F64 { shape: vec![nt], data: m.probabilities().to_vec() }),
+        ("terminates", NpyArray::Bool { shape: vec![nt], data: (0..nt).map(|k| m.terminates(k)).collect() }),
+        ("reward", NpyArray::F64 { shape: vec![ns, na], data: m.expected_rewards().to_vec() }),
+        ("terminal", NpyArray::Bool { shape: vec![ns], data: m.terminal_states().to_vec() }),
+        ("start", NpyArray::F64 { shape: vec![ns], data: m.start_dense() }),
+        ("discount", NpyArray::F64 { shape: vec![], data: vec![m.discount()] }),
+    ]
+}
+
+/// The bytes of a model's archive.
+pub fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
+    npz_bytes(&members(m)).map_err(|msg| FormatError::unsupported(file, msg))
+}
+
+/// Whether `bytes` start like a zip archive.
+pub fn sniff(bytes: &[u8]) -> bool {
+    bytes.starts_with(b"PK\x03\x04") || bytes.starts_with(b"PK\x05\x06")
+}
+
+fn le16(b: &[u8], at: usize) -> Option<usize> {
+    Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?) as usize)
+}
+
+fn le32(b: &[u8], at: usize) -> Option<usize> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?) as usize)
+}
+
+/// The members of a stored (uncompressed) zip archive: `(name, data)`, each a
+/// slice of `bytes` (nothing is copied), read from the central directory.
+pub fn zip_members<'a>(bytes: &'a [u8], file: &str) -> Result<Vec<(String, &'a [u8])>, FormatError> {
+    let bad =
+        |m: &str| FormatError::whole_file(ErrorKind::Syntax, file, format!("expected an .npz (zip) archive: {m}"));
+    // The end-of-central-directory record: 22 bytes, then a comment of at most 65535.
+    let lowest = bytes.len().saturating_sub(22 + 65535);
+    let eocd = (lowest..=bytes.len().saturating_sub(22))
+        .rev()
+        .find(|&i| bytes[i..].starts_with(b"PK\x05\x06"))
+        .ok_or_else(|| bad("no end of central directory"))?;
+    let count = le16(bytes, eocd + 10).ok_or_else(|| bad("cut short"))?;
+    let mut at = le32(bytes, eocd + 16).ok_or_else(|| bad("cut short"))?;
+    let mut out = Vec::with_capacity(count.min(64));
+    for _ in 0..count {
+        if !bytes.get(at..).is_some_and(|b| b.starts_with(b"PK\x01\x02")) {
+            return Err(bad("a central directory entry is missing"));
+        }
+        let field = |off: usize, wide: bool| if wide { le32(bytes, at + off) } else { le16(bytes, at + off) };
+        let (method, size, usize_) = (field(10, false), field(20, true), field(24, true));
+        let (nlen, xlen, clen, local) = (field(28, false), field(30, false), field(32, false), field(42, true));
+        let (Some(method), Some(size), Some(usize_), Some(nlen), Some(xlen), Some(clen), Some(local)) =
+            (method, size, usize_, nlen, xlen, clen, local)
+        else {
+            return Err(bad("cut short"));
+        };
+        let name = bytes.get(at + 46..at + 46 + nlen).ok_or_else(|| bad("cut short"))?;
+        let name = String::from_utf8_lossy(name).into_owned();
+        if method != 0 || size != usize_ {
+            return Err(FormatError::unsupported(
+                file,
+                format!(
+                    "member {name:?} is compressed (numpy.savez_compressed); expected stored members, as numpy.savez \
+                     and carrot write them"
+                ),
+            ));
+        }
+        let lnlen = le16(bytes, local + 26).ok_or_else(|| bad("cut short"))?;
+        let lxlen = le16(bytes, local + 28).ok_or_else(|| bad("cut short"))?;
+        if !bytes.get(local..).is_some_and(|b| b.starts_with(b"PK\x03\x04")) {
+            return Err(bad("a local header is missing"));
+        }
+        let start = local + 30 + lnlen + lxlen;
+        let data = start.checked_add(size).and_then(|end| bytes.get(start..end)).ok_or_else(|| bad("cut short"))?;
+        out.push((name, data));
+        at += 46 + nlen + xlen + clen;
+    }
+    Ok(out)
+}
+
+/// Reads a model archive (see the module documentation).
+pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
+    let invalid = |m: String| FormatError::whole_file(ErrorKind::Invalid, file, m);
+    let mut arrays: Vec<(String, NpyArray)> = Vec::new();
+    for (name, data) in zip_members(bytes, file)? {
+        let member = format!("{file}[{name}]");
+        arrays.push((name.trim_end_matches(".npy").to_string(), parse_npy(data, &member)?));
+    }
+    let mut take = |key: &str| -> Result<NpyArray, FormatError> {
+        let i = arrays.iter().position(|(n, _)| n == key).ok_or_else(|| {
+            invalid(format!(
+                "expected a member `{key}` (a model archive holds offsets, next, prob, terminates, reward, \
+                 terminal, start and discount)"
+            ))
+        })?;
+        Ok(arrays.swap_remove(i).1)
+    };
+    let wrong = |key: &str, want: &str, a: &NpyArray| {
+        invalid(format!("member `{key}`: expected {want}, found {} of shape {:?}", a.descr(), a.shape()))
+    };
+    let (ns, na, reward) = match take("reward")? {
+        NpyArray::F64 { shape, data } if shape.len() == 2 => (shape[0], shape[1], data),
+        a => return Err(wrong("reward", "float64 of shape (S, A)", &a)),
+    };
+    let offsets = match take("offsets")? {
+        NpyArray::I64 { data, .. } => data
+            .into_iter()
+            .map(|o| {
+                u64::try_from(o).map_err(|_| invalid(format!("member `offsets`: expected offsets >= 0, found {o}")))
+            })
+            .collect::<Result<Vec<u64>, _>>()?,
+        a => return Err(wrong("offsets", "int64", &a)),
+    };
+    let next = match take("next")? {
+        NpyArray::U32 { data, .. } => data,
+        a => return Err(wrong("next", "uint32", &a)),
+    };
+    let prob = match take("prob")? {
+        NpyArray::F64 { data, .. } => data,
+        a => return Err(wrong("prob", "float64", &a)),
+    };
+    let terminates = match take("terminates")? {
+        NpyArray::Bool { data, .. } => data,
+        a => return Err(wrong("terminates", "bool", &a)),
+    };
+    let terminal = match take("terminal")? {
+        NpyArray::Bool { data, .. } => data,
+        a => return Err(wrong("terminal", "bool", &a)),
+    };
+    let start = match take("start")? {
+        NpyArray::F64 { data, .. } if data.len() == ns => data,
+        a => return Err(wrong("start", "float64 of shape (S,)", &a)),
+    };
+    let discount = match take("discount")? {
+        NpyArray::F64 { data, .. } if data.len() == 1 => data[0],
+        a => return Err(wrong("discount", "one float64", &a)),
+    };
+    if terminates.len() != next.len() {
+        return Err(invalid(format!(
+            "member `terminates`: expected {} flags (one per outcome), found {}",
+            next.len(),
+            terminates.len()
+        )));
+    }
+    if let Some(k) = (0..next.len())
+        .find(|&k| terminal.get(next[k] as usize).is_some_and(|&t| t) != terminates[k] && (next[k] as usize) < ns)
+    {
+        return Err(FormatError::unsupported(
+            file,
+            format!(
+                "outcome {k}: `terminates` is {} but it enters state {}, which is {}terminal; the archive can only \
+                 say that outcomes entering a terminal state terminate",
+                terminates[k],
+                next[k],
+                if terminates[k] { "not " } else { "" }
+            ),
+        ));
+    }
+    let start: Vec<(u32, f64)> =
+        start.into_iter().enumerate().filter(|&(_, p)| p != 0.0).map(|(s, p)| (s as u32, p)).collect();
+    let name = crate::course::stem(file);
+    Mdp::from_csr(name, ns, na, offsets, next, prob, reward, terminal, start, discount)
+        .map_err(|e| FormatError::model(file, None, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use carrot_core::{MdpBuilder, OutcomeSpec};
+
+    fn model() -> Mdp {
+        let mut b = MdpBuilder::new(3, 2);
+        b.outcome(0, 0, OutcomeSpec::new(1, 0.25, 1.0)).outcome(0, 0, OutcomeSpec::new(2, 0.75, 3.0));
+        b.outcome(0, 1, OutcomeSpec::new(0, 1.0, -1.0));
+        b.outcome(1, 0, OutcomeSpec::new(2, 1.0, 0.5)).outcome(1, 1, OutcomeSpec::new(0, 1.0, 0.0));
+        b.terminal(2).discount(0.9).start(vec![(0, 0.5), (1, 0.5)]);
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn archives_read_back_with_the_same_structure_and_expected_rewards() {
+        let m = model();
+        let back = parse(&to_bytes(&m, "m.npz").unwrap(), "dir/m.npz").unwrap();
+        assert_eq!((back.num_states(), back.num_actions(), back.num_transitions()), (3, 2, 5));
+        assert_eq!(back.name(), "m");
+        assert_eq!(back.offsets(), m.offsets());
+        assert_eq!(back.probabilities(), m.probabilities());
+        assert_eq!(back.expected_rewards(), m.expected_rewards());
+        assert_eq!(back.terminal_states(), m.terminal_states());
+        assert_eq!(back.start(), m.start());
+        assert_eq!(back.discount(), 0.9);
+        assert!(back.terminates(1) && !back.terminates(0));
+        // written again, the same bytes
+        assert_eq!(to_bytes(&back, "m.npz").unwrap(), to_bytes(&m, "m.npz").unwrap());
+    }
+
+    #[test]
+    fn broken_archives_are_errors() {
+        let m = model();
+        let z = to_bytes(&m, "m.npz").unwrap();
+        for cut in [0, 4, 30, z.len() / 2, z.len() - 1] {
+            assert!(parse(&z[..cut], "m.npz").is_err(), "cut at {cut}");
+        }
+        let mut compressed = z.clone();
+        // the method field of the first central directory entry
+        let cd = le32(&z, z.len() - 22 + 16).unwrap();
+        compressed[cd + 10] = 8;
+        let e = parse(&compressed, "m.npz").unwrap_err();
+        assert!(e.to_string().contains("is compressed (numpy.savez_compressed)"), "{e}");
+        let only_q = npz_bytes(&[("q", NpyArray::F64 { shape: vec![1, 1], data: vec![0.0] })]).unwrap();
+        let e = parse(&only_q, "q.npz").unwrap_err();
+        assert!(e.to_string().contains("expected a member `reward`"), "{e}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn mutated_archives_never_panic(edits in proptest::collection::vec((0usize..2000, proptest::num::u8::ANY), 1..8)) {
+            let mut z = to_bytes(&model(), "m.npz").unwrap();
+            for (at, b) in edits {
+                let n = z.len();
+                z[at % n] = b;
+            }
+            let _ = parse(&z, "m.npz");
+        }
+    }
+}

@@ -1,0 +1,444 @@
+//! [`FORMATS`]: every model format carrot reads or writes, one row each.
+//!
+//! A row holds the format's name, its extensions, its content sniffer, its
+//! reader and writer, what it can express, and what writing it costs in
+//! memory. [`detect`](crate::detect::detect), [`load_model`],
+//! [`write_model`], `carrot export`, `carrot generate --out` and the
+//! no-panic property tests all read this table, so a new format is one
+//! module and one row.
+//!
+//! | name | extensions | reads | writes |
+//! |---|---|---|---|
+//! | `cassandra` | `.pomdp`, `.mdp` | yes | yes |
+//! | `npz` | `.npz` | yes | yes |
+//! | `gym-json` (`gymnasium-json`) | `.json` | yes | yes |
+//! | `toml` | `.toml` | yes | yes |
+//! | `grid` | `.grid`, `.map` | yes | no (models are not grids) |
+//! | `course` | `.course` | yes | yes |
+//!
+//! Sniffers are asked in the table's order when the extension names no
+//! format (see [`crate::detect`]).
+
+use std::fmt;
+use std::path::Path;
+
+use carrot_core::Mdp;
+
+use crate::detect::{self, Content};
+use crate::error::{ErrorKind, FormatError};
+use crate::limits::Limits;
+
+/// What a read may be told beyond the file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// States to treat as terminal (`--terminal`): names or indices. Only
+    /// formats whose row says [`Expresses::terminal_option`] take them.
+    pub terminal: Vec<String>,
+    /// The caps in force.
+    pub limits: Limits,
+}
+
+impl Default for ReadOptions {
+    /// No terminal states, the caps of [`Limits::from_env`].
+    fn default() -> ReadOptions {
+        ReadOptions { terminal: Vec::new(), limits: Limits::from_env() }
+    }
+}
+
+/// A format's reader: of text (UTF-8, the byte-order mark removed) or of bytes.
+#[derive(Clone, Copy)]
+pub enum Reader {
+    /// Reads text; `file` names it in errors.
+    Text(fn(text: &str, file: &str, opts: &ReadOptions) -> Result<Mdp, FormatError>),
+    /// Reads bytes; `file` names it in errors.
+    Bytes(fn(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<Mdp, FormatError>),
+}
+
+/// A format's writer: the file's bytes, `file` naming it in errors.
+pub type Writer = fn(mdp: &Mdp, file: &str) -> Result<Vec<u8>, FormatError>;
+
+/// What a format can express. What it cannot is dropped on writing (or
+/// refused, where the writer says so) and takes a default on reading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Expresses {
+    /// Terminal states.
+    pub terminal_states: bool,
+    /// Terminal states given by the reader's caller (`--terminal`), for
+    /// formats that have none of their own or may leave them out.
+    pub terminal_option: bool,
+    /// Percepts (observations).
+    pub percepts: bool,
+    /// A reward per outcome (else one per pair, or per state entered).
+    pub outcome_rewards: bool,
+    /// Names of states and actions.
+    pub names: bool,
+    /// Output texts of transitions.
+    pub texts: bool,
+    /// The discount.
+    pub discount: bool,
+    /// A time limit.
+    pub time_limit: bool,
+    /// Reset states.
+    pub reset_states: bool,
+}
+
+/// Bytes of working memory per transition and per (state, action) pair
+/// while writing, the model included: what `carrot generate` checks against
+/// the memory available before it starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WriteCost {
+    /// Per transition.
+    pub per_transition: u64,
+    /// Per pair.
+    pub per_pair: u64,
+}
+
+/// One model format.
+pub struct Format {
+    /// Short lower-case name.
+    pub name: &'static str,
+    /// Other names (`gymnasium-json`).
+    pub aliases: &'static [&'static str],
+    /// Extensions, lower case, without the dot.
+    pub extensions: &'static [&'static str],
+    /// Whether content looks like this format (for files whose extension names none).
+    pub sniff: fn(&Content<'_>) -> bool,
+    /// The reader.
+    pub read: Reader,
+    /// The writer, if the format can be written.
+    pub write: Option<Writer>,
+    /// What the format can express.
+    pub expresses: Expresses,
+    /// Memory while writing.
+    pub write_cost: WriteCost,
+    /// The most transitions the format can hold, if bounded.
+    pub max_transitions: Option<u64>,
+}
+
+impl fmt::Debug for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Format({})", self.name)
+    }
+}
+
+impl PartialEq for Format {
+    fn eq(&self, other: &Format) -> bool {
+        self.name == other.name
+    }
+}
+
+impl Eq for Format {}
+
+impl Format {
+    /// The short name.
+    pub fn name(&self) -> &'static str {
+        self.name
+    }
+}
+
+const TEXT_COST: WriteCost = WriteCost { per_transition: 12 + 120, per_pair: 16 };
+
+fn named_by_stem(mut m: Mdp, file: &str) -> Mdp {
+    m.set_name(crate::course::stem(file));
+    m
+}
+
+/// Every model format. The order is the order sniffers are asked in.
+pub static FORMATS: &[Format] = &[
+    Format {
+        name: "cassandra",
+        aliases: &[],
+        extensions: &["pomdp", "mdp"],
+        sniff: detect::sniff_cassandra,
+        read: Reader::Text(|t, f, o| {
+            crate::cassandra::parse_with(t, f, &o.terminal, &o.limits).map(|m| named_by_stem(m, f))
+        }),
+        write: Some(|m, f| crate::cassandra::to_string(m, f).map(String::into_bytes)),
+        expresses: Expresses {
+            terminal_states: true,
+            terminal_option: true,
+            percepts: true,
+            outcome_rewards: true,
+            names: true,
+            texts: false,
+            discount: true,
+            time_limit: false,
+            reset_states: false,
+        },
+        write_cost: TEXT_COST,
+        max_transitions: None,
+    },
+    Format {
+        name: "npz",
+        aliases: &[],
+        extensions: &["npz"],
+        sniff: |c| crate::npz::sniff(c.bytes),
+        read: Reader::Bytes(|b, f, _| crate::npz::parse(b, f)),
+        write: Some(crate::npz::to_bytes),
+        expresses: Expresses {
+            terminal_states: true,
+            terminal_option: false,
+            percepts: false,
+            outcome_rewards: false,
+            names: false,
+            texts: false,
+            discount: true,
+            time_limit: false,
+            reset_states: false,
+        },
+        // the model, the arrays copied, the archive built in memory
+        write_cost: WriteCost { per_transition: 12 + 13 + 13, per_pair: 16 + 16 + 16 },
+        // each member stays under 4 GiB: 8 bytes per transition
+        max_transitions: Some((1 << 29) - 1),
+    },
+    Format {
+        name: "gym-json",
+        aliases: &["gymnasium-json"],
+        extensions: &["json"],
+        sniff: detect::sniff_gym_json,
+        read: Reader::Text(|t, f, _| crate::gym_json::parse(t, f).map(|m| named_by_stem(m, f))),
+        write: Some(|m, _| Ok(crate::gym_json::to_string(m).into_bytes())),
+        expresses: Expresses {
+            terminal_states: true,
+            terminal_option: false,
+            percepts: false,
+            outcome_rewards: true,
+            names: false,
+            texts: false,
+            discount: false,
+            time_limit: false,
+            reset_states: false,
+        },
+        write_cost: TEXT_COST,
+        max_transitions: None,
+    },
+    Format {
+        name: "toml",
+        aliases: &[],
+        extensions: &["toml"],
+        sniff: detect::sniff_toml,
+        read: Reader::Text(|t, f, _| crate::toml_format::parse_toml(t, f)),
+        write: Some(|m, _| Ok(crate::toml_format::write_toml(m).into_bytes())),
+        expresses: Expresses {
+            terminal_states: true,
+            terminal_option: false,
+            percepts: true,
+            outcome_rewards: true,
+            names: true,
+            texts: true,
+            discount: true,
+            time_limit: true,
+            reset_states: true,
+        },
+        write_cost: TEXT_COST,
+        max_transitions: None,
+    },
+    Format {
+        name: "grid",
+        aliases: &[],
+        extensions: &["grid", "map"],
+        sniff: detect::sniff_grid,
+        read: Reader::Text(|t, f, _| crate::grid::parse_grid(t, f)),
+        write: None,
+        expresses: Expresses {
+            terminal_states: true,
+            terminal_option: false,
+            percepts: false,
+            outcome_rewards: false,
+            names: false,
+            texts: false,
+            discount: true,
+            time_limit: true,
+            reset_states: true,
+        },
+        write_cost: TEXT_COST,
+        max_transitions: None,
+    },
+    Format {
+        name: "course",
+        aliases: &[],
+        extensions: &["course"],
+        sniff: detect::sniff_course,
+        read: Reader::Text(|t, f, o| crate::course::parse_course_with(t, f, &o.terminal)),
+        write: Some(|m, _| crate::course::write_course(m).map(String::into_bytes)),
+        expresses: Expresses {
+            terminal_states: true,
+            terminal_option: true,
+            percepts: true,
+            outcome_rewards: false,
+            names: true,
+            texts: true,
+            discount: true,
+            time_limit: true,
+            reset_states: true,
+        },
+        write_cost: TEXT_COST,
+        max_transitions: None,
+    },
+];
+
+/// The format called `name` (or one of its aliases).
+pub fn by_name(name: &str) -> Option<&'static Format> {
+    FORMATS.iter().find(|f| f.name == name || f.aliases.contains(&name))
+}
+
+/// `.a, .b or .c` for a list of extensions.
+fn extension_list(exts: &[&str]) -> String {
+    let dotted: Vec<String> = exts.iter().map(|e| format!(".{e}")).collect();
+    match dotted.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => dotted.join(""),
+    }
+}
+
+/// The format that writes files named like `path`, by extension.
+pub fn writer_for(path: &Path) -> Result<&'static Format, FormatError> {
+    let found = detect::format_of_extension(path).filter(|f| f.write.is_some());
+    found.ok_or_else(|| {
+        let exts: Vec<&str> =
+            FORMATS.iter().filter(|f| f.write.is_some()).flat_map(|f| f.extensions.iter().copied()).collect();
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        FormatError::unsupported(
+            &path.display().to_string(),
+            format!(
+                "expected a file name ending in {}, found {}",
+                extension_list(&exts),
+                ext.map_or("no extension".to_string(), |e| format!("\".{e}\""))
+            ),
+        )
+    })
+}
+
+/// The bytes of `mdp` in `format`; `file` names it in errors.
+pub fn to_bytes(mdp: &Mdp, format: &Format, file: &str) -> Result<Vec<u8>, FormatError> {
+    match format.write {
+        Some(w) => w(mdp, file),
+        None => Err(FormatError::unsupported(file, format!("the {} format is read, not written", format.name))),
+    }
+}
+
+/// Writes `mdp` to `path` atomically, in the format of its extension.
+pub fn write_model(mdp: &Mdp, path: &Path) -> Result<(), FormatError> {
+    let format = writer_for(path)?;
+    let bytes = to_bytes(mdp, format, &path.display().to_string())?;
+    crate::qtable_io::write_atomic(path, &bytes)
+}
+
+/// The UTF-8 byte-order mark some editors put at the start of a file.
+const BOM: char = '\u{feff}';
+
+/// `bytes` as text without a leading byte-order mark; bytes that are not
+/// UTF-8 are an error at the `file:line:column` of the first one.
+pub(crate) fn text_of<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, FormatError> {
+    match std::str::from_utf8(bytes) {
+        Ok(t) => Ok(t.strip_prefix(BOM).unwrap_or(t)),
+        Err(e) => {
+            let valid = std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or("");
+            let (line, col) = crate::error::line_col(valid, usize::MAX);
+            Err(FormatError::expected(file, line, col, "UTF-8 text", "a byte that is not UTF-8"))
+        }
+    }
+}
+
+/// Reads `bytes` as a model in `format`; `file` names it in errors.
+pub fn parse_bytes(bytes: &[u8], file: &str, format: &Format, opts: &ReadOptions) -> Result<Mdp, FormatError> {
+    if !opts.terminal.is_empty() && !format.expresses.terminal_option {
+        let takers: Vec<&str> = FORMATS.iter().filter(|f| f.expresses.terminal_option).map(|f| f.name).collect();
+        return Err(FormatError::unsupported(
+            file,
+            format!(
+                "--terminal applies to the {} formats; this file is {}, which declares its own terminal states",
+                takers.join(" and "),
+                format.name
+            ),
+        ));
+    }
+    match format.read {
+        Reader::Text(read) => read(text_of(bytes, file)?, file, opts),
+        Reader::Bytes(read) => read(bytes, file, opts),
+    }
+}
+
+/// Reads a model file, detecting its format by extension, then by content
+/// ([`detect`](crate::detect::detect)).
+pub fn load_model_with(path: &Path, opts: &ReadOptions) -> Result<Mdp, FormatError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
+    let format = detect::detect(path, &bytes).ok_or_else(|| {
+        let exts: Vec<&str> = FORMATS.iter().flat_map(|f| f.extensions.iter().copied()).collect();
+        FormatError::whole_file(
+            ErrorKind::Unsupported,
+            &name,
+            format!(
+                "expected a model file ({}, or content of one of those formats), found content of no known format",
+                extension_list(&exts)
+            ),
+        )
+    })?;
+    parse_bytes(&bytes, &name, format, opts)
+}
+
+/// Reads a model file under the default options.
+pub fn load_model(path: &Path) -> Result<Mdp, FormatError> {
+    load_model_with(path, &ReadOptions::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_extensions_are_unique_and_every_writer_reads_back() {
+        let (mut names, mut exts) = (std::collections::HashSet::new(), std::collections::HashSet::new());
+        for f in FORMATS {
+            for n in std::iter::once(f.name).chain(f.aliases.iter().copied()) {
+                assert!(names.insert(n), "name {n} twice");
+            }
+            for e in f.extensions {
+                assert!(exts.insert(*e), "extension {e} twice");
+            }
+        }
+        let m = carrot_envs_free_model();
+        for f in FORMATS.iter().filter(|f| f.write.is_some()) {
+            let file = format!("m.{}", f.extensions[0]);
+            let bytes = to_bytes(&m, f, &file).unwrap();
+            let back = parse_bytes(&bytes, &file, f, &ReadOptions::default()).unwrap();
+            assert_eq!((back.num_states(), back.num_actions()), (m.num_states(), m.num_actions()), "{}", f.name);
+            assert_eq!(detect::detect(Path::new(&file), &bytes), Some(f));
+            assert_eq!(back.expected_rewards(), m.expected_rewards(), "{}", f.name);
+        }
+    }
+
+    fn carrot_envs_free_model() -> Mdp {
+        let mut b = carrot_core::MdpBuilder::new(2, 2);
+        b.outcome(0, 0, carrot_core::OutcomeSpec::new(1, 1.0, 1.0));
+        b.outcome(0, 1, carrot_core::OutcomeSpec::new(0, 0.5, 0.0)).outcome(
+            0,
+            1,
+            carrot_core::OutcomeSpec::new(1, 0.5, 1.0),
+        );
+        b.terminal(1).discount(0.9);
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn unwritable_extensions_list_the_writable_ones() {
+        let e = writer_for(Path::new("f.txt")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f.txt: expected a file name ending in .pomdp, .mdp, .npz, .json, .toml or .course, found \".txt\""
+        );
+        assert!(writer_for(Path::new("m.grid")).is_err());
+    }
+
+    #[test]
+    fn terminal_states_are_refused_by_formats_that_declare_their_own() {
+        let opts = ReadOptions { terminal: vec!["1".into()], ..ReadOptions::default() };
+        let e = parse_bytes(b"states = [\"a\"]\n", "t.toml", by_name("toml").unwrap(), &opts).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: --terminal applies to the cassandra and course formats; this file is toml, which declares \
+             its own terminal states"
+        );
+    }
+}
