@@ -81,40 +81,85 @@ struct Token<'a> {
     col: usize,
 }
 
-fn tokenize<'a>(text: &'a str, terminal_comments: &mut Vec<(String, usize, usize)>) -> Vec<Token<'a>> {
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let (body, comment) = match line.find('#') {
-            Some(k) => (&line[..k], Some(&line[k..])),
-            None => (line, None),
-        };
-        if let Some(c) = comment {
-            if let Some(rest) = c.strip_prefix("# terminal:") {
-                let base = line.len() - rest.len();
-                for (off, word) in split_words(rest) {
-                    let col = line[..base + off].chars().count() + 1;
-                    terminal_comments.push((word.to_string(), i + 1, col));
-                }
-            }
-        }
-        for (off, word) in split_words(body) {
-            // ':' is a token of its own.
-            let mut start = 0;
-            for (j, ch) in word.char_indices() {
-                if ch == ':' {
-                    if j > start {
-                        out.push(tok(line, i, off + start, &word[start..j]));
-                    }
-                    out.push(tok(line, i, off + j, ":"));
-                    start = j + 1;
-                }
-            }
-            if start < word.len() {
-                out.push(tok(line, i, off + start, &word[start..]));
+/// The tokens of one line (`:` is a token of its own), and the names of a
+/// `# terminal:` comment.
+fn tokenize_line<'a>(
+    line: &'a str,
+    i: usize,
+    out: &mut std::collections::VecDeque<Token<'a>>,
+    terminal_comments: &mut Vec<(String, usize, usize)>,
+) {
+    let (body, comment) = match line.find('#') {
+        Some(k) => (&line[..k], Some(&line[k..])),
+        None => (line, None),
+    };
+    if let Some(c) = comment {
+        if let Some(rest) = c.strip_prefix("# terminal:") {
+            let base = line.len() - rest.len();
+            for (off, word) in split_words(rest) {
+                let col = line[..base + off].chars().count() + 1;
+                terminal_comments.push((word.to_string(), i + 1, col));
             }
         }
     }
-    out
+    for (off, word) in split_words(body) {
+        let mut start = 0;
+        for (j, ch) in word.char_indices() {
+            if ch == ':' {
+                if j > start {
+                    out.push_back(tok(line, i, off + start, &word[start..j]));
+                }
+                out.push_back(tok(line, i, off + j, ":"));
+                start = j + 1;
+            }
+        }
+        if start < word.len() {
+            out.push_back(tok(line, i, off + start, &word[start..]));
+        }
+    }
+}
+
+/// The tokens of a text, read line by line as the parser asks for them, and
+/// forgotten once it is past them: the tokenizer holds a few lines, not the file.
+struct Tokens<'a> {
+    lines: std::iter::Enumerate<std::str::Lines<'a>>,
+    buf: std::collections::VecDeque<Token<'a>>,
+    /// The index of `buf[0]`.
+    base: usize,
+    terminal_comments: Vec<(String, usize, usize)>,
+}
+
+/// Tokens kept behind the parser's position, for its look-back.
+const TOKENS_KEPT: usize = 16;
+
+impl<'a> Tokens<'a> {
+    fn new(text: &'a str) -> Tokens<'a> {
+        Tokens { lines: text.lines().enumerate(), buf: Default::default(), base: 0, terminal_comments: Vec::new() }
+    }
+    fn get(&mut self, i: usize) -> Option<Token<'a>> {
+        if i < self.base {
+            return None;
+        }
+        while i >= self.base + self.buf.len() {
+            let (n, line) = self.lines.next()?;
+            tokenize_line(line, n, &mut self.buf, &mut self.terminal_comments);
+        }
+        let t = self.buf.get(i - self.base).cloned();
+        // forget what is far behind
+        while self.base + TOKENS_KEPT < i && !self.buf.is_empty() {
+            self.buf.pop_front();
+            self.base += 1;
+        }
+        t
+    }
+    /// Reads the rest of the text (for its `# terminal:` comments).
+    fn finish(&mut self) -> Vec<(String, usize, usize)> {
+        for (n, line) in self.lines.by_ref() {
+            self.buf.clear();
+            tokenize_line(line, n, &mut self.buf, &mut self.terminal_comments);
+        }
+        std::mem::take(&mut self.terminal_comments)
+    }
 }
 
 fn tok<'a>(line: &'a str, i: usize, byte: usize, text: &'a str) -> Token<'a> {
@@ -136,7 +181,7 @@ fn is_ident(t: &str) -> bool {
 
 struct Parser<'a> {
     file: &'a str,
-    toks: Vec<Token<'a>>,
+    toks: std::cell::RefCell<Tokens<'a>>,
     pos: usize,
     eof: (usize, usize),
 }
@@ -172,11 +217,15 @@ struct RewardRule {
 }
 
 impl<'a> Parser<'a> {
-    fn peek(&self) -> Option<&Token<'a>> {
-        self.toks.get(self.pos)
+    fn peek(&self) -> Option<Token<'a>> {
+        self.toks.borrow_mut().get(self.pos)
     }
     fn peek_text(&self, k: usize) -> Option<&'a str> {
-        self.toks.get(self.pos + k).map(|t| t.text)
+        self.toks.borrow_mut().get(self.pos + k).map(|t| t.text)
+    }
+    /// The token before the current one.
+    fn previous(&self) -> Option<Token<'a>> {
+        self.toks.borrow_mut().get(self.pos.checked_sub(1)?)
     }
     fn here(&self) -> (usize, usize) {
         self.peek().map_or(self.eof, |t| (t.line, t.col))
@@ -189,7 +238,7 @@ impl<'a> Parser<'a> {
         FormatError::expected(self.file, l, c, what, &self.found())
     }
     fn next(&mut self) -> Option<Token<'a>> {
-        let t = self.toks.get(self.pos).cloned();
+        let t = self.peek();
         self.pos += 1;
         t
     }
@@ -282,10 +331,9 @@ pub fn parse(text: &str, file: &str, terminal: &[String]) -> Result<Mdp, FormatE
 
 /// [`parse`] under the caps of `limits`.
 pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) -> Result<Mdp, FormatError> {
-    let mut comment_terminals = Vec::new();
-    let toks = tokenize(text, &mut comment_terminals);
     let lines = text.lines().count().max(1);
     let eof = (lines, text.lines().last().map_or(0, |l| l.chars().count()) + 1);
+    let toks = std::cell::RefCell::new(Tokens::new(text));
     let mut p = Parser { file, toks, pos: 0, eof };
 
     // Preamble.
@@ -563,6 +611,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
             }
         }
     }
+    let comment_terminals = p.toks.borrow_mut().finish();
     let named = comment_terminals.iter().map(|(n, l, c)| (n.as_str(), Some((*l, *c))));
     for (name, line) in named.chain(terminal.iter().map(|n| (n.as_str(), None))) {
         let idx = states.iter().position(|s| s == name).or_else(|| name.parse::<usize>().ok().filter(|&i| i < ns));
@@ -669,8 +718,8 @@ fn check_prob(p: &Parser<'_>, v: f64) -> Result<(), FormatError> {
     if (0.0..=1.0).contains(&v) {
         return Ok(());
     }
-    let t = &p.toks[p.pos - 1];
-    Err(FormatError::expected(p.file, t.line, t.col, "a probability in [0, 1]", &quoted(t.text)))
+    let (line, col, text) = p.previous().map_or((p.eof.0, p.eof.1, ""), |t| (t.line, t.col, t.text));
+    Err(FormatError::expected(p.file, line, col, "a probability in [0, 1]", &quoted(text)))
 }
 
 fn probs(p: &mut Parser<'_>, n: usize) -> Result<Vec<f64>, FormatError> {
