@@ -12,6 +12,7 @@
 //! |---|---|---|---|
 //! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
 //! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
+//! | [`MAX_TOML_BYTES`] | 16 MiB | `CARROT_MAX_TOML_BYTES` | the text of a TOML model (its parser takes ~27 bytes per byte) |
 //! | [`carrot_core::qtable::MAX_CELLS`] | 67,108,864 | `CARROT_MAX_TABLE_CELLS` | cells of a Q-table read from a file or sized from a log |
 
 use thiserror::Error;
@@ -53,8 +54,19 @@ pub const MAX_ENTRY_UPDATES: Cap = Cap {
     what: "entry updates (cells touched by T, O and R entries)",
 };
 
+/// Bytes of a TOML model. The TOML parser builds a document tree of about
+/// 27 bytes per byte of text (3 KB per transition) before carrot sees it, so
+/// the default (16 MiB, about 140,000 transitions) keeps a read under
+/// 500 MB; `.npz` and `.json` carry large models for a fraction of that.
+pub const MAX_TOML_BYTES: Cap = Cap {
+    name: "MAX_TOML_BYTES",
+    default: 16 << 20,
+    var: "CARROT_MAX_TOML_BYTES",
+    what: "bytes of TOML (write large models as .npz or .json)",
+};
+
 /// Every cap of this crate, for docs and tests.
-pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES];
+pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES, MAX_TOML_BYTES];
 
 /// The caps in force for one read: the defaults, or what the environment
 /// variables say ([`Limits::from_env`]), or what a caller sets.
@@ -64,19 +76,29 @@ pub struct Limits {
     pub outcomes: usize,
     /// [`MAX_ENTRY_UPDATES`].
     pub entry_updates: usize,
+    /// [`MAX_TOML_BYTES`].
+    pub toml_bytes: usize,
 }
 
 impl Default for Limits {
     /// The defaults of the constants, whatever the environment says.
     fn default() -> Limits {
-        Limits { outcomes: MAX_OUTCOMES.default, entry_updates: MAX_ENTRY_UPDATES.default }
+        Limits {
+            outcomes: MAX_OUTCOMES.default,
+            entry_updates: MAX_ENTRY_UPDATES.default,
+            toml_bytes: MAX_TOML_BYTES.default,
+        }
     }
 }
 
 impl Limits {
     /// The defaults, overridden by the environment variables that are set.
     pub fn from_env() -> Limits {
-        Limits { outcomes: MAX_OUTCOMES.value(), entry_updates: MAX_ENTRY_UPDATES.value() }
+        Limits {
+            outcomes: MAX_OUTCOMES.value(),
+            entry_updates: MAX_ENTRY_UPDATES.value(),
+            toml_bytes: MAX_TOML_BYTES.value(),
+        }
     }
 }
 

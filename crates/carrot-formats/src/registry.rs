@@ -217,7 +217,10 @@ pub static FORMATS: &[Format] = &[
         aliases: &[],
         extensions: &["toml"],
         sniff: detect::sniff_toml,
-        read: Reader::Text(|t, f, _| crate::toml_format::parse_toml(t, f)),
+        read: Reader::Text(|t, f, o| {
+            crate::limits::MAX_TOML_BYTES.check_against(t.len(), o.limits.toml_bytes, f)?;
+            crate::toml_format::parse_toml(t, f)
+        }),
         write: Some(|m, _| Ok(crate::toml_format::write_toml(m).into_bytes())),
         expresses: Expresses {
             terminal_states: true,
@@ -429,6 +432,17 @@ mod tests {
             "f.txt: expected a file name ending in .pomdp, .mdp, .npz, .json, .toml or .course, found \".txt\""
         );
         assert!(writer_for(Path::new("m.grid")).is_err());
+    }
+
+    #[test]
+    fn toml_past_its_byte_cap_is_refused_before_parsing() {
+        let opts = ReadOptions { limits: Limits { toml_bytes: 10, ..Limits::default() }, ..ReadOptions::default() };
+        let e = parse_bytes(b"states = [\"a\", \"b\"]\n", "t.toml", by_name("toml").unwrap(), &opts).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: expected at most 10 bytes of TOML (write large models as .npz or .json), found 20 \
+             (the cap MAX_TOML_BYTES; raise it with CARROT_MAX_TOML_BYTES=N)"
+        );
     }
 
     #[test]
