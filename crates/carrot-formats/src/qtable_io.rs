@@ -47,21 +47,107 @@ fn display(path: &Path) -> String {
     path.display().to_string()
 }
 
+/// Writes a Q-table's bytes, with metadata where the format carries it; `&str` names the file.
+pub type QTableWriter = fn(&QTable, &Map<String, Value>, &str) -> Result<Vec<u8>, FormatError>;
+/// The text of a policy from state names and action names.
+pub type PolicyWriter = fn(&[String], &[String]) -> String;
+/// Reads a policy's text; the second `&str` names the file.
+pub type PolicyReader = fn(&str, &str) -> Result<Vec<(String, String)>, FormatError>;
+
+/// One file format of Q-tables (and policies): a row of [`TABLE_FILES`].
+pub struct TableFile {
+    /// The format.
+    pub format: TableFormat,
+    /// The extension, lower case, without the dot.
+    pub extension: &'static str,
+    /// The bytes of a Q-table, with the caller's metadata where the format carries it.
+    pub write_qtable: QTableWriter,
+    /// Reads a Q-table's bytes; `&str` names the file in errors.
+    pub read_qtable: fn(&[u8], &str) -> Result<QTable, FormatError>,
+    /// The text of a policy (state names, action names), if the format holds policies.
+    pub write_policy: Option<PolicyWriter>,
+    /// Reads a policy's text, if the format holds policies.
+    pub read_policy: Option<PolicyReader>,
+}
+
+fn text<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, FormatError> {
+    crate::registry::text_of(bytes, file)
+}
+
+/// Every Q-table and policy format. `solve --out`, `learn --out`, `show`,
+/// `eval` and the other readers and writers of tables read this table.
+pub static TABLE_FILES: &[TableFile] = &[
+    TableFile {
+        format: TableFormat::Csv,
+        extension: "csv",
+        write_qtable: |q, _, _| Ok(qtable_to_csv(q).into_bytes()),
+        read_qtable: |b, f| parse_qtable_csv(text(b, f)?, f),
+        write_policy: Some(policy_to_csv),
+        read_policy: Some(parse_policy_csv),
+    },
+    TableFile {
+        format: TableFormat::Json,
+        extension: "json",
+        write_qtable: |q, meta, _| Ok(qtable_to_json(q, meta).into_bytes()),
+        read_qtable: |b, f| parse_qtable_json(text(b, f)?, f),
+        write_policy: Some(policy_to_json),
+        read_policy: Some(parse_policy_json),
+    },
+    TableFile {
+        format: TableFormat::Npy,
+        extension: "npy",
+        write_qtable: |q, _, f| {
+            npy_bytes(&NpyArray::F64 { shape: vec![q.rows(), q.actions()], data: q.values().to_vec() })
+                .map_err(|m| FormatError::unsupported(f, m))
+        },
+        read_qtable: parse_qtable_npy,
+        write_policy: None,
+        read_policy: None,
+    },
+];
+
+fn or_list(exts: impl Iterator<Item = &'static str>) -> String {
+    crate::registry::extension_list(&exts.collect::<Vec<_>>())
+}
+
+fn row(format: TableFormat) -> &'static TableFile {
+    TABLE_FILES.iter().find(|r| r.format == format).unwrap_or(&TABLE_FILES[0])
+}
+
+fn extension_of(path: &Path) -> String {
+    path.extension()
+        .map_or("no extension".to_string(), |e| format!("\".{}\"", e.to_string_lossy().to_ascii_lowercase()))
+}
+
 /// The format given by a path's extension.
 pub fn table_format(path: &Path) -> Result<TableFormat, FormatError> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("csv") => Ok(TableFormat::Csv),
-        Some("json") => Ok(TableFormat::Json),
-        Some("npy") => Ok(TableFormat::Npy),
-        other => Err(FormatError::unsupported(
+    TABLE_FILES.iter().find(|r| ext.as_deref() == Some(r.extension)).map(|r| r.format).ok_or_else(|| {
+        FormatError::unsupported(
             &display(path),
             format!(
-                "expected a file name ending in .csv, .json or .npy, found {}",
-                other.map_or("no extension".to_string(), |e| format!("\".{e}\""))
+                "expected a file name ending in {}, found {}",
+                or_list(TABLE_FILES.iter().map(|r| r.extension)),
+                extension_of(path)
             ),
-        )),
+        )
+    })
+}
+
+/// The row of a policy format, or the error naming the formats that hold policies.
+fn policy_row(format: TableFormat, file: &str) -> Result<&'static TableFile, FormatError> {
+    let r = row(format);
+    if r.read_policy.is_some() && r.write_policy.is_some() {
+        return Ok(r);
     }
+    Err(FormatError::unsupported(
+        file,
+        format!(
+            "expected a policy file ending in {}, found \".{}\"",
+            or_list(TABLE_FILES.iter().filter(|r| r.read_policy.is_some()).map(|r| r.extension)),
+            r.extension
+        ),
+    ))
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same
@@ -96,32 +182,21 @@ pub(crate) fn temp_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFil
 fn read_text(path: &Path) -> Result<String, FormatError> {
     crate::load::read_text(path).map(|(text, _)| text)
 }
-
 // ---------------------------------------------------------------- Q-tables
 
 /// Writes a Q-table in the format of the path's extension. `metadata` is
 /// merged at the top of a JSON file and ignored by CSV and NPY.
 pub fn write_qtable(path: &Path, q: &QTable, metadata: &Map<String, Value>) -> Result<(), FormatError> {
-    let bytes = match table_format(path)? {
-        TableFormat::Csv => qtable_to_csv(q).into_bytes(),
-        TableFormat::Json => qtable_to_json(q, metadata).into_bytes(),
-        TableFormat::Npy => npy_bytes(&NpyArray::F64 { shape: vec![q.rows(), q.actions()], data: q.values().to_vec() })
-            .map_err(|m| FormatError::unsupported(&display(path), m))?,
-    };
+    let bytes = (row(table_format(path)?).write_qtable)(q, metadata, &display(path))?;
     write_atomic(path, &bytes)
 }
 
 /// Reads a Q-table in the format of the path's extension.
 pub fn read_qtable(path: &Path) -> Result<QTable, FormatError> {
     let name = display(path);
-    match table_format(path)? {
-        TableFormat::Csv => parse_qtable_csv(&read_text(path)?, &name),
-        TableFormat::Json => parse_qtable_json(&read_text(path)?, &name),
-        TableFormat::Npy => {
-            let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
-            parse_qtable_npy(&bytes, &name)
-        }
-    }
+    let r = row(table_format(path)?);
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
+    (r.read_qtable)(&bytes, &name)
 }
 
 fn csv_field(s: &str) -> String {
@@ -377,31 +452,27 @@ pub fn write_policy(path: &Path, state_names: &[String], actions: &[String]) -> 
             format!("expected one action per state, found {} states and {} actions", state_names.len(), actions.len()),
         ));
     }
-    let text = match table_format(path)? {
-        TableFormat::Csv => {
-            let mut o = String::from("state,action\n");
-            for (s, a) in state_names.iter().zip(actions) {
-                let _ = writeln!(o, "{},{}", csv_field(s), csv_field(a));
-            }
-            o
-        }
-        TableFormat::Json => {
-            let items: Vec<String> =
-                state_names.iter().zip(actions).map(|(s, a)| format!("  {}: {}", json_str(s), json_str(a))).collect();
-            if items.is_empty() {
-                "{}\n".to_string()
-            } else {
-                format!("{{\n{}\n}}\n", items.join(",\n"))
-            }
-        }
-        TableFormat::Npy => {
-            return Err(FormatError::unsupported(
-                &name,
-                "expected a policy file ending in .csv or .json, found \".npy\"",
-            ))
-        }
-    };
+    let write = policy_row(table_format(path)?, &name)?.write_policy;
+    let text = write.map_or_else(String::new, |w| w(state_names, actions));
     write_atomic(path, text.as_bytes())
+}
+
+fn policy_to_csv(state_names: &[String], actions: &[String]) -> String {
+    let mut o = String::from("state,action\n");
+    for (s, a) in state_names.iter().zip(actions) {
+        let _ = writeln!(o, "{},{}", csv_field(s), csv_field(a));
+    }
+    o
+}
+
+fn policy_to_json(state_names: &[String], actions: &[String]) -> String {
+    let items: Vec<String> =
+        state_names.iter().zip(actions).map(|(s, a)| format!("  {}: {}", json_str(s), json_str(a))).collect();
+    if items.is_empty() {
+        "{}\n".to_string()
+    } else {
+        format!("{{\n{}\n}}\n", items.join(",\n"))
+    }
 }
 
 /// An object read as a list of (key, value) in file order.
@@ -429,63 +500,62 @@ impl<'de> serde::Deserialize<'de> for Ordered {
 
 /// Parses a policy's text: `(state, action)` names in file order.
 pub fn parse_policy(text: &str, file: &str, format: TableFormat) -> Result<Vec<(String, String)>, FormatError> {
-    match format {
-        TableFormat::Csv => {
-            let mut out = Vec::new();
-            let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(text.as_bytes());
-            for (i, rec) in rdr.records().enumerate() {
-                let rec = rec.map_err(|e| {
-                    FormatError::syntax(
-                        file,
-                        e.position().map_or(1, |p| p.line() as usize),
-                        1,
-                        format!("expected CSV, found {e}"),
-                    )
-                })?;
-                let line = rec.position().map_or(1, |p| p.line() as usize);
-                if rec.len() != 2 {
-                    return Err(FormatError::expected(
-                        file,
-                        line,
-                        1,
-                        "2 fields `state,action`",
-                        &format!("{} fields", rec.len()),
-                    ));
-                }
-                if i == 0 {
-                    if (rec[0].trim(), rec[1].trim()) != ("state", "action") {
-                        return Err(FormatError::expected(
-                            file,
-                            line,
-                            1,
-                            "the header `state,action`",
-                            &quoted(&rec.iter().collect::<Vec<_>>().join(",")),
-                        ));
-                    }
-                    continue;
-                }
-                out.push((rec[0].trim().to_string(), rec[1].trim().to_string()));
+    let read = policy_row(format, file)?.read_policy;
+    read.map_or_else(|| Ok(Vec::new()), |r| r(text, file))
+}
+
+fn parse_policy_csv(text: &str, file: &str) -> Result<Vec<(String, String)>, FormatError> {
+    let mut out = Vec::new();
+    let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(text.as_bytes());
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| {
+            FormatError::syntax(
+                file,
+                e.position().map_or(1, |p| p.line() as usize),
+                1,
+                format!("expected CSV, found {e}"),
+            )
+        })?;
+        let line = rec.position().map_or(1, |p| p.line() as usize);
+        if rec.len() != 2 {
+            return Err(FormatError::expected(
+                file,
+                line,
+                1,
+                "2 fields `state,action`",
+                &format!("{} fields", rec.len()),
+            ));
+        }
+        if i == 0 {
+            if (rec[0].trim(), rec[1].trim()) != ("state", "action") {
+                return Err(FormatError::expected(
+                    file,
+                    line,
+                    1,
+                    "the header `state,action`",
+                    &quoted(&rec.iter().collect::<Vec<_>>().join(",")),
+                ));
             }
-            Ok(out)
+            continue;
         }
-        TableFormat::Json => {
-            let Ordered(items) = serde_json::from_str(text).map_err(|e| json_error(&e, file))?;
-            items
-                .into_iter()
-                .map(|(k, v)| match v {
-                    Value::String(a) => Ok((k, a)),
-                    other => Err(FormatError::whole_file(
-                        ErrorKind::Invalid,
-                        file,
-                        format!("state {}: expected an action name, found {other}", quoted(&k)),
-                    )),
-                })
-                .collect()
-        }
-        TableFormat::Npy => {
-            Err(FormatError::unsupported(file, "expected a policy file ending in .csv or .json, found \".npy\""))
-        }
+        out.push((rec[0].trim().to_string(), rec[1].trim().to_string()));
     }
+    Ok(out)
+}
+
+fn parse_policy_json(text: &str, file: &str) -> Result<Vec<(String, String)>, FormatError> {
+    let Ordered(items) = serde_json::from_str(text).map_err(|e| json_error(&e, file))?;
+    items
+        .into_iter()
+        .map(|(k, v)| match v {
+            Value::String(a) => Ok((k, a)),
+            other => Err(FormatError::whole_file(
+                ErrorKind::Invalid,
+                file,
+                format!("state {}: expected an action name, found {other}", quoted(&k)),
+            )),
+        })
+        .collect()
 }
 
 /// Reads a policy file: `(state, action)` names in file order.

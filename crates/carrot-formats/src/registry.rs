@@ -286,7 +286,7 @@ pub fn by_name(name: &str) -> Option<&'static Format> {
 }
 
 /// `.a, .b or .c` for a list of extensions.
-fn extension_list(exts: &[&str]) -> String {
+pub(crate) fn extension_list(exts: &[&str]) -> String {
     let dotted: Vec<String> = exts.iter().map(|e| format!(".{e}")).collect();
     match dotted.split_last() {
         Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),

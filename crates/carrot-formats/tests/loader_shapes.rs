@@ -125,6 +125,25 @@ proptest! {
         }
     }
 
+    /// Every row of the table registry: what it writes reads back, and any edit of it reads or fails.
+    #[test]
+    fn every_table_format_round_trips_and_survives_edits(rows in 0usize..5, actions in 1usize..5,
+                                                        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..4)) {
+        let q = carrot_core::QTable::try_new(rows, actions, 0.25, vec![], vec![]).unwrap();
+        for f in carrot_formats::qtable_io::TABLE_FILES {
+            let mut b = (f.write_qtable)(&q, &Default::default(), "q").unwrap();
+            let back = (f.read_qtable)(&b, "q").unwrap();
+            prop_assert_eq!(back.values(), q.values());
+            for (i, v) in &edits {
+                let i = i.index(b.len());
+                b[i] = *v;
+            }
+            if let Ok(t) = (f.read_qtable)(&b, "q") {
+                prop_assert!(t.actions() > 0);
+            }
+        }
+    }
+
     /// Logs with any indices parse (they are checked where they size a table).
     #[test]
     fn logs_with_any_indices_parse_or_fail(state in any::<u64>(), action in any::<u64>(), next in any::<u64>()) {
