@@ -17,7 +17,7 @@
 //! | `course` | `.course` | yes | yes |
 //!
 //! Sniffers are asked in the table's order when the extension names no
-//! format (see [`crate::detect`]).
+//! format (see [`mod@crate::detect`]).
 
 use std::fmt;
 use std::path::Path;
