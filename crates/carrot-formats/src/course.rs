@@ -172,12 +172,28 @@ struct Loc {
     col: usize,
 }
 
-/// A state, action or percept as written: an index or a name.
+/// A state, action or percept as written: an index or a name. An index
+/// written in its plain form (`12`) keeps no text of its own (most rows of
+/// large files are such indices, so this saves one allocation per field).
 #[derive(Clone, Debug)]
 struct Ref {
     text: String,
     index: Option<usize>,
     loc: Loc,
+}
+
+impl Ref {
+    fn new(written: &str, index: Option<usize>, loc: Loc) -> Ref {
+        let plain = index.is_some_and(|i| i.to_string() == written);
+        Ref { text: if plain { String::new() } else { written.to_string() }, index, loc }
+    }
+    /// The reference as written.
+    fn text(&self) -> std::borrow::Cow<'_, str> {
+        match self.index {
+            Some(i) if self.text.is_empty() => std::borrow::Cow::Owned(i.to_string()),
+            _ => std::borrow::Cow::Borrowed(&self.text),
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -297,7 +313,7 @@ fn parse_ref(f: &Field<'_>, file: usize, line: usize, what: Kind, names: &str) -
     let loc = Loc { file, line, col: f.col };
     if f.text.bytes().all(|b| b.is_ascii_digit()) {
         return match f.text.parse::<usize>() {
-            Ok(i) if i < MAX_STATES => Ok(Ref { text: f.text.to_string(), index: Some(i), loc }),
+            Ok(i) if i < MAX_STATES => Ok(Ref::new(f.text, Some(i), loc)),
             _ => Err(FormatError::expected(
                 names,
                 line,
@@ -307,7 +323,7 @@ fn parse_ref(f: &Field<'_>, file: usize, line: usize, what: Kind, names: &str) -
             )),
         };
     }
-    Ok(Ref { text: f.text.to_string(), index: None, loc })
+    Ok(Ref::new(f.text, None, loc))
 }
 
 fn parse_number(f: &Field<'_>, file: &str, line: usize, what: &str) -> Result<f64, FormatError> {
@@ -635,7 +651,7 @@ impl Staging {
                     r.loc.line,
                     r.loc.col,
                     &format!("a percept index below {MAX_UNDECLARED_PERCEPTS} (or a `percepts:` declaration)"),
-                    &quoted(&r.text),
+                    &quoted(&r.text()),
                 ));
             }
         }
@@ -656,11 +672,11 @@ impl Staging {
                             counts[k as usize],
                             counts[k as usize],
                             k.key(),
-                            r.text
+                            r.text()
                         ),
                     ))
                 }
-                (None, Some(map)) => map.get(r.text.as_str()).copied().ok_or_else(|| {
+                (None, Some(map)) => map.get(&*r.text()).copied().ok_or_else(|| {
                     FormatError::invalid(
                         file,
                         r.loc.line,
@@ -669,7 +685,7 @@ impl Staging {
                             "expected a {} index or a name declared in `{}:`, found {}",
                             k.word(),
                             k.key(),
-                            quoted(&r.text)
+                            quoted(&r.text())
                         ),
                     )
                 }),
@@ -678,7 +694,7 @@ impl Staging {
                     r.loc.line,
                     r.loc.col,
                     &format!("a {} index (a 0-based integer; names need a `{}:` declaration)", k.word(), k.key()),
-                    &quoted(&r.text),
+                    &quoted(&r.text()),
                 )),
             }
         };
@@ -705,7 +721,7 @@ impl Staging {
                         format!(
                             "state {} is declared terminal (line {l}); a reset state sends the agent back to the \
                              start and the episode goes on, so it cannot be terminal",
-                            r.text
+                            r.text()
                         ),
                     ));
                 }
@@ -732,7 +748,7 @@ impl Staging {
                     format!(
                         "state {} is declared terminal (line {l}), so no action is taken there; \
                          expected no transition row from it",
-                        t.state.text
+                        t.state.text()
                     ),
                 ));
             }
@@ -811,7 +827,7 @@ impl Staging {
                     files[r.state.loc.file],
                     r.state.loc.line,
                     r.state.loc.col,
-                    format!("state {} already has a reward row (line {l} of {})", r.state.text, files[*f]),
+                    format!("state {} already has a reward row (line {l} of {})", r.state.text(), files[*f]),
                 ));
             }
             reward_line.insert(s, (r.state.loc.file, r.state.loc.line));
