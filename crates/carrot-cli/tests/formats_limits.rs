@@ -130,3 +130,24 @@ fn export_writes_every_registry_writer_that_reads_back() {
         assert_eq!(c["states"], 9, "{format}: {c}");
     }
 }
+
+#[test]
+fn learn_from_logs_with_absurd_indices_in_any_column_fails_cleanly() {
+    let d = tmp();
+    let out = path(&d, "q.csv");
+    let header = "episode,t,state,action,reward,next_state,percept,terminated,truncated,text\n";
+    let rows = [
+        "0,0,0,2000000000,1,0,,true,false,\n",
+        "0,0,0,0,1,2000000000,,true,false,\n",
+        "0,0,4294967294,0,1,0,,true,false,\n",
+        "0,0,70000,1000,1,0,,true,false,\n",
+    ];
+    for (i, row) in rows.iter().enumerate() {
+        let log = path(&d, &format!("log{i}.csv"));
+        std::fs::write(&log, format!("{header}{row}")).unwrap();
+        for method in ["batch", "model"] {
+            fails(&["learn", "--from", &log, "--offline", method, "--out", &out], 3, "too large a table");
+        }
+    }
+    assert!(!std::path::Path::new(&out).exists());
+}
