@@ -365,19 +365,6 @@ pub struct EnvsArgs {
     pub json: bool,
 }
 
-/// Model file formats carrot writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ExportFormat {
-    /// The course format: `state action next-state percept probability output` and `state reward` rows.
-    Course,
-    /// carrot's self-describing TOML.
-    Toml,
-    /// One JSON object {"states","actions","P","initial"} with P[s][a] = [[prob, next, reward, terminated]...].
-    GymnasiumJson,
-    /// Cassandra's .POMDP/.MDP format (pomdp-solve).
-    Cassandra,
-}
-
 /// `carrot export`.
 #[derive(Debug, Args)]
 pub struct ExportArgs {
@@ -387,8 +374,8 @@ pub struct ExportArgs {
     #[command(flatten)]
     pub env_opts: ModelOpts,
     /// The format.
-    #[arg(long, short, value_enum)]
-    pub format: ExportFormat,
+    #[arg(long, short, value_parser = crate::cmd::export::format_values())]
+    pub format: String,
     /// Write here instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,

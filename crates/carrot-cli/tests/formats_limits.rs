@@ -123,7 +123,9 @@ fn generated_npz_models_check_and_solve_like_their_toml_twins() {
 #[test]
 fn export_writes_every_registry_writer_that_reads_back() {
     let d = tmp();
-    for (format, ext) in [("course", "course"), ("toml", "toml"), ("gymnasium-json", "json"), ("cassandra", "mdp")] {
+    let formats =
+        [("course", "course"), ("toml", "toml"), ("gymnasium-json", "json"), ("cassandra", "mdp"), ("npz", "npz")];
+    for (format, ext) in formats {
         let f = path(&d, &format!("m.{ext}"));
         util::ok(&["export", "delivery-grid", "--format", format, "--out", &f]);
         let c = util::json(&["check", &f, "--json"]);
@@ -150,4 +152,9 @@ fn learn_from_logs_with_absurd_indices_in_any_column_fails_cleanly() {
         }
     }
     assert!(!std::path::Path::new(&out).exists());
+}
+
+#[test]
+fn export_of_a_binary_format_to_standard_output_is_a_usage_error() {
+    fails(&["export", "delivery-grid", "--format", "npz"], 2, "the npz format is binary: give --out FILE");
 }

@@ -99,6 +99,8 @@ pub struct Format {
     pub name: &'static str,
     /// Other names (`gymnasium-json`).
     pub aliases: &'static [&'static str],
+    /// One line saying what the format is (for help texts).
+    pub summary: &'static str,
     /// Extensions, lower case, without the dot.
     pub extensions: &'static [&'static str],
     /// Whether content looks like this format (for files whose extension names none).
@@ -147,6 +149,7 @@ fn named_by_stem(mut m: Mdp, file: &str) -> Mdp {
 pub static FORMATS: &[Format] = &[
     Format {
         name: "cassandra",
+        summary: "Cassandra's .POMDP/.MDP format (pomdp-solve)",
         aliases: &[],
         extensions: &["pomdp", "mdp"],
         sniff: detect::sniff_cassandra,
@@ -170,6 +173,7 @@ pub static FORMATS: &[Format] = &[
     },
     Format {
         name: "npz",
+        summary: "NumPy arrays: CSR transitions, expected rewards per pair (numpy.load, scipy)",
         aliases: &[],
         extensions: &["npz"],
         sniff: |c| crate::npz::sniff(c.bytes),
@@ -193,6 +197,7 @@ pub static FORMATS: &[Format] = &[
     },
     Format {
         name: "gym-json",
+        summary: "One JSON object {\"states\",\"actions\",\"P\",\"initial\"} with P[s][a] = [[prob, next, reward, terminated]...]",
         aliases: &["gymnasium-json"],
         extensions: &["json"],
         sniff: detect::sniff_gym_json,
@@ -214,6 +219,7 @@ pub static FORMATS: &[Format] = &[
     },
     Format {
         name: "toml",
+        summary: "carrot's self-describing TOML",
         aliases: &[],
         extensions: &["toml"],
         sniff: detect::sniff_toml,
@@ -238,6 +244,7 @@ pub static FORMATS: &[Format] = &[
     },
     Format {
         name: "grid",
+        summary: "ASCII grid maps",
         aliases: &[],
         extensions: &["grid", "map"],
         sniff: detect::sniff_grid,
@@ -259,6 +266,7 @@ pub static FORMATS: &[Format] = &[
     },
     Format {
         name: "course",
+        summary: "The course format: `state action next-state percept probability output` and `state reward` rows",
         aliases: &[],
         extensions: &["course"],
         sniff: detect::sniff_course,

@@ -1,21 +1,34 @@
 //! `carrot export`: write an environment's model to a file format (a row
 //! of the format registry, named by `--format`).
 
-use clap::ValueEnum;
+use clap::builder::PossibleValue;
 
 use crate::app::ExportArgs;
 use crate::envarg;
 use crate::error::{CliError, Result};
 use crate::output;
 
+/// The values of `--format`: every row of the registry that has a writer,
+/// with its aliases.
+pub fn format_values() -> clap::builder::PossibleValuesParser {
+    let rows = carrot_formats::FORMATS.iter().filter(|f| f.write.is_some());
+    clap::builder::PossibleValuesParser::new(
+        rows.map(|f| PossibleValue::new(f.name).aliases(f.aliases.iter().copied()).help(f.summary)),
+    )
+}
+
 pub fn run(args: ExportArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
-    let name = args.format.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
-    let format = carrot_formats::registry::by_name(&name)
-        .ok_or_else(|| CliError::usage(format!("--format {name}: no such format")))?;
+    let format = carrot_formats::registry::by_name(&args.format)
+        .ok_or_else(|| CliError::usage(format!("--format {}: no such format", args.format)))?;
     let bytes = carrot_formats::registry::to_bytes(&m, format, &args.env)?;
     match &args.out {
         Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes)),
-        None => output::print(&String::from_utf8_lossy(&bytes)),
+        None => match String::from_utf8(bytes) {
+            Ok(text) => output::print(&text),
+            Err(_) => {
+                Err(CliError::usage(format!("the {} format is binary: give --out FILE to write it", format.name)))
+            }
+        },
     }
 }

@@ -4,7 +4,7 @@ mod check;
 mod envs;
 pub mod eval;
 pub mod evaluate_policy;
-mod export;
+pub mod export;
 pub mod generate;
 pub mod grade;
 pub mod learn;
