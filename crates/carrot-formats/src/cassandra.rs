@@ -489,7 +489,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
                 let j = p.reference(items, what)?;
                 let v = p.number("a probability")?;
                 check_prob(&p, v)?;
-                let cells = a.range(na).len() * i.range(ns).len();
+                let cells = a.range(na).len().saturating_mul(i.range(ns).len());
                 budget.spend(cells)?;
                 for a in a.range(na) {
                     for i in i.range(ns) {
@@ -511,7 +511,9 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
                     }
                     _ => Row::dense(&probs(&mut p, width)?),
                 };
-                budget.spend(a.range(na).len() * i.range(ns).len() * row.entries.len().max(1))?;
+                budget.spend(
+                    a.range(na).len().saturating_mul(i.range(ns).len()).saturating_mul(row.entries.len().max(1)),
+                )?;
                 for a in a.range(na) {
                     for i in i.range(ns) {
                         rows[ti(a, i)] = row.clone();
@@ -538,8 +540,8 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
                     m
                 }
             };
-            let stored: usize = matrix.iter().map(|r| r.entries.len().max(1)).sum();
-            budget.spend(a.range(na).len() * stored)?;
+            let stored = matrix.iter().fold(0usize, |n, r| n.saturating_add(r.entries.len().max(1)));
+            budget.spend(a.range(na).len().saturating_mul(stored))?;
             for a in a.range(na) {
                 rows[ti(a, 0)..ti(a, 0) + ns].clone_from_slice(&matrix);
             }
