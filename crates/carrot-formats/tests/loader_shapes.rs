@@ -144,6 +144,17 @@ proptest! {
         }
     }
 
+    /// gym-json files declaring any counts against short tables.
+    #[test]
+    fn gym_json_of_any_declared_size_loads_or_fails(ns in any::<u64>(), na in any::<u64>(), rows in 0usize..3) {
+        let p = vec!["[[[1.0, 0, 0.0, false]]]"; rows].join(",");
+        let initial = vec!["1.0"; rows].join(",");
+        let text = format!("{{\"states\": {ns}, \"actions\": {na}, \"P\": [{p}], \"initial\": [{initial}]}}");
+        if let Ok(m) = carrot_formats::gym_json::parse(&text, "g.json") {
+            prop_assert_eq!(m.num_states() as u64, ns);
+        }
+    }
+
     /// Logs with any indices parse (they are checked where they size a table).
     #[test]
     fn logs_with_any_indices_parse_or_fail(state in any::<u64>(), action in any::<u64>(), next in any::<u64>()) {
@@ -157,6 +168,29 @@ proptest! {
             if let Ok(cells) = shape {
                 prop_assert!(cells <= carrot_core::qtable::MAX_CELLS);
             }
+        }
+    }
+}
+
+proptest! {
+    // each case may name a million states: fewer cases
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Cassandra files declaring any counts, with the expansions that cost the most, under small caps:
+    /// a model within them, or an error, and never more outcomes than the cap.
+    #[test]
+    fn cassandra_files_of_any_declared_size_build_within_the_caps(
+        ns in prop_oneof![1usize..40, 1usize..1_000_000], na in prop_oneof![1usize..4, 1usize..1_000_000],
+        no in prop::option::of(1usize..50), body in prop::sample::select(vec![
+            "T: * uniform\n", "T: * identity\n", "T: * : * : 0 1\n", "T: * : * uniform\nO: * uniform\n",
+            "T: * : 0 reset\nT: * : * : * 0.5\n", "", "T: 0 : 0 : 0 1\nR: * : * : * : * 1\n",
+        ])) {
+        use carrot_formats::limits::Limits;
+        let obs = no.map_or(String::new(), |k| format!("observations: {k}\n"));
+        let text = format!("states: {ns}\nactions: {na}\n{obs}{body}");
+        let limits = Limits { outcomes: 20_000, entry_updates: 200_000, ..Limits::default() };
+        if let Ok(m) = carrot_formats::cassandra::parse_with(&text, "c.pomdp", &[], &limits) {
+            prop_assert!(m.num_transitions() <= 20_000);
         }
     }
 }
