@@ -271,7 +271,7 @@ impl<'a> Parser<'a> {
         Ok(v)
     }
     /// A name, an index or `*` from `names`.
-    fn reference(&mut self, names: &[String], what: &str) -> Result<Ref, FormatError> {
+    fn reference(&mut self, names: &Names, what: &str) -> Result<Ref, FormatError> {
         let bad = |p: &Self| p.expected(&format!("{what} (a name, an index below {}, or *)", names.len()));
         let Some(t) = self.peek() else { return Err(bad(self)) };
         let r = if t.text == "*" {
@@ -281,7 +281,7 @@ impl<'a> Parser<'a> {
                 return Err(bad(self));
             }
             Ref::One(i)
-        } else if let Some(i) = names.iter().position(|n| n == t.text) {
+        } else if let Some(i) = names.position(t.text) {
             Ref::One(i)
         } else {
             return Err(bad(self));
@@ -290,22 +290,23 @@ impl<'a> Parser<'a> {
         Ok(r)
     }
     /// `N` or a list of names, after `states:` and the like.
-    fn names(&mut self, what: &str) -> Result<Vec<String>, FormatError> {
+    fn names(&mut self, what: &str) -> Result<Names, FormatError> {
         if let Some(t) = self.peek() {
             if let Ok(n) = t.text.parse::<usize>() {
                 if n == 0 || n > MAX_COUNT {
                     return Err(self.expected(&format!("a number of {what} from 1 to {MAX_COUNT}")));
                 }
                 self.pos += 1;
-                return Ok((0..n).map(|i| i.to_string()).collect());
+                return Ok(Names::Count(n));
             }
         }
         let mut v: Vec<String> = Vec::new();
+        let mut index = std::collections::HashMap::new();
         while let Some(t) = self.peek() {
             if !is_ident(t.text) || self.peek_text(1) == Some(":") || is_start_keyword(self, 0) {
                 break;
             }
-            if v.iter().any(|n| n == t.text) {
+            if index.insert(t.text, v.len()).is_some() {
                 return Err(self.expected(&format!("a new {what} name")));
             }
             v.push(t.text.to_string());
@@ -314,7 +315,52 @@ impl<'a> Parser<'a> {
         if v.is_empty() {
             return Err(self.expected(&format!("a number of {what} or their names")));
         }
-        Ok(v)
+        if v.len() > MAX_COUNT {
+            return Err(self.expected(&format!("at most {MAX_COUNT} {what} names")));
+        }
+        let index = index.into_iter().map(|(k, i)| (k.to_string(), i)).collect();
+        Ok(Names::Listed(v, index))
+    }
+}
+
+/// Declared states, actions or observations: a count (numbered, no names
+/// kept until the model is built, so `states: 1000000` costs nothing
+/// before the file is checked) or a list of names with their index.
+#[derive(Debug, Clone)]
+enum Names {
+    Count(usize),
+    Listed(Vec<String>, std::collections::HashMap<String, usize>),
+}
+
+impl Names {
+    fn len(&self) -> usize {
+        match self {
+            Names::Count(n) => *n,
+            Names::Listed(v, _) => v.len(),
+        }
+    }
+    /// The index of a declared name (counts have none: they are referred to by index).
+    fn position(&self, name: &str) -> Option<usize> {
+        match self {
+            Names::Count(_) => None,
+            Names::Listed(_, index) => index.get(name).copied(),
+        }
+    }
+    fn contains(&self, name: &str) -> bool {
+        self.position(name).is_some()
+    }
+    /// The name of item `i`, for messages.
+    fn name(&self, i: usize) -> String {
+        match self {
+            Names::Count(_) => i.to_string(),
+            Names::Listed(v, _) => v[i].clone(),
+        }
+    }
+    fn into_vec(self) -> Vec<String> {
+        match self {
+            Names::Count(n) => (0..n).map(|i| i.to_string()).collect(),
+            Names::Listed(v, _) => v,
+        }
     }
 }
 
@@ -339,9 +385,9 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
     // Preamble.
     let mut discount = None;
     let mut cost = false;
-    let mut states: Option<Vec<String>> = None;
-    let mut actions: Option<Vec<String>> = None;
-    let mut observations: Option<Vec<String>> = None;
+    let mut states: Option<Names> = None;
+    let mut actions: Option<Names> = None;
+    let mut observations: Option<Names> = None;
     while let Some(t) = p.peek() {
         let key = t.text;
         if p.peek_text(1) != Some(":") || !["discount", "values", "states", "actions", "observations"].contains(&key) {
@@ -376,7 +422,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
     let Some(states) = states else { return Err(p.expected("a 'states:' line in the preamble")) };
     let Some(actions) = actions else { return Err(p.expected("an 'actions:' line in the preamble")) };
     let pomdp = observations.is_some();
-    let obs = observations.unwrap_or_else(|| vec!["*".to_string()]);
+    let obs = observations.unwrap_or_else(|| Names::Listed(vec!["*".to_string()], Default::default()));
     let (ns, na, no) = (states.len(), actions.len(), obs.len());
     // Every pair has a T row (and O rows are per pair too), and every T row
     // needs an outcome: a model past the cap on outcomes cannot be built.
@@ -396,7 +442,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
             let mut any = false;
             while let Some(t) = p.peek() {
                 if p.peek_text(1) == Some(":")
-                    || (t.text != "*" && t.text.parse::<usize>().is_err() && !states.contains(&t.text.to_string()))
+                    || (t.text != "*" && t.text.parse::<usize>().is_err() && !states.contains(t.text))
                 {
                     break;
                 }
@@ -439,7 +485,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
                     start = p.numbers(ns, "a start probability")?;
                     check_row(&mut start, file, line, col, "the start distribution")?;
                 }
-                Some(t) if states.iter().any(|n| n == t) => {
+                Some(t) if states.contains(t) => {
                     let s = p.reference(&states, "a start state")?;
                     start = vec![0.0; ns];
                     for s in s.range(ns) {
@@ -572,11 +618,11 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
     // Rows must be distributions.
     for a in 0..na {
         for s in 0..ns {
-            t[ti(a, s)].normalize(ns, file, || format!("T: {} : {}", actions[a], states[s]))?;
+            t[ti(a, s)].normalize(ns, file, || format!("T: {} : {}", actions.name(a), states.name(s)))?;
         }
         if pomdp {
             for n in 0..ns {
-                o[ti(a, n)].normalize(no, file, || format!("O: {} : {}", actions[a], states[n]))?;
+                o[ti(a, n)].normalize(no, file, || format!("O: {} : {}", actions.name(a), states.name(n)))?;
             }
         }
     }
@@ -616,7 +662,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
     let comment_terminals = p.toks.borrow_mut().finish();
     let named = comment_terminals.iter().map(|(n, l, c)| (n.as_str(), Some((*l, *c))));
     for (name, line) in named.chain(terminal.iter().map(|n| (n.as_str(), None))) {
-        let idx = states.iter().position(|s| s == name).or_else(|| name.parse::<usize>().ok().filter(|&i| i < ns));
+        let idx = states.position(name).or_else(|| name.parse::<usize>().ok().filter(|&i| i < ns));
         match idx {
             Some(i) => {
                 b.terminal(i);
@@ -644,10 +690,10 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
     }
     b.start(start.into_iter().enumerate().collect());
     b.discount(discount.unwrap_or(1.0));
-    b.state_names(states);
-    b.action_names(actions);
+    b.state_names(states.into_vec());
+    b.action_names(actions.into_vec());
     if pomdp {
-        b.percept_names(obs);
+        b.percept_names(obs.into_vec());
     }
     b.build().map_err(|e| FormatError::model(file, None, e))
 }
@@ -665,8 +711,8 @@ fn star(p: &mut Parser<'_>) -> Result<Ref, FormatError> {
 fn parse_reward(
     p: &mut Parser<'_>,
     a: Ref,
-    states: &[String],
-    obs: &[String],
+    states: &Names,
+    obs: &Names,
     pomdp: bool,
     cost: bool,
     rules: &mut Vec<RewardRule>,
@@ -1404,6 +1450,19 @@ mod tests {
         let m = parse(&text, "ring.MDP", &[]).unwrap();
         assert_eq!(m.num_transitions(), ns);
         assert_eq!(m.outcomes(ns - 1, 0).map(|o| o.next).collect::<Vec<_>>(), [0]);
+    }
+
+    #[test]
+    fn declared_counts_cost_nothing_before_the_file_is_checked() {
+        // a million of each: no names are made before the pairs are refused
+        let e = parse("states: 1000000\nactions: 1000000\nobservations: 1000000\n", "n.pomdp", &[]).unwrap_err();
+        assert!(e.to_string().contains("found 1000000000000 (the cap MAX_OUTCOMES"), "{e}");
+        // listed names are looked up through an index, and a repeated name is still an error
+        let names: Vec<String> = (0..50_000).map(|i| format!("s{i}")).collect();
+        let text = format!("states: {}\nactions: go\nT: go identity\n", names.join(" "));
+        assert_eq!(parse(&text, "l.mdp", &[]).unwrap().num_states(), 50_000);
+        let e = parse("states: a b a\nactions: go\n", "d.mdp", &[]).unwrap_err();
+        assert!(e.to_string().contains("expected a new states name"), "{e}");
     }
 
     #[test]
