@@ -4,7 +4,9 @@
 //! gives libFuzzer an RSS limit to catch that).
 #![allow(dead_code)] // each target uses one function
 
-use carrot_formats::qtable_io::{parse_npy, parse_policy, parse_qtable_csv, parse_qtable_json, parse_qtable_npy, TableFormat};
+use carrot_formats::qtable_io::{
+    parse_npy, parse_policy, parse_qtable_csv, parse_qtable_json, parse_qtable_npy, TableFormat,
+};
 use carrot_formats::registry::{by_name, parse_bytes, ReadOptions, FORMATS};
 
 /// One model format's reader, with default options and with `--terminal 0`.
