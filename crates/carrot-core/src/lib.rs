@@ -33,6 +33,6 @@ pub use mdp::{
 };
 pub use observer::{Also, EpisodeStats, Event, Experience, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
-pub use qtable::{argmax_first, argmax_random_ties, QTable};
+pub use qtable::{argmax_first, argmax_random_ties, QTable, TableError};
 pub use rng::{seeded, CarrotRng};
 pub use schedule::{Curve, Per, Schedule, ScheduleError, SCHEDULE_FORMS};

@@ -108,9 +108,27 @@ pub(crate) const MAX_LISTED_PAIRS: usize = 200;
 /// `name` is the file name used in error messages; its stem names the model
 /// unless the file declares `name:`.
 pub fn parse_course(text: &str, name: &str) -> Result<Mdp, FormatError> {
+    parse_course_with(text, name, &[])
+}
+
+/// The name errors give to the states of `--terminal`, read as a declaration.
+pub const TERMINAL_OPTION: &str = "--terminal";
+
+/// [`parse_course`], with `terminal` (names or indices, from `--terminal`)
+/// read as a `terminal:` declaration of its own: a file that declares
+/// `terminal:` too is an error (the declaration is given twice).
+pub fn parse_course_with(text: &str, name: &str, terminal: &[String]) -> Result<Mdp, FormatError> {
     let mut st = Staging::default();
     st.read(0, name, text, Allow::Both)?;
-    st.finish(&[name])
+    let option = declare_terminal(&mut st, 1, terminal)?;
+    st.finish(&[name, option])
+}
+
+fn declare_terminal(st: &mut Staging, file: usize, terminal: &[String]) -> Result<&'static str, FormatError> {
+    if !terminal.is_empty() {
+        st.read(file, TERMINAL_OPTION, &format!("terminal: {}\n", terminal.join(" ")), Allow::Both)?;
+    }
+    Ok(TERMINAL_OPTION)
 }
 
 /// Parses a model given as two files: transition rows (and declarations) in
@@ -122,10 +140,22 @@ pub fn parse_course_files(
     rewards_text: &str,
     rewards_name: &str,
 ) -> Result<Mdp, FormatError> {
+    parse_course_files_with(transitions_text, transitions_name, rewards_text, rewards_name, &[])
+}
+
+/// [`parse_course_files`], with `terminal` read as in [`parse_course_with`].
+pub fn parse_course_files_with(
+    transitions_text: &str,
+    transitions_name: &str,
+    rewards_text: &str,
+    rewards_name: &str,
+    terminal: &[String],
+) -> Result<Mdp, FormatError> {
     let mut st = Staging::default();
     st.read(0, transitions_name, transitions_text, Allow::Transitions)?;
     st.read(1, rewards_name, rewards_text, Allow::Rewards)?;
-    st.finish(&[transitions_name, rewards_name])
+    let option = declare_terminal(&mut st, 2, terminal)?;
+    st.finish(&[transitions_name, rewards_name, option])
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -143,12 +173,28 @@ struct Loc {
     col: usize,
 }
 
-/// A state, action or percept as written: an index or a name.
+/// A state, action or percept as written: an index or a name. An index
+/// written in its plain form (`12`) keeps no text of its own (most rows of
+/// large files are such indices, so this saves one allocation per field).
 #[derive(Clone, Debug)]
 struct Ref {
     text: String,
     index: Option<usize>,
     loc: Loc,
+}
+
+impl Ref {
+    fn new(written: &str, index: Option<usize>, loc: Loc) -> Ref {
+        let plain = index.is_some_and(|i| i.to_string() == written);
+        Ref { text: if plain { String::new() } else { written.to_string() }, index, loc }
+    }
+    /// The reference as written.
+    fn text(&self) -> std::borrow::Cow<'_, str> {
+        match self.index {
+            Some(i) if self.text.is_empty() => std::borrow::Cow::Owned(i.to_string()),
+            _ => std::borrow::Cow::Borrowed(&self.text),
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -269,7 +315,7 @@ fn parse_ref(f: &Field<'_>, file: usize, line: usize, what: Kind, names: &str) -
     let loc = Loc { file, line, col: f.col };
     if f.text.bytes().all(|b| b.is_ascii_digit()) {
         return match f.text.parse::<usize>() {
-            Ok(i) if i < MAX_STATES => Ok(Ref { text: f.text.to_string(), index: Some(i), loc }),
+            Ok(i) if i < MAX_STATES => Ok(Ref::new(f.text, Some(i), loc)),
             _ => Err(FormatError::expected(
                 names,
                 line,
@@ -279,7 +325,7 @@ fn parse_ref(f: &Field<'_>, file: usize, line: usize, what: Kind, names: &str) -
             )),
         };
     }
-    Ok(Ref { text: f.text.to_string(), index: None, loc })
+    Ok(Ref::new(f.text, None, loc))
 }
 
 fn parse_number(f: &Field<'_>, file: &str, line: usize, what: &str) -> Result<f64, FormatError> {
@@ -616,7 +662,7 @@ impl Staging {
                     r.loc.line,
                     r.loc.col,
                     &format!("a percept index below {MAX_UNDECLARED_PERCEPTS} (or a `percepts:` declaration)"),
-                    &quoted(&r.text),
+                    &quoted(&r.text()),
                 ));
             }
         }
@@ -637,11 +683,11 @@ impl Staging {
                             counts[k as usize],
                             counts[k as usize],
                             k.key(),
-                            r.text
+                            r.text()
                         ),
                     ))
                 }
-                (None, Some(map)) => map.get(r.text.as_str()).copied().ok_or_else(|| {
+                (None, Some(map)) => map.get(&*r.text()).copied().ok_or_else(|| {
                     FormatError::invalid(
                         file,
                         r.loc.line,
@@ -650,7 +696,7 @@ impl Staging {
                             "expected a {} index or a name declared in `{}:`, found {}",
                             k.word(),
                             k.key(),
-                            quoted(&r.text)
+                            quoted(&r.text())
                         ),
                     )
                 }),
@@ -659,7 +705,7 @@ impl Staging {
                     r.loc.line,
                     r.loc.col,
                     &format!("a {} index (a 0-based integer; names need a `{}:` declaration)", k.word(), k.key()),
-                    &quoted(&r.text),
+                    &quoted(&r.text()),
                 )),
             }
         };
@@ -686,7 +732,7 @@ impl Staging {
                         format!(
                             "state {} is declared terminal (line {l}); a reset state sends the agent back to the \
                              start and the episode goes on, so it cannot be terminal",
-                            r.text
+                            r.text()
                         ),
                     ));
                 }
@@ -713,7 +759,7 @@ impl Staging {
                     format!(
                         "state {} is declared terminal (line {l}), so no action is taken there; \
                          expected no transition row from it",
-                        t.state.text
+                        t.state.text()
                     ),
                 ));
             }
@@ -792,7 +838,7 @@ impl Staging {
                     files[r.state.loc.file],
                     r.state.loc.line,
                     r.state.loc.col,
-                    format!("state {} already has a reward row (line {l} of {})", r.state.text, files[*f]),
+                    format!("state {} already has a reward row (line {l} of {})", r.state.text(), files[*f]),
                 ));
             }
             reward_line.insert(s, (r.state.loc.file, r.state.loc.line));

@@ -1,20 +1,34 @@
-//! `carrot export`: write an environment's model to a file format.
+//! `carrot export`: write an environment's model to a file format (a row
+//! of the format registry, named by `--format`).
 
-use crate::app::{ExportArgs, ExportFormat};
+use clap::builder::PossibleValue;
+
+use crate::app::ExportArgs;
 use crate::envarg;
-use crate::error::Result;
+use crate::error::{CliError, Result};
 use crate::output;
+
+/// The values of `--format`: every row of the registry that has a writer,
+/// with its aliases.
+pub fn format_values() -> clap::builder::PossibleValuesParser {
+    let rows = carrot_formats::FORMATS.iter().filter(|f| f.write.is_some());
+    clap::builder::PossibleValuesParser::new(
+        rows.map(|f| PossibleValue::new(f.name).aliases(f.aliases.iter().copied()).help(f.summary)),
+    )
+}
 
 pub fn run(args: ExportArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
-    let text = match args.format {
-        ExportFormat::Course => carrot_formats::course::write_course(&m)?,
-        ExportFormat::Toml => carrot_formats::toml_format::write_toml(&m),
-        ExportFormat::GymnasiumJson => carrot_formats::gym_json::to_string(&m),
-        ExportFormat::Cassandra => carrot_formats::cassandra::to_string(&m, &args.env)?,
-    };
+    let format = carrot_formats::registry::by_name(&args.format)
+        .ok_or_else(|| CliError::usage(format!("--format {}: no such format", args.format)))?;
+    let bytes = carrot_formats::registry::to_bytes(&m, format, &args.env)?;
     match &args.out {
-        Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes())),
-        None => output::print(&text),
+        Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes)),
+        None => match String::from_utf8(bytes) {
+            Ok(text) => output::print(&text),
+            Err(_) => {
+                Err(CliError::usage(format!("the {} format is binary: give --out FILE to write it", format.name)))
+            }
+        },
     }
 }
