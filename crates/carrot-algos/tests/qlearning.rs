@@ -39,7 +39,9 @@ impl QL {
         a: &mut carrot_core::CarrotRng,
         e: &mut carrot_core::CarrotRng,
     ) -> Result<LearnOutcome, carrot_algos::learners::LearnError> {
-        let mut env = TimeLimit::new(env);
+        // The environment's own time limit, else 1000 steps (Q-learning's old default cap).
+        let limit = env.spec().max_steps.or(Some(1000));
+        let mut env = TimeLimit::with_limit(env, limit);
         learn_with::<QLearning, _, _, _, _>(&self.settings, &mut env, &self.run, initial, a, e, &mut ())
     }
 }
@@ -214,4 +216,15 @@ fn an_observation_past_the_declared_count_is_an_error_not_a_panic() {
     let mut env = liar(0, 1);
     let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
     assert_eq!(e.to_string(), "the environment has no actions");
+}
+
+#[test]
+fn a_replay_of_actions_visits_the_states_gymnasium_visits() {
+    // gymnasium 1.4.0, numpy 2.4.6:
+    //   env = gym.make("FrozenLake-v1"); env.reset(seed=0)
+    //   then step(2) x 6, resetting without a seed whenever terminated or truncated.
+    let m = carrot_envs::gym::make("FrozenLake-v1").unwrap().unwrap();
+    let mut rng = carrot_core::rng::numpy_seeded(0);
+    let replay = carrot_algos::evaluation::replay_actions(&mut MdpEnv::timed(&m), &[2; 6], &mut rng).unwrap();
+    assert_eq!(replay.states, [0, 4, 8, 12, 0, 0, 1, 1]);
 }

@@ -35,7 +35,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Learn a Q-table by Q-learning, then show and grade it.
+    /// Learn a Q-table (Q-learning, SARSA, Double Q, n-step, traces, Monte Carlo, Dyna-Q), then show and grade it.
     #[command(after_help = LEARN_EXAMPLES)]
     Learn(LearnArgs),
     /// Run a Q-table's greedy policy in an environment and report the reward it collects.
@@ -74,17 +74,31 @@ const LEARN_EXAMPLES: &str = "\
 Examples:
   carrot learn                                      the refresher's 3x3 delivery grid, default recipe
   carrot learn delivery-grid --episodes 2000 --alpha 0.1 --gamma 0.9 --out q.csv
-  carrot learn personality --observe percept --out q.json
+  carrot learn delivery-grid --algorithm sarsa --epsilon const:0.1
+  carrot learn FrozenLake-v1 --algorithm q-lambda --lambda 0.8 --traces accumulating
+  carrot learn personality --alpha visits:1 --observe percept --out q.json
   carrot learn delivery-grid --first-actions right --steps 1   replay the refresher's first update
-  carrot learn FrozenLake8x8-v1 --seed 3 --out q.npy
+  carrot learn FrozenLake8x8-v1 --seeds 0..30 --out q.npy --metrics m.csv   30 seeds in parallel
+  carrot learn robot-nav --start exploring --metrics m.csv --metrics-every 50
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
   carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
 
 Epsilon-greedy: eps_t = max(eps_min, eps0 * decay^t); t counts episodes (or steps with --decay-per step).
-Update: Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no bootstrap from a terminal S',
-a time-limit truncation does bootstrap. Ties in argmax are broken at random from the seed.
+Update (q-learning): Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no bootstrap from a
+terminal S', a time-limit truncation does bootstrap. Ties in argmax are broken at random from the seed.
+docs/algorithms.md writes out every learner's update and how it treats terminated and truncated episodes.
+
+Schedules (--alpha, --epsilon, --temperature): a number, const:V, exp:START:DECAY:MIN
+(max(MIN, START*DECAY^t)), linear:START:END:T, poly:START:POWER:MIN (max(MIN, START/(1+t)^POWER)),
+or visits:SCALE[:POWER] (SCALE/n^POWER, n the visits of the pair: visits:1 is the sample average);
+append @episode, @step or @visit to choose what t counts.
+
+Episodes last at most the environment's time limit (--time-limit sets it), else the recipe's (1000
+steps unless the recipe says otherwise); evaluation and grading use the same limit. A model with no
+terminal state learns from uniform starts unless --start says otherwise.
 Defaults come from the environment's recipe (printed with the results); flags override them.
-The Q-table file format follows the extension: .csv (state,<actions> rows), .json (with metadata), .npy.";
+The Q-table file format follows the extension: .csv (state,<actions> rows), .json (with metadata), .npy.
+Ctrl-C stops after the episode in progress; with --keep-partial the table learned so far is written.";
 
 const EVAL_EXAMPLES: &str = "\
 Examples:

@@ -4,7 +4,7 @@
 //! (`planning_steps`), turned into [`Settings`] in one place.
 
 use carrot_algos::learners::{Exploration, Settings, Traces, Visits, LEARNERS};
-use carrot_core::{Curve, Per, Schedule, SCHEDULE_FORMS};
+use carrot_core::{Curve, Per, Schedule};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -169,11 +169,7 @@ impl LearnerOpts {
                     Some(t) => t.trim().parse::<f64>().unwrap_or(start),
                     None => start,
                 };
-                Schedule::exponential(
-                    start,
-                    self.epsilon_decay.unwrap_or(decay),
-                    self.epsilon_min.unwrap_or(min),
-                )
+                Schedule::exponential(start, self.epsilon_decay.unwrap_or(decay), self.epsilon_min.unwrap_or(min))
             }
         };
         if let Some(per) = self.decay_per {
@@ -280,6 +276,3 @@ pub fn settings_line(algorithm: &str, s: &Settings, gamma: f64) -> String {
     }
     line
 }
-
-/// Every form a schedule flag takes, for `--help`.
-pub const SCHEDULE_HELP: &str = SCHEDULE_FORMS;

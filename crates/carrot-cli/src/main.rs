@@ -3,10 +3,10 @@
 mod app;
 mod cmd;
 mod envarg;
+mod error;
 mod grading;
 mod interrupt;
 mod learner_opts;
-mod error;
 mod output;
 mod recipes;
 mod suggest;

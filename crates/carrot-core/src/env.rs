@@ -169,7 +169,9 @@ impl<'a> MdpEnv<'a> {
     pub fn starting(mut self, start: Start) -> Self {
         self.uniform = match start {
             Start::Model => Vec::new(),
-            Start::Uniform => (0..self.mdp.num_states()).filter(|&s| !self.mdp.is_terminal(s)).map(|s| s as u32).collect(),
+            Start::Uniform => {
+                (0..self.mdp.num_states()).filter(|&s| !self.mdp.is_terminal(s)).map(|s| s as u32).collect()
+            }
         };
         self
     }
@@ -235,7 +237,13 @@ impl Env for MdpEnv<'_> {
         self.state = next;
         self.last = Some(k);
         self.running = !terminated;
-        Ok(Step { state: next, percept: self.mdp.percept(k), reward: self.mdp.reward(sa, k), terminated, truncated: false })
+        Ok(Step {
+            state: next,
+            percept: self.mdp.percept(k),
+            reward: self.mdp.reward(sa, k),
+            terminated,
+            truncated: false,
+        })
     }
 
     fn text(&self) -> &str {

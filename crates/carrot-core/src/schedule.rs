@@ -149,7 +149,9 @@ impl Schedule {
     pub fn range(&self) -> (f64, f64) {
         let (a, b) = match self.curve {
             Curve::Constant(v) => (v, v),
-            Curve::Exponential { start, min, .. } | Curve::Polynomial { start, min, .. } => (min.min(start), start.max(min)),
+            Curve::Exponential { start, min, .. } | Curve::Polynomial { start, min, .. } => {
+                (min.min(start), start.max(min))
+            }
             Curve::Linear { start, end, .. } => (start.min(end), start.max(end)),
             Curve::Visits { scale, power } => {
                 if power >= 0.0 {
@@ -195,7 +197,9 @@ impl Schedule {
         }
         let (a, b) = self.range();
         if !finite || a < lo || b > hi || a.is_nan() || b.is_nan() {
-            return Err(ScheduleError::new(format!("{what} must stay in [{lo}, {hi}], but {self} ranges over [{a}, {b}]")));
+            return Err(ScheduleError::new(format!(
+                "{what} must stay in [{lo}, {hi}], but {self} ranges over [{a}, {b}]"
+            )));
         }
         Ok(())
     }

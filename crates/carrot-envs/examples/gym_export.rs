@@ -53,9 +53,9 @@ fn rollout(env: &str, seed: &str, actions: &str) -> Result<(), String> {
         .map(|a| a.trim().parse::<usize>().map_err(|_| format!("expected an action index, found {a:?}")))
         .collect::<Result<Vec<_>, _>>()?;
     let mut rng = carrot_core::rng::numpy_seeded(seed);
-    let mut e = MdpEnv::new(&mdp);
-    let states = gym::rollout_actions(&mut e, &actions, &mut rng).map_err(|e| e.to_string())?;
-    let list: Vec<String> = states.iter().map(|s| s.to_string()).collect();
+    let replay = carrot_algos::evaluation::replay_actions(&mut MdpEnv::timed(&mdp), &actions, &mut rng)
+        .map_err(|e| e.to_string())?;
+    let list: Vec<String> = replay.states.iter().map(|s| s.to_string()).collect();
     println!("{{\"states\":[{}]}}", list.join(","));
     Ok(())
 }

@@ -145,8 +145,12 @@ pub enum LearnError {
 pub trait Learner: Agent + Sized {
     /// Build for the environment `spec`, observed through `observe`,
     /// starting from `initial` (or a table of [`Settings::initial_q`]).
-    fn build(settings: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>)
-        -> Result<Self, LearnError>;
+    fn build(
+        settings: &Settings,
+        spec: &EnvSpec,
+        observe: Observe,
+        initial: Option<QTable>,
+    ) -> Result<Self, LearnError>;
     /// The table as it stands (what the learner would answer now).
     fn table(&self) -> QTable;
     /// The finished table.

@@ -10,7 +10,9 @@ use carrot_core::{Env, Mdp, MdpEnv, Observe, QTable, TimeLimit};
 use crate::app::{EvalArgs, ObserveKind};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
-use crate::grading::{add_grade_json, check_fit, eval_json, eval_text, exact_grade, grade_text, greedy_evaluation, has_goal};
+use crate::grading::{
+    add_grade_json, check_fit, eval_json, eval_text, exact_grade, grade_text, greedy_evaluation, has_goal,
+};
 use crate::output;
 use crate::recipes::{recipe_for, time_limit, LimitSource};
 

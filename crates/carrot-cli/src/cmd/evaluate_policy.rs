@@ -31,10 +31,10 @@ use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::grading::finite;
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::grading::finite;
 use crate::output;
 
 const EXAMPLES: &str = "\

@@ -13,10 +13,10 @@ use carrot_core::{EnvSpec, Observe};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::grading::{check_fit, finite};
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::Result;
+use crate::grading::{check_fit, finite};
 use crate::output;
 
 const EXAMPLES: &str = "\

@@ -75,13 +75,8 @@ impl Plan {
         }
         let script = envarg::parse_actions(&args.first_actions, &spec.action_names, spec.actions)?;
         let gamma = settings.gamma.unwrap_or(spec.discount);
-        let run = Run {
-            budget,
-            observe,
-            script,
-            discount: Some(gamma),
-            exploring_starts: start == StartKind::Exploring,
-        };
+        let run =
+            Run { budget, observe, script, discount: Some(gamma), exploring_starts: start == StartKind::Exploring };
         Ok(Plan {
             name: name.to_string(),
             algorithm,
@@ -144,7 +139,8 @@ pub fn seed_path(path: &Path, seed: u64) -> PathBuf {
 
 /// Parse `--seeds`: `A..B` (B excluded) or a comma-separated list.
 pub fn parse_seeds(text: &str) -> Result<Vec<u64>> {
-    let bad = || CliError::usage(format!("bad --seeds '{text}': expected a range such as 0..30 or a list such as 1,5,9"));
+    let bad =
+        || CliError::usage(format!("bad --seeds '{text}': expected a range such as 0..30 or a list such as 1,5,9"));
     let seeds: Vec<u64> = if let Some((a, b)) = text.split_once("..") {
         let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
         (a..b).collect()
@@ -442,9 +438,14 @@ fn run_seed<E: Env, P: Observer>(
         return match (&out, args.keep_partial) {
             (Some(path), true) => {
                 crate::error::written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
-                Err(CliError::interrupted(format!("{done}; wrote the table learned so far to {} (--keep-partial)", path.display())))
+                Err(CliError::interrupted(format!(
+                    "{done}; wrote the table learned so far to {} (--keep-partial)",
+                    path.display()
+                )))
             }
-            (Some(_), false) => Err(CliError::interrupted(format!("{done}; nothing written (--keep-partial keeps the table)"))),
+            (Some(_), false) => {
+                Err(CliError::interrupted(format!("{done}; nothing written (--keep-partial keeps the table)")))
+            }
             (None, _) => Err(CliError::interrupted(done)),
         };
     }
@@ -457,9 +458,23 @@ fn run_seed<E: Env, P: Observer>(
             // Evaluation starts where the model says, whatever the training starts were.
             Some(m) => {
                 let mut fresh = TimeLimit::with_limit(MdpEnv::new(m), Some(plan.limit));
-                grading::greedy_evaluation(&mut fresh, model, &outcome.q, plan.run.observe, args.eval_episodes, (&mut a, &mut e))?
+                grading::greedy_evaluation(
+                    &mut fresh,
+                    model,
+                    &outcome.q,
+                    plan.run.observe,
+                    args.eval_episodes,
+                    (&mut a, &mut e),
+                )?
             }
-            None => grading::greedy_evaluation(&mut env, model, &outcome.q, plan.run.observe, args.eval_episodes, (&mut a, &mut e))?,
+            None => grading::greedy_evaluation(
+                &mut env,
+                model,
+                &outcome.q,
+                plan.run.observe,
+                args.eval_episodes,
+                (&mut a, &mut e),
+            )?,
         };
         Some(report)
     } else {
@@ -688,7 +703,8 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
 
 fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
     let ratio = |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.ratio);
-    let ratio_all = |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.all_states.ratio);
+    let ratio_all =
+        |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.all_states.ratio);
     if args.json {
         let rows: Vec<Value> = runs
             .iter()
@@ -715,7 +731,11 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
         settings_line(plan.algorithm, &plan.settings, plan.gamma)
     );
     let _ = writeln!(out, "{}\n", limit_text(plan));
-    let _ = writeln!(out, "{:>6}  {:>9}  {:>10}  {:>14}  {:>8}  {:>9}", "seed", "episodes", "steps", "last-100 mean", "ratio", "ratio_all");
+    let _ = writeln!(
+        out,
+        "{:>6}  {:>9}  {:>10}  {:>14}  {:>8}  {:>9}",
+        "seed", "episodes", "steps", "last-100 mean", "ratio", "ratio_all"
+    );
     let fmt = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.4}"));
     for r in runs {
         let _ = writeln!(

@@ -26,9 +26,9 @@ use carrot_core::{Env, EnvSpec, Mdp, MdpEnv, Observe, QTable, TabularPolicy, Tra
 use serde_json::{json, Map, Value};
 
 use crate::app::{LearnArgs, ObserveKind};
-use crate::grading::{eval_json, eval_text};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
+use crate::grading::{eval_json, eval_text};
 use crate::output;
 use crate::recipes::recipe_for;
 
@@ -153,7 +153,14 @@ fn learn_from<E: Env>(
             let recipe = recipe_for(name.unwrap_or(""), model);
             let (limit, _) = crate::recipes::time_limit(e.spec(), &recipe);
             let mut timed = carrot_core::TimeLimit::with_limit(e, Some(limit));
-            Some(crate::grading::greedy_evaluation(&mut timed, model, q, Observe::State, args.eval_episodes, (&mut a, &mut r))?)
+            Some(crate::grading::greedy_evaluation(
+                &mut timed,
+                model,
+                q,
+                Observe::State,
+                args.eval_episodes,
+                (&mut a, &mut r),
+            )?)
         }
         _ => None,
     };
@@ -181,7 +188,8 @@ fn learn_from<E: Env>(
         log.len()
     );
     let _ = writeln!(out, "{}", learned.summary);
-    let default_note = if args.learner.gamma.is_none() && name.is_none() { " (default: no environment given)" } else { "" };
+    let default_note =
+        if args.learner.gamma.is_none() && name.is_none() { " (default: no environment given)" } else { "" };
     let _ = writeln!(out, "gamma {gamma}{default_note}");
     let _ = write!(out, "coverage: {} of {} state-action pairs seen", cov.seen(), cov.counts.len());
     if missing.is_empty() {
@@ -232,7 +240,9 @@ fn batch(log: &[Transition], spec: &EnvSpec, gamma: f64, args: &LearnArgs, file:
         alpha: match args.learner.alpha.as_deref() {
             None => BatchConfig::default().alpha,
             Some(t) => t.trim().parse::<f64>().map_err(|_| {
-                CliError::usage(format!("--alpha with --from takes a number (batch Q-learning has a constant rate), found '{t}'"))
+                CliError::usage(format!(
+                    "--alpha with --from takes a number (batch Q-learning has a constant rate), found '{t}'"
+                ))
             })?,
         },
         gamma: Some(gamma),

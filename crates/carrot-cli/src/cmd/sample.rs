@@ -109,7 +109,6 @@ impl Behaviour {
         let q = crate::cmd::read_policy_table(path)?;
         Ok(Behaviour::Greedy { q, epsilon })
     }
-
 }
 
 /// The behaviour policy acting in an environment with `actions` actions.
@@ -198,8 +197,7 @@ fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour
     }
     let (limit, _) = time_limit(&spec, &recipe_for(name, model));
     let mut env = TimeLimit::with_limit(env, Some(limit));
-    let writer =
-        crate::error::written(TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out)))?;
+    let writer = crate::error::written(TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out)))?;
     let mut log = Log { writer, failed: None };
     let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
     let run = Run::new(Budget::Episodes(args.episodes)).observing(observe);

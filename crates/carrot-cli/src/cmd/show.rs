@@ -30,12 +30,7 @@ pub fn run(args: ShowArgs) -> Result<()> {
         None => None,
     };
     if let Some(m) = &model {
-        crate::grading::check_fit(
-            &q,
-            &carrot_core::EnvSpec::of(m),
-            Observe::State,
-            &args.qfile.display().to_string(),
-        )?;
+        crate::grading::check_fit(&q, &carrot_core::EnvSpec::of(m), Observe::State, &args.qfile.display().to_string())?;
     }
     let mut out = carrot_report::qtable(&q, args.precision);
     out.push_str("\nGreedy policy (ties to the first action)\n");

@@ -14,9 +14,9 @@ use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
 
 use crate::app::{ModelOpts, ProgressKind};
-use crate::grading::finite;
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::grading::finite;
 use crate::output::{self, Progress};
 
 const SOLVE_EXAMPLES: &str = "\

@@ -28,15 +28,15 @@
 //! one `u = np_random.random()` per reset (over the start distribution) and
 //! one per step. [`carrot_core::MdpEnv`] does the same, and
 //! [`carrot_core::rng::numpy_seeded`] reproduces the stream of
-//! `reset(seed=s)`, so [`rollout_actions`] visits exactly the states that
-//! Gymnasium visits for the same seed and actions.
+//! `reset(seed=s)`, so a replay of actions through carrot's episode loop
+//! (`carrot_algos::evaluation::replay_actions`) visits exactly the states
+//! that Gymnasium visits for the same seed and actions.
 
 pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod taxi;
 
-use carrot_core::{Env, EnvError, Mdp, ModelError};
-use rand::Rng;
+use carrot_core::{Mdp, ModelError};
 use thiserror::Error;
 
 pub use cliff_walking::{cliff_walking, CliffWalkingOptions};
@@ -199,28 +199,6 @@ pub fn make(id: &str) -> Option<Result<Mdp, GymError>> {
     }))
 }
 
-/// Roll out a fixed action sequence, Gymnasium style: reset, then for each
-/// action step and record the state; whenever the step terminated or was
-/// truncated, reset (the RNG stream continues, as `env.reset()` without a
-/// seed does) and record the start state.
-///
-/// Returns the state after the first reset, after each step and after each
-/// reset. With [`carrot_core::MdpEnv`] over a model of this module and
-/// `carrot_core::rng::numpy_seeded(s)`, this is the list of states that
-/// Gymnasium visits after `env.reset(seed=s)` (time limits included).
-pub fn rollout_actions<E: Env, R: Rng>(env: &mut E, actions: &[usize], rng: &mut R) -> Result<Vec<usize>, EnvError> {
-    let mut states = Vec::with_capacity(actions.len() + 1);
-    states.push(env.reset(rng)?.state);
-    for &a in actions {
-        let step = env.step(a, rng)?;
-        states.push(step.state);
-        if step.terminated || step.truncated {
-            states.push(env.reset(rng)?.state);
-        }
-    }
-    Ok(states)
-}
-
 /// Split `key=value,key=value` into pairs; keys are lower-cased and `-` is
 /// read as `_`. An empty text has no options.
 pub(crate) fn parse_options(text: &str) -> Result<Vec<(String, String)>, GymError> {
@@ -287,7 +265,6 @@ pub(crate) fn parse_steps(key: &str, value: &str) -> Result<Option<u32>, GymErro
 #[cfg(test)]
 mod tests {
     use super::*;
-    use carrot_core::MdpEnv;
 
     #[test]
     fn every_id_builds_with_its_time_limit_and_discount_one() {
@@ -323,18 +300,4 @@ mod tests {
             self.unwrap().unwrap_err().to_string()
         }
     }
-
-    #[test]
-    fn rollout_matches_gymnasium() {
-        // gymnasium 1.4.0, numpy 2.4.6:
-        //   env = gym.make("FrozenLake-v1"); env.reset(seed=0)
-        //   then step(2) x 6, resetting without a seed whenever terminated or truncated.
-        let m = make("FrozenLake-v1").unwrap().unwrap();
-        let mut env = MdpEnv::new(&m);
-        let mut rng = carrot_core::rng::numpy_seeded(0);
-        let states = rollout_actions(&mut env, &[2; 6], &mut rng).unwrap();
-        assert_eq!(states, GYM_FROZEN_LAKE_SEED0);
-    }
-
-    const GYM_FROZEN_LAKE_SEED0: [usize; 8] = [0, 4, 8, 12, 0, 0, 1, 1];
 }
