@@ -7,6 +7,11 @@
 //! exploration. [`learn`] runs any of them.
 //!
 //! * [`q_learning`]: Q-learning, exactly the refresher's algorithm.
+//! * [`sarsa`], [`expected_sarsa`]: on-policy TD control, sampled and expected.
+//! * [`double_q`]: Double Q-learning.
+//! * [`nstep_sarsa`], [`tree_backup`]: n-step SARSA and n-step Tree Backup.
+//! * [`sarsa_lambda`], [`q_lambda`]: SARSA(λ) and Watkins's Q(λ).
+//! * [`mc`]: first-visit and every-visit Monte Carlo control.
 //! * [`offline`]: learning from a logged training set.
 //!
 //! # Adding a learner
@@ -17,20 +22,36 @@
 //! the `registry!` call in [`registry`]. The CLI's `--algorithm` and
 //! `carrot compare` pick it up from there.
 
+pub mod double_q;
+pub mod expected_sarsa;
 pub mod explore;
+pub mod mc;
+pub mod nstep_sarsa;
 pub mod offline;
+pub mod q_lambda;
 pub mod q_learning;
 pub mod registry;
+pub mod sarsa;
+pub mod sarsa_lambda;
 pub mod tabular;
+pub mod tree_backup;
 
 use carrot_core::{Env, EnvError, EnvSpec, EpisodeStats, Event, Observe, Observer, QTable, Schedule, TimeLimit};
 use rand::Rng;
 
 pub use crate::driver::{Agent, Budget, Clock, Run, RunError, RunSummary, Stop};
+pub use double_q::DoubleQ;
+pub use expected_sarsa::ExpectedSarsa;
 pub use explore::{Exploration, Explorer};
+pub use mc::MonteCarlo;
+pub use nstep_sarsa::NStepSarsa;
+pub use q_lambda::QLambda;
 pub use q_learning::QLearning;
 pub use registry::{with_learner, LearnerInfo, WithLearner, LEARNERS};
+pub use sarsa::Sarsa;
+pub use sarsa_lambda::SarsaLambda;
 pub use tabular::Tabular;
+pub use tree_backup::TreeBackup;
 
 /// How eligibility traces grow on a visit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -145,14 +166,31 @@ pub enum LearnError {
 pub trait Learner: Agent + Sized {
     /// Build for the environment `spec`, observed through `observe`,
     /// starting from `initial` (or a table of [`Settings::initial_q`]).
-    fn build(settings: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>)
-        -> Result<Self, LearnError>;
+    fn build(
+        settings: &Settings,
+        spec: &EnvSpec,
+        observe: Observe,
+        initial: Option<QTable>,
+    ) -> Result<Self, LearnError>;
     /// The table as it stands (what the learner would answer now).
     fn table(&self) -> QTable;
     /// The finished table.
     fn into_table(self) -> QTable {
         self.table()
     }
+}
+
+/// The largest n of an n-step learner (`--n`): the window of pending
+/// pairs holds at most n of them. Raise it here for longer returns; a
+/// return that long is Monte Carlo control ([`mc`]) in all but name.
+pub const MAX_N: usize = 1 << 16;
+
+/// Check n against [`MAX_N`].
+pub(crate) fn check_n(n: usize) -> Result<(), LearnError> {
+    if n == 0 || n > MAX_N {
+        return Err(LearnError::Config(format!("n (--n) must be in 1..={MAX_N}, found {n}")));
+    }
+    Ok(())
 }
 
 /// What a run produced.

@@ -56,4 +56,20 @@ macro_rules! registry {
 registry! {
     "q-learning" => super::q_learning::QLearning, [],
         "Q-learning: off-policy TD control, target R + gamma max_a Q(S',a) (the refresher's algorithm)";
+    "sarsa" => super::sarsa::Sarsa, [],
+        "SARSA: on-policy TD control, target R + gamma Q(S',A') with A' the next action taken";
+    "expected-sarsa" => super::expected_sarsa::ExpectedSarsa, [],
+        "Expected SARSA: target R + gamma sum_a pi(a|S') Q(S',a) under the behaviour policy";
+    "double-q" => super::double_q::DoubleQ, [],
+        "Double Q-learning: two tables, each bootstrapped from the other's value of its greedy action";
+    "nstep-sarsa" => super::nstep_sarsa::NStepSarsa, ["n"],
+        "n-step SARSA: n rewards, then gamma^n Q(S_t+n, A_t+n)";
+    "tree-backup" => super::tree_backup::TreeBackup, ["n"],
+        "n-step Tree Backup: off-policy n-step return under the greedy target, no importance sampling";
+    "sarsa-lambda" => super::sarsa_lambda::SarsaLambda, ["lambda", "traces"],
+        "SARSA(lambda): SARSA's TD error spread by replacing or accumulating eligibility traces";
+    "q-lambda" => super::q_lambda::QLambda, ["lambda", "traces"],
+        "Watkins's Q(lambda): Q-learning with traces, cut at every exploratory action";
+    "mc" => super::mc::MonteCarlo, ["visits"],
+        "Monte Carlo control: each pair moves towards the return that followed it (first or every visit)";
 }

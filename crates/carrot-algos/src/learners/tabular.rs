@@ -2,11 +2,11 @@
 //! learning-rate schedule with its visit counts, the exploration strategy,
 //! and the episode's TD-error statistics.
 
-use carrot_core::{EnvSpec, EpisodeStats, Observe, QTable, Schedule};
+use carrot_core::{Curve, EnvSpec, EpisodeStats, Observe, QTable, Schedule};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
-use super::{LearnError, Settings};
+use super::{LearnError, Settings, Traces};
 use crate::driver::Clock;
 
 /// The table and the settings every update rule shares.
@@ -89,6 +89,26 @@ impl Tabular {
         self.explorer.choose(self.q.row(s), s, clock, rng)
     }
 
+    /// The behaviour policy's action in `s` for the step after the one of
+    /// `clock` (a learner whose target needs the next action chooses it
+    /// while learning from the current step).
+    #[inline]
+    pub fn choose_next<R: Rng + ?Sized>(&mut self, clock: &Clock, s: usize, rng: &mut R) -> usize {
+        self.explorer.choose(self.q.row(s), s, &after(clock), rng)
+    }
+
+    /// `Σ_a π(a|s) Q(s, a)` under the behaviour policy as it will stand at
+    /// the step after the one of `clock` (see [`Explorer::expected`]).
+    #[inline]
+    pub fn expected_next(&mut self, clock: &Clock, s: usize) -> f64 {
+        self.explorer.expected(self.q.row(s), &after(clock))
+    }
+
+    /// The initial value of a new entry.
+    pub fn initial(&self) -> f64 {
+        self.initial
+    }
+
     /// α for an update of the pair `sa` (`s * actions + a`), counting the visit when α is counted per visit.
     #[inline]
     pub fn alpha(&mut self, clock: &Clock, sa: usize) -> f64 {
@@ -102,6 +122,21 @@ impl Tabular {
         let a = self.alpha.at(clock.episode, clock.total_steps, n);
         self.last_alpha = a;
         a
+    }
+
+    /// One TD error `delta` spread over the pairs with a trace, the visited
+    /// pair `sa` first counted and its trace grown: `Q(p) += α(p) delta e(p)`
+    /// and then `e(p) *= decay` for every traced pair `p`, where `α(p)` is
+    /// the rate of `p` at its own visit count (the same α for all under a
+    /// rate that is not counted per visit).
+    #[inline]
+    pub fn apply_traces(&mut self, clock: &Clock, traces: &mut Eligibility, sa: usize, delta: f64, decay: f64) {
+        self.alpha(clock, sa);
+        traces.visit(sa);
+        let (alpha, visits) = (&self.alpha, &self.visits);
+        let at = |p: usize| alpha.at(clock.episode, clock.total_steps, visits.get(p).copied().unwrap_or(0));
+        traces.apply(self.q.values_mut(), |p| at(p) * delta, decay);
+        self.td(delta);
     }
 
     /// `Q(sa) += α(sa) * delta`, recording |delta| for the episode's statistics.
@@ -148,10 +183,34 @@ impl Tabular {
     }
 }
 
+/// The clock of the step after the one of `clock`.
+#[inline]
+pub fn after(clock: &Clock) -> Clock {
+    Clock { t: clock.t + 1, total_steps: clock.total_steps + 1, ..*clock }
+}
+
+/// `(max_a row[a], how many actions reach it)`: the greedy policy, uniform over its ties.
+#[inline]
+pub fn max_ties(row: &[f64]) -> (f64, usize) {
+    let mut best = f64::NEG_INFINITY;
+    let mut ties = 0;
+    for &v in row {
+        if v > best {
+            best = v;
+            ties = 1;
+        } else if v == best {
+            ties += 1;
+        }
+    }
+    (best, ties.max(1))
+}
+
 /// The checks every learner shares.
 fn check(s: &Settings) -> Result<(), LearnError> {
     let (lo, hi) = s.alpha.range();
-    if !(lo > 0.0 && hi <= 1.0) || lo.is_nan() {
+    // A 1/n^p rate tends to 0 and never reaches it: its range's 0 is an infimum.
+    let positive = lo > 0.0 || matches!(s.alpha.curve, Curve::Visits { scale, power } if scale > 0.0 && power >= 0.0);
+    if !(positive && hi <= 1.0) || lo.is_nan() {
         let found = if lo == hi { format!("{lo}") } else { format!("{} (from {lo} to {hi})", s.alpha) };
         return Err(LearnError::Config(format!("the learning rate alpha must be in (0, 1], found {found}")));
     }
@@ -175,4 +234,145 @@ fn check(s: &Settings) -> Result<(), LearnError> {
         return Err(LearnError::Config(format!("lambda must be in [0, 1], found {}", s.lambda)));
     }
     Ok(())
+}
+
+/// A trace smaller than this is dropped from the list of active traces
+/// (its pair stops receiving updates until it is visited again).
+pub const TRACE_MIN: f64 = 1e-12;
+
+/// Eligibility traces, kept as a list of the active ones: an update costs
+/// the number of pairs with a trace, not `S x A`. The list and the slot of
+/// each pair are sized from the table (one slot per entry).
+#[derive(Debug, Clone)]
+pub struct Eligibility {
+    kind: Traces,
+    /// `(pair, e(pair))` of every pair with a trace.
+    active: Vec<(usize, f64)>,
+    /// Each pair's place in `active` (`usize::MAX`: none).
+    slot: Vec<usize>,
+}
+
+impl Eligibility {
+    /// No traces, for a table of `pairs` entries.
+    pub fn new(kind: Traces, pairs: usize) -> Eligibility {
+        Eligibility { kind, active: Vec::new(), slot: vec![usize::MAX; pairs] }
+    }
+
+    /// `e(sa) <- 1` (replacing) or `e(sa) <- e(sa) + 1` (accumulating).
+    #[inline]
+    pub fn visit(&mut self, sa: usize) {
+        match self.slot[sa] {
+            usize::MAX => {
+                self.slot[sa] = self.active.len();
+                self.active.push((sa, 1.0));
+            }
+            i => {
+                let e = &mut self.active[i].1;
+                *e = match self.kind {
+                    Traces::Replacing => 1.0,
+                    Traces::Accumulating => *e + 1.0,
+                };
+            }
+        }
+    }
+
+    /// `q(p) += step(p) * e(p)` and then `e(p) *= decay`, for every pair `p`
+    /// with a trace; traces that fall below [`TRACE_MIN`] (all of them when
+    /// `decay` is 0) are dropped.
+    #[inline]
+    pub fn apply(&mut self, q: &mut [f64], step: impl Fn(usize) -> f64, decay: f64) {
+        let mut i = 0;
+        while i < self.active.len() {
+            let (sa, e) = &mut self.active[i];
+            q[*sa] += step(*sa) * *e;
+            *e *= decay;
+            if *e < TRACE_MIN {
+                let gone = *sa;
+                self.slot[gone] = usize::MAX;
+                self.active.swap_remove(i);
+                if let Some(&(moved, _)) = self.active.get(i) {
+                    self.slot[moved] = i;
+                }
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    /// Drop every trace (the end of an episode).
+    #[inline]
+    pub fn clear(&mut self) {
+        for &(sa, _) in &self.active {
+            self.slot[sa] = usize::MAX;
+        }
+        self.active.clear();
+    }
+
+    /// Make room for a table of `pairs` entries.
+    pub fn grow(&mut self, pairs: usize) {
+        self.slot.resize(pairs, usize::MAX);
+    }
+
+    /// How many pairs have a trace.
+    pub fn len(&self) -> usize {
+        self.active.len()
+    }
+
+    /// Whether no pair has a trace.
+    pub fn is_empty(&self) -> bool {
+        self.active.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> EnvSpec {
+        EnvSpec {
+            states: Some(2),
+            actions: 2,
+            percepts: None,
+            state_names: Vec::new(),
+            action_names: Vec::new(),
+            percept_names: Vec::new(),
+            discount: 0.9,
+            max_steps: None,
+        }
+    }
+
+    #[test]
+    fn a_rate_counted_per_visit_is_accepted_though_it_tends_to_zero() {
+        for alpha in ["visits:1", "visits:0.8", "visits:1:0.6"] {
+            let s = Settings { alpha: alpha.parse().unwrap(), ..Settings::default() };
+            assert!(Tabular::new(&s, &spec(), Observe::State, None).is_ok(), "{alpha}");
+        }
+        for alpha in ["visits:0", "0", "visits:2"] {
+            let s = Settings { alpha: alpha.parse().unwrap(), ..Settings::default() };
+            assert!(Tabular::new(&s, &spec(), Observe::State, None).is_err(), "{alpha}");
+        }
+    }
+
+    #[test]
+    fn traces_decay_drop_below_the_floor_and_clear() {
+        let mut e = Eligibility::new(Traces::Accumulating, 4);
+        let mut q = [0.0; 4];
+        e.visit(1);
+        e.visit(1);
+        e.visit(3);
+        e.apply(&mut q, |_| 1.0, 0.5);
+        assert_eq!(q, [0.0, 2.0, 0.0, 1.0]);
+        e.apply(&mut q, |_| 1.0, 0.0);
+        assert_eq!(q, [0.0, 3.0, 0.0, 1.5]);
+        assert!(e.is_empty());
+        let mut r = Eligibility::new(Traces::Replacing, 4);
+        r.visit(2);
+        r.visit(2);
+        r.apply(&mut q, |_| 1.0, 1.0);
+        assert_eq!(q[2], 1.0);
+        r.clear();
+        assert!(r.is_empty());
+        r.apply(&mut q, |_| 1.0, 1.0);
+        assert_eq!(q[2], 1.0);
+    }
 }

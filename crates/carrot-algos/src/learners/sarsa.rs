@@ -1,0 +1,108 @@
+//! SARSA: on-policy TD control (Sutton & Barto §6.4).
+//!
+//! ```text
+//! initialise Q(s, a) = q0 for all s, a
+//! for each episode:
+//!     S <- reset();  A <- behaviour(S)          (ε-greedy, softmax or UCB on Q(S, .))
+//!     repeat:
+//!         R, S', terminated, truncated <- step(A)
+//!         if terminated:
+//!             Q(S, A) <- Q(S, A) + alpha [R - Q(S, A)]                        (nothing is chosen)
+//!         else:
+//!             A' <- behaviour(S')
+//!             Q(S, A) <- Q(S, A) + alpha [R + gamma Q(S', A') - Q(S, A)]
+//!             (a truncated step bootstraps the same way; its A' is drawn and then dropped)
+//!         S <- S';  A <- A'
+//!     until terminated or truncated
+//! ```
+//!
+//! `A'` is chosen in [`Agent::update`] from the agent's stream and returned
+//! by the next [`Agent::act`], so the action the target used is the action
+//! taken.
+//!
+//! ```
+//! use carrot_algos::learners::{learn, Budget, Run, Sarsa, Settings};
+//! use carrot_core::{seeded, MdpEnv};
+//!
+//! let m = carrot_envs::delivery::delivery_grid();
+//! let out = learn::<Sarsa, _, _, _, _>(
+//!     &Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() },
+//!     &mut MdpEnv::timed(&m),
+//!     &Run::new(Budget::Episodes(500)),
+//!     None,
+//!     &mut seeded(0),
+//!     &mut seeded(1),
+//!     &mut (),
+//! )
+//! .unwrap();
+//! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! ```
+
+use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
+use rand::Rng;
+
+use super::{LearnError, Learner, Settings, Tabular};
+use crate::driver::{Agent, Clock};
+
+/// SARSA: the target is `R + γ Q(S', A')` with `A'` the action taken next.
+#[derive(Debug, Clone)]
+pub struct Sarsa {
+    t: Tabular,
+    next: Option<usize>,
+}
+
+impl Agent for Sarsa {
+    #[inline]
+    fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {
+        self.next = None;
+    }
+
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        match self.next.take() {
+            Some(a) => a,
+            None => self.t.choose(clock, obs, rng),
+        }
+    }
+
+    #[inline]
+    fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, rng: &mut R) {
+        let na = self.t.actions;
+        let bootstrap = if e.terminated {
+            self.next = None;
+            0.0
+        } else {
+            let next = self.t.choose_next(clock, e.next_obs, rng);
+            self.next = Some(next);
+            self.t.gamma * self.t.q.values()[e.next_obs * na + next]
+        };
+        let sa = e.obs * na + e.action;
+        let delta = e.reward + bootstrap - self.t.q.values()[sa];
+        self.t.apply(clock, sa, delta);
+    }
+
+    fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
+        self.next = None;
+        self.t.finish(stats);
+    }
+
+    fn rows(&self) -> Option<usize> {
+        Some(self.t.rows())
+    }
+
+    fn add_row(&mut self, name: String) {
+        self.t.add_row(name);
+    }
+}
+
+impl Learner for Sarsa {
+    fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
+        Ok(Sarsa { t: Tabular::new(s, spec, observe, initial)?, next: None })
+    }
+    fn table(&self) -> QTable {
+        self.t.q.clone()
+    }
+    fn into_table(self) -> QTable {
+        self.t.q
+    }
+}

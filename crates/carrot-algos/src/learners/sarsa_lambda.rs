@@ -1,0 +1,127 @@
+//! SARSA(λ) (Sutton & Barto §12.7, the tabular backward view): SARSA's TD
+//! error spread over the recently visited pairs by eligibility traces.
+//!
+//! ```text
+//! initialise Q(s, a) = q0 for all s, a
+//! for each episode:
+//!     e(s, a) <- 0 for all s, a
+//!     S <- reset();  A <- behaviour(S)              (ε-greedy, softmax or UCB on Q(S, .))
+//!     repeat:
+//!         R, S', terminated, truncated <- step(A)
+//!         if terminated: delta <- R - Q(S, A)                         (nothing is chosen)
+//!         else:          A' <- behaviour(S');  delta <- R + gamma Q(S', A') - Q(S, A)
+//!         e(S, A) <- 1              (replacing traces)
+//!                    e(S, A) + 1    (accumulating traces)
+//!         for every pair (s, a) with a trace:
+//!             Q(s, a) <- Q(s, a) + alpha delta e(s, a)
+//!             e(s, a) <- gamma lambda e(s, a)
+//!         S <- S';  A <- A'
+//!     until terminated or truncated
+//! ```
+//!
+//! A truncated step (a time limit, or the end of a step budget) bootstraps
+//! with `Q(S', A')` for an `A'` drawn there, which completes every traced
+//! pair's λ-return with the target's value of the last state; a terminated
+//! one does not bootstrap. The traces end with the episode. Only the pairs
+//! with a trace are touched (a list, not a sweep of `S x A`); a trace below
+//! [`super::tabular::TRACE_MIN`] is dropped. Under a rate counted per
+//! visit, `alpha` is each traced pair's own rate at its own visit count. `A'` is chosen in [`Agent::update`] and returned by the next
+//! [`Agent::act`]. λ = 0 is SARSA.
+//!
+//! ```
+//! use carrot_algos::learners::{learn, Budget, Run, SarsaLambda, Settings};
+//! use carrot_core::{seeded, MdpEnv};
+//!
+//! let m = carrot_envs::delivery::delivery_grid();
+//! let out = learn::<SarsaLambda, _, _, _, _>(
+//!     &Settings { lambda: 0.8, alpha: carrot_core::Schedule::constant(0.3), ..Settings::default() },
+//!     &mut MdpEnv::timed(&m),
+//!     &Run::new(Budget::Episodes(500)),
+//!     None,
+//!     &mut seeded(0),
+//!     &mut seeded(1),
+//!     &mut (),
+//! )
+//! .unwrap();
+//! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! ```
+
+use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
+use rand::Rng;
+
+use super::tabular::Eligibility;
+use super::{LearnError, Learner, Settings, Tabular};
+use crate::driver::{Agent, Clock};
+
+/// SARSA(λ) with replacing or accumulating traces.
+#[derive(Debug, Clone)]
+pub struct SarsaLambda {
+    t: Tabular,
+    lambda: f64,
+    traces: Eligibility,
+    next: Option<usize>,
+}
+
+impl Agent for SarsaLambda {
+    #[inline]
+    fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {
+        self.next = None;
+        self.traces.clear();
+    }
+
+    #[inline]
+    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        match self.next.take() {
+            Some(a) => a,
+            None => self.t.choose(clock, obs, rng),
+        }
+    }
+
+    #[inline]
+    fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, rng: &mut R) {
+        let na = self.t.actions;
+        let bootstrap = if e.terminated {
+            self.next = None;
+            0.0
+        } else {
+            let next = self.t.choose_next(clock, e.next_obs, rng);
+            self.next = Some(next);
+            self.t.gamma * self.t.q.values()[e.next_obs * na + next]
+        };
+        let sa = e.obs * na + e.action;
+        let delta = e.reward + bootstrap - self.t.q.values()[sa];
+        self.t.apply_traces(clock, &mut self.traces, sa, delta, self.t.gamma * self.lambda);
+        if e.terminated || e.truncated {
+            self.traces.clear();
+        }
+    }
+
+    fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
+        self.next = None;
+        self.traces.clear();
+        self.t.finish(stats);
+    }
+
+    fn rows(&self) -> Option<usize> {
+        Some(self.t.rows())
+    }
+
+    fn add_row(&mut self, name: String) {
+        self.t.add_row(name);
+        self.traces.grow(self.t.q.values().len());
+    }
+}
+
+impl Learner for SarsaLambda {
+    fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
+        let t = Tabular::new(s, spec, observe, initial)?;
+        let traces = Eligibility::new(s.traces, t.q.values().len());
+        Ok(SarsaLambda { t, lambda: s.lambda, traces, next: None })
+    }
+    fn table(&self) -> QTable {
+        self.t.q.clone()
+    }
+    fn into_table(self) -> QTable {
+        self.t.q
+    }
+}
