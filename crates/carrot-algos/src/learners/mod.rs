@@ -18,9 +18,11 @@
 //!
 //! Write `learners/NAME.rs` with a struct holding a [`Tabular`] (and what
 //! else the rule needs), implement [`Agent`] (`act`, `update`, `finish`)
-//! and [`Learner`] (`build`, `table`, `into_table`), and add one line to
-//! the `registry!` call in [`registry`]. The CLI's `--algorithm` and
-//! `carrot compare` pick it up from there.
+//! and [`Learner`] (`build`, `table`, `into_table`), declare it here
+//! (`pub mod NAME;` and its `pub use`), and add one line to the
+//! `registry!` call in [`registry`]. The CLI's `--algorithm`, `carrot
+//! compare`, the bench and the determinism test of every learner pick it
+//! up from there (ARCHITECTURE.md, carrot-algos).
 
 pub mod double_q;
 pub mod expected_sarsa;
