@@ -169,6 +169,17 @@ fn every_visit_monte_carlo_converges_on_delivery_grid() {
     }
 }
 
+#[test]
+fn dyna_q_converges_on_delivery_grid_and_frozen_lake() {
+    let s = Settings {
+        planning_steps: 2,
+        alpha: "visits:1:0.5".parse().unwrap(),
+        exploration: epsilon(Schedule::exponential(1.0, 0.9995, 0.1)),
+        ..frozen(0.99)
+    };
+    converges("dyna-q", s, 30_000, 0..3);
+}
+
 // ---------------------------------------------------------------- CliffWalking
 
 const COLS: usize = 12;

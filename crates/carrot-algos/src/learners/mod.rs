@@ -12,6 +12,7 @@
 //! * [`nstep_sarsa`], [`tree_backup`]: n-step SARSA and n-step Tree Backup.
 //! * [`sarsa_lambda`], [`q_lambda`]: SARSA(λ) and Watkins's Q(λ).
 //! * [`mc`]: first-visit and every-visit Monte Carlo control.
+//! * [`dyna_q`]: Dyna-Q, planning from a learned model.
 //! * [`offline`]: learning from a logged training set.
 //!
 //! # Adding a learner
@@ -25,6 +26,7 @@
 //! up from there (ARCHITECTURE.md, carrot-algos).
 
 pub mod double_q;
+pub mod dyna_q;
 pub mod expected_sarsa;
 pub mod explore;
 pub mod mc;
@@ -43,6 +45,7 @@ use rand::Rng;
 
 pub use crate::driver::{Agent, Budget, Clock, Run, RunError, RunSummary, Stop};
 pub use double_q::DoubleQ;
+pub use dyna_q::DynaQ;
 pub use expected_sarsa::ExpectedSarsa;
 pub use explore::{Exploration, Explorer};
 pub use mc::MonteCarlo;

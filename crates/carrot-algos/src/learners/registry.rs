@@ -72,4 +72,6 @@ registry! {
         "Watkins's Q(lambda): Q-learning with traces, cut at every exploratory action";
     "mc" => super::mc::MonteCarlo, ["visits"],
         "Monte Carlo control: each pair moves towards the return that followed it (first or every visit)";
+    "dyna-q" => super::dyna_q::DynaQ, ["planning_steps"],
+        "Dyna-Q: Q-learning plus planning_steps updates per step replayed from the last outcome seen of each pair";
 }
