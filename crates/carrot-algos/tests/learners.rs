@@ -93,6 +93,7 @@ fn converges(name: &str, settings: Settings, episodes: u64, seeds: std::ops::Ran
     for seed in seeds {
         let out = learn(name, &settings, &m, episodes, seed);
         let ratio = opt.grade_q_table(&m, &out.q).unwrap().ratio.unwrap();
+        eprintln!("{name} on FrozenLake-v1, {episodes} episodes, seed {seed}: ratio {ratio:.4}");
         assert!(ratio >= 0.99, "{name} on FrozenLake-v1, seed {seed}: ratio {ratio}");
     }
 }
@@ -337,5 +338,63 @@ fn every_learner_gives_bit_identical_tables_for_a_seed_and_different_ones_for_an
         assert_eq!(bits(&a.q), bits(&b.q), "{}", info.name);
         assert_eq!(a.returns, b.returns, "{}", info.name);
         assert_ne!(bits(&a.q), bits(&c.q), "{}", info.name);
+    }
+}
+
+// ------------------------------------------------------- terminated, truncated
+
+/// One state that pays 1 per step forever, γ 0.5, under a time limit of `limit`.
+fn endless(limit: u32) -> Mdp {
+    let mut b = MdpBuilder::new(1, 1);
+    b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1.0)).discount(0.5).max_steps(Some(limit));
+    b.build().unwrap()
+}
+
+/// One step paying 1 into a terminal state, γ 0.5.
+fn one_step() -> Mdp {
+    let mut b = MdpBuilder::new(2, 1);
+    b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 1.0)).terminal(1).discount(0.5);
+    b.build().unwrap()
+}
+
+#[test]
+fn every_learner_bootstraps_at_a_truncation_and_not_at_a_termination() {
+    let s = Settings {
+        alpha: Schedule::constant(0.5),
+        exploration: epsilon(Schedule::constant(0.0)),
+        ..Settings::default()
+    };
+    for info in LEARNERS {
+        // Cut every 1 or 3 steps by the time limit: Q -> 1 / (1 - 0.5) = 2, the value without the limit.
+        for limit in [1, 3] {
+            let q = learn(info.name, &s, &endless(limit), 300, 0).q.get(0, 0);
+            assert!((q - 2.0).abs() < 1e-6, "{} under a time limit of {limit}: Q = {q}", info.name);
+        }
+        // Cut by a step budget in the middle of an episode (a limit of 1000, a budget of 5 steps),
+        // starting from the true value 2: bootstrapping at the cut leaves it exactly there.
+        let m = endless(1000);
+        let from_two = Settings { initial_q: 2.0, ..s.clone() };
+        let run = Run::new(Budget::Steps(5));
+        let out =
+            with_learner(info.name, &from_two, &EnvSpec::of(&m), Observe::State, None, Under { m: &m, run }).unwrap();
+        assert_eq!((out.steps, out.terminated), (5, 0));
+        let q = out.q.get(0, 0);
+        assert!((q - 2.0).abs() < 1e-12, "{} cut by the step budget: Q = {q}", info.name);
+        // Terminating: Q -> 1.
+        let q = learn(info.name, &s, &one_step(), 300, 0).q.get(0, 0);
+        assert!((q - 1.0).abs() < 1e-6, "{} terminating: Q = {q}", info.name);
+    }
+}
+
+/// Run a learner under `run`.
+struct Under<'a> {
+    m: &'a Mdp,
+    run: Run,
+}
+
+impl WithLearner for Under<'_> {
+    type Output = LearnOutcome;
+    fn run<L: Learner>(self, learner: L) -> LearnOutcome {
+        run_learner(learner, &mut MdpEnv::timed(self.m), &self.run, &mut seeded(0), &mut seeded(1), &mut ()).unwrap()
     }
 }
