@@ -7,30 +7,56 @@
 //! exploration. [`learn`] runs any of them.
 //!
 //! * [`q_learning`]: Q-learning, exactly the refresher's algorithm.
+//! * [`sarsa`], [`expected_sarsa`]: on-policy TD control, sampled and expected.
+//! * [`double_q`]: Double Q-learning.
+//! * [`nstep_sarsa`], [`tree_backup`]: n-step SARSA and n-step Tree Backup.
+//! * [`sarsa_lambda`], [`q_lambda`]: SARSA(λ) and Watkins's Q(λ).
+//! * [`mc`]: first-visit and every-visit Monte Carlo control.
+//! * [`dyna_q`]: Dyna-Q, planning from a learned model.
 //! * [`offline`]: learning from a logged training set.
 //!
 //! # Adding a learner
 //!
 //! Write `learners/NAME.rs` with a struct holding a [`Tabular`] (and what
 //! else the rule needs), implement [`Agent`] (`act`, `update`, `finish`)
-//! and [`Learner`] (`build`, `table`, `into_table`), and add one line to
-//! the `registry!` call in [`registry`]. The CLI's `--algorithm` and
-//! `carrot compare` pick it up from there.
+//! and [`Learner`] (`build`, `table`, `into_table`), declare it here
+//! (`pub mod NAME;` and its `pub use`), and add one line to the
+//! `registry!` call in [`registry`]. The CLI's `--algorithm`, `carrot
+//! compare`, the bench and the determinism test of every learner pick it
+//! up from there (ARCHITECTURE.md, carrot-algos).
 
+pub mod double_q;
+pub mod dyna_q;
+pub mod expected_sarsa;
 pub mod explore;
+pub mod mc;
+pub mod nstep_sarsa;
 pub mod offline;
+pub mod q_lambda;
 pub mod q_learning;
 pub mod registry;
+pub mod sarsa;
+pub mod sarsa_lambda;
 pub mod tabular;
+pub mod tree_backup;
 
 use carrot_core::{Env, EnvError, EnvSpec, EpisodeStats, Event, Observe, Observer, QTable, Schedule, TimeLimit};
 use rand::Rng;
 
 pub use crate::driver::{Agent, Budget, Clock, Run, RunError, RunSummary, Stop};
+pub use double_q::DoubleQ;
+pub use dyna_q::DynaQ;
+pub use expected_sarsa::ExpectedSarsa;
 pub use explore::{Exploration, Explorer};
+pub use mc::MonteCarlo;
+pub use nstep_sarsa::NStepSarsa;
+pub use q_lambda::QLambda;
 pub use q_learning::QLearning;
 pub use registry::{with_learner, LearnerInfo, WithLearner, LEARNERS};
+pub use sarsa::Sarsa;
+pub use sarsa_lambda::SarsaLambda;
 pub use tabular::Tabular;
+pub use tree_backup::TreeBackup;
 
 /// How eligibility traces grow on a visit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -157,6 +183,19 @@ pub trait Learner: Agent + Sized {
     fn into_table(self) -> QTable {
         self.table()
     }
+}
+
+/// The largest n of an n-step learner (`--n`): the window of pending
+/// pairs holds at most n of them. Raise it here for longer returns; a
+/// return that long is Monte Carlo control ([`mc`]) in all but name.
+pub const MAX_N: usize = 1 << 16;
+
+/// Check n against [`MAX_N`].
+pub(crate) fn check_n(n: usize) -> Result<(), LearnError> {
+    if n == 0 || n > MAX_N {
+        return Err(LearnError::Config(format!("n (--n) must be in 1..={MAX_N}, found {n}")));
+    }
+    Ok(())
 }
 
 /// What a run produced.
