@@ -2,7 +2,7 @@
 //! learning-rate schedule with its visit counts, the exploration strategy,
 //! and the episode's TD-error statistics.
 
-use carrot_core::{Curve, EnvSpec, EpisodeStats, Observe, QTable, Schedule};
+use carrot_core::{EnvSpec, EpisodeStats, Observe, QTable, Schedule};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
