@@ -2,7 +2,8 @@
 //!
 //! Every environment here is an explicit [`carrot_core::Mdp`], so that one
 //! object serves planners (which read the model) and learners (which sample
-//! it through [`carrot_core::MdpEnv`]).
+//! it through [`carrot_core::MdpEnv`]). The drone also comes as a
+//! simulator ([`drone::DroneSim`]) for presets too large for a model.
 //!
 //! | name            | module          | what it is                                              |
 //! |-----------------|-----------------|---------------------------------------------------------|
@@ -10,6 +11,7 @@
 //! | `grid4x4`       | [`grid4x4`]     | the 4x4 gridworld of the refresher's 16 x 4 Q-table     |
 //! | `robot-nav`     | [`robot_nav`]   | robot navigation on Russell & Norvig's 4x3 world        |
 //! | `personality`   | [`personality`] | the course's Agent_with_Personality, with percepts      |
+//! | `drone`         | [`drone`]       | the refresher's drone delivery: city, battery, weather  |
 //!
 //! The grids are built with [`carrot_core::GridWorld`], the one definition
 //! of grid movement that map files use too.
@@ -19,6 +21,7 @@
 //! lists every name (see [`registry`]).
 
 pub mod delivery;
+pub mod drone;
 pub mod generate;
 pub mod grid4x4;
 pub mod gym;

@@ -81,6 +81,15 @@ pub enum EnvsError {
         /// What went wrong.
         error: GymError,
     },
+    /// A drone environment ([`crate::drone`]) that cannot be built.
+    #[error("{env}: {error}")]
+    Drone {
+        /// The environment as named.
+        env: String,
+        /// What went wrong.
+        #[source]
+        error: crate::drone::DroneError,
+    },
     /// The options were fine but the model they describe is not.
     #[error("{env}: {error}")]
     Model {
@@ -337,6 +346,18 @@ static BUILTINS: &[Builtin] = &[
         keys: &["states", "r1", "r2", "p", "discount"],
         build: build_forest,
     },
+    Builtin {
+        info: EnvInfo {
+            name: crate::drone::NAME,
+            summary: "the refresher's drone delivery in a 3D city: buildings, trees, other drones, battery, weather",
+            options: "preset=small|medium|large (small), seed=S, map=ROWS/ROWS, levels=Z, headings=4|8, speeds=V, \
+                      battery=B, weather=markov|calm|windy|rain, gust=P (0.2), drones=N, crash=end|bounce (end), \
+                      reward_delivery=R (100), reward_step=R (-1), reward_collision=R (-10), reward_battery=R (-0.1), \
+                      discount=G (0.99), max_steps=N, max_transitions=N (25000000)",
+        },
+        keys: crate::drone::OPTION_KEYS,
+        build: build_drone,
+    },
     // ---- plug-in point: more environments go here, one `Builtin` each ----
     // The generators (crate::generate: random MDPs, forest management) add
     // their entries here, with their keys and a
@@ -375,6 +396,10 @@ fn build_robot_nav(o: &Options) -> Result<Mdp, EnvsError> {
 
 fn build_personality(o: &Options) -> Result<Mdp, EnvsError> {
     personality::build(o.probability_or("discount", personality::DISCOUNT)?).map_err(|e| EnvsError::model(o.env(), e))
+}
+
+fn build_drone(o: &Options) -> Result<Mdp, EnvsError> {
+    crate::drone::from_options(o)?.model().map_err(|error| EnvsError::Drone { env: o.env().to_string(), error })
 }
 
 /// The registry table itself, for callers that want the keys or the builders.

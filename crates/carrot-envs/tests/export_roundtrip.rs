@@ -103,10 +103,14 @@ fn personality_round_trips_with_percepts_and_texts() {
 #[test]
 fn every_registered_builtin_exports_in_both_formats() {
     for b in carrot_envs::registry::table() {
-        let m = carrot_envs::make(b.info.name).unwrap().unwrap();
-        // random MDPs and forest pay rewards per (state, action), which the
+        // the drone's default (23,328 states) takes minutes through TOML in a
+        // debug build: a one-row city has every kind of outcome, in 864 states
+        let spec = if b.info.name == "drone" { "drone:map=D.a" } else { b.info.name };
+        let m = carrot_envs::make(spec).unwrap().unwrap();
+        // random MDPs and forest pay rewards per (state, action), the drone
+        // per outcome (collisions, deliveries, battery used), which the
         // course format cannot write; it must say so rather than write them
-        if matches!(b.info.name, "random" | "forest") {
+        if matches!(b.info.name, "random" | "forest" | "drone") {
             assert!(carrot_formats::course::write_course(&m).is_err(), "{}", b.info.name);
         } else {
             course_round_trip(&m);

@@ -1,0 +1,410 @@
+//! The drone environment: the explicit model, the simulator, and what the
+//! optimal policy does in the small preset.
+
+use std::collections::{HashMap, VecDeque};
+
+use carrot_algos::planners::ValueIteration;
+use carrot_core::{seeded, Env, Mdp, MdpEnv};
+use carrot_envs::drone::{self, action, Drone, DroneError, DroneState, Event, Outcomes};
+use carrot_envs::{make, EnvsError, Options};
+use rand::Rng;
+
+fn drone_of(options: &str) -> Drone {
+    drone::from_options(&Options::parse("drone", options).unwrap()).unwrap()
+}
+
+fn model_of(options: &str) -> Mdp {
+    let spec = if options.is_empty() { "drone".to_string() } else { format!("drone:{options}") };
+    make(&spec).unwrap().unwrap()
+}
+
+fn solve(m: &Mdp) -> Vec<usize> {
+    let vi = ValueIteration { tolerance: 1e-6, ..Default::default() };
+    vi.solve(m, &mut ()).unwrap().policy.0
+}
+
+#[test]
+fn state_counts_are_the_product_of_the_digit_sizes_for_every_preset() {
+    for (preset, states) in [("small", 23_328usize), ("medium", 829_440), ("large", 39_813_120)] {
+        let d = drone_of(&format!("preset={preset}"));
+        assert_eq!(d.num_states(), states, "{preset}");
+        assert_eq!(d.radix().iter().product::<usize>(), states, "{preset}");
+    }
+    // fixed weather has one weather value, no drones one phase
+    assert_eq!(drone_of("weather=calm").num_states(), 23_328 / 3);
+    assert_eq!(drone_of("preset=medium,drones=0").num_states(), 829_440 / 4);
+}
+
+#[test]
+fn state_indices_round_trip_through_their_digits() {
+    let d = drone_of("preset=medium");
+    let mut rng = seeded(3);
+    for _ in 0..1000 {
+        let s = rng.random_range(0..d.num_states());
+        assert_eq!(d.encode(&d.decode(s)), s);
+    }
+    let r = d.radix();
+    let last = DroneState {
+        x: r[0] - 1,
+        y: r[1] - 1,
+        z: r[2] - 1,
+        heading: r[3] - 1,
+        speed: r[4] - 1,
+        battery: r[5] - 1,
+        weather: r[6] - 1,
+        phase: r[7] - 1,
+        dest: r[8] - 1,
+    };
+    assert_eq!(d.encode(&last), d.num_states() - 1);
+    assert_eq!(d.encode(&DroneState { x: 1, ..d.decode(0) }), 1);
+    assert_eq!(d.encode(&DroneState { y: 1, ..d.decode(0) }), r[0]);
+}
+
+#[test]
+fn the_small_presets_model_has_rows_that_sum_to_one() {
+    let m = model_of("");
+    assert_eq!(m.num_states(), 23_328);
+    assert_eq!(m.action_names(), drone::ACTIONS);
+    let mut pairs = 0;
+    for s in 0..m.num_states() {
+        if m.is_terminal(s) {
+            assert_eq!(m.range(s, 0).len(), 0);
+            continue;
+        }
+        for a in 0..m.num_actions() {
+            let sum: f64 = m.outcomes(s, a).map(|o| o.prob).sum();
+            assert!((sum - 1.0).abs() < 1e-12, "({s}, {a}) sums to {sum}");
+            assert!(m.outcomes(s, a).all(|o| o.prob > 0.0));
+            pairs += 1;
+        }
+    }
+    assert!(pairs > 10_000, "{pairs} pairs with outcomes");
+    m.validate().unwrap();
+}
+
+/// The greedy action of `policy` followed along the most likely outcome
+/// (the first of equals) from the start state, until the episode ends:
+/// the states visited and the events.
+fn most_likely_route(d: &Drone, policy: &[usize], limit: usize) -> Vec<(usize, Event)> {
+    let mut s = d.start()[0].0;
+    let mut route = vec![(s, Event::None)];
+    let mut out = Outcomes::default();
+    for _ in 0..limit {
+        d.outcomes(s, policy[s], &mut out);
+        let best = out.as_slice().iter().fold(None::<&drone::DroneOutcome>, |b, o| match b {
+            Some(b) if b.prob >= o.prob => Some(b),
+            _ => Some(o),
+        });
+        let o = best.unwrap();
+        route.push((o.next, o.event));
+        s = o.next;
+        if o.terminates || d.is_terminal(s) {
+            break;
+        }
+    }
+    route
+}
+
+/// Fewest steps from the start to a delivery over collision-free moves, by
+/// breadth-first search over the drone's position, altitude, heading and
+/// speed (weather fixed, no other drones, battery held full).
+fn bfs_steps_to_delivery(d: &Drone) -> usize {
+    let start = d.start()[0].0;
+    let full = d.decode(start).battery;
+    let mut dist = HashMap::from([(start, 0usize)]);
+    let mut queue = VecDeque::from([start]);
+    let mut out = Outcomes::default();
+    while let Some(s) = queue.pop_front() {
+        for a in 0..d.num_actions() {
+            d.outcomes(s, a, &mut out);
+            for o in out.as_slice() {
+                match o.event {
+                    Event::Delivered => return dist[&s] + 1,
+                    Event::None => {
+                        let next = d.encode(&DroneState { battery: full, ..d.decode(o.next) });
+                        if !dist.contains_key(&next) {
+                            dist.insert(next, dist[&s] + 1);
+                            queue.push_back(next);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    panic!("no route to the address")
+}
+
+#[test]
+fn in_calm_weather_without_drones_value_iteration_flies_a_shortest_collision_free_route() {
+    // The battery term is off so that the fastest route is the optimal one.
+    let options = "weather=calm,drones=0,reward_battery=0";
+    let (d, m) = (drone_of(options), model_of(options));
+    let policy = solve(&m);
+    let shortest = bfs_steps_to_delivery(&d);
+    assert!(shortest >= 8, "the address is 6 cells away, plus take-off and landing: {shortest}");
+    // every episode, whatever the battery does, delivers in the fewest steps
+    let mut env = MdpEnv::new(&m);
+    let mut rng = seeded(7);
+    for _ in 0..20 {
+        let mut s = env.reset(&mut rng).unwrap().state;
+        let mut steps = 0;
+        loop {
+            let st = d.decode(s);
+            assert!(!d.city().blocked(st.x, st.y, st.z), "the route enters an obstacle at {}", d.state_name(s));
+            let step = env.step(policy[s], &mut rng).unwrap();
+            steps += 1;
+            assert_ne!(env.text(), "collision");
+            s = step.state;
+            if step.terminated {
+                assert_eq!(env.text(), "delivered");
+                break;
+            }
+            assert!(steps < 100);
+        }
+        assert_eq!(steps, shortest);
+    }
+}
+
+/// Whether a gust at `s` (one cell left or right of the heading) would hit
+/// the map's edge or an obstacle.
+fn gust_could_hit(d: &Drone, s: usize) -> bool {
+    let st = d.decode(s);
+    let c = d.city();
+    let h = d.config().headings;
+    let dirs8 = [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)];
+    [h - h / 4, h / 4].iter().any(|&side| {
+        let (dx, dy) = dirs8[((st.heading + side) % h) * (8 / h)];
+        let (x, y) = (st.x as isize + dx, st.y as isize + dy);
+        x < 0 || y < 0 || x >= c.width as isize || y >= c.height as isize || c.blocked(x as usize, y as usize, st.z)
+    })
+}
+
+#[test]
+fn with_gusts_value_iteration_keeps_a_margin_from_buildings() {
+    // In calm air the optimal route threads the one-cell gap in the wall...
+    let calm = drone_of("weather=calm,drones=0");
+    let route = most_likely_route(&calm, &solve(&model_of("weather=calm,drones=0")), 100);
+    assert_eq!(route.last().unwrap().1, Event::Delivered);
+    let airborne = |d: &Drone, s: usize| d.decode(s).z > 0;
+    assert!(route.iter().any(|&(s, _)| airborne(&calm, s) && gust_could_hit(&calm, s)), "the calm route keeps clear");
+    // ...in gusts it flies where no gust can push it into a building or off the map.
+    let windy = drone_of("weather=windy,drones=0");
+    let route = most_likely_route(&windy, &solve(&model_of("weather=windy,drones=0")), 100);
+    assert_eq!(route.last().unwrap().1, Event::Delivered);
+    for &(s, _) in &route {
+        assert!(!(airborne(&windy, s) && gust_could_hit(&windy, s)), "no margin at {}", windy.state_name(s));
+    }
+}
+
+/// The Wilson-Hilferty approximation of the chi-square quantile for `df`
+/// degrees of freedom at the standard normal quantile `z`.
+fn chi_square_quantile(df: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * df);
+    df * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+#[test]
+fn the_simulators_sampled_frequencies_match_the_models_probabilities() {
+    let d = drone_of("");
+    let m = model_of("");
+    let mut sim = d.clone().simulator();
+    let mut rng = seeded(11);
+    let n = 10_000u32;
+    let mut tested = 0;
+    let mut widest = 0;
+    for s in (0..d.num_states()).step_by(331).filter(|&s| !d.is_terminal(s)) {
+        for a in [action::FORWARD, action::ASCEND, action::HOVER] {
+            // group the model's outcomes by what an agent sees: next state, reward, end
+            let mut expected: HashMap<(usize, u64, bool), f64> = HashMap::new();
+            for o in m.outcomes(s, a) {
+                *expected.entry((o.next, o.reward.to_bits(), o.terminated)).or_default() += o.prob;
+            }
+            if expected.len() < 2 {
+                continue;
+            }
+            let mut counts: HashMap<(usize, u64, bool), u32> = HashMap::new();
+            for _ in 0..n {
+                sim.set_state(s).unwrap();
+                let step = sim.step(a, &mut rng).unwrap();
+                let key = (step.state, step.reward.to_bits(), step.terminated);
+                assert!(expected.contains_key(&key), "({s}, {a}): the simulator gave an outcome the model lacks");
+                *counts.entry(key).or_default() += 1;
+            }
+            let chi2: f64 = expected
+                .iter()
+                .map(|(k, &p)| {
+                    let e = p * f64::from(n);
+                    let o = f64::from(counts.get(k).copied().unwrap_or(0));
+                    (o - e).powi(2) / e
+                })
+                .sum();
+            let df = (expected.len() - 1) as f64;
+            // 1 - 1e-4 quantile: a sampler that is off fails, a right one passes (the seed is fixed)
+            assert!(chi2 < chi_square_quantile(df, 3.719), "({s}, {a}): chi-square {chi2} with {df} df");
+            widest = widest.max(expected.len());
+            tested += 1;
+        }
+    }
+    assert!(tested >= 50, "only {tested} pairs had more than one outcome");
+    assert!(widest >= 9, "no pair with gusts, weather and battery outcomes (widest {widest})");
+}
+
+#[test]
+fn the_simulator_and_the_model_take_the_same_steps_with_the_same_seed() {
+    let d = drone_of("crash=bounce");
+    let m = model_of("crash=bounce");
+    let mut sim = d.simulator();
+    let mut env = MdpEnv::new(&m);
+    let (mut rs, mut rm) = (seeded(5), seeded(5));
+    let mut pick = seeded(6);
+    let mut steps = 0;
+    for _ in 0..200 {
+        assert_eq!(sim.reset(&mut rs).unwrap(), env.reset(&mut rm).unwrap());
+        loop {
+            let a = pick.random_range(0..7);
+            let (x, y) = (sim.step(a, &mut rs).unwrap(), env.step(a, &mut rm).unwrap());
+            assert_eq!(x, y);
+            assert_eq!(sim.text(), env.text());
+            steps += 1;
+            if x.terminated {
+                break;
+            }
+        }
+    }
+    assert!(steps > 1000);
+}
+
+fn state(d: &Drone, x: usize, y: usize, z: usize, heading: usize, speed: usize, battery: usize) -> usize {
+    d.encode(&DroneState { x, y, z, heading, speed, battery, weather: 0, phase: 0, dest: 0 })
+}
+
+#[test]
+fn a_collision_pays_minus_ten_and_ends_the_episode_or_bounces() {
+    for (crash, ends) in [("end", true), ("bounce", false)] {
+        let d = drone_of(&format!("weather=calm,crash={crash},reward_battery=0"));
+        // at (3, 3), altitude 1, heading east at speed 1: the building at (4, 3) is ahead
+        let s = state(&d, 3, 3, 1, 1, 1, 3);
+        let mut out = Outcomes::default();
+        d.outcomes(s, action::FORWARD, &mut out);
+        for o in out.as_slice() {
+            assert_eq!(o.event, Event::Collision);
+            assert_eq!(o.reward, -1.0 - 10.0);
+            assert_eq!(o.terminates, ends);
+            let n = d.decode(o.next);
+            assert_eq!((n.x, n.y, n.z, n.speed), (3, 3, 1, 0), "stopped in the last free cell");
+        }
+    }
+}
+
+#[test]
+fn landing_at_the_address_delivers_and_the_texts_rewards_add_up() {
+    let d = drone_of("weather=calm");
+    // above the address (7, 4) at altitude 1, speed 1
+    let s = state(&d, 7, 4, 1, 1, 1, 3);
+    let mut out = Outcomes::default();
+    d.outcomes(s, action::DESCEND, &mut out);
+    assert_eq!(out.as_slice().len(), 2, "the battery keeps its level or drops one");
+    let level = 100.0 / 3.0;
+    // base drain 1% of a level of 33.3%: 0.03 chance of a one-level drop
+    for (o, (used, p)) in out.as_slice().iter().zip([(0.0, 0.97), (level, 0.03)]) {
+        assert_eq!(o.event, Event::Delivered);
+        assert!(o.terminates);
+        assert!((o.prob - p).abs() < 1e-12, "{}", o.prob);
+        assert!((o.reward - (100.0 - 1.0 - 0.1 * used)).abs() < 1e-12, "{}", o.reward);
+    }
+}
+
+#[test]
+fn an_empty_battery_ends_the_episode() {
+    let d = drone_of("weather=calm");
+    let s = state(&d, 2, 2, 1, 0, 0, 1);
+    let mut out = Outcomes::default();
+    d.outcomes(s, action::HOVER, &mut out);
+    let exhausted: Vec<_> = out.as_slice().iter().filter(|o| o.event == Event::Exhausted).collect();
+    assert_eq!(exhausted.len(), 1);
+    assert!(exhausted[0].terminates && d.is_terminal(exhausted[0].next));
+    // hovering drains base 1% + hover 1% of a 33.3% level
+    assert!((exhausted[0].prob - 0.06).abs() < 1e-12);
+}
+
+#[test]
+fn gusts_push_sideways_and_a_push_into_a_building_is_a_collision() {
+    let d = drone_of("weather=windy,gust=0.2");
+    // at (3, 4), altitude 1, heading east at speed 1: the next cell is the gap, walls north and south
+    let s = state(&d, 3, 4, 1, 1, 1, 3);
+    let mut out = Outcomes::default();
+    d.outcomes(s, action::FORWARD, &mut out);
+    let mut collided = 0.0;
+    let mut through = 0.0;
+    for o in out.as_slice() {
+        if o.event == Event::Collision {
+            collided += o.prob;
+            assert!(o.terminates);
+        } else {
+            let n = d.decode(o.next);
+            assert_eq!((n.x, n.y), (4, 4));
+            through += o.prob;
+        }
+    }
+    assert!((collided - 0.2).abs() < 1e-12 && (through - 0.8).abs() < 1e-12, "{collided} {through}");
+}
+
+#[test]
+fn other_drones_on_their_loops_are_obstacles_at_their_phase() {
+    let d = drone_of("map=D..../...../....a/patrol 2:1:1 2:2:1,weather=calm");
+    assert_eq!(d.radix()[7], 2);
+    // At (1, 1), altitude 1, heading east at speed 1. The other drone is at
+    // (2, 1) at phase 0 and at (2, 2) at phase 1; a step from phase p ends at p + 1.
+    let at = |phase| {
+        d.encode(&DroneState { x: 1, y: 1, z: 1, heading: 1, speed: 1, battery: 3, weather: 0, phase, dest: 0 })
+    };
+    let mut out = Outcomes::default();
+    d.outcomes(at(0), action::FORWARD, &mut out);
+    assert!(out.as_slice().iter().all(|o| o.event == Event::None), "(2, 1) is free at phase 1");
+    d.outcomes(at(1), action::FORWARD, &mut out);
+    assert!(out.as_slice().iter().all(|o| o.event == Event::Collision), "(2, 1) is taken at phase 0");
+}
+
+#[test]
+fn a_model_over_the_cap_is_a_typed_error_that_points_to_the_simulator() {
+    let e = make("drone:max_transitions=1000").unwrap_err();
+    match &e {
+        EnvsError::Drone { env, error: DroneError::TooManyTransitions { transitions, cap: 1000 } } => {
+            assert_eq!(env, "drone");
+            assert!(*transitions > 100_000, "{transitions}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("Drone::simulator"), "{e}");
+}
+
+#[test]
+fn bad_options_and_maps_are_clear_errors() {
+    let msg = |spec: &str| make(spec).unwrap_err().to_string();
+    assert_eq!(msg("drone:preset=huge"), "drone: option `preset=huge`: expected one of small, medium, large");
+    assert_eq!(msg("drone:headings=6"), "drone: headings: expected 4 or 8, found 6");
+    assert!(msg("drone:map=D.?/..a").contains("row 0, column 2: expected one of . T 1-9 D a-z, found '?'"));
+    assert!(
+        msg("drone:map=D9./99./..a").contains("cannot be reached from the depot"),
+        "{}",
+        msg("drone:map=D9./99./..a")
+    );
+    assert!(msg("drone:map=D.D/..a").contains("exactly one depot"));
+    assert!(msg("drone:drones=3").contains("drones: expected at most the number of patrol loops"));
+    assert!(msg("drone:map=D.a/patrol 9:9:1").contains("outside the map"));
+    assert!(msg("drone:weather=foggy").contains("expected one of markov, calm, windy, rain"));
+}
+
+#[test]
+fn a_seed_generates_the_city_and_the_same_seed_the_same_city() {
+    let a = drone_of("seed=4");
+    let b = drone_of("seed=4");
+    let c = drone_of("seed=5");
+    assert_eq!(a.city(), b.city());
+    assert_ne!(a.city(), c.city());
+    assert_ne!(a.city().to_text(), drone::SMALL_MAP);
+    let medium = drone_of("preset=medium");
+    assert_eq!(medium.city().patrols.len(), 2);
+    assert_eq!(medium.city().addresses.len(), 2);
+}
