@@ -3,12 +3,13 @@
 //! and tabular Q-learning against the value-iteration optimum.
 //!
 //! ```text
-//! cargo run --release -p carrot-envs --example drone_bench -- [SPEC_OPTIONS] [STEPS]
+//! cargo run --release -p carrot-envs --example drone_bench -- [SPEC_OPTIONS] [STEPS] [ALPHA]
 //! ```
 //!
 //! `SPEC_OPTIONS` are the drone options of the model to solve and learn
 //! (default `preset=medium`), `STEPS` the Q-learning budget in steps
-//! (default 200,000,000).
+//! (default 200,000,000), `ALPHA` its learning-rate schedule (default
+//! `poly:1:0.6:0.01@visit`, α = max(0.01, 1 / (1 + n)^0.6) for the n-th update of a pair).
 
 use std::time::Instant;
 
@@ -39,6 +40,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let options = args.first().cloned().unwrap_or_else(|| "preset=medium".to_string());
     let budget: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(200_000_000);
+    let alpha: Schedule = args.get(2).map_or("poly:1:0.6:0.01@visit", |s| s.as_str()).parse().expect("a schedule");
 
     println!("## states per preset");
     for preset in ["small", "medium", "large"] {
@@ -114,9 +116,9 @@ fn main() {
         t.elapsed().as_secs_f64()
     );
 
-    println!("\n## Q-learning on the simulator, {budget} steps");
+    println!("\n## Q-learning on the simulator, {budget} steps, alpha {alpha}");
     let settings = Settings {
-        alpha: Schedule::constant(0.1),
+        alpha,
         exploration: Exploration::EpsilonGreedy(Schedule::exponential(1.0, 0.9999, 0.02)),
         ..Settings::default()
     };

@@ -393,6 +393,7 @@ fn bad_options_and_maps_are_clear_errors() {
     assert!(msg("drone:map=D.D/..a").contains("exactly one depot"));
     assert!(msg("drone:drones=3").contains("drones: expected at most the number of patrol loops"));
     assert!(msg("drone:map=D.a/patrol 9:9:1").contains("outside the map"));
+    assert_eq!(msg("drone:speeds=00"), "drone: speeds: expected at least 1 speed level, found 0");
     assert!(msg("drone:weather=foggy").contains("expected one of markov, calm, windy, rain"));
 }
 

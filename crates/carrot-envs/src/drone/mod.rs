@@ -490,7 +490,7 @@ impl Drone {
             return Err(bad("headings", "4 or 8", c.headings));
         }
         if c.max_speed + 1 > MAX_SPEEDS {
-            return Err(bad("speeds", "a top speed from 0 to 7", c.max_speed));
+            return Err(bad("speeds", "1 to 8 speed levels", c.max_speed + 1));
         }
         if !(2..=MAX_BATTERY).contains(&c.battery_levels) {
             return Err(bad("battery", "2 to 101 battery levels", c.battery_levels));
@@ -930,10 +930,11 @@ pub fn from_options(o: &crate::Options) -> Result<Drone, crate::EnvsError> {
         .map_err(wrap)?;
     }
     c.headings = o.usize_or("headings", c.headings)?;
-    c.max_speed = o.usize_or("speeds", c.max_speed + 1)?.saturating_sub(1);
-    if o.get("speeds") == Some("0") {
+    let speeds = o.usize_or("speeds", c.max_speed + 1)?;
+    if speeds == 0 {
         return Err(wrap(bad("speeds", "at least 1 speed level", 0)));
     }
+    c.max_speed = speeds - 1;
     c.battery_levels = o.usize_or("battery", c.battery_levels)?;
     c.weather = match o.choice_or("weather", &["markov", "calm", "windy", "rain"], "markov")? {
         "calm" => WeatherMode::Fixed(Weather::Calm),
