@@ -470,8 +470,9 @@ pub struct Drone {
     radix: [usize; 9],
     num_states: usize,
     level_percent: f64,
-    /// `occupied[(p * Z + z) * H * W + y * W + x]`: another drone is there at phase p.
-    occupied: Vec<bool>,
+    /// `others[p * drones + j]`: the cell `(x, y, z)` of drone `j` at phase `p`
+    /// (at most [`city::MAX_PERIOD`] x [`city::MAX_PATROLS`] cells).
+    others: Vec<(usize, usize, usize)>,
 }
 
 fn bad(what: &'static str, expected: &'static str, found: impl ToString) -> DroneError {
@@ -541,19 +542,13 @@ impl Drone {
         if states > MAX_STATES as u128 {
             return Err(DroneError::TooManyStates { states, max: MAX_STATES });
         }
-        let cells = city.width * city.height * city.levels;
-        let mut occupied = vec![false; period * cells];
-        for p in 0..period {
-            for lp in city.patrols.iter().take(c.drones) {
-                let (x, y, z) = lp[p % lp.len()];
-                occupied[p * cells + (z * city.height + y) * city.width + x] = true;
-            }
-        }
+        let others =
+            (0..period).flat_map(|p| city.patrols.iter().take(c.drones).map(move |lp| lp[p % lp.len()])).collect();
         Ok(Drone {
             level_percent: 100.0 / (c.battery_levels - 1) as f64,
             radix,
             num_states: states as usize,
-            occupied,
+            others,
             config,
         })
     }
@@ -674,8 +669,8 @@ impl Drone {
             return false;
         }
         let (x, y) = (x as usize, y as usize);
-        let cells = c.width * c.height * c.levels;
-        !c.blocked(x, y, z) && !self.occupied[p * cells + (z * c.height + y) * c.width + x]
+        let n = self.config.drones;
+        !c.blocked(x, y, z) && !self.others[p * n..(p + 1) * n].contains(&(x, y, z))
     }
 
     /// The step direction of heading `h`.
