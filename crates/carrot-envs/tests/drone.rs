@@ -250,10 +250,33 @@ fn the_simulators_sampled_frequencies_match_the_models_probabilities() {
     assert!(widest >= 9, "no pair with gusts, weather and battery outcomes (widest {widest})");
 }
 
+/// A city with another drone, 8 headings, three speeds and bouncing
+/// collisions: every branch of the transition function.
+const BUSY: &str = "map=D...../..T.3./.....a/patrol 1:1:1 2:1:1 3:1:1 2:1:1,headings=8,speeds=3,crash=bounce";
+
+#[test]
+fn a_model_with_patrols_eight_headings_and_bounces_has_rows_that_sum_to_one() {
+    let m = model_of(BUSY);
+    assert_eq!(m.num_states(), 18 * 3 * 8 * 3 * 4 * 3 * 4);
+    for s in (0..m.num_states()).filter(|&s| !m.is_terminal(s)) {
+        for a in 0..m.num_actions() {
+            let sum: f64 = m.outcomes(s, a).map(|o| o.prob).sum();
+            assert!((sum - 1.0).abs() < 1e-12, "({s}, {a}) sums to {sum}");
+        }
+    }
+    m.validate().unwrap();
+}
+
 #[test]
 fn the_simulator_and_the_model_take_the_same_steps_with_the_same_seed() {
-    let d = drone_of("crash=bounce");
-    let m = model_of("crash=bounce");
+    for options in ["crash=bounce", BUSY] {
+        same_steps(options);
+    }
+}
+
+fn same_steps(options: &str) {
+    let d = drone_of(options);
+    let m = model_of(options);
     let mut sim = d.simulator();
     let mut env = MdpEnv::new(&m);
     let (mut rs, mut rm) = (seeded(5), seeded(5));
