@@ -1,0 +1,31 @@
+//! Pictures of carrot's results.
+//!
+//! * [`figure`]: learning curves, schedules, value and visit heatmaps on
+//!   grids and Q-table heatmaps, drawn with plotters as SVG or PNG.
+//! * [`term`]: coloured terminal renderings (Q-tables with the greedy
+//!   action highlighted, policy maps, values per cell) that follow
+//!   `NO_COLOR` and `--color auto|always|never`.
+//! * [`html`]: a self-contained HTML report (inline SVG and CSS, nothing
+//!   fetched) with a summary row per submission.
+//! * [`read`]: readers for metrics files and aggregated curves files.
+//! * [`data`]: the plain data drawn: per-episode metrics and curves.
+//!
+//! Nothing here prints or touches files except [`read::read_path`]; the
+//! caller decides where bytes go.
+
+pub mod colour;
+pub mod compose;
+pub mod data;
+pub mod error;
+pub mod figure;
+pub mod grid;
+pub mod html;
+pub mod read;
+pub mod record;
+pub mod term;
+
+pub use data::{Band, Curve, EpisodeMetrics, Field};
+pub use error::{PlotError, ReadError};
+pub use figure::{render, Figure, GridHeatmap, ImageFormat, LinePlot, PlotLimits, TableHeatmap};
+pub use grid::PolicyView;
+pub use record::{MetricsRecorder, VisitCounter};

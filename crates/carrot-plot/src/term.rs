@@ -1,0 +1,246 @@
+//! Coloured terminal renderings: a Q-table with the greedy action
+//! highlighted, a policy beside its map, and the value of each cell
+//! coloured by value.
+//!
+//! Colour is decided once by [`use_colour`] (`--color auto|always|never`
+//! and `NO_COLOR`) and carried as a [`Paint`]; with colour off the output is
+//! plain text that still marks everything (a `*` after greedy values, the
+//! map letters beside the arrows).
+
+use std::ffi::OsStr;
+use std::fmt::Write;
+
+use carrot_core::{GridLayout, QTable};
+
+use crate::colour::{self, Rgb};
+use crate::grid::{self, Kind, PolicyView};
+use crate::PlotError;
+
+/// When to colour: `--color auto|always|never`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColorChoice {
+    /// When writing to a terminal and `NO_COLOR` is unset or empty.
+    #[default]
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
+}
+
+/// One row per [`ColorChoice`]: its name on the command line.
+const CHOICES: [(ColorChoice, &str); 3] =
+    [(ColorChoice::Auto, "auto"), (ColorChoice::Always, "always"), (ColorChoice::Never, "never")];
+
+impl ColorChoice {
+    /// The choice named `name` (`auto`, `always` or `never`).
+    pub fn from_name(name: &str) -> Option<ColorChoice> {
+        CHOICES.iter().find(|c| c.1 == name).map(|c| c.0)
+    }
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        CHOICES.iter().find(|c| c.0 == self).map_or("auto", |c| c.1)
+    }
+    /// Every name.
+    pub fn names() -> [&'static str; 3] {
+        CHOICES.map(|c| c.1)
+    }
+}
+
+/// Whether to colour: `Always` and `Never` decide; `Auto` colours a
+/// terminal unless `no_color` (the value of `NO_COLOR`) is set and not
+/// empty, as <https://no-color.org> asks. The caller (the CLI) says
+/// whether the output is a terminal and passes `NO_COLOR`: this crate
+/// reads neither.
+pub fn use_colour(choice: ColorChoice, is_terminal: bool, no_color: Option<&OsStr>) -> bool {
+    match choice {
+        ColorChoice::Always => true,
+        ColorChoice::Never => false,
+        ColorChoice::Auto => is_terminal && no_color.is_none_or(OsStr::is_empty),
+    }
+}
+
+/// Writes text with or without ANSI colours (xterm 256 colours).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Paint {
+    /// Colour on.
+    pub on: bool,
+}
+
+impl Paint {
+    /// Colour on or off.
+    pub fn new(on: bool) -> Paint {
+        Paint { on }
+    }
+    /// `text` in bold, foreground `fg`.
+    pub fn strong(self, text: &str, fg: Rgb) -> String {
+        if self.on {
+            format!("\x1b[1;38;5;{}m{text}\x1b[0m", colour::xterm256(fg))
+        } else {
+            text.to_string()
+        }
+    }
+    /// `text` on background `bg`, in the ink that reads on it.
+    pub fn on_bg(self, text: &str, bg: Rgb) -> String {
+        if self.on {
+            let fg = colour::ink_on(bg);
+            format!("\x1b[38;5;{};48;5;{}m{text}\x1b[0m", colour::xterm256(fg), colour::xterm256(bg))
+        } else {
+            text.to_string()
+        }
+    }
+}
+
+const GREEDY: Rgb = Rgb(40, 200, 60);
+
+/// A Q-table as an aligned table: a header of action names, one named row
+/// per state; each greedy value (every tied maximum) is followed by `*` and,
+/// with colour, bold green.
+pub fn qtable(q: &QTable, precision: usize, paint: Paint) -> String {
+    let cells: Vec<Vec<(String, bool)>> = (0..q.rows())
+        .map(|s| {
+            let max = q.max(s);
+            q.row(s).iter().map(|v| (format!("{v:.precision$}"), *v == max)).collect()
+        })
+        .collect();
+    let name_w = q.row_names().iter().map(|n| n.chars().count()).max().unwrap_or(0).max("state".len());
+    let widths: Vec<usize> = (0..q.actions())
+        .map(|a| {
+            let data = cells.iter().map(|r| r[a].0.len() + 1).max().unwrap_or(0);
+            data.max(q.action_names()[a].chars().count())
+        })
+        .collect();
+    let mut out = String::new();
+    let _ = write!(out, "{:<name_w$}", "state");
+    for (a, w) in widths.iter().enumerate() {
+        let _ = write!(out, "  {:>w$}", q.action_names()[a]);
+    }
+    out.push('\n');
+    for (s, row) in cells.iter().enumerate() {
+        let _ = write!(out, "{:<name_w$}", q.row_names()[s]);
+        for ((text, greedy), w) in row.iter().zip(&widths) {
+            let pad = " ".repeat(w.saturating_sub(text.len() + 1));
+            if *greedy {
+                let _ = write!(out, "  {pad}{}", paint.strong(&format!("{text}*"), GREEDY));
+            } else {
+                let _ = write!(out, "  {pad}{text} ");
+            }
+        }
+        out.truncate(out.trim_end_matches(' ').len());
+        out.push('\n');
+    }
+    out
+}
+
+fn kind_colour(kind: Kind) -> Option<Rgb> {
+    match kind {
+        Kind::Wall => Some(colour::WALL),
+        Kind::Goal => Some(colour::GOAL),
+        Kind::Hazard => Some(colour::HAZARD),
+        Kind::Start => Some(colour::START),
+        Kind::Open => None,
+    }
+}
+
+fn cell(paint: Paint, text: &str, bg: Option<Rgb>) -> String {
+    match bg {
+        Some(bg) => paint.on_bg(text, bg),
+        None => text.to_string(),
+    }
+}
+
+/// A policy on its grid, beside the map: the map's letters on the left
+/// (`S` start, `G` goals, `X`/`H` hazards, `#` walls), the policy's arrows
+/// on the right (terminal cells keep their letter). With colour, walls,
+/// goals, hazards and the start are shaded on both sides.
+pub fn policy_map(
+    layout: &GridLayout,
+    terminal: &[bool],
+    policy: PolicyView<'_>,
+    paint: Paint,
+    max_cells: usize,
+) -> Result<String, PlotError> {
+    let marks = grid::marks(layout, terminal, Some(policy), max_cells)?;
+    let side = 2 * layout.cols.saturating_sub(1) + 1;
+    let mut out = format!("{:<side$}   policy\n", "map");
+    for r in 0..layout.rows {
+        let row = &marks[r * layout.cols..(r + 1) * layout.cols];
+        let map: Vec<String> = row.iter().map(|m| cell(paint, &m.letter.to_string(), kind_colour(m.kind))).collect();
+        let arrows: Vec<String> = row
+            .iter()
+            .map(|m| {
+                let ch = m.symbol.unwrap_or(m.letter);
+                cell(paint, &ch.to_string(), kind_colour(m.kind))
+            })
+            .collect();
+        let _ = writeln!(out, "{}   {}", map.join(" "), arrows.join(" "));
+    }
+    Ok(out)
+}
+
+/// The value of each cell, aligned, `#` for walls and the letter of
+/// terminal cells; with colour, each value on the value scale's colour
+/// (low purple to high yellow) and special cells shaded as in
+/// [`policy_map`].
+pub fn value_grid(
+    layout: &GridLayout,
+    values: &[f64],
+    terminal: &[bool],
+    precision: usize,
+    paint: Paint,
+    max_cells: usize,
+) -> Result<String, PlotError> {
+    let marks = grid::marks(layout, terminal, None, max_cells)?;
+    grid::check(layout, &[("values", values.len())], max_cells)?;
+    let shown = |m: &grid::Mark| match (m.kind, m.state) {
+        (Kind::Wall, _) | (_, None) => None,
+        (Kind::Goal, _) => None,
+        (Kind::Hazard, Some(s)) if terminal[s] => None,
+        (_, Some(s)) => Some(values[s]),
+    };
+    let (lo, hi) = colour::finite_range(marks.iter().filter_map(shown));
+    let texts: Vec<String> =
+        marks.iter().map(|m| shown(m).map_or_else(|| m.letter.to_string(), |v| format!("{v:.precision$}"))).collect();
+    let w = texts.iter().map(|t| t.chars().count()).max().unwrap_or(1);
+    let mut out = String::new();
+    for r in 0..layout.rows {
+        let line: Vec<String> = (r * layout.cols..(r + 1) * layout.cols)
+            .map(|i| {
+                let padded = format!("{:>w$}", texts[i]);
+                let bg = match shown(&marks[i]) {
+                    Some(v) => Some(colour::scale(colour::unit(v, lo, hi))),
+                    None => kind_colour(marks[i].kind),
+                };
+                cell(paint, &padded, bg)
+            })
+            .collect();
+        let _ = writeln!(out, "{}", line.join(" "));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_color_turns_auto_off_but_not_always() {
+        let set = Some(OsStr::new("1"));
+        assert!(!use_colour(ColorChoice::Auto, true, set));
+        assert!(use_colour(ColorChoice::Auto, true, Some(OsStr::new(""))));
+        assert!(use_colour(ColorChoice::Auto, true, None));
+        assert!(!use_colour(ColorChoice::Auto, false, None));
+        assert!(use_colour(ColorChoice::Always, false, set));
+        assert!(!use_colour(ColorChoice::Never, true, None));
+        for n in ColorChoice::names() {
+            assert_eq!(ColorChoice::from_name(n).map(ColorChoice::name), Some(n));
+        }
+    }
+
+    #[test]
+    fn colour_wraps_text_in_ansi_codes_only_when_on() {
+        assert_eq!(Paint::new(false).strong("x", GREEDY), "x");
+        let on = Paint::new(true).on_bg("x", colour::HAZARD);
+        assert!(on.starts_with("\x1b[") && on.ends_with("\x1b[0m") && on.contains('x'), "{on:?}");
+    }
+}

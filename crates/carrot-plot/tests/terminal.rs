@@ -1,0 +1,87 @@
+//! Terminal renderings, snapshot-tested with colour off (and a check that
+//! colour on only adds escape codes).
+
+mod common;
+
+use carrot_plot::figure::MAX_GRID_CELLS;
+use carrot_plot::term::{self, Paint};
+use carrot_plot::{compose, PolicyView};
+
+fn strip_ansi(s: &str) -> String {
+    let mut out = String::new();
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c == '\x1b' {
+            for d in chars.by_ref() {
+                if d == 'm' {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+#[test]
+fn q_table_marks_every_greedy_value() {
+    let m = common::grid();
+    let q = common::solved(&m);
+    insta::assert_snapshot!(term::qtable(&q, 3, Paint::new(false)));
+}
+
+#[test]
+fn policy_map_sits_beside_the_map() {
+    let m = common::grid();
+    let q = common::solved(&m);
+    let (policy, _) = compose::greedy(&q);
+    let view = PolicyView { actions: &policy, action_names: m.action_names() };
+    let text =
+        term::policy_map(m.layout().unwrap(), m.terminal_states(), view, Paint::new(false), MAX_GRID_CELLS).unwrap();
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn value_grid_aligns_values_and_keeps_letters() {
+    let m = common::grid();
+    let q = common::solved(&m);
+    let (_, values) = compose::greedy(&q);
+    let text =
+        term::value_grid(m.layout().unwrap(), &values, m.terminal_states(), 2, Paint::new(false), MAX_GRID_CELLS)
+            .unwrap();
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn colour_on_adds_only_escape_codes() {
+    let m = common::grid();
+    let q = common::solved(&m);
+    let (policy, values) = compose::greedy(&q);
+    let layout = m.layout().unwrap();
+    let view = PolicyView { actions: &policy, action_names: m.action_names() };
+    let pairs = [
+        (term::qtable(&q, 3, Paint::new(true)), term::qtable(&q, 3, Paint::new(false))),
+        (
+            term::policy_map(layout, m.terminal_states(), view, Paint::new(true), MAX_GRID_CELLS).unwrap(),
+            term::policy_map(layout, m.terminal_states(), view, Paint::new(false), MAX_GRID_CELLS).unwrap(),
+        ),
+        (
+            term::value_grid(layout, &values, m.terminal_states(), 2, Paint::new(true), MAX_GRID_CELLS).unwrap(),
+            term::value_grid(layout, &values, m.terminal_states(), 2, Paint::new(false), MAX_GRID_CELLS).unwrap(),
+        ),
+    ];
+    for (on, off) in pairs {
+        assert!(on.contains("\x1b["), "no colour in {on:?}");
+        assert!(!off.contains('\x1b'));
+        assert_eq!(strip_ansi(&on), off);
+    }
+}
+
+#[test]
+fn a_policy_shorter_than_the_states_is_an_error() {
+    let m = common::grid();
+    let view = PolicyView { actions: &[0, 1], action_names: m.action_names() };
+    let e = term::policy_map(m.layout().unwrap(), m.terminal_states(), view, Paint::new(false), MAX_GRID_CELLS);
+    assert!(matches!(e, Err(carrot_plot::PlotError::Shape { what: "policy actions", .. })), "{e:?}");
+}
