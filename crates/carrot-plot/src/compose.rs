@@ -208,3 +208,66 @@ pub fn section(input: SectionInput<'_>, limits: &PlotLimits) -> Result<Section, 
     }
     Ok(s)
 }
+
+/// The legend label of a metrics file: its file name without the
+/// extension and without a final seed part (`-seed3`, `_seed3`, `.seed3`),
+/// so that the seeds of one configuration share a label and are drawn as
+/// their mean with a 95% band.
+pub fn label_of_path(path: &std::path::Path) -> String {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let lower = stem.to_ascii_lowercase();
+    if let Some(i) = lower.rfind("seed") {
+        let digits = &stem[i + 4..];
+        let sep = stem[..i].chars().last();
+        if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) && matches!(sep, Some('-' | '_' | '.')) {
+            return stem[..i - 1].to_string();
+        }
+    }
+    stem
+}
+
+/// What `carrot plot` draws on the y axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum YAxis {
+    /// One field of the metrics.
+    Field(Field),
+    /// ε and α together.
+    Schedules,
+}
+
+impl YAxis {
+    /// `schedules` or a field's name.
+    pub fn from_name(name: &str) -> Option<YAxis> {
+        if name == "schedules" {
+            return Some(YAxis::Schedules);
+        }
+        Field::from_name(name).map(YAxis::Field)
+    }
+}
+
+/// The plot of labelled files: runs (metrics files; the same label makes
+/// seeds of one configuration) and aggregated curves (drawn as they are,
+/// for a return plot). `title` defaults to what is plotted.
+pub fn files_plot(
+    files: Vec<(String, crate::read::MetricsFile)>,
+    y: YAxis,
+    window: Option<usize>,
+    title: Option<&str>,
+) -> LinePlot {
+    let mut runs = Vec::new();
+    let mut curves = Vec::new();
+    for (label, f) in files {
+        match f {
+            crate::read::MetricsFile::Run(metrics) => runs.push(Run { label, metrics }),
+            crate::read::MetricsFile::Curves(cs) => curves.extend(cs),
+        }
+    }
+    let mut plot = match y {
+        YAxis::Schedules => schedules_plot(title.unwrap_or("Exploration and step size"), &runs),
+        YAxis::Field(field) => curves_plot(title.unwrap_or("Learning curve"), &runs, field, window),
+    };
+    if y == YAxis::Field(Field::Return) {
+        plot.curves.extend(curves);
+    }
+    plot
+}

@@ -219,6 +219,63 @@ pub fn value_grid(
     Ok(out)
 }
 
+/// The map with the agent's cell shown as `@` (reverse video with colour),
+/// for `carrot play`'s frames: `agent` is the agent's state.
+pub fn agent_map(
+    layout: &GridLayout,
+    terminal: &[bool],
+    agent: usize,
+    paint: Paint,
+    max_cells: usize,
+) -> Result<String, PlotError> {
+    let marks = grid::marks(layout, terminal, None, max_cells)?;
+    let mut out = String::new();
+    for r in 0..layout.rows {
+        let line: Vec<String> = marks[r * layout.cols..(r + 1) * layout.cols]
+            .iter()
+            .map(|m| {
+                if m.state == Some(agent) {
+                    if paint.on {
+                        "\x1b[7;1m@\x1b[0m".to_string()
+                    } else {
+                        "@".to_string()
+                    }
+                } else {
+                    cell(paint, &m.letter.to_string(), kind_colour(m.kind))
+                }
+            })
+            .collect();
+        let _ = writeln!(out, "{}", line.join(" "));
+    }
+    Ok(out)
+}
+
+/// One step of an episode as a line of a trace:
+/// `episode 0 step 3: r2c1 --right--> r2c2  reward -0.04  "text"`, with
+/// `(terminated)` or `(truncated)` at the end of the episode. Names past
+/// the lists are written as numbers.
+pub fn step_line(state_names: &[String], action_names: &[String], e: &carrot_core::Experience<'_>) -> String {
+    let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
+    let mut line = format!(
+        "episode {} step {}: {} --{}--> {}  reward {}",
+        e.episode,
+        e.t,
+        name(state_names, e.state),
+        name(action_names, e.action),
+        name(state_names, e.next_state),
+        e.reward
+    );
+    if !e.text.is_empty() {
+        let _ = write!(line, "  {:?}", e.text);
+    }
+    if e.terminated {
+        line.push_str("  (terminated)");
+    } else if e.truncated {
+        line.push_str("  (truncated)");
+    }
+    line
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

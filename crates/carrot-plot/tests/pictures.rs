@@ -219,3 +219,28 @@ fn non_finite_values_are_left_out_of_curves_without_failing() {
     let bytes = render(&LinePlot::new("t", "y", vec![c]), ImageFormat::Svg, None, &PlotLimits::default()).unwrap();
     assert!(svg_root_children(&bytes) > 5);
 }
+
+#[test]
+fn seed_suffixes_are_dropped_from_labels_so_seeds_group() {
+    use std::path::Path;
+    assert_eq!(compose::label_of_path(Path::new("out/alpha0.1-seed3.csv")), "alpha0.1");
+    assert_eq!(compose::label_of_path(Path::new("q_seed12.jsonl")), "q");
+    assert_eq!(compose::label_of_path(Path::new("seedless.csv")), "seedless");
+    assert_eq!(compose::label_of_path(Path::new("run-seedX.csv")), "run-seedX");
+}
+
+#[test]
+fn files_plot_groups_runs_and_adds_aggregated_curves_to_return_plots() {
+    use carrot_plot::compose::{files_plot, YAxis};
+    use carrot_plot::read::MetricsFile;
+    let files = vec![
+        ("a".to_string(), MetricsFile::Run(metrics(50, 0.1, 0))),
+        ("a".to_string(), MetricsFile::Run(metrics(50, 0.1, 1))),
+        ("b".to_string(), MetricsFile::Curves(vec![Curve::new("exp", vec![1.0, 2.0])])),
+    ];
+    let p = files_plot(files.clone(), YAxis::Field(Field::Return), Some(5), None);
+    assert_eq!(p.curves.len(), 2);
+    assert!(p.curves[0].band.is_some());
+    let s = files_plot(files, YAxis::from_name("schedules").unwrap(), None, None);
+    assert_eq!(s.curves.len(), 2, "ε and α of the one configuration");
+}

@@ -85,3 +85,31 @@ fn a_policy_shorter_than_the_states_is_an_error() {
     let e = term::policy_map(m.layout().unwrap(), m.terminal_states(), view, Paint::new(false), MAX_GRID_CELLS);
     assert!(matches!(e, Err(carrot_plot::PlotError::Shape { what: "policy actions", .. })), "{e:?}");
 }
+
+#[test]
+fn agent_map_puts_the_agent_on_its_cell() {
+    let m = common::grid();
+    let text = term::agent_map(m.layout().unwrap(), m.terminal_states(), 5, Paint::new(false), MAX_GRID_CELLS).unwrap();
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn step_lines_name_states_actions_and_the_output_text() {
+    let e = carrot_core::Experience {
+        episode: 2,
+        t: 7,
+        state: 0,
+        obs: 0,
+        action: 1,
+        reward: 1.5,
+        next_state: 1,
+        next_obs: 1,
+        percept: None,
+        terminated: true,
+        truncated: false,
+        text: "It makes me happy when you smile",
+    };
+    let names = ["happy".to_string(), "sad".to_string()];
+    let acts = ["wait".to_string(), "smile".to_string()];
+    insta::assert_snapshot!(term::step_line(&names, &acts, &e));
+}

@@ -1,0 +1,156 @@
+//! `carrot play`: watch a Q-table's greedy policy act, step by step.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::time::Duration;
+
+use carrot_algos::driver::{run_episodes, Acting, Budget, Run};
+use carrot_core::{Event, Experience, Mdp, MdpEnv, Observer};
+use carrot_plot::figure::MAX_GRID_CELLS;
+use carrot_plot::term::{self, ColorChoice, Paint};
+use clap::Args;
+
+use crate::app::{ModelOpts, RngKind};
+use crate::envarg;
+use crate::error::{CliError, Result};
+
+/// The longest `--delay`, in seconds.
+pub const MAX_DELAY_SECONDS: f64 = 60.0;
+
+/// `carrot play`.
+#[derive(Debug, Args)]
+pub struct PlayArgs {
+    /// The environment: a built-in name (with options) or a model file.
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    /// The Q-table whose greedy policy plays (ties broken at random).
+    #[arg(value_name = "Q-FILE")]
+    pub qfile: PathBuf,
+    #[command(flatten)]
+    pub env_opts: ModelOpts,
+    /// Seconds between steps when animating in a terminal (at most 60).
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.5)]
+    pub delay: f64,
+    /// Episodes to play.
+    #[arg(long, default_value_t = 1)]
+    pub episodes: u64,
+    /// Steps per episode when the environment has no time limit of its own (at least 1).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub max_episode_steps: u32,
+    /// Seed of the agent's tie-breaking and the environment's draws.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Colour: auto (a terminal without NO_COLOR), always or never.
+    #[arg(long, value_name = "WHEN", default_value = "auto", value_parser = ["auto", "always", "never"])]
+    pub color: String,
+}
+
+/// Shows each step: a redrawn frame in a terminal, a trace line otherwise.
+struct Player<'a, W: Write> {
+    mdp: &'a Mdp,
+    out: W,
+    animate: bool,
+    paint: Paint,
+    delay: Duration,
+    failed: Option<std::io::Error>,
+}
+
+impl<W: Write> Player<'_, W> {
+    fn write(&mut self, text: &str) {
+        if self.failed.is_none() {
+            if let Err(e) = self.out.write_all(text.as_bytes()).and_then(|()| self.out.flush()) {
+                self.failed = Some(e);
+            }
+        }
+    }
+}
+
+impl<W: Write> Observer for Player<'_, W> {
+    fn step(&mut self, e: &Experience<'_>) {
+        let line = term::step_line(self.mdp.state_names(), self.mdp.action_names(), e);
+        if !self.animate {
+            self.write(&format!("{line}\n"));
+            return;
+        }
+        let mut frame = String::from("\x1b[H\x1b[2J");
+        if let Some(layout) = self.mdp.layout() {
+            if let Ok(map) =
+                term::agent_map(layout, self.mdp.terminal_states(), e.next_state, self.paint, MAX_GRID_CELLS)
+            {
+                frame.push_str(&map);
+                frame.push('\n');
+            }
+        }
+        frame.push_str(&line);
+        frame.push('\n');
+        self.write(&frame);
+        std::thread::sleep(self.delay);
+    }
+
+    fn observe(&mut self, event: &Event) {
+        if let Event::Episode(s) = event {
+            let end = if s.terminated { "terminated" } else { "truncated" };
+            self.write(&format!("episode {}: return {} in {} steps ({end})\n", s.episode, s.return_, s.steps));
+            if self.animate {
+                std::thread::sleep(self.delay * 2);
+            }
+        }
+    }
+
+    fn should_stop(&self) -> bool {
+        self.failed.is_some()
+    }
+}
+
+pub fn run(args: PlayArgs) -> Result<()> {
+    if !(args.delay.is_finite() && (0.0..=MAX_DELAY_SECONDS).contains(&args.delay)) {
+        return Err(CliError::usage(format!("--delay must be between 0 and {MAX_DELAY_SECONDS} seconds")));
+    }
+    if args.episodes == 0 || args.max_episode_steps == 0 {
+        return Err(CliError::usage("--episodes and --max-episode-steps must be at least 1"));
+    }
+    let mut mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
+    if mdp.max_steps().is_none() {
+        mdp.set_max_steps(Some(args.max_episode_steps));
+    }
+    let q = crate::cmd::read_policy_table(&args.qfile)?;
+    if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
+        return Err(CliError::input(format!(
+            "{}: a {}x{} table does not fit {} ({} states, {} actions)",
+            args.qfile.display(),
+            q.rows(),
+            q.actions(),
+            args.env,
+            mdp.num_states(),
+            mdp.num_actions()
+        )));
+    }
+    let stdout = std::io::stdout();
+    let is_terminal = stdout.is_terminal();
+    let choice = ColorChoice::from_name(&args.color).unwrap_or_default();
+    let paint = Paint::new(term::use_colour(choice, is_terminal, std::env::var_os("NO_COLOR").as_deref()));
+    let mut player = Player {
+        mdp: &mdp,
+        out: stdout.lock(),
+        animate: is_terminal,
+        paint,
+        delay: Duration::from_secs_f64(args.delay),
+        failed: None,
+    };
+    let (mut agent_rng, mut env_rng) = envarg::rngs(args.seed, RngKind::Carrot);
+    let mut env = MdpEnv::timed(&mdp);
+    run_episodes(
+        &mut env,
+        &mut Acting(&q),
+        &Run::new(Budget::Episodes(args.episodes)),
+        &mut agent_rng,
+        &mut env_rng,
+        &mut player,
+    )
+    .map_err(|e| CliError::runtime(e.to_string()))?;
+    match player.failed {
+        Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Some(e) => Err(CliError::runtime(format!("writing the trace: {e}"))),
+        None => Ok(()),
+    }
+}

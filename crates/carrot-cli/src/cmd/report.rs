@@ -1,0 +1,167 @@
+//! `carrot report`: one self-contained HTML page (inline SVG and CSS,
+//! nothing fetched) with a section per Q-table and a summary row for each.
+
+use std::path::PathBuf;
+
+use carrot_algos::driver::{Budget, Run};
+use carrot_algos::evaluation::evaluate;
+use carrot_algos::evaluation::grade::{default_horizon, Optimum};
+use carrot_core::MdpEnv;
+use carrot_plot::compose::{self, SectionInput};
+use carrot_plot::html::Report;
+use carrot_plot::read::{self, MetricsFile, ReadLimits};
+use carrot_plot::PlotLimits;
+use clap::Args;
+
+use crate::app::{ModelOpts, RngKind};
+use crate::envarg;
+use crate::error::{CliError, Result};
+
+/// `carrot report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The environment: a built-in name (with options) or a model file.
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    /// Q-tables, one section each (with a summary row per table when there are several).
+    #[arg(value_name = "Q-FILE")]
+    pub qfiles: Vec<PathBuf>,
+    #[command(flatten)]
+    pub env_opts: ModelOpts,
+    /// Metrics files (one run each) for the learning curves; files whose names differ only in a final `-seedN`
+    /// are seeds of one run. With one Q-table they go in its section, otherwise in a section of their own.
+    #[arg(long = "metrics", value_name = "FILE")]
+    pub metrics: Vec<PathBuf>,
+    /// Aggregated curves files (`carrot compare`'s env,config,episode,n,mean,ci95), drawn in a section of their own.
+    #[arg(long = "curves", value_name = "FILE")]
+    pub curves: Vec<PathBuf>,
+    /// The page to write.
+    #[arg(long, short, value_name = "FILE", default_value = "report.html")]
+    pub out: PathBuf,
+    /// The page title.
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Episodes of the sampled evaluation of each Q-table.
+    #[arg(long, default_value_t = 1000)]
+    pub eval_episodes: u64,
+    /// Seed of the sampled evaluation.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+fn num(v: f64) -> String {
+    format!("{v:.4}")
+}
+
+pub fn run(args: ReportArgs) -> Result<()> {
+    if args.qfiles.is_empty() && args.metrics.is_empty() && args.curves.is_empty() {
+        return Err(CliError::usage("nothing to report: give Q-tables, --metrics or --curves"));
+    }
+    if args.eval_episodes == 0 {
+        return Err(CliError::usage("--eval-episodes must be at least 1"));
+    }
+    let mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
+    let limits = PlotLimits::default();
+    let read_all = |paths: &[PathBuf]| -> Result<Vec<(String, MetricsFile)>> {
+        paths
+            .iter()
+            .map(|p| {
+                read::read_path(p, &ReadLimits::default())
+                    .map(|f| (compose::label_of_path(p), f))
+                    .map_err(|e| CliError::input(format!("{}: {e}", p.display())))
+            })
+            .collect()
+    };
+    let mut runs = Vec::new();
+    let mut curves = Vec::new();
+    for (label, f) in read_all(&args.metrics)?.into_iter().chain(read_all(&args.curves)?) {
+        match f {
+            MetricsFile::Run(metrics) => runs.push(compose::Run { label, metrics }),
+            MetricsFile::Curves(c) => curves.extend(c),
+        }
+    }
+    let optimum = Optimum::compute(&mdp, default_horizon(&mdp));
+    let mut sections = Vec::new();
+    let one_table = args.qfiles.len() == 1;
+    for path in &args.qfiles {
+        let q = crate::cmd::read_policy_table(path)?;
+        if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
+            return Err(CliError::input(format!(
+                "{}: a {}x{} table does not fit {} ({} states, {} actions)",
+                path.display(),
+                q.rows(),
+                q.actions(),
+                args.env,
+                mdp.num_states(),
+                mdp.num_actions()
+            )));
+        }
+        let (mut a, mut e) = envarg::rngs(args.seed, RngKind::Carrot);
+        let eval = evaluate(
+            &mut MdpEnv::timed(&mdp),
+            &q,
+            &Run::new(Budget::Episodes(args.eval_episodes)),
+            &mut a,
+            &mut e,
+            crate::cmd::eval::goal_rule(Some(&mdp)),
+        )
+        .map_err(|e| CliError::runtime(e.to_string()))?;
+        let evaluation = vec![
+            ("episodes".to_string(), eval.episodes.to_string()),
+            ("mean return".to_string(), num(eval.mean_return)),
+            ("95% CI half-width".to_string(), num(eval.ci95)),
+            ("mean discounted return".to_string(), num(eval.mean_discounted_return)),
+            ("mean length (steps)".to_string(), num(eval.mean_length)),
+            ("goal rate".to_string(), num(eval.goal_rate)),
+        ];
+        let mut summary = vec![("mean return".to_string(), num(eval.mean_return))];
+        let mut grade = Vec::new();
+        let graded = optimum
+            .as_ref()
+            .map_err(|e| e.to_string())
+            .and_then(|o| o.grade_q_table(&mdp, &q).map_err(|e| e.to_string()));
+        match graded {
+            Ok(g) => {
+                let ratio = g.ratio.map_or_else(|| "n/a".to_string(), num);
+                grade = vec![
+                    ("value of the greedy policy".to_string(), num(g.policy_value)),
+                    ("optimal value".to_string(), num(g.optimal_value)),
+                    ("ratio".to_string(), ratio.clone()),
+                    ("regret".to_string(), num(g.regret)),
+                    ("optimal actions".to_string(), format!("{:.1}%", 100.0 * g.optimal_action_share)),
+                ];
+                summary.push(("grade (ratio)".to_string(), ratio));
+            }
+            Err(why) => grade.push(("grade".to_string(), format!("no optimum to grade against: {why}"))),
+        }
+        let section = compose::section(
+            SectionInput {
+                title: path.display().to_string(),
+                mdp: Some(&mdp),
+                q: Some(&q),
+                runs: if one_table { std::mem::take(&mut runs) } else { Vec::new() },
+                evaluation,
+                grade,
+                summary,
+                ..SectionInput::default()
+            },
+            &limits,
+        )
+        .map_err(|e| CliError::runtime(format!("drawing {}: {e}", path.display())))?;
+        sections.push(section);
+    }
+    if !runs.is_empty() || !curves.is_empty() {
+        let section = compose::section(
+            SectionInput { title: "Learning curves".into(), mdp: Some(&mdp), runs, curves, ..SectionInput::default() },
+            &limits,
+        )
+        .map_err(|e| CliError::runtime(format!("drawing the learning curves: {e}")))?;
+        sections.push(section);
+    }
+    let report = Report {
+        title: args.title.clone().unwrap_or_else(|| format!("carrot report: {}", args.env)),
+        subtitle: format!("{} Q-table(s) on {}", args.qfiles.len(), mdp.name()),
+        sections,
+    };
+    std::fs::write(&args.out, report.to_html()).map_err(|e| CliError::runtime(format!("{}: {e}", args.out.display())))
+}
