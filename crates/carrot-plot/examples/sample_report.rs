@@ -6,8 +6,9 @@
 //! ```
 //!
 //! Writes `report.html` (one section per configuration, with a summary),
-//! `curve.png`, `curve.svg`, `value.png`, `qtable.png`, `visits.png` and
-//! `metrics-<config>-<seed>.csv`, and prints how long each picture took.
+//! `curve.png`, `curve.svg`, `value.png`, `qtable.png`, `visits.png`, the
+//! seed-0 Q-table of each configuration `q-<alpha>.csv`, and
+//! `metrics-<alpha>-seed<seed>.csv`, and prints how long each picture took.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -17,6 +18,7 @@ use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
 use carrot_core::{seeded, MdpEnv, Schedule};
 use carrot_plot::compose::{self, SectionInput};
 use carrot_plot::html::Report;
+use carrot_plot::read::Encoding;
 use carrot_plot::{render, Field, GridHeatmap, ImageFormat, MetricsRecorder, PlotLimits, TableHeatmap, VisitCounter};
 
 type Error = Box<dyn std::error::Error>;
@@ -56,19 +58,13 @@ fn main() -> Result<(), Error> {
             )?;
             let (rec, v) = obs;
             visits = v;
-            let mut csv =
-                String::from("episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value\n");
-            for m in &rec.episodes {
-                csv.push_str(&format!(
-                    "{},{},{},{},{},{},{},{},\n",
-                    m.episode, m.return_, m.length, m.epsilon, m.alpha, m.mean_abs_td, m.terminated, m.truncated
-                ));
-            }
-            std::fs::write(out.join(format!("metrics-{alpha}-{seed}.csv")), csv)?;
+            let file = std::fs::File::create(out.join(format!("metrics-{alpha}-seed{seed}.csv")))?;
+            carrot_plot::read::write_metrics(std::io::BufWriter::new(file), &rec.episodes, Encoding::Csv)?;
             runs.push(compose::Run { label: label.clone(), metrics: rec.episodes });
             q.get_or_insert(outcome.q);
         }
         let q = q.ok_or("no run")?;
+        carrot_formats::qtable_io::write_qtable(&out.join(format!("q-{alpha}.csv")), &q, &Default::default())?;
         let grade = grade_q_table(&mdp, &q, default_horizon(&mdp))?;
         let ratio = grade.ratio.map_or_else(|| "n/a".to_string(), |r| format!("{r:.3}"));
         let section = timed(&format!("report section {label} (4 SVG figures)"), || {

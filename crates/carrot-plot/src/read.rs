@@ -278,6 +278,46 @@ fn json_metrics(v: &serde_json::Value, line: u64) -> Result<EpisodeMetrics, Read
     })
 }
 
+/// Write `metrics` as a metrics file in `encoding`: the header (CSV) and
+/// one row or JSON object per episode, with the keys of
+/// [`METRICS_COLUMNS`] (`greedy_value` empty or null when not computed).
+/// What [`read`] reads back.
+pub fn write_metrics<W: std::io::Write>(
+    mut w: W,
+    metrics: &[EpisodeMetrics],
+    encoding: Encoding,
+) -> std::io::Result<()> {
+    if encoding == Encoding::Csv {
+        writeln!(w, "{}", METRICS_COLUMNS.join(","))?;
+    }
+    for m in metrics {
+        match encoding {
+            Encoding::Csv => writeln!(
+                w,
+                "{},{},{},{},{},{},{},{},{}",
+                m.episode,
+                m.return_,
+                m.length,
+                m.epsilon,
+                m.alpha,
+                m.mean_abs_td,
+                m.terminated,
+                m.truncated,
+                m.greedy_value.map_or_else(String::new, |v| v.to_string())
+            )?,
+            Encoding::Jsonl => {
+                let v = serde_json::json!({
+                    "episode": m.episode, "return": m.return_, "length": m.length, "epsilon": m.epsilon,
+                    "alpha": m.alpha, "mean_abs_td": m.mean_abs_td, "terminated": m.terminated,
+                    "truncated": m.truncated, "greedy_value": m.greedy_value,
+                });
+                writeln!(w, "{v}")?
+            }
+        }
+    }
+    w.flush()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -320,6 +360,16 @@ mod tests {
         assert_eq!((c[0].label.as_str(), &c[0].episodes[..], &c[0].mean[..]), ("a", &[0, 1][..], &[1.0, 2.0][..]));
         assert_eq!(c[0].band.as_ref().unwrap().hi, vec![1.5, 2.25]);
         assert_eq!((c[1].label.as_str(), c[1].band.is_none()), ("b", true));
+    }
+
+    #[test]
+    fn written_metrics_read_back_the_same_in_both_encodings() {
+        let m = run(read(CSV.as_bytes(), Encoding::Csv, &ReadLimits::default()).unwrap());
+        for enc in [Encoding::Csv, Encoding::Jsonl] {
+            let mut buf = Vec::new();
+            write_metrics(&mut buf, &m, enc).unwrap();
+            assert_eq!(run(read(&buf[..], enc, &ReadLimits::default()).unwrap()), m, "{enc:?}");
+        }
     }
 
     #[test]

@@ -276,6 +276,35 @@ pub fn step_line(state_names: &[String], action_names: &[String], e: &carrot_cor
     line
 }
 
+/// What `carrot show` prints: the Q-table with its greedy values marked,
+/// then the greedy policy (ties to the first action) beside the map and the
+/// value of each cell when `mdp` is a grid whose states are the table's
+/// rows, else the policy as one line per state.
+pub fn show(q: &QTable, mdp: Option<&carrot_core::Mdp>, precision: usize, paint: Paint) -> String {
+    let mut out = qtable(q, precision, paint);
+    let actions: Vec<usize> = (0..q.rows()).map(|s| q.greedy_first(s)).collect();
+    out.push_str("\nGreedy policy (ties to the first action)\n");
+    let grid = mdp.filter(|m| m.num_states() == q.rows()).and_then(|m| m.layout().map(|l| (m, l)));
+    if let Some((m, layout)) = grid {
+        let view = PolicyView { actions: &actions, action_names: q.action_names() };
+        let values: Vec<f64> = (0..q.rows()).map(|s| q.max(s)).collect();
+        let drawn = policy_map(layout, m.terminal_states(), view, paint, crate::figure::MAX_GRID_CELLS).and_then(|p| {
+            value_grid(layout, &values, m.terminal_states(), precision.min(3), paint, crate::figure::MAX_GRID_CELLS)
+                .map(|v| format!("{p}\nValue max_a Q(s, a)\n{v}"))
+        });
+        if let Ok(text) = drawn {
+            out.push_str(&text);
+            return out;
+        }
+    }
+    let terminal = match mdp {
+        Some(m) if m.num_states() == q.rows() => m.terminal_states().to_vec(),
+        _ => vec![false; q.rows()],
+    };
+    out.push_str(&carrot_report::policy_list(q.row_names(), &actions, &terminal, q.action_names()));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

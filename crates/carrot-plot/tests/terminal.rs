@@ -113,3 +113,18 @@ fn step_lines_name_states_actions_and_the_output_text() {
     let acts = ["wait".to_string(), "smile".to_string()];
     insta::assert_snapshot!(term::step_line(&names, &acts, &e));
 }
+
+#[test]
+fn show_prints_the_table_the_policy_map_and_the_values_of_a_grid() {
+    let m = common::grid();
+    let q = common::solved(&m);
+    insta::assert_snapshot!(term::show(&q, Some(&m), 2, Paint::new(false)));
+}
+
+#[test]
+fn show_without_a_grid_lists_the_policy() {
+    let m = common::grid();
+    let q = common::solved(&m);
+    let text = term::show(&q, None, 2, Paint::new(false));
+    assert!(text.contains("r0c0  down\n") && !text.contains("map"), "{text}");
+}
