@@ -86,7 +86,7 @@ pub(crate) fn check(
 }
 
 /// The marks of every cell, row-major. `terminal` and the policy's actions
-/// must cover the layout's states (see [`check`]).
+/// must cover the layout's states, or the result is a [`PlotError::Shape`].
 pub fn marks(
     layout: &GridLayout,
     terminal: &[bool],

@@ -244,3 +244,45 @@ fn files_plot_groups_runs_and_adds_aggregated_curves_to_return_plots() {
     let s = files_plot(files, YAxis::from_name("schedules").unwrap(), None, None);
     assert_eq!(s.curves.len(), 2, "ε and α of the one configuration");
 }
+
+#[test]
+fn png_titles_are_drawn_with_the_embedded_font() {
+    let m = common::grid();
+    let visits = vec![1.0; m.num_states()];
+    let fig = |title: &str| GridHeatmap {
+        title: title.into(),
+        value_label: String::new(),
+        layout: m.layout().unwrap(),
+        values: &visits,
+        terminal: m.terminal_states(),
+        policy: None,
+        precision: None,
+    };
+    let dark_in_title = |title: &str| {
+        let png = Png::decode(&render(&fig(title), ImageFormat::Png, None, &PlotLimits::default()).unwrap());
+        (10..300).flat_map(|x| (8..34).map(move |y| (x, y))).filter(|&(x, y)| png.at(x, y).0 < 100).count()
+    };
+    assert_eq!(dark_in_title(""), 0);
+    assert!(dark_in_title("Value of every cell") > 100, "no glyphs drawn");
+}
+
+#[test]
+fn a_report_section_holds_the_curves_the_policy_map_and_the_q_table() {
+    use carrot_plot::compose::SectionInput;
+    use carrot_plot::html::Report;
+    let m = common::grid();
+    let q = common::solved(&m);
+    let s = compose::section(
+        SectionInput { title: "t".into(), mdp: Some(&m), q: Some(&q), runs: runs(), ..SectionInput::default() },
+        &PlotLimits::default(),
+    )
+    .unwrap();
+    let kinds: Vec<&str> = s.figures.iter().map(|f| f.kind.as_str()).collect();
+    assert_eq!(kinds, ["learning-curve", "schedule", "policy-map", "q-table"]);
+    assert_eq!(s.env.map.as_deref(), Some("S...\n.#.X\n...G\n"));
+    let html = Report { sections: vec![s], ..Report::default() }.to_html();
+    for f in ["data-kind=\"policy-map\"><svg", "data-kind=\"learning-curve\"><svg"] {
+        assert!(html.contains(f), "{f}");
+    }
+    assert!(!html.contains("<?xml") && !html.contains("<script"));
+}
