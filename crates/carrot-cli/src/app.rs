@@ -68,6 +68,12 @@ pub enum Command {
     Sample(crate::cmd::sample::SampleArgs),
     /// Serve an environment over TCP with protocol v1 (docs/protocol.md).
     Serve(crate::cmd::serve::ServeArgs),
+    /// Plot learning curves or schedules from metrics files, as PNG or SVG.
+    Plot(crate::cmd::plot::PlotArgs),
+    /// Play a Q-table's greedy policy step by step, with each step's reward and output text.
+    Play(crate::cmd::play::PlayArgs),
+    /// Write one self-contained HTML report: environment, hyperparameters, curves, policy map, grade.
+    Report(crate::cmd::report::ReportArgs),
 }
 
 const LEARN_EXAMPLES: &str = "\
@@ -301,6 +307,10 @@ pub struct LearnArgs {
     /// and the exact value of the greedy policy every --metrics-every episodes on explicit models.
     #[arg(long, value_name = "FILE")]
     pub metrics: Option<PathBuf>,
+    /// Draw the learning curve here (.png or .svg): return per episode with a rolling mean; with --seeds,
+    /// the mean over seeds with a 95% band.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
     /// With --metrics: compute the greedy policy's exact value every K episodes (0: never).
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub metrics_every: u64,

@@ -189,6 +189,12 @@ pub fn run(args: LearnArgs) -> Result<()> {
     if let Some(p) = &args.metrics {
         check_output(p)?;
     }
+    if let Some(p) = &args.plot {
+        check_output(p)?;
+        if carrot_plot::ImageFormat::of_path(p).is_none() {
+            return Err(CliError::usage(format!("--plot {}: expected a file name ending in .png or .svg", p.display())));
+        }
+    }
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
     if remote && args.env.is_some() {
         return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));
@@ -243,6 +249,7 @@ struct SeedRun {
     grade: Option<(Option<u32>, f64, std::result::Result<Grade, String>)>,
     out: Option<PathBuf>,
     metrics: Option<PathBuf>,
+    plotted: Vec<carrot_plot::EpisodeMetrics>,
 }
 
 /// How much of the table the run visited.
@@ -392,9 +399,10 @@ fn run_seed<E: Env, P: Observer>(
     };
     let (mut agent_rng, mut env_rng) = seeding.streams(0);
     let mut coverage = Coverage { counts: Vec::new(), actions: spec.actions };
+    let mut plotted = args.plot.as_ref().map(|_| carrot_plot::MetricsRecorder::default());
     let started = Instant::now();
     let result = {
-        let mut observers = (Also(&mut *progress), (Also(&mut coverage), Also(&mut metrics)));
+        let mut observers = (Also(&mut *progress), (Also(&mut coverage), (Also(&mut metrics), Also(&mut plotted))));
         let go = Go {
             env: &mut env,
             run: &plan.run,
@@ -488,7 +496,22 @@ fn run_seed<E: Env, P: Observer>(
         }
         _ => None,
     };
-    Ok(SeedRun { seed, outcome, secs, coverage, evaluation, grade, out, metrics: metrics_path })
+    let plotted = plotted.map(|r| r.episodes).unwrap_or_default();
+    Ok(SeedRun { seed, outcome, secs, coverage, evaluation, grade, out, metrics: metrics_path, plotted })
+}
+
+/// Draw the learning curve of `runs` into `path`.
+fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
+    let label = plan.algorithm.to_string();
+    let data: Vec<carrot_plot::compose::Run> =
+        runs.iter().map(|r| carrot_plot::compose::Run { label: label.clone(), metrics: r.plotted.clone() }).collect();
+    let title = format!("{} on {}", plan.algorithm, plan.name);
+    let plot = carrot_plot::compose::curves_plot(&title, &data, carrot_plot::Field::Return, None);
+    let format = carrot_plot::ImageFormat::of_path(path)
+        .ok_or_else(|| CliError::usage(format!("--plot {}: expected .png or .svg", path.display())))?;
+    let bytes = carrot_plot::render(&plot, format, None, &carrot_plot::PlotLimits::default())
+        .map_err(|e| CliError::runtime(format!("cannot draw {}: {e}", path.display())))?;
+    crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 
 fn mean_last(v: &[f64], n: usize) -> f64 {
@@ -539,6 +562,9 @@ fn coverage_json(r: &SeedRun, model: Option<&Mdp>) -> Value {
 }
 
 fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) -> Result<()> {
+    if let Some(p) = &args.plot {
+        write_plot(p, plan, &[&r])?;
+    }
     let outcome = &r.outcome;
     let goal = has_goal(model);
     if args.json {
@@ -617,6 +643,9 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     if let Some(p) = &r.metrics {
         let _ = writeln!(out, "wrote {}", p.display());
     }
+    if let Some(p) = &args.plot {
+        let _ = writeln!(out, "wrote {}", p.display());
+    }
     output::print(&out)
 }
 
@@ -692,6 +721,9 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
             p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
         ));
         crate::error::written(carrot_formats::metrics::write_curves(&path, &curve))?;
+    }
+    if let Some(p) = &args.plot {
+        write_plot(p, plan, &runs.iter().collect::<Vec<_>>())?;
     }
     let report = multi_report(args, plan, &runs);
     output::print(&report)?;

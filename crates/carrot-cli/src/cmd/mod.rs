@@ -9,6 +9,9 @@ pub mod generate;
 pub mod grade;
 pub mod learn;
 pub mod offline;
+pub mod play;
+pub mod plot;
+pub mod report;
 mod rollout;
 pub mod sample;
 pub mod serve;
@@ -58,5 +61,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Generate(a) => generate::run(a),
         Command::Sample(a) => sample::run(a),
         Command::Serve(a) => serve::run(a),
+        Command::Plot(a) => plot::run(a),
+        Command::Play(a) => play::run(a),
+        Command::Report(a) => report::run(a),
     }
 }
