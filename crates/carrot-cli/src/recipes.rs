@@ -55,18 +55,22 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
 /// Where an episode's time limit came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LimitSource {
-    /// The environment's own (or `--time-limit`).
+    /// `--time-limit` (0: none).
+    Flag,
+    /// The environment's own.
     Environment,
     /// The recipe's, because the environment has none.
     Recipe,
 }
 
-/// The time limit that training and evaluation share: the environment's
-/// own (which `--time-limit` sets), else the recipe's.
-pub fn time_limit(spec: &EnvSpec, recipe: &Recipe) -> (u32, LimitSource) {
-    match spec.max_steps {
-        Some(n) => (n, LimitSource::Environment),
-        None => (recipe.time_limit, LimitSource::Recipe),
+/// The time limit that training, evaluation and logging share:
+/// `--time-limit` (0 for none), else the environment's own, else the recipe's.
+pub fn time_limit(flag: Option<u32>, spec: &EnvSpec, recipe: &Recipe) -> (Option<u32>, LimitSource) {
+    match (flag, spec.max_steps) {
+        (Some(0), _) => (None, LimitSource::Flag),
+        (Some(n), _) => (Some(n), LimitSource::Flag),
+        (None, Some(n)) => (Some(n), LimitSource::Environment),
+        (None, None) => (Some(recipe.time_limit), LimitSource::Recipe),
     }
 }
 

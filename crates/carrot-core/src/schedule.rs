@@ -195,6 +195,15 @@ impl Schedule {
                 return Err(ScheduleError::new(format!("{what}: the power must be >= 0, found {power}")));
             }
         }
+        let points: &[f64] = match self.curve {
+            Curve::Constant(v) => &[v],
+            Curve::Exponential { start, min, .. } | Curve::Polynomial { start, min, .. } => &[start, min],
+            Curve::Linear { start, end, .. } => &[start, end],
+            Curve::Visits { scale, .. } => &[scale],
+        };
+        if let Some(x) = points.iter().find(|x| !(lo..=hi).contains(*x)) {
+            return Err(ScheduleError::new(format!("{what} must be in [{lo}, {hi}], found {x}")));
+        }
         let (a, b) = self.range();
         if !finite || a < lo || b > hi || a.is_nan() || b.is_nan() {
             return Err(ScheduleError::new(format!(
@@ -354,6 +363,8 @@ mod tests {
         let e = "exp:1:1.5:0".parse::<Schedule>().unwrap().check("epsilon", 0.0, 1.0).unwrap_err();
         assert!(e.to_string().contains("decay"), "{e}");
         let e = Schedule::constant(2.0).check("epsilon", 0.0, 1.0).unwrap_err();
-        assert!(e.to_string().contains("epsilon must stay in [0, 1]"), "{e}");
+        assert_eq!(e.to_string(), "epsilon must be in [0, 1], found 2");
+        let e = Schedule::exponential(-1.0, 0.9, 0.05).check("epsilon", 0.0, 1.0).unwrap_err();
+        assert_eq!(e.to_string(), "epsilon must be in [0, 1], found -1");
     }
 }

@@ -52,8 +52,13 @@ fn run_in<E: Env>(
     args: &EvalArgs,
 ) -> Result<()> {
     check_fit(q, env.spec(), observe, qfile)?;
-    let (limit, source) = time_limit(env.spec(), &recipe_for(name, model));
-    let mut env = TimeLimit::with_limit(env, Some(limit));
+    let (limit, source) = time_limit(args.env_opts.time_limit, env.spec(), &recipe_for(name, model));
+    if limit.is_none() && !has_goal(model) {
+        return Err(CliError::usage(
+            "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
+        ));
+    }
+    let mut env = TimeLimit::with_limit(env, limit);
     let (mut a, mut e) = args.seeding.streams(0);
     let report = greedy_evaluation(&mut env, model, q, observe, args.episodes, (&mut a, &mut e))?;
     // Exact grading: only for explicit models, with a table keyed on states.
@@ -71,14 +76,13 @@ fn run_in<E: Env>(
         return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
     let whose = match source {
+        LimitSource::Flag => "--time-limit",
         LimitSource::Environment => "the environment's time limit",
         LimitSource::Recipe => "the recipe's time limit; the environment has none",
     };
-    let mut out = format!(
-        "Greedy evaluation of {qfile}, {} episodes of at most {limit} steps ({whose})\n{}",
-        report.episodes,
-        eval_text(&report, goal)
-    );
+    let steps = limit.map_or("no step limit".to_string(), |n| format!("at most {n} steps ({whose})"));
+    let mut out =
+        format!("Greedy evaluation of {qfile}, {} episodes, {steps}\n{}", report.episodes, eval_text(&report, goal));
     if let Some((horizon, discount, g)) = &grade {
         out.push_str(&grade_text(*horizon, *discount, g));
     }

@@ -43,7 +43,7 @@ struct Plan {
     settings: Settings,
     gamma: f64,
     run: Run,
-    limit: u32,
+    limit: Option<u32>,
     limit_source: LimitSource,
     start: StartKind,
     start_is_default: bool,
@@ -63,8 +63,13 @@ impl Plan {
             (None, Some(e)) => Budget::Episodes(e),
             (None, None) => Budget::Episodes(recipe.episodes),
         };
-        let (limit, limit_source) = time_limit(spec, &recipe);
+        let (limit, limit_source) = time_limit(args.env_opts.time_limit, spec, &recipe);
         let continuing = model.is_some() && !has_goal(model);
+        if continuing && limit.is_none() && matches!(budget, Budget::Episodes(_)) {
+            return Err(CliError::usage(
+                "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
+            ));
+        }
         let (start, start_is_default) = match (args.start, model) {
             (Some(s), _) => (s, false),
             (None, _) if continuing => (StartKind::Uniform, true),
@@ -163,8 +168,8 @@ fn check_output(path: &Path) -> Result<()> {
         _ => Path::new("."),
     };
     if !dir.is_dir() {
-        return Err(CliError::usage(format!(
-            "cannot write {}: there is no directory {}",
+        return Err(CliError::runtime(format!(
+            "cannot write {}: No such file or directory (checked before the run: there is no directory {})",
             path.display(),
             dir.display()
         )));
@@ -192,7 +197,10 @@ pub fn run(args: LearnArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         check_output(p)?;
         if carrot_plot::ImageFormat::of_path(p).is_none() {
-            return Err(CliError::usage(format!("--plot {}: expected a file name ending in .png or .svg", p.display())));
+            return Err(CliError::usage(format!(
+                "--plot {}: expected a file name ending in .png or .svg",
+                p.display()
+            )));
         }
     }
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
@@ -373,7 +381,7 @@ fn run_seed<E: Env, P: Observer>(
     progress: &mut P,
 ) -> Result<SeedRun> {
     let seed = seeding.seed;
-    let mut env = TimeLimit::with_limit(env, Some(plan.limit));
+    let mut env = TimeLimit::with_limit(env, plan.limit);
     let spec = env.spec().clone();
     let multi = args.seeds.is_some();
     let out = args.out.as_ref().map(|p| if multi { seed_path(p, seed) } else { p.clone() });
@@ -465,7 +473,7 @@ fn run_seed<E: Env, P: Observer>(
         let report = match model {
             // Evaluation starts where the model says, whatever the training starts were.
             Some(m) => {
-                let mut fresh = TimeLimit::with_limit(MdpEnv::new(m), Some(plan.limit));
+                let mut fresh = TimeLimit::with_limit(MdpEnv::new(m), plan.limit);
                 grading::greedy_evaluation(
                     &mut fresh,
                     model,
@@ -525,6 +533,7 @@ fn mean_last(v: &[f64], n: usize) -> f64 {
 
 fn limit_text(plan: &Plan) -> String {
     let whose = match plan.limit_source {
+        LimitSource::Flag => "--time-limit",
         LimitSource::Environment => "the environment's",
         LimitSource::Recipe => "the recipe's; the environment has none",
     };
@@ -536,7 +545,10 @@ fn limit_text(plan: &Plan) -> String {
             StartKind::Exploring => "exploring (a random state and first action)".to_string(),
         },
     };
-    format!("episodes: at most {} steps ({whose}); start: {start}", plan.limit)
+    match plan.limit {
+        Some(n) => format!("episodes: at most {n} steps ({whose}); start: {start}"),
+        None => format!("episodes: no time limit (--time-limit 0); start: {start}"),
+    }
 }
 
 fn coverage_text(r: &SeedRun, model: Option<&Mdp>) -> String {

@@ -151,8 +151,8 @@ fn learn_from<E: Env>(
             crate::grading::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
             let (mut a, mut r) = args.seeding.streams(1);
             let recipe = recipe_for(name.unwrap_or(""), model);
-            let (limit, _) = crate::recipes::time_limit(e.spec(), &recipe);
-            let mut timed = carrot_core::TimeLimit::with_limit(e, Some(limit));
+            let (limit, _) = crate::recipes::time_limit(args.env_opts.time_limit, e.spec(), &recipe);
+            let mut timed = carrot_core::TimeLimit::with_limit(e, limit);
             Some(crate::grading::greedy_evaluation(
                 &mut timed,
                 model,

@@ -195,8 +195,8 @@ fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour
     if let Behaviour::Greedy { q, .. } = behaviour {
         crate::grading::check_fit(q, &spec, observe, &args.policy)?;
     }
-    let (limit, _) = time_limit(&spec, &recipe_for(name, model));
-    let mut env = TimeLimit::with_limit(env, Some(limit));
+    let (limit, _) = time_limit(args.env_opts.time_limit, &spec, &recipe_for(name, model));
+    let mut env = TimeLimit::with_limit(env, limit);
     let writer = crate::error::written(TransitionWriter::create(&args.out, TransitionFormat::from_path(&args.out)))?;
     let mut log = Log { writer, failed: None };
     let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
