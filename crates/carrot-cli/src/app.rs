@@ -68,6 +68,8 @@ pub enum Command {
     Sample(crate::cmd::sample::SampleArgs),
     /// Serve an environment over TCP with protocol v1 (docs/protocol.md).
     Serve(crate::cmd::serve::ServeArgs),
+    /// Run a grid of learners x hyperparameters x seeds on environments, in parallel; rank the results.
+    Compare(crate::cmd::compare::CompareArgs),
     /// Plot learning curves or schedules from metrics files, as PNG or SVG.
     Plot(crate::cmd::plot::PlotArgs),
     /// Play a Q-table's greedy policy step by step, with each step's reward and output text.

@@ -10,6 +10,7 @@ mod learner_opts;
 mod output;
 mod recipes;
 mod suggest;
+mod training;
 
 use clap::Parser;
 

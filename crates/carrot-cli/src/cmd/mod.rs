@@ -1,6 +1,7 @@
 //! One module per subcommand; `run` is the one `match` on the mode.
 
 mod check;
+pub mod compare;
 mod envs;
 mod eval;
 pub mod evaluate_policy;
@@ -61,6 +62,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Generate(a) => generate::run(a),
         Command::Sample(a) => sample::run(a),
         Command::Serve(a) => serve::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Play(a) => play::run(a),
         Command::Report(a) => report::run(a),
