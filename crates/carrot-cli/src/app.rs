@@ -37,7 +37,7 @@ pub struct Cli {
 pub enum Command {
     /// Learn a Q-table (Q-learning, SARSA, Double Q, n-step, traces, Monte Carlo, Dyna-Q), then show and grade it.
     #[command(after_help = LEARN_EXAMPLES)]
-    Learn(LearnArgs),
+    Learn(Box<LearnArgs>),
     /// Run a Q-table's greedy policy in an environment and report the reward it collects.
     #[command(after_help = EVAL_EXAMPLES)]
     Eval(EvalArgs),

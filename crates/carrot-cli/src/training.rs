@@ -280,7 +280,7 @@ impl Observer for Metrics<'_> {
         self.failed.is_some()
     }
     fn wants_table(&self, episode: u64) -> bool {
-        self.every > 0 && self.optimum.is_some() && (episode + 1) % self.every == 0
+        self.every > 0 && self.optimum.is_some() && (episode + 1).is_multiple_of(self.every)
     }
     fn table(&mut self, _episode: u64, q: &QTable) {
         if let (Some((m, opt)), Some(p)) = (&self.optimum, &mut self.pending) {

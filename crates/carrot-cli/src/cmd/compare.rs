@@ -183,7 +183,7 @@ fn learn_args(exp: &Experiment, env: &str, seed: u64, dir: &Path, cfg: &Config) 
     let cli = Cli::try_parse_from(&argv).map_err(|e| CliError::usage(e.to_string()))?;
     let Command::Learn(mut args) = cli.command else { unreachable!("the first word is learn") };
     args.learner = cfg.opts.clone();
-    Ok(args)
+    Ok(*args)
 }
 
 pub fn run(args: CompareArgs) -> Result<()> {
@@ -257,6 +257,23 @@ pub fn run(args: CompareArgs) -> Result<()> {
 
 type Job = (usize, usize, u64, LearnArgs, Plan);
 
+/// One configuration's results on one environment.
+struct Ranked {
+    config: usize,
+    mean: f64,
+    ci: f64,
+    /// The exact grade's ratio over seeds: mean, 95% half-width, worst.
+    grade: Option<(f64, f64, f64)>,
+    runs: usize,
+}
+
+impl Ranked {
+    /// What the ranking sorts on: the grade where there is one, else the mean return.
+    fn key(&self) -> f64 {
+        self.grade.map_or(self.mean, |g| g.0)
+    }
+}
+
 fn report(exp: &Experiment, configs: &[Config], jobs: &[Job], results: Vec<Result<SeedRun>>, out: &Path) -> Result<()> {
     let mut finished: Vec<Vec<Vec<SeedRun>>> =
         exp.envs.iter().map(|_| configs.iter().map(|_| Vec::new()).collect()).collect();
@@ -273,7 +290,7 @@ fn report(exp: &Experiment, configs: &[Config], jobs: &[Job], results: Vec<Resul
     let mut rows: Vec<Vec<String>> = Vec::new();
     let mut text = String::new();
     for (e, env) in exp.envs.iter().enumerate() {
-        let mut ranked: Vec<(usize, f64, f64, Option<(f64, f64, f64)>, usize)> = Vec::new();
+        let mut ranked: Vec<Ranked> = Vec::new();
         for (c, cfg) in configs.iter().enumerate() {
             let runs = &finished[e][c];
             if runs.is_empty() {
@@ -288,19 +305,16 @@ fn report(exp: &Experiment, configs: &[Config], jobs: &[Job], results: Vec<Resul
                 let (rm, rci) = mean_ci(&ratios);
                 (rm, rci, ratios.iter().copied().fold(f64::INFINITY, f64::min))
             });
-            ranked.push((c, m, ci, grade, runs.len()));
+            ranked.push(Ranked { config: c, mean: m, ci, grade, runs: runs.len() });
         }
-        ranked.sort_by(|a, b| {
-            let key = |x: &(usize, f64, f64, Option<(f64, f64, f64)>, usize)| x.3.map_or(x.1, |g| g.0);
-            key(b).partial_cmp(&key(a)).unwrap_or(std::cmp::Ordering::Equal)
-        });
+        ranked.sort_by(|a, b| b.key().partial_cmp(&a.key()).unwrap_or(std::cmp::Ordering::Equal));
         let _ = writeln!(text, "\n{env}");
         let _ = writeln!(
             text,
             "  {:>4}  {:<40}  {:>5}  {:>20}  {:>18}  {:>7}",
             "rank", "config", "runs", "last-100 return", "ratio", "worst"
         );
-        for (rank, (c, m, ci, grade, n)) in ranked.iter().enumerate() {
+        for (rank, Ranked { config: c, mean: m, ci, grade, runs: n }) in ranked.iter().enumerate() {
             let g = grade.map_or(("-".to_string(), "-".to_string()), |(rm, rci, w)| {
                 (format!("{rm:.4} ± {rci:.4}"), format!("{w:.4}"))
             });

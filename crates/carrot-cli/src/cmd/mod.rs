@@ -49,7 +49,7 @@ pub fn read_policy_table(path: &Path) -> Result<QTable> {
 /// Run the command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Learn(a) => learn::run(a),
+        Command::Learn(a) => learn::run(*a),
         Command::Eval(a) => eval::run(a),
         Command::Show(a) => show::run(a),
         Command::Check(a) => check::run(a),
