@@ -56,7 +56,7 @@ pub fn eval_text(r: &EvalReport, has_goal: bool) -> String {
 /// state or a terminating outcome (an environment program is assumed to
 /// have one). A model without is a continuing task: it has no goal.
 pub fn has_goal(model: Option<&Mdp>) -> bool {
-    model.is_none_or(|m| m.terminal_states().iter().any(|&t| t) || (0..m.num_transitions()).any(|k| m.terminates(k)))
+    model.is_none_or(|m| !crate::recipes::continuing(m))
 }
 
 /// Which terminating transitions reached a goal: on a grid, entering a `G`

@@ -52,6 +52,27 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
     time_limit: 200,
 };
 
+/// A model with no terminal state and no recipe of its own (a continuing
+/// task such as a Russell & Norvig maze with no exits). Uniform starts (the
+/// CLI's default there) with a uniformly random behaviour visit every pair
+/// evenly, and Q-learning, being off-policy, learns Q* from them; the rate
+/// 1/n^0.6 per pair averages the noise away. On the 6x6 course maze
+/// (`examples/rn-maze.grid`, γ 0.99) the greedy policy is optimal in every
+/// cell in 9 of the seeds 0..10 (10 M steps each, about 2 s). On-policy learners (SARSA and kin) learn the
+/// random policy's values from this behaviour: give them an `--epsilon`.
+const CONTINUING: Recipe = Recipe {
+    episodes: 10_000,
+    alpha: Schedule { curve: carrot_core::Curve::Visits { scale: 1.0, power: 0.6 }, per: carrot_core::Per::Visit },
+    gamma: None,
+    epsilon: Schedule::exponential(1.0, 1.0, 1.0),
+    time_limit: DEFAULT_TIME_LIMIT,
+};
+
+/// Whether a model's episodes can never end: no terminal state and no terminating outcome.
+pub fn continuing(m: &Mdp) -> bool {
+    !m.terminal_states().iter().any(|&t| t) && !(0..m.num_transitions()).any(|k| m.terminates(k))
+}
+
 /// Where an episode's time limit came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LimitSource {
@@ -157,6 +178,7 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
                 }
             }
         }
+        _ if model.is_some_and(continuing) => CONTINUING,
         _ => GENERIC,
     }
 }

@@ -231,3 +231,13 @@ fn an_experiment_with_an_unknown_key_names_it() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("unknown field `algoritm`"), "{}", stderr(&o));
 }
+
+#[test]
+fn the_default_learner_acts_optimally_in_every_reachable_cell_of_the_course_maze_in_9_of_10_seeds() {
+    // A 6x6 maze in Russell & Norvig's style: walls, +1/-1/-0.04 cells, 0.8/0.1/0.1, no terminal state, γ 0.99.
+    let maze = repo().join("examples/rn-maze.grid");
+    let v = json(&["learn", maze.to_str().unwrap(), "--seeds", "0..10", "--eval-episodes", "0", "--json"]);
+    let shares: Vec<f64> = v["seeds"].as_array().unwrap().iter().map(|r| r["optimal_action_share"].as_f64().unwrap()).collect();
+    let perfect = shares.iter().filter(|&&s| s == 1.0).count();
+    assert!(perfect >= 9, "optimal in every reachable cell in only {perfect} of 10 seeds: {shares:?}");
+}

@@ -280,6 +280,7 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
                     "mean_return_last_100": mean_last(&r.outcome.returns, 100),
                     "evaluation": r.evaluation.as_ref().map(|e| e.mean_return),
                     "ratio": ratio(r), "ratio_all": ratio_all(r),
+                    "optimal_action_share": r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).map(|g| g.optimal_action_share),
                     "out": r.out.as_ref().map(|p| p.display().to_string()),
                 })
             })
