@@ -125,7 +125,7 @@ pub struct LearnerOpts {
     /// sarsa-lambda, q-lambda: how traces grow on a visit [default: replacing].
     #[arg(long, value_enum, value_name = "KIND")]
     pub traces: Option<TracesKind>,
-    /// dyna-q: planning updates from the learned model per real step [default: 10].
+    /// dyna-q: planning updates from the learned model per real step [default: 5].
     #[arg(long, value_name = "N")]
     pub planning_steps: Option<usize>,
     /// mc: average the first visit of a pair in each episode, or every visit [default: every].

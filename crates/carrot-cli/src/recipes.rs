@@ -127,13 +127,28 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
             let big = model.map_or(name == "FrozenLake8x8-v1", |m| m.num_states() > 16);
             if big && (slippery || model.is_none()) {
                 FROZEN_LAKE_8X8
-            } else {
+            } else if big || !slippery {
                 Recipe {
                     episodes: 20_000,
                     alpha: Schedule::constant(0.1),
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9995, 0.01),
                     time_limit: if big { 200 } else { 100 },
+                }
+            } else {
+                // FrozenLake-v1: a rate of 1/n^0.6 per pair averages the slips away, and a floor of
+                // 0.05 keeps every learner exploring; measured over seeds 0..9, every learner but
+                // Dyna-Q (whose model keeps only the last outcome of a pair) reaches 0.95 of the
+                // optimum in at least 9 of 10 seeds.
+                Recipe {
+                    episodes: 40_000,
+                    alpha: Schedule {
+                        curve: carrot_core::Curve::Visits { scale: 1.0, power: 0.6 },
+                        per: carrot_core::Per::Visit,
+                    },
+                    gamma: Some(0.99),
+                    epsilon: Schedule::exponential(1.0, 0.9998, 0.05),
+                    time_limit: 100,
                 }
             }
         }

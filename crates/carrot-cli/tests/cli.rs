@@ -196,6 +196,9 @@ fn the_personality_example_file_is_the_builtin_model() {
 fn every_example_file_checks() {
     for entry in std::fs::read_dir(repo().join("examples")).unwrap() {
         let path = entry.unwrap().path();
+        if path.is_dir() {
+            continue; // examples/experiments holds `carrot compare` files, not models
+        }
         let file = path.display().to_string();
         let out = ok(&["check", &file]);
         assert!(out.contains(": valid"), "{out}");

@@ -197,7 +197,7 @@ fn a_continuing_model_without_a_time_limit_is_refused_rather_than_run_for_ever()
 fn compare_runs_the_example_experiment_and_each_run_equals_carrot_learn() {
     let d = tmp();
     let out = path(&d, "res");
-    let file = repo().join("examples/experiment.toml");
+    let file = repo().join("examples/experiments/delivery.toml");
     let report = ok(&["compare", file.to_str().unwrap(), "--out", &out, "--progress", "none"]);
     assert!(report.contains("20 of 20 runs finished"), "{report}");
     assert!(report.contains("q-learning alpha=0.5"), "{report}");
@@ -237,7 +237,8 @@ fn the_default_learner_acts_optimally_in_every_reachable_cell_of_the_course_maze
     // A 6x6 maze in Russell & Norvig's style: walls, +1/-1/-0.04 cells, 0.8/0.1/0.1, no terminal state, γ 0.99.
     let maze = repo().join("examples/rn-maze.grid");
     let v = json(&["learn", maze.to_str().unwrap(), "--seeds", "0..10", "--eval-episodes", "0", "--json"]);
-    let shares: Vec<f64> = v["seeds"].as_array().unwrap().iter().map(|r| r["optimal_action_share"].as_f64().unwrap()).collect();
+    let shares: Vec<f64> =
+        v["seeds"].as_array().unwrap().iter().map(|r| r["optimal_action_share"].as_f64().unwrap()).collect();
     let perfect = shares.iter().filter(|&&s| s == 1.0).count();
     assert!(perfect >= 9, "optimal in every reachable cell in only {perfect} of 10 seeds: {shares:?}");
 }

@@ -104,7 +104,7 @@ pub struct Settings {
 
 impl Default for Settings {
     /// α 0.1, the environment's γ, ε = max(0.05, 0.99^episode), Q0 = 0, n 4, λ 0.9
-    /// with replacing traces, 10 planning steps, every-visit Monte Carlo.
+    /// with replacing traces, 5 planning steps, every-visit Monte Carlo.
     fn default() -> Settings {
         Settings {
             alpha: Schedule::constant(0.1),
@@ -114,7 +114,7 @@ impl Default for Settings {
             n: 4,
             lambda: 0.9,
             traces: Traces::Replacing,
-            planning_steps: 10,
+            planning_steps: 5,
             visits: Visits::Every,
         }
     }

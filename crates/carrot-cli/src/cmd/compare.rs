@@ -16,7 +16,7 @@ use crate::output::{self, Progress};
 use crate::training::{aggregate, mean_ci, mean_last, model_env, parse_seeds, run_seed, Plan, SeedRun};
 
 const COMPARE_EXAMPLES: &str = r#"Examples:
-  carrot compare examples/experiment.toml
+  carrot compare examples/experiments/delivery.toml
   carrot compare sweep.toml --out results --threads 2
 
 An experiment file:
