@@ -190,7 +190,7 @@ enum Rows {
 }
 
 impl Rows {
-    #[inline]
+    #[inline(always)]
     fn row<A: Agent>(&mut self, obs: usize, agent: &mut A) -> Result<usize, EnvError> {
         match self {
             Rows::Known(n) if obs < *n => Ok(obs),

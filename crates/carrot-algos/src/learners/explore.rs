@@ -43,6 +43,9 @@ pub struct Explorer {
     counts: Vec<u64>,
     /// ε or τ at the last decision (the bonus weight c for UCB).
     last: f64,
+    /// The episode whose value `last` is, for a schedule counted per episode:
+    /// computed once per episode, not once per step.
+    episode: Option<u64>,
     buf: Vec<f64>,
 }
 
@@ -53,7 +56,7 @@ impl Explorer {
             Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => s.value(0),
             Exploration::Ucb(c) => c,
         };
-        Explorer { kind, actions, counts: Vec::new(), last, buf: vec![0.0; actions] }
+        Explorer { kind, actions, counts: Vec::new(), last, episode: None, buf: vec![0.0; actions] }
     }
 
     /// The strategy.
@@ -91,8 +94,15 @@ impl Explorer {
     }
 
     /// The schedule's value for a decision in `s`.
-    #[inline]
+    #[inline(always)]
     fn param(&mut self, schedule: Schedule, clock: &Clock, s: usize) -> f64 {
+        if schedule.per == carrot_core::Per::Episode {
+            if self.episode != Some(clock.episode) {
+                self.last = schedule.value(clock.episode);
+                self.episode = Some(clock.episode);
+            }
+            return self.last;
+        }
         let visits = if schedule.counts_visits() { self.count(s, None) } else { 0 };
         let v = schedule.at(clock.episode, clock.total_steps, visits);
         self.last = v;
