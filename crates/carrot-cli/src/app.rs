@@ -375,6 +375,21 @@ pub struct ShowArgs {
     /// Digits after the decimal point.
     #[arg(long, default_value_t = 3)]
     pub precision: usize,
+    /// Colour the greedy actions, the map and the values: auto (a terminal, unless NO_COLOR is set), always, never.
+    #[arg(long, value_enum, default_value_t)]
+    pub color: ColorKind,
+}
+
+/// When to colour terminal output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ColorKind {
+    /// On a terminal, unless NO_COLOR is set.
+    #[default]
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
 }
 
 /// `carrot check`.

@@ -242,3 +242,18 @@ fn the_default_learner_acts_optimally_in_every_reachable_cell_of_the_course_maze
     let perfect = shares.iter().filter(|&&s| s == 1.0).count();
     assert!(perfect >= 9, "optimal in every reachable cell in only {perfect} of 10 seeds: {shares:?}");
 }
+
+#[test]
+fn show_colours_only_when_asked_and_never_under_no_color() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "--out", &q, "--eval-episodes", "0"]);
+    assert!(ok(&["show", &q, "--env", "delivery-grid", "--color", "always"]).contains("\u{1b}["));
+    assert!(!ok(&["show", &q, "--color", "never"]).contains('\u{1b}'));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_carrot"))
+        .args(["show", &q])
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8_lossy(&o.stdout).contains('\u{1b}'));
+}
