@@ -29,8 +29,13 @@ pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
             Ok(None) => {
                 let path = Path::new(spec);
                 if !path.exists() {
+                    let names: Vec<&str> = carrot_envs::registry::builtins().iter().map(|b| b.name).collect();
+                    let name = spec.split(':').next().unwrap_or(spec);
+                    let hint = crate::suggest::did_you_mean(name, &names)
+                        .map(|n| format!(" (did you mean '{n}'?)"))
+                        .unwrap_or_default();
                     return Err(CliError::usage(format!(
-                        "unknown environment '{spec}': it is neither a built-in (see `carrot envs`) nor an existing file"
+                        "unknown environment '{spec}'{hint}: it is neither a built-in (see `carrot envs`) nor an existing file"
                     )));
                 }
                 carrot_formats::load_model_with(path, &read).map_err(|e| match e.kind {

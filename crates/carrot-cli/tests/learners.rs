@@ -257,3 +257,9 @@ fn show_colours_only_when_asked_and_never_under_no_color() {
         .unwrap();
     assert!(!String::from_utf8_lossy(&o.stdout).contains('\u{1b}'));
 }
+
+#[test]
+fn a_misspelt_environment_name_gets_a_suggestion() {
+    fails(&["learn", "frozenlake-v1"], 2, "did you mean 'FrozenLake-v1'?");
+    fails(&["solve", "delivery_grid"], 2, "did you mean 'delivery-grid'?");
+}
