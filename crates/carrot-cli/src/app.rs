@@ -446,3 +446,14 @@ pub struct RolloutArgs {
     #[arg(long)]
     pub json: bool,
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn every_subcommand_s_flags_are_consistent() {
+        // Duplicate or clashing flag names (an alias included) panic here, not in a user's hands.
+        super::Cli::command().debug_assert();
+    }
+}

@@ -34,9 +34,6 @@ pub struct PlayArgs {
     /// Episodes to play.
     #[arg(long, default_value_t = 1)]
     pub episodes: u64,
-    /// Steps per episode when the environment has no time limit of its own (at least 1).
-    #[arg(long, value_name = "N", default_value_t = 100)]
-    pub max_episode_steps: u32,
     /// Seed of the agent's tie-breaking and the environment's draws.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -106,13 +103,19 @@ pub fn run(args: PlayArgs) -> Result<()> {
     if !(args.delay.is_finite() && (0.0..=MAX_DELAY_SECONDS).contains(&args.delay)) {
         return Err(CliError::usage(format!("--delay must be between 0 and {MAX_DELAY_SECONDS} seconds")));
     }
-    if args.episodes == 0 || args.max_episode_steps == 0 {
-        return Err(CliError::usage("--episodes and --max-episode-steps must be at least 1"));
+    if args.episodes == 0 {
+        return Err(CliError::usage("--episodes must be at least 1"));
     }
     let mut mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
-    if mdp.max_steps().is_none() {
-        mdp.set_max_steps(Some(args.max_episode_steps));
+    // Episodes last as long as `carrot learn`'s and `carrot eval`'s: the one time-limit rule.
+    let recipe = crate::recipes::recipe_for(&args.env, Some(&mdp));
+    let (limit, _) = crate::recipes::time_limit(None, &carrot_core::EnvSpec::of(&mdp), &recipe);
+    if limit.is_none() && !crate::grading::has_goal(Some(&mdp)) {
+        return Err(CliError::usage(
+            "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
+        ));
     }
+    mdp.set_max_steps(limit);
     let q = crate::cmd::read_policy_table(&args.qfile)?;
     if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
         return Err(CliError::input(format!(
