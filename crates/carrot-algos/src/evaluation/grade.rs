@@ -35,8 +35,8 @@
 use carrot_core::{Mdp, QTable, RewardTiming};
 
 use crate::planners::{
-    argmax_set, evaluate_exact, evaluate_finite_horizon, start_value, FiniteHorizon, PlanError, PolicyIteration,
-    PolicyRef, StochasticPolicy, Sweep, ValueIteration,
+    argmax_set, evaluate_exact, evaluate_finite_horizon, start_value, FiniteHorizon, PlanError, Planner,
+    PolicyIteration, PolicyRef, StochasticPolicy, Sweep, ValueIteration,
 };
 
 /// Relative tolerance within which an action counts as optimal.
@@ -182,10 +182,8 @@ impl Optimum {
         let discount = mdp.discount();
         let (values, q) = match horizon {
             Some(h) => {
-                let fh = FiniteHorizon { horizon: h, discount: None, keep_all_q: false }.solve(mdp)?;
-                let q = fh.q.into_iter().next().ok_or(PlanError::InvalidSetting("empty horizon".into()))?;
-                let v = fh.values.into_iter().next().unwrap_or_default();
-                (v, q)
+                let fh = FiniteHorizon { horizon: h, discount: None, keep_all_q: false }.solve(mdp, &mut ())?;
+                (fh.values, fh.q)
             }
             None => {
                 let vi = ValueIteration {

@@ -13,11 +13,15 @@
 //! The optimal value under the time limit is `Σ_s start(s) V_0(s)`. This is
 //! how an environment with a time limit (FrozenLake-v1: 100 steps) is graded:
 //! the best any policy, even one that looks at the clock, can do in `H` steps.
+//!
+//! Like value iteration, each step of the induction is reported to the
+//! observer as an [`Event::Sweep`]: sweep `k` computes `V_{H-k}`, and its
+//! residual is `||V_{H-k} - V_{H-k+1}||_∞`.
 
-use carrot_core::{Mdp, QTable, TimedPolicy};
+use carrot_core::{Event, Mdp, Observer, TimedPolicy};
 use rayon::prelude::*;
 
-use super::{resolve_discount, start_value, PlanError, PolicyRef, Raw};
+use super::{resolve_discount, PlanError, Planner, PolicyRef, Raw, Solution, Stop, Timed};
 
 /// Backward induction's settings.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -30,32 +34,17 @@ pub struct FiniteHorizon {
     pub keep_all_q: bool,
 }
 
-/// The result of backward induction.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FiniteHorizonSolution {
-    /// H.
-    pub horizon: u32,
-    /// The discount used.
-    pub discount: f64,
-    /// `values[t][s] = V_t(s)` for `t = 0..=H` (`values[H]` is all 0).
-    pub values: Vec<Vec<f64>>,
-    /// `q[t] = Q_t` for `t = 0..H` when `keep_all_q`, otherwise only `Q_0`.
-    pub q: Vec<QTable>,
-    /// `policy.0[t][s]`: the optimal action with `t` steps taken.
-    pub policy: TimedPolicy,
-    /// `Σ_s start(s) V_0(s)`.
-    pub start_value: f64,
-}
-
-impl FiniteHorizon {
-    /// Backward induction over `horizon` steps.
-    pub fn solve(&self, mdp: &Mdp) -> Result<FiniteHorizonSolution, PlanError> {
+impl Planner for FiniteHorizon {
+    /// Backward induction over `horizon` steps. The [`Solution`] holds
+    /// `V_0`, `Q_0` and `π_0`, `iterations = H`, residual 0 and
+    /// [`Stop::Exact`]; [`Solution::timed`] holds every step.
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         if self.horizon == 0 {
             return Err(PlanError::InvalidSetting("the horizon must be at least 1 step".into()));
         }
         let h = self.horizon as usize;
-        let (ns, na) = (mdp.num_states(), mdp.num_actions());
+        let ns = mdp.num_states();
         let raw = Raw::new(mdp);
         let mut values = vec![vec![0.0; ns]; h + 1];
         let mut actions = vec![vec![0usize; ns]; h];
@@ -63,25 +52,33 @@ impl FiniteHorizon {
         for t in (0..h).rev() {
             let (now, later) = values.split_at_mut(t + 1);
             let next = &later[0];
-            now[t].par_iter_mut().zip(actions[t].par_iter_mut()).enumerate().for_each(|(s, (v, a))| {
-                let (best, arg) = raw.backup(s, gamma, next);
-                *v = best;
-                *a = arg;
-            });
+            let residual = now[t]
+                .par_iter_mut()
+                .zip(actions[t].par_iter_mut())
+                .enumerate()
+                .map(|(s, (v, a))| {
+                    let (best, arg) = raw.backup(s, gamma, next);
+                    *v = best;
+                    *a = arg;
+                    (best - next[s]).abs()
+                })
+                .reduce(|| 0.0, f64::max);
+            observer.observe(&Event::Sweep { iteration: (h - t) as u64, residual });
             if self.keep_all_q || t == 0 {
                 q.push(super::q_from_values(mdp, gamma, next));
             }
         }
         q.reverse();
-        debug_assert!(q.first().is_some_and(|t| t.rows() == ns && t.actions() == na));
-        let start_value = start_value(mdp, &values[0]);
-        Ok(FiniteHorizonSolution {
-            horizon: self.horizon,
+        let first = q.first().cloned().ok_or_else(|| PlanError::InvalidSetting("no time step to plan".into()))?;
+        Ok(Solution {
+            values: values[0].clone(),
+            q: first,
+            policy: carrot_core::TabularPolicy(actions[0].clone()),
+            iterations: self.horizon as u64,
+            residual: 0.0,
+            stop: Stop::Exact,
             discount: gamma,
-            values,
-            q,
-            policy: TimedPolicy(actions),
-            start_value,
+            timed: Some(Timed { horizon: self.horizon, values, q, policy: TimedPolicy(actions) }),
         })
     }
 }

@@ -20,11 +20,14 @@
 //! * [`finite_horizon`]: backward induction under a time limit, with a policy
 //!   that depends on the time step.
 //!
-//! A solver struct holds only its settings; `solve` takes the model and an
+//! **One shape.** Every planner implements [`Planner`]: a struct holds only
+//! its settings (and, for [`PolicyEvaluation`], the policy), and
+//! [`Planner::solve`] takes the model and an
 //! [`Observer`](carrot_core::Observer) that receives one
-//! [`Event::Sweep`](carrot_core::Event::Sweep) per sweep. Why a run stopped
-//! is data ([`TerminationReason`]); a problem whose values diverge is an
-//! error ([`PlanError::Diverged`]), never an endless loop. The docs in
+//! [`Event::Sweep`](carrot_core::Event::Sweep) per sweep (per time step for
+//! backward induction), and returns one [`Solution`]. Why a run stopped is
+//! data ([`Stop`]); a problem whose values diverge is an error
+//! ([`PlanError::Diverged`]), never an endless loop. The docs in
 //! `docs/algorithms.md` state every update and stopping rule.
 
 pub mod finite_horizon;
@@ -32,12 +35,12 @@ pub mod policy_evaluation;
 pub mod policy_iteration;
 pub mod value_iteration;
 
-use carrot_core::{Mdp, QTable, TabularPolicy};
+use carrot_core::{Mdp, Observer, QTable, TabularPolicy, TimedPolicy};
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon, FiniteHorizonSolution};
-pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyValue};
+pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon};
+pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluation};
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
 pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, ValueIteration};
 
@@ -119,27 +122,34 @@ impl StoppingRule {
     /// Whether the sweep that gave `residual` and `values` meets the rule
     /// (call once per sweep, in order).
     pub fn met(&mut self, residual: f64, values: &[f64]) -> bool {
+        self.met_by(residual, values).is_some()
+    }
+
+    /// Which part of the rule the sweep that gave `residual` and `values`
+    /// meets, if any (call once per sweep, in order).
+    pub fn met_by(&mut self, residual: f64, values: &[f64]) -> Option<Converged> {
         let prev = self.last.replace(residual);
         if self.gamma < 1.0 {
-            return residual < ValueIteration::threshold(self.tolerance, self.gamma);
+            let ok = residual < ValueIteration::threshold(self.tolerance, self.gamma);
+            return ok.then_some(if self.gamma <= 0.0 { Converged::OneSweep } else { Converged::Bound });
         }
         if residual == 0.0 {
-            return true;
+            return Some(Converged::ZeroResidual);
         }
         // (a NaN residual never meets the rule)
         if residual.is_nan() || residual >= self.tolerance {
-            return false;
+            return None;
         }
         let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if residual <= 8.0 * f64::EPSILON * scale {
-            return true;
+            return Some(Converged::Rounding);
         }
         match prev {
             Some(p) if p > 0.0 && residual < p => {
                 let rho = residual / p;
-                residual * rho / (1.0 - rho) < self.tolerance
+                (residual * rho / (1.0 - rho) < self.tolerance).then_some(Converged::Estimate)
             }
-            _ => false,
+            _ => None,
         }
     }
 
@@ -175,6 +185,16 @@ impl StoppingRule {
     }
 }
 
+/// A planner: settings that turn a model into a [`Solution`].
+///
+/// Every planner of this module implements it, so a caller can run any of
+/// them the same way and read one result type.
+pub trait Planner {
+    /// Plan on `mdp`, reporting every sweep to `observer` as an
+    /// [`Event::Sweep`](carrot_core::Event::Sweep).
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError>;
+}
+
 /// Why values diverge, by discount: a reward cycle that never ends (γ = 1),
 /// or rewards too large for floating point (γ < 1, where values are bounded
 /// by max|r| / (1 - γ)).
@@ -189,13 +209,43 @@ fn diverge_cause(discount: f64) -> String {
     }
 }
 
-/// Why an iterative planner stopped.
+/// Why a planner stopped: the one answer every [`Solution`] carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TerminationReason {
-    /// The stopping rule was met.
-    Converged,
-    /// The iteration budget ran out first.
+pub enum Stop {
+    /// An iterative planner met its stopping rule, by the rule given.
+    Converged(Converged),
+    /// The iteration budget ran out first: the values are not within the tolerance.
     MaxIterations,
+    /// The values are exact by construction, without a tolerance: backward
+    /// induction over a horizon, or policy evaluation by a linear solve
+    /// (dense LU, or its sweeps to a relative 1e-12 on large systems).
+    Exact,
+}
+
+impl Stop {
+    /// Whether the values can be used as the answer (converged or exact).
+    pub fn is_done(&self) -> bool {
+        !matches!(self, Stop::MaxIterations)
+    }
+}
+
+/// Which stopping rule a converged run met (see [`StoppingRule`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Converged {
+    /// 0 < γ < 1: the residual fell below `ε (1 - γ) / (2 γ)`, so
+    /// `||V - V*||_∞ < ε/2` (a guarantee).
+    Bound,
+    /// γ = 0: one sweep is exact.
+    OneSweep,
+    /// γ = 1: a sweep changed no value.
+    ZeroResidual,
+    /// γ = 1: the residual is at the rounding level of the values.
+    Rounding,
+    /// γ = 1: the residual and the geometric estimate of the distance still
+    /// to go are both below ε (an estimate, not a guarantee).
+    Estimate,
+    /// Policy iteration: an improvement step changed no action.
+    PolicyStable,
 }
 
 /// The order in which a sweep updates states.
@@ -208,24 +258,48 @@ pub enum Sweep {
     GaussSeidel,
 }
 
-/// The result of an infinite-horizon planner.
+/// The result of every [`Planner`].
+///
+/// For backward induction ([`FiniteHorizon`]) `values`, `q` and `policy` are
+/// those of the first step (`t = 0`) and [`Solution::timed`] holds the rest.
+/// For [`PolicyEvaluation`] `values` is `v_π` and `q`, `policy` are its
+/// one-step lookahead and greedy improvement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
     /// V, one value per state (0 in terminal states).
     pub values: Vec<f64>,
-    /// Q computed from `values` by one backup (terminal rows are 0).
+    /// Q computed from `values` by one backup (terminal rows are 0); for
+    /// backward induction `Q_0`, computed from `V_1`.
     pub q: QTable,
     /// The greedy policy of `q`, ties going to the lowest action index
-    /// (terminal states get action 0).
+    /// (terminal states get action 0); policy iteration's own stable policy.
     pub policy: TabularPolicy,
-    /// Sweeps (value iteration) or improvement steps (policy iteration).
+    /// Sweeps (value iteration, iterative evaluation), improvement steps
+    /// (policy iteration), time steps (backward induction), 0 for a direct solve.
     pub iterations: u64,
-    /// The last residual `||V_{k+1} - V_k||_inf` (0 for policy iteration when stable).
+    /// The last residual `||V_{k+1} - V_k||_inf` (0 for policy iteration
+    /// when stable and for exact solves).
     pub residual: f64,
     /// Why it stopped.
-    pub termination: TerminationReason,
+    pub stop: Stop,
     /// The discount used.
     pub discount: f64,
+    /// The time-dependent part of a finite-horizon solution (`None` for the
+    /// stationary planners).
+    pub timed: Option<Timed>,
+}
+
+/// What backward induction adds to a [`Solution`]: values and actions for every time step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timed {
+    /// H.
+    pub horizon: u32,
+    /// `values[t][s] = V_t(s)` for `t = 0..=H` (`values[H]` is all 0).
+    pub values: Vec<Vec<f64>>,
+    /// `q[t] = Q_t` for `t = 0..H` when [`FiniteHorizon::keep_all_q`], otherwise only `Q_0`.
+    pub q: Vec<QTable>,
+    /// `policy.0[t][s]`: the optimal action with `t` steps taken.
+    pub policy: TimedPolicy,
 }
 
 impl Solution {
@@ -402,8 +476,8 @@ impl PolicyRef<'_> {
     }
 }
 
-/// Value iteration with `settings` and no observer (shorthand for
-/// `settings.solve(mdp, &mut ())`).
+/// Value iteration with `settings` and no observer (a thin wrapper of
+/// `settings.solve(mdp, &mut ())`, kept for its many callers).
 pub fn value_iteration(mdp: &Mdp, settings: &ValueIteration) -> Result<Solution, PlanError> {
     settings.solve(mdp, &mut ())
 }

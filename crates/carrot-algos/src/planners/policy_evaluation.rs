@@ -4,7 +4,8 @@
 //! `v_π` solves the linear system `(I - γ P_π) v = r_π`, where
 //! `r_π(s) = Σ_a π(a|s) r(s, a)` and `P_π(s, s') = Σ_a π(a|s) Σ_{k: next_k = s', not terminating} p_k`.
 //!
-//! * [`evaluate_exact`] solves it directly (dense LU with partial pivoting)
+//! * [`PolicyEvaluation`] (a [`Planner`](super::Planner); [`evaluate_exact`]
+//!   is its thin wrapper without an observer) solves it directly (dense LU with partial pivoting)
 //!   when at most [`DIRECT_LIMIT`] states are unknown, and otherwise by
 //!   Gauss-Seidel sweeps that eliminate self-loops, to a relative accuracy of
 //!   about 1e-12.
@@ -22,10 +23,11 @@ use std::collections::VecDeque;
 
 use carrot_core::{Event, Mdp, Observer};
 
+use super::value_iteration::finish;
 use super::StoppingRule;
 use super::{
-    check_tolerance, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard, PlanError, PolicyRef, Raw, Sweep,
-    TerminationReason, DONE,
+    check_tolerance, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard, PlanError, Planner, PolicyRef,
+    Raw, Solution, Stop, Sweep, DONE,
 };
 
 /// Largest number of unknowns solved by dense LU; larger systems are solved iteratively.
@@ -34,26 +36,55 @@ pub const DIRECT_LIMIT: usize = 1000;
 /// Relative accuracy of the iterative exact solver.
 const EXACT_TOLERANCE: f64 = 1e-12;
 
-/// The value of a policy.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PolicyValue {
-    /// `v_π`, one value per state (0 in terminal states, possibly `-inf` with γ = 1).
-    pub values: Vec<f64>,
-    /// The discount used.
-    pub discount: f64,
-    /// Sweeps done (0 for a direct solve).
-    pub iterations: u64,
-    /// Why it stopped ([`TerminationReason::Converged`] for exact evaluation).
-    pub termination: TerminationReason,
+/// Exact evaluation of a fixed stationary policy, as a planner (see the
+/// module docs for the method and for discount 1).
+///
+/// Its [`Solution`] has `values = v_π`, [`Stop::Exact`], `iterations` the
+/// sweeps of the large-system solver (0 for a direct solve), residual 0, and
+/// `q`, `policy` the one-step lookahead of `v_π` and its greedy policy. The
+/// sweep solver reports each sweep to the observer; a direct solve reports
+/// nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct PolicyEvaluation<'a> {
+    /// The policy to evaluate.
+    pub policy: PolicyRef<'a>,
+    /// Override of the model's discount.
+    pub discount: Option<f64>,
 }
 
-/// The exact value of `policy` (see the module docs for the method and for discount 1).
+impl<'a> PolicyEvaluation<'a> {
+    /// Evaluation of `policy` under the model's discount.
+    pub fn new(policy: impl Into<PolicyRef<'a>>) -> PolicyEvaluation<'a> {
+        PolicyEvaluation { policy: policy.into(), discount: None }
+    }
+}
+
+impl Planner for PolicyEvaluation<'_> {
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        let gamma = resolve_discount(mdp, self.discount)?;
+        let (values, iterations) = exact_values(mdp, self.policy, Some(gamma), observer)?;
+        Ok(finish(mdp, gamma, values, iterations, 0.0, Stop::Exact))
+    }
+}
+
+/// The exact value of `policy`: a thin wrapper of [`PolicyEvaluation`]
+/// without an observer, kept for its many callers.
 pub fn evaluate_exact<'a>(
     mdp: &Mdp,
     policy: impl Into<PolicyRef<'a>>,
     discount: Option<f64>,
-) -> Result<PolicyValue, PlanError> {
-    let policy = policy.into();
+) -> Result<Solution, PlanError> {
+    PolicyEvaluation { policy: policy.into(), discount }.solve(mdp, &mut ())
+}
+
+/// `v_π` and the sweeps it took (0 for a direct solve): the values alone,
+/// for policy iteration, which needs no Q-table per step.
+pub(crate) fn exact_values<O: Observer + ?Sized>(
+    mdp: &Mdp,
+    policy: PolicyRef<'_>,
+    discount: Option<f64>,
+    observer: &mut O,
+) -> Result<(Vec<f64>, u64), PlanError> {
     policy.check(mdp)?;
     let gamma = resolve_discount(mdp, discount)?;
     let raw = Raw::new(mdp);
@@ -74,10 +105,10 @@ pub fn evaluate_exact<'a>(
                     values[s] = x[i];
                 }
             }
-            None => iterations = gauss_seidel(&raw, &policy, gamma, &unknown, &mut values)?,
+            None => iterations = gauss_seidel(&raw, &policy, gamma, &unknown, &mut values, observer)?,
         }
     }
-    Ok(PolicyValue { values, discount: gamma, iterations, termination: TerminationReason::Converged })
+    Ok((values, iterations))
 }
 
 /// Expected reward per step of `s` under the policy.
@@ -267,12 +298,13 @@ fn lu_solve(a: &mut [f64], b: &mut [f64], m: usize) -> Option<()> {
 }
 
 /// Gauss-Seidel with self-loops eliminated, on the unknown states.
-fn gauss_seidel(
+fn gauss_seidel<O: Observer + ?Sized>(
     raw: &Raw<'_>,
     policy: &PolicyRef<'_>,
     gamma: f64,
     unknown: &[usize],
     values: &mut [f64],
+    observer: &mut O,
 ) -> Result<u64, PlanError> {
     let max_sweeps = 1_000_000u64;
     let mut delta = f64::INFINITY;
@@ -294,6 +326,7 @@ fn gauss_seidel(
             scale = scale.max(new.abs());
             values[s] = new;
         }
+        observer.observe(&Event::Sweep { iteration: sweep, residual: delta });
         if !delta.is_finite() {
             return Err(PlanError::NotConverged { iterations: sweep, residual: delta });
         }
@@ -325,13 +358,14 @@ impl Default for IterativeEvaluation {
 }
 
 impl IterativeEvaluation {
-    /// Evaluate `policy` from V = 0, reporting each sweep's residual.
+    /// Evaluate `policy` from V = 0, reporting each sweep's residual; the
+    /// [`Solution`]'s `q` and `policy` are the lookahead of the values and its greedy policy.
     pub fn evaluate<'a, O: Observer + ?Sized>(
         &self,
         mdp: &Mdp,
         policy: impl Into<PolicyRef<'a>>,
         observer: &mut O,
-    ) -> Result<PolicyValue, PlanError> {
+    ) -> Result<Solution, PlanError> {
         let policy = policy.into();
         policy.check(mdp)?;
         let gamma = resolve_discount(mdp, self.discount)?;
@@ -340,10 +374,11 @@ impl IterativeEvaluation {
         let mut v = vec![0.0; mdp.num_states()];
         let mut scratch = vec![0.0; if self.sweep == Sweep::Jacobi { v.len() } else { 0 }];
         let mut guard = DivergenceGuard::new(mdp, gamma);
-        let mut termination = TerminationReason::MaxIterations;
+        let mut stopped = Stop::MaxIterations;
         let mut iterations = 0;
+        let mut residual = f64::INFINITY;
         while iterations < self.max_iterations {
-            let residual = match self.sweep {
+            residual = match self.sweep {
                 Sweep::Jacobi => {
                     let r = policy_sweep_jacobi(mdp, gamma, &policy, &v, &mut scratch);
                     std::mem::swap(&mut v, &mut scratch);
@@ -354,12 +389,12 @@ impl IterativeEvaluation {
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if stop.met(residual, &v) {
-                termination = TerminationReason::Converged;
+            if let Some(rule) = stop.met_by(residual, &v) {
+                stopped = Stop::Converged(rule);
                 break;
             }
         }
-        Ok(PolicyValue { values: v, discount: gamma, iterations, termination })
+        Ok(finish(mdp, gamma, v, iterations, residual, stopped))
     }
 }
 

@@ -15,11 +15,11 @@
 use carrot_core::{Event, Mdp, Observer, TabularPolicy};
 use rayon::prelude::*;
 
-use super::policy_evaluation::{evaluate_exact, policy_sweep_gauss_seidel, policy_sweep_jacobi};
+use super::policy_evaluation::{exact_values, policy_sweep_gauss_seidel, policy_sweep_jacobi};
 use super::value_iteration::{finish, ValueIteration};
 use super::{
-    check_tolerance, resolve_discount, DivergenceGuard, PlanError, PolicyRef, Raw, Solution, StoppingRule, Sweep,
-    TerminationReason, CHUNK,
+    check_tolerance, resolve_discount, Converged, DivergenceGuard, PlanError, Planner, PolicyRef, Raw, Solution, Stop,
+    StoppingRule, Sweep, CHUNK,
 };
 
 /// Policy iteration's settings.
@@ -47,6 +47,8 @@ impl Default for PolicyIteration {
 impl PolicyIteration {
     /// Run policy iteration; each improvement step reports
     /// `max_s |V_{π_{k}}(s) - V_{π_{k-1}}(s)|` as its residual.
+    ///
+    /// [`Planner::solve`] is this method; it is callable without the trait in scope.
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         let raw = Raw::new(mdp);
@@ -58,10 +60,10 @@ impl PolicyIteration {
         };
         let mut previous = zeros;
         let mut iterations = 0;
-        let mut termination = TerminationReason::MaxIterations;
+        let mut stopped = Stop::MaxIterations;
         let values = loop {
-            let v = match evaluate_exact(mdp, &policy, Some(gamma)) {
-                Ok(v) => v.values,
+            let v = match exact_values(mdp, (&policy).into(), Some(gamma), &mut ()) {
+                Ok((v, _)) => v,
                 Err(PlanError::UnboundedValue { state, .. }) => {
                     return Err(PlanError::Diverged {
                         iteration: iterations,
@@ -86,7 +88,7 @@ impl PolicyIteration {
                 continue;
             }
             if changed == 0 {
-                termination = TerminationReason::Converged;
+                stopped = Stop::Converged(Converged::PolicyStable);
                 break previous;
             }
             if iterations >= self.max_iterations {
@@ -96,7 +98,7 @@ impl PolicyIteration {
         if let Some((state, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(PlanError::Diverged { iteration: iterations, state, value, discount: gamma });
         }
-        let mut sol = finish(mdp, gamma, values, iterations, 0.0, termination);
+        let mut sol = finish(mdp, gamma, values, iterations, 0.0, stopped);
         sol.policy = policy;
         Ok(sol)
     }
@@ -163,6 +165,8 @@ impl Default for ModifiedPolicyIteration {
 
 impl ModifiedPolicyIteration {
     /// Run modified policy iteration from V = 0; each step reports the greedy backup's residual.
+    ///
+    /// [`Planner::solve`] is this method; it is callable without the trait in scope.
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         check_tolerance(self.tolerance)?;
@@ -175,15 +179,15 @@ impl ModifiedPolicyIteration {
         let mut guard = DivergenceGuard::new(mdp, gamma);
         let mut iterations = 0;
         let mut residual = f64::INFINITY;
-        let mut termination = TerminationReason::MaxIterations;
+        let mut stopped = Stop::MaxIterations;
         while iterations < self.max_iterations {
             residual = greedy_sweep(&raw, gamma, &v, &mut next, &mut actions);
             std::mem::swap(&mut v, &mut next);
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if stop.met(residual, &v) {
-                termination = TerminationReason::Converged;
+            if let Some(rule) = stop.met_by(residual, &v) {
+                stopped = Stop::Converged(rule);
                 break;
             }
             let policy = PolicyRef::Deterministic(&actions);
@@ -199,7 +203,19 @@ impl ModifiedPolicyIteration {
                 }
             }
         }
-        Ok(finish(mdp, gamma, v, iterations, residual, termination))
+        Ok(finish(mdp, gamma, v, iterations, residual, stopped))
+    }
+}
+
+impl Planner for PolicyIteration {
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        PolicyIteration::solve(self, mdp, observer)
+    }
+}
+
+impl Planner for ModifiedPolicyIteration {
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        ModifiedPolicyIteration::solve(self, mdp, observer)
     }
 }
 

@@ -73,7 +73,7 @@ fn delivery_grid_optimum_is_4_58() {
     let m = delivery_grid(0.9);
     for sweep in [Sweep::Jacobi, Sweep::GaussSeidel] {
         let vi = ValueIteration { sweep, ..Default::default() }.solve(&m, &mut ()).unwrap();
-        assert_eq!(vi.termination, TerminationReason::Converged);
+        assert_eq!(vi.stop, Stop::Converged(Converged::Bound));
         assert!(close(vi.values[0], 4.58, 1e-6), "{:?}", vi.values);
         assert!(close(vi.q.get(0, 3), 4.58, 1e-6));
     }
@@ -91,7 +91,7 @@ fn discount_one_on_an_episodic_problem() {
     // With γ = 1 the optimum is -3 + 10 = 7 (the mean return of the optimal policy).
     let m = delivery_grid(1.0);
     let vi = ValueIteration::default().solve(&m, &mut ()).unwrap();
-    assert_eq!(vi.termination, TerminationReason::Converged);
+    assert!(matches!(vi.stop, Stop::Converged(_)), "{:?}", vi.stop);
     assert!(close(vi.values[0], 7.0, 1e-8));
     // Policy iteration starts from a policy that bumps into a wall forever
     // (value -inf) and improves out of it.
@@ -140,7 +140,7 @@ fn diverging_values_are_a_clear_error() {
     // and a budget stops a run that has not converged
     let short =
         ValueIteration { discount: Some(0.9), max_iterations: 3, ..Default::default() }.solve(&m, &mut ()).unwrap();
-    assert_eq!(short.termination, TerminationReason::MaxIterations);
+    assert_eq!(short.stop, Stop::MaxIterations);
     assert_eq!(short.iterations, 3);
 }
 
@@ -181,15 +181,18 @@ fn forest_matches_pymdptoolbox_docs() {
     let vi = ValueIteration { discount: Some(0.96), ..Default::default() }.solve(&m, &mut ()).unwrap();
     assert_eq!(vi.policy.0, vec![0, 0, 0]);
     // FiniteHorizon(P, R, 0.9, 3): V[:, 0] = (2.6973, 5.9373, 9.9373), policy rows per stage
-    let fh = FiniteHorizon { horizon: 3, ..Default::default() }.solve(&m).unwrap();
+    let fh = FiniteHorizon { horizon: 3, ..Default::default() }.solve(&m, &mut ()).unwrap();
     let expect = [[2.6973, 5.9373, 9.9373], [0.81, 3.24, 7.24], [0.0, 1.0, 4.0], [0.0, 0.0, 0.0]];
-    for (got, want) in fh.values.iter().zip(&expect) {
+    let timed = fh.timed.as_ref().unwrap();
+    for (got, want) in timed.values.iter().zip(&expect) {
         for (g, w) in got.iter().zip(want) {
-            assert!(close(*g, *w, 1e-12), "{:?}", fh.values);
+            assert!(close(*g, *w, 1e-12), "{:?}", timed.values);
         }
     }
-    assert_eq!(fh.policy, TimedPolicy(vec![vec![0, 0, 0], vec![0, 0, 0], vec![0, 1, 0]]));
-    assert!(close(fh.start_value, 2.6973, 1e-12));
+    assert_eq!(timed.policy, TimedPolicy(vec![vec![0, 0, 0], vec![0, 0, 0], vec![0, 1, 0]]));
+    assert_eq!(fh.values, timed.values[0]);
+    assert_eq!(fh.stop, Stop::Exact);
+    assert!(close(fh.start_value(&m), 2.6973, 1e-12));
 }
 
 /// FrozenLake 4x4, slippery, by hand: S F F F / F H F H / F F F H / H F F G.
@@ -225,8 +228,8 @@ fn frozen_lake() -> Mdp {
 #[test]
 fn frozen_lake_optimum_with_and_without_time_limit() {
     let m = frozen_lake();
-    let fh = FiniteHorizon { horizon: 100, ..Default::default() }.solve(&m).unwrap();
-    assert!(close(fh.start_value, 0.744, 5e-4), "{}", fh.start_value);
+    let fh = FiniteHorizon { horizon: 100, ..Default::default() }.solve(&m, &mut ()).unwrap();
+    assert!(close(fh.start_value(&m), 0.744, 5e-4), "{}", fh.start_value(&m));
     // Without a time limit the optimal success probability is 14/17 = 0.8235...
     let pi = PolicyIteration::default().solve(&m, &mut ()).unwrap();
     assert!(close(pi.values[0], 14.0 / 17.0, 1e-9), "{}", pi.values[0]);
@@ -312,7 +315,7 @@ fn invalid_policies_and_settings_are_rejected() {
     assert!(StochasticPolicy::from_rows(&[vec![(0, 0.5)]], 4).is_err());
     assert!(ValueIteration { tolerance: 0.0, ..Default::default() }.solve(&m, &mut ()).is_err());
     assert!(ValueIteration { discount: Some(1.5), ..Default::default() }.solve(&m, &mut ()).is_err());
-    assert!(FiniteHorizon::default().solve(&m).is_err());
+    assert!(FiniteHorizon::default().solve(&m, &mut ()).is_err());
 }
 
 #[test]
@@ -406,7 +409,7 @@ proptest! {
         let mpi = ModifiedPolicyIteration { tolerance: eps, ..Default::default() }.solve(&m, &mut ()).unwrap();
         let mpi_gs = ModifiedPolicyIteration { tolerance: eps, sweep: Sweep::GaussSeidel, sweeps: 3, ..Default::default() }
             .solve(&m, &mut ()).unwrap();
-        prop_assert_eq!(pi.termination, TerminationReason::Converged);
+        prop_assert_eq!(pi.stop, Stop::Converged(Converged::PolicyStable));
         for s in 0..states {
             let v = pi.values[s];
             prop_assert!(close(jac.values[s], v, eps), "jacobi {} vs {}", jac.values[s], v);
@@ -432,8 +435,9 @@ proptest! {
         let k = k.min(states);
         let mut m = random(states, 2, k, seed).unwrap();
         m.set_discount(gamma);
-        let fh = FiniteHorizon { horizon, keep_all_q: true, ..Default::default() }.solve(&m).unwrap();
-        prop_assert_eq!(fh.q.len(), horizon as usize);
+        let fh = FiniteHorizon { horizon, keep_all_q: true, ..Default::default() }.solve(&m, &mut ()).unwrap();
+        let fh_timed = fh.timed.clone().unwrap();
+        prop_assert_eq!(fh_timed.q.len(), horizon as usize);
         // every Markov deterministic time-dependent policy: (2^S)^H of them
         let per_step = 1usize << states;
         let total = per_step.pow(horizon);
@@ -447,10 +451,10 @@ proptest! {
             }).collect();
             best = best.max(forward_value(&m, &policy, gamma));
         }
-        prop_assert!(close(fh.start_value, best, 1e-9), "{} vs {}", fh.start_value, best);
-        let timed = finite_horizon::evaluate_timed(&m, &fh.policy, horizon, None).unwrap();
+        prop_assert!(close(fh.start_value(&m), best, 1e-9), "{} vs {}", fh.start_value(&m), best);
+        let timed = finite_horizon::evaluate_timed(&m, &fh_timed.policy, horizon, None).unwrap();
         prop_assert!(close(start_value(&m, &timed), best, 1e-9));
-        prop_assert!(close(forward_value(&m, &fh.policy.0, gamma), best, 1e-9));
+        prop_assert!(close(forward_value(&m, &fh_timed.policy.0, gamma), best, 1e-9));
     }
 }
 
@@ -472,7 +476,7 @@ fn value_iteration_at_discount_one_stops_within_tolerance_of_v_star_on_frozen_la
     let m = frozen_lake();
     let exact = PolicyIteration::default().solve(&m, &mut ()).unwrap();
     let vi = ValueIteration { tolerance: 1e-8, ..Default::default() }.solve(&m, &mut ()).unwrap();
-    assert_eq!(vi.termination, TerminationReason::Converged);
+    assert!(matches!(vi.stop, Stop::Converged(_)), "{:?}", vi.stop);
     let dist = vi.values.iter().zip(&exact.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     // a stop on the residual alone (< 1e-8) leaves about 2e-7 to go here
     assert!(dist < 1e-8, "||V - V*|| = {dist:e} after {} sweeps", vi.iterations);
@@ -508,4 +512,58 @@ fn a_table_optimal_from_the_start_but_wrong_elsewhere_gets_two_different_grades(
     // the worst pair is (1, go), 0.5 off; of the actions the policy takes, (1, stay), 0.05 off
     assert!(close(g.max_q_error.unwrap(), 0.5, 1e-12));
     assert!(close(g.max_q_error_greedy.unwrap(), 0.05, 1e-12));
+}
+
+/// Run `planner` through the [`Planner`] trait, counting the sweeps it reports.
+fn solve_counting<P: Planner>(planner: &P, m: &Mdp) -> (Solution, u64) {
+    let mut sweeps = 0u64;
+    let mut last = 0u64;
+    let mut count = |e: &Event| {
+        if let Event::Sweep { iteration, .. } = e {
+            sweeps += 1;
+            last = *iteration;
+        }
+    };
+    let sol = planner.solve(m, &mut count).unwrap();
+    assert_eq!(last, sweeps, "sweeps are numbered from 1 in order");
+    (sol, sweeps)
+}
+
+#[test]
+fn every_planner_through_the_trait_agrees_on_v_star_of_delivery_grid_and_reports_its_sweeps() {
+    let m = carrot_envs::delivery::delivery_grid();
+    assert_eq!(m.discount(), 0.9);
+    let (vi, vi_sweeps) = solve_counting(&ValueIteration::default(), &m);
+    let (gs, gs_sweeps) = solve_counting(&ValueIteration { sweep: Sweep::GaussSeidel, ..Default::default() }, &m);
+    let (pi, pi_sweeps) = solve_counting(&PolicyIteration::default(), &m);
+    let (mpi, mpi_sweeps) = solve_counting(&ModifiedPolicyIteration::default(), &m);
+    let (fh, fh_sweeps) = solve_counting(&FiniteHorizon { horizon: 400, ..Default::default() }, &m);
+    let (ev, _) = solve_counting(&PolicyEvaluation::new(&pi.policy), &m);
+    // every iterative planner reports exactly the sweeps it counts; backward induction one per step
+    for (sol, sweeps) in [(&vi, vi_sweeps), (&gs, gs_sweeps), (&pi, pi_sweeps), (&mpi, mpi_sweeps), (&fh, fh_sweeps)] {
+        assert!(sweeps > 0);
+        assert_eq!(sol.iterations, sweeps);
+    }
+    assert_eq!(fh_sweeps, 400);
+    // why each stopped is data
+    assert_eq!(vi.stop, Stop::Converged(Converged::Bound));
+    assert_eq!(gs.stop, Stop::Converged(Converged::Bound));
+    assert_eq!(mpi.stop, Stop::Converged(Converged::Bound));
+    assert_eq!(pi.stop, Stop::Converged(Converged::PolicyStable));
+    assert_eq!(fh.stop, Stop::Exact);
+    assert_eq!(ev.stop, Stop::Exact);
+    assert!(vi.timed.is_none() && pi.timed.is_none() && ev.timed.is_none());
+    let timed = fh.timed.as_ref().unwrap();
+    assert_eq!((timed.horizon, timed.values.len(), timed.policy.0.len()), (400, 401, 400));
+    // they agree on V* (γ^400 ≈ 5e-19, so 400 steps are the infinite horizon to rounding)
+    for sol in [&vi, &gs, &mpi, &fh, &ev] {
+        let dist = sol.values.iter().zip(&pi.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(dist < 1e-6, "{:?} vs {:?}", sol.values, pi.values);
+        assert_eq!(sol.values.len(), m.num_states());
+        assert!(close(sol.start_value(&m), 4.58, 1e-6), "{}", sol.start_value(&m));
+    }
+    // and on the optimal actions at the start
+    for sol in [&vi, &gs, &mpi, &fh, &ev] {
+        assert_eq!(sol.policy.0[0], pi.policy.0[0]);
+    }
 }

@@ -24,7 +24,7 @@ use carrot_core::{Event, Mdp, Observer, TabularPolicy};
 
 use super::{
     check_tolerance, greedy_policy, q_from_values, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard,
-    PlanError, Raw, Solution, StoppingRule, Sweep, TerminationReason,
+    PlanError, Planner, Raw, Solution, Stop, StoppingRule, Sweep,
 };
 
 /// Value iteration's settings.
@@ -62,6 +62,8 @@ impl ValueIteration {
     }
 
     /// Run value iteration on `mdp`, reporting every sweep to `observer`.
+    ///
+    /// [`Planner::solve`] is this method; it is callable without the trait in scope.
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         check_tolerance(self.tolerance)?;
@@ -94,7 +96,7 @@ impl ValueIteration {
         let mut scratch = if self.sweep == Sweep::Jacobi { vec![0.0; n] } else { Vec::new() };
         let mut iterations = 0;
         let mut residual = f64::INFINITY;
-        let mut termination = TerminationReason::MaxIterations;
+        let mut stopped = Stop::MaxIterations;
         while iterations < self.max_iterations {
             residual = match self.sweep {
                 Sweep::Jacobi => {
@@ -107,26 +109,25 @@ impl ValueIteration {
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if stop.met(residual, &v) {
-                termination = TerminationReason::Converged;
+            if let Some(rule) = stop.met_by(residual, &v) {
+                stopped = Stop::Converged(rule);
                 break;
             }
         }
-        Ok(finish(mdp, gamma, v, iterations, residual, termination))
+        Ok(finish(mdp, gamma, v, iterations, residual, stopped))
     }
 }
 
-pub(crate) fn finish(
-    mdp: &Mdp,
-    gamma: f64,
-    values: Vec<f64>,
-    iterations: u64,
-    residual: f64,
-    termination: TerminationReason,
-) -> Solution {
+impl Planner for ValueIteration {
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        ValueIteration::solve(self, mdp, observer)
+    }
+}
+
+pub(crate) fn finish(mdp: &Mdp, gamma: f64, values: Vec<f64>, iterations: u64, residual: f64, stop: Stop) -> Solution {
     let q = q_from_values(mdp, gamma, &values);
     let policy: TabularPolicy = greedy_policy(mdp, gamma, &values);
-    Solution { values, q, policy, iterations, residual, termination, discount: gamma }
+    Solution { values, q, policy, iterations, residual, stop, discount: gamma, timed: None }
 }
 
 /// One Jacobi sweep: `out[s] = max_a Q(s, a)` from `v`, in parallel over

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use carrot_algos::planners::{
-    FiniteHorizon, ModifiedPolicyIteration, PlanError, PolicyIteration, Solution, StoppingRule, Sweep,
-    TerminationReason, ValueIteration,
+    FiniteHorizon, ModifiedPolicyIteration, PlanError, Planner, PolicyIteration, Solution, Stop, StoppingRule, Sweep,
+    ValueIteration,
 };
 use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
@@ -187,10 +187,11 @@ pub fn plan_error(env: &str, e: PlanError) -> CliError {
     }
 }
 
-fn termination(t: TerminationReason) -> &'static str {
+fn termination(t: Stop) -> &'static str {
     match t {
-        TerminationReason::Converged => "converged",
-        TerminationReason::MaxIterations => "max-iterations",
+        Stop::Converged(_) => "converged",
+        Stop::MaxIterations => "max-iterations",
+        Stop::Exact => "exact",
     }
 }
 
@@ -243,22 +244,21 @@ pub fn run(args: SolveArgs) -> Result<()> {
     let planned = match horizon {
         Some(h) => {
             let fh = FiniteHorizon { horizon: h, discount: args.discount, keep_all_q: false }
-                .solve(&m)
+                .solve(&m, &mut ())
                 .map_err(|e| plan_error(&args.env, e))?;
-            let values = fh.values.first().cloned().unwrap_or_default();
-            let q = fh.q.into_iter().next().ok_or_else(|| CliError::runtime("backward induction returned no table"))?;
+            let start_value = fh.start_value(&m);
             Planned {
                 method: "backward induction".into(),
                 discount: fh.discount,
                 horizon: Some(h),
-                policy: fh.policy.0.first().cloned().unwrap_or_default(),
-                timed: Some(fh.policy.0),
-                values,
-                q,
-                iterations: h as u64,
+                policy: fh.policy.0,
+                timed: fh.timed.map(|t| t.policy.0),
+                values: fh.values,
+                q: fh.q,
+                iterations: fh.iterations,
                 residual: None,
-                termination: "exact",
-                start_value: fh.start_value,
+                termination: termination(fh.stop),
+                start_value,
             }
         }
         None => {
@@ -277,7 +277,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
                 q: sol.q,
                 iterations: sol.iterations,
                 residual: Some(sol.residual),
-                termination: termination(sol.termination),
+                termination: termination(sol.stop),
                 start_value,
             }
         }
