@@ -13,7 +13,7 @@
 //!
 //! * [`policy_evaluation`]: the value of a fixed policy, exactly (a linear
 //!   solve) or iteratively to a tolerance.
-//! * [`value_iteration`]: Jacobi (parallel, bit-identical whatever the thread
+//! * [`value_iteration`](mod@value_iteration): Jacobi (parallel, bit-identical whatever the thread
 //!   count) and Gauss-Seidel sweeps, stopping on a residual bound that
 //!   guarantees `||V - V*||_inf <= ε`.
 //! * [`policy_iteration`]: policy iteration and modified policy iteration.
@@ -23,7 +23,7 @@
 //! **One shape.** Every planner implements [`Planner`]: a struct holds only
 //! its settings (and, for [`PolicyEvaluation`], the policy), and
 //! [`Planner::solve`] takes the model and an
-//! [`Observer`](carrot_core::Observer) that receives one
+//! [`Observer`] that receives one
 //! [`Event::Sweep`](carrot_core::Event::Sweep) per sweep (per time step for
 //! backward induction), and returns one [`Solution`]. Why a run stopped is
 //! data ([`Stop`]); a problem whose values diverge is an error

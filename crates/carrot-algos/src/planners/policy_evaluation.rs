@@ -4,7 +4,7 @@
 //! `v_π` solves the linear system `(I - γ P_π) v = r_π`, where
 //! `r_π(s) = Σ_a π(a|s) r(s, a)` and `P_π(s, s') = Σ_a π(a|s) Σ_{k: next_k = s', not terminating} p_k`.
 //!
-//! * [`PolicyEvaluation`] (a [`Planner`](super::Planner); [`evaluate_exact`]
+//! * [`PolicyEvaluation`] (a [`Planner`]; [`evaluate_exact`]
 //!   is its thin wrapper without an observer) solves it directly (dense LU with partial pivoting)
 //!   when at most [`DIRECT_LIMIT`] states are unknown, and otherwise by
 //!   Gauss-Seidel sweeps that eliminate self-loops, to a relative accuracy of

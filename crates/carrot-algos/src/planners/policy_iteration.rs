@@ -2,7 +2,7 @@
 //! §4.6; Puterman §6.4, §6.5).
 //!
 //! **Policy iteration** alternates exact evaluation of `π_k`
-//! ([`evaluate_exact`]) with greedy improvement
+//! ([`evaluate_exact`](super::evaluate_exact)) with greedy improvement
 //! `π_{k+1}(s) ∈ argmax_a Q_{π_k}(s, a)`, keeping the current action unless
 //! another is better by more than a relative 1e-12 (so rounding cannot make
 //! it cycle). It stops when no action changes; the values are then exact.
