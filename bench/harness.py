@@ -1,0 +1,323 @@
+"""carrot against its peers, side by side, on identical workloads, in one run.
+
+Run through bench/run.sh (it builds carrot in release and makes the venv); see docs/PERFORMANCE.md.
+Prints one ratio table (markdown) and writes it to OUT_DIR/results.md.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "peers"))
+import qlearning_peers as qp  # noqa: E402
+import vi_peers as vp  # noqa: E402
+
+ALPHA, GAMMA, SEED = 0.1, 0.99, 0
+EPSILON = "exp:1:0.999:0.01"  # max(0.01, 0.999^episode), as every peer computes it
+
+
+def log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run(cmd, env=None):
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
+    return out.stdout, out.stderr
+
+
+def median_row(samples):
+    """samples: [(steps, seconds, mean_last)]; the run with the median steps/s."""
+    samples = sorted(samples, key=lambda x: x[0] / x[1])
+    return samples[len(samples) // 2], len(samples)
+
+
+# ---------------------------------------------------------------------------------- Q-learning
+
+
+def check_same_map(model, env_id):
+    """carrot's exported FrozenLake is Gymnasium's, outcome for outcome (non-terminal states)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    P = env.unwrapped.P
+    desc = env.unwrapped.desc.flatten()
+    for s in range(model.S):
+        if desc[s] in (b"H", b"G"):
+            continue
+        for a in range(model.A):
+            ours = [(c, s2, r, d) for c, s2, r, d in model.outcomes[s][a]]
+            theirs = P[s][a]
+            assert len(ours) == len(theirs), (s, a)
+            prev = 0.0
+            for (c, s2, r, d), (p, t2, tr, td) in zip(ours, theirs):
+                assert abs((c - prev) - p) < 1e-12 and s2 == t2 and r == tr and d == td, (s, a)
+                prev = c
+    env.close()
+
+
+def carrot_learn(carrot, env_name, episodes, time_limit):
+    cmd = [carrot, "learn", env_name, "--episodes", str(episodes), "--alpha", str(ALPHA),
+           "--gamma", str(GAMMA), "--epsilon", EPSILON, "--time-limit", str(time_limit),
+           "--seed", str(SEED), "--eval-episodes", "0", "--no-grade", "--progress", "none",
+           "--json"]
+    t0 = time.perf_counter()
+    out, _ = run(cmd)
+    wall = time.perf_counter() - t0
+    d = json.loads(out)
+    return d["stats"]["steps"], d["seconds"], d["stats"]["mean_return_last_100"], wall
+
+
+def qlearning_workload(a, name, env_name, gym_id, episodes, time_limit, cbin):
+    log(f"== Q-learning on {env_name}: {episodes} episodes, time limit {time_limit}")
+    path = os.path.join(a.out_dir, f"{env_name}.json")
+    run([a.carrot, "export", env_name, "--format", "gymnasium-json", "--out", path])
+    with open(path) as f:
+        model = qp.Model(json.load(f))
+    if gym_id:
+        check_same_map(model, gym_id)
+        log(f"   the exported model is Gymnasium's {gym_id}, outcome for outcome")
+    binpath = os.path.join(a.out_dir, f"{env_name}.bin")
+    model.write_binary(binpath)
+
+    rows = []
+    # carrot: its own learning timer (the loop only, as for the peers) and the whole CLI's wall time
+    runs = [carrot_learn(a.carrot, env_name, episodes, time_limit) for _ in range(a.repeats)]
+    (steps, secs, ret), n = median_row([r[:3] for r in runs])
+    rows.append(("carrot learn (learning loop)", steps, secs, ret, n))
+    walls = sorted(runs, key=lambda r: r[3])
+    w = walls[len(walls) // 2]
+    rows.append(("carrot learn (whole CLI, wall)", w[0], w[3], w[2], n))
+    log(f"   carrot: {steps / secs / 1e6:.2f} M steps/s")
+
+    if cbin:
+        samples = []
+        for _ in range(a.repeats):
+            out, _ = run([cbin, binpath, str(episodes), str(time_limit), str(ALPHA), str(GAMMA),
+                          str(SEED + 1)])
+            st, sc, rt = out.split()
+            samples.append((int(st), float(sc), float(rt)))
+        (st, sc, rt), n = median_row(samples)
+        rows.append(("naive C loop (gcc -O2)", st, sc, rt, n))
+        log(f"   C: {st / sc / 1e6:.2f} M steps/s")
+
+    try:
+        samples = [qp.numba_loop(model, episodes, time_limit, ALPHA, GAMMA, SEED)
+                   for _ in range(a.repeats)]
+        (st, sc, rt), n = median_row(samples)
+        rows.append(("numba (njit over the exported arrays)", st, sc, rt, n))
+        log(f"   numba: {st / sc / 1e6:.2f} M steps/s")
+    except Exception as e:  # noqa: BLE001 - a peer that cannot run is reported, not fatal
+        a.notes.append(f"numba did not run on {env_name}: {e!r}")
+
+    samples = [qp.pure_python(model, episodes, time_limit, ALPHA, GAMMA, SEED)
+               for _ in range(min(a.repeats, 3))]
+    (st, sc, rt), n = median_row(samples)
+    rows.append(("pure Python (lists, tuples, locals)", st, sc, rt, n))
+    log(f"   pure Python: {st / sc / 1e6:.2f} M steps/s")
+
+    if gym_id:
+        st, sc, rt = qp.gymnasium_loop(gym_id, episodes, ALPHA, GAMMA, SEED)
+        rows.append((f"Gymnasium {gym_id} + numpy loop", st, sc, rt, 1))
+        log(f"   Gymnasium: {st / sc / 1e6:.3f} M steps/s")
+
+    carrot_rate = rows[0][1] / rows[0][2]
+    lines = []
+    for system, st, sc, rt, n in rows:
+        rate = st / sc
+        if system.startswith("carrot"):
+            ratio = "1" if "loop" in system else "n/a (start-up included)"
+        else:
+            ratio = f"{carrot_rate / rate:.2f}x"
+        lines.append(f"| {name} | {system} | {n} | {st:,} | {rate / 1e6:.3f} | {1e9 / rate:.1f} "
+                     f"| {rt:.3f} | {ratio} |")
+    return lines
+
+
+# ---------------------------------------------------------------------------- value iteration
+
+
+def carrot_solve(carrot, npz, threads, sweeps, values=None):
+    cmd = [carrot, "solve", npz, "--method", "vi", "--progress", "none"]
+    if sweeps:
+        cmd += ["--max-iterations", str(sweeps), "--allow-unconverged"]
+    if values:
+        cmd += ["--values", values]
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    t0 = time.perf_counter()
+    out, err = run(cmd, env=env)
+    wall = time.perf_counter() - t0
+    text = out + err
+    n = re.search(r"\((\d+) sweeps\)|in (\d+) sweeps|(\d+) sweeps", text)
+    s = re.search(r" in ([0-9.]+) s\b", text)
+    if not n or not s:
+        raise RuntimeError(f"cannot read sweeps and time from carrot solve's report:\n{text}")
+    k = int(next(g for g in n.groups() if g))
+    return k, float(s.group(1)), wall
+
+
+def vi_workload(a):
+    S = 1_000_000 if a.big else 100_000
+    npz = os.path.join(a.out_dir, f"random-{S}.npz")
+    if not os.path.exists(npz):
+        run([a.carrot, "generate", "random", "--states", str(S), "--actions", "4",
+             "--successors", "6", "--seed", "1", "--out", npz])
+    K = a.sweeps
+    log(f"== value iteration on {npz}: {S} states x 4 actions x 6 successors, {K} sweeps each")
+    m = vp.load(npz)
+    rows = []  # (system, threads, sweeps, seconds per sweep, note)
+    carrot_ms = {}
+    vpath = os.path.join(a.out_dir, "carrot-v.npy")
+    for threads in (1, 2):
+        runs = [carrot_solve(a.carrot, npz, threads, K, vpath) for _ in range(a.vi_repeats)]
+        per = sorted(r[1] / r[0] for r in runs)
+        carrot_ms[threads] = per[len(per) // 2]
+        rows.append(("carrot solve --method vi", threads, runs[0][0], carrot_ms[threads],
+                     f"median of {len(runs)} runs (mean per sweep of each)"))
+        log(f"   carrot, {threads} thread(s): {carrot_ms[threads] * 1e3:.2f} ms/sweep")
+    v_carrot = np.load(vpath)
+
+    for dtype, label in ((np.float64, "f64"), (np.float32, "f32")):
+        k, per, V = vp.scipy_csr(m, K, dtype)
+        diff = float(np.max(np.abs(V.astype(np.float64) - v_carrot)))
+        rows.append((f"scipy CSR mat-vec, {label}", 1, k, per,
+                     f"median sweep; max |V - V_carrot| = {diff:.1e}"))
+        log(f"   scipy {label}: {per * 1e3:.2f} ms/sweep (max |V - V_carrot| {diff:.1e})")
+
+    try:
+        import mdptoolbox  # noqa: F401
+
+        k, per, V = vp.pymdptoolbox(m, K)
+        diff = float(np.max(np.abs(V - v_carrot)))
+        rows.append(("pymdptoolbox ValueIteration (bound skipped)", 1, k, per,
+                     f"mean sweep; max |V - V_carrot| = {diff:.1e}"))
+        log(f"   pymdptoolbox: {per * 1e3:.2f} ms/sweep")
+    except ImportError:
+        a.notes.append("pymdptoolbox is not installed (bench/requirements-optional.txt failed)")
+    except Exception as e:  # noqa: BLE001 - a peer that cannot run is reported, not fatal
+        a.notes.append(f"pymdptoolbox did not run: {e!r}")
+
+    lines = []
+    for system, threads, k, per, note in rows:
+        r1 = per / carrot_ms[1]
+        r2 = per / carrot_ms[2]
+        lines.append(f"| {system} | {threads} | {k} | {per * 1e3:.2f} | {r1:.2f}x | {r2:.2f}x "
+                     f"| {note} |")
+
+    # the whole solve to carrot's documented guarantee (default tolerance), on 2 threads
+    k, secs, wall = carrot_solve(a.carrot, npz, 2, None)
+    a.notes.append(f"carrot solve {os.path.basename(npz)} --method vi to its default tolerance on "
+                   f"2 threads: {k} sweeps, {secs:.2f} s solving, {wall:.2f} s wall for the "
+                   f"whole command")
+    log(f"   carrot full solve: {k} sweeps, {secs:.2f} s")
+    return S, K, lines
+
+
+# ------------------------------------------------------------------------------------- main
+
+
+def machine():
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return cpu, os.cpu_count()
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--carrot", required=True)
+    p.add_argument("--out-dir", required=True)
+    p.add_argument("--big", action="store_true", help="value iteration at 1M states, not 100k")
+    p.add_argument("--fl-episodes", type=int, default=50_000)
+    p.add_argument("--dg-episodes", type=int, default=500_000)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--vi-repeats", type=int, default=3)
+    p.add_argument("--sweeps", type=int, default=50)
+    p.add_argument("--no-c", action="store_true")
+    a = p.parse_args()
+    a.notes = []
+    os.makedirs(a.out_dir, exist_ok=True)
+    t_start = time.perf_counter()
+
+    cbin = None
+    if not a.no_c:
+        cc = shutil.which("gcc") or shutil.which("cc")
+        if cc:
+            cbin = os.path.join(a.out_dir, "qlearning-c")
+            src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "peers", "qlearning.c")
+            run([cc, "-O2", "-o", cbin, src, "-lm"])
+        else:
+            a.notes.append("no C compiler found: the naive C loop did not run")
+
+    ql = []
+    ql += qlearning_workload(a, "FrozenLake 8x8 slippery", "FrozenLake8x8-v1",
+                             "FrozenLake8x8-v1", a.fl_episodes, 200, cbin)
+    ql += qlearning_workload(a, "delivery-grid (short episodes)", "delivery-grid", None,
+                             a.dg_episodes, 1000, cbin)
+    S, K, vi = vi_workload(a)
+
+    import numba
+    import scipy
+    import gymnasium
+
+    cpu, ncpu = machine()
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    versions = (f"Python {platform.python_version()}, numpy {np.__version__}, numba "
+                f"{numba.__version__}, scipy {scipy.__version__}, gymnasium {gymnasium.__version__}")
+    try:
+        from importlib.metadata import version
+
+        versions += f", pymdptoolbox {version('pymdptoolbox')}"
+    except Exception:  # noqa: BLE001
+        pass
+    cc_version = ""
+    if cbin:
+        cc_version = subprocess.run(["gcc", "--version"], capture_output=True,
+                                    text=True).stdout.splitlines()[0]
+    out = [
+        f"Measured {now} on {cpu}, {ncpu} logical CPUs; {versions}; {cc_version}.",
+        "",
+        f"**Q-learning**, one thread: alpha {ALPHA}, gamma {GAMMA}, "
+        "epsilon max(0.01, 0.999^episode), ties at random. "
+        "Each row is the median run by steps/s; seconds are the learning loop's (no start-up, "
+        "no compile), except the wall-time row. carrot ÷ peer > 1 means carrot is faster.",
+        "",
+        "| workload | system | runs | steps | M steps/s | ns/step | mean return, last 100 "
+        "| carrot ÷ peer |",
+        "|---|---|---|---|---|---|---|---|",
+        *ql,
+        "",
+        f"**Value iteration**, random MDP {S:,} states x 4 actions x 6 successors "
+        f"(seed 1), {K} Jacobi sweeps from V = 0; per sweep. "
+        "carrot ÷ peer = the peer's time over carrot's.",
+        "",
+        "| system | threads | sweeps | ms/sweep | carrot 1 thread ÷ peer | carrot 2 threads ÷ peer "
+        "| note |",
+        "|---|---|---|---|---|---|---|",
+        *vi,
+    ]
+    a.notes.append(f"the whole harness took {time.perf_counter() - t_start:.0f} s")
+    out += ["", "Notes:", *[f"- {n}" for n in a.notes]]
+    text = "\n".join(out) + "\n"
+    with open(os.path.join(a.out_dir, "results.md"), "w") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# carrot against its peers, side by side: bash bench/run.sh [--big] [harness flags]
+#
+# Builds carrot in release, makes a venv in target/bench-venv from bench/requirements.txt (and
+# bench/requirements-optional.txt when it installs), then runs bench/harness.py, which prints one
+# ratio table and writes it to target/bench/results.md. See docs/PERFORMANCE.md.
+#   --big               value iteration at 1M states instead of 100k
+#   --fl-episodes N     FrozenLake 8x8 episodes (default 50000)
+#   --dg-episodes N     delivery-grid episodes (default 500000)
+#   --repeats N         runs per Q-learning system, the median is reported (default 5)
+#   --sweeps N          value-iteration sweeps per system (default 50)
+# PYTHON picks the interpreter that makes the venv (default python3); gcc compiles the C peer.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+venv="$root/target/bench-venv"
+out="$root/target/bench"
+mkdir -p "$out"
+
+cargo build --release --locked -p carrot-cli >&2
+
+stamp="$venv/.requirements"
+want="$(cat bench/requirements.txt bench/requirements-optional.txt)"
+if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    echo "making $venv" >&2
+    "${PYTHON:-python3}" -m venv "$venv"
+    "$venv/bin/python" -m pip install --quiet -r bench/requirements.txt >&2
+    if ! "$venv/bin/python" -m pip install --quiet -r bench/requirements-optional.txt >&2; then
+        echo "note: the optional peers did not install; the table says which are missing" >&2
+    fi
+    printf '%s' "$want" > "$stamp"
+fi
+
+exec "$venv/bin/python" bench/harness.py --carrot "$root/target/release/carrot" --out-dir "$out" "$@"
