@@ -17,7 +17,7 @@ use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
 use serde_json::{json, Map, Value};
 
 use crate::app::{LearnArgs, ObserveKind, ProgressKind, Seeding, StartKind};
-use crate::envarg::{self};
+use crate::envarg;
 use crate::error::{CliError, Result};
 use crate::grading::{self, has_goal};
 use crate::learner_opts::settings_json;
@@ -245,7 +245,6 @@ pub(crate) struct Metrics<'m> {
     optimum: Option<(&'m Mdp, Optimum)>,
     pending: Option<EpisodeMetrics>,
     failed: Option<CliError>,
-    returns: Vec<f64>,
 }
 
 impl Metrics<'_> {
@@ -262,7 +261,6 @@ impl Observer for Metrics<'_> {
     fn observe(&mut self, event: &Event) {
         if let Event::Episode(st) = event {
             self.flush();
-            self.returns.push(st.return_);
             self.pending = Some(EpisodeMetrics {
                 episode: st.episode,
                 return_: st.return_,
@@ -336,7 +334,6 @@ pub(crate) fn run_seed<E: Env, P: Observer>(
                 optimum,
                 pending: None,
                 failed: None,
-                returns: Vec::new(),
             })
         }
         None => None,
@@ -380,9 +377,8 @@ pub(crate) fn run_seed<E: Env, P: Observer>(
         }
         Err(e) => return Err(CliError::usage(e.to_string())),
     };
-    if let (Some(m), Some(p)) = (metrics.take(), &metrics_path) {
+    if let Some(m) = metrics.take() {
         crate::error::written(m.writer.finish())?;
-        let _ = p;
     }
     let meta = plan.metadata(args, seed, Some(&outcome));
     if outcome.stop == Stop::Observer {

@@ -14,7 +14,7 @@ use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::grading::{add_grade_json, eval_json, eval_text, grade_text, has_goal};
 use crate::learner_opts::settings_line;
-use crate::output::{self};
+use crate::output;
 use crate::recipes::LimitSource;
 
 use crate::training::{
@@ -171,17 +171,20 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     let _ = writeln!(out, "{}", limit_text(plan));
     let _ = writeln!(out, "{}", coverage_text(&r, model));
     let rows = outcome.q.rows();
-    if args.quiet {
-    } else if rows <= PRINT_MAX_ROWS {
+    if !args.quiet && rows <= PRINT_MAX_ROWS {
         let _ = writeln!(out, "\nQ-table");
         out.push_str(&carrot_report::qtable(&outcome.q, 3));
         let _ = writeln!(out, "\nGreedy policy");
         out.push_str(&crate::cmd::show::policy_text(&outcome.q, model, plan.run.observe));
-    } else {
+    } else if !args.quiet {
         let _ = writeln!(
             out,
-            "\n(the Q-table has {rows} rows: not printed here; `carrot show` prints it{})",
-            if r.out.is_none() { " from the file --out writes" } else { "" }
+            "\n(the Q-table has {rows} rows: not printed here; {})",
+            if r.out.is_none() {
+                "--out FILE saves it and `carrot show FILE` prints it"
+            } else {
+                "`carrot show` prints the file"
+            }
         );
     }
     let _ = writeln!(
