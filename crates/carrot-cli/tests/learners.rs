@@ -263,3 +263,13 @@ fn a_misspelt_environment_name_gets_a_suggestion() {
     fails(&["learn", "frozenlake-v1"], 2, "did you mean 'FrozenLake-v1'?");
     fails(&["solve", "delivery_grid"], 2, "did you mean 'delivery-grid'?");
 }
+
+#[test]
+fn grade_fails_when_no_file_could_be_graded_and_takes_json_like_the_other_commands() {
+    fails(&["grade", "delivery-grid", "missing/nothing.csv"], 3, "none of the 1 files could be graded");
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    ok(&["learn", "--out", &q, "--eval-episodes", "0"]);
+    let v = json(&["grade", "delivery-grid", &q, "--json"]);
+    assert_eq!(v["grades"].as_array().unwrap().len(), 1, "{v}");
+}

@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 use crate::app::ModelOpts;
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
-use crate::error::Result;
+use crate::error::{CliError, Result};
 use crate::grading::{check_fit, finite};
 use crate::output;
 
@@ -36,7 +36,9 @@ Columns: rank, file, policy_value, ratio, regret (all three from --grade-from), 
 (over the reachable states), max_q_error (over reachable pairs), max_q_error_greedy (over the
 greedy actions of the reachable states), grade_from, error.
 The JSON object has env, grade_from, optimal_value, horizon, discount and grades (one object per file).
-The exit code is 0 when the environment and the optimum could be computed, whatever the files.";
+--json is short for --format json, as in the other commands.
+The exit code is 0 when at least one file was graded, and 3 when none could be (no such file, a
+table that does not fit): the table is still printed, with the reasons.";
 
 /// How `carrot grade` prints its table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -65,6 +67,9 @@ pub struct GradeArgs {
     /// Output format.
     #[arg(long, short, value_enum, default_value_t)]
     pub format: GradeFormat,
+    /// Print one JSON object (the same as --format json).
+    #[arg(long, conflicts_with = "format")]
+    pub json: bool,
     /// Write the table here instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -129,15 +134,21 @@ pub fn run(args: GradeArgs) -> Result<()> {
         (Err(_), Ok(_)) => std::cmp::Ordering::Greater,
         (Err(_), Err(_)) => std::cmp::Ordering::Equal,
     });
-    let text = match args.format {
+    let format = if args.json { GradeFormat::Json } else { args.format };
+    let text = match format {
         GradeFormat::Text => text_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
         GradeFormat::Csv => csv_table(&rows, from),
         GradeFormat::Json => json_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
     };
     match &args.out {
-        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes())),
-        None => output::print(&text),
+        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes()))?,
+        None => output::print(&text)?,
     }
+    if rows.iter().all(|r| r.grade.is_err()) {
+        let first = rows.first().and_then(|r| r.grade.as_ref().err()).cloned().unwrap_or_default();
+        return Err(CliError::input(format!("none of the {} files could be graded; the first: {first}", rows.len())));
+    }
+    Ok(())
 }
 
 /// One line's message: the first line of an error, with what follows joined by "; ".
