@@ -261,17 +261,7 @@ impl Observer for Metrics<'_> {
     fn observe(&mut self, event: &Event) {
         if let Event::Episode(st) = event {
             self.flush();
-            self.pending = Some(EpisodeMetrics {
-                episode: st.episode,
-                return_: st.return_,
-                length: st.steps,
-                epsilon: st.epsilon,
-                alpha: st.alpha,
-                mean_abs_td: st.mean_abs_td,
-                terminated: st.terminated,
-                truncated: st.truncated,
-                greedy_value: None,
-            });
+            self.pending = Some(EpisodeMetrics::from(st));
         }
     }
     fn should_stop(&self) -> bool {

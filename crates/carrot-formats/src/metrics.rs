@@ -39,6 +39,23 @@ pub struct EpisodeMetrics {
     pub greedy_value: Option<f64>,
 }
 
+impl From<&carrot_core::EpisodeStats> for EpisodeMetrics {
+    /// An episode's statistics as the metrics file records them (no greedy value).
+    fn from(s: &carrot_core::EpisodeStats) -> EpisodeMetrics {
+        EpisodeMetrics {
+            episode: s.episode,
+            return_: s.return_,
+            length: s.steps,
+            epsilon: s.epsilon,
+            alpha: s.alpha,
+            mean_abs_td: s.mean_abs_td,
+            terminated: s.terminated,
+            truncated: s.truncated,
+            greedy_value: None,
+        }
+    }
+}
+
 /// The metrics file's columns, in order.
 pub const METRICS_COLUMNS: [&str; 9] =
     ["episode", "return", "length", "epsilon", "alpha", "mean_abs_td", "terminated", "truncated", "greedy_value"];

@@ -2,46 +2,9 @@
 //! curves with an optional band, and the statistics that make them
 //! (rolling means, mean ± 95% CI across seeds).
 
-use carrot_core::EpisodeStats;
-
-/// One episode of a run, as the metrics file records it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EpisodeMetrics {
-    /// Episode number, from 0.
-    pub episode: u64,
-    /// Undiscounted return.
-    pub return_: f64,
-    /// Steps taken.
-    pub length: u64,
-    /// ε in force at the end of the episode.
-    pub epsilon: f64,
-    /// α in force at the end of the episode.
-    pub alpha: f64,
-    /// Mean |TD error| of the episode's updates.
-    pub mean_abs_td: f64,
-    /// Ended in a terminal transition.
-    pub terminated: bool,
-    /// Cut short by a time limit.
-    pub truncated: bool,
-    /// The exact value of the greedy policy after the episode, when computed.
-    pub greedy_value: Option<f64>,
-}
-
-impl From<&EpisodeStats> for EpisodeMetrics {
-    fn from(s: &EpisodeStats) -> EpisodeMetrics {
-        EpisodeMetrics {
-            episode: s.episode,
-            return_: s.return_,
-            length: s.steps,
-            epsilon: s.epsilon,
-            alpha: s.alpha,
-            mean_abs_td: s.mean_abs_td,
-            terminated: s.terminated,
-            truncated: s.truncated,
-            greedy_value: None,
-        }
-    }
-}
+/// One episode of a run, as the metrics file records it (the one
+/// definition, in carrot-formats, which writes the file).
+pub use carrot_formats::metrics::EpisodeMetrics;
 
 /// A quantity of [`EpisodeMetrics`] that can be plotted against episodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

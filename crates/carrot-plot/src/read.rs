@@ -67,9 +67,8 @@ pub enum MetricsFile {
     Curves(Vec<Curve>),
 }
 
-/// The header columns of a metrics file, in the order the CLI writes them.
-pub const METRICS_COLUMNS: [&str; 9] =
-    ["episode", "return", "length", "epsilon", "alpha", "mean_abs_td", "terminated", "truncated", "greedy_value"];
+/// The metrics file's columns, in order (carrot-formats' definition).
+pub use carrot_formats::metrics::METRICS_COLUMNS;
 /// The header columns of an aggregated curves file.
 pub const CURVE_COLUMNS: [&str; 6] = ["env", "config", "episode", "n", "mean", "ci95"];
 
@@ -287,33 +286,16 @@ pub fn write_metrics<W: std::io::Write>(
     metrics: &[EpisodeMetrics],
     encoding: Encoding,
 ) -> std::io::Result<()> {
+    use carrot_formats::transitions::TransitionFormat;
+    let format = match encoding {
+        Encoding::Csv => TransitionFormat::Csv,
+        Encoding::Jsonl => TransitionFormat::Jsonl,
+    };
     if encoding == Encoding::Csv {
         writeln!(w, "{}", METRICS_COLUMNS.join(","))?;
     }
     for m in metrics {
-        match encoding {
-            Encoding::Csv => writeln!(
-                w,
-                "{},{},{},{},{},{},{},{},{}",
-                m.episode,
-                m.return_,
-                m.length,
-                m.epsilon,
-                m.alpha,
-                m.mean_abs_td,
-                m.terminated,
-                m.truncated,
-                m.greedy_value.map_or_else(String::new, |v| v.to_string())
-            )?,
-            Encoding::Jsonl => {
-                let v = serde_json::json!({
-                    "episode": m.episode, "return": m.return_, "length": m.length, "epsilon": m.epsilon,
-                    "alpha": m.alpha, "mean_abs_td": m.mean_abs_td, "terminated": m.terminated,
-                    "truncated": m.truncated, "greedy_value": m.greedy_value,
-                });
-                writeln!(w, "{v}")?
-            }
-        }
+        w.write_all(carrot_formats::metrics::metrics_row(m, format).as_bytes())?;
     }
     w.flush()
 }
