@@ -334,29 +334,6 @@ impl<P: carrot_core::Policy> Agent for Acting<'_, P> {
     }
 }
 
-/// The actions of a list, in order, restarting no matter how episodes end.
-#[derive(Debug, Clone)]
-pub struct Scripted<'a> {
-    actions: &'a [usize],
-    next: usize,
-}
-
-impl<'a> Scripted<'a> {
-    /// Play `actions`; run it for `Budget::Steps(actions.len())`.
-    pub fn new(actions: &'a [usize]) -> Scripted<'a> {
-        Scripted { actions, next: 0 }
-    }
-}
-
-impl Agent for Scripted<'_> {
-    #[inline]
-    fn act<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) -> usize {
-        let a = self.actions.get(self.next).copied().unwrap_or(0);
-        self.next += 1;
-        a
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

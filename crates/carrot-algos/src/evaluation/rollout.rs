@@ -7,7 +7,7 @@
 use carrot_core::{Env, EpisodeStats, Event, Experience, Observer, Policy, TimeLimit};
 use rand::Rng;
 
-use crate::driver::{run_episodes, Acting, Budget, Run, RunError, Scripted};
+use crate::driver::{run_episodes, Acting, Budget, Run, RunError};
 
 /// Statistics of an evaluation run. Field names are the JSON keys.
 #[derive(Debug, Clone, PartialEq)]
@@ -150,13 +150,21 @@ pub fn replay_actions<E: Env, R: Rng + ?Sized>(
 ) -> Result<Replay, RunError> {
     let mut replay = Replay::default();
     let mut agent_rng = carrot_core::seeded(0); // the script draws nothing
-    let run = Run::new(Budget::Steps(actions.len() as u64));
+                                                // Every step is scripted: the agent is never asked.
+    let run = Run { script: actions.to_vec(), ..Run::new(Budget::Steps(actions.len() as u64)) };
     if actions.is_empty() {
         let start = env.reset(rng).map_err(|source| RunError::Env { episode: 0, step: 0, source })?;
         replay.states.push(start.state);
         return Ok(replay);
     }
-    let summary = run_episodes(env, &mut Scripted::new(actions), &run, &mut agent_rng, rng, &mut replay)?;
+    let summary = run_episodes(
+        env,
+        &mut Acting(&carrot_core::RandomPolicy(env.spec().actions)),
+        &run,
+        &mut agent_rng,
+        rng,
+        &mut replay,
+    )?;
     // The step budget marks the last step truncated; only a real end (a
     // terminal state or the time limit) resets the environment.
     let terminated = replay.terminated.last() == Some(&true);
