@@ -15,6 +15,7 @@ mod training;
 use clap::Parser;
 
 fn main() {
+    interrupt::catch();
     let cli = app::Cli::parse();
     let code = match cmd::run(cli) {
         Ok(()) => error::EXIT_OK,

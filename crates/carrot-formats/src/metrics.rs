@@ -119,7 +119,7 @@ pub fn metrics_row(m: &EpisodeMetrics, format: TransitionFormat) -> String {
 /// leaves `path` as it was.
 #[derive(Debug)]
 pub struct MetricsWriter {
-    out: std::io::BufWriter<tempfile::NamedTempFile>,
+    out: std::io::BufWriter<crate::atomic::AtomicFile>,
     path: PathBuf,
     format: TransitionFormat,
 }
@@ -129,7 +129,7 @@ impl MetricsWriter {
     pub fn create(path: &Path) -> Result<MetricsWriter, FormatError> {
         let name = path.display().to_string();
         let format = TransitionFormat::from_path(path);
-        let tmp = crate::qtable_io::temp_beside(path).map_err(|e| FormatError::io(&name, &e))?;
+        let tmp = crate::atomic::AtomicFile::create(path)?;
         let mut w = MetricsWriter { out: std::io::BufWriter::new(tmp), path: path.to_path_buf(), format };
         if format == TransitionFormat::Csv {
             let header = format!("{}\n", METRICS_COLUMNS.join(","));
@@ -149,8 +149,7 @@ impl MetricsWriter {
     pub fn finish(self) -> Result<(), FormatError> {
         let name = self.path.display().to_string();
         let tmp = self.out.into_inner().map_err(|e| FormatError::io(&name, e.error()))?;
-        tmp.as_file().sync_all().map_err(|e| FormatError::io(&name, &e))?;
-        tmp.persist(&self.path).map_err(|e| FormatError::io(&name, &e.error))?;
+        tmp.commit()?;
         Ok(())
     }
 }

@@ -24,7 +24,6 @@
 //! never leaves a half-written file.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
 use carrot_core::QTable;
@@ -150,34 +149,7 @@ fn policy_row(format: TableFormat, file: &str) -> Result<&'static TableFile, For
     ))
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same
-/// directory, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
-    let name = display(path);
-    let mut tmp = temp_beside(path).map_err(|e| FormatError::io(&name, &e))?;
-    tmp.write_all(bytes).map_err(|e| FormatError::io(&name, &e))?;
-    tmp.flush().map_err(|e| FormatError::io(&name, &e))?;
-    tmp.persist(path).map_err(|e| FormatError::io(&name, &e.error))?;
-    Ok(())
-}
-
-/// A temporary file in `path`'s directory, to be persisted over `path`.
-/// Its mode is the usual 0666 less the umask (not tempfile's private
-/// 0600), so the file it becomes is like any other the user creates.
-pub(crate) fn temp_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut b = tempfile::Builder::new();
-    b.prefix(".carrot-partial-");
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        b.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    b.tempfile_in(dir)
-}
+pub use crate::atomic::write_atomic;
 
 fn read_text(path: &Path) -> Result<String, FormatError> {
     crate::load::read_text(path).map(|(text, _)| text)
@@ -875,21 +847,6 @@ pub fn locate(text: &str, offset: usize) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[cfg(unix)]
-    #[test]
-    fn atomic_writes_get_the_mode_of_an_ordinary_new_file() {
-        use std::os::unix::fs::PermissionsExt;
-        let dir = tempfile::tempdir().unwrap();
-        let ordinary = dir.path().join("ordinary");
-        std::fs::write(&ordinary, b"x").unwrap();
-        let ours = dir.path().join("q.csv");
-        write_atomic(&ours, b"x").unwrap();
-        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
-        assert_eq!(mode(&ours), mode(&ordinary));
-        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert_eq!(left.len(), 2, "{left:?}");
-    }
 
     fn table() -> QTable {
         let mut q =

@@ -151,7 +151,7 @@ pub fn to_string(rows: &[Transition], format: TransitionFormat) -> String {
 /// removes the temporary file and leaves `path` as it was.
 #[derive(Debug)]
 pub struct TransitionWriter {
-    out: BufWriter<tempfile::NamedTempFile>,
+    out: BufWriter<crate::atomic::AtomicFile>,
     path: PathBuf,
     format: TransitionFormat,
     rows: u64,
@@ -161,7 +161,7 @@ impl TransitionWriter {
     /// Start writing `path` in `format` (the CSV header is written now).
     pub fn create(path: &Path, format: TransitionFormat) -> Result<TransitionWriter, FormatError> {
         let name = path.display().to_string();
-        let tmp = crate::qtable_io::temp_beside(path).map_err(|e| FormatError::io(&name, &e))?;
+        let tmp = crate::atomic::AtomicFile::create(path)?;
         let mut w = TransitionWriter { out: BufWriter::new(tmp), path: path.to_path_buf(), format, rows: 0 };
         if format == TransitionFormat::Csv {
             let header = format!("{}\n", COLUMNS.join(","));
@@ -190,8 +190,7 @@ impl TransitionWriter {
     pub fn finish(self) -> Result<u64, FormatError> {
         let name = self.path.display().to_string();
         let tmp = self.out.into_inner().map_err(|e| FormatError::io(&name, e.error()))?;
-        tmp.as_file().sync_all().map_err(|e| FormatError::io(&name, &e))?;
-        tmp.persist(&self.path).map_err(|e| FormatError::io(&name, &e.error))?;
+        tmp.commit()?;
         Ok(self.rows)
     }
 }

@@ -111,7 +111,8 @@ pub fn run(args: ServeArgs) -> Result<()> {
         )),
         e => CliError::runtime(e.to_string()),
     })?;
-    server.shutdown_handle().on_signals().map_err(|e| CliError::runtime(e.to_string()))?;
+    let stop = server.shutdown_handle();
+    crate::interrupt::on_interrupt(move || stop.shutdown());
     {
         let mut out = std::io::stdout().lock();
         writeln!(out, "listening on {}", server.local_addr())?;
