@@ -535,8 +535,11 @@ impl Mdp {
         }
         self.start.first().map_or(0, |&(s, _)| s as usize)
     }
-    /// States reachable from the start distribution under any actions,
-    /// not counting moves out of terminal states.
+    /// The states an agent can act in: reachable from the start
+    /// distribution under any actions, through outcomes that do not end the
+    /// episode. A state entered only by outcomes that terminate (Taxi's
+    /// passenger at the destination, and every terminal state) is reachable
+    /// only if the start distribution puts the agent there.
     pub fn reachable(&self) -> Vec<bool> {
         let mut seen = vec![false; self.num_states];
         let mut stack: Vec<usize> = Vec::new();
@@ -553,7 +556,7 @@ impl Mdp {
             for a in 0..self.num_actions {
                 for k in self.range(s, a) {
                     let n = self.next_state(k);
-                    if self.prob[k] > 0.0 && !seen[n] {
+                    if self.prob[k] > 0.0 && !self.terminates(k) && !seen[n] {
                         seen[n] = true;
                         stack.push(n);
                     }

@@ -272,6 +272,15 @@ mod tests {
     }
 
     #[test]
+    fn states_entered_only_by_the_drop_off_are_not_reachable() {
+        let m = taxi(&TaxiOptions::default()).unwrap();
+        let r = m.reachable();
+        // The passenger waits at the destination only after the drop-off that ends the episode.
+        assert_eq!(r.iter().filter(|&&x| x).count(), 400);
+        assert!(!r[encode(0, 0, 0, 0)] && r[encode(0, 0, 4, 0)] && r[encode(0, 0, 1, 0)]);
+    }
+
+    #[test]
     fn rainy_taxi() {
         let m = taxi(&TaxiOptions::parse("rainy=true").unwrap()).unwrap();
         let (p, side) = (0.8, (1.0 - 0.8) / 2.0);
