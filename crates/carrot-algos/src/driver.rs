@@ -130,16 +130,17 @@ impl Run {
 }
 
 /// Why a run stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Stop {
     /// The budget was spent.
+    #[default]
     Budget,
     /// The observer asked to stop (an interrupt, a failed write).
     Observer,
 }
 
 /// What a run did.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RunSummary {
     /// Episodes run (the last one may have been cut short by a step budget).
     pub episodes: u64,
@@ -226,6 +227,30 @@ where
     RE: Rng + ?Sized,
     O: Observer + ?Sized,
 {
+    run_episodes_from(RunSummary::default(), env, agent, run, agent_rng, env_rng, observer)
+}
+
+/// Go on with a run that has done `done`: the clock counts on from its
+/// episodes and steps, `run.budget` counts them in (a budget of 300
+/// episodes after 200 runs 100 more), and the summary returned covers the
+/// whole run. The environment may be another one (a run that goes on from
+/// other starts); the agent is the same.
+pub fn run_episodes_from<E, A, RA, RE, O>(
+    done: RunSummary,
+    env: &mut TimeLimit<E>,
+    agent: &mut A,
+    run: &Run,
+    agent_rng: &mut RA,
+    env_rng: &mut RE,
+    observer: &mut O,
+) -> Result<RunSummary, RunError>
+where
+    E: Env,
+    A: Agent,
+    RA: Rng + ?Sized,
+    RE: Rng + ?Sized,
+    O: Observer + ?Sized,
+{
     let spec = env.spec();
     let na = spec.actions;
     if na == 0 {
@@ -245,7 +270,7 @@ where
         Budget::Steps(n) => (u64::MAX, n),
     };
     let mut script = run.script.iter().copied();
-    let mut summary = RunSummary { episodes: 0, steps: 0, terminated: 0, stop: Stop::Budget };
+    let mut summary = RunSummary { stop: Stop::Budget, ..done };
     while summary.episodes < max_episodes && summary.steps < max_steps {
         if observer.should_stop() {
             summary.stop = Stop::Observer;

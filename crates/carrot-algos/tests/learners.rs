@@ -398,3 +398,56 @@ impl WithLearner for Under<'_> {
         run_learner(learner, &mut MdpEnv::timed(self.m), &self.run, &mut seeded(0), &mut seeded(1), &mut ()).unwrap()
     }
 }
+
+/// A run in two stretches of one [`carrot_algos::learners::Session`].
+struct InStretches<'a> {
+    m: &'a Mdp,
+    first: u64,
+    total: u64,
+}
+
+impl WithLearner for InStretches<'_> {
+    type Output = LearnOutcome;
+    fn run<L: Learner>(self, learner: L) -> LearnOutcome {
+        let (mut a, mut e) = (seeded(3), seeded(1003));
+        let mut env = MdpEnv::timed(self.m);
+        let mut session = carrot_algos::learners::Session::new(learner);
+        session.run(&mut env, &Run::new(Budget::Episodes(self.first)), &mut a, &mut e, &mut ()).unwrap();
+        assert_eq!(session.done().episodes, self.first);
+        session.run(&mut env, &Run::new(Budget::Episodes(self.total)), &mut a, &mut e, &mut ()).unwrap();
+        session.finish()
+    }
+}
+
+#[test]
+fn every_learner_run_in_two_stretches_learns_the_same_bits_as_in_one() {
+    let m = carrot_envs::gym::frozen_lake(&Default::default()).unwrap();
+    for info in LEARNERS {
+        let settings = Settings::default();
+        let spec = EnvSpec::of(&m);
+        let whole = with_learner(
+            info.name,
+            &settings,
+            &spec,
+            Observe::State,
+            None,
+            Learn { m: &m, episodes: 300, seed: 3, observer: &mut () },
+        )
+        .unwrap();
+        let split = with_learner(
+            info.name,
+            &settings,
+            &spec,
+            Observe::State,
+            None,
+            InStretches { m: &m, first: 120, total: 300 },
+        )
+        .unwrap();
+        assert_eq!((split.episodes, split.steps), (whole.episodes, whole.steps), "{}", info.name);
+        assert_eq!(split.returns, whole.returns, "{}", info.name);
+        let bits = |q: &QTable| {
+            (0..q.rows()).flat_map(|s| q.row(s).iter().map(|v| v.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&split.q), bits(&whole.q), "{}", info.name);
+    }
+}

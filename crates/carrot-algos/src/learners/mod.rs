@@ -301,28 +301,98 @@ where
     RE: Rng + ?Sized,
     O: Observer + ?Sized,
 {
-    let mut rec = Record { inner: observer, returns: Vec::new(), lengths: Vec::new(), last_epsilon: None };
-    let mut learner = Learning(learner);
-    let result = crate::driver::run_episodes(env, &mut learner, run, agent_rng, env_rng, &mut rec);
-    let learner = learner.0;
-    let summary = match result {
-        Ok(s) => s,
-        Err(RunError::Env { episode, step, source }) => {
-            return Err(LearnError::Env { episode, step, source, partial: Some(Box::new(learner.table())) })
+    let mut session = Session::new(learner);
+    session.run(env, run, agent_rng, env_rng, observer)?;
+    Ok(session.finish())
+}
+
+/// A learning run in stretches: each [`run`](Session::run) goes on where
+/// the last one stopped (the same learner, its clock counting on), in the
+/// same environment or another one, such as a pass from other starts that
+/// covers what the first stretch left unvisited. [`run_learner`] is one
+/// stretch.
+pub struct Session<L> {
+    learning: Learning<L>,
+    done: RunSummary,
+    returns: Vec<f64>,
+    lengths: Vec<u64>,
+    last_epsilon: Option<f64>,
+}
+
+impl<L: Learner> Session<L> {
+    /// A run of `learner` that has not started.
+    pub fn new(learner: L) -> Session<L> {
+        Session {
+            learning: Learning(learner),
+            done: RunSummary::default(),
+            returns: Vec::new(),
+            lengths: Vec::new(),
+            last_epsilon: None,
         }
-        Err(e) => return Err(LearnError::Run(e)),
-    };
-    let final_epsilon = rec.last_epsilon.unwrap_or(0.0);
-    Ok(LearnOutcome {
-        q: learner.into_table(),
-        episodes: summary.episodes,
-        steps: summary.steps,
-        returns: rec.returns,
-        lengths: rec.lengths,
-        terminated: summary.terminated,
-        final_epsilon,
-        stop: summary.stop,
-    })
+    }
+
+    /// What the run has done so far.
+    pub fn done(&self) -> RunSummary {
+        self.done
+    }
+
+    /// Go on through `run` in `env`: `run.budget` counts the stretches
+    /// before this one in (see [`crate::driver::run_episodes_from`]). On an
+    /// environment failure the error carries the table as it was.
+    pub fn run<E, RA, RE, O>(
+        &mut self,
+        env: &mut TimeLimit<E>,
+        run: &Run,
+        agent_rng: &mut RA,
+        env_rng: &mut RE,
+        observer: &mut O,
+    ) -> Result<RunSummary, LearnError>
+    where
+        E: Env,
+        RA: Rng + ?Sized,
+        RE: Rng + ?Sized,
+        O: Observer + ?Sized,
+    {
+        let mut rec = Record {
+            inner: observer,
+            returns: std::mem::take(&mut self.returns),
+            lengths: std::mem::take(&mut self.lengths),
+            last_epsilon: self.last_epsilon,
+        };
+        let result =
+            crate::driver::run_episodes_from(self.done, env, &mut self.learning, run, agent_rng, env_rng, &mut rec);
+        (self.returns, self.lengths, self.last_epsilon) = (rec.returns, rec.lengths, rec.last_epsilon);
+        match result {
+            Ok(s) => {
+                self.done = s;
+                Ok(s)
+            }
+            Err(RunError::Env { episode, step, source }) => {
+                Err(LearnError::Env { episode, step, source, partial: Some(Box::new(self.learning.0.table())) })
+            }
+            Err(e) => Err(LearnError::Run(e)),
+        }
+    }
+
+    /// The table as it stands.
+    pub fn table(&self) -> QTable {
+        self.learning.0.table()
+    }
+
+    /// The outcome of the whole run.
+    pub fn finish(self) -> LearnOutcome {
+        let s = self.done;
+        LearnOutcome {
+            q: self.learning.0.into_table(),
+            episodes: s.episodes,
+            steps: s.steps,
+            returns: self.returns,
+            lengths: self.lengths,
+            terminated: s.terminated,
+            final_epsilon: self.last_epsilon.unwrap_or(0.0),
+            stop: s.stop,
+        }
+    }
 }
 
 /// Build the learner `L` from `settings` and run it: the whole of a
