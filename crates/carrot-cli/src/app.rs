@@ -206,14 +206,17 @@ impl ModelOpts {
     }
 }
 
-/// Which random stream the environment draws from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum RngKind {
-    /// carrot's own PCG64 streams.
-    #[default]
-    Carrot,
-    /// numpy's Generator(PCG64(SeedSequence(seed))), as Gymnasium's reset(seed=...) makes it.
-    Numpy,
+pub use carrot_lab::options::{ObserveKind, RngKind, StartKind};
+
+/// A clap parser for a closed set of choices defined once in the library
+/// ([`carrot_lab::options::Choice`]): the names it accepts and their help.
+pub fn choice<T: Copy + Send + Sync + 'static>(
+    all: &'static [carrot_lab::options::Choice<T>],
+) -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(all.iter().map(|c| PossibleValue::new(c.name).help(c.help)))
+        // The parser accepts only the table's names, so the lookup always finds one.
+        .map(move |name: String| all.iter().find(|c| c.name == name).map_or(all[0].value, |c| c.value))
 }
 
 /// Where random draws come from. Shared by every command that draws.
@@ -223,15 +226,15 @@ pub struct Seeding {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The environment's random stream.
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = choice(RngKind::ALL), default_value_t)]
     pub rng: RngKind,
 }
 
 impl Seeding {
-    /// The agent's and the environment's streams ([`crate::envarg::rngs`]),
+    /// The agent's and the environment's streams ([`carrot_lab::training::rngs`]),
     /// for the seed moved on by `offset` (evaluation after learning uses 1).
     pub fn streams(&self, offset: u64) -> (carrot_core::CarrotRng, carrot_core::CarrotRng) {
-        crate::envarg::rngs(self.seed.wrapping_add(offset), self.rng)
+        carrot_lab::training::rngs(self.seed.wrapping_add(offset), self.rng)
     }
 }
 
@@ -247,27 +250,6 @@ pub enum ProgressKind {
     None,
 }
 
-/// What a learner keys its table on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum ObserveKind {
-    /// The true state.
-    #[default]
-    State,
-    /// The percept the environment emits (Agent_with_Personality senses smile/cry/glare/snore).
-    Percept,
-}
-
-/// Where learning episodes start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum StartKind {
-    /// The model's start distribution.
-    Model,
-    /// A uniformly random non-terminal state.
-    Uniform,
-    /// Exploring starts (Sutton & Barto): a uniformly random non-terminal state, then a uniformly random first action.
-    Exploring,
-}
-
 /// `carrot learn`.
 #[derive(Debug, Args)]
 pub struct LearnArgs {
@@ -277,7 +259,7 @@ pub struct LearnArgs {
     #[command(flatten)]
     pub env_opts: EnvOpts,
     #[command(flatten)]
-    pub learner: crate::learner_opts::LearnerOpts,
+    pub learner: crate::learner_opts::LearnerArgs,
     /// Number of episodes to learn for [default: the recipe's].
     #[arg(long, value_name = "N", conflicts_with = "steps")]
     pub episodes: Option<u64>,
@@ -285,10 +267,10 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N")]
     pub steps: Option<u64>,
     /// Where episodes start [default: model; uniform for a model with no terminal state].
-    #[arg(long, value_enum, value_name = "WHERE")]
+    #[arg(long, value_parser = choice(StartKind::ALL), value_name = "WHERE")]
     pub start: Option<StartKind>,
     /// Learn over states or over percepts.
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = choice(ObserveKind::ALL), default_value_t)]
     pub observe: ObserveKind,
     /// Force the first actions of the run (names or indices, comma-separated), e.g. to replay a worked example.
     #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
@@ -317,7 +299,7 @@ pub struct LearnArgs {
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub metrics_every: u64,
     /// Episodes of greedy evaluation after learning (0 to skip).
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    #[arg(long, value_name = "N", default_value_t = carrot_lab::options::DEFAULT_EVAL_EPISODES)]
     pub eval_episodes: u64,
     /// Skip the exact grade against the optimum (it is skipped anyway above 200,000 states).
     #[arg(long)]
@@ -342,6 +324,26 @@ pub struct LearnArgs {
     pub offline: crate::cmd::offline::OfflineMethod,
 }
 
+impl LearnArgs {
+    /// The run's options, as the library takes them.
+    pub fn options(&self) -> carrot_lab::LearnOptions {
+        carrot_lab::LearnOptions {
+            episodes: self.episodes,
+            steps: self.steps,
+            time_limit: self.env_opts.time_limit,
+            start: self.start,
+            observe: self.observe,
+            first_actions: self.first_actions.clone(),
+            seed: self.seeding.seed,
+            rng: self.seeding.rng,
+            metrics_every: self.metrics_every,
+            eval_episodes: self.eval_episodes,
+            no_grade: self.no_grade,
+            ..carrot_lab::LearnOptions::from_learner(self.learner.options())
+        }
+    }
+}
+
 /// `carrot eval`.
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -351,10 +353,10 @@ pub struct EvalArgs {
     #[command(flatten)]
     pub env_opts: EnvOpts,
     /// Number of episodes.
-    #[arg(long, value_name = "N", default_value_t = 1000)]
+    #[arg(long, value_name = "N", default_value_t = carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)]
     pub episodes: u64,
     /// Observe states or percepts (must match how the table was learned).
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = choice(ObserveKind::ALL), default_value_t)]
     pub observe: ObserveKind,
     #[command(flatten)]
     pub seeding: Seeding,

@@ -1,13 +1,12 @@
 //! Turning an ENV argument into an environment: a built-in name (with
 //! options), a model file, or an environment program.
 
-use std::path::Path;
 use std::time::Duration;
 
-use carrot_core::{CarrotRng, Mdp};
+use carrot_core::Mdp;
 use carrot_remote::{Limits, RemoteEnv};
 
-use crate::app::{EnvOpts, RngKind};
+use crate::app::EnvOpts;
 use crate::error::{CliError, Result};
 
 /// An environment ready to run.
@@ -20,39 +19,17 @@ pub enum Loaded {
 
 /// Load an explicit model: a built-in name or a file.
 pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
-    let read = carrot_formats::ReadOptions { terminal: opts.terminal.clone(), ..Default::default() };
-    let mut mdp = if let Some(rewards) = &opts.rewards {
-        carrot_formats::load_model_pair_with(Path::new(spec), rewards, &read)?
-    } else {
-        match carrot_envs::registry::make(spec) {
-            Ok(Some(m)) => m,
-            Ok(None) => {
-                let path = Path::new(spec);
-                if !path.exists() {
-                    let names: Vec<&str> = carrot_envs::registry::builtins().iter().map(|b| b.name).collect();
-                    let name = spec.split(':').next().unwrap_or(spec);
-                    let hint = crate::suggest::did_you_mean(name, &names)
-                        .map(|n| format!(" (did you mean '{n}'?)"))
-                        .unwrap_or_default();
-                    return Err(CliError::usage(format!(
-                        "unknown environment '{spec}'{hint}: it is neither a built-in (see `carrot envs`) nor an existing file"
-                    )));
-                }
-                carrot_formats::load_model_with(path, &read).map_err(|e| match e.kind {
-                    // --terminal given for a format that declares its own
-                    carrot_formats::ErrorKind::Unsupported if !opts.terminal.is_empty() => {
-                        CliError::usage(e.to_string())
-                    }
-                    _ => CliError::from(e),
-                })?
-            }
-            Err(e) => return Err(CliError::usage(e.to_string())),
-        }
-    };
-    if let Some(limit) = opts.time_limit {
-        mdp.set_max_steps(if limit == 0 { None } else { Some(limit) });
+    Ok(carrot_lab::model::resolve(spec, &model_options(opts))?.mdp)
+}
+
+/// The options of [`carrot_lab::model::resolve`] that `opts` gives.
+pub fn model_options(opts: &EnvOpts) -> carrot_lab::model::ModelOptions {
+    carrot_lab::model::ModelOptions {
+        rewards: opts.rewards.clone(),
+        terminal: opts.terminal.clone(),
+        time_limit: opts.time_limit,
+        base_dir: None,
     }
-    Ok(mdp)
 }
 
 /// `--env-timeout` as a duration: a positive, finite number of seconds (at
@@ -102,36 +79,4 @@ pub fn display_name(spec: Option<&str>, default: &str, opts: &EnvOpts) -> String
     }
 }
 
-/// The agent's and the environment's random streams for `seed`.
-///
-/// The agent's stream drives exploration and tie-breaking; the
-/// environment's drives resets and transitions. Keeping them apart means a
-/// remote program (which draws nothing here) sees the same agent choices,
-/// and `--rng numpy` can reproduce Gymnasium's environment stream exactly.
-pub fn rngs(seed: u64, kind: RngKind) -> (CarrotRng, CarrotRng) {
-    let agent = carrot_core::seeded(seed);
-    let env = match kind {
-        RngKind::Carrot => carrot_core::seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
-        RngKind::Numpy => carrot_core::rng::numpy_seeded(seed),
-    };
-    (agent, env)
-}
-
-/// Parse actions given by name or index.
-pub fn parse_actions(list: &[String], names: &[String], actions: usize) -> Result<Vec<usize>> {
-    list.iter()
-        .map(|a| {
-            let a = a.trim();
-            if let Some(i) = names.iter().position(|n| n == a) {
-                return Ok(i);
-            }
-            match a.parse::<usize>() {
-                Ok(i) if i < actions => Ok(i),
-                _ => Err(CliError::usage(format!(
-                    "unknown action '{a}': expected an index in 0..{actions} or one of: {}",
-                    names.join(", ")
-                ))),
-            }
-        })
-        .collect()
-}
+pub use carrot_lab::training::{parse_actions, rngs};

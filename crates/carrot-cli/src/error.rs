@@ -86,6 +86,20 @@ impl From<carrot_formats::FormatError> for CliError {
     }
 }
 
+impl From<carrot_lab::LabError> for CliError {
+    fn from(e: carrot_lab::LabError) -> Self {
+        use carrot_lab::ErrorKind;
+        let code = match e.kind() {
+            ErrorKind::Usage => EXIT_USAGE,
+            ErrorKind::Input => EXIT_INPUT,
+            ErrorKind::Runtime => EXIT_RUNTIME,
+            ErrorKind::Environment => EXIT_ENV,
+            ErrorKind::Interrupted => EXIT_INTERRUPTED,
+        };
+        CliError { code, message: e.to_string() }
+    }
+}
+
 impl From<std::io::Error> for CliError {
     fn from(e: std::io::Error) -> Self {
         CliError::runtime(e.to_string())
@@ -97,32 +111,10 @@ impl From<std::io::Error> for CliError {
 /// whose extension names no format it can be written in is a usage error
 /// (exit code 2), anything else an invalid input (exit code 3).
 pub fn written<T>(r: std::result::Result<T, carrot_formats::FormatError>) -> Result<T> {
-    use carrot_formats::ErrorKind;
-    r.map_err(|e| match e.kind {
-        ErrorKind::Io => {
-            // The system's reason, without the name of the temporary file it was writing.
-            let reason = e.message.split(" at path \"").next().unwrap_or(&e.message);
-            CliError::runtime(format!("cannot write {}: {reason}", e.file))
-        }
-        ErrorKind::Unsupported => CliError::usage(e.to_string()),
-        _ => CliError::from(e),
-    })
+    Ok(carrot_lab::error::written(r)?)
 }
 
-/// Render an error and its chain of causes, each once.
-pub fn chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        let m = c.to_string();
-        if !s.contains(&m) {
-            s.push_str(": ");
-            s.push_str(&m);
-        }
-        cur = c.source();
-    }
-    s
-}
+pub use carrot_lab::grading::chain;
 
 /// Result alias.
 pub type Result<T> = std::result::Result<T, CliError>;

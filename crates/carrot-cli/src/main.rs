@@ -4,13 +4,9 @@ mod app;
 mod cmd;
 mod envarg;
 mod error;
-mod grading;
 mod interrupt;
 mod learner_opts;
 mod output;
-mod recipes;
-mod suggest;
-mod training;
 
 use clap::Parser;
 

@@ -9,6 +9,7 @@
 //!   `eps_t = max(eps_min, eps0 * decay^t)`.
 //! * [`TimeLimit`]: the one place an episode is truncated.
 //! * [`Observer`] and [`Event`]: progress reported as data.
+//! * [`suggest::did_you_mean`]: the closest known name to a mistyped one.
 //!
 //! This crate does no I/O and never prints. All randomness comes from an RNG
 //! passed in by the caller ([`rng::seeded`]).
@@ -22,6 +23,7 @@ pub mod policy;
 pub mod qtable;
 pub mod rng;
 pub mod schedule;
+pub mod suggest;
 pub mod transition;
 pub use transition::Transition;
 

@@ -155,6 +155,27 @@ impl MetricsWriter {
     }
 }
 
+/// The `return` column of a CSV metrics file (as [`MetricsWriter`] writes
+/// it), one value per episode in order. Rows are bounded by the file's
+/// length; a row whose return is not a number is an error at its line.
+pub fn read_returns(path: &Path) -> Result<Vec<f64>, FormatError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(&name, &e))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    let column = header.split(',').position(|c| c == "return").ok_or_else(|| {
+        FormatError::expected(&name, 1, 1, "a metrics header with a `return` column", &format!("'{header}'"))
+    })?;
+    lines
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+        .map(|(i, l)| {
+            let field = l.split(',').nth(column).unwrap_or_default();
+            field.parse::<f64>().map_err(|_| FormatError::expected(&name, i + 2, 1, "a return", &format!("'{field}'")))
+        })
+        .collect()
+}
+
 /// One point of an aggregated learning curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurvePoint {
@@ -231,5 +252,31 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&j).unwrap();
         assert_eq!(v["greedy_value"], 2.0);
         assert_eq!(v.as_object().unwrap().len(), METRICS_COLUMNS.len());
+    }
+
+    #[test]
+    fn the_returns_of_a_metrics_file_read_back_bit_for_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.csv");
+        let mut w = MetricsWriter::create(&path).unwrap();
+        let returns = [0.1 + 0.2, -1.0 / 3.0, f64::NEG_INFINITY];
+        for (i, &r) in returns.iter().enumerate() {
+            let m = EpisodeMetrics {
+                episode: i as u64,
+                return_: r,
+                length: 1,
+                epsilon: 0.5,
+                alpha: 0.1,
+                mean_abs_td: 0.0,
+                terminated: true,
+                truncated: false,
+                greedy_value: None,
+            };
+            w.write(&m).unwrap();
+        }
+        w.finish().unwrap();
+        assert_eq!(read_returns(&path).unwrap(), returns);
+        std::fs::write(&path, "episode,return\n0,x\n").unwrap();
+        assert!(read_returns(&path).unwrap_err().to_string().contains(":2:"));
     }
 }

@@ -34,8 +34,8 @@ use crate::app::ModelOpts;
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
-use crate::grading::finite;
 use crate::output;
+use carrot_lab::grading::finite;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -272,7 +272,7 @@ pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
     match kind_of(path)? {
         FileKind::QTable => {
             let q = crate::cmd::read_policy_table(path)?;
-            crate::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
+            carrot_lab::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
             Ok(LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0)))
         }
         FileKind::Policy => {

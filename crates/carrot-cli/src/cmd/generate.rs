@@ -119,18 +119,6 @@ fn bytes_needed(format: &Format, pairs: u128, transitions: u128) -> u128 {
     transitions * c.per_transition as u128 + pairs * c.per_pair as u128
 }
 
-/// Memory the system says is available, if it says.
-pub fn available_memory() -> Option<u128> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u128 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-pub fn gib(b: u128) -> String {
-    format!("{:.1} GiB", b as f64 / (1u128 << 30) as f64)
-}
-
 /// Refuse sizes that cannot be built: overflow, the model's index limits,
 /// an archive member past 4 GiB, or more memory than the machine has.
 fn check_size(states: usize, actions: usize, successors: usize, format: &Format) -> Result<()> {
@@ -160,13 +148,13 @@ fn check_size(states: usize, actions: usize, successors: usize, format: &Format)
         )));
     }
     let need = bytes_needed(format, pairs, transitions);
-    let have = available_memory().unwrap_or(u64::MAX as u128);
+    let have = carrot_lab::memory::available_memory().unwrap_or(u64::MAX as u128);
     if need > have || transitions > usize::MAX as u128 / 16 {
         return Err(CliError::usage(format!(
             "{what}: generating and writing it needs about {} of memory, and {} is available \
              (the model alone takes 12 bytes per transition and 16 per pair{})",
-            gib(need),
-            gib(have),
+            carrot_lab::memory::gib(need),
+            carrot_lab::memory::gib(have),
             if format.write_cost.per_transition < 100 {
                 ""
             } else {

@@ -16,8 +16,8 @@ use crate::app::ModelOpts;
 use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
-use crate::grading::{check_fit, finite};
 use crate::output;
+use carrot_lab::grading::{check_fit, finite};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -109,7 +109,7 @@ struct Row {
 pub fn run(args: GradeArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
-    crate::cmd::solve::check_horizon(&m, horizon)?;
+    carrot_lab::grading::check_horizon(&m, horizon).map_err(carrot_lab::LabError::from)?;
     let optimum = Optimum::compute(&m, horizon).map_err(|e| plan_error(&args.env, e))?;
     let spec = EnvSpec::of(&m);
     let mut rows: Vec<Row> = args
@@ -119,7 +119,7 @@ pub fn run(args: GradeArgs) -> Result<()> {
             let file = path.display().to_string();
             let grade = crate::cmd::read_policy_table(path)
                 .map_err(|e| e.message)
-                .and_then(|q| check_fit(&q, &spec, Observe::State, &file).map(|_| q).map_err(|e| e.message))
+                .and_then(|q| check_fit(&q, &spec, Observe::State, &file).map(|_| q).map_err(|e| e.to_string()))
                 .and_then(|q| optimum.grade_q_table(&m, &q).map_err(|e| crate::error::chain(&e)));
             Row { file, grade }
         })

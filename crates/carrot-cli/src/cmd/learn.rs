@@ -9,18 +9,20 @@ use std::fmt::Write;
 use carrot_core::{Env, EnvSpec, Mdp, Observe};
 use serde_json::{json, Value};
 
-use crate::app::{LearnArgs, Seeding, StartKind};
+use std::path::Path;
+
+use carrot_lab::grading::{eval_text, grade_text, has_goal};
+use carrot_lab::options::{settings_line, StartKind};
+use carrot_lab::recipes::LimitSource;
+use carrot_lab::training::{
+    aggregate, mean_ci, mean_last, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
+};
+use carrot_lab::LabError;
+
+use crate::app::{LearnArgs, ProgressKind};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
-use crate::grading::{add_grade_json, eval_json, eval_text, grade_text, has_goal};
-use crate::learner_opts::settings_line;
-use crate::output;
-use crate::recipes::LimitSource;
-
-use crate::training::{
-    aggregate, check_output, mean_ci, mean_last, model_env, parse_seeds, progress_for, run_seed, seed_path, write_plot,
-    Plan, SeedRun, AUTO_GRADE_MAX_STATES,
-};
+use crate::output::{self, Progress};
 
 const DEFAULT_ENV: &str = "delivery-grid";
 
@@ -61,17 +63,18 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let seeds = args.seeds.as_deref().map(parse_seeds).transpose()?;
     let name = envarg::display_name(args.env.as_deref(), DEFAULT_ENV, &args.env_opts);
     crate::interrupt::install();
+    let opts = args.options();
     match envarg::load(args.env.as_deref(), Some(DEFAULT_ENV), &args.env_opts)? {
         Loaded::Model(m) => {
-            let plan = Plan::new(&args, &name, Some(&m), &EnvSpec::of(&m))?;
+            let plan = Plan::new(&opts, &name, Some(&m), &EnvSpec::of(&m))?;
             match seeds {
                 Some(seeds) => run_seeds(&args, &plan, &m, &seeds),
                 None => {
-                    let env = model_env(&m, &plan);
+                    let env = plan.model_env(&m);
                     let mut progress = progress_for(&args, plan.run.budget.episodes());
-                    let r = run_seed(env, Some(&m), &plan, &args, args.seeding, &mut progress);
+                    let r = run_seed(env, Some(&m), &plan, &outputs(&args, None), args.seeding.seed, &mut progress);
                     progress.finish();
-                    report_one(&args, &plan, Some(&m), r?)
+                    report_one(&args, &plan, Some(&m), warn_kept(r)?)
                 }
             }
         }
@@ -79,13 +82,73 @@ pub fn run(args: LearnArgs) -> Result<()> {
             if seeds.is_some() {
                 return Err(CliError::usage("--seeds needs an explicit model (a built-in or a file)"));
             }
-            let plan = Plan::new(&args, &name, None, &r.spec().clone())?;
+            let plan = Plan::new(&opts, &name, None, &r.spec().clone())?;
             let mut progress = progress_for(&args, plan.run.budget.episodes());
-            let result = run_seed(r.as_mut(), None, &plan, &args, args.seeding, &mut progress);
+            let result = run_seed(r.as_mut(), None, &plan, &outputs(&args, None), args.seeding.seed, &mut progress);
             progress.finish();
-            report_one(&args, &plan, None, result?)
+            report_one(&args, &plan, None, warn_kept(result)?)
         }
     }
+}
+
+/// Where a run writes: the flags' files, or seed `seed`'s copies of them in a multi-seed run.
+fn outputs(args: &LearnArgs, seed: Option<u64>) -> Outputs {
+    let path = |p: &std::path::PathBuf| match seed {
+        Some(s) => seed_path(p, s),
+        None => p.clone(),
+    };
+    Outputs {
+        out: args.out.as_ref().map(path),
+        metrics: args.metrics.as_ref().map(path),
+        keep_partial: args.keep_partial,
+        record: args.plot.is_some(),
+    }
+}
+
+/// Say so when a failed run kept its partial table (`--keep-partial`).
+fn warn_kept(r: std::result::Result<SeedRun, LabError>) -> std::result::Result<SeedRun, LabError> {
+    if let Err(LabError::EnvFailed { kept: Some(path), .. }) = &r {
+        output::eprint_line(&format!(
+            "warning: the run failed; wrote the partial Q-table to {} (--keep-partial)",
+            path.display()
+        ));
+    }
+    r
+}
+
+fn progress_for(args: &LearnArgs, total: Option<u64>) -> Progress {
+    let kind = if args.json && args.progress == ProgressKind::Auto { ProgressKind::None } else { args.progress };
+    Progress::new(kind, total, "episodes")
+}
+
+/// Check that a file can be written where it is asked for, before the work.
+fn check_output(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(CliError::runtime(format!(
+            "cannot write {}: No such file or directory (checked before the run: there is no directory {})",
+            path.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Draw the learning curve of `runs` into `path`.
+fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
+    let label = plan.algorithm.to_string();
+    let data: Vec<carrot_plot::compose::Run> =
+        runs.iter().map(|r| carrot_plot::compose::Run { label: label.clone(), metrics: r.episodes.clone() }).collect();
+    let title = format!("{} on {}", plan.algorithm, plan.name);
+    let plot = carrot_plot::compose::curves_plot(&title, &data, carrot_plot::Field::Return, None);
+    let format = carrot_plot::ImageFormat::of_path(path)
+        .ok_or_else(|| CliError::usage(format!("--plot {}: expected .png or .svg", path.display())))?;
+    let bytes = carrot_plot::render(&plot, format, None, &carrot_plot::PlotLimits::default())
+        .map_err(|e| CliError::runtime(format!("cannot draw {}: {e}", path.display())))?;
+    crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 
 fn limit_text(plan: &Plan) -> String {
@@ -122,14 +185,6 @@ fn coverage_text(r: &SeedRun, model: Option<&Mdp>) -> String {
     format!("coverage: {states} of {rows} states and {pairs} pairs visited ({total} pairs that matter){least}")
 }
 
-fn coverage_json(r: &SeedRun, model: Option<&Mdp>) -> Value {
-    let (states, pairs, total, least) = r.coverage.summary(model, r.outcome.q.rows());
-    json!({
-        "states_visited": states, "pairs_visited": pairs, "pairs_that_matter": total,
-        "least_visited": least.map(|(s, a, n)| json!({"state": s, "action": a, "visits": n})),
-    })
-}
-
 fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) -> Result<()> {
     if let Some(p) = &args.plot {
         write_plot(p, plan, &[&r])?;
@@ -137,15 +192,7 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     let outcome = &r.outcome;
     let goal = has_goal(model);
     if args.json {
-        let mut v = Value::Object(plan.metadata(args, r.seed, Some(outcome)));
-        v["evaluation"] = r.evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, goal));
-        v["grade"] = r.grade.as_ref().map_or(Value::Null, |(horizon, discount, g)| {
-            let mut obj = json!({});
-            add_grade_json(&mut obj, *horizon, *discount, g);
-            obj
-        });
-        v["coverage"] = coverage_json(&r, model);
-        v["seconds"] = json!(r.secs);
+        let mut v = r.json(plan, model);
         if let Some(p) = &r.out {
             v["out"] = json!(p.display().to_string());
         }
@@ -198,7 +245,7 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
         out.push_str(&eval_text(ev, goal));
     }
     match (&r.grade, model) {
-        (Some((horizon, discount, g)), _) => out.push_str(&grade_text(*horizon, *discount, g)),
+        (Some(g), _) => out.push_str(&grade_text(g)),
         (None, Some(m)) if plan.run.observe == Observe::State => {
             let why = if args.no_grade {
                 "--no-grade".to_string()
@@ -236,8 +283,8 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
             .par_iter()
             .map(|&seed| {
                 let mut ticker = progress.ticker();
-                let seeding = Seeding { seed, ..args.seeding };
-                run_seed(model_env(m, plan), Some(m), plan, args, seeding, &mut ticker)
+                run_seed(plan.model_env(m), Some(m), plan, &outputs(args, Some(seed)), seed, &mut ticker)
+                    .map_err(CliError::from)
             })
             .collect()
     });
@@ -271,9 +318,8 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
 }
 
 fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
-    let ratio = |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.ratio);
-    let ratio_all =
-        |r: &SeedRun| r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).and_then(|g| g.all_states.ratio);
+    let ratio = |r: &SeedRun| r.grade.as_ref().and_then(|g| g.ratio());
+    let ratio_all = |r: &SeedRun| r.grade.as_ref().and_then(|g| g.grade.as_ref().ok()).and_then(|g| g.all_states.ratio);
     if args.json {
         let rows: Vec<Value> = runs
             .iter()
@@ -283,7 +329,7 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
                     "mean_return_last_100": mean_last(&r.outcome.returns, 100),
                     "evaluation": r.evaluation.as_ref().map(|e| e.mean_return),
                     "ratio": ratio(r), "ratio_all": ratio_all(r),
-                    "optimal_action_share": r.grade.as_ref().and_then(|(_, _, g)| g.as_ref().ok()).map(|g| g.optimal_action_share),
+                    "optimal_action_share": r.grade.as_ref().and_then(|g| g.grade.as_ref().ok()).map(|g| g.optimal_action_share),
                     "out": r.out.as_ref().map(|p| p.display().to_string()),
                 })
             })

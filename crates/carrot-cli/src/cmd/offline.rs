@@ -28,9 +28,9 @@ use serde_json::{json, Map, Value};
 use crate::app::{LearnArgs, ObserveKind};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
-use crate::grading::{eval_json, eval_text};
 use crate::output;
-use crate::recipes::recipe_for;
+use carrot_lab::grading::{eval_json, eval_text};
+use carrot_lab::recipes::recipe_for;
 
 /// How to learn from a log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -148,12 +148,12 @@ fn learn_from<E: Env>(
 
     let evaluation = match env {
         Some(e) if args.eval_episodes > 0 && spec.states.is_some() => {
-            crate::grading::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
+            carrot_lab::grading::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
             let (mut a, mut r) = args.seeding.streams(1);
             let recipe = recipe_for(name.unwrap_or(""), model);
-            let (limit, _) = crate::recipes::time_limit(args.env_opts.time_limit, e.spec(), &recipe);
+            let (limit, _) = carrot_lab::recipes::time_limit(args.env_opts.time_limit, e.spec(), &recipe);
             let mut timed = carrot_core::TimeLimit::with_limit(e, limit);
-            Some(crate::grading::greedy_evaluation(
+            Some(carrot_lab::grading::greedy_evaluation(
                 &mut timed,
                 model,
                 q,
@@ -171,7 +171,8 @@ fn learn_from<E: Env>(
 
     if args.json {
         let mut v = Value::Object(meta);
-        v["evaluation"] = evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, crate::grading::has_goal(model)));
+        v["evaluation"] =
+            evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, carrot_lab::grading::has_goal(model)));
         v["grade"] = grade.as_ref().map_or(Value::Null, Grade::json);
         v["seconds"] = json!(secs);
         if let Some(p) = &args.out {
@@ -217,7 +218,7 @@ fn learn_from<E: Env>(
     }
     if let Some(ev) = &evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
-        out.push_str(&eval_text(ev, crate::grading::has_goal(model)));
+        out.push_str(&eval_text(ev, carrot_lab::grading::has_goal(model)));
     }
     if let Some(p) = &args.out {
         let _ = writeln!(out, "\nwrote {}", p.display());

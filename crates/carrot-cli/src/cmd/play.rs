@@ -108,9 +108,9 @@ pub fn run(args: PlayArgs) -> Result<()> {
     }
     let mut mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     // Episodes last as long as `carrot learn`'s and `carrot eval`'s: the one time-limit rule.
-    let recipe = crate::recipes::recipe_for(&args.env, Some(&mdp));
-    let (limit, _) = crate::recipes::time_limit(None, &carrot_core::EnvSpec::of(&mdp), &recipe);
-    if limit.is_none() && !crate::grading::has_goal(Some(&mdp)) {
+    let recipe = carrot_lab::recipes::recipe_for(&args.env, Some(&mdp));
+    let (limit, _) = carrot_lab::recipes::time_limit(None, &carrot_core::EnvSpec::of(&mdp), &recipe);
+    if limit.is_none() && !carrot_lab::grading::has_goal(Some(&mdp)) {
         return Err(CliError::usage(
             "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
         ));

@@ -103,7 +103,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             &Run::new(Budget::Episodes(args.eval_episodes)),
             &mut a,
             &mut e,
-            crate::grading::goal_rule(Some(&mdp)),
+            carrot_lab::grading::goal_rule(Some(&mdp)),
         )
         .map_err(|e| CliError::runtime(e.to_string()))?;
         let evaluation = vec![

@@ -18,7 +18,7 @@ use crate::app::{EnvOpts, ObserveKind, Seeding};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output;
-use crate::recipes::{recipe_for, time_limit};
+use carrot_lab::recipes::{recipe_for, time_limit};
 
 const SAMPLE_EXAMPLES: &str = "\
 Examples:
@@ -49,7 +49,7 @@ pub struct SampleArgs {
     #[arg(long, value_name = "POLICY", default_value = "random")]
     pub policy: String,
     /// What a Q-table policy is keyed on: states or percepts.
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = crate::app::choice(ObserveKind::ALL), default_value_t)]
     pub observe: ObserveKind,
     #[command(flatten)]
     pub seeding: Seeding,
@@ -193,7 +193,7 @@ fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour
         ObserveKind::Percept => Observe::Percept,
     };
     if let Behaviour::Greedy { q, .. } = behaviour {
-        crate::grading::check_fit(q, &spec, observe, &args.policy)?;
+        carrot_lab::grading::check_fit(q, &spec, observe, &args.policy)?;
     }
     let (limit, _) = time_limit(args.env_opts.time_limit, &spec, &recipe_for(name, model));
     let mut env = TimeLimit::with_limit(env, limit);

@@ -30,7 +30,12 @@ pub fn run(args: ShowArgs) -> Result<()> {
         None => None,
     };
     if let Some(m) = &model {
-        crate::grading::check_fit(&q, &carrot_core::EnvSpec::of(m), Observe::State, &args.qfile.display().to_string())?;
+        carrot_lab::grading::check_fit(
+            &q,
+            &carrot_core::EnvSpec::of(m),
+            Observe::State,
+            &args.qfile.display().to_string(),
+        )?;
     }
     let choice = match args.color {
         crate::app::ColorKind::Auto => carrot_plot::term::ColorChoice::Auto,

@@ -16,8 +16,8 @@ use serde_json::{json, Map, Value};
 use crate::app::{ModelOpts, ProgressKind};
 use crate::envarg;
 use crate::error::{CliError, Result};
-use crate::grading::finite;
 use crate::output::{self, Progress};
+use carrot_lab::grading::finite;
 
 const SOLVE_EXAMPLES: &str = "\
 Examples:
@@ -195,31 +195,13 @@ fn termination(t: Stop) -> &'static str {
     }
 }
 
-/// Refuse a horizon whose backward induction cannot fit in memory: the
-/// time-dependent policy keeps one action per state and time step.
-pub fn check_horizon(m: &Mdp, horizon: Option<u32>) -> Result<()> {
-    let Some(h) = horizon else { return Ok(()) };
-    let need = h as u128 * (24 + 8 * m.num_states() as u128);
-    let have = crate::cmd::generate::available_memory().unwrap_or(u64::MAX as u128);
-    if need > have {
-        return Err(CliError::usage(format!(
-            "a horizon of {h} steps on {} states needs about {} of memory for the time-dependent policy, \
-             and {} is available",
-            m.num_states(),
-            crate::cmd::generate::gib(need),
-            crate::cmd::generate::gib(have)
-        )));
-    }
-    Ok(())
-}
-
 pub fn run(args: SolveArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     if !(args.tolerance > 0.0 && args.tolerance.is_finite()) {
         return Err(CliError::usage(format!("--tolerance must be positive, found {}", args.tolerance)));
     }
     let horizon = args.horizon.and_then(|h| h.resolve(&m));
-    check_horizon(&m, horizon)?;
+    carrot_lab::grading::check_horizon(&m, horizon).map_err(carrot_lab::LabError::from)?;
     // Refuse unwritable file names before the work, not after it.
     if let Some(p) = &args.out {
         crate::error::written(carrot_formats::qtable_io::table_format(p))?;

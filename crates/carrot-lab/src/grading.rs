@@ -1,16 +1,20 @@
-//! Evaluation and grading shared by the commands that report them (`eval`,
-//! `learn`, `compare`): greedy rollouts under the one time limit, the exact
-//! grade against the optimum, and their JSON keys and text.
+//! Evaluation and grading, shared by everything that reports them (`carrot
+//! eval`, `learn`, `compare`, the Python package): greedy rollouts under the
+//! one time limit, the exact grade against the optimum, and their JSON keys
+//! and text.
 
 use std::fmt::Write as _;
 
 use carrot_algos::driver::{Budget, Run};
 use carrot_algos::evaluation::grade::{default_horizon, Grade, GradeFrom, Optimum};
-use carrot_algos::evaluation::{evaluate, EvalReport};
+use carrot_algos::evaluation::{evaluate as rollouts, EvalReport};
 use carrot_core::{CarrotRng, Env, EnvSpec, Mdp, Observe, QTable, TimeLimit};
 use serde_json::{json, Value};
 
-use crate::error::{CliError, Result};
+use crate::error::LabError;
+use crate::model::Model;
+use crate::options::{ObserveKind, RngKind};
+use crate::recipes::{recipe_for, time_limit, LimitSource};
 
 /// Run `q`'s greedy policy (ties at random) for `episodes` episodes in
 /// `env`, which is already under the shared time limit.
@@ -21,9 +25,9 @@ pub fn greedy_evaluation<E: Env>(
     observe: Observe,
     episodes: u64,
     rngs: (&mut CarrotRng, &mut CarrotRng),
-) -> Result<EvalReport> {
+) -> Result<EvalReport, LabError> {
     let run = Run::new(Budget::Episodes(episodes)).observing(observe);
-    evaluate(env, q, &run, rngs.0, rngs.1, goal_rule(model)).map_err(|e| CliError::env(e.to_string()))
+    Ok(rollouts(env, q, &run, rngs.0, rngs.1, goal_rule(model))?)
 }
 
 /// The evaluation report as JSON, under its documented keys. `goal_rate`
@@ -68,15 +72,89 @@ pub fn goal_rule(model: Option<&Mdp>) -> impl Fn(usize, f64) -> bool + '_ {
     }
 }
 
-/// The grade of `q` on `m` under the environment's time limit (if any) and
-/// discount: `(horizon, discount, grade or the reason there is none)`.
-pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Result<Grade, String>) {
-    let horizon = default_horizon(m);
-    if let Err(e) = crate::cmd::solve::check_horizon(m, horizon) {
-        return (horizon, m.discount(), Err(e.message));
+/// A finite horizon whose time-dependent policy does not fit in memory.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "a horizon of {horizon} steps on {states} states needs about {} of memory for the time-dependent policy, \
+     and {} is available",
+    crate::memory::gib(*.need),
+    crate::memory::gib(*.have)
+)]
+pub struct HorizonTooLong {
+    /// The horizon.
+    pub horizon: u32,
+    /// The model's states.
+    pub states: usize,
+    /// Bytes needed.
+    pub need: u128,
+    /// Bytes available.
+    pub have: u128,
+}
+
+/// Refuse a horizon whose backward induction cannot fit in memory: the
+/// time-dependent policy keeps one action per state and time step.
+pub fn check_horizon(m: &Mdp, horizon: Option<u32>) -> Result<(), HorizonTooLong> {
+    let Some(h) = horizon else { return Ok(()) };
+    let need = h as u128 * (24 + 8 * m.num_states() as u128);
+    let have = crate::memory::available_memory().unwrap_or(u64::MAX as u128);
+    if need > have {
+        return Err(HorizonTooLong { horizon: h, states: m.num_states(), need, have });
     }
-    let g = Optimum::compute(m, horizon).and_then(|o| o.grade_q_table(m, q)).map_err(|e| crate::error::chain(&e));
-    (horizon, m.discount(), g)
+    Ok(())
+}
+
+/// Why there is no exact grade.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GradeError {
+    /// The horizon's policy does not fit in memory.
+    #[error(transparent)]
+    Horizon(#[from] HorizonTooLong),
+    /// The optimum or the policy's value could not be computed.
+    #[error("{}", chain(.0))]
+    Plan(#[source] carrot_algos::planners::PlanError),
+}
+
+/// Render an error and its chain of causes, each once.
+pub fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let m = c.to_string();
+        if !s.contains(&m) {
+            s.push_str(": ");
+            s.push_str(&m);
+        }
+        cur = c.source();
+    }
+    s
+}
+
+/// The exact grade of a table, under the horizon and discount it was computed with.
+#[derive(Debug, Clone)]
+pub struct ExactGrade {
+    /// The horizon (`None`: infinite): the environment's time limit.
+    pub horizon: Option<u32>,
+    /// The discount.
+    pub discount: f64,
+    /// The grade, or why there is none.
+    pub grade: Result<Grade, GradeError>,
+}
+
+impl ExactGrade {
+    /// The ratio to the optimum from the start distribution, when there is one.
+    pub fn ratio(&self) -> Option<f64> {
+        self.grade.as_ref().ok().and_then(|g| g.ratio)
+    }
+}
+
+/// The grade of `q` on `m` under the environment's time limit (if any) and discount.
+pub fn exact_grade(m: &Mdp, q: &QTable) -> ExactGrade {
+    let horizon = default_horizon(m);
+    let grade = match check_horizon(m, horizon) {
+        Err(e) => Err(GradeError::from(e)),
+        Ok(()) => Optimum::compute(m, horizon).and_then(|o| o.grade_q_table(m, q)).map_err(GradeError::Plan),
+    };
+    ExactGrade { horizon, discount: m.discount(), grade }
 }
 
 /// Add the exact grade to an evaluation's JSON object, under the documented
@@ -88,9 +166,9 @@ pub fn exact_grade(m: &Mdp, q: &QTable) -> (Option<u32>, f64, std::result::Resul
 /// `grade_horizon` (null: infinite), `grade_discount`, `reachable_states`,
 /// and `grade_error` (null unless the grade could not be computed, when the
 /// others are null).
-pub fn add_grade_json(v: &mut Value, horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) {
+pub fn add_grade_json(v: &mut Value, grade: &ExactGrade) {
     let Value::Object(map) = v else { return };
-    let fields = match g {
+    let fields = match &grade.grade {
         Ok(g) => json!({
             "policy_value": finite(g.policy_value), "optimal_value": finite(g.optimal_value),
             "ratio": g.ratio.map(finite), "regret": finite(g.regret),
@@ -105,14 +183,14 @@ pub fn add_grade_json(v: &mut Value, horizon: Option<u32>, discount: f64, g: &st
             "policy_value": null, "optimal_value": null, "ratio": null, "regret": null,
             "policy_value_all": null, "optimal_value_all": null, "ratio_all": null, "regret_all": null,
             "optimal_action_share": null, "max_q_error": null, "max_q_error_greedy": null,
-            "reachable_states": null, "grade_error": e,
+            "reachable_states": null, "grade_error": e.to_string(),
         }),
     };
     if let Value::Object(f) = fields {
         map.extend(f);
     }
-    map.insert("grade_horizon".into(), json!(horizon));
-    map.insert("grade_discount".into(), json!(discount));
+    map.insert("grade_horizon".into(), json!(grade.horizon));
+    map.insert("grade_discount".into(), json!(grade.discount));
 }
 
 /// A number for JSON: finite values as numbers, others as the strings
@@ -137,12 +215,13 @@ pub fn ratio_text(r: Option<f64>) -> String {
 /// The exact grade as the text report's closing lines: a summary line with
 /// the ratio from the start distribution and from all reachable states and
 /// the optimal-action share beside them, then each number.
-pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<Grade, String>) -> String {
-    let under = match horizon {
+pub fn grade_text(grade: &ExactGrade) -> String {
+    let discount = grade.discount;
+    let under = match grade.horizon {
         Some(h) => format!("within the {h}-step time limit, discount {discount}"),
         None => format!("infinite horizon, discount {discount}"),
     };
-    match g {
+    match &grade.grade {
         Ok(g) => {
             let (start, all) = (g.from(GradeFrom::Start), g.from(GradeFrom::All));
             let mut out = format!("\nExact grade ({under}; greedy policy, ties uniform)\n");
@@ -191,7 +270,7 @@ pub fn grade_text(horizon: Option<u32>, discount: f64, g: &std::result::Result<G
 
 /// Check that a Q-table fits an environment: its shape, and its names where
 /// both have names. Says exactly what does not match.
-pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> Result<()> {
+pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> Result<(), LabError> {
     let mut problems = Vec::new();
     if q.actions() != spec.actions {
         problems.push(format!("it has {} actions, the environment has {}", q.actions(), spec.actions));
@@ -221,7 +300,110 @@ pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> R
     if problems.is_empty() {
         return Ok(());
     }
-    let shown: Vec<_> = problems.iter().take(10).cloned().collect();
-    let more = if problems.len() > 10 { format!("\n  ... and {} more", problems.len() - 10) } else { String::new() };
-    Err(CliError::input(format!("{qfile} does not fit the environment:\n  {}{more}", shown.join("\n  "))))
+    Err(LabError::DoesNotFit { file: qfile.to_string(), problems })
+}
+
+/// How a table is evaluated: what [`evaluate_in`] takes beside the environment.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EvalOptions {
+    /// Episodes of greedy evaluation (at least 1).
+    pub episodes: u64,
+    /// The seed of every draw.
+    pub seed: u64,
+    /// The environment's random stream.
+    pub rng: RngKind,
+    /// Observe states or percepts (as the table was learned).
+    pub observe: ObserveKind,
+    /// The episodes' time limit (0: none) [default: the environment's, else the recipe's].
+    pub time_limit: Option<u32>,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            episodes: DEFAULT_EVAL_RUN_EPISODES,
+            seed: 0,
+            rng: RngKind::Carrot,
+            observe: ObserveKind::State,
+            time_limit: None,
+        }
+    }
+}
+
+/// Episodes of `carrot eval` unless told otherwise.
+pub const DEFAULT_EVAL_RUN_EPISODES: u64 = 1000;
+
+/// A table's greedy evaluation, with its exact grade on an explicit model.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// The rollouts' statistics.
+    pub report: EvalReport,
+    /// The episodes' time limit.
+    pub limit: Option<u32>,
+    /// Where the limit came from.
+    pub limit_source: LimitSource,
+    /// The exact grade (an explicit model, a table keyed on its states).
+    pub grade: Option<ExactGrade>,
+    /// Whether the environment has a goal ([`has_goal`]).
+    pub has_goal: bool,
+}
+
+impl Evaluation {
+    /// The evaluation as `carrot eval --json` prints it.
+    pub fn json(&self) -> Value {
+        let mut v = eval_json(&self.report, self.has_goal);
+        v["time_limit"] = json!(self.limit);
+        if let Some(g) = &self.grade {
+            add_grade_json(&mut v, g);
+        }
+        v
+    }
+}
+
+/// Evaluate `q`'s greedy policy in `env` (`model` when it is an explicit
+/// one, `name` its name, for the recipe's time limit); `table` names the
+/// table in errors. Checks that the table fits the environment first.
+pub fn evaluate_in<E: Env>(
+    env: E,
+    model: Option<&Mdp>,
+    name: &str,
+    q: &QTable,
+    table: &str,
+    opts: &EvalOptions,
+) -> Result<Evaluation, LabError> {
+    if opts.episodes == 0 {
+        return Err(LabError::NoEvaluationEpisodes);
+    }
+    let observe = opts.observe.observe();
+    check_fit(q, env.spec(), observe, table)?;
+    let (limit, limit_source) = time_limit(opts.time_limit, env.spec(), &recipe_for(name, model));
+    let goal = has_goal(model);
+    if limit.is_none() && !goal {
+        return Err(LabError::NoTimeLimit);
+    }
+    let mut env = TimeLimit::with_limit(env, limit);
+    let (mut a, mut e) = crate::training::rngs(opts.seed, opts.rng);
+    let report = greedy_evaluation(&mut env, model, q, observe, opts.episodes, (&mut a, &mut e))?;
+    // Exact grading: only for explicit models, with a table keyed on states.
+    let grade = match model {
+        Some(m) if observe == Observe::State && q.rows() == m.num_states() => Some(exact_grade(m, q)),
+        _ => None,
+    };
+    Ok(Evaluation { report, limit, limit_source, grade, has_goal: goal })
+}
+
+/// Evaluate `q`'s greedy policy on `model` for `episodes` episodes with
+/// `seed`: the object `carrot eval MODEL Q --episodes N --seed S --json`
+/// prints, key for key (`mean_return`, `std_return`, `ci95`,
+/// `mean_discounted_return`, `mean_length`, `mean_reward_per_step`,
+/// `goal_rate`, `episodes`, `time_limit`, then the grade's keys of
+/// [`add_grade_json`]).
+pub fn evaluate(model: &Model, q: &QTable, episodes: u64, seed: u64) -> Result<Value, LabError> {
+    let opts = EvalOptions { episodes, seed, ..EvalOptions::default() };
+    Ok(evaluate_with(model, q, "the Q-table", &opts)?.json())
+}
+
+/// [`evaluate`] with every option of `carrot eval` (`table` names the table in errors).
+pub fn evaluate_with(model: &Model, q: &QTable, table: &str, opts: &EvalOptions) -> Result<Evaluation, LabError> {
+    evaluate_in(carrot_core::MdpEnv::new(&model.mdp), Some(&model.mdp), &model.name, q, table, opts)
 }

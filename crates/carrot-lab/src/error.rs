@@ -1,0 +1,351 @@
+//! The one error type of this crate, [`LabError`]: every failure of a
+//! run, with the library error that caused it as its source, and the
+//! [`ErrorKind`] a caller maps to its own reporting (the CLI's exit codes).
+
+use std::path::PathBuf;
+
+use carrot_algos::driver::RunError;
+use carrot_algos::learners::LearnError;
+use carrot_algos::planners::PlanError;
+use carrot_core::{EnvError, ScheduleError};
+use carrot_envs::EnvsError;
+use carrot_formats::FormatError;
+use thiserror::Error;
+
+use crate::options::UnknownChoice;
+
+/// What kind of failure a [`LabError`] is, for a caller that reports
+/// classes of failures (the CLI maps each to an exit code).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Bad options: an unknown name, a value out of range, options that do not go together.
+    Usage,
+    /// A file that is not valid: a malformed model, Q-table or experiment file.
+    Input,
+    /// A run that could not finish: I/O, a planner that failed.
+    Runtime,
+    /// The environment failed while it ran.
+    Environment,
+    /// The run was stopped by its observer (Ctrl-C) before it finished.
+    Interrupted,
+}
+
+/// Why a file could not be written, from the format's error: the system's
+/// reason for an I/O failure (without the name of the temporary file it was
+/// writing), the error itself otherwise.
+fn write_text(e: &FormatError) -> String {
+    match e.kind {
+        carrot_formats::ErrorKind::Io => {
+            let reason = e.message.split(" at path \"").next().unwrap_or(&e.message);
+            format!("cannot write {}: {reason}", e.file)
+        }
+        _ => e.to_string(),
+    }
+}
+
+fn did_you_mean(h: &Option<&'static str>) -> String {
+    h.map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default()
+}
+
+/// What went wrong in a run.
+#[derive(Debug, Error)]
+pub enum LabError {
+    /// A file that could not be read or is not valid.
+    #[error(transparent)]
+    Read(#[from] FormatError),
+    /// A file that could not be written (an I/O failure, or a name whose
+    /// extension names no format it can be written in).
+    #[error("{}", write_text(.0))]
+    Write(#[source] FormatError),
+    /// A model file read with terminal states named for a format that declares its own.
+    #[error(transparent)]
+    TerminalNotSupported(FormatError),
+    /// A registry name whose options do not fit.
+    #[error(transparent)]
+    Env(#[from] EnvsError),
+    /// A name that is neither a built-in environment nor an existing file.
+    #[error(
+        "unknown environment '{spec}'{}: it is neither a built-in (see `carrot envs`) nor an existing file",
+        did_you_mean(.hint)
+    )]
+    UnknownEnvironment {
+        /// The name given.
+        spec: String,
+        /// The closest built-in name, if close.
+        hint: Option<&'static str>,
+    },
+    /// No learner has this name.
+    #[error("unknown algorithm '{name}'{}: expected one of {}", did_you_mean(.hint), .known.join(", "))]
+    UnknownAlgorithm {
+        /// The name given.
+        name: String,
+        /// The closest learner's name, if close.
+        hint: Option<&'static str>,
+        /// Every learner's name.
+        known: Vec<&'static str>,
+    },
+    /// A schedule option (`alpha`, `epsilon`, `temperature`) that does not parse.
+    #[error("--{flag}: {source}")]
+    Schedule {
+        /// The option.
+        flag: &'static str,
+        /// Why.
+        #[source]
+        source: ScheduleError,
+    },
+    /// A choice option given a name it does not have.
+    #[error("{option}: {source}")]
+    Choice {
+        /// The option.
+        option: &'static str,
+        /// Why.
+        #[source]
+        source: UnknownChoice,
+    },
+    /// A recipe whose ε schedule is not exponential, given a bare ε₀.
+    #[error("the recipe's epsilon is not exponential")]
+    RecipeEpsilonNotExponential,
+    /// Episodes that could never end: no terminal state and no time limit.
+    #[error("this model has no terminal state, so an episode without a time limit never ends: give --time-limit N")]
+    NoTimeLimit,
+    /// Uniform or exploring starts asked of an environment program.
+    #[error("--start uniform|exploring needs an explicit model (a built-in or a file)")]
+    StartNeedsModel,
+    /// A budget of no episodes or no steps.
+    #[error("--episodes and --steps must be at least 1")]
+    EmptyBudget,
+    /// Both a step and an episode budget.
+    #[error("give either episodes or steps, not both")]
+    TwoBudgets,
+    /// An evaluation of no episodes.
+    #[error("--episodes must be at least 1")]
+    NoEvaluationEpisodes,
+    /// An action that the environment does not have.
+    #[error("unknown action '{action}': expected an index in 0..{actions} or one of: {}", .names.join(", "))]
+    UnknownAction {
+        /// The action as given.
+        action: String,
+        /// The number of actions.
+        actions: usize,
+        /// Their names.
+        names: Vec<String>,
+    },
+    /// The learner could not be built or run.
+    #[error(transparent)]
+    Learn(LearnError),
+    /// The environment failed during the run.
+    #[error("environment failed during episode {episode}, step {step}: {source}")]
+    EnvFailed {
+        /// Episode number.
+        episode: u64,
+        /// Step within the episode.
+        step: u64,
+        /// The failure.
+        #[source]
+        source: EnvError,
+        /// Where the table learned so far was written (`keep_partial`).
+        kept: Option<PathBuf>,
+    },
+    /// A rollout (evaluation) that could not run.
+    #[error(transparent)]
+    Rollout(#[from] RunError),
+    /// The observer stopped the run (Ctrl-C).
+    #[error("interrupted after {episodes} episodes ({steps} steps){}", interrupted_tail(.out, *.kept))]
+    Interrupted {
+        /// Episodes finished.
+        episodes: u64,
+        /// Steps taken.
+        steps: u64,
+        /// The output file the run was asked to write.
+        out: Option<PathBuf>,
+        /// Whether the table learned so far was written there.
+        kept: bool,
+    },
+    /// A run that was never started because the batch was stopped first.
+    #[error("not started")]
+    NotStarted,
+    /// A planner failed (the optimum for the metrics' exact values).
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// A finite horizon whose time-dependent policy does not fit in memory.
+    #[error(transparent)]
+    Horizon(#[from] crate::grading::HorizonTooLong),
+    /// A Q-table that does not fit the environment.
+    #[error("{file} does not fit the environment:\n  {}{}", shown(.problems), more(.problems))]
+    DoesNotFit {
+        /// The table's file (or a description of the table).
+        file: String,
+        /// What does not match, one line each.
+        problems: Vec<String>,
+    },
+    /// A file that could not be read as an experiment.
+    #[error("{file}: {source}")]
+    ExperimentRead {
+        /// The file.
+        file: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An experiment that is not valid TOML or does not fit the schema.
+    #[error("{file}: {source}")]
+    ExperimentToml {
+        /// The file.
+        file: String,
+        /// Why (boxed, to keep errors small).
+        #[source]
+        source: Box<toml::de::Error>,
+    },
+    /// An experiment given as JSON that does not fit the schema.
+    #[error("{file}: {source}")]
+    ExperimentJson {
+        /// What the experiment is called.
+        file: String,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// An experiment with no environment or no configuration.
+    #[error("{file}: expected at least one env in `envs` and one [[config]]")]
+    ExperimentEmpty {
+        /// The file.
+        file: String,
+    },
+    /// An experiment whose list of seeds is empty.
+    #[error("{file}: `seeds` is empty")]
+    ExperimentNoSeeds {
+        /// The file.
+        file: String,
+    },
+    /// A `[[config]]` that does not fit the learner's options.
+    #[error("{file}: config {index}: {source}")]
+    ExperimentConfig {
+        /// The file.
+        file: String,
+        /// The configuration, counted from 1.
+        index: usize,
+        /// Why (boxed, to keep errors small).
+        #[source]
+        source: Box<toml::de::Error>,
+    },
+    /// A `[[config]]` whose axes expand past [`crate::experiment::MAX_RUNS`].
+    #[error("{file}: config {index} expands to more than {max} configurations")]
+    ExperimentConfigTooLarge {
+        /// The file.
+        file: String,
+        /// The configuration, counted from 1.
+        index: usize,
+        /// The cap.
+        max: usize,
+    },
+    /// An experiment of more runs than [`crate::experiment::MAX_RUNS`].
+    #[error("{file}: {runs} runs; at most {max}")]
+    ExperimentTooLarge {
+        /// The file.
+        file: String,
+        /// Runs asked for.
+        runs: usize,
+        /// The cap.
+        max: usize,
+    },
+    /// A seed list that does not parse.
+    #[error("bad --seeds '{text}': expected a range such as 0..30 or a list such as 1,5,9")]
+    BadSeeds {
+        /// The text.
+        text: String,
+    },
+    /// A seed list that names no seed.
+    #[error("--seeds '{text}' names no seed")]
+    NoSeeds {
+        /// The text.
+        text: String,
+    },
+    /// A seed list past [`crate::training::MAX_SEEDS`].
+    #[error("--seeds '{text}' names {count} seeds; at most {max}")]
+    TooManySeeds {
+        /// The text.
+        text: String,
+        /// Seeds named.
+        count: usize,
+        /// The cap.
+        max: usize,
+    },
+    /// A directory that could not be created.
+    #[error("cannot create {}: {source}", .dir.display())]
+    CreateDir {
+        /// The directory.
+        dir: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+fn interrupted_tail(out: &Option<PathBuf>, kept: bool) -> String {
+    match (out, kept) {
+        (Some(p), true) => format!("; wrote the table learned so far to {} (--keep-partial)", p.display()),
+        (Some(_), false) => "; nothing written (--keep-partial keeps the table)".to_string(),
+        (None, _) => String::new(),
+    }
+}
+
+fn shown(problems: &[String]) -> String {
+    problems.iter().take(10).cloned().collect::<Vec<_>>().join("\n  ")
+}
+
+fn more(problems: &[String]) -> String {
+    if problems.len() > 10 {
+        format!("\n  ... and {} more", problems.len() - 10)
+    } else {
+        String::new()
+    }
+}
+
+impl LabError {
+    /// The kind of failure.
+    pub fn kind(&self) -> ErrorKind {
+        use LabError as E;
+        match self {
+            E::Read(_) | E::DoesNotFit { .. } => ErrorKind::Input,
+            E::Write(e) => match e.kind {
+                carrot_formats::ErrorKind::Io => ErrorKind::Runtime,
+                carrot_formats::ErrorKind::Unsupported => ErrorKind::Usage,
+                _ => ErrorKind::Input,
+            },
+            E::ExperimentRead { .. }
+            | E::ExperimentToml { .. }
+            | E::ExperimentJson { .. }
+            | E::ExperimentEmpty { .. }
+            | E::ExperimentNoSeeds { .. }
+            | E::ExperimentConfig { .. } => ErrorKind::Input,
+            E::TerminalNotSupported(_)
+            | E::Env(_)
+            | E::UnknownEnvironment { .. }
+            | E::UnknownAlgorithm { .. }
+            | E::Schedule { .. }
+            | E::Choice { .. }
+            | E::RecipeEpsilonNotExponential
+            | E::NoTimeLimit
+            | E::StartNeedsModel
+            | E::EmptyBudget
+            | E::TwoBudgets
+            | E::NoEvaluationEpisodes
+            | E::UnknownAction { .. }
+            | E::Learn(_)
+            | E::Horizon(_)
+            | E::ExperimentConfigTooLarge { .. }
+            | E::ExperimentTooLarge { .. }
+            | E::BadSeeds { .. }
+            | E::NoSeeds { .. }
+            | E::TooManySeeds { .. } => ErrorKind::Usage,
+            E::EnvFailed { .. } | E::Rollout(_) => ErrorKind::Environment,
+            E::Interrupted { .. } | E::NotStarted => ErrorKind::Interrupted,
+            E::Plan(_) | E::CreateDir { .. } => ErrorKind::Runtime,
+        }
+    }
+}
+
+/// `r`, with a failed write as [`LabError::Write`].
+pub fn written<T>(r: Result<T, FormatError>) -> Result<T, LabError> {
+    r.map_err(LabError::Write)
+}

@@ -1,0 +1,512 @@
+//! Experiment grids (`carrot compare EXPERIMENT.toml`): learners ×
+//! hyperparameters × seeds on one or more environments. Each run is the
+//! `carrot learn` run of the same options (same seed, same bytes); finished
+//! runs are aggregated into learning curves and a ranked summary.
+//!
+//! The schema, as TOML (a JSON object has the same keys):
+//!
+//! ```toml
+//! envs = ["delivery-grid", "FrozenLake-v1"]
+//! seeds = "0..10"            # a range (end excluded) or a list [0, 1, 2]
+//! episodes = 2000            # optional: else each environment's recipe
+//! steps = 50000              # optional, instead of episodes
+//! time_limit = 100           # optional
+//! metrics_every = 100        # optional: the greedy policy's exact value every K episodes
+//!
+//! [[config]]
+//! algorithm = "q-learning"
+//! alpha = [0.1, 0.5]         # a list is an axis of the grid: two configurations
+//!
+//! [[config]]
+//! name = "sarsa, fixed epsilon"
+//! algorithm = "sarsa"
+//! epsilon = "const:0.1"
+//! ```
+//!
+//! A configuration takes the keys of [`LearnerOptions`]. Run `r` writes
+//! `OUT/runs/ENV/CONFIG/seed-N.q.csv` and `.metrics.csv`
+//! ([`RunSpec::dir`]); [`summarize`] writes `OUT/curves.csv` and
+//! `OUT/summary.csv`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use carrot_core::Observer;
+use carrot_formats::metrics::CurvePoint;
+use serde::Deserialize;
+
+use crate::error::{written, LabError};
+use crate::grading::ExactGrade;
+use crate::model::{Model, ModelOptions};
+use crate::options::{LearnOptions, LearnerOptions, DEFAULT_ALGORITHM};
+use crate::training::{aggregate, due_grade, mean_ci, mean_last, parse_seeds, run_seed, Outputs, Plan};
+
+/// The most runs one experiment may hold, and the most configurations one `[[config]]` may expand to.
+pub const MAX_RUNS: usize = 100_000;
+
+/// The columns of `summary.csv`.
+pub const SUMMARY_COLUMNS: [&str; 9] =
+    ["env", "config", "rank", "runs", "mean_return_last_100", "ci95", "ratio", "ratio_ci95", "worst_ratio"];
+
+/// Seeds as a range text or a list.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum Seeds {
+    Text(String),
+    List(Vec<u64>),
+}
+
+/// The experiment as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    envs: Vec<String>,
+    seeds: Option<Seeds>,
+    episodes: Option<u64>,
+    steps: Option<u64>,
+    time_limit: Option<u32>,
+    metrics_every: Option<u64>,
+    #[serde(default, rename = "config")]
+    configs: Vec<toml::Table>,
+}
+
+/// One configuration of the grid: a label and the learner's options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// The label: the `name` given, else the algorithm, then each axis's `key=value`.
+    pub label: String,
+    /// The learner's options.
+    pub options: LearnerOptions,
+}
+
+/// An experiment: its environments (resolved), configurations (expanded), seeds and shared options.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// What the experiment is called in messages (its file's name).
+    pub name: String,
+    /// The environments.
+    pub envs: Vec<Model>,
+    /// The configurations, every axis expanded.
+    pub configs: Vec<Config>,
+    /// The seeds.
+    pub seeds: Vec<u64>,
+    /// Episodes per run (else each environment's recipe).
+    pub episodes: Option<u64>,
+    /// Steps per run, instead of episodes.
+    pub steps: Option<u64>,
+    /// The episodes' time limit.
+    pub time_limit: Option<u32>,
+    /// The greedy policy's exact value every K episodes in the metrics.
+    pub metrics_every: Option<u64>,
+}
+
+/// One run of the grid.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunSpec {
+    /// The environment, an index of [`Experiment::envs`].
+    pub env: usize,
+    /// The configuration, an index of [`Experiment::configs`].
+    pub config: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The directory of its files, relative to the output directory: `runs/ENV/CONFIG`.
+    pub dir: PathBuf,
+    /// A stable identifier: `ENV/CONFIG/seed-N`, with the directory's names.
+    pub id: String,
+}
+
+impl RunSpec {
+    /// Its Q-table file under `out`.
+    pub fn q_file(&self, out: &Path) -> PathBuf {
+        out.join(&self.dir).join(format!("seed-{}.q.csv", self.seed))
+    }
+    /// Its metrics file under `out`.
+    pub fn metrics_file(&self, out: &Path) -> PathBuf {
+        out.join(&self.dir).join(format!("seed-{}.metrics.csv", self.seed))
+    }
+}
+
+/// What a finished run left: its per-episode returns and its exact grade.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The run.
+    pub spec: RunSpec,
+    /// The undiscounted return of each episode.
+    pub returns: Vec<f64>,
+    /// The exact grade of its table, when the run grades ([`due_grade`]).
+    pub grade: Option<ExactGrade>,
+    /// The Q-table file written.
+    pub q_file: PathBuf,
+    /// The metrics file written.
+    pub metrics_file: PathBuf,
+}
+
+/// A file-system-safe form of a label.
+fn slug(s: &str) -> String {
+    let mut out: String =
+        s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect();
+    out.truncate(80);
+    out
+}
+
+/// Expand a `[[config]]` table: every list value is an axis.
+fn expand(table: &toml::Table, file: &str, index: usize) -> Result<Vec<Config>, LabError> {
+    let mut name = None;
+    let mut fixed = toml::Table::new();
+    let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
+    for (k, v) in table {
+        match (k.as_str(), v) {
+            ("name", toml::Value::String(s)) => name = Some(s.clone()),
+            (_, toml::Value::Array(values)) if !values.is_empty() => axes.push((k.clone(), values.clone())),
+            _ => {
+                fixed.insert(k.clone(), v.clone());
+            }
+        }
+    }
+    let mut combos: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
+    for (k, values) in &axes {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.push((k.clone(), v.clone()));
+                    c
+                })
+            })
+            .collect();
+        if combos.len() > MAX_RUNS {
+            return Err(LabError::ExperimentConfigTooLarge { file: file.to_string(), index: index + 1, max: MAX_RUNS });
+        }
+    }
+    combos
+        .into_iter()
+        .map(|combo| {
+            let mut t = fixed.clone();
+            let mut parts = Vec::new();
+            for (k, v) in &combo {
+                t.insert(k.clone(), v.clone());
+                let v = v.to_string();
+                let v = v.trim_matches('"');
+                parts.push(if k == "algorithm" { v.to_string() } else { format!("{k}={v}") });
+            }
+            let options: LearnerOptions = toml::Value::Table(t).try_into().map_err(|source| {
+                LabError::ExperimentConfig { file: file.to_string(), index: index + 1, source: Box::new(source) }
+            })?;
+            let algorithm_axis = axes.iter().any(|(k, _)| k == "algorithm");
+            let base = match (&name, algorithm_axis) {
+                (Some(n), _) => n.clone(),
+                (None, true) => String::new(),
+                (None, false) => options.algorithm.clone().unwrap_or_else(|| DEFAULT_ALGORITHM.into()),
+            };
+            let label = [base, parts.join(" ")].into_iter().filter(|s| !s.is_empty()).collect::<Vec<_>>().join(" ");
+            options.algorithm()?;
+            Ok(Config { label, options })
+        })
+        .collect()
+}
+
+impl Experiment {
+    /// Read an experiment from TOML text; `base_dir` is where relative model
+    /// file paths are found (`""`: the current directory, as `carrot compare` does).
+    pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<Experiment, LabError> {
+        Experiment::from_toml_named(text, "experiment", base_dir)
+    }
+
+    /// [`Experiment::from_toml_str`], naming the experiment `name` in messages (its file's name).
+    pub fn from_toml_named(text: &str, name: &str, base_dir: &Path) -> Result<Experiment, LabError> {
+        let file: File = toml::from_str(text)
+            .map_err(|source| LabError::ExperimentToml { file: name.to_string(), source: Box::new(source) })?;
+        Experiment::build(file, name, base_dir)
+    }
+
+    /// Read the experiment file `path` (relative model paths are found from the current directory).
+    pub fn read(path: &Path) -> Result<Experiment, LabError> {
+        let name = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|source| LabError::ExperimentRead { file: name.clone(), source })?;
+        Experiment::from_toml_named(&text, &name, Path::new(""))
+    }
+
+    /// Read an experiment from a JSON object with the keys of the TOML schema
+    /// (`config` a list of objects); relative model paths are found from the current directory.
+    pub fn from_json(value: &serde_json::Value) -> Result<Experiment, LabError> {
+        let name = "experiment";
+        let file: File = serde_json::from_value(value.clone())
+            .map_err(|source| LabError::ExperimentJson { file: name.to_string(), source })?;
+        Experiment::build(file, name, Path::new(""))
+    }
+
+    fn build(file: File, name: &str, base_dir: &Path) -> Result<Experiment, LabError> {
+        if file.envs.is_empty() || file.configs.is_empty() {
+            return Err(LabError::ExperimentEmpty { file: name.to_string() });
+        }
+        let seeds = match &file.seeds {
+            None => vec![0],
+            Some(Seeds::Text(t)) => parse_seeds(t)?,
+            Some(Seeds::List(l)) if !l.is_empty() => l.clone(),
+            Some(Seeds::List(_)) => return Err(LabError::ExperimentNoSeeds { file: name.to_string() }),
+        };
+        let mut configs = Vec::new();
+        for (i, t) in file.configs.iter().enumerate() {
+            configs.extend(expand(t, name, i)?);
+        }
+        let runs = file.envs.len().saturating_mul(configs.len()).saturating_mul(seeds.len());
+        if runs > MAX_RUNS {
+            return Err(LabError::ExperimentTooLarge { file: name.to_string(), runs, max: MAX_RUNS });
+        }
+        let opts = ModelOptions {
+            time_limit: file.time_limit,
+            base_dir: (!base_dir.as_os_str().is_empty()).then(|| base_dir.to_path_buf()),
+            ..ModelOptions::default()
+        };
+        let envs = file.envs.iter().map(|e| crate::model::resolve(e, &opts)).collect::<Result<Vec<_>, _>>()?;
+        Ok(Experiment {
+            name: name.to_string(),
+            envs,
+            configs,
+            seeds,
+            episodes: file.episodes,
+            steps: file.steps,
+            time_limit: file.time_limit,
+            metrics_every: file.metrics_every,
+        })
+    }
+
+    /// Every run, environment by environment, configuration by configuration, seed by seed.
+    pub fn runs(&self) -> Vec<RunSpec> {
+        let mut runs = Vec::new();
+        for (e, env) in self.envs.iter().enumerate() {
+            for (c, cfg) in self.configs.iter().enumerate() {
+                let (env_dir, cfg_dir) = (slug(&env.name), slug(&cfg.label));
+                for &seed in &self.seeds {
+                    runs.push(RunSpec {
+                        env: e,
+                        config: c,
+                        seed,
+                        dir: Path::new("runs").join(&env_dir).join(&cfg_dir),
+                        id: format!("{env_dir}/{cfg_dir}/seed-{seed}"),
+                    });
+                }
+            }
+        }
+        runs
+    }
+
+    /// The options of a run: its configuration's learner options with the
+    /// experiment's budget, limit and metrics, no evaluation after learning.
+    pub fn options(&self, run: &RunSpec) -> LearnOptions {
+        LearnOptions {
+            episodes: self.episodes,
+            steps: self.steps,
+            time_limit: self.time_limit,
+            metrics_every: self.metrics_every.unwrap_or(0),
+            eval_episodes: 0,
+            seed: run.seed,
+            ..LearnOptions::from_learner(self.configs[run.config].options.clone())
+        }
+    }
+
+    /// The plan of a run.
+    pub fn plan(&self, run: &RunSpec) -> Result<Plan, LabError> {
+        let m = &self.envs[run.env];
+        Plan::new(&self.options(run), &m.name, Some(&m.mdp), &m.spec())
+    }
+
+    /// Create a run's directory under `out` and make its plan: what
+    /// `carrot compare` does for every run before any starts.
+    pub fn prepare(&self, run: &RunSpec, out: &Path) -> Result<Plan, LabError> {
+        let dir = out.join(&run.dir);
+        std::fs::create_dir_all(&dir).map_err(|source| LabError::CreateDir { dir, source })?;
+        self.plan(run)
+    }
+}
+
+/// Run one run of `experiment` and write its files under `out`, the bytes
+/// `carrot compare` writes for it.
+pub fn run_one(experiment: &Experiment, run: &RunSpec, out: &Path) -> Result<RunResult, LabError> {
+    let plan = experiment.prepare(run, out)?;
+    run_planned(experiment, run, &plan, out, &mut ())
+}
+
+/// [`run_one`] with its plan made ([`Experiment::prepare`]) and an observer
+/// that sees every event and can stop the run.
+pub fn run_planned<P: Observer>(
+    experiment: &Experiment,
+    run: &RunSpec,
+    plan: &Plan,
+    out: &Path,
+    observer: &mut P,
+) -> Result<RunResult, LabError> {
+    let m = &experiment.envs[run.env].mdp;
+    let files = Outputs {
+        out: Some(run.q_file(out)),
+        metrics: Some(run.metrics_file(out)),
+        keep_partial: false,
+        record: false,
+    };
+    let r = run_seed(plan.model_env(m), Some(m), plan, &files, run.seed, observer)?;
+    Ok(RunResult {
+        spec: run.clone(),
+        returns: r.outcome.returns,
+        grade: r.grade,
+        q_file: run.q_file(out),
+        metrics_file: run.metrics_file(out),
+    })
+}
+
+/// One configuration's results on one environment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranked {
+    /// The configuration, an index of [`Experiment::configs`].
+    pub config: usize,
+    /// The mean over runs of the last 100 episodes' mean return.
+    pub mean: f64,
+    /// Its 95% half-width.
+    pub ci: f64,
+    /// The exact grade's ratio over runs: mean, 95% half-width, worst.
+    pub grade: Option<(f64, f64, f64)>,
+    /// Runs finished.
+    pub runs: usize,
+}
+
+impl Ranked {
+    /// What the ranking sorts on: the grade where there is one, else the mean return.
+    fn key(&self) -> f64 {
+        self.grade.map_or(self.mean, |g| g.0)
+    }
+}
+
+/// The aggregate of an experiment's finished runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Per environment (in the experiment's order), its configurations best first.
+    pub ranked: Vec<Vec<Ranked>>,
+    /// The learning curves (mean return and 95% half-width per episode over seeds).
+    pub curves: Vec<CurvePoint>,
+    /// Runs finished.
+    pub finished: usize,
+    labels: Vec<String>,
+    envs: Vec<String>,
+}
+
+impl Summary {
+    /// Aggregate `results` (in any order) of `experiment`.
+    pub fn of(experiment: &Experiment, results: &[RunResult]) -> Summary {
+        let mut finished: Vec<Vec<Vec<&RunResult>>> =
+            experiment.envs.iter().map(|_| experiment.configs.iter().map(|_| Vec::new()).collect()).collect();
+        for r in results {
+            finished[r.spec.env][r.spec.config].push(r);
+        }
+        let mut curves = Vec::new();
+        let mut ranked_all = Vec::new();
+        for (e, env) in experiment.envs.iter().enumerate() {
+            let mut ranked: Vec<Ranked> = Vec::new();
+            for (c, cfg) in experiment.configs.iter().enumerate() {
+                let runs = &mut finished[e][c];
+                if runs.is_empty() {
+                    continue;
+                }
+                runs.sort_by_key(|r| experiment.seeds.iter().position(|&s| s == r.spec.seed));
+                let returns: Vec<&[f64]> = runs.iter().map(|r| r.returns.as_slice()).collect();
+                curves.extend(aggregate(&env.name, &cfg.label, &returns));
+                let last: Vec<f64> = runs.iter().map(|r| mean_last(&r.returns, 100)).collect();
+                let (m, ci) = mean_ci(&last);
+                let ratios: Vec<f64> =
+                    runs.iter().filter_map(|r| r.grade.as_ref().and_then(ExactGrade::ratio)).collect();
+                let grade = (!ratios.is_empty()).then(|| {
+                    let (rm, rci) = mean_ci(&ratios);
+                    (rm, rci, ratios.iter().copied().fold(f64::INFINITY, f64::min))
+                });
+                ranked.push(Ranked { config: c, mean: m, ci, grade, runs: runs.len() });
+            }
+            ranked.sort_by(|a, b| b.key().partial_cmp(&a.key()).unwrap_or(std::cmp::Ordering::Equal));
+            ranked_all.push(ranked);
+        }
+        Summary {
+            ranked: ranked_all,
+            curves,
+            finished: results.len(),
+            labels: experiment.configs.iter().map(|c| c.label.clone()).collect(),
+            envs: experiment.envs.iter().map(|m| m.name.clone()).collect(),
+        }
+    }
+
+    /// The rows of `summary.csv` ([`SUMMARY_COLUMNS`]).
+    pub fn rows(&self) -> Vec<Vec<String>> {
+        let mut rows = Vec::new();
+        for (env, ranked) in self.envs.iter().zip(&self.ranked) {
+            for (rank, r) in ranked.iter().enumerate() {
+                rows.push(vec![
+                    env.clone(),
+                    self.labels[r.config].clone(),
+                    (rank + 1).to_string(),
+                    r.runs.to_string(),
+                    format!("{}", r.mean),
+                    format!("{}", r.ci),
+                    r.grade.map_or(String::new(), |g| g.0.to_string()),
+                    r.grade.map_or(String::new(), |g| g.1.to_string()),
+                    r.grade.map_or(String::new(), |g| g.2.to_string()),
+                ]);
+            }
+        }
+        rows
+    }
+
+    /// Write `curves.csv` and `summary.csv` into `out`, atomically.
+    pub fn write(&self, out: &Path) -> Result<(), LabError> {
+        written(carrot_formats::metrics::write_curves(&out.join("curves.csv"), &self.curves))?;
+        written(carrot_formats::metrics::write_table(&out.join("summary.csv"), &SUMMARY_COLUMNS, &self.rows()))
+    }
+
+    /// The ranking as text: per environment, a table of its configurations best first.
+    pub fn text(&self) -> String {
+        let mut text = String::new();
+        for (env, ranked) in self.envs.iter().zip(&self.ranked) {
+            let _ = writeln!(text, "\n{env}");
+            let _ = writeln!(
+                text,
+                "  {:>4}  {:<40}  {:>5}  {:>20}  {:>18}  {:>7}",
+                "rank", "config", "runs", "last-100 return", "ratio", "worst"
+            );
+            for (rank, r) in ranked.iter().enumerate() {
+                let g = r.grade.map_or(("-".to_string(), "-".to_string()), |(rm, rci, w)| {
+                    (format!("{rm:.4} ± {rci:.4}"), format!("{w:.4}"))
+                });
+                let _ = writeln!(
+                    text,
+                    "  {:>4}  {:<40}  {:>5}  {:>20}  {:>18}  {:>7}",
+                    rank + 1,
+                    self.labels[r.config],
+                    r.runs,
+                    format!("{:.3} ± {:.3}", r.mean, r.ci),
+                    g.0,
+                    g.1
+                );
+            }
+        }
+        text
+    }
+}
+
+/// Aggregate the runs of `experiment` that finished under `out` (those whose
+/// Q-table file exists), from their files, and write `curves.csv` and
+/// `summary.csv` there: the bytes `carrot compare` writes when those are the runs that finished.
+pub fn summarize(experiment: &Experiment, out: &Path) -> Result<Summary, LabError> {
+    let mut results = Vec::new();
+    for run in experiment.runs() {
+        let q_file = run.q_file(out);
+        if !q_file.exists() {
+            continue;
+        }
+        let metrics_file = run.metrics_file(out);
+        let returns = carrot_formats::metrics::read_returns(&metrics_file)?;
+        let plan = experiment.plan(&run)?;
+        let q = carrot_formats::qtable_io::read_qtable(&q_file)?;
+        let grade = due_grade(&experiment.envs[run.env].mdp, &plan, &q);
+        results.push(RunResult { spec: run, returns, grade, q_file, metrics_file });
+    }
+    let summary = Summary::of(experiment, &results);
+    summary.write(out)?;
+    Ok(summary)
+}

@@ -1,0 +1,559 @@
+//! A learning run, shared by `carrot learn`, `carrot compare` and the
+//! Python package: the plan resolved from the options, the recipe and the
+//! environment; one seed's run with its table, metrics, coverage,
+//! evaluation and grade; the aggregation of runs over seeds.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use carrot_algos::driver::{Budget, Run, Stop};
+use carrot_algos::evaluation::grade::{default_horizon, Optimum};
+use carrot_algos::evaluation::EvalReport;
+use carrot_algos::learners::{run_learner, with_learner, LearnError, LearnOutcome, Learner, Settings, WithLearner};
+use carrot_core::{
+    Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, Start, TimeLimit,
+};
+use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
+use serde_json::{json, Map, Value};
+
+use crate::error::{written, LabError};
+use crate::grading::{self, has_goal, ExactGrade};
+use crate::options::{settings_json, LearnOptions, RngKind, StartKind};
+use crate::recipes::{recipe_for, time_limit, LimitSource};
+
+/// Above this many states the exact grade is skipped unless asked for (it
+/// solves the model, which takes minutes there); `no_grade` skips it anywhere.
+pub const AUTO_GRADE_MAX_STATES: usize = 200_000;
+
+/// The most seeds one seed list may name.
+pub const MAX_SEEDS: usize = 100_000;
+
+/// The agent's and the environment's random streams for `seed`.
+///
+/// The agent's stream drives exploration and tie-breaking; the
+/// environment's drives resets and transitions. Keeping them apart means a
+/// remote program (which draws nothing here) sees the same agent choices,
+/// and [`RngKind::Numpy`] can reproduce Gymnasium's environment stream exactly.
+pub fn rngs(seed: u64, kind: RngKind) -> (CarrotRng, CarrotRng) {
+    let agent = carrot_core::seeded(seed);
+    let env = match kind {
+        RngKind::Carrot => carrot_core::seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
+        RngKind::Numpy => carrot_core::rng::numpy_seeded(seed),
+    };
+    (agent, env)
+}
+
+/// Parse actions given by name or index.
+pub fn parse_actions(list: &[String], names: &[String], actions: usize) -> Result<Vec<usize>, LabError> {
+    list.iter()
+        .map(|a| {
+            let a = a.trim();
+            if let Some(i) = names.iter().position(|n| n == a) {
+                return Ok(i);
+            }
+            match a.parse::<usize>() {
+                Ok(i) if i < actions => Ok(i),
+                _ => Err(LabError::UnknownAction { action: a.to_string(), actions, names: names.to_vec() }),
+            }
+        })
+        .collect()
+}
+
+/// Everything a run needs, resolved once from the options, the recipe and the environment.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The environment's name as given (it chose the recipe).
+    pub name: String,
+    /// The learner.
+    pub algorithm: &'static str,
+    /// Its settings.
+    pub settings: Settings,
+    /// The discount it learns with.
+    pub gamma: f64,
+    /// The episode loop's run: budget, observation, script, discount, starts.
+    pub run: Run,
+    /// The episodes' time limit (`None`: none).
+    pub limit: Option<u32>,
+    /// Where the limit came from.
+    pub limit_source: LimitSource,
+    /// Where episodes start.
+    pub start: StartKind,
+    /// Whether `start` is the default rather than asked for.
+    pub start_is_default: bool,
+    /// The environment's random stream.
+    pub rng: RngKind,
+    /// The greedy policy's exact value every K episodes in the metrics (0: never).
+    pub metrics_every: u64,
+    /// Episodes of greedy evaluation after learning.
+    pub eval_episodes: u64,
+    /// Skip the exact grade.
+    pub no_grade: bool,
+}
+
+impl Plan {
+    /// The plan for `opts` on the environment `name` (`model` when it is an explicit one, `spec` its shape).
+    pub fn new(opts: &LearnOptions, name: &str, model: Option<&Mdp>, spec: &EnvSpec) -> Result<Plan, LabError> {
+        let recipe = recipe_for(name, model);
+        let learner = opts.learner();
+        let algorithm = learner.algorithm()?;
+        let settings = learner.settings(&recipe)?;
+        let budget = match (opts.steps, opts.episodes) {
+            (Some(0), _) | (_, Some(0)) => return Err(LabError::EmptyBudget),
+            (Some(_), Some(_)) => return Err(LabError::TwoBudgets),
+            (Some(s), None) => Budget::Steps(s),
+            (None, Some(e)) => Budget::Episodes(e),
+            (None, None) => Budget::Episodes(recipe.episodes),
+        };
+        let (limit, limit_source) = time_limit(opts.time_limit, spec, &recipe);
+        let continuing = model.is_some() && !has_goal(model);
+        if continuing && limit.is_none() && matches!(budget, Budget::Episodes(_)) {
+            return Err(LabError::NoTimeLimit);
+        }
+        let (start, start_is_default) = match (opts.start, model) {
+            (Some(s), _) => (s, false),
+            (None, _) if continuing => (StartKind::Uniform, true),
+            (None, _) => (StartKind::Model, true),
+        };
+        if start != StartKind::Model && model.is_none() {
+            return Err(LabError::StartNeedsModel);
+        }
+        let script = parse_actions(&opts.first_actions, &spec.action_names, spec.actions)?;
+        let gamma = settings.gamma.unwrap_or(spec.discount);
+        let observe = opts.observe.observe();
+        let run =
+            Run { budget, observe, script, discount: Some(gamma), exploring_starts: start == StartKind::Exploring };
+        Ok(Plan {
+            name: name.to_string(),
+            algorithm,
+            settings,
+            gamma,
+            run,
+            limit,
+            limit_source,
+            start,
+            start_is_default,
+            rng: opts.rng,
+            metrics_every: opts.metrics_every,
+            eval_episodes: opts.eval_episodes,
+            no_grade: opts.no_grade,
+        })
+    }
+
+    /// The name of where episodes start.
+    pub fn start_name(&self) -> &'static str {
+        self.start.name()
+    }
+
+    /// What a Q-table file records about the run that wrote it.
+    pub fn metadata(&self, seed: u64, o: Option<&LearnOutcome>) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
+        m.insert("env".into(), json!(self.name));
+        m.insert("algorithm".into(), json!(self.algorithm));
+        let mut h = settings_json(self.algorithm, &self.settings, self.gamma);
+        h["budget"] = match self.run.budget {
+            Budget::Episodes(n) => json!({"episodes": n}),
+            Budget::Steps(n) => json!({"steps": n}),
+        };
+        h["time_limit"] = json!(self.limit);
+        h["start"] = json!(self.start_name());
+        h["observe"] = json!(if self.run.observe == Observe::Percept { "percept" } else { "state" });
+        h["rng"] = json!(self.rng.name());
+        m.insert("hyperparameters".into(), h);
+        m.insert("seed".into(), json!(seed));
+        if let Some(o) = o {
+            m.insert(
+                "stats".into(),
+                json!({
+                    "episodes": o.episodes, "steps": o.steps, "terminated_episodes": o.terminated,
+                    "final_epsilon": o.final_epsilon, "mean_return_last_100": mean_last(&o.returns, 100),
+                }),
+            );
+        }
+        m
+    }
+
+    /// The environment a run of this plan learns in: `m`, starting where the plan says.
+    pub fn model_env<'m>(&self, m: &'m Mdp) -> MdpEnv<'m> {
+        let start = if self.start == StartKind::Model { Start::Model } else { Start::Uniform };
+        MdpEnv::new(m).starting(start)
+    }
+}
+
+/// The path of seed `seed`'s copy of `path` in a multi-seed run: `q.csv` -> `q.seed3.csv`.
+pub fn seed_path(path: &Path, seed: u64) -> PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.seed{seed}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.seed{seed}"),
+    };
+    path.with_file_name(name)
+}
+
+/// Parse a seed list: `A..B` (B excluded) or a comma-separated list, at most [`MAX_SEEDS`].
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, LabError> {
+    let bad = || LabError::BadSeeds { text: text.to_string() };
+    let seeds: Vec<u64> = if let Some((a, b)) = text.split_once("..") {
+        let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+        if b.saturating_sub(a) > MAX_SEEDS as u64 {
+            return Err(LabError::TooManySeeds { text: text.to_string(), count: (b - a) as usize, max: MAX_SEEDS });
+        }
+        (a..b).collect()
+    } else {
+        text.split(',').map(|s| s.trim().parse::<u64>().map_err(|_| bad())).collect::<Result<_, _>>()?
+    };
+    if seeds.is_empty() {
+        return Err(LabError::NoSeeds { text: text.to_string() });
+    }
+    if seeds.len() > MAX_SEEDS {
+        return Err(LabError::TooManySeeds { text: text.to_string(), count: seeds.len(), max: MAX_SEEDS });
+    }
+    Ok(seeds)
+}
+
+/// Where a run writes its files, and what it keeps in memory.
+#[derive(Debug, Clone, Default)]
+pub struct Outputs {
+    /// The Q-table file.
+    pub out: Option<PathBuf>,
+    /// The per-episode metrics file.
+    pub metrics: Option<PathBuf>,
+    /// Write the table even when the run fails or is interrupted part-way.
+    pub keep_partial: bool,
+    /// Keep every episode's metrics in memory ([`SeedRun::episodes`]).
+    pub record: bool,
+}
+
+/// What one seed's run produced.
+#[derive(Debug, Clone)]
+pub struct SeedRun {
+    /// The seed.
+    pub seed: u64,
+    /// The learner's outcome: table, returns, lengths, why it stopped.
+    pub outcome: LearnOutcome,
+    /// Seconds the learning took.
+    pub secs: f64,
+    /// How much of the table the run visited.
+    pub coverage: Coverage,
+    /// The greedy evaluation after learning.
+    pub evaluation: Option<EvalReport>,
+    /// The exact grade, on an explicit model.
+    pub grade: Option<ExactGrade>,
+    /// The Q-table file written.
+    pub out: Option<PathBuf>,
+    /// The metrics file written.
+    pub metrics: Option<PathBuf>,
+    /// Every episode's metrics, when [`Outputs::record`] asked for them.
+    pub episodes: Vec<EpisodeMetrics>,
+}
+
+impl SeedRun {
+    /// The run as `carrot learn --json` reports it (without the files' names).
+    pub fn json(&self, plan: &Plan, model: Option<&Mdp>) -> Value {
+        let goal = has_goal(model);
+        let mut v = Value::Object(plan.metadata(self.seed, Some(&self.outcome)));
+        v["evaluation"] = self.evaluation.as_ref().map_or(Value::Null, |e| grading::eval_json(e, goal));
+        v["grade"] = self.grade.as_ref().map_or(Value::Null, |g| {
+            let mut obj = json!({});
+            grading::add_grade_json(&mut obj, g);
+            obj
+        });
+        v["coverage"] = self.coverage.json(model, self.outcome.q.rows());
+        v["seconds"] = json!(self.secs);
+        v
+    }
+}
+
+/// How much of the table the run visited.
+#[derive(Debug, Clone, Default)]
+pub struct Coverage {
+    /// Visits per (observation, action), row-major.
+    pub counts: Vec<u64>,
+    /// Actions per row.
+    pub actions: usize,
+}
+
+impl Observer for Coverage {
+    #[inline]
+    fn step(&mut self, e: &Experience<'_>) {
+        let i = e.obs * self.actions + e.action;
+        if i >= self.counts.len() {
+            self.counts.resize(i + 1, 0);
+        }
+        self.counts[i] += 1;
+    }
+}
+
+impl Coverage {
+    /// `(states visited, pairs visited, the least-visited pair among the
+    /// pairs that matter, and its count)`: on a model, the pairs of the
+    /// reachable non-terminal states that have outcomes.
+    pub fn summary(&self, model: Option<&Mdp>, rows: usize) -> (usize, usize, usize, Option<(usize, usize, u64)>) {
+        let na = self.actions.max(1);
+        let count = |i: usize| self.counts.get(i).copied().unwrap_or(0);
+        let states = (0..rows).filter(|&s| (0..na).any(|a| count(s * na + a) > 0)).count();
+        let pairs = (0..rows * na).filter(|&i| count(i) > 0).count();
+        let reachable = model.map(|m| m.reachable());
+        let matters = |s: usize, a: usize| match (model, &reachable) {
+            (Some(m), Some(r)) => r[s] && !m.is_terminal(s) && m.has_outcomes(s, a),
+            _ => true,
+        };
+        let total = (0..rows).flat_map(|s| (0..na).map(move |a| (s, a))).filter(|&(s, a)| matters(s, a)).count();
+        let least = (0..rows)
+            .flat_map(|s| (0..na).map(move |a| (s, a)))
+            .filter(|&(s, a)| matters(s, a))
+            .map(|(s, a)| (s, a, count(s * na + a)))
+            .min_by_key(|&(_, _, n)| n);
+        (states, pairs, total, least)
+    }
+
+    /// The summary as JSON, under its documented keys.
+    pub fn json(&self, model: Option<&Mdp>, rows: usize) -> Value {
+        let (states, pairs, total, least) = self.summary(model, rows);
+        json!({
+            "states_visited": states, "pairs_visited": pairs, "pairs_that_matter": total,
+            "least_visited": least.map(|(s, a, n)| json!({"state": s, "action": a, "visits": n})),
+        })
+    }
+}
+
+/// Writes (or keeps) each episode's metrics, with the greedy policy's exact value every K episodes.
+struct Metrics<'m> {
+    writer: Option<MetricsWriter>,
+    kept: Option<Vec<EpisodeMetrics>>,
+    every: u64,
+    optimum: Option<(&'m Mdp, Optimum)>,
+    pending: Option<EpisodeMetrics>,
+    failed: Option<LabError>,
+}
+
+impl Metrics<'_> {
+    fn flush(&mut self) {
+        if let Some(m) = self.pending.take() {
+            if let Some(w) = &mut self.writer {
+                if let Err(e) = w.write(&m) {
+                    self.failed.get_or_insert(LabError::Write(e));
+                }
+            }
+            if let Some(k) = &mut self.kept {
+                k.push(m);
+            }
+        }
+    }
+}
+
+impl Observer for Metrics<'_> {
+    fn observe(&mut self, event: &Event) {
+        if let Event::Episode(st) = event {
+            self.flush();
+            self.pending = Some(EpisodeMetrics::from(st));
+        }
+    }
+    fn should_stop(&self) -> bool {
+        self.failed.is_some()
+    }
+    fn wants_table(&self, episode: u64) -> bool {
+        self.every > 0 && self.optimum.is_some() && (episode + 1).is_multiple_of(self.every)
+    }
+    fn table(&mut self, _episode: u64, q: &QTable) {
+        if let (Some((m, opt)), Some(p)) = (&self.optimum, &mut self.pending) {
+            if q.rows() == m.num_states() {
+                p.greedy_value = opt.grade_q_table(m, q).ok().map(|g| g.policy_value);
+            }
+        }
+    }
+}
+
+/// Runs the learner it is handed: the registry's way of giving each learner its own compiled loop.
+struct Go<'a, E, O> {
+    env: &'a mut TimeLimit<E>,
+    run: &'a Run,
+    agent_rng: &'a mut CarrotRng,
+    env_rng: &'a mut CarrotRng,
+    observer: &'a mut O,
+}
+
+impl<E: Env, O: Observer> WithLearner for Go<'_, E, O> {
+    type Output = std::result::Result<LearnOutcome, LearnError>;
+    fn run<L: Learner>(self, learner: L) -> Self::Output {
+        run_learner(learner, self.env, self.run, self.agent_rng, self.env_rng, self.observer)
+    }
+}
+
+/// Learn with one seed in `env` (under the plan's time limit); write its
+/// table and metrics where `files` says; evaluate and grade it. `progress`
+/// sees every event and can stop the run (Ctrl-C).
+pub fn run_seed<E: Env, P: Observer>(
+    env: E,
+    model: Option<&Mdp>,
+    plan: &Plan,
+    files: &Outputs,
+    seed: u64,
+    progress: &mut P,
+) -> Result<SeedRun, LabError> {
+    let mut env = TimeLimit::with_limit(env, plan.limit);
+    let spec = env.spec().clone();
+    let out = files.out.clone();
+    let metrics_path = files.metrics.clone();
+    let mut metrics = if metrics_path.is_some() || files.record {
+        let optimum = match model {
+            Some(m) if plan.metrics_every > 0 && plan.run.observe == Observe::State => {
+                Some((m, Optimum::compute(m, default_horizon(m))?))
+            }
+            _ => None,
+        };
+        let writer = match &metrics_path {
+            Some(p) => Some(written(MetricsWriter::create(p))?),
+            None => None,
+        };
+        Some(Metrics {
+            writer,
+            kept: files.record.then(Vec::new),
+            every: plan.metrics_every,
+            optimum,
+            pending: None,
+            failed: None,
+        })
+    } else {
+        None
+    };
+    let (mut agent_rng, mut env_rng) = rngs(seed, plan.rng);
+    let mut coverage = Coverage { counts: Vec::new(), actions: spec.actions };
+    let started = Instant::now();
+    let result = {
+        let mut observers = (Also(&mut *progress), (Also(&mut coverage), Also(&mut metrics)));
+        let go = Go {
+            env: &mut env,
+            run: &plan.run,
+            agent_rng: &mut agent_rng,
+            env_rng: &mut env_rng,
+            observer: &mut observers,
+        };
+        with_learner(plan.algorithm, &plan.settings, &spec, plan.run.observe, None, go).map_err(LabError::Learn)?
+    };
+    let secs = started.elapsed().as_secs_f64();
+    if let Some(m) = &mut metrics {
+        m.flush();
+        if let Some(e) = m.failed.take() {
+            return Err(e);
+        }
+    }
+    let outcome = match result {
+        Ok(o) => o,
+        Err(LearnError::Env { episode, step, source, partial }) => {
+            let mut kept = None;
+            if let (Some(path), true, Some(q)) = (&out, files.keep_partial, partial) {
+                let meta = plan.metadata(seed, None);
+                written(carrot_formats::qtable_io::write_qtable(path, &q, &meta))?;
+                kept = Some(path.clone());
+            }
+            return Err(LabError::EnvFailed { episode, step, source, kept });
+        }
+        Err(e) => return Err(LabError::Learn(e)),
+    };
+    let mut episodes = Vec::new();
+    if let Some(m) = metrics.take() {
+        if let Some(w) = m.writer {
+            written(w.finish())?;
+        }
+        episodes = m.kept.unwrap_or_default();
+    }
+    let meta = plan.metadata(seed, Some(&outcome));
+    if outcome.stop == Stop::Observer {
+        let kept = match (&out, files.keep_partial) {
+            (Some(path), true) => {
+                written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
+                true
+            }
+            _ => false,
+        };
+        return Err(LabError::Interrupted { episodes: outcome.episodes, steps: outcome.steps, out, kept });
+    }
+    if let Some(path) = &out {
+        written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
+    }
+    let evaluation = if plan.eval_episodes > 0 {
+        let (mut a, mut e) = rngs(seed.wrapping_add(1), plan.rng);
+        let report = match model {
+            // Evaluation starts where the model says, whatever the training starts were.
+            Some(m) => {
+                let mut fresh = TimeLimit::with_limit(MdpEnv::new(m), plan.limit);
+                grading::greedy_evaluation(
+                    &mut fresh,
+                    model,
+                    &outcome.q,
+                    plan.run.observe,
+                    plan.eval_episodes,
+                    (&mut a, &mut e),
+                )?
+            }
+            None => grading::greedy_evaluation(
+                &mut env,
+                model,
+                &outcome.q,
+                plan.run.observe,
+                plan.eval_episodes,
+                (&mut a, &mut e),
+            )?,
+        };
+        Some(report)
+    } else {
+        None
+    };
+    let grade = model.and_then(|m| due_grade(m, plan, &outcome.q));
+    Ok(SeedRun { seed, outcome, secs, coverage, evaluation, grade, out, metrics: metrics_path, episodes })
+}
+
+/// The exact grade a run of `plan` reports for its table `q` on `m`: none
+/// when learning over percepts, with `no_grade`, or past
+/// [`AUTO_GRADE_MAX_STATES`]. A grade that cannot be computed is reported
+/// as data ([`ExactGrade::grade`]), as `carrot eval` does.
+pub fn due_grade(m: &Mdp, plan: &Plan, q: &QTable) -> Option<ExactGrade> {
+    (plan.run.observe == Observe::State && !plan.no_grade && m.num_states() <= AUTO_GRADE_MAX_STATES)
+        .then(|| grading::exact_grade(m, q))
+}
+
+/// The mean of the last `n` values of `v` (0 for none).
+pub fn mean_last(v: &[f64], n: usize) -> f64 {
+    let tail = &v[v.len().saturating_sub(n)..];
+    if tail.is_empty() {
+        0.0
+    } else {
+        tail.iter().sum::<f64>() / tail.len() as f64
+    }
+}
+
+/// The mean and the half-width of the normal 95% interval of `xs`.
+pub fn mean_ci(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, 1.96 * (var / n).sqrt())
+}
+
+/// The learning curve over seeds: at each episode, the mean return and its 95% interval.
+pub fn aggregate(env: &str, config: &str, returns: &[&[f64]]) -> Vec<CurvePoint> {
+    let len = returns.iter().map(|r| r.len()).max().unwrap_or(0);
+    let mut column = Vec::with_capacity(returns.len());
+    (0..len)
+        .map(|i| {
+            column.clear();
+            column.extend(returns.iter().filter_map(|r| r.get(i).copied()));
+            let (mean, ci95) = mean_ci(&column);
+            CurvePoint {
+                env: env.to_string(),
+                config: config.to_string(),
+                episode: i as u64,
+                n: column.len() as u64,
+                mean,
+                ci95,
+            }
+        })
+        .collect()
+}
