@@ -57,11 +57,11 @@ pub fn load(spec: Option<&str>, default: Option<&str>, opts: &EnvOpts) -> Result
     let timeout = env_timeout(opts)?;
     let limits = env_limits(opts)?;
     if let Some(cmd) = &opts.env_cmd {
-        let env = RemoteEnv::spawn_with(cmd, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
+        let env = RemoteEnv::spawn_with(cmd, timeout, limits)?;
         return Ok(Loaded::Remote(Box::new(env)));
     }
     if let Some(addr) = &opts.env_tcp {
-        let env = RemoteEnv::connect_with(addr, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
+        let env = RemoteEnv::connect_with(addr, timeout, limits)?;
         return Ok(Loaded::Remote(Box::new(env)));
     }
     let spec = spec.or(default).ok_or_else(|| CliError::usage("no environment given: name one, or use --env-cmd"))?;

@@ -10,7 +10,12 @@
 //! | 5 | `solve` stopped at its iteration limit before its stopping rule (results are still written; `--allow-unconverged` exits 0) |
 //! | 130 | interrupted (Ctrl-C): a learning run stopped after the episode in progress; with `--keep-partial` its table was written |
 
-use std::fmt;
+use carrot_algos::driver::RunError;
+use carrot_algos::planners::PlanError;
+use carrot_formats::FormatError;
+use carrot_lab::{ErrorKind, LabError};
+use carrot_remote::RemoteError;
+use thiserror::Error;
 
 /// Success.
 pub const EXIT_OK: i32 = 0;
@@ -38,71 +43,150 @@ Exit codes:
   5  solve stopped at its iteration limit before its stopping rule (see --allow-unconverged)
   130  interrupted (Ctrl-C); learn --keep-partial keeps the table learned so far";
 
-/// An error with the exit code it maps to.
-#[derive(Debug)]
-pub struct CliError {
-    /// Exit code.
-    pub code: i32,
-    /// Message, with its context.
-    pub message: String,
+/// What went wrong, with the exit code it maps to ([`CliError::code`]).
+///
+/// The CLI's own complaints (a bad flag, a file that does not fit) are
+/// messages of the class they belong to; a library's failure is carried as
+/// the variant's source, and its message is the library error's own.
+#[derive(Debug, Error)]
+pub enum CliError {
+    /// A bad command line (exit code 2).
+    #[error("{0}")]
+    Usage(String),
+    /// A file that is not valid (exit code 3).
+    #[error("{0}")]
+    Input(String),
+    /// A run that could not finish (exit code 1).
+    #[error("{0}")]
+    Runtime(String),
+    /// Stopped by Ctrl-C (exit code 130).
+    #[error("{0}")]
+    Interrupted(String),
+    /// A planner that stopped at its iteration limit (exit code 5).
+    #[error("{0}")]
+    Unconverged(String),
+    /// A run, an evaluation, a grade or an experiment of the library (its [`carrot_lab::ErrorKind`] gives the code).
+    #[error(transparent)]
+    Lab(#[from] LabError),
+    /// A file that could not be read or is not valid (exit code 3).
+    #[error(transparent)]
+    Read(#[from] FormatError),
+    /// An environment program or server that failed (exit code 4).
+    #[error(transparent)]
+    Remote(#[from] RemoteError),
+    /// The server could not listen or serve (exit code 1).
+    #[error(transparent)]
+    Serve(RemoteError),
+    /// A planner that failed on the environment `env`: a bad setting (exit
+    /// code 2), a policy that does not fit (3), anything else (1).
+    #[error("{env}: {source}")]
+    Plan {
+        /// What was being planned: the environment's name, or the step.
+        env: String,
+        /// Why.
+        #[source]
+        source: PlanError,
+    },
+    /// An environment that cannot be run (exit code 4), in the CLI's words.
+    #[error("{0}")]
+    Environment(String),
+    /// An environment that failed while it was sampled (exit code 4).
+    #[error("environment failed during episode {episode}, step {step}: {source}")]
+    EnvFailed {
+        /// Episode number.
+        episode: u64,
+        /// Step within the episode.
+        step: u64,
+        /// The failure.
+        #[source]
+        source: carrot_core::EnvError,
+    },
+    /// A sampling run that could not start (exit code 4).
+    #[error(transparent)]
+    Sampling(RunError),
+    /// A table that could not be graded (exit code 3).
+    #[error(transparent)]
+    Grade(#[from] carrot_lab::grading::GradeError),
+    /// A fixed action sequence or a policy that could not be rolled out (exit code 1).
+    #[error(transparent)]
+    Rollout(#[from] RunError),
+    /// The thread pool could not be built (exit code 1).
+    #[error(transparent)]
+    Threads(#[from] rayon::ThreadPoolBuildError),
+    /// The step-by-step trace could not be written (exit code 1; a closed pipe is success).
+    #[error("writing the trace: {0}")]
+    Trace(#[source] std::io::Error),
+    /// An I/O failure, such as writing standard output (exit code 1; a closed pipe is success).
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
 }
 
 impl CliError {
     /// Exit code 2.
     pub fn usage(m: impl Into<String>) -> CliError {
-        CliError { code: EXIT_USAGE, message: m.into() }
+        CliError::Usage(m.into())
     }
     /// Exit code 3.
     pub fn input(m: impl Into<String>) -> CliError {
-        CliError { code: EXIT_INPUT, message: m.into() }
+        CliError::Input(m.into())
     }
     /// Exit code 1.
     pub fn runtime(m: impl Into<String>) -> CliError {
-        CliError { code: EXIT_RUNTIME, message: m.into() }
+        CliError::Runtime(m.into())
     }
     /// Exit code 130.
     pub fn interrupted(m: impl Into<String>) -> CliError {
-        CliError { code: EXIT_INTERRUPTED, message: m.into() }
-    }
-    /// Exit code 4.
-    pub fn env(m: impl Into<String>) -> CliError {
-        CliError { code: EXIT_ENV, message: m.into() }
+        CliError::Interrupted(m.into())
     }
     /// Exit code 5.
     pub fn unconverged(m: impl Into<String>) -> CliError {
-        CliError { code: EXIT_UNCONVERGED, message: m.into() }
+        CliError::Unconverged(m.into())
     }
-}
-
-impl fmt::Display for CliError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+    /// A planner's failure on `env`.
+    pub fn plan(env: impl Into<String>, source: PlanError) -> CliError {
+        CliError::Plan { env: env.into(), source }
     }
-}
 
-impl From<carrot_formats::FormatError> for CliError {
-    fn from(e: carrot_formats::FormatError) -> Self {
-        CliError::input(e.to_string())
+    /// The exit code.
+    pub fn code(&self) -> i32 {
+        match self {
+            CliError::Usage(_) => EXIT_USAGE,
+            CliError::Input(_) | CliError::Read(_) | CliError::Grade(_) => EXIT_INPUT,
+            CliError::Runtime(_)
+            | CliError::Rollout(_)
+            | CliError::Threads(_)
+            | CliError::Trace(_)
+            | CliError::Serve(_)
+            | CliError::Io(_) => EXIT_RUNTIME,
+            CliError::Interrupted(_) => EXIT_INTERRUPTED,
+            CliError::Unconverged(_) => EXIT_UNCONVERGED,
+            CliError::Remote(_) | CliError::Environment(_) | CliError::EnvFailed { .. } | CliError::Sampling(_) => {
+                EXIT_ENV
+            }
+            CliError::Plan { source, .. } => match source {
+                PlanError::InvalidSetting(_) => EXIT_USAGE,
+                PlanError::InvalidPolicy(_) => EXIT_INPUT,
+                _ => EXIT_RUNTIME,
+            },
+            CliError::Lab(e) => match e.kind() {
+                ErrorKind::Usage => EXIT_USAGE,
+                ErrorKind::Input => EXIT_INPUT,
+                ErrorKind::Runtime => EXIT_RUNTIME,
+                ErrorKind::Environment => EXIT_ENV,
+                ErrorKind::Interrupted => EXIT_INTERRUPTED,
+            },
+        }
     }
-}
 
-impl From<carrot_lab::LabError> for CliError {
-    fn from(e: carrot_lab::LabError) -> Self {
-        use carrot_lab::ErrorKind;
-        let code = match e.kind() {
-            ErrorKind::Usage => EXIT_USAGE,
-            ErrorKind::Input => EXIT_INPUT,
-            ErrorKind::Runtime => EXIT_RUNTIME,
-            ErrorKind::Environment => EXIT_ENV,
-            ErrorKind::Interrupted => EXIT_INTERRUPTED,
-        };
-        CliError { code, message: e.to_string() }
-    }
-}
-
-impl From<std::io::Error> for CliError {
-    fn from(e: std::io::Error) -> Self {
-        CliError::runtime(e.to_string())
+    /// Whether this is a closed output pipe (`carrot ... | head`), which is
+    /// success: a write of the CLI's own output whose I/O error is `BrokenPipe`.
+    /// (A broken pipe to an environment program is that program's failure,
+    /// and is carried inside [`CliError::Remote`], never here.)
+    pub fn is_broken_pipe(&self) -> bool {
+        match self {
+            CliError::Io(e) | CliError::Trace(e) => e.kind() == std::io::ErrorKind::BrokenPipe,
+            _ => false,
+        }
     }
 }
 
@@ -110,11 +194,38 @@ impl From<std::io::Error> for CliError {
 /// directory, no permission) is a runtime failure (exit code 1), a file name
 /// whose extension names no format it can be written in is a usage error
 /// (exit code 2), anything else an invalid input (exit code 3).
-pub fn written<T>(r: std::result::Result<T, carrot_formats::FormatError>) -> Result<T> {
+pub fn written<T>(r: std::result::Result<T, FormatError>) -> Result<T> {
     Ok(carrot_lab::error::written(r)?)
 }
 
-pub use carrot_lab::grading::chain;
-
 /// Result alias.
 pub type Result<T> = std::result::Result<T, CliError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_closed_pipe_is_known_by_its_io_kind_not_by_its_text() {
+        let pipe = || std::io::Error::from(std::io::ErrorKind::BrokenPipe);
+        assert!(CliError::Io(pipe()).is_broken_pipe());
+        assert!(CliError::Trace(pipe()).is_broken_pipe());
+        assert!(!CliError::runtime("Broken pipe").is_broken_pipe());
+        assert!(!CliError::Io(std::io::Error::from(std::io::ErrorKind::PermissionDenied)).is_broken_pipe());
+        let remote = RemoteError::Spawn { command: "env".into(), source: pipe() };
+        assert!(!CliError::from(remote).is_broken_pipe());
+    }
+
+    #[test]
+    fn every_error_keeps_its_documented_exit_code() {
+        assert_eq!(CliError::usage("x").code(), 2);
+        assert_eq!(CliError::input("x").code(), 3);
+        assert_eq!(CliError::runtime("x").code(), 1);
+        assert_eq!(CliError::interrupted("x").code(), 130);
+        assert_eq!(CliError::unconverged("x").code(), 5);
+        assert_eq!(CliError::from(LabError::NoTimeLimit).code(), 2);
+        assert_eq!(CliError::from(LabError::NotStarted).code(), 130);
+        let remote = RemoteError::Spawn { command: "env".into(), source: std::io::Error::other("no") };
+        assert_eq!(CliError::from(remote).code(), 4);
+    }
+}

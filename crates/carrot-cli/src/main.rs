@@ -4,6 +4,7 @@ mod app;
 mod cmd;
 mod envarg;
 mod error;
+mod horizon;
 mod interrupt;
 mod learner_opts;
 mod output;
@@ -14,10 +15,10 @@ fn main() {
     let cli = app::Cli::parse();
     let code = match cmd::run(cli) {
         Ok(()) => error::EXIT_OK,
-        Err(e) if output::is_broken_pipe(&e) => error::EXIT_OK,
+        Err(e) if e.is_broken_pipe() => error::EXIT_OK,
         Err(e) => {
             output::eprint_line(&format!("error: {e}"));
-            e.code
+            e.code()
         }
     };
     std::process::exit(code);

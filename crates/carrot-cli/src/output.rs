@@ -7,12 +7,6 @@ use carrot_core::{Event, Observer};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::app::ProgressKind;
-use crate::error::CliError;
-
-/// Whether an error is a closed output pipe (`carrot ... | head`).
-pub fn is_broken_pipe(e: &CliError) -> bool {
-    e.message.contains("Broken pipe") || e.message.contains("broken pipe")
-}
 
 /// Write `text` to standard output, mapping a closed pipe to success.
 pub fn print(text: &str) -> crate::error::Result<()> {

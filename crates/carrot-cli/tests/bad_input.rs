@@ -75,3 +75,40 @@ fn json_progress_into_a_closed_pipe_is_not_a_panic() {
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(0));
 }
+
+#[test]
+fn a_closed_stdout_pipe_exits_zero() {
+    // The reader is gone before carrot writes: every write to stdout is a broken pipe.
+    for args in [&["learn", "grid4x4", "--progress", "none"][..], &["solve", "delivery-grid"], &["envs"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_carrot"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.stderr.is_empty(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+#[test]
+fn a_play_trace_into_a_closed_pipe_exits_zero() {
+    let d = tempfile::tempdir().unwrap();
+    let q = d.path().join("q.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_carrot"))
+        .args(["learn", "delivery-grid", "--out", q.to_str().unwrap(), "-q"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_carrot"))
+        .args(["play", "delivery-grid", q.to_str().unwrap(), "--episodes", "50"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}

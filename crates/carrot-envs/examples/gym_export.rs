@@ -21,10 +21,25 @@ fn usage() -> ExitCode {
     ExitCode::from(2)
 }
 
-fn build(name: &str) -> Result<carrot_core::Mdp, String> {
+/// What can go wrong.
+#[derive(Debug, thiserror::Error)]
+enum ExportError {
+    #[error("unknown environment {0:?}")]
+    Unknown(String),
+    #[error(transparent)]
+    Gym(#[from] gym::GymError),
+    #[error("expected a seed, found {0:?}")]
+    Seed(String),
+    #[error("expected an action index, found {0:?}")]
+    Action(String),
+    #[error(transparent)]
+    Replay(#[from] carrot_algos::driver::RunError),
+}
+
+fn build(name: &str) -> Result<carrot_core::Mdp, ExportError> {
     match gym::make(name) {
-        None => Err(format!("unknown environment {name:?}")),
-        Some(r) => r.map_err(|e| e.to_string()),
+        None => Err(ExportError::Unknown(name.to_string())),
+        Some(r) => Ok(r?),
     }
 }
 
@@ -44,17 +59,16 @@ fn main() -> ExitCode {
     }
 }
 
-fn rollout(env: &str, seed: &str, actions: &str) -> Result<(), String> {
+fn rollout(env: &str, seed: &str, actions: &str) -> Result<(), ExportError> {
     let mdp = build(env)?;
-    let seed: u64 = seed.parse().map_err(|_| format!("expected a seed, found {seed:?}"))?;
+    let seed: u64 = seed.parse().map_err(|_| ExportError::Seed(seed.to_string()))?;
     let actions = actions
         .split(',')
         .filter(|a| !a.is_empty())
-        .map(|a| a.trim().parse::<usize>().map_err(|_| format!("expected an action index, found {a:?}")))
+        .map(|a| a.trim().parse::<usize>().map_err(|_| ExportError::Action(a.to_string())))
         .collect::<Result<Vec<_>, _>>()?;
     let mut rng = carrot_core::rng::numpy_seeded(seed);
-    let replay = carrot_algos::evaluation::replay_actions(&mut MdpEnv::timed(&mdp), &actions, &mut rng)
-        .map_err(|e| e.to_string())?;
+    let replay = carrot_algos::evaluation::replay_actions(&mut MdpEnv::timed(&mdp), &actions, &mut rng)?;
     let list: Vec<String> = replay.states.iter().map(|s| s.to_string()).collect();
     println!("{{\"states\":[{}]}}", list.join(","));
     Ok(())

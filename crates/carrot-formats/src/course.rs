@@ -923,7 +923,7 @@ pub(crate) fn stem(file: &str) -> String {
 /// written that way: every outcome that enters `s'` pays the same reward.
 /// Outcomes are taken as given ([`Mdp::given_outcomes`]): a move into a reset
 /// state enters the reset state.
-pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, String> {
+pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, FormatError> {
     let ns = mdp.num_states();
     let mut seen: Vec<Option<(f64, usize, usize)>> = vec![None; ns];
     if let Some(sr) = mdp.state_rewards() {
@@ -943,11 +943,14 @@ pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, String> {
                         } else {
                             format!("state {s0}, action {a0} pays {r} for entering it")
                         };
-                        return Err(format!(
-                            "state {s}, action {a} pays {} for entering state {}, but {first}: the rewards are \
-                             not rewards per state entered, which is all the course format can write \
-                             (use the TOML format)",
-                            o.reward, o.next
+                        return Err(FormatError::unsupported(
+                            mdp.name(),
+                            format!(
+                                "state {s}, action {a} pays {} for entering state {}, but {first}: the rewards are \
+                                 not rewards per state entered, which is all the course format can write \
+                                 (use the TOML format)",
+                                o.reward, o.next
+                            ),
                         ));
                     }
                     Some(_) => {}
@@ -959,11 +962,15 @@ pub fn entry_rewards(mdp: &Mdp) -> Result<Vec<f64>, String> {
     Ok(seen.into_iter().map(|x| x.map_or(0.0, |(r, _, _)| r)).collect())
 }
 
-fn check_token(what: &str, name: &str) -> Result<(), String> {
+/// Refuse a name the course format cannot write (`file` names the model in the error).
+fn check_token(file: &str, what: &str, name: &str) -> Result<(), FormatError> {
     if name.is_empty() || name.chars().any(char::is_whitespace) || name.starts_with('#') {
-        return Err(format!(
-            "{what} name {} cannot be written in the course format (names are single words, not starting with `#`)",
-            quoted(name)
+        return Err(FormatError::unsupported(
+            file,
+            format!(
+                "{what} name {} cannot be written in the course format (names are single words, not starting with `#`)",
+                quoted(name)
+            ),
         ));
     }
     Ok(())
@@ -986,7 +993,7 @@ fn check_token(what: &str, name: &str) -> Result<(), String> {
 pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
     let file = mdp.name();
     let fail = |m: String| FormatError::unsupported(file, m);
-    let rewards = entry_rewards(mdp).map_err(fail)?;
+    let rewards = entry_rewards(mdp)?;
     let mut out = String::new();
     let model_name = mdp.name();
     if model_name.contains(['\n', '\r']) || model_name.trim() != model_name {
@@ -1007,7 +1014,7 @@ pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
             continue;
         }
         for n in names {
-            check_token(what, n).map_err(fail)?;
+            check_token(file, what, n)?;
         }
         let _ = writeln!(out, "{key}: {}", names.join(" "));
     }

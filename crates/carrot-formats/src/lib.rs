@@ -14,6 +14,7 @@ pub mod qtable_io;
 pub mod registry;
 pub mod toml_format;
 pub mod transitions;
+pub mod values;
 
 pub use detect::{detect, ModelFormat};
 pub use error::{ErrorKind, FormatError};

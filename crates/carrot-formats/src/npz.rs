@@ -53,7 +53,7 @@ pub fn members(m: &Mdp) -> Vec<(&'static str, NpyArray)> {
 
 /// The bytes of a model's archive.
 pub fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
-    npz_bytes(&members(m)).map_err(|msg| FormatError::unsupported(file, msg))
+    npz_bytes(&members(m)).map_err(|e| FormatError::unsupported(file, e.to_string()))
 }
 
 /// Whether `bytes` start like a zip archive.

@@ -98,7 +98,7 @@ pub static TABLE_FILES: &[TableFile] = &[
         extension: "npy",
         write_qtable: |q, _, f| {
             npy_bytes(&NpyArray::F64 { shape: vec![q.rows(), q.actions()], data: q.values().to_vec() })
-                .map_err(|m| FormatError::unsupported(f, m))
+                .map_err(|m| FormatError::unsupported(f, m.to_string()))
         },
         read_qtable: parse_qtable_npy,
         write_policy: None,
@@ -646,16 +646,49 @@ pub fn npy_header(descr: &str, shape: &[usize]) -> Vec<u8> {
     out
 }
 
+/// Why an array or an archive cannot be written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ArrayError {
+    /// The product of the shape's dimensions overflows.
+    #[error("the array's shape overflows")]
+    ShapeOverflow,
+    /// The shape does not hold as many values as the array has.
+    #[error("an array of shape {shape:?} needs {want} values, found {found}")]
+    WrongLength {
+        /// The shape.
+        shape: Vec<usize>,
+        /// The values it holds.
+        want: usize,
+        /// The values given.
+        found: usize,
+    },
+    /// The header would be past NPY v1.0's 64 KiB.
+    #[error("the array has too many dimensions for an NPY v1.0 header")]
+    HeaderTooLong,
+    /// An archive member past the zip format's 4 GiB.
+    #[error("member {0:?} is larger than 4 GiB")]
+    MemberTooLarge(String),
+    /// An archive past the zip format's 4 GiB.
+    #[error("the archive is larger than 4 GiB")]
+    ArchiveTooLarge,
+    /// More members than the zip format's 65535.
+    #[error("too many members")]
+    TooManyMembers,
+    /// A member name past the zip format's 64 KiB.
+    #[error("member name {0:?} is too long")]
+    NameTooLong(String),
+}
+
 /// The bytes of an `.npy` file holding `arr`.
-pub fn npy_bytes(arr: &NpyArray) -> Result<Vec<u8>, String> {
+pub fn npy_bytes(arr: &NpyArray) -> Result<Vec<u8>, ArrayError> {
     let shape = arr.shape();
-    let want = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or("the array's shape overflows")?;
+    let want = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or(ArrayError::ShapeOverflow)?;
     if want != arr.len() {
-        return Err(format!("an array of shape {shape:?} needs {want} values, found {}", arr.len()));
+        return Err(ArrayError::WrongLength { shape: shape.to_vec(), want, found: arr.len() });
     }
     let header = npy_header(arr.descr(), shape);
     if header.len() > 65535 + 10 {
-        return Err("the array has too many dimensions for an NPY v1.0 header".into());
+        return Err(ArrayError::HeaderTooLong);
     }
     let mut out = header;
     match arr {
@@ -670,13 +703,13 @@ pub fn npy_bytes(arr: &NpyArray) -> Result<Vec<u8>, String> {
 /// Writes an `.npy` file of float64.
 pub fn write_npy_f64(path: &Path, shape: &[usize], data: &[f64]) -> Result<(), FormatError> {
     let arr = NpyArray::F64 { shape: shape.to_vec(), data: data.to_vec() };
-    write_atomic(path, &npy_bytes(&arr).map_err(|m| FormatError::unsupported(&display(path), m))?)
+    write_atomic(path, &npy_bytes(&arr).map_err(|m| FormatError::unsupported(&display(path), m.to_string()))?)
 }
 
 /// Writes an `.npy` file of uint32.
 pub fn write_npy_u32(path: &Path, shape: &[usize], data: &[u32]) -> Result<(), FormatError> {
     let arr = NpyArray::U32 { shape: shape.to_vec(), data: data.to_vec() };
-    write_atomic(path, &npy_bytes(&arr).map_err(|m| FormatError::unsupported(&display(path), m))?)
+    write_atomic(path, &npy_bytes(&arr).map_err(|m| FormatError::unsupported(&display(path), m.to_string()))?)
 }
 
 /// Parses an `.npy` file (versions 1 to 3, little-endian or single-byte
@@ -809,7 +842,7 @@ fn crc32(bytes: &[u8]) -> u32 {
 
 /// The bytes of an `.npz` archive: a zip of `<name>.npy` members, stored
 /// uncompressed, as `numpy.savez` writes.
-pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, String> {
+pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, ArrayError> {
     let mut out = Vec::new();
     let mut central = Vec::new();
     const DOS_DATE: u16 = (1 << 5) | 1; // 1980-01-01, so archives are byte-identical across runs
@@ -817,9 +850,9 @@ pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, String> {
         let data = npy_bytes(arr)?;
         let fname = format!("{name}.npy");
         let crc = crc32(&data);
-        let size = u32::try_from(data.len()).map_err(|_| format!("member {name:?} is larger than 4 GiB"))?;
-        let offset = u32::try_from(out.len()).map_err(|_| "the archive is larger than 4 GiB".to_string())?;
-        let nlen = u16::try_from(fname.len()).map_err(|_| format!("member name {name:?} is too long"))?;
+        let size = u32::try_from(data.len()).map_err(|_| ArrayError::MemberTooLarge(name.to_string()))?;
+        let offset = u32::try_from(out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
+        let nlen = u16::try_from(fname.len()).map_err(|_| ArrayError::NameTooLong(name.to_string()))?;
         let common = |v: &mut Vec<u8>| {
             v.extend_from_slice(&20u16.to_le_bytes()); // version needed
             v.extend_from_slice(&0u16.to_le_bytes()); // flags
@@ -846,8 +879,8 @@ pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, String> {
         central.extend_from_slice(&offset.to_le_bytes());
         central.extend_from_slice(fname.as_bytes());
     }
-    let count = u16::try_from(members.len()).map_err(|_| "too many members".to_string())?;
-    let cd_offset = u32::try_from(out.len()).map_err(|_| "the archive is larger than 4 GiB".to_string())?;
+    let count = u16::try_from(members.len()).map_err(|_| ArrayError::TooManyMembers)?;
+    let cd_offset = u32::try_from(out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
     let cd_size = central.len() as u32;
     out.extend_from_slice(&central);
     out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
@@ -863,7 +896,7 @@ pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, String> {
 
 /// Writes an `.npz` archive of named arrays (`numpy.load(path)[name]`).
 pub fn write_npz(path: &Path, members: &[(&str, NpyArray)]) -> Result<(), FormatError> {
-    write_atomic(path, &npz_bytes(members).map_err(|m| FormatError::unsupported(&display(path), m))?)
+    write_atomic(path, &npz_bytes(members).map_err(|m| FormatError::unsupported(&display(path), m.to_string()))?)
 }
 
 /// The 1-based (line, column) of a byte offset, re-exported for callers

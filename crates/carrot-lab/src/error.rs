@@ -170,6 +170,16 @@ pub enum LabError {
     /// A finite horizon whose time-dependent policy does not fit in memory.
     #[error(transparent)]
     Horizon(#[from] crate::grading::HorizonTooLong),
+    /// A Q-table with a NaN entry, which no greedy policy can act on.
+    #[error("{file}: Q({state}, {action}) is NaN: expected a number (a greedy policy needs every entry of the table)")]
+    NanInTable {
+        /// The table's file.
+        file: String,
+        /// The entry's state.
+        state: String,
+        /// The entry's action.
+        action: String,
+    },
     /// A Q-table that does not fit the environment.
     #[error("{file} does not fit the environment:\n  {}{}", shown(.problems), more(.problems))]
     DoesNotFit {
@@ -306,7 +316,7 @@ impl LabError {
     pub fn kind(&self) -> ErrorKind {
         use LabError as E;
         match self {
-            E::Read(_) | E::DoesNotFit { .. } => ErrorKind::Input,
+            E::Read(_) | E::DoesNotFit { .. } | E::NanInTable { .. } => ErrorKind::Input,
             E::Write(e) => match e.kind {
                 carrot_formats::ErrorKind::Io => ErrorKind::Runtime,
                 carrot_formats::ErrorKind::Unsupported => ErrorKind::Usage,

@@ -303,6 +303,24 @@ pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> R
     Err(LabError::DoesNotFit { file: qfile.to_string(), problems })
 }
 
+/// Read a Q-table whose greedy policy is going to act or be graded. A NaN
+/// entry is refused ([`LabError::NanInTable`]): no action can be greedy beside
+/// it, so rollouts and exact grading would disagree on what the policy is.
+/// Infinities are allowed (`-inf` marks an action never to take).
+pub fn read_policy_table(path: &std::path::Path) -> Result<QTable, LabError> {
+    let q = carrot_formats::qtable_io::read_qtable(path)?;
+    let a = q.actions().max(1);
+    if let Some(k) = q.values().iter().position(|v| v.is_nan()) {
+        let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
+        return Err(LabError::NanInTable {
+            file: path.display().to_string(),
+            state: name(q.row_names(), k / a),
+            action: name(q.action_names(), k % a),
+        });
+    }
+    Ok(q)
+}
+
 /// How a table is evaluated: what [`evaluate_in`] takes beside the environment.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct EvalOptions {

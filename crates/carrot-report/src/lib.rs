@@ -7,7 +7,7 @@
 
 use std::fmt::Write;
 
-use carrot_core::{GridLayout, QTable};
+use carrot_core::{GridLayout, Mdp, Observe, QTable};
 
 /// A Q-table as an aligned text table, shaped like the refresher's slide:
 /// a header of action names, one named row per state.
@@ -103,6 +103,22 @@ pub fn sparkline(values: &[f64], width: usize) -> String {
         .iter()
         .map(|&v| if max > min { BARS[(((v - min) / (max - min)) * 7.0).round() as usize] } else { BARS[3] })
         .collect()
+}
+
+/// The greedy policy of `q` (ties to the first action): arrows on the grid
+/// when the model has a layout, else one line per state.
+pub fn greedy_policy(q: &QTable, model: Option<&Mdp>, observe: Observe) -> String {
+    let actions: Vec<usize> = (0..q.rows()).map(|s| q.greedy_first(s)).collect();
+    match model {
+        Some(m) if observe == Observe::State && q.rows() == m.num_states() => {
+            let terminal = m.terminal_states();
+            match m.layout() {
+                Some(l) => policy_grid(l, &actions, terminal, q.action_names()),
+                None => policy_list(q.row_names(), &actions, terminal, q.action_names()),
+            }
+        }
+        _ => policy_list(q.row_names(), &actions, &[], q.action_names()),
+    }
 }
 
 #[cfg(test)]

@@ -72,10 +72,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let total: Option<u64> = plans.iter().map(|p| p.run.budget.episodes()).sum();
     let mut progress = Progress::new(args.progress, total, "episodes");
     progress.show();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::runtime(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
     let results: Vec<std::result::Result<RunResult, LabError>> = pool.install(|| {
         use rayon::prelude::*;
         runs.par_iter()

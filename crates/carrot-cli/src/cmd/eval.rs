@@ -27,7 +27,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     if args.episodes == 0 {
         return Err(carrot_lab::LabError::NoEvaluationEpisodes.into());
     }
-    let q = crate::cmd::read_policy_table(Path::new(&qfile))?;
+    let q = carrot_lab::grading::read_policy_table(Path::new(&qfile))?;
     let name = envarg::display_name(env_spec.as_deref(), "", &args.env_opts);
     let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
     let opts = EvalOptions {

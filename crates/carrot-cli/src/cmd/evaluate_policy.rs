@@ -31,9 +31,9 @@ use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output;
 use carrot_lab::grading::finite;
 
@@ -271,7 +271,7 @@ pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
     let file = path.display().to_string();
     match kind_of(path)? {
         FileKind::QTable => {
-            let q = crate::cmd::read_policy_table(path)?;
+            let q = carrot_lab::grading::read_policy_table(path)?;
             carrot_lab::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
             Ok(LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0)))
         }
@@ -431,7 +431,7 @@ pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
         (LoadedPolicy::Deterministic(p), h) => evaluate(&m, p.into(), h, args.discount),
         (LoadedPolicy::Greedy(p) | LoadedPolicy::Stochastic(p), h) => evaluate(&m, p.into(), h, args.discount),
     }
-    .map_err(|e| plan_error(&format!("{}: {}", args.env, args.file.display()), e))?;
+    .map_err(|e| CliError::plan(format!("{}: {}", args.env, args.file.display()), e))?;
     let discount = args.discount.unwrap_or(m.discount());
     // in the model's own convention: U = R + γV when rewards are paid for being in a state
     let values = m.values_in_convention(discount, &values);
@@ -445,7 +445,7 @@ pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
     meta.insert("reward_paid".into(), json!(m.reward_timing().name()));
     meta.insert("start_value".into(), finite(start));
     if let Some(p) = &args.out {
-        crate::cmd::solve::write_values(p, m.state_names(), &values, &meta)?;
+        crate::error::written(carrot_formats::values::write_values(p, m.state_names(), &values, &meta))?;
     }
     if args.json {
         let mut v = Value::Object(meta);

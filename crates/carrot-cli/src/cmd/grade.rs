@@ -13,11 +13,11 @@ use carrot_core::{EnvSpec, Observe};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output;
-use carrot_lab::grading::{check_fit, finite};
+use carrot_lab::grading::{check_fit, finite, read_policy_table, GradeError};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -103,24 +103,24 @@ impl From<GradeFromArg> for GradeFrom {
 /// One row of the table.
 struct Row {
     file: String,
-    grade: std::result::Result<Grade, String>,
+    grade: std::result::Result<Grade, CliError>,
 }
 
 pub fn run(args: GradeArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
     carrot_lab::grading::check_horizon(&m, horizon).map_err(carrot_lab::LabError::from)?;
-    let optimum = Optimum::compute(&m, horizon).map_err(|e| plan_error(&args.env, e))?;
+    let optimum = Optimum::compute(&m, horizon).map_err(|e| CliError::plan(&args.env, e))?;
     let spec = EnvSpec::of(&m);
     let mut rows: Vec<Row> = args
         .files
         .iter()
         .map(|path| {
             let file = path.display().to_string();
-            let grade = crate::cmd::read_policy_table(path)
-                .map_err(|e| e.message)
-                .and_then(|q| check_fit(&q, &spec, Observe::State, &file).map(|_| q).map_err(|e| e.to_string()))
-                .and_then(|q| optimum.grade_q_table(&m, &q).map_err(|e| crate::error::chain(&e)));
+            let grade = read_policy_table(path)
+                .and_then(|q| check_fit(&q, &spec, Observe::State, &file).map(|_| q))
+                .map_err(CliError::from)
+                .and_then(|q| optimum.grade_q_table(&m, &q).map_err(|e| CliError::from(GradeError::Plan(e))));
             Row { file, grade }
         })
         .collect();
@@ -145,7 +145,7 @@ pub fn run(args: GradeArgs) -> Result<()> {
         None => output::print(&text)?,
     }
     if rows.iter().all(|r| r.grade.is_err()) {
-        let first = rows.first().and_then(|r| r.grade.as_ref().err()).cloned().unwrap_or_default();
+        let first = rows.first().and_then(|r| r.grade.as_ref().err()).map(|e| e.to_string()).unwrap_or_default();
         return Err(CliError::input(format!("none of the {} files could be graded; the first: {first}", rows.len())));
     }
     Ok(())
@@ -191,7 +191,7 @@ fn text_table(env: &str, o: &Optimum, optimal_value: f64, rows: &[Row], from: Gr
                 );
             }
             Err(e) => {
-                let _ = writeln!(out, "{:>4}  {:<fw$}  not graded: {}", "-", r.file, one_line(e));
+                let _ = writeln!(out, "{:>4}  {:<fw$}  not graded: {}", "-", r.file, one_line(&e.to_string()));
             }
         }
     }
@@ -211,7 +211,7 @@ fn csv_table(rows: &[Row], from: GradeFrom) -> String {
                 let _ = writeln!(
                     out,
                     "{rank},{},{},{},{},{},{},{},{},",
-                    crate::cmd::solve::csv_field(&r.file),
+                    carrot_formats::values::csv_field(&r.file),
                     v.policy_value,
                     v.ratio.map_or(String::new(), |x| x.to_string()),
                     v.regret,
@@ -225,9 +225,9 @@ fn csv_table(rows: &[Row], from: GradeFrom) -> String {
                 let _ = writeln!(
                     out,
                     ",{},,,,,,,{},{}",
-                    crate::cmd::solve::csv_field(&r.file),
+                    carrot_formats::values::csv_field(&r.file),
                     from.name(),
-                    crate::cmd::solve::csv_field(&one_line(e))
+                    carrot_formats::values::csv_field(&one_line(&e.to_string()))
                 );
             }
         }
@@ -254,7 +254,7 @@ fn json_table(env: &str, o: &Optimum, optimal_value: f64, rows: &[Row], from: Gr
             Err(e) => json!({
                 "rank": null, "file": r.file, "policy_value": null, "ratio": null, "regret": null,
                 "optimal_action_share": null, "max_q_error": null, "max_q_error_greedy": null,
-                "error": one_line(e),
+                "error": one_line(&e.to_string()),
             }),
         })
         .collect();

@@ -31,9 +31,6 @@ const DEFAULT_ENV: &str = "delivery-grid";
 const PRINT_MAX_ROWS: usize = 64;
 
 pub fn run(args: LearnArgs) -> Result<()> {
-    if args.from.is_some() {
-        return crate::cmd::offline::run(&args);
-    }
     if args.episodes == Some(0) || args.steps == Some(0) {
         return Err(CliError::usage("--episodes and --steps must be at least 1"));
     }
@@ -222,7 +219,7 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
         let _ = writeln!(out, "\nQ-table");
         out.push_str(&carrot_report::qtable(&outcome.q, 3));
         let _ = writeln!(out, "\nGreedy policy");
-        out.push_str(&crate::cmd::show::policy_text(&outcome.q, model, plan.run.observe));
+        out.push_str(&carrot_report::greedy_policy(&outcome.q, model, plan.run.observe));
     } else if !args.quiet {
         let _ = writeln!(
             out,
@@ -274,10 +271,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
     let total = plan.run.budget.episodes().map(|e| e * seeds.len() as u64);
     let mut progress = progress_for(args, total);
     progress.show();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::runtime(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
     let results: Vec<Result<SeedRun>> = pool.install(|| {
         seeds
             .par_iter()

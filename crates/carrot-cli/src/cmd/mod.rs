@@ -19,36 +19,13 @@ pub mod serve;
 pub mod show;
 pub mod solve;
 
-use std::path::Path;
-
-use carrot_core::QTable;
-
 use crate::app::{Cli, Command};
-use crate::error::{CliError, Result};
-
-/// Read a Q-table whose greedy policy is going to act or be graded. A NaN
-/// entry is refused (exit code 3): no action can be greedy beside it, so
-/// rollouts and exact grading would disagree on what the policy is.
-/// Infinities are allowed (`-inf` marks an action never to take).
-pub fn read_policy_table(path: &Path) -> Result<QTable> {
-    let q = carrot_formats::qtable_io::read_qtable(path)?;
-    let a = q.actions().max(1);
-    if let Some(k) = q.values().iter().position(|v| v.is_nan()) {
-        let (s, act) = (k / a, k % a);
-        let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
-        return Err(CliError::input(format!(
-            "{}: Q({}, {}) is NaN: expected a number (a greedy policy needs every entry of the table)",
-            path.display(),
-            name(q.row_names(), s),
-            name(q.action_names(), act)
-        )));
-    }
-    Ok(q)
-}
+use crate::error::Result;
 
 /// Run the command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Learn(a) if a.from.is_some() => offline::run(&a),
         Command::Learn(a) => learn::run(*a),
         Command::Eval(a) => eval::run(a),
         Command::Show(a) => show::run(a),

@@ -211,7 +211,7 @@ fn learn_from<E: Env>(
     let _ = writeln!(out, "\nQ-table");
     out.push_str(&carrot_report::qtable(q, 3));
     let _ = writeln!(out, "\nGreedy policy");
-    out.push_str(&crate::cmd::show::policy_text(q, model, Observe::State));
+    out.push_str(&carrot_report::greedy_policy(q, model, Observe::State));
     if let Some(g) = &grade {
         let _ = writeln!(out, "\nExact grade (gamma {gamma})");
         out.push_str(&g.text());
@@ -290,7 +290,7 @@ fn model_based(log: &[Transition], spec: &EnvSpec, gamma: f64, file: &str) -> Re
     let ce = certainty_equivalence(log, spec, Some(gamma)).map_err(|e| CliError::input(format!("{file}: {e}")))?;
     let settings = ValueIteration::default();
     let sol = value_iteration(&ce.mdp, &settings)
-        .map_err(|e| CliError::runtime(format!("value iteration on the maximum-likelihood model: {e}")))?;
+        .map_err(|e| CliError::plan("value iteration on the maximum-likelihood model", e))?;
     let summary = format!(
         "certainty equivalence: the maximum-likelihood model ({} states, {} actions), value iteration: {} sweeps, residual {:.2e}",
         ce.mdp.num_states(),
@@ -346,7 +346,7 @@ fn grade(m: &Mdp, q: &QTable, gamma: f64) -> Result<Grade> {
             m.num_actions()
         )));
     }
-    let plan_err = |e: carrot_algos::planners::PlanError| CliError::runtime(format!("grading: {e}"));
+    let plan_err = |e: carrot_algos::planners::PlanError| CliError::plan("grading", e);
     let vi = ValueIteration { discount: Some(gamma), ..ValueIteration::default() };
     let best = value_iteration(m, &vi).map_err(plan_err)?;
     let policy = TabularPolicy((0..q.rows()).map(|s| q.greedy_first(s)).collect());

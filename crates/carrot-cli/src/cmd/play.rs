@@ -116,7 +116,7 @@ pub fn run(args: PlayArgs) -> Result<()> {
         ));
     }
     mdp.set_max_steps(limit);
-    let q = crate::cmd::read_policy_table(&args.qfile)?;
+    let q = carrot_lab::grading::read_policy_table(&args.qfile)?;
     if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
         return Err(CliError::input(format!(
             "{}: a {}x{} table does not fit {} ({} states, {} actions)",
@@ -150,10 +150,10 @@ pub fn run(args: PlayArgs) -> Result<()> {
         &mut env_rng,
         &mut player,
     )
-    .map_err(|e| CliError::runtime(e.to_string()))?;
+    .map_err(CliError::Rollout)?;
     match player.failed {
         Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Some(e) => Err(CliError::runtime(format!("writing the trace: {e}"))),
+        Some(e) => Err(CliError::Trace(e)),
         None => Ok(()),
     }
 }

@@ -84,7 +84,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
     let mut sections = Vec::new();
     let one_table = args.qfiles.len() == 1;
     for path in &args.qfiles {
-        let q = crate::cmd::read_policy_table(path)?;
+        let q = carrot_lab::grading::read_policy_table(path)?;
         if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
             return Err(CliError::input(format!(
                 "{}: a {}x{} table does not fit {} ({} states, {} actions)",
@@ -105,7 +105,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             &mut e,
             carrot_lab::grading::goal_rule(Some(&mdp)),
         )
-        .map_err(|e| CliError::runtime(e.to_string()))?;
+        .map_err(CliError::Rollout)?;
         let evaluation = vec![
             ("episodes".to_string(), eval.episodes.to_string()),
             ("mean return".to_string(), num(eval.mean_return)),

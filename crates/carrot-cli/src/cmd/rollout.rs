@@ -14,8 +14,7 @@ pub fn run(args: RolloutArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let actions = envarg::parse_actions(&args.actions, m.action_names(), m.num_actions())?;
     let (_, mut rng) = args.seeding.streams(0);
-    let replay =
-        replay_actions(&mut MdpEnv::timed(&m), &actions, &mut rng).map_err(|e| CliError::runtime(e.to_string()))?;
+    let replay = replay_actions(&mut MdpEnv::timed(&m), &actions, &mut rng).map_err(CliError::Rollout)?;
     if args.json {
         let v = json!({"states": replay.states, "rewards": replay.rewards, "terminated": replay.terminated, "truncated": replay.truncated});
         return output::print(&format!("{v}\n"));

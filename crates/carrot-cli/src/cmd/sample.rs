@@ -106,7 +106,7 @@ impl Behaviour {
         if !path.is_file() {
             return Err(bad(format!("there is no file '{file}'")));
         }
-        let q = crate::cmd::read_policy_table(path)?;
+        let q = carrot_lab::grading::read_policy_table(path)?;
         Ok(Behaviour::Greedy { q, epsilon })
     }
 }
@@ -186,7 +186,7 @@ pub fn run(args: SampleArgs) -> Result<()> {
 fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour, args: &SampleArgs) -> Result<()> {
     let spec = env.spec().clone();
     if spec.actions == 0 {
-        return Err(CliError::env("the environment has no actions"));
+        return Err(CliError::Environment("the environment has no actions".into()));
     }
     let observe = match args.observe {
         ObserveKind::State => Observe::State,
@@ -219,8 +219,8 @@ fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour
                     "warning: the run failed; wrote the {rows} transitions sampled before the failure ({episode} complete episodes) to {out} (--keep-partial)"
                 ));
             }
-            Err(CliError::env(format!("environment failed during episode {episode}, step {step}: {source}")))
+            Err(CliError::EnvFailed { episode, step, source })
         }
-        Err(e) => Err(CliError::env(e.to_string())),
+        Err(e) => Err(CliError::Sampling(e)),
     }
 }

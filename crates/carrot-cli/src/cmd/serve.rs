@@ -78,11 +78,11 @@ pub fn run(args: ServeArgs) -> Result<()> {
     let limits = envarg::env_limits(opts)?;
     let (factory, what) = if let Some(cmd) = &opts.env_cmd {
         // Start the program once now, so that a program that cannot start fails here, not per connection.
-        let probe = RemoteEnv::spawn_with(cmd, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
+        let probe = RemoteEnv::spawn_with(cmd, timeout, limits)?;
         let _ = probe.close();
         (EnvFactory::program_with(cmd.clone(), timeout, limits), format!("the program `{cmd}`"))
     } else if let Some(addr) = &opts.env_tcp {
-        let probe = RemoteEnv::connect_with(addr, timeout, limits).map_err(|e| CliError::env(e.to_string()))?;
+        let probe = RemoteEnv::connect_with(addr, timeout, limits)?;
         let _ = probe.close();
         let upstream = addr.clone();
         let factory = EnvFactory::custom(move || {
@@ -109,16 +109,16 @@ pub fn run(args: ServeArgs) -> Result<()> {
         RemoteError::NotLoopback { addr } => CliError::usage(format!(
             "refusing to listen on {addr}, which is not a loopback address: give --public to serve other machines"
         )),
-        e => CliError::runtime(e.to_string()),
+        e => CliError::Serve(e),
     })?;
-    server.shutdown_handle().on_signals().map_err(|e| CliError::runtime(e.to_string()))?;
+    server.shutdown_handle().on_signals().map_err(CliError::Serve)?;
     {
         let mut out = std::io::stdout().lock();
         writeln!(out, "listening on {}", server.local_addr())?;
         out.flush()?;
     }
     eprintln!("serving {what} (protocol 1); stop with Ctrl-C or SIGTERM");
-    let summary = server.run(factory).map_err(|e| CliError::runtime(e.to_string()))?;
+    let summary = server.run(factory).map_err(CliError::Serve)?;
     eprintln!(
         "stopped after serving {} connections ({} refused as busy, {} idle ones closed to make room)",
         summary.served, summary.refused, summary.evicted

@@ -1,27 +1,11 @@
 //! `carrot show`: a Q-table and its greedy policy.
 
-use carrot_core::{Mdp, Observe, QTable};
+use carrot_core::Observe;
 
 use crate::app::ShowArgs;
 use crate::envarg;
 use crate::error::Result;
 use crate::output;
-
-/// The greedy policy of `q` (ties to the first action): arrows on the grid
-/// when the model has a layout, else one line per state.
-pub fn policy_text(q: &QTable, model: Option<&Mdp>, observe: Observe) -> String {
-    let actions: Vec<usize> = (0..q.rows()).map(|s| q.greedy_first(s)).collect();
-    match model {
-        Some(m) if observe == Observe::State && q.rows() == m.num_states() => {
-            let terminal = m.terminal_states();
-            match m.layout() {
-                Some(l) => carrot_report::policy_grid(l, &actions, terminal, q.action_names()),
-                None => carrot_report::policy_list(q.row_names(), &actions, terminal, q.action_names()),
-            }
-        }
-        _ => carrot_report::policy_list(q.row_names(), &actions, &[], q.action_names()),
-    }
-}
 
 pub fn run(args: ShowArgs) -> Result<()> {
     let q = carrot_formats::qtable_io::read_qtable(&args.qfile)?;
@@ -51,6 +35,6 @@ pub fn run(args: ShowArgs) -> Result<()> {
     }
     let mut out = carrot_report::qtable(&q, args.precision);
     out.push_str("\nGreedy policy (ties to the first action)\n");
-    out.push_str(&policy_text(&q, model.as_ref(), Observe::State));
+    out.push_str(&carrot_report::greedy_policy(&q, model.as_ref(), Observe::State));
     output::print(&out)
 }

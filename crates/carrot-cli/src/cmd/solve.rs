@@ -16,6 +16,7 @@ use serde_json::{json, Map, Value};
 use crate::app::{ModelOpts, ProgressKind};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output::{self, Progress};
 use carrot_lab::grading::finite;
 
@@ -68,44 +69,6 @@ pub enum Method {
     Pi,
     /// Modified policy iteration (a greedy backup, then --sweeps partial evaluation sweeps).
     Mpi,
-}
-
-/// A horizon given on the command line: a number of steps, `limit` (the
-/// environment's time limit) or `none` (infinite).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum HorizonArg {
-    /// H steps.
-    Steps(u32),
-    /// The environment's time limit (infinite if it has none).
-    Limit,
-    /// Infinite.
-    Infinite,
-}
-
-impl HorizonArg {
-    /// The horizon for model `m` (`None`: infinite).
-    pub fn resolve(self, m: &Mdp) -> Option<u32> {
-        match self {
-            HorizonArg::Steps(h) => Some(h),
-            HorizonArg::Limit => m.max_steps(),
-            HorizonArg::Infinite => None,
-        }
-    }
-}
-
-/// Parse `--horizon`: a positive number of steps, `limit` or `none`.
-pub fn parse_horizon(s: &str) -> std::result::Result<HorizonArg, String> {
-    match s.trim() {
-        "limit" => Ok(HorizonArg::Limit),
-        "none" | "inf" | "infinite" => Ok(HorizonArg::Infinite),
-        t => match t.parse::<u32>() {
-            Ok(0) => Err("the horizon must be at least 1 step (use `none` for an infinite horizon)".into()),
-            Ok(h) => Ok(HorizonArg::Steps(h)),
-            Err(_) => Err(format!(
-                "expected a number of steps, `limit` (the environment's time limit) or `none`, found '{t}'"
-            )),
-        },
-    }
 }
 
 /// `carrot solve`.
@@ -178,15 +141,6 @@ struct Planned {
     start_value: f64,
 }
 
-/// A planner error as a CLI error: settings are usage errors, the rest runtime failures.
-pub fn plan_error(env: &str, e: PlanError) -> CliError {
-    match e {
-        PlanError::InvalidSetting(_) => CliError::usage(format!("{env}: {e}")),
-        PlanError::InvalidPolicy(_) => CliError::input(format!("{env}: {e}")),
-        _ => CliError::runtime(format!("{env}: {e}")),
-    }
-}
-
 fn termination(t: Stop) -> &'static str {
     match t {
         Stop::Converged(_) => "converged",
@@ -227,7 +181,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
         Some(h) => {
             let fh = FiniteHorizon { horizon: h, discount: args.discount, keep_all_q: false }
                 .solve(&m, &mut ())
-                .map_err(|e| plan_error(&args.env, e))?;
+                .map_err(|e| CliError::plan(&args.env, e))?;
             let start_value = fh.start_value(&m);
             Planned {
                 method: "backward induction".into(),
@@ -247,7 +201,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
             let mut progress = Progress::new(progress_kind, args.max_iterations, "sweeps");
             let result = solve_stationary(&m, &args, &mut progress);
             progress.finish();
-            let (name, sol) = result.map_err(|e| plan_error(&args.env, e))?;
+            let (name, sol) = result.map_err(|e| CliError::plan(&args.env, e))?;
             let start_value = sol.start_value(&m);
             Planned {
                 method: name.into(),
@@ -278,7 +232,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
         crate::error::written(carrot_formats::qtable_io::write_qtable(p, &planned.q, &meta))?;
     }
     if let Some(p) = &args.values {
-        write_values(p, m.state_names(), &planned.values, &meta)?;
+        crate::error::written(carrot_formats::values::write_values(p, m.state_names(), &planned.values, &meta))?;
     }
     if let Some(p) = &args.policy {
         match &planned.timed {
@@ -476,61 +430,8 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
     out
 }
 
-/// A CSV field, quoted when it holds a comma, a quote, a line break or
-/// surrounding spaces.
-pub fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-/// A number as CSV text: shortest round-trip form, `inf`, `-inf`, `NaN`.
-fn csv_number(x: f64) -> String {
-    if x.is_nan() {
-        "NaN".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x}")
-    }
-}
-
 fn extension(path: &Path) -> String {
     path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
-}
-
-/// Write a value per state: CSV `state,value`, JSON `{..metadata, "states": [...], "values": [...]}`
-/// or an `.npy` float64 vector.
-pub fn write_values(path: &Path, states: &[String], values: &[f64], meta: &Map<String, Value>) -> Result<()> {
-    let bytes = match extension(path).as_str() {
-        "csv" => {
-            let mut o = String::from("state,value\n");
-            for (s, v) in states.iter().zip(values) {
-                let _ = writeln!(o, "{},{}", csv_field(s), csv_number(*v));
-            }
-            o.into_bytes()
-        }
-        "json" => {
-            let mut v = Value::Object(meta.clone());
-            v["states"] = json!(states);
-            v["values"] = Value::Array(values.iter().map(|&x| finite(x)).collect());
-            format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()).into_bytes()
-        }
-        "npy" => {
-            let arr = carrot_formats::qtable_io::NpyArray::F64 { shape: vec![values.len()], data: values.to_vec() };
-            carrot_formats::qtable_io::npy_bytes(&arr).map_err(CliError::runtime)?
-        }
-        other => {
-            return Err(CliError::usage(format!(
-                "{}: expected a values file ending in .csv, .json or .npy, found {}",
-                path.display(),
-                if other.is_empty() { "no extension".to_string() } else { format!("\".{other}\"") }
-            )))
-        }
-    };
-    crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 
 /// Write a time-dependent policy: CSV `state,t0,...,t{H-1}` with one action
@@ -545,10 +446,10 @@ pub fn write_timed_policy(path: &Path, states: &[String], actions: &[String], ti
             }
             o.push('\n');
             for (s, sn) in states.iter().enumerate() {
-                o.push_str(&csv_field(sn));
+                o.push_str(&carrot_formats::values::csv_field(sn));
                 for row in timed {
                     o.push(',');
-                    o.push_str(&csv_field(name(row[s])));
+                    o.push_str(&carrot_formats::values::csv_field(name(row[s])));
                 }
                 o.push('\n');
             }
