@@ -4,13 +4,10 @@ mod app;
 mod cmd;
 mod envarg;
 mod error;
-mod grading;
+mod horizon;
 mod interrupt;
 mod learner_opts;
 mod output;
-mod recipes;
-mod suggest;
-mod training;
 
 use clap::Parser;
 
@@ -19,10 +16,10 @@ fn main() {
     let cli = app::Cli::parse();
     let code = match cmd::run(cli) {
         Ok(()) => error::EXIT_OK,
-        Err(e) if output::is_broken_pipe(&e) => error::EXIT_OK,
+        Err(e) if e.is_broken_pipe() => error::EXIT_OK,
         Err(e) => {
             output::eprint_line(&format!("error: {e}"));
-            e.code
+            e.code()
         }
     };
     std::process::exit(code);

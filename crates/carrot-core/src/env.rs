@@ -175,6 +175,16 @@ impl<'a> MdpEnv<'a> {
         };
         self
     }
+    /// Start episodes uniformly among `states` (non-terminal states of the
+    /// model; an empty list keeps the model's start distribution). One draw
+    /// per reset, as every start.
+    pub fn starting_among(mut self, states: Vec<u32>) -> Self {
+        debug_assert!(states
+            .iter()
+            .all(|&s| (s as usize) < self.mdp.num_states() && !self.mdp.is_terminal(s as usize)));
+        self.uniform = states;
+        self
+    }
     /// Run `mdp` under its own time limit.
     pub fn timed(mdp: &'a Mdp) -> TimeLimit<MdpEnv<'a>> {
         TimeLimit::new(MdpEnv::new(mdp))

@@ -28,9 +28,9 @@ use serde_json::{json, Map, Value};
 use crate::app::{LearnArgs, ObserveKind};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
-use crate::grading::{eval_json, eval_text};
 use crate::output;
-use crate::recipes::recipe_for;
+use carrot_lab::grading::{eval_json, eval_text};
+use carrot_lab::recipes::recipe_for;
 
 /// How to learn from a log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -148,12 +148,12 @@ fn learn_from<E: Env>(
 
     let evaluation = match env {
         Some(e) if args.eval_episodes > 0 && spec.states.is_some() => {
-            crate::grading::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
+            carrot_lab::grading::check_fit(q, e.spec(), Observe::State, "the learned Q-table")?;
             let (mut a, mut r) = args.seeding.streams(1);
             let recipe = recipe_for(name.unwrap_or(""), model);
-            let (limit, _) = crate::recipes::time_limit(args.env_opts.time_limit, e.spec(), &recipe);
+            let (limit, _) = carrot_lab::recipes::time_limit(args.env_opts.time_limit, e.spec(), &recipe);
             let mut timed = carrot_core::TimeLimit::with_limit(e, limit);
-            Some(crate::grading::greedy_evaluation(
+            Some(carrot_lab::grading::greedy_evaluation(
                 &mut timed,
                 model,
                 q,
@@ -171,7 +171,8 @@ fn learn_from<E: Env>(
 
     if args.json {
         let mut v = Value::Object(meta);
-        v["evaluation"] = evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, crate::grading::has_goal(model)));
+        v["evaluation"] =
+            evaluation.as_ref().map_or(Value::Null, |e| eval_json(e, carrot_lab::grading::has_goal(model)));
         v["grade"] = grade.as_ref().map_or(Value::Null, Grade::json);
         v["seconds"] = json!(secs);
         if let Some(p) = &args.out {
@@ -210,14 +211,14 @@ fn learn_from<E: Env>(
     let _ = writeln!(out, "\nQ-table");
     out.push_str(&carrot_report::qtable(q, 3));
     let _ = writeln!(out, "\nGreedy policy");
-    out.push_str(&crate::cmd::show::policy_text(q, model, Observe::State));
+    out.push_str(&carrot_report::greedy_policy(q, model, Observe::State));
     if let Some(g) = &grade {
         let _ = writeln!(out, "\nExact grade (gamma {gamma})");
         out.push_str(&g.text());
     }
     if let Some(ev) = &evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
-        out.push_str(&eval_text(ev, crate::grading::has_goal(model)));
+        out.push_str(&eval_text(ev, carrot_lab::grading::has_goal(model)));
     }
     if let Some(p) = &args.out {
         let _ = writeln!(out, "\nwrote {}", p.display());
@@ -289,7 +290,7 @@ fn model_based(log: &[Transition], spec: &EnvSpec, gamma: f64, file: &str) -> Re
     let ce = certainty_equivalence(log, spec, Some(gamma)).map_err(|e| CliError::input(format!("{file}: {e}")))?;
     let settings = ValueIteration::default();
     let sol = value_iteration(&ce.mdp, &settings)
-        .map_err(|e| CliError::runtime(format!("value iteration on the maximum-likelihood model: {e}")))?;
+        .map_err(|e| CliError::plan("value iteration on the maximum-likelihood model", e))?;
     let summary = format!(
         "certainty equivalence: the maximum-likelihood model ({} states, {} actions), value iteration: {} sweeps, residual {:.2e}",
         ce.mdp.num_states(),
@@ -345,7 +346,7 @@ fn grade(m: &Mdp, q: &QTable, gamma: f64) -> Result<Grade> {
             m.num_actions()
         )));
     }
-    let plan_err = |e: carrot_algos::planners::PlanError| CliError::runtime(format!("grading: {e}"));
+    let plan_err = |e: carrot_algos::planners::PlanError| CliError::plan("grading", e);
     let vi = ValueIteration { discount: Some(gamma), ..ValueIteration::default() };
     let best = value_iteration(m, &vi).map_err(plan_err)?;
     let policy = TabularPolicy((0..q.rows()).map(|s| q.greedy_first(s)).collect());

@@ -108,15 +108,15 @@ pub fn run(args: PlayArgs) -> Result<()> {
     }
     let mut mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     // Episodes last as long as `carrot learn`'s and `carrot eval`'s: the one time-limit rule.
-    let recipe = crate::recipes::recipe_for(&args.env, Some(&mdp));
-    let (limit, _) = crate::recipes::time_limit(None, &carrot_core::EnvSpec::of(&mdp), &recipe);
-    if limit.is_none() && !crate::grading::has_goal(Some(&mdp)) {
+    let recipe = carrot_lab::recipes::recipe_for(&args.env, Some(&mdp));
+    let (limit, _) = carrot_lab::recipes::time_limit(None, &carrot_core::EnvSpec::of(&mdp), &recipe);
+    if limit.is_none() && !carrot_lab::grading::has_goal(Some(&mdp)) {
         return Err(CliError::usage(
             "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
         ));
     }
     mdp.set_max_steps(limit);
-    let q = crate::cmd::read_policy_table(&args.qfile)?;
+    let q = carrot_lab::grading::read_policy_table(&args.qfile)?;
     if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
         return Err(CliError::input(format!(
             "{}: a {}x{} table does not fit {} ({} states, {} actions)",
@@ -150,10 +150,10 @@ pub fn run(args: PlayArgs) -> Result<()> {
         &mut env_rng,
         &mut player,
     )
-    .map_err(|e| CliError::runtime(e.to_string()))?;
+    .map_err(CliError::Rollout)?;
     match player.failed {
         Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Some(e) => Err(CliError::runtime(format!("writing the trace: {e}"))),
+        Some(e) => Err(CliError::Trace(e)),
         None => Ok(()),
     }
 }

@@ -18,7 +18,7 @@ use crate::app::{EnvOpts, ObserveKind, Seeding};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output;
-use crate::recipes::{recipe_for, time_limit};
+use carrot_lab::recipes::{recipe_for, time_limit};
 
 const SAMPLE_EXAMPLES: &str = "\
 Examples:
@@ -49,7 +49,7 @@ pub struct SampleArgs {
     #[arg(long, value_name = "POLICY", default_value = "random")]
     pub policy: String,
     /// What a Q-table policy is keyed on: states or percepts.
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = crate::app::choice(ObserveKind::ALL), default_value_t)]
     pub observe: ObserveKind,
     #[command(flatten)]
     pub seeding: Seeding,
@@ -106,7 +106,7 @@ impl Behaviour {
         if !path.is_file() {
             return Err(bad(format!("there is no file '{file}'")));
         }
-        let q = crate::cmd::read_policy_table(path)?;
+        let q = carrot_lab::grading::read_policy_table(path)?;
         Ok(Behaviour::Greedy { q, epsilon })
     }
 }
@@ -186,14 +186,14 @@ pub fn run(args: SampleArgs) -> Result<()> {
 fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour, args: &SampleArgs) -> Result<()> {
     let spec = env.spec().clone();
     if spec.actions == 0 {
-        return Err(CliError::env("the environment has no actions"));
+        return Err(CliError::Environment("the environment has no actions".into()));
     }
     let observe = match args.observe {
         ObserveKind::State => Observe::State,
         ObserveKind::Percept => Observe::Percept,
     };
     if let Behaviour::Greedy { q, .. } = behaviour {
-        crate::grading::check_fit(q, &spec, observe, &args.policy)?;
+        carrot_lab::grading::check_fit(q, &spec, observe, &args.policy)?;
     }
     let (limit, _) = time_limit(args.env_opts.time_limit, &spec, &recipe_for(name, model));
     let mut env = TimeLimit::with_limit(env, limit);
@@ -219,8 +219,8 @@ fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour
                     "warning: the run failed; wrote the {rows} transitions sampled before the failure ({episode} complete episodes) to {out} (--keep-partial)"
                 ));
             }
-            Err(CliError::env(format!("environment failed during episode {episode}, step {step}: {source}")))
+            Err(CliError::EnvFailed { episode, step, source })
         }
-        Err(e) => Err(CliError::env(e.to_string())),
+        Err(e) => Err(CliError::Sampling(e)),
     }
 }
