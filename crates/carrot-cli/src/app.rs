@@ -103,7 +103,9 @@ append @episode, @step or @visit to choose what t counts.
 
 Episodes last at most the environment's time limit (--time-limit sets it), else the recipe's (1000
 steps unless the recipe says otherwise); evaluation and grading use the same limit. A model with no
-terminal state learns from uniform starts unless --start says otherwise.
+terminal state learns from uniform starts unless --start says otherwise; a model with terminal
+states learns from its start, then goes on from exploring starts until every reachable pair was tried
+--cover-visits times (30), and says so.
 Defaults come from the environment's recipe (printed with the results); flags override them.
 The Q-table file format follows the extension: .csv (state,<actions> rows), .json (with metadata), .npy.
 Ctrl-C stops after the episode in progress; with --keep-partial the table learned so far is written.";
@@ -266,9 +268,15 @@ pub struct LearnArgs {
     /// Number of steps to learn for (instead of episodes).
     #[arg(long, value_name = "N")]
     pub steps: Option<u64>,
-    /// Where episodes start [default: model; uniform for a model with no terminal state].
+    /// Where episodes start [default: model, then a covering pass (see --cover-visits); uniform for a
+    /// model with no terminal state].
     #[arg(long, value_parser = choice(StartKind::ALL), value_name = "WHERE")]
     pub start: Option<StartKind>,
+    /// With the default start on a model with terminal states: after the run, go on from exploring
+    /// starts at the states whose pairs were tried fewer than K times, until none is (at most as many
+    /// episodes again); 0 never does. `--start model` turns it off too.
+    #[arg(long, value_name = "K", default_value_t = carrot_lab::training::DEFAULT_COVER_VISITS)]
+    pub cover_visits: u64,
     /// Learn over states or over percepts.
     #[arg(long, value_parser = choice(ObserveKind::ALL), default_value_t)]
     pub observe: ObserveKind,
@@ -332,6 +340,7 @@ impl LearnArgs {
             steps: self.steps,
             time_limit: self.env_opts.time_limit,
             start: self.start,
+            cover_visits: Some(self.cover_visits),
             observe: self.observe,
             first_actions: self.first_actions.clone(),
             seed: self.seeding.seed,

@@ -76,6 +76,9 @@ fn json_q_tables_carry_their_provenance() {
     assert_eq!(v["seed"], 3);
     assert_eq!(v["hyperparameters"]["alpha"], 0.1);
     assert_eq!(v["stats"]["episodes"], 100);
+    // 100 episodes from the model's start leave pairs short of 30 visits: the covering pass's are apart
+    assert_eq!(v["hyperparameters"]["cover_visits"], 30);
+    assert!(v["stats"]["covering_pass"]["episodes"].as_u64().unwrap() > 0);
     assert!(v["carrot_version"].is_string());
     // and it reads back for evaluation
     ok(&["eval", "delivery-grid", &q]);

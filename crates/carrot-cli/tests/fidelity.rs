@@ -315,3 +315,41 @@ fn eval_shows_both_grades_for_a_table_optimal_from_the_start_but_wrong_elsewhere
         "{text}"
     );
 }
+
+/// The optimal-action share over all reachable states of each seed's table.
+fn shares(v: &Value) -> Vec<f64> {
+    v["seeds"].as_array().unwrap().iter().map(|r| num(&r["optimal_action_share"])).collect()
+}
+
+#[test]
+fn the_default_start_covers_an_episodic_maze_and_learns_every_reachable_cell() {
+    let maze = example("maze.grid");
+    let args = ["learn", &maze, "--seeds", "0..10", "--json", "--progress", "none", "--eval-episodes", "0"];
+    // From the model's start alone, the cells far from the path are barely tried.
+    let mut alone = args.to_vec();
+    alone.extend(["--cover-visits", "0"]);
+    let before = shares(&json(&alone));
+    assert!(before.iter().filter(|&&s| s == 1.0).count() <= 5, "{before:?}");
+    // The default goes on from exploring starts until every reachable pair was tried 30 times.
+    let after = shares(&json(&args));
+    assert!(after.iter().filter(|&&s| s == 1.0).count() >= 9, "{after:?}");
+    let one = json(&["learn", &maze, "--seed", "3", "--json", "--progress", "none", "--eval-episodes", "0"]);
+    let pass = &one["stats"]["covering_pass"];
+    assert_eq!(pass["min_visits"], 30);
+    assert_eq!(pass["left"], 0);
+    assert!(num(&pass["episodes"]) > 0.0);
+    assert!(num(&one["coverage"]["least_visited"]["visits"]) >= 30.0);
+    // The run's own episodes are what was asked for; the pass's are apart.
+    assert_eq!(one["stats"]["episodes"], one["hyperparameters"]["budget"]["episodes"]);
+    let text = ok(&["learn", &maze, "--seed", "3", "--progress", "none", "-q", "--eval-episodes", "0"]);
+    assert!(text.contains("start: the model's start distribution, then "), "{text}");
+    assert!(text.contains("episodes from exploring starts covered the "), "{text}");
+}
+
+#[test]
+fn an_explicit_model_start_runs_no_covering_pass() {
+    let maze = example("maze.grid");
+    let v = json(&["learn", &maze, "--start", "model", "--json", "--progress", "none", "--eval-episodes", "0"]);
+    assert!(v["stats"]["covering_pass"].is_null(), "{}", v["stats"]);
+    assert!(v["hyperparameters"]["cover_visits"].is_null());
+}

@@ -153,7 +153,21 @@ fn grade_ranks_the_good_and_explains_the_rest() {
     let (good, worse, broken, misfit) =
         (path(&d, "good.csv"), path(&d, "worse.csv"), path(&d, "broken.csv"), path(&d, "misfit.csv"));
     ok(&["solve", "delivery-grid", "--out", &good]);
-    ok(&["learn", "delivery-grid", "--episodes", "3", "--seed", "1", "--out", &worse, "--eval-episodes", "0"]);
+    // three episodes and no covering pass: a table that is worse than the optimum
+    ok(&[
+        "learn",
+        "delivery-grid",
+        "--episodes",
+        "3",
+        "--cover-visits",
+        "0",
+        "--seed",
+        "1",
+        "--out",
+        &worse,
+        "--eval-episodes",
+        "0",
+    ]);
     std::fs::write(&broken, "state,up,down\ns1,0,zero\n").unwrap();
     ok(&["learn", "personality", "--episodes", "5", "--out", &misfit, "--eval-episodes", "0"]);
     let v = json(&["grade", "delivery-grid", &broken, &worse, &misfit, &good, "--format", "json"]);

@@ -348,7 +348,7 @@ pub fn run_planned<P: Observer>(
     let r = run_seed(plan.model_env(m), Some(m), plan, &files, run.seed, observer)?;
     Ok(RunResult {
         spec: run.clone(),
-        returns: r.outcome.returns,
+        returns: r.returns().to_vec(),
         grade: r.grade,
         q_file: run.q_file(out),
         metrics_file: run.metrics_file(out),

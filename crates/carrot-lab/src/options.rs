@@ -217,6 +217,10 @@ macro_rules! learner_options {
             pub time_limit: Option<u32>,
             /// Where episodes start [default: model; uniform for a model with no terminal state].
             pub start: Option<StartKind>,
+            /// With the default start on a model with terminal states: after the
+            /// run, go on from exploring starts until every reachable pair has
+            /// been tried this often (0: never) [default: 30].
+            pub cover_visits: Option<u64>,
             /// Learn over states or over percepts.
             pub observe: ObserveKind,
             /// The first actions of the run (names or indices), e.g. to replay a worked example.
@@ -248,6 +252,7 @@ macro_rules! learner_options {
                     steps: None,
                     time_limit: None,
                     start: None,
+                    cover_visits: None,
                     observe: ObserveKind::State,
                     first_actions: Vec::new(),
                     seed: 0,

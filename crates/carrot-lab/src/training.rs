@@ -9,7 +9,7 @@ use std::time::Instant;
 use carrot_algos::driver::{Budget, Run, Stop};
 use carrot_algos::evaluation::grade::{default_horizon, Optimum};
 use carrot_algos::evaluation::EvalReport;
-use carrot_algos::learners::{run_learner, with_learner, LearnError, LearnOutcome, Learner, Settings, WithLearner};
+use carrot_algos::learners::{with_learner, LearnError, LearnOutcome, Learner, Session, Settings, WithLearner};
 use carrot_core::{
     Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, Start, TimeLimit,
 };
@@ -24,6 +24,12 @@ use crate::recipes::{recipe_for, time_limit, LimitSource};
 /// Above this many states the exact grade is skipped unless asked for (it
 /// solves the model, which takes minutes there); `no_grade` skips it anywhere.
 pub const AUTO_GRADE_MAX_STATES: usize = 200_000;
+
+/// A pair tried fewer times than this after a run from the model's start
+/// (the default on a model with terminal states) is poorly visited: the
+/// covering pass goes on from exploring starts until every reachable pair
+/// has been tried this often ([`LearnOptions::cover_visits`] changes it).
+pub const DEFAULT_COVER_VISITS: u64 = 30;
 
 /// The most seeds one seed list may name.
 pub const MAX_SEEDS: usize = 100_000;
@@ -80,6 +86,10 @@ pub struct Plan {
     pub start: StartKind,
     /// Whether `start` is the default rather than asked for.
     pub start_is_default: bool,
+    /// The covering pass's visits per pair (`None`: no pass): with the
+    /// default start on an explicit model with terminal states, learned over
+    /// states, unless the options set [`LearnOptions::cover_visits`] to 0.
+    pub cover_visits: Option<u64>,
     /// The environment's random stream.
     pub rng: RngKind,
     /// The greedy policy's exact value every K episodes in the metrics (0: never).
@@ -118,8 +128,15 @@ impl Plan {
             return Err(LabError::StartNeedsModel);
         }
         let script = parse_actions(&opts.first_actions, &spec.action_names, spec.actions)?;
-        let gamma = settings.gamma.unwrap_or(spec.discount);
         let observe = opts.observe.observe();
+        let cover_visits = opts.cover_visits.unwrap_or(DEFAULT_COVER_VISITS);
+        let cover_visits = (start_is_default
+            && start == StartKind::Model
+            && model.is_some()
+            && observe == Observe::State
+            && cover_visits > 0)
+            .then_some(cover_visits);
+        let gamma = settings.gamma.unwrap_or(spec.discount);
         let run =
             Run { budget, observe, script, discount: Some(gamma), exploring_starts: start == StartKind::Exploring };
         Ok(Plan {
@@ -132,6 +149,7 @@ impl Plan {
             limit_source,
             start,
             start_is_default,
+            cover_visits,
             rng: opts.rng,
             metrics_every: opts.metrics_every,
             eval_episodes: opts.eval_episodes,
@@ -157,6 +175,9 @@ impl Plan {
         };
         h["time_limit"] = json!(self.limit);
         h["start"] = json!(self.start_name());
+        if let Some(k) = self.cover_visits {
+            h["cover_visits"] = json!(k);
+        }
         h["observe"] = json!(if self.run.observe == Observe::Percept { "percept" } else { "state" });
         h["rng"] = json!(self.rng.name());
         m.insert("hyperparameters".into(), h);
@@ -235,6 +256,8 @@ pub struct SeedRun {
     pub secs: f64,
     /// How much of the table the run visited.
     pub coverage: Coverage,
+    /// The covering pass, when one ran.
+    pub covered: Option<Covered>,
     /// The greedy evaluation after learning.
     pub evaluation: Option<EvalReport>,
     /// The exact grade, on an explicit model.
@@ -248,10 +271,20 @@ pub struct SeedRun {
 }
 
 impl SeedRun {
+    /// The returns of the run's own episodes (without a covering pass's,
+    /// which start elsewhere): what its learning curve and its last-100
+    /// mean are drawn from.
+    pub fn returns(&self) -> &[f64] {
+        let r = &self.outcome.returns;
+        &r[..r.len().saturating_sub(self.covered.map_or(0, |c| c.episodes as usize))]
+    }
+
     /// The run as `carrot learn --json` reports it (without the files' names).
     pub fn json(&self, plan: &Plan, model: Option<&Mdp>) -> Value {
         let goal = has_goal(model);
-        let mut v = Value::Object(plan.metadata(self.seed, Some(&self.outcome)));
+        let mut meta = plan.metadata(self.seed, Some(&self.outcome));
+        add_cover(&mut meta, &self.outcome, self.covered.as_ref());
+        let mut v = Value::Object(meta);
         v["evaluation"] = self.evaluation.as_ref().map_or(Value::Null, |e| grading::eval_json(e, goal));
         v["grade"] = self.grade.as_ref().map_or(Value::Null, |g| {
             let mut obj = json!({});
@@ -305,6 +338,24 @@ impl Coverage {
             .map(|(s, a)| (s, a, count(s * na + a)))
             .min_by_key(|&(_, _, n)| n);
         (states, pairs, total, least)
+    }
+
+    /// The states of `m` with a pair that matters tried fewer than
+    /// `min_visits` times, and the number of such pairs.
+    pub fn short_of(&self, m: &Mdp, min_visits: u64) -> (Vec<u32>, usize) {
+        let na = self.actions.max(1);
+        let reachable = m.reachable();
+        let (mut states, mut pairs) = (Vec::new(), 0);
+        for s in (0..m.num_states()).filter(|&s| reachable[s] && !m.is_terminal(s)) {
+            let short = (0..na)
+                .filter(|&a| m.has_outcomes(s, a) && self.counts.get(s * na + a).copied().unwrap_or(0) < min_visits)
+                .count();
+            if short > 0 {
+                states.push(s as u32);
+                pairs += short;
+            }
+        }
+        (states, pairs)
     }
 
     /// The summary as JSON, under its documented keys.
@@ -365,18 +416,107 @@ impl Observer for Metrics<'_> {
 }
 
 /// Runs the learner it is handed: the registry's way of giving each learner its own compiled loop.
-struct Go<'a, E, O> {
+struct Go<'a, 'm, E, P> {
     env: &'a mut TimeLimit<E>,
     run: &'a Run,
     agent_rng: &'a mut CarrotRng,
     env_rng: &'a mut CarrotRng,
-    observer: &'a mut O,
+    progress: &'a mut P,
+    coverage: &'a mut Coverage,
+    metrics: &'a mut Option<Metrics<'m>>,
+    /// The covering pass, when the plan has one.
+    cover: Option<(&'m Mdp, u64)>,
+    limit: Option<u32>,
+    covered: &'a mut Option<Covered>,
 }
 
-impl<E: Env, O: Observer> WithLearner for Go<'_, E, O> {
+impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
     type Output = std::result::Result<LearnOutcome, LearnError>;
     fn run<L: Learner>(self, learner: L) -> Self::Output {
-        run_learner(learner, self.env, self.run, self.agent_rng, self.env_rng, self.observer)
+        let mut session = Session::new(learner);
+        let mut observers = (Also(&mut *self.progress), (Also(&mut *self.coverage), Also(&mut *self.metrics)));
+        session.run(self.env, self.run, self.agent_rng, self.env_rng, &mut observers)?;
+        let Some((m, min_visits)) = self.cover else {
+            return Ok(session.finish());
+        };
+        // The covering pass: rounds of exploring starts among the states
+        // with a pair tried fewer than `min_visits` times, until there is
+        // none or the pass has run as many episodes as the run before it.
+        let cap = session.done().episodes.max(1);
+        let mut pass = Covered { min_visits, ..Covered::default() };
+        while session.done().stop == Stop::Budget && pass.episodes < cap {
+            let (states, pairs) = self.coverage.short_of(m, min_visits);
+            if pass.episodes == 0 {
+                pass.pairs = pairs;
+            }
+            if states.is_empty() {
+                break;
+            }
+            let round = (pairs as u64).min(cap - pass.episodes);
+            let mut env = TimeLimit::with_limit(MdpEnv::new(m).starting_among(states), self.limit);
+            let run = Run {
+                budget: Budget::Episodes(session.done().episodes + round),
+                script: Vec::new(),
+                exploring_starts: true,
+                ..self.run.clone()
+            };
+            // The pass's episodes start elsewhere: they are counted, not
+            // written to the metrics (the learning curve is the run's own).
+            let mut observers = (Also(&mut *self.progress), Also(&mut *self.coverage));
+            let before = session.done();
+            let after = session.run(&mut env, &run, self.agent_rng, self.env_rng, &mut observers)?;
+            pass.episodes += after.episodes - before.episodes;
+            pass.steps += after.steps - before.steps;
+            pass.terminated += after.terminated - before.terminated;
+        }
+        if pass.pairs > 0 {
+            pass.left = self.coverage.short_of(m, min_visits).1;
+            *self.covered = Some(pass);
+        }
+        Ok(session.finish())
+    }
+}
+
+/// What a covering pass did: after the run's episodes, episodes from
+/// exploring starts at the states whose pairs were tried fewer than
+/// `min_visits` times.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Covered {
+    /// The visits a pair needed.
+    pub min_visits: u64,
+    /// The pairs that matter which had fewer before the pass.
+    pub pairs: usize,
+    /// The episodes the pass ran.
+    pub episodes: u64,
+    /// Their steps.
+    pub steps: u64,
+    /// Those of them that ended by termination.
+    pub terminated: u64,
+    /// The pairs still short of `min_visits` after it (its cap: as many episodes as the run before it).
+    pub left: usize,
+}
+
+impl Covered {
+    /// The sentence the report prints.
+    pub fn sentence(&self) -> String {
+        let left = match self.left {
+            0 => String::new(),
+            n => format!("; {n} still had fewer when the pass reached its cap"),
+        };
+        format!(
+            "then {} episodes from exploring starts covered the {} tried fewer than {} times{left}",
+            self.episodes,
+            if self.pairs == 1 { "1 pair".to_string() } else { format!("{} pairs", self.pairs) },
+            self.min_visits
+        )
+    }
+
+    /// As JSON.
+    pub fn json(&self) -> Value {
+        json!({
+            "min_visits": self.min_visits, "pairs": self.pairs, "episodes": self.episodes, "steps": self.steps,
+            "terminated_episodes": self.terminated, "left": self.left,
+        })
     }
 }
 
@@ -419,15 +559,20 @@ pub fn run_seed<E: Env, P: Observer>(
     };
     let (mut agent_rng, mut env_rng) = rngs(seed, plan.rng);
     let mut coverage = Coverage { counts: Vec::new(), actions: spec.actions };
+    let mut covered = None;
     let started = Instant::now();
     let result = {
-        let mut observers = (Also(&mut *progress), (Also(&mut coverage), Also(&mut metrics)));
         let go = Go {
             env: &mut env,
             run: &plan.run,
             agent_rng: &mut agent_rng,
             env_rng: &mut env_rng,
-            observer: &mut observers,
+            progress: &mut *progress,
+            coverage: &mut coverage,
+            metrics: &mut metrics,
+            cover: model.zip(plan.cover_visits),
+            limit: plan.limit,
+            covered: &mut covered,
         };
         with_learner(plan.algorithm, &plan.settings, &spec, plan.run.observe, None, go).map_err(LabError::Learn)?
     };
@@ -458,7 +603,8 @@ pub fn run_seed<E: Env, P: Observer>(
         }
         episodes = m.kept.unwrap_or_default();
     }
-    let meta = plan.metadata(seed, Some(&outcome));
+    let mut meta = plan.metadata(seed, Some(&outcome));
+    add_cover(&mut meta, &outcome, covered.as_ref());
     if outcome.stop == Stop::Observer {
         let kept = match (&out, files.keep_partial) {
             (Some(path), true) => {
@@ -501,7 +647,21 @@ pub fn run_seed<E: Env, P: Observer>(
         None
     };
     let grade = model.and_then(|m| due_grade(m, plan, &outcome.q));
-    Ok(SeedRun { seed, outcome, secs, coverage, evaluation, grade, out, metrics: metrics_path, episodes })
+    Ok(SeedRun { seed, outcome, secs, coverage, covered, evaluation, grade, out, metrics: metrics_path, episodes })
+}
+
+/// A covering pass in a run's statistics: `episodes`, `steps`,
+/// `terminated_episodes` and the last-100 mean are the run's own, and the
+/// pass has its own entry (its episodes start elsewhere).
+fn add_cover(meta: &mut Map<String, Value>, outcome: &LearnOutcome, covered: Option<&Covered>) {
+    if let (Some(c), Some(Value::Object(stats))) = (covered, meta.get_mut("stats")) {
+        let main = outcome.returns.len().saturating_sub(c.episodes as usize);
+        stats.insert("episodes".into(), json!(outcome.episodes - c.episodes));
+        stats.insert("steps".into(), json!(outcome.steps - c.steps));
+        stats.insert("terminated_episodes".into(), json!(outcome.terminated - c.terminated));
+        stats.insert("mean_return_last_100".into(), json!(mean_last(&outcome.returns[..main], 100)));
+        stats.insert("covering_pass".into(), c.json());
+    }
 }
 
 /// The exact grade a run of `plan` reports for its table `q` on `m`: none

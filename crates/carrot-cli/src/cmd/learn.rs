@@ -148,7 +148,7 @@ fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
     crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 
-fn limit_text(plan: &Plan) -> String {
+fn limit_text(plan: &Plan, covered: Option<&carrot_lab::training::Covered>) -> String {
     let whose = match plan.limit_source {
         LimitSource::Flag => "--time-limit",
         LimitSource::Environment => "the environment's",
@@ -156,6 +156,13 @@ fn limit_text(plan: &Plan) -> String {
     };
     let start = match (plan.start, plan.start_is_default) {
         (StartKind::Uniform, true) => "uniform (the default for a model with no terminal state)".to_string(),
+        (StartKind::Model, true) if plan.cover_visits.is_some() => match covered {
+            Some(c) => format!("the model's start distribution, {}", c.sentence()),
+            None => format!(
+                "the model's start distribution (every reachable pair was tried at least {} times)",
+                plan.cover_visits.unwrap_or_default()
+            ),
+        },
         (s, _) => match s {
             StartKind::Model => "the model's start distribution".to_string(),
             StartKind::Uniform => "uniform over the non-terminal states".to_string(),
@@ -201,10 +208,12 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     let mut out = String::new();
     let secs = r.secs;
     let steps_per_sec = if secs > 0.0 { outcome.steps as f64 / secs } else { f64::INFINITY };
+    let pass = r.covered.map_or(String::new(), |c| format!(" (and {} covering)", c.episodes));
+    let episodes = outcome.episodes - r.covered.map_or(0, |c| c.episodes);
     let _ = writeln!(
         out,
-        "carrot learn {}: {}, {} episodes, {} steps in {secs:.2} s ({steps_per_sec:.0} steps/s)",
-        plan.name, plan.algorithm, outcome.episodes, outcome.steps
+        "carrot learn {}: {}, {episodes} episodes{pass}, {} steps in {secs:.2} s ({steps_per_sec:.0} steps/s)",
+        plan.name, plan.algorithm, outcome.steps
     );
     let _ = writeln!(
         out,
@@ -212,7 +221,7 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
         settings_line(plan.algorithm, &plan.settings, plan.gamma),
         args.seeding.seed
     );
-    let _ = writeln!(out, "{}", limit_text(plan));
+    let _ = writeln!(out, "{}", limit_text(plan, r.covered.as_ref()));
     let _ = writeln!(out, "{}", coverage_text(&r, model));
     let rows = outcome.q.rows();
     if !args.quiet && rows <= PRINT_MAX_ROWS {
@@ -234,8 +243,8 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     let _ = writeln!(
         out,
         "\nReturn per episode: {}  (last 100: mean {:.3})",
-        carrot_report::sparkline(&outcome.returns, 60),
-        mean_last(&outcome.returns, 100)
+        carrot_report::sparkline(r.returns(), 60),
+        mean_last(r.returns(), 100)
     );
     if let Some(ev) = &r.evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
@@ -292,7 +301,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
         }
     }
     if let Some(p) = &args.metrics {
-        let returns: Vec<&[f64]> = runs.iter().map(|r| r.outcome.returns.as_slice()).collect();
+        let returns: Vec<&[f64]> = runs.iter().map(|r| r.returns()).collect();
         let curve = aggregate(&plan.name, plan.algorithm, &returns);
         let path = p.with_file_name(format!(
             "{}.curve.csv",
@@ -319,8 +328,8 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
             .iter()
             .map(|r| {
                 json!({
-                    "seed": r.seed, "episodes": r.outcome.episodes, "steps": r.outcome.steps,
-                    "mean_return_last_100": mean_last(&r.outcome.returns, 100),
+                    "seed": r.seed, "episodes": r.returns().len(), "steps": r.outcome.steps,
+                    "mean_return_last_100": mean_last(r.returns(), 100),
                     "evaluation": r.evaluation.as_ref().map(|e| e.mean_return),
                     "ratio": ratio(r), "ratio_all": ratio_all(r),
                     "optimal_action_share": r.grade.as_ref().and_then(|g| g.grade.as_ref().ok()).map(|g| g.optimal_action_share),
@@ -340,7 +349,23 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
         runs.len(),
         settings_line(plan.algorithm, &plan.settings, plan.gamma)
     );
-    let _ = writeln!(out, "{}\n", limit_text(plan));
+    let passes: Vec<_> = runs.iter().filter_map(|r| r.covered).collect();
+    let limits = limit_text(plan, None);
+    let _ = match limits.split_once(" (every reachable pair") {
+        Some((head, _)) if !passes.is_empty() => writeln!(out, "{head}"),
+        _ => writeln!(out, "{}", limits.replace(" (every reachable pair", " (for every seed, every reachable pair")),
+    };
+    if !passes.is_empty() {
+        let episodes: u64 = passes.iter().map(|c| c.episodes).sum();
+        let _ = writeln!(
+            out,
+            "covering pass: {} of {} seeds went on from exploring starts ({episodes} episodes in all) until every reachable pair was tried {} times",
+            passes.len(),
+            runs.len(),
+            passes[0].min_visits
+        );
+    }
+    out.push('\n');
     let _ = writeln!(
         out,
         "{:>6}  {:>9}  {:>10}  {:>14}  {:>8}  {:>9}",
@@ -352,14 +377,14 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
             out,
             "{:>6}  {:>9}  {:>10}  {:>14.3}  {:>8}  {:>9}",
             r.seed,
-            r.outcome.episodes,
+            r.returns().len(),
             r.outcome.steps,
-            mean_last(&r.outcome.returns, 100),
+            mean_last(r.returns(), 100),
             fmt(ratio(r)),
             fmt(ratio_all(r))
         );
     }
-    let last: Vec<f64> = runs.iter().map(|r| mean_last(&r.outcome.returns, 100)).collect();
+    let last: Vec<f64> = runs.iter().map(|r| mean_last(r.returns(), 100)).collect();
     let (m, ci) = mean_ci(&last);
     let _ = writeln!(out, "\nlast-100 mean return over seeds: {m:.3} ± {ci:.3} (95%)");
     let ratios: Vec<f64> = runs.iter().filter_map(ratio).collect();
