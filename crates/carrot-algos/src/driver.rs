@@ -29,7 +29,9 @@
 
 use std::collections::HashMap;
 
-use carrot_core::{Env, EnvError, EpisodeStats, Event, Experience, Observe, Observer, TimeLimit};
+use carrot_core::{
+    Env, EnvError, EpisodeStats, Event, Experience, FeatureError, FeatureSpace, Observe, Observer, TimeLimit,
+};
 use rand::Rng;
 
 /// Where the loop is.
@@ -48,6 +50,14 @@ pub struct Clock {
 /// Observations are table rows: the loop maps the environment's states (or
 /// percepts) to rows and checks them. Only [`Agent::act`] is required; a
 /// fixed policy needs nothing else.
+///
+/// An agent that generalises across states (function approximation) also
+/// sees each observation's feature vector: it is told the environment's
+/// [`FeatureSpace`] once per run ([`Agent::bind_features`]) and hands the
+/// loop a buffer ([`Agent::feature_buffer`]), which the loop fills with
+/// [`Env::features`] after the reset (before [`Agent::start`]) and after
+/// every step (before [`Agent::update`]). Both have defaults that do
+/// nothing, so an agent of indices is run exactly as before.
 pub trait Agent {
     /// An episode starts in observation `obs`.
     #[inline]
@@ -72,6 +82,21 @@ pub trait Agent {
     /// The table as it stands, for an observer that asks to see it
     /// ([`Observer::wants_table`]); `None` for an agent that keeps none.
     fn snapshot(&self) -> Option<carrot_core::QTable> {
+        None
+    }
+    /// Before the first episode of a run: the environment's feature space
+    /// (`None` when it shows only indices). An agent that sees features
+    /// sizes itself here (once: binding again to the same space keeps what
+    /// it learned); the default ignores it.
+    fn bind_features(&mut self, _space: Option<&FeatureSpace>) -> Result<(), FeatureError> {
+        Ok(())
+    }
+    /// Where the loop writes the features of each new observation (`None`,
+    /// the default: the agent sees only indices). After a reset the buffer
+    /// holds the start's features when [`Agent::start`] is called; after a
+    /// step, the next observation's when [`Agent::update`] is called.
+    #[inline]
+    fn feature_buffer(&mut self) -> Option<&mut [f64]> {
         None
     }
 }
@@ -168,6 +193,9 @@ pub enum RunError {
     /// The environment has no actions.
     #[error("the environment has no actions")]
     NoActions,
+    /// The agent cannot use the environment's features.
+    #[error("the agent cannot use the environment's features: {0}")]
+    Features(#[source] FeatureError),
     /// A scripted action out of range.
     #[error("scripted action {action} is out of range: the environment has actions 0..{actions}")]
     ScriptedAction {
@@ -234,6 +262,7 @@ where
     if let Some(&action) = run.script.iter().find(|&&a| a >= na) {
         return Err(RunError::ScriptedAction { action, actions: na });
     }
+    agent.bind_features(env.feature_space()).map_err(RunError::Features)?;
     let gamma = run.discount.unwrap_or(spec.discount);
     let mut rows = match (run.observe.count(spec), agent.rows()) {
         (Some(n), _) => Rows::Known(n),
@@ -255,6 +284,9 @@ where
         let fail = |step, source| RunError::Env { episode, step, source };
         let start = env.reset(env_rng).map_err(|e| fail(0, e))?;
         let mut obs = rows.row(run.observe.of_reset(&start), agent).map_err(|e| fail(0, e))?;
+        if let Some(buf) = agent.feature_buffer() {
+            env.features(buf);
+        }
         let mut state = start.state;
         let mut clock = Clock { episode, t: 0, total_steps: summary.steps };
         agent.start(&clock, obs, agent_rng);
@@ -267,6 +299,9 @@ where
             };
             let step = env.step(action, env_rng).map_err(|e| fail(clock.t, e))?;
             let next_obs = rows.row(run.observe.of_step(&step), agent).map_err(|e| fail(clock.t, e))?;
+            if let Some(buf) = agent.feature_buffer() {
+                env.features(buf);
+            }
             let cut = summary.steps + 1 >= max_steps;
             let exp = Experience {
                 episode,
@@ -400,5 +435,101 @@ mod tests {
         let e = run_episodes(&mut env, &mut Acting(&RandomPolicy(2)), &run, &mut seeded(0), &mut seeded(1), &mut ())
             .unwrap_err();
         assert!(matches!(e, RunError::ScriptedAction { action: 5, actions: 2 }), "{e}");
+    }
+
+    /// A walk on 0..3 whose features are the position times 10: `reset` at 0,
+    /// every step +1, terminating at 3.
+    struct Walk {
+        spec: carrot_core::EnvSpec,
+        space: FeatureSpace,
+        at: usize,
+    }
+
+    impl Env for Walk {
+        fn spec(&self) -> &carrot_core::EnvSpec {
+            &self.spec
+        }
+        fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R) -> Result<carrot_core::Reset, EnvError> {
+            self.at = 0;
+            Ok(carrot_core::Reset { state: 0, percept: None })
+        }
+        fn step<R: Rng + ?Sized>(&mut self, _a: usize, _rng: &mut R) -> Result<carrot_core::Step, EnvError> {
+            self.at += 1;
+            Ok(carrot_core::Step {
+                state: self.at,
+                percept: None,
+                reward: 1.0,
+                terminated: self.at == 3,
+                truncated: false,
+            })
+        }
+        fn feature_space(&self) -> Option<&FeatureSpace> {
+            Some(&self.space)
+        }
+        fn features(&self, out: &mut [f64]) {
+            out[0] = 10.0 * self.at as f64;
+        }
+    }
+
+    /// Records the features it is shown at each start and update.
+    #[derive(Default)]
+    struct Seer {
+        dims: Option<usize>,
+        buf: Vec<f64>,
+        seen: Vec<(&'static str, f64)>,
+    }
+
+    impl Agent for Seer {
+        fn start<R: Rng + ?Sized>(&mut self, _c: &Clock, _obs: usize, _rng: &mut R) {
+            self.seen.push(("start", self.buf[0]));
+        }
+        fn act<R: Rng + ?Sized>(&mut self, _c: &Clock, _obs: usize, _rng: &mut R) -> usize {
+            0
+        }
+        fn update<R: Rng + ?Sized>(&mut self, _c: &Clock, _e: &Experience<'_>, _rng: &mut R) {
+            self.seen.push(("update", self.buf[0]));
+        }
+        fn bind_features(&mut self, space: Option<&FeatureSpace>) -> Result<(), FeatureError> {
+            let space = space.ok_or(FeatureError::Uncounted)?;
+            self.dims = Some(space.dims());
+            self.buf = vec![f64::NAN; space.dims()];
+            Ok(())
+        }
+        fn feature_buffer(&mut self) -> Option<&mut [f64]> {
+            Some(&mut self.buf)
+        }
+    }
+
+    #[test]
+    fn an_agent_that_asks_for_features_sees_the_start_and_each_next_observation() {
+        let spec = carrot_core::EnvSpec {
+            states: Some(4),
+            actions: 1,
+            percepts: None,
+            state_names: Vec::new(),
+            action_names: Vec::new(),
+            percept_names: Vec::new(),
+            discount: 1.0,
+            max_steps: None,
+        };
+        let space = FeatureSpace { names: vec!["x".into()], low: vec![0.0], high: vec![30.0], unit: vec![10.0] };
+        let mut env = TimeLimit::new(Walk { spec, space, at: 0 });
+        let mut seer = Seer::default();
+        run_episodes(&mut env, &mut seer, &Run::new(Budget::Episodes(1)), &mut seeded(0), &mut seeded(1), &mut ())
+            .unwrap();
+        assert_eq!(seer.dims, Some(1));
+        assert_eq!(seer.seen, vec![("start", 0.0), ("update", 10.0), ("update", 20.0), ("update", 30.0)]);
+        // An environment without features is refused by an agent that needs them, before any step.
+        let m = endless();
+        let e = run_episodes(
+            &mut MdpEnv::timed(&m),
+            &mut Seer::default(),
+            &Run::new(Budget::Episodes(1)),
+            &mut seeded(0),
+            &mut seeded(1),
+            &mut (),
+        )
+        .unwrap_err();
+        assert!(matches!(e, RunError::Features(FeatureError::Uncounted)), "{e}");
     }
 }

@@ -118,8 +118,112 @@ impl Observe {
     }
 }
 
+/// The real-valued view an environment can give of its observations, for
+/// agents that generalise across states (function approximation): `dims`
+/// coordinates, coordinate `i` in `[low[i], high[i]]`, and `unit[i]` the
+/// scale over which it matters (a grid cell, a speed level; a tile coder
+/// uses it as its tile width). An integer-valued coordinate with unit 1
+/// (a heading, an altitude level) is never mixed with its neighbours by a
+/// tile coder whose offsets are fractions of a tile.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureSpace {
+    /// The coordinates' names.
+    pub names: Vec<String>,
+    /// Lower bounds.
+    pub low: Vec<f64>,
+    /// Upper bounds.
+    pub high: Vec<f64>,
+    /// Scales, each positive.
+    pub unit: Vec<f64>,
+}
+
+impl FeatureSpace {
+    /// The number of coordinates.
+    pub fn dims(&self) -> usize {
+        self.names.len()
+    }
+    /// Check that the four lists have one entry per coordinate, the bounds
+    /// are finite with `low <= high`, and the units finite and positive.
+    pub fn check(&self) -> Result<(), FeatureError> {
+        let d = self.dims();
+        if self.low.len() != d || self.high.len() != d || self.unit.len() != d {
+            return Err(FeatureError::Shape {
+                names: d,
+                low: self.low.len(),
+                high: self.high.len(),
+                unit: self.unit.len(),
+            });
+        }
+        for i in 0..d {
+            let (low, high, unit) = (self.low[i], self.high[i], self.unit[i]);
+            if !(low.is_finite() && high.is_finite() && low <= high && unit.is_finite() && unit > 0.0) {
+                return Err(FeatureError::Bounds { name: self.names[i].clone(), low, high, unit });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why an agent cannot use an environment's features.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FeatureError {
+    /// The lists of a [`FeatureSpace`] disagree in length.
+    #[error("a feature space has {names} names, {low} lower bounds, {high} upper bounds and {unit} units")]
+    Shape {
+        /// Names given.
+        names: usize,
+        /// Lower bounds given.
+        low: usize,
+        /// Upper bounds given.
+        high: usize,
+        /// Units given.
+        unit: usize,
+    },
+    /// A coordinate whose bounds or unit are not usable.
+    #[error("feature {name}: bounds [{low}, {high}] with unit {unit} (expected finite bounds, low <= high, unit > 0)")]
+    Bounds {
+        /// The coordinate.
+        name: String,
+        /// Its lower bound.
+        low: f64,
+        /// Its upper bound.
+        high: f64,
+        /// Its unit.
+        unit: f64,
+    },
+    /// More coordinates than the agent handles.
+    #[error("{dims} feature coordinates is more than the {max} this agent handles")]
+    Dimensions {
+        /// Coordinates given.
+        dims: usize,
+        /// The most the agent handles.
+        max: usize,
+    },
+    /// What the agent would size from the space is past its cap.
+    #[error("{what} would need {need} entries, more than the cap of {cap} ({setting})")]
+    TooLarge {
+        /// What would be sized.
+        what: &'static str,
+        /// Entries needed.
+        need: u128,
+        /// The cap in force.
+        cap: usize,
+        /// How to raise the cap.
+        setting: &'static str,
+    },
+    /// The agent needs an observation count the environment does not give.
+    #[error("the environment has no feature space and cannot count its observations")]
+    Uncounted,
+}
+
 /// An environment that can be sampled. Generic over the RNG so that the
 /// inner loop has no dynamic dispatch.
+///
+/// Observations are indices (`Reset::state`, `Step::state`). An
+/// environment may also show each observation as a feature vector
+/// ([`Env::feature_space`], [`Env::features`]); both have defaults (no
+/// features), so an environment that only counts states writes nothing
+/// for them, and agents that do not ask for features never see them.
 pub trait Env {
     /// Counts, names, discount and time limit.
     fn spec(&self) -> &EnvSpec;
@@ -131,6 +235,16 @@ pub trait Env {
     fn text(&self) -> &str {
         ""
     }
+    /// The space of the feature vectors [`Env::features`] writes (`None`,
+    /// the default: the environment shows only indices).
+    fn feature_space(&self) -> Option<&FeatureSpace> {
+        None
+    }
+    /// Write the features of the current observation (after a reset or a
+    /// step) into `out`, one per coordinate of [`Env::feature_space`].
+    /// The default writes nothing.
+    #[inline]
+    fn features(&self, _out: &mut [f64]) {}
 }
 
 /// An [`Mdp`] run as an [`Env`]: one uniform draw per reset and one per
@@ -326,6 +440,15 @@ impl<E: Env> Env for TimeLimit<E> {
     fn text(&self) -> &str {
         self.env.text()
     }
+
+    fn feature_space(&self) -> Option<&FeatureSpace> {
+        self.env.feature_space()
+    }
+
+    #[inline]
+    fn features(&self, out: &mut [f64]) {
+        self.env.features(out)
+    }
 }
 
 impl<E: Env + ?Sized> Env for &mut E {
@@ -341,6 +464,13 @@ impl<E: Env + ?Sized> Env for &mut E {
     }
     fn text(&self) -> &str {
         (**self).text()
+    }
+    fn feature_space(&self) -> Option<&FeatureSpace> {
+        (**self).feature_space()
+    }
+    #[inline]
+    fn features(&self, out: &mut [f64]) {
+        (**self).features(out)
     }
 }
 

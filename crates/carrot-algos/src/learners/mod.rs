@@ -281,6 +281,13 @@ impl<L: Learner> Agent for Learning<L> {
     fn snapshot(&self) -> Option<QTable> {
         Some(self.0.table())
     }
+    fn bind_features(&mut self, space: Option<&carrot_core::FeatureSpace>) -> Result<(), carrot_core::FeatureError> {
+        self.0.bind_features(space)
+    }
+    #[inline]
+    fn feature_buffer(&mut self) -> Option<&mut [f64]> {
+        self.0.feature_buffer()
+    }
 }
 
 /// Drive `learner` through `run` in `env` (under its time limit) and
