@@ -86,12 +86,14 @@
 //! See `docs/drone.md` for sizes of the explicit models.
 
 pub mod city;
+pub mod continuous;
 pub mod sim;
 
 use carrot_core::{Mdp, MdpBuilder, ModelError, OutcomeSpec, MAX_STATES};
 use thiserror::Error;
 
 pub use city::City;
+pub use continuous::ContinuousDrone;
 pub use sim::DroneSim;
 
 /// The registry name.
