@@ -324,6 +324,18 @@ fn double_q_learning_goes_left_far_less_often_than_q_learning() {
     assert!(q_late > dq_late, "late: Q-learning {q_late}, Double Q {dq_late}");
 }
 
+#[test]
+fn tile_coding_without_features_is_tabular_q_learning_and_sarsa_bit_for_bit() {
+    // One tiling of the observation index: each tile a state, the weights the Q-table.
+    let bits = |q: &QTable| q.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let m = frozen_lake();
+    for (tile, tabular, s) in [("tile-q", "q-learning", frozen(0.99)), ("tile-sarsa", "sarsa", optimistic(0.99))] {
+        let (a, b) = (learn(tile, &s, &m, 2000, 7), learn(tabular, &s, &m, 2000, 7));
+        assert_eq!(bits(&a.q), bits(&b.q), "{tile} against {tabular}");
+        assert_eq!(a.returns, b.returns, "{tile} against {tabular}");
+    }
+}
+
 // ----------------------------------------------------------------- determinism
 
 #[test]

@@ -211,6 +211,14 @@ pub enum FeatureError {
         /// How to raise the cap.
         setting: &'static str,
     },
+    /// The agent learned in another feature space than the environment's.
+    #[error("the agent learned over {learned} feature coordinates, the environment shows {shown}")]
+    Mismatch {
+        /// Coordinates of the space the agent learned in (0: indices).
+        learned: usize,
+        /// Coordinates the environment shows (0: indices).
+        shown: usize,
+    },
     /// The agent needs an observation count the environment does not give.
     #[error("the environment has no feature space and cannot count its observations")]
     Uncounted,

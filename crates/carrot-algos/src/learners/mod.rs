@@ -13,6 +13,8 @@
 //! * [`sarsa_lambda`], [`q_lambda`]: SARSA(λ) and Watkins's Q(λ).
 //! * [`mc`]: first-visit and every-visit Monte Carlo control.
 //! * [`dyna_q`]: Dyna-Q, planning from a learned model.
+//! * [`tile`]: linear Q-learning and SARSA over tile coding (function
+//!   approximation: the agent sees feature vectors; without them, tabular).
 //! * [`offline`]: learning from a logged training set.
 //!
 //! # Adding a learner
@@ -38,6 +40,7 @@ pub mod registry;
 pub mod sarsa;
 pub mod sarsa_lambda;
 pub mod tabular;
+pub mod tile;
 pub mod tree_backup;
 
 use carrot_core::{Env, EnvError, EnvSpec, EpisodeStats, Event, Observe, Observer, QTable, Schedule, TimeLimit};
@@ -56,6 +59,7 @@ pub use registry::{with_learner, LearnerInfo, WithLearner, LEARNERS};
 pub use sarsa::Sarsa;
 pub use sarsa_lambda::SarsaLambda;
 pub use tabular::Tabular;
+pub use tile::{TileCoded, TileQ, TileSarsa};
 pub use tree_backup::TreeBackup;
 
 /// How eligibility traces grow on a visit.

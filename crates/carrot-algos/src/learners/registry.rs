@@ -74,4 +74,8 @@ registry! {
         "Monte Carlo control: each pair moves towards the return that followed it (first or every visit)";
     "dyna-q" => super::dyna_q::DynaQ, ["planning_steps"],
         "Dyna-Q: Q-learning plus planning_steps updates per step replayed from the last outcome seen of each pair";
+    "tile-q" => super::tile::TileQ, [],
+        "linear Q-learning over 8 offset tilings of the environment's features (tabular without features)";
+    "tile-sarsa" => super::tile::TileSarsa, [],
+        "linear semi-gradient SARSA over 8 offset tilings of the environment's features (tabular without features)";
 }

@@ -206,7 +206,7 @@ pub fn max_ties(row: &[f64]) -> (f64, usize) {
 }
 
 /// The checks every learner shares.
-fn check(s: &Settings) -> Result<(), LearnError> {
+pub(crate) fn check(s: &Settings) -> Result<(), LearnError> {
     let (lo, hi) = s.alpha.range();
     if !(s.alpha.positive() && lo >= 0.0 && hi <= 1.0) {
         let found = if lo == hi { format!("{lo}") } else { format!("{} (from {lo} to {hi})", s.alpha) };
