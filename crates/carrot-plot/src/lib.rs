@@ -5,6 +5,8 @@
 //! * [`term`]: coloured terminal renderings (Q-tables with the greedy
 //!   action highlighted, policy maps, values per cell) that follow
 //!   `NO_COLOR` and `--color auto|always|never`.
+//! * [`drone`]: a drone's route over its city (coloured by battery), its
+//!   altitude profile, and the city with the drone as terminal text.
 //! * [`html`]: a self-contained HTML report (inline SVG and CSS, nothing
 //!   fetched) with a summary row per submission.
 //! * [`read`]: readers for metrics files and aggregated curves files.
@@ -16,6 +18,7 @@
 pub mod colour;
 pub mod compose;
 pub mod data;
+pub mod drone;
 pub mod error;
 pub mod figure;
 pub mod grid;

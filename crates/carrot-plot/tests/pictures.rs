@@ -286,3 +286,75 @@ fn a_report_section_holds_the_curves_the_policy_map_and_the_q_table() {
     }
     assert!(!html.contains("<?xml") && !html.contains("<script"));
 }
+
+// ------------------------------------------------------------------- drone
+
+fn small_city() -> carrot_plot::drone::CityMap {
+    // docs/drone.md's small map: two full-height buildings at (4, 3) and (4, 5), depot (1, 4), address (7, 4).
+    let mut heights = vec![0; 81];
+    heights[3 * 9 + 4] = 9;
+    heights[5 * 9 + 4] = 9;
+    carrot_plot::drone::CityMap {
+        width: 9,
+        height: 9,
+        levels: 3,
+        heights,
+        trees: Vec::new(),
+        marks: vec![(1, 4, 'D'), (7, 4, 'a')],
+    }
+}
+
+fn straight_route() -> Vec<carrot_plot::drone::RoutePoint> {
+    (0..=6)
+        .map(|t| carrot_plot::drone::RoutePoint {
+            x: 1.5 + t as f64,
+            y: 4.5,
+            z: if t == 0 || t == 6 { 0.0 } else { 1.0 },
+            battery: 1.0 - 0.1 * t as f64,
+        })
+        .collect()
+}
+
+#[test]
+fn a_drone_route_png_has_its_size_and_battery_coloured_pixels_along_the_route() {
+    use carrot_plot::drone::{battery_colour, RouteMap};
+    let (city, route) = (small_city(), straight_route());
+    let fig = RouteMap { title: "route".into(), city: &city, route: &route };
+    let (w, h) = fig.default_size();
+    let png = Png::decode(&render(&fig, ImageFormat::Png, None, &PlotLimits::default()).unwrap());
+    assert_eq!((png.width, png.height), (w, h));
+    // The layout of the map: cells of `cell` pixels from (10, 40).
+    let cell = ((w as i32 - 150) / 9).min((h as i32 - 60) / 9);
+    for leg in route.windows(2) {
+        // the middle of each leg, on row 4's centre line, is drawn in the battery colour at the leg's end
+        let x = 10 + (((leg[0].x + leg[1].x) / 2.0) * cell as f64).round() as u32;
+        let y = 40 + (4.5 * cell as f64).round() as u32;
+        assert_eq!(png.at(x, y), battery_colour(leg[1].battery), "leg ending at x {}", leg[1].x);
+    }
+    // off the route, row 1 is open ground
+    let ground = png.at(10 + (2.5 * cell as f64) as u32, 40 + (1.5 * cell as f64) as u32);
+    assert_ne!(ground, battery_colour(0.9));
+    assert!(png.count(battery_colour(0.4)) > 0);
+}
+
+#[test]
+fn an_altitude_profile_svg_draws_the_building_under_the_route_and_parses() {
+    use carrot_plot::drone::{AltitudeProfile, RoutePoint};
+    let city = small_city();
+    // a route that flies over the building at (4, 3)
+    let route: Vec<RoutePoint> =
+        (0..5).map(|t| RoutePoint { x: 2.5 + t as f64 * 0.5, y: 3.5, z: 2.0, battery: 0.8 }).collect();
+    let fig = AltitudeProfile { title: "altitude".into(), city: &city, route: &route };
+    let svg = render(&fig, ImageFormat::Svg, None, &PlotLimits::default()).unwrap();
+    assert!(svg_root_children(&svg) > 10);
+    let text = String::from_utf8(svg).unwrap();
+    // the building's bars, in the building grey, under the points at x >= 4
+    assert!(text.matches("#9696A0").count() >= 2, "no building bar");
+    let png = Png::decode(&render(&fig, ImageFormat::Png, Some((600, 300)), &PlotLimits::default()).unwrap());
+    assert_eq!((png.width, png.height), (600, 300));
+    // An empty route and a city past the cap are errors, not pictures.
+    let none = AltitudeProfile { title: String::new(), city: &city, route: &[] };
+    assert!(matches!(render(&none, ImageFormat::Svg, None, &PlotLimits::default()), Err(PlotError::Empty(_))));
+    let tiny = PlotLimits { max_grid_cells: 10, ..PlotLimits::default() };
+    assert!(matches!(render(&fig, ImageFormat::Svg, None, &tiny), Err(PlotError::OverLimit { .. })));
+}

@@ -1,4 +1,6 @@
-//! `carrot play`: watch a Q-table's greedy policy act, step by step.
+//! `carrot play`: watch a Q-table's greedy policy act, step by step. For
+//! the drone it draws the city with the drone, and can write the first
+//! episode's route and altitude profile as pictures (`--route`, `--profile`).
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -6,8 +8,11 @@ use std::time::Duration;
 
 use carrot_algos::driver::{run_episodes, Acting, Budget, Run};
 use carrot_core::{Event, Experience, Mdp, MdpEnv, Observer};
+use carrot_envs::drone::Drone;
+use carrot_plot::drone::{city_text, AltitudeProfile, CityMap, RouteMap, RoutePoint, MAX_ROUTE_POINTS};
 use carrot_plot::figure::MAX_GRID_CELLS;
 use carrot_plot::term::{self, ColorChoice, Paint};
+use carrot_plot::{render, ImageFormat, PlotLimits};
 use clap::Args;
 
 use crate::app::{ModelOpts, RngKind};
@@ -40,11 +45,69 @@ pub struct PlayArgs {
     /// Colour: auto (a terminal without NO_COLOR), always or never.
     #[arg(long, value_name = "WHEN", default_value = "auto", value_parser = ["auto", "always", "never"])]
     pub color: String,
+    /// Drone environments: draw the first episode's route over the city, coloured by battery, to this .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub route: Option<PathBuf>,
+    /// Drone environments: draw the first episode's altitude profile (with the buildings under the route) to this
+    /// .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub profile: Option<PathBuf>,
+}
+
+/// A drone's city and flight, drawn by `carrot_plot::drone`.
+struct Flight {
+    drone: Drone,
+    city: CityMap,
+    /// The current episode's route.
+    route: Vec<RoutePoint>,
+    /// The first episode's.
+    first: Option<Vec<RoutePoint>>,
+}
+
+impl Flight {
+    fn new(drone: Drone) -> Flight {
+        let c = drone.city();
+        let heights = (0..c.height).flat_map(|y| (0..c.width).map(move |x| c.obstacle_height(x, y))).collect();
+        let letters = c.addresses.iter().enumerate().map(|(i, &(x, y))| (x, y, (b'a' + i as u8) as char));
+        let city = CityMap {
+            width: c.width,
+            height: c.height,
+            levels: c.levels,
+            heights,
+            trees: c.cells.iter().map(|&b| b == b'T').collect(),
+            marks: std::iter::once((c.depot.0, c.depot.1, 'D')).chain(letters).collect(),
+        };
+        Flight { drone, city, route: Vec::new(), first: None }
+    }
+
+    fn point(&self, s: usize) -> RoutePoint {
+        let st = self.drone.decode(s);
+        let full = (self.drone.config().battery_levels - 1) as f64;
+        RoutePoint { x: st.x as f64 + 0.5, y: st.y as f64 + 0.5, z: st.z as f64, battery: st.battery as f64 / full }
+    }
+
+    fn visit(&mut self, e: &Experience<'_>) {
+        if self.route.is_empty() {
+            self.route.push(self.point(e.state));
+        }
+        if self.route.len() < MAX_ROUTE_POINTS {
+            self.route.push(self.point(e.next_state));
+        }
+    }
+
+    /// The city with the route flown so far and the drone in state `s`.
+    fn text(&self, s: usize, paint: Paint) -> String {
+        let cells: Vec<(usize, usize)> = self.route.iter().map(|p| (p.x as usize, p.y as usize)).collect();
+        let st = self.drone.decode(s);
+        // A city past the picture cap (PlotLimits::max_grid_cells) is left out, as a grid's map is.
+        city_text(&self.city, &cells, Some((st.x, st.y, st.z)), paint, &PlotLimits::default()).unwrap_or_default()
+    }
 }
 
 /// Shows each step: a redrawn frame in a terminal, a trace line otherwise.
 struct Player<'a, W: Write> {
     mdp: &'a Mdp,
+    flight: Option<Flight>,
     out: W,
     animate: bool,
     paint: Paint,
@@ -65,12 +128,18 @@ impl<W: Write> Player<'_, W> {
 impl<W: Write> Observer for Player<'_, W> {
     fn step(&mut self, e: &Experience<'_>) {
         let line = term::step_line(self.mdp.state_names(), self.mdp.action_names(), e);
+        if let Some(f) = &mut self.flight {
+            f.visit(e);
+        }
         if !self.animate {
             self.write(&format!("{line}\n"));
             return;
         }
         let mut frame = String::from("\x1b[H\x1b[2J");
-        if let Some(layout) = self.mdp.layout() {
+        if let Some(f) = &self.flight {
+            frame.push_str(&f.text(e.next_state, self.paint));
+            frame.push('\n');
+        } else if let Some(layout) = self.mdp.layout() {
             if let Ok(map) =
                 term::agent_map(layout, self.mdp.terminal_states(), e.next_state, self.paint, MAX_GRID_CELLS)
             {
@@ -86,6 +155,15 @@ impl<W: Write> Observer for Player<'_, W> {
 
     fn observe(&mut self, event: &Event) {
         if let Event::Episode(s) = event {
+            if let Some(f) = &mut self.flight {
+                // Traced, the city with the whole route once the episode ends.
+                let map = (!self.animate).then(|| f.text(s.final_state, self.paint));
+                let route = std::mem::take(&mut f.route);
+                f.first.get_or_insert(route);
+                if let Some(map) = map {
+                    self.write(&map);
+                }
+            }
             let end = if s.terminated { "terminated" } else { "truncated" };
             self.write(&format!("episode {}: return {} in {} steps ({end})\n", s.episode, s.return_, s.steps));
             if self.animate {
@@ -106,6 +184,25 @@ pub fn run(args: PlayArgs) -> Result<()> {
     if args.episodes == 0 {
         return Err(CliError::usage("--episodes must be at least 1"));
     }
+    let figure_format = |path: &Option<PathBuf>| -> Result<Option<(PathBuf, ImageFormat)>> {
+        path.as_ref()
+            .map(|p| match ImageFormat::of_path(p) {
+                Some(f) => Ok((p.clone(), f)),
+                None => Err(CliError::usage(format!("{}: name a .svg or .png file", p.display()))),
+            })
+            .transpose()
+    };
+    let (route_out, profile_out) = (figure_format(&args.route)?, figure_format(&args.profile)?);
+    let flight = match carrot_envs::drone::from_spec(&args.env) {
+        Some(d) => Some(Flight::new(d.map_err(|e| CliError::usage(e.to_string()))?)),
+        None if route_out.is_some() || profile_out.is_some() => {
+            return Err(CliError::usage(format!(
+                "--route and --profile draw a drone's flight: {} is not a drone environment",
+                args.env
+            )))
+        }
+        None => None,
+    };
     let mut mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     // Episodes last as long as `carrot learn`'s and `carrot eval`'s: the one time-limit rule.
     let recipe = crate::recipes::recipe_for(&args.env, Some(&mdp));
@@ -134,6 +231,7 @@ pub fn run(args: PlayArgs) -> Result<()> {
     let paint = Paint::new(term::use_colour(choice, is_terminal, std::env::var_os("NO_COLOR").as_deref()));
     let mut player = Player {
         mdp: &mdp,
+        flight,
         out: stdout.lock(),
         animate: is_terminal,
         paint,
@@ -151,6 +249,23 @@ pub fn run(args: PlayArgs) -> Result<()> {
         &mut player,
     )
     .map_err(|e| CliError::runtime(e.to_string()))?;
+    if let Some(f) = &player.flight {
+        let route = f.first.as_deref().unwrap_or_default();
+        let title = format!("{}, first episode", args.env);
+        let write = |path: &PathBuf, bytes: std::result::Result<Vec<u8>, carrot_plot::PlotError>| -> Result<()> {
+            let bytes = bytes.map_err(|e| CliError::usage(format!("cannot draw {}: {e}", path.display())))?;
+            std::fs::write(path, bytes).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))
+        };
+        let limits = PlotLimits::default();
+        if let Some(out) = &route_out {
+            let fig = RouteMap { title: format!("Route: {title}"), city: &f.city, route };
+            write(&out.0, render(&fig, out.1, None, &limits))?;
+        }
+        if let Some(out) = &profile_out {
+            let fig = AltitudeProfile { title: format!("Altitude: {title}"), city: &f.city, route };
+            write(&out.0, render(&fig, out.1, None, &limits))?;
+        }
+    }
     match player.failed {
         Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         Some(e) => Err(CliError::runtime(format!("writing the trace: {e}"))),

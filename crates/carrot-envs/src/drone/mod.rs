@@ -975,3 +975,17 @@ pub fn from_options(o: &crate::Options) -> Result<Drone, crate::EnvsError> {
 pub fn simulator(options: &str) -> Result<DroneSim, crate::EnvsError> {
     Ok(from_options(&crate::Options::parse(NAME, options)?)?.simulator())
 }
+
+/// The drone environment an ENV spec names (`drone`, `drone:preset=small`),
+/// or `None` when the spec names something else: how a command that draws
+/// the city (`carrot play`) finds it.
+///
+/// ```
+/// assert!(carrot_envs::drone::from_spec("drone:preset=small").unwrap().is_ok());
+/// assert!(carrot_envs::drone::from_spec("delivery-grid").is_none());
+/// ```
+pub fn from_spec(spec: &str) -> Option<Result<Drone, crate::EnvsError>> {
+    let spec = spec.trim();
+    let (name, options) = spec.split_once(':').unwrap_or((spec, ""));
+    (name.trim() == NAME).then(|| crate::Options::parse(NAME, options).and_then(|o| from_options(&o)))
+}
