@@ -2,17 +2,20 @@
 //! discretized one, on the same city (docs/drone.md, "Beyond tabular").
 //!
 //! ```text
-//! cargo run --release -p carrot-algos --example drone_tile -- [OPTIONS] [EPISODES] [EVAL]
+//! cargo run --release -p carrot-algos --example drone_tile -- [OPTIONS] [EPISODES] [EVAL] [seeds=K]
 //! ```
 //!
 //! For each learner: delivery rate and mean return of the greedy policy
 //! over EVAL evaluation episodes (default 1000) after EPISODES training
-//! episodes (default 3000), and the wall time of the training.
+//! episodes (default 3000), and the wall time of the training; then the
+//! value-iteration optimum of the discrete drone. With `seeds=K`, the
+//! tile-coded learners' delivery rates over training seeds 0..K.
 
 use std::time::Instant;
 
 use carrot_algos::driver::{run_episodes, Acting, Agent, Budget, Run};
 use carrot_algos::learners::{learn, Exploration, QLearning, Settings, TileCoded};
+use carrot_algos::planners::{value_iteration, ValueIteration};
 use carrot_core::{seeded, Env, Event, Experience, MdpEnv, Observer, Schedule, TimeLimit};
 use carrot_envs::drone::continuous;
 
@@ -52,27 +55,27 @@ fn settings() -> Settings {
     }
 }
 
-fn tile<const S: bool>(name: &str, options: &str, episodes: u64, eval: u64) {
+/// Train `TileCoded<S>` from `seed` (agent) and `seed + 1` (environment): its greedy delivery rate and mean
+/// return, the training's wall time and the number of weights.
+fn train_tile<const S: bool>(options: &str, episodes: u64, eval: u64, seed: u64) -> (f64, f64, f64, usize) {
     let mut env = TimeLimit::new(continuous::simulator(options).unwrap());
     let s = settings();
     let t0 = Instant::now();
     let mut learner =
         <TileCoded<S> as carrot_algos::learners::Learner>::build(&s, env.spec(), Default::default(), None).unwrap();
-    run_episodes(
-        &mut env,
-        &mut learner,
-        &Run::new(Budget::Episodes(episodes)),
-        &mut seeded(0),
-        &mut seeded(1),
-        &mut (),
-    )
-    .unwrap();
+    let run = Run::new(Budget::Episodes(episodes));
+    run_episodes(&mut env, &mut learner, &run, &mut seeded(seed), &mut seeded(seed + 1), &mut ()).unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let (rate, ret) = evaluate(&mut env, &mut learner.greedy(), eval);
+    (rate, ret, wall, learner.weights().len())
+}
+
+fn tile<const S: bool>(name: &str, options: &str, episodes: u64, eval: u64) {
+    let (rate, ret, wall, weights) = train_tile::<S>(options, episodes, eval, 0);
     println!(
         "{name:<38} delivered {:>5.1}%  mean return {ret:>7.2}  train {wall:>6.2} s  weights {}",
         100.0 * rate,
-        learner.weights().len()
+        weights
     );
 }
 
@@ -80,6 +83,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let options = args.iter().find(|a| a.contains('=')).cloned().unwrap_or_else(|| "preset=small".into());
     let nums: Vec<u64> = args.iter().filter_map(|a| a.parse().ok()).collect();
+    let options = if options.starts_with("seeds=") { "preset=small".to_string() } else { options };
     let episodes = nums.first().copied().unwrap_or(3000);
     let eval = nums.get(1).copied().unwrap_or(1000);
     println!(
@@ -132,4 +136,24 @@ fn main() {
         100.0 * rate,
         out.q.values().len()
     );
+
+    // The optimum of the discrete drone, for scale.
+    let solved = value_iteration(&m, &ValueIteration::default()).unwrap();
+    let (rate, ret) = evaluate(&mut MdpEnv::timed(&m), &mut Acting(&solved.policy), eval);
+    println!("{:<38} delivered {:>5.1}%  mean return {ret:>7.2}", "value iteration, discrete drone", 100.0 * rate);
+
+    if let Some(k) = args.iter().find_map(|a| a.strip_prefix("seeds=").and_then(|k| k.parse::<u64>().ok())) {
+        for (name, rates) in [
+            ("tile-q", (0..k).map(|s| train_tile::<false>(&options, episodes, eval, 2 * s).0).collect::<Vec<_>>()),
+            ("tile-sarsa", (0..k).map(|s| train_tile::<true>(&options, episodes, eval, 2 * s).0).collect()),
+        ] {
+            let min = rates.iter().copied().fold(1.0, f64::min);
+            let mean = rates.iter().sum::<f64>() / k as f64;
+            println!(
+                "{name:<11} over {k} training seeds: delivered min {:.1}%, mean {:.1}%",
+                100.0 * min,
+                100.0 * mean
+            );
+        }
+    }
 }

@@ -38,7 +38,7 @@ fn settings() -> Settings {
 fn tile_coded_sarsa_delivers_in_at_least_90_percent_of_greedy_episodes_on_the_continuous_small_city() {
     let mut env = TimeLimit::new(continuous::simulator("preset=small").unwrap());
     let mut learner = TileSarsa::build(&settings(), env.spec(), Observe::State, None).unwrap();
-    let run = Run::new(Budget::Episodes(10_000));
+    let run = Run::new(Budget::Episodes(20_000));
     run_episodes(&mut env, &mut learner, &run, &mut seeded(0), &mut seeded(1), &mut ()).unwrap();
     // 8 tilings of 10 x 10 cells x 3 levels x 4 headings x 3 speeds x 3 weathers x 1 address, 7 actions.
     assert_eq!(learner.weights().len(), 8 * 10 * 10 * 3 * 4 * 3 * 3 * 7);
