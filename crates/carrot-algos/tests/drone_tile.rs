@@ -76,3 +76,46 @@ fn the_registry_builds_tile_sarsa_for_the_continuous_drone_as_the_type_does() {
     // and it learned something: some row moved from the initial 0
     assert!(by_name.q.values().iter().any(|&v| v != 0.0));
 }
+
+#[test]
+fn the_large_city_s_joint_tiling_is_refused_over_the_cap_before_any_weight_is_allocated() {
+    let mut env = TimeLimit::new(continuous::simulator("preset=large").unwrap());
+    let learner = carrot_algos::learners::TileQ::build(&settings(), env.spec(), Observe::State, None).unwrap();
+    let e = run_learner(learner, &mut env, &Run::new(Budget::Episodes(1)), &mut seeded(0), &mut seeded(1), &mut ())
+        .unwrap_err();
+    // 8 tilings x 33 x 33 cells x 5 levels x 8 headings x 5 speeds x 3 weathers x 3 addresses x 7 actions.
+    let text = e.to_string();
+    assert!(text.contains("109771200") && text.contains("CARROT_MAX_TABLE_CELLS"), "{text}");
+}
+
+#[test]
+fn a_second_run_goes_on_from_the_weights_of_the_first_and_the_greedy_agent_refuses_another_space() {
+    let mut env = TimeLimit::new(continuous::simulator("preset=small").unwrap());
+    let mut learner = TileSarsa::build(&settings(), env.spec(), Observe::State, None).unwrap();
+    let run = Run::new(Budget::Episodes(50));
+    run_episodes(&mut env, &mut learner, &run, &mut seeded(0), &mut seeded(1), &mut ()).unwrap();
+    let after_one = learner.weights().to_vec();
+    run_episodes(&mut env, &mut learner, &run, &mut seeded(2), &mut seeded(3), &mut ()).unwrap();
+    // the second run changed the weights it had, rather than starting again from q0
+    let moved_back_to_zero = learner.weights().iter().zip(&after_one).filter(|(w, a)| **w == 0.0 && **a != 0.0).count();
+    assert_eq!(moved_back_to_zero, 0);
+    assert_ne!(learner.weights(), &after_one[..]);
+    // Its greedy policy acts only in the feature space it learned in.
+    let m = carrot_envs::make("drone").unwrap().unwrap();
+    let e = run_episodes(
+        &mut carrot_core::MdpEnv::timed(&m),
+        &mut learner.greedy(),
+        &Run::new(Budget::Episodes(1)),
+        &mut seeded(0),
+        &mut seeded(1),
+        &mut (),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            carrot_algos::driver::RunError::Features(carrot_core::FeatureError::Mismatch { learned: 7, shown: 0 })
+        ),
+        "{e}"
+    );
+}

@@ -480,4 +480,37 @@ mod tests {
         assert_eq!(steps, 25);
         assert!(matches!(env.last_event(), Event::Exhausted | Event::CollisionExhausted));
     }
+
+    #[test]
+    fn features_stay_in_the_declared_space_and_the_index_is_a_state_of_the_discrete_drone_on_random_flights() {
+        use rand::Rng;
+        for options in ["preset=small", "preset=medium,crash=bounce", "preset=small,weather=windy,crash=bounce"] {
+            let mut env = small(options);
+            let space = env.feature_space().unwrap().clone();
+            space.check().unwrap();
+            let mut x = vec![0.0; space.dims()];
+            let (mut rng, mut agent) = (seeded(5), seeded(6));
+            for _ in 0..50 {
+                let mut s = env.reset(&mut rng).unwrap().state;
+                for _ in 0..60 {
+                    env.features(&mut x);
+                    for (j, v) in x.iter().enumerate() {
+                        assert!(
+                            (space.low[j]..=space.high[j]).contains(v),
+                            "{options}: {} = {v} outside [{}, {}]",
+                            space.names[j],
+                            space.low[j],
+                            space.high[j]
+                        );
+                    }
+                    assert!(s < env.drone().num_states());
+                    let step = env.step(agent.random_range(0..ACTIONS.len()), &mut rng).unwrap();
+                    s = step.state;
+                    if step.terminated {
+                        break;
+                    }
+                }
+            }
+        }
+    }
 }
