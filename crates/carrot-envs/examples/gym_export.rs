@@ -27,7 +27,7 @@ enum ExportError {
     #[error("unknown environment {0:?}")]
     Unknown(String),
     #[error(transparent)]
-    Gym(#[from] gym::GymError),
+    Gym(#[from] carrot_envs::EnvsError),
     #[error("expected a seed, found {0:?}")]
     Seed(String),
     #[error("expected an action index, found {0:?}")]

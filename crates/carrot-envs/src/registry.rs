@@ -19,9 +19,11 @@
 //! registry checks the keys before calling the function, so the function only
 //! reads the values it needs.
 //!
-//! Gymnasium's environments ([`crate::gym`]) keep their own names, ids and
-//! option parsing; the registry lists them after its table and hands specs it
-//! does not know to [`gym::make`] before giving up.
+//! Gymnasium's environments ([`crate::gym`]) keep their own names and ids;
+//! the registry lists them after its table and hands specs it does not know
+//! to [`gym::make`] before giving up. Every family reads its options with
+//! [`Options`] and splits its spec with [`split_spec`], and so do recipes
+//! (`carrot_lab::recipes`): one parser, one set of errors.
 
 use carrot_core::{Mdp, ModelError};
 use thiserror::Error;
@@ -36,12 +38,14 @@ use crate::{delivery, grid4x4, personality, robot_nav};
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EnvsError {
     /// An option the environment does not know.
-    #[error("{env}: unknown option `{key}`; {}", accepted_list(.accepted))]
+    #[error("{env}: unknown option `{key}`{}; {}", hint_text(.hint), accepted_list(.accepted))]
     UnknownOption {
         /// The environment.
         env: String,
         /// The key given.
         key: String,
+        /// The accepted key closest to it, if close enough to be a typo.
+        hint: Option<&'static str>,
         /// The keys the environment accepts.
         accepted: Vec<&'static str>,
     },
@@ -100,6 +104,10 @@ pub enum EnvsError {
     },
 }
 
+fn hint_text(hint: &Option<&'static str>) -> String {
+    hint.map(|h| format!(" (did you mean `{h}`?)")).unwrap_or_default()
+}
+
 fn accepted_list(accepted: &[&'static str]) -> String {
     if accepted.is_empty() {
         "it takes no options".to_string()
@@ -115,7 +123,21 @@ impl EnvsError {
     }
 }
 
-/// The options of a spec: `key=value` pairs in the order given.
+/// Split a spec into its name and its option text: `frozen-lake:map=8x8`
+/// is `("frozen-lake", "map=8x8")`, `delivery-grid` is `("delivery-grid", "")`.
+/// The one place a spec is split: the registry, Gymnasium ids and recipes use it.
+pub fn split_spec(spec: &str) -> (&str, &str) {
+    let spec = spec.trim();
+    match spec.split_once(':') {
+        Some((n, o)) => (n.trim(), o),
+        None => (spec, ""),
+    }
+}
+
+/// The options of a spec: `key=value` pairs in the order given. The one
+/// parser of environment options: the registry's built-ins, Gymnasium's
+/// environments ([`crate::gym`]) and the drone all read theirs through it.
+/// Keys are read ignoring case, with `-` for `_` (`Slippery`, `step-reward`).
 ///
 /// ```
 /// use carrot_envs::Options;
@@ -147,14 +169,14 @@ impl Options {
         for item in text.split(',') {
             let malformed = || EnvsError::MalformedOption { env: env.to_string(), item: item.trim().to_string() };
             let (key, value) = item.split_once('=').ok_or_else(malformed)?;
-            let (key, value) = (key.trim(), value.trim());
+            let (key, value) = (key.trim().to_ascii_lowercase().replace('-', "_"), value.trim());
             if key.is_empty() || value.is_empty() {
                 return Err(malformed());
             }
-            if pairs.iter().any(|(k, _)| k == key) {
-                return Err(EnvsError::DuplicateOption { env: env.to_string(), key: key.to_string() });
+            if pairs.iter().any(|(k, _)| *k == key) {
+                return Err(EnvsError::DuplicateOption { env: env.to_string(), key });
             }
-            pairs.push((key.to_string(), value.to_string()));
+            pairs.push((key, value.to_string()));
         }
         Ok(Options { env: env.to_string(), pairs })
     }
@@ -179,14 +201,43 @@ impl Options {
         self.pairs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
     }
 
-    /// Reject any key not in `accepted`, naming it and listing the accepted ones.
+    /// Reject any key not in `accepted`, naming it, suggesting the closest
+    /// accepted key when it looks like a typo, and listing the accepted ones.
     pub fn check_keys(&self, accepted: &[&'static str]) -> Result<(), EnvsError> {
         match self.pairs.iter().find(|(k, _)| !accepted.contains(&k.as_str())) {
-            Some((k, _)) => {
-                Err(EnvsError::UnknownOption { env: self.env.clone(), key: k.clone(), accepted: accepted.to_vec() })
-            }
+            Some((k, _)) => Err(EnvsError::UnknownOption {
+                env: self.env.clone(),
+                key: k.clone(),
+                hint: carrot_core::suggest::did_you_mean(k, accepted),
+                accepted: accepted.to_vec(),
+            }),
             None => Ok(()),
         }
+    }
+
+    /// Read each `(alias, key)`'s alias as its key (`is_slippery` as
+    /// `slippery`); both given is a key given twice.
+    pub fn resolve_aliases(&mut self, aliases: &[(&str, &str)]) -> Result<(), EnvsError> {
+        for (alias, key) in aliases {
+            if let Some(i) = self.pairs.iter().position(|(k, _)| k == alias) {
+                if self.get(key).is_some() {
+                    return Err(EnvsError::DuplicateOption { env: self.env.clone(), key: key.to_string() });
+                }
+                self.pairs[i].0 = key.to_string();
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Options::check_keys`] after [`Options::resolve_aliases`]: what an
+    /// environment with aliased keys does first.
+    pub fn check_keys_with_aliases(
+        &mut self,
+        accepted: &[&'static str],
+        aliases: &[(&str, &str)],
+    ) -> Result<(), EnvsError> {
+        self.resolve_aliases(aliases)?;
+        self.check_keys(accepted)
     }
 
     /// The text `name` or `name:key=value,...` that these options complete.
@@ -198,7 +249,8 @@ impl Options {
         format!("{}:{}", self.env, list.join(","))
     }
 
-    fn bad(&self, key: &str, value: &str, expected: &str) -> EnvsError {
+    /// An error for `key=value`, saying what was `expected`.
+    pub fn bad(&self, key: &str, value: &str, expected: &str) -> EnvsError {
         EnvsError::BadOptionValue {
             env: self.env.clone(),
             key: key.to_string(),
@@ -207,13 +259,23 @@ impl Options {
         }
     }
 
-    /// `key` as a finite number, or `default` when not given.
+    /// `key` as a finite number (a fraction such as `1/3` is computed as
+    /// Python would, `1.0 / 3.0`), or `default` when not given.
     pub fn f64_or(&self, key: &str, default: f64) -> Result<f64, EnvsError> {
         match self.get(key) {
             None => Ok(default),
-            Some(v) => match v.parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(x),
-                _ => Err(self.bad(key, v, "a finite number")),
+            Some(v) => number(v).filter(|x| x.is_finite()).ok_or_else(|| self.bad(key, v, "a finite number")),
+        }
+    }
+
+    /// `key` as a time limit: a positive number of steps, or `none`; `default` when not given.
+    pub fn steps_or(&self, key: &str, default: Option<u32>) -> Result<Option<u32>, EnvsError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) if v.eq_ignore_ascii_case("none") => Ok(None),
+            Some(v) => match v.parse::<u32>() {
+                Ok(n) if n > 0 => Ok(Some(n)),
+                _ => Err(self.bad(key, v, "a positive number of steps, or none")),
             },
         }
     }
@@ -222,8 +284,8 @@ impl Options {
     pub fn probability_or(&self, key: &str, default: f64) -> Result<f64, EnvsError> {
         match self.get(key) {
             None => Ok(default),
-            Some(v) => match v.parse::<f64>() {
-                Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
+            Some(v) => match number(v) {
+                Some(x) if (0.0..=1.0).contains(&x) => Ok(x),
                 _ => Err(self.bad(key, v, "a number in [0, 1]")),
             },
         }
@@ -245,13 +307,13 @@ impl Options {
         }
     }
 
-    /// `key` as a boolean (`true`/`false`, `yes`/`no`, `1`/`0`), or `default`.
+    /// `key` as a boolean (`true`/`false`, `yes`/`no`, `on`/`off`, `1`/`0`, any case), or `default`.
     pub fn bool_or(&self, key: &str, default: bool) -> Result<bool, EnvsError> {
-        match self.get(key) {
+        match self.get(key).map(|v| (v, v.to_ascii_lowercase())) {
             None => Ok(default),
-            Some("true" | "yes" | "1") => Ok(true),
-            Some("false" | "no" | "0") => Ok(false),
-            Some(v) => Err(self.bad(key, v, "true or false")),
+            Some((_, l)) if matches!(l.as_str(), "true" | "yes" | "on" | "1") => Ok(true),
+            Some((_, l)) if matches!(l.as_str(), "false" | "no" | "off" | "0") => Ok(false),
+            Some((v, _)) => Err(self.bad(key, v, "true or false")),
         }
     }
 
@@ -262,6 +324,14 @@ impl Options {
             Some(v) if choices.contains(&v) => Ok(v),
             Some(v) => Err(self.bad(key, v, &format!("one of {}", choices.join(", ")))),
         }
+    }
+}
+
+/// A number, or a fraction `a/b` computed as `a / b`.
+pub(crate) fn number(v: &str) -> Option<f64> {
+    match v.split_once('/') {
+        Some((a, b)) => Some(a.trim().parse::<f64>().ok()? / b.trim().parse::<f64>().ok()?),
+        None => v.parse().ok(),
     }
 }
 
@@ -452,11 +522,7 @@ pub fn builtins() -> Vec<EnvInfo> {
 /// assert!(carrot_envs::make("delivery-grid:slipp=0.1").is_err());
 /// ```
 pub fn make(spec: &str) -> Result<Option<Mdp>, EnvsError> {
-    let spec = spec.trim();
-    let (name, options) = match spec.split_once(':') {
-        Some((n, o)) => (n.trim(), o),
-        None => (spec, ""),
-    };
+    let (name, options) = split_spec(spec);
     if let Some(b) = BUILTINS.iter().find(|b| b.info.name == name) {
         let options = Options::parse(name, options)?;
         options.check_keys(b.keys)?;
@@ -465,8 +531,8 @@ pub fn make(spec: &str) -> Result<Option<Mdp>, EnvsError> {
         return Ok(Some(mdp));
     }
     // ---- plug-in point: environments that parse their own options ----
-    if let Some(result) = gym::make(spec) {
-        return result.map(Some).map_err(|error| EnvsError::Gym { env: name.to_string(), error });
+    if let Some(result) = gym::make(spec.trim()) {
+        return result.map(Some);
     }
     Ok(None)
 }
@@ -537,7 +603,7 @@ mod tests {
         let m = make("frozen-lake:map=8x8,slippery=false").unwrap().unwrap();
         assert_eq!(m.num_states(), 64);
         let e = make("taxi:rainy=maybe").unwrap_err();
-        assert!(matches!(&e, EnvsError::Gym { env, .. } if env == "taxi"), "{e:?}");
+        assert!(matches!(&e, EnvsError::BadOptionValue { env, .. } if env == "taxi"), "{e:?}");
         assert!(e.to_string().starts_with("taxi: "), "{e}");
         let info = builtins().into_iter().find(|i| i.name == "FrozenLake-v1").unwrap();
         assert!(info.options.contains("slippery"), "{info:?}");
@@ -559,10 +625,14 @@ mod tests {
             EnvsError::UnknownOption {
                 env: "delivery-grid".into(),
                 key: "slipp".into(),
+                hint: Some("slip"),
                 accepted: vec!["slip", "discount"]
             }
         );
-        assert_eq!(e.to_string(), "delivery-grid: unknown option `slipp`; accepted options: slip, discount");
+        assert_eq!(
+            e.to_string(),
+            "delivery-grid: unknown option `slipp` (did you mean `slip`?); accepted options: slip, discount"
+        );
         let e = make("robot-nav:slip=0.1,gamma=0.9").unwrap_err();
         assert_eq!(e.to_string(), "robot-nav: unknown option `gamma`; accepted options: slip, discount, step_reward");
         let e = make("personality:slip=0.1").unwrap_err();
@@ -620,6 +690,33 @@ mod tests {
         assert_eq!(Options::empty("x").check_keys(&[]), Ok(()),);
         let e = Options::parse("x", "a=1").unwrap().check_keys(&[]).unwrap_err();
         assert_eq!(e.to_string(), "x: unknown option `a`; it takes no options");
+    }
+
+    #[test]
+    fn one_parser_reads_the_options_of_builtins_gymnasium_ids_and_the_drone_alike() {
+        // the same key errors, with a did-you-mean, whichever family parses the spec
+        for (spec, says) in [
+            ("delivery-grid:slipp=0.1", "delivery-grid: unknown option `slipp` (did you mean `slip`?)"),
+            ("frozen-lake:slipery=true", "frozen-lake: unknown option `slipery` (did you mean `slippery`?)"),
+            ("FrozenLake-v1:mapp=4x4", "FrozenLake-v1: unknown option `mapp` (did you mean `map`?)"),
+            ("taxi:rainy", "taxi: malformed option `rainy`: expected key=value"),
+            ("cliff-walking:slippery=1,slippery=0", "cliff-walking: option `slippery` is given twice"),
+            ("frozen-lake:slippery=true,is_slippery=false", "frozen-lake: option `slippery` is given twice"),
+            ("drone:presett=small", "drone: unknown option `presett` (did you mean `preset`?)"),
+        ] {
+            let e = make(spec).unwrap_err().to_string();
+            assert!(e.starts_with(says), "{spec}: {e}");
+        }
+        // and the same values: any case, `-` for `_`, on/off, fractions
+        let a = make("frozen-lake:map=4x4,Is-Slippery=Off").unwrap().unwrap();
+        let b = make("frozen-lake:map=4x4,slippery=false").unwrap().unwrap();
+        assert_eq!(a.num_transitions(), b.num_transitions());
+        let m = make("robot-nav:slip=1/4").unwrap().unwrap();
+        let mut quarter = make("robot-nav:slip=0.25").unwrap().unwrap();
+        quarter.set_name(m.name());
+        assert_eq!(m, quarter);
+        assert_eq!(split_spec(" taxi:rainy=true "), ("taxi", "rainy=true"));
+        assert_eq!(split_spec("grid4x4"), ("grid4x4", ""));
     }
 
     /// Every built-in is a valid model, and the probabilities of every

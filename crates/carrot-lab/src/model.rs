@@ -74,7 +74,7 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
 fn load_file(spec: &str, path: &Path, read: &carrot_formats::ReadOptions) -> Result<Mdp, LabError> {
     if !path.exists() {
         let names: Vec<&'static str> = carrot_envs::registry::builtins().iter().map(|b| b.name).collect();
-        let name = spec.split(':').next().unwrap_or(spec);
+        let name = carrot_envs::registry::split_spec(spec).0;
         let hint = carrot_core::suggest::did_you_mean(name, &names);
         return Err(LabError::UnknownEnvironment { spec: spec.to_string(), hint });
     }

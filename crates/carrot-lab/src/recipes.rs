@@ -109,7 +109,7 @@ fn slips(m: &Mdp) -> bool {
 /// least 0.867 (optimum 0.913) in every seed; Taxi-v3/v4 and
 /// CliffWalking-v1 reach the optimum.
 pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
-    let name = spec.split(':').next().unwrap_or(spec).trim();
+    let name = carrot_envs::registry::split_spec(spec).0;
     let slippery = model.is_some_and(slips);
     match name {
         "delivery-grid" => Recipe { episodes: 500, epsilon: Schedule::exponential(1.0, 0.99, 0.05), ..GENERIC },

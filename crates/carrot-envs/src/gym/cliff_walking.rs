@@ -19,7 +19,8 @@
 
 use carrot_core::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec};
 
-use super::{parse_bool, parse_options, parse_steps, GymError};
+use super::GymError;
+use crate::registry::{EnvsError, Options};
 
 /// Action names, in Gymnasium's numbering.
 pub const ACTIONS: [&str; 4] = ["up", "right", "down", "left"];
@@ -39,6 +40,8 @@ pub struct CliffWalkingOptions {
     pub max_steps: Option<u32>,
 }
 
+const KEYS: [&str; 2] = ["slippery", "max_steps"];
+
 /// The option keys [`CliffWalkingOptions::parse`] accepts.
 pub const OPTION_KEYS: &[(&str, &str)] = &[
     ("slippery", "true | false (alias is_slippery; default false)"),
@@ -46,27 +49,22 @@ pub const OPTION_KEYS: &[(&str, &str)] = &[
 ];
 
 impl CliffWalkingOptions {
+    /// Read parsed options on top of `base` (`slippery=true`); see [`OPTION_KEYS`].
+    pub fn from_options(base: CliffWalkingOptions, mut o: Options) -> Result<Self, EnvsError> {
+        o.check_keys_with_aliases(&KEYS, &[("is_slippery", "slippery")])?;
+        Ok(CliffWalkingOptions {
+            is_slippery: o.bool_or("slippery", base.is_slippery)?,
+            max_steps: o.steps_or("max_steps", base.max_steps)?,
+        })
+    }
+
     /// Parse carrot-style options on top of `base` (`slippery=true`).
-    pub fn parse_onto(base: CliffWalkingOptions, text: &str) -> Result<Self, GymError> {
-        let mut o = base;
-        for (key, value) in parse_options(text)? {
-            match key.as_str() {
-                "slippery" | "is_slippery" => o.is_slippery = parse_bool(&key, &value)?,
-                "max_steps" => o.max_steps = parse_steps(&key, &value)?,
-                _ => {
-                    return Err(GymError::UnknownKey {
-                        env: "cliff-walking".into(),
-                        key,
-                        known: OPTION_KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", "),
-                    })
-                }
-            }
-        }
-        Ok(o)
+    pub fn parse_onto(base: CliffWalkingOptions, text: &str) -> Result<Self, EnvsError> {
+        Self::from_options(base, Options::parse("cliff-walking", text)?)
     }
 
     /// Parse carrot-style options on top of the defaults.
-    pub fn parse(text: &str) -> Result<Self, GymError> {
+    pub fn parse(text: &str) -> Result<Self, EnvsError> {
         Self::parse_onto(Self::default(), text)
     }
 }

@@ -18,7 +18,8 @@
 
 use carrot_core::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec};
 
-use super::{parse_bool, parse_f64, parse_options, parse_steps, parse_u64, GymError};
+use super::GymError;
+use crate::registry::{EnvsError, Options};
 
 /// Gymnasium's `MAPS["4x4"]`.
 pub const MAP_4X4: [&str; 4] = ["SFFF", "FHFH", "FFFH", "HFFG"];
@@ -80,6 +81,8 @@ impl Default for FrozenLakeOptions {
     }
 }
 
+const KEYS: [&str; 8] = ["map", "slippery", "success_rate", "reward_schedule", "size", "p", "seed", "max_steps"];
+
 /// The option keys [`FrozenLakeOptions::parse`] accepts.
 pub const OPTION_KEYS: &[(&str, &str)] = &[
     ("map", "4x4 | 8x8 | random | rows separated by '/', e.g. SFFF/FHFH/FFFH/HFFG (default 4x4)"),
@@ -98,86 +101,64 @@ impl FrozenLakeOptions {
         FrozenLakeOptions { map: FrozenLakeMap::Named8x8, max_steps: Some(200), ..Default::default() }
     }
 
-    /// Parse carrot-style options, `key=value` separated by commas, on top of
-    /// `base` (`map=8x8,slippery=false,success_rate=0.5`). See [`OPTION_KEYS`].
-    pub fn parse_onto(base: FrozenLakeOptions, text: &str) -> Result<Self, GymError> {
-        let mut o = base;
-        let mut max_steps_given = false;
-        let (mut size, mut p, mut seed) = (8usize, 0.8f64, 0u64);
-        let mut random = matches!(o.map, FrozenLakeMap::Random { .. });
-        let mut random_keys = false;
-        for (key, value) in parse_options(text)? {
-            match key.as_str() {
-                "map" | "map_name" | "desc" => match value.as_str() {
-                    "4x4" => o.map = FrozenLakeMap::Named4x4,
-                    "8x8" => o.map = FrozenLakeMap::Named8x8,
-                    "random" => random = true,
-                    rows => {
-                        let rows: Vec<String> = rows.split('/').map(str::to_string).collect();
-                        check_map(&rows)?;
-                        o.map = FrozenLakeMap::Custom(rows);
-                    }
-                },
-                "slippery" | "is_slippery" => o.is_slippery = parse_bool(&key, &value)?,
-                "success_rate" => o.success_rate = parse_f64(&key, &value)?,
-                "reward_schedule" | "rewards" => {
-                    let parts: Vec<&str> = value.split('/').collect();
-                    if parts.len() != 3 {
-                        return Err(GymError::BadValue {
-                            key,
-                            value,
-                            expected: "three rewards goal/hole/frozen, e.g. 1/-1/0".into(),
-                        });
-                    }
-                    for (slot, part) in o.reward_schedule.iter_mut().zip(parts) {
-                        *slot = parse_f64(&key, part)?;
-                    }
-                }
-                "size" => {
-                    size = parse_u64(&key, &value)? as usize;
-                    random_keys = true;
-                }
-                "p" => {
-                    p = parse_f64(&key, &value)?;
-                    random_keys = true;
-                }
-                "seed" => {
-                    seed = parse_u64(&key, &value)?;
-                    random_keys = true;
-                }
-                "max_steps" => {
-                    o.max_steps = parse_steps(&key, &value)?;
-                    max_steps_given = true;
-                }
-                _ => {
-                    return Err(GymError::UnknownKey {
-                        env: "frozen-lake".into(),
-                        key,
-                        known: OPTION_KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", "),
-                    })
-                }
+    /// Read parsed options on top of `base` (`map=8x8,slippery=false,success_rate=0.5`).
+    /// See [`OPTION_KEYS`].
+    pub fn from_options(base: FrozenLakeOptions, mut o: Options) -> Result<Self, EnvsError> {
+        let aliases =
+            [("map_name", "map"), ("desc", "map"), ("is_slippery", "slippery"), ("rewards", "reward_schedule")];
+        o.check_keys_with_aliases(&KEYS, &aliases)?;
+        let gym = |error| EnvsError::Gym { env: o.env().to_string(), error };
+        let mut f = base;
+        let mut random = matches!(f.map, FrozenLakeMap::Random { .. });
+        match o.get("map") {
+            None => {}
+            Some("4x4") => f.map = FrozenLakeMap::Named4x4,
+            Some("8x8") => f.map = FrozenLakeMap::Named8x8,
+            Some("random") => random = true,
+            Some(rows) => {
+                let rows: Vec<String> = rows.split('/').map(str::to_string).collect();
+                check_map(&rows).map_err(gym)?;
+                f.map = FrozenLakeMap::Custom(rows);
             }
         }
+        f.is_slippery = o.bool_or("slippery", f.is_slippery)?;
+        f.success_rate = o.f64_or("success_rate", f.success_rate)?;
+        if let Some(value) = o.get("reward_schedule") {
+            let parts: Vec<&str> = value.split('/').collect();
+            if parts.len() != 3 {
+                return Err(o.bad("reward_schedule", value, "three rewards goal/hole/frozen, e.g. 1/-1/0"));
+            }
+            for (slot, part) in f.reward_schedule.iter_mut().zip(parts) {
+                *slot = crate::registry::number(part.trim()).filter(|x| x.is_finite()).ok_or_else(|| {
+                    o.bad("reward_schedule", value, "three finite rewards goal/hole/frozen, e.g. 1/-1/0")
+                })?;
+            }
+        }
+        let size = o.usize_or("size", 8)?;
+        let p = o.f64_or("p", 0.8)?;
+        let seed = o.u64_or("seed", 0)?;
+        let random_keys = ["size", "p", "seed"].iter().any(|k| o.get(k).is_some());
         if random {
-            o.map = FrozenLakeMap::Random { size, p, seed };
+            f.map = FrozenLakeMap::Random { size, p, seed };
         } else if random_keys {
-            return Err(GymError::BadValue {
-                key: "map".into(),
-                value: "(not random)".into(),
-                expected: "map=random when size, p or seed is given".into(),
-            });
+            return Err(o.bad("map", "(not random)", "map=random when size, p or seed is given"));
         }
-        if !max_steps_given {
-            o.max_steps = match o.map {
-                FrozenLakeMap::Named8x8 => Some(200),
-                _ => o.max_steps,
-            };
-        }
-        Ok(o)
+        f.max_steps = match o.get("max_steps") {
+            Some(_) => o.steps_or("max_steps", None)?,
+            None if f.map == FrozenLakeMap::Named8x8 => Some(200),
+            None => f.max_steps,
+        };
+        Ok(f)
+    }
+
+    /// Parse carrot-style options, `key=value` separated by commas, on top of
+    /// `base` (`map=8x8,slippery=false,success_rate=0.5`). See [`OPTION_KEYS`].
+    pub fn parse_onto(base: FrozenLakeOptions, text: &str) -> Result<Self, EnvsError> {
+        Self::from_options(base, Options::parse("frozen-lake", text)?)
     }
 
     /// Parse carrot-style options on top of the defaults.
-    pub fn parse(text: &str) -> Result<Self, GymError> {
+    pub fn parse(text: &str) -> Result<Self, EnvsError> {
         Self::parse_onto(Self::default(), text)
     }
 
@@ -464,9 +445,9 @@ mod tests {
     #[test]
     fn bad_options_are_explained() {
         let e = FrozenLakeOptions::parse("slipery=true").unwrap_err().to_string();
-        assert!(e.contains("unknown option \"slipery\" for frozen-lake"), "{e}");
+        assert!(e.contains("frozen-lake: unknown option `slipery` (did you mean `slippery`?)"), "{e}");
         let e = FrozenLakeOptions::parse("slippery=maybe").unwrap_err().to_string();
-        assert!(e.contains("slippery=maybe: expected true or false"), "{e}");
+        assert!(e.contains("option `slippery=maybe`: expected true or false"), "{e}");
         let e = FrozenLakeOptions::parse("map=SFF/FH").unwrap_err().to_string();
         assert!(e.contains("row 1 (\"FH\") has 2 cells, row 0 has 3"), "{e}");
         let e = FrozenLakeOptions::parse("map=SFX/FFG").unwrap_err().to_string();

@@ -19,8 +19,11 @@
 //! name (`frozen-lake`, `cliff-walking`, `taxi`), either optionally followed
 //! by `:key=value,key=value` options: `frozen-lake:map=8x8,slippery=false`,
 //! `frozen-lake:map=SFFF/FHFH/FFFH/HFFG`, `taxi:rainy=true,rainy_probability=0.9`.
-//! The keys are listed in [`env_names`]; an unknown key or a bad value is an
-//! error that says what was expected.
+//! The keys are listed in [`env_names`]. The options are read by the
+//! registry's one parser, [`crate::registry::Options`] (keys in any case, `-`
+//! for `_`, aliases such as `is_slippery` for `slippery`), so an unknown key
+//! (with the closest known one suggested), a bad value, a key given twice or
+//! a malformed item is the same [`EnvsError`] as for any built-in.
 //!
 //! # Trajectories
 //!
@@ -39,6 +42,8 @@ pub mod taxi;
 use carrot_core::{Mdp, ModelError};
 use thiserror::Error;
 
+use crate::registry::{split_spec, EnvsError, Options};
+
 pub use cliff_walking::{cliff_walking, CliffWalkingOptions};
 pub use frozen_lake::{frozen_lake, random_map, FrozenLakeMap, FrozenLakeOptions};
 pub use taxi::{taxi, TaxiOptions};
@@ -46,17 +51,8 @@ pub use taxi::{taxi, TaxiOptions};
 /// What can go wrong when building a Gymnasium environment.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GymError {
-    /// An option key the environment does not have.
-    #[error("unknown option {key:?} for {env}; known options: {known}")]
-    UnknownKey {
-        /// The environment.
-        env: String,
-        /// The key given.
-        key: String,
-        /// The keys it accepts.
-        known: String,
-    },
-    /// An option value that does not parse or is out of range.
+    /// An option value that does not fit the environment (its options parse,
+    /// but the model they describe cannot be built).
     #[error("{key}={value}: expected {expected}")]
     BadValue {
         /// The key.
@@ -65,12 +61,6 @@ pub enum GymError {
         value: String,
         /// What would be accepted.
         expected: String,
-    },
-    /// An option text that is not `key=value,...`.
-    #[error("bad option {text:?}: expected key=value")]
-    Syntax {
-        /// The offending piece.
-        text: String,
     },
     /// A FrozenLake map that cannot be used.
     #[error("bad FrozenLake map: {0}")]
@@ -175,91 +165,48 @@ pub fn env_names() -> &'static [GymName] {
 ///
 /// Options given after a Gymnasium id apply on top of that id's settings
 /// (`FrozenLake-v1:slippery=false` keeps the 100-step limit).
-pub fn make(id: &str) -> Option<Result<Mdp, GymError>> {
-    let (name, options) = match id.split_once(':') {
-        Some((n, o)) => (n, o),
-        None => (id, ""),
-    };
-    let mdp = match name {
-        "FrozenLake-v1" => frozen_lake::FrozenLakeOptions::parse(options).and_then(|o| frozen_lake(&o)),
-        "FrozenLake8x8-v1" => frozen_lake::FrozenLakeOptions::parse_onto(FrozenLakeOptions::map_8x8(), options)
-            .and_then(|o| frozen_lake(&o)),
-        "frozen-lake" => FrozenLakeOptions::parse(options).and_then(|o| frozen_lake(&o)),
-        "CliffWalking-v1" | "cliff-walking" => CliffWalkingOptions::parse(options).and_then(|o| cliff_walking(&o)),
-        "CliffWalkingSlippery-v1" => {
-            CliffWalkingOptions::parse_onto(CliffWalkingOptions { is_slippery: true, max_steps: None }, options)
-                .and_then(|o| cliff_walking(&o))
-        }
-        "Taxi-v3" | "Taxi-v4" | "taxi" => TaxiOptions::parse(options).and_then(|o| taxi(&o)),
-        _ => return None,
-    };
-    Some(mdp.map(|mut m| {
-        m.set_name(id);
+pub fn make(id: &str) -> Option<Result<Mdp, EnvsError>> {
+    let (name, text) = split_spec(id);
+    let &(_, build) = IDS.iter().find(|(n, _)| *n == name)?;
+    Some(Options::parse(name, text).and_then(build).map(|mut m| {
+        m.set_name(id.trim());
         m
     }))
 }
 
-/// Split `key=value,key=value` into pairs; keys are lower-cased and `-` is
-/// read as `_`. An empty text has no options.
-pub(crate) fn parse_options(text: &str) -> Result<Vec<(String, String)>, GymError> {
-    let mut out = Vec::new();
-    for piece in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let (k, v) = piece.split_once('=').ok_or_else(|| GymError::Syntax { text: piece.to_string() })?;
-        let key = k.trim().to_ascii_lowercase().replace('-', "_");
-        if key.is_empty() {
-            return Err(GymError::Syntax { text: piece.to_string() });
-        }
-        out.push((key, v.trim().to_string()));
-    }
-    Ok(out)
+/// How one name builds its model from its options.
+type Build = fn(Options) -> Result<Mdp, EnvsError>;
+
+/// Every name [`make`] knows, Gymnasium ids and carrot-style names alike.
+const IDS: &[(&str, Build)] = &[
+    ("FrozenLake-v1", |o| lake(FrozenLakeOptions::default(), o)),
+    ("frozen-lake", |o| lake(FrozenLakeOptions::default(), o)),
+    ("FrozenLake8x8-v1", |o| lake(FrozenLakeOptions::map_8x8(), o)),
+    ("CliffWalking-v1", |o| cliff(CliffWalkingOptions::default(), o)),
+    ("cliff-walking", |o| cliff(CliffWalkingOptions::default(), o)),
+    ("CliffWalkingSlippery-v1", |o| cliff(CliffWalkingOptions { is_slippery: true, max_steps: None }, o)),
+    ("Taxi-v3", |o| taxi_of(TaxiOptions::default(), o)),
+    ("Taxi-v4", |o| taxi_of(TaxiOptions::default(), o)),
+    ("taxi", |o| taxi_of(TaxiOptions::default(), o)),
+];
+
+fn gym_error(o_env: &str) -> impl Fn(GymError) -> EnvsError + '_ {
+    move |error| EnvsError::Gym { env: o_env.to_string(), error }
 }
 
-pub(crate) fn parse_bool(key: &str, value: &str) -> Result<bool, GymError> {
-    match value.to_ascii_lowercase().as_str() {
-        "true" | "yes" | "1" | "on" => Ok(true),
-        "false" | "no" | "0" | "off" => Ok(false),
-        _ => Err(GymError::BadValue { key: key.into(), value: value.into(), expected: "true or false".into() }),
-    }
+fn lake(base: FrozenLakeOptions, o: Options) -> Result<Mdp, EnvsError> {
+    let env = o.env().to_string();
+    frozen_lake(&FrozenLakeOptions::from_options(base, o)?).map_err(gym_error(&env))
 }
 
-pub(crate) fn parse_f64(key: &str, value: &str) -> Result<f64, GymError> {
-    let bad = || GymError::BadValue { key: key.into(), value: value.into(), expected: "a finite number".into() };
-    // A fraction such as 1/3 is computed as Python would, 1.0 / 3.0.
-    let v = match value.split_once('/') {
-        Some((a, b)) => {
-            let a: f64 = a.trim().parse().map_err(|_| bad())?;
-            let b: f64 = b.trim().parse().map_err(|_| bad())?;
-            a / b
-        }
-        None => value.parse().map_err(|_| bad())?,
-    };
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(bad())
-    }
+fn cliff(base: CliffWalkingOptions, o: Options) -> Result<Mdp, EnvsError> {
+    let env = o.env().to_string();
+    cliff_walking(&CliffWalkingOptions::from_options(base, o)?).map_err(gym_error(&env))
 }
 
-pub(crate) fn parse_u64(key: &str, value: &str) -> Result<u64, GymError> {
-    value.parse().map_err(|_| GymError::BadValue {
-        key: key.into(),
-        value: value.into(),
-        expected: "a non-negative integer".into(),
-    })
-}
-
-pub(crate) fn parse_steps(key: &str, value: &str) -> Result<Option<u32>, GymError> {
-    if value.eq_ignore_ascii_case("none") {
-        return Ok(None);
-    }
-    match value.parse::<u32>() {
-        Ok(n) if n > 0 => Ok(Some(n)),
-        _ => Err(GymError::BadValue {
-            key: key.into(),
-            value: value.into(),
-            expected: "a positive number of steps, or none".into(),
-        }),
-    }
+fn taxi_of(base: TaxiOptions, o: Options) -> Result<Mdp, EnvsError> {
+    let env = o.env().to_string();
+    taxi(&TaxiOptions::from_options(base, o)?).map_err(gym_error(&env))
 }
 
 #[cfg(test)]
@@ -284,18 +231,22 @@ mod tests {
     #[test]
     fn option_errors() {
         let e = make("taxi:rainy").unwrap().unwrap_err();
-        assert_eq!(e.to_string(), "bad option \"rainy\": expected key=value");
+        assert_eq!(
+            e.to_string(),
+            "taxi: malformed option `rainy`: expected key=value (a spec is name:key=value,key=value)"
+        );
         let e = make("taxi:rainy_probability=abc").unwrap_err_string();
-        assert_eq!(e, "rainy_probability=abc: expected a finite number");
+        assert_eq!(e, "taxi: option `rainy_probability=abc`: expected a finite number");
         let e = make("cliff-walking:max_steps=0").unwrap_err_string();
-        assert_eq!(e, "max_steps=0: expected a positive number of steps, or none");
-        assert_eq!(parse_f64("p", "1/3").unwrap(), 1.0 / 3.0);
+        assert_eq!(e, "cliff-walking: option `max_steps=0`: expected a positive number of steps, or none");
+        let o = FrozenLakeOptions::parse("success_rate=1/3").unwrap();
+        assert_eq!(o.success_rate, 1.0 / 3.0);
     }
 
     trait ErrString {
         fn unwrap_err_string(self) -> String;
     }
-    impl ErrString for Option<Result<Mdp, GymError>> {
+    impl ErrString for Option<Result<Mdp, EnvsError>> {
         fn unwrap_err_string(self) -> String {
             self.unwrap().unwrap_err().to_string()
         }

@@ -27,7 +27,8 @@
 
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec};
 
-use super::{parse_bool, parse_f64, parse_options, parse_steps, GymError};
+use super::GymError;
+use crate::registry::{EnvsError, Options};
 
 /// Action names, in Gymnasium's numbering.
 pub const ACTIONS: [&str; 6] = ["south", "north", "east", "west", "pickup", "dropoff"];
@@ -58,6 +59,8 @@ impl Default for TaxiOptions {
     }
 }
 
+const KEYS: [&str; 3] = ["rainy", "rainy_probability", "max_steps"];
+
 /// The option keys [`TaxiOptions::parse`] accepts.
 pub const OPTION_KEYS: &[(&str, &str)] = &[
     ("rainy", "true | false (alias is_rainy; default false)"),
@@ -66,35 +69,32 @@ pub const OPTION_KEYS: &[(&str, &str)] = &[
 ];
 
 impl TaxiOptions {
-    /// Parse carrot-style options on top of `base` (`rainy=true,rainy_probability=0.9`).
-    pub fn parse_onto(base: TaxiOptions, text: &str) -> Result<Self, GymError> {
-        let mut o = base;
-        for (key, value) in parse_options(text)? {
-            match key.as_str() {
-                "rainy" | "is_rainy" => o.is_rainy = parse_bool(&key, &value)?,
-                "rainy_probability" => o.rainy_probability = parse_f64(&key, &value)?,
-                "max_steps" => o.max_steps = parse_steps(&key, &value)?,
-                "fickle_passenger" | "fickle_probability" | "fickle" => {
-                    return Err(GymError::SampleOnly {
-                        key,
-                        why: "fickle_passenger changes the destination during step, outside the explicit model P"
-                            .into(),
-                    })
-                }
-                _ => {
-                    return Err(GymError::UnknownKey {
-                        env: "taxi".into(),
-                        key,
-                        known: OPTION_KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", "),
-                    })
-                }
-            }
+    /// Read parsed options on top of `base` (`rainy=true,rainy_probability=0.9`); see [`OPTION_KEYS`].
+    pub fn from_options(base: TaxiOptions, mut o: Options) -> Result<Self, EnvsError> {
+        o.resolve_aliases(&[("is_rainy", "rainy")])?;
+        if let Some(key) = ["fickle_passenger", "fickle_probability", "fickle"].into_iter().find(|k| o.get(k).is_some())
+        {
+            let error = GymError::SampleOnly {
+                key: key.to_string(),
+                why: "fickle_passenger changes the destination during step, outside the explicit model P".into(),
+            };
+            return Err(EnvsError::Gym { env: o.env().to_string(), error });
         }
-        Ok(o)
+        o.check_keys(&KEYS)?;
+        Ok(TaxiOptions {
+            is_rainy: o.bool_or("rainy", base.is_rainy)?,
+            rainy_probability: o.f64_or("rainy_probability", base.rainy_probability)?,
+            max_steps: o.steps_or("max_steps", base.max_steps)?,
+        })
+    }
+
+    /// Parse carrot-style options on top of `base` (`rainy=true,rainy_probability=0.9`).
+    pub fn parse_onto(base: TaxiOptions, text: &str) -> Result<Self, EnvsError> {
+        Self::from_options(base, Options::parse("taxi", text)?)
     }
 
     /// Parse carrot-style options on top of the defaults.
-    pub fn parse(text: &str) -> Result<Self, GymError> {
+    pub fn parse(text: &str) -> Result<Self, EnvsError> {
         Self::parse_onto(Self::default(), text)
     }
 }
