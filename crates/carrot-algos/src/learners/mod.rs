@@ -152,8 +152,8 @@ pub enum LearnError {
         need_actions: usize,
     },
     /// A hyperparameter outside its range.
-    #[error("{0}")]
-    Config(String),
+    #[error(transparent)]
+    Config(#[from] SettingError),
     /// A schedule outside its range.
     #[error(transparent)]
     Schedule(#[from] carrot_core::ScheduleError),
@@ -185,6 +185,52 @@ pub trait Learner: Agent + Sized {
     }
 }
 
+/// A learner's hyperparameter outside its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingError {
+    /// γ outside [0, 1].
+    #[error("the discount gamma must be in [0, 1], found {0}")]
+    Gamma(f64),
+    /// α's schedule reaches outside (0, 1].
+    #[error("the learning rate alpha must be in (0, 1], found {}", alpha_found(.schedule, *.lo, *.hi))]
+    Alpha {
+        /// The schedule.
+        schedule: carrot_core::Schedule,
+        /// Its least value.
+        lo: f64,
+        /// Its greatest value.
+        hi: f64,
+    },
+    /// UCB's c negative or not finite.
+    #[error("the UCB bonus weight c must be >= 0, found {0}")]
+    UcbC(f64),
+    /// Q0 not finite.
+    #[error("the initial Q value must be finite")]
+    InitialQ,
+    /// n of zero.
+    #[error("n (--n) must be at least 1")]
+    NZero,
+    /// n past [`MAX_N`].
+    #[error("n (--n) must be in 1..={max}, found {n}")]
+    NTooLarge {
+        /// The n given.
+        n: usize,
+        /// The cap.
+        max: usize,
+    },
+    /// λ outside [0, 1].
+    #[error("lambda must be in [0, 1], found {0}")]
+    Lambda(f64),
+}
+
+fn alpha_found(schedule: &carrot_core::Schedule, lo: f64, hi: f64) -> String {
+    if lo == hi {
+        format!("{lo}")
+    } else {
+        format!("{schedule} (from {lo} to {hi})")
+    }
+}
+
 /// The largest n of an n-step learner (`--n`): the window of pending
 /// pairs holds at most n of them. Raise it here for longer returns; a
 /// return that long is Monte Carlo control ([`mc`]) in all but name.
@@ -193,7 +239,7 @@ pub const MAX_N: usize = 1 << 16;
 /// Check n against [`MAX_N`].
 pub(crate) fn check_n(n: usize) -> Result<(), LearnError> {
     if n == 0 || n > MAX_N {
-        return Err(LearnError::Config(format!("n (--n) must be in 1..={MAX_N}, found {n}")));
+        return Err(SettingError::NTooLarge { n, max: MAX_N }.into());
     }
     Ok(())
 }

@@ -57,11 +57,25 @@ pub enum OfflineError {
     #[error("too large a table: {0}")]
     TooLarge(#[from] carrot_core::TableError),
     /// A hyperparameter outside its range.
-    #[error("{0}")]
-    Config(String),
+    #[error(transparent)]
+    Config(#[from] BatchSettingError),
     /// The model could not be built.
     #[error("the maximum-likelihood model is not valid: {0}")]
     Model(#[from] ModelError),
+}
+
+/// A batch learner's hyperparameter outside its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BatchSettingError {
+    /// α outside (0, 1].
+    #[error("alpha must be in (0, 1], found {0}")]
+    Alpha(f64),
+    /// γ outside [0, 1].
+    #[error("gamma must be in [0, 1], found {0}")]
+    Gamma(f64),
+    /// A negative (or NaN) tolerance, or an initial value that is not finite.
+    #[error("the tolerance must be >= 0 and the initial value finite")]
+    ToleranceOrInitial,
 }
 
 /// Which (state, action) pairs a log covers.
@@ -210,13 +224,13 @@ pub fn batch_q_learning(
     let (states, actions) = shape(log, spec);
     let gamma = config.gamma.unwrap_or(spec.discount);
     if !(config.alpha > 0.0 && config.alpha <= 1.0) {
-        return Err(OfflineError::Config(format!("alpha must be in (0, 1], found {}", config.alpha)));
+        return Err(BatchSettingError::Alpha(config.alpha).into());
     }
     if !(0.0..=1.0).contains(&gamma) {
-        return Err(OfflineError::Config(format!("gamma must be in [0, 1], found {gamma}")));
+        return Err(BatchSettingError::Gamma(gamma).into());
     }
     if config.tolerance.is_nan() || config.tolerance < 0.0 || !config.initial.is_finite() {
-        return Err(OfflineError::Config(String::from("the tolerance must be >= 0 and the initial value finite")));
+        return Err(BatchSettingError::ToleranceOrInitial.into());
     }
     let coverage = Coverage::of(log, states, actions)?;
     let mut q = QTable::new(

@@ -6,7 +6,7 @@ use carrot_core::{EnvSpec, EpisodeStats, Observe, QTable, Schedule};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
-use super::{LearnError, Settings, Traces};
+use super::{LearnError, SettingError, Settings, Traces};
 use crate::driver::Clock;
 
 /// The table and the settings every update rule shares.
@@ -44,7 +44,7 @@ impl Tabular {
         }
         let gamma = settings.gamma.unwrap_or(spec.discount);
         if !(0.0..=1.0).contains(&gamma) {
-            return Err(LearnError::Config(format!("the discount gamma must be in [0, 1], found {gamma}")));
+            return Err(SettingError::Gamma(gamma).into());
         }
         let known = observe.count(spec);
         let q = match initial {
@@ -209,8 +209,7 @@ pub fn max_ties(row: &[f64]) -> (f64, usize) {
 fn check(s: &Settings) -> Result<(), LearnError> {
     let (lo, hi) = s.alpha.range();
     if !(s.alpha.positive() && lo >= 0.0 && hi <= 1.0) {
-        let found = if lo == hi { format!("{lo}") } else { format!("{} (from {lo} to {hi})", s.alpha) };
-        return Err(LearnError::Config(format!("the learning rate alpha must be in (0, 1], found {found}")));
+        return Err(SettingError::Alpha { schedule: s.alpha, lo, hi }.into());
     }
     s.alpha.check("the learning rate alpha", 0.0, 1.0)?;
     match s.exploration {
@@ -218,18 +217,18 @@ fn check(s: &Settings) -> Result<(), LearnError> {
         Exploration::Softmax(t) => t.check("the temperature", 0.0, f64::MAX)?,
         Exploration::Ucb(c) => {
             if !(c.is_finite() && c >= 0.0) {
-                return Err(LearnError::Config(format!("the UCB bonus weight c must be >= 0, found {c}")));
+                return Err(SettingError::UcbC(c).into());
             }
         }
     }
     if !s.initial_q.is_finite() {
-        return Err(LearnError::Config("the initial Q value must be finite".into()));
+        return Err(SettingError::InitialQ.into());
     }
     if s.n == 0 {
-        return Err(LearnError::Config("n (--n) must be at least 1".into()));
+        return Err(SettingError::NZero.into());
     }
     if !(0.0..=1.0).contains(&s.lambda) {
-        return Err(LearnError::Config(format!("lambda must be in [0, 1], found {}", s.lambda)));
+        return Err(SettingError::Lambda(s.lambda).into());
     }
     Ok(())
 }

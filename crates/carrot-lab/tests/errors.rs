@@ -1,0 +1,57 @@
+//! What goes wrong in a run is a typed error, with the library's error as its source.
+
+use carrot_algos::learners::{LearnError, SettingError};
+use carrot_lab::{learn, ErrorKind, LabError, LearnOptions};
+
+fn model(spec: &str) -> carrot_lab::Model {
+    carrot_lab::model::resolve(spec, &Default::default()).unwrap()
+}
+
+#[test]
+fn a_learner_setting_out_of_range_is_a_typed_setting_error() {
+    let opts = LearnOptions { alpha: Some("1.5".into()), episodes: Some(5), ..Default::default() };
+    let e = learn(&model("delivery-grid"), &opts, 0).unwrap_err();
+    assert!(matches!(&e, LabError::Learn(LearnError::Config(SettingError::Alpha { lo, .. })) if *lo == 1.5), "{e:?}");
+    assert_eq!(e.to_string(), "the learning rate alpha must be in (0, 1], found 1.5");
+    assert_eq!(e.kind(), ErrorKind::Usage);
+    let opts = LearnOptions { lambda: Some(2.0), algorithm: Some("q-lambda".into()), ..Default::default() };
+    let e = learn(&model("delivery-grid"), &opts, 0).unwrap_err();
+    assert!(matches!(&e, LabError::Learn(LearnError::Config(SettingError::Lambda(l))) if *l == 2.0), "{e:?}");
+}
+
+#[test]
+fn an_unknown_environment_suggests_the_closest_builtin() {
+    let e = carrot_lab::model::resolve("delivery-gird", &Default::default()).unwrap_err();
+    assert!(matches!(&e, LabError::UnknownEnvironment { hint: Some("delivery-grid"), .. }), "{e:?}");
+    assert_eq!(e.kind(), ErrorKind::Usage);
+    let e = carrot_lab::model::resolve("frozen-lake:mapp=4x4", &Default::default()).unwrap_err();
+    assert!(matches!(&e, LabError::Env(carrot_envs::EnvsError::UnknownOption { hint: Some("map"), .. })), "{e:?}");
+}
+
+#[test]
+fn an_episode_budget_of_zero_or_two_budgets_are_usage_errors() {
+    let m = model("grid4x4");
+    let zero = LearnOptions { episodes: Some(0), ..Default::default() };
+    assert!(matches!(learn(&m, &zero, 0), Err(LabError::EmptyBudget)));
+    let both = LearnOptions { episodes: Some(3), steps: Some(3), ..Default::default() };
+    assert!(matches!(learn(&m, &both, 0), Err(LabError::TwoBudgets)));
+}
+
+#[test]
+fn a_run_stopped_by_its_observer_is_interrupted_after_the_episode_in_progress() {
+    struct StopAt(u64, u64);
+    impl carrot_core::Observer for StopAt {
+        fn observe(&mut self, e: &carrot_core::Event) {
+            if let carrot_core::Event::Episode(_) = e {
+                self.0 += 1;
+            }
+        }
+        fn should_stop(&self) -> bool {
+            self.0 >= self.1
+        }
+    }
+    let opts = LearnOptions { episodes: Some(100), ..Default::default() };
+    let e = carrot_lab::learn_observed(&model("delivery-grid"), &opts, 0, &mut StopAt(0, 3)).unwrap_err();
+    assert!(matches!(e, LabError::Interrupted { episodes: 3, .. }), "{e:?}");
+    assert_eq!(e.kind(), ErrorKind::Interrupted);
+}
