@@ -104,6 +104,42 @@ pub enum CliError {
     /// A sampling run that could not start (exit code 4).
     #[error(transparent)]
     Sampling(RunError),
+    /// A file that could not be read, or read as what it should be (exit code 3).
+    #[error("{file}: {source}")]
+    InvalidFile {
+        /// The file.
+        file: String,
+        /// Why: the system's or the reader's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A file that could not be written (exit code 1).
+    #[error("{file}: {source}")]
+    WriteFile {
+        /// The file.
+        file: String,
+        /// The system's reason.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A picture that could not be drawn (exit code 1).
+    #[error("{what}: {source}")]
+    Draw {
+        /// What was being drawn.
+        what: String,
+        /// Why.
+        #[source]
+        source: carrot_plot::PlotError,
+    },
+    /// A generated model that cannot be built from the flags given (exit code 2).
+    #[error("generate {what}: {source}")]
+    Generate {
+        /// The generator.
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: carrot_core::ModelError,
+    },
     /// A table that could not be graded (exit code 3).
     #[error(transparent)]
     Grade(#[from] carrot_lab::grading::GradeError),
@@ -142,6 +178,13 @@ impl CliError {
     pub fn unconverged(m: impl Into<String>) -> CliError {
         CliError::Unconverged(m.into())
     }
+    /// `file` could not be read, or read as what it should be.
+    pub fn invalid_file(
+        file: impl std::fmt::Display,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> CliError {
+        CliError::InvalidFile { file: file.to_string(), source: source.into() }
+    }
     /// A planner's failure on `env`.
     pub fn plan(env: impl Into<String>, source: PlanError) -> CliError {
         CliError::Plan { env: env.into(), source }
@@ -150,13 +193,15 @@ impl CliError {
     /// The exit code.
     pub fn code(&self) -> i32 {
         match self {
-            CliError::Usage(_) => EXIT_USAGE,
-            CliError::Input(_) | CliError::Read(_) | CliError::Grade(_) => EXIT_INPUT,
+            CliError::Usage(_) | CliError::Generate { .. } => EXIT_USAGE,
+            CliError::Input(_) | CliError::Read(_) | CliError::Grade(_) | CliError::InvalidFile { .. } => EXIT_INPUT,
             CliError::Runtime(_)
             | CliError::Rollout(_)
             | CliError::Threads(_)
             | CliError::Trace(_)
             | CliError::Serve(_)
+            | CliError::WriteFile { .. }
+            | CliError::Draw { .. }
             | CliError::Io(_) => EXIT_RUNTIME,
             CliError::Interrupted(_) => EXIT_INTERRUPTED,
             CliError::Unconverged(_) => EXIT_UNCONVERGED,

@@ -134,7 +134,7 @@ fn kind_of(path: &Path) -> Result<FileKind> {
     if ext == "npy" {
         return Ok(FileKind::QTable);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(path.display(), e))?;
     match ext.as_str() {
         "csv" => {
             let header: Vec<String> =
@@ -212,7 +212,7 @@ fn map_pairs(m: &Mdp, pairs: &[(String, String)], file: &str) -> Result<Vec<usiz
 
 fn read_timed(m: &Mdp, path: &Path) -> Result<TimedPolicy> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(&file, e))?;
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     // rows[s] = actions at t = 0.., as (state name, action names)
     let mut rows: Vec<(String, Vec<String>)> = Vec::new();
@@ -303,7 +303,7 @@ fn probability(file: &str, at: &str, text: &str) -> Result<f64> {
 /// Read a stochastic policy file (see the module documentation) for model `m`.
 fn read_stochastic(m: &Mdp, path: &Path) -> Result<StochasticPolicy> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(&file, e))?;
     let mut written: Vec<Written> = Vec::new();
     match kind_of(path)? {
         FileKind::StochasticJson => {
@@ -412,7 +412,7 @@ fn read_stochastic(m: &Mdp, path: &Path) -> Result<StochasticPolicy> {
     }
     // terminal states take no action; any distribution will do
     let rows: Vec<Vec<(usize, f64)>> = rows.into_iter().map(|r| r.unwrap_or_else(|| vec![(0, 1.0)])).collect();
-    StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::input(format!("{file}: {e}")))
+    StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::invalid_file(file, e))
 }
 
 pub fn run(args: EvaluatePolicyArgs) -> Result<()> {

@@ -171,14 +171,14 @@ pub fn run(args: GenerateArgs) -> Result<()> {
             let format = out_format(&a.out)?;
             check_size(a.states, a.actions, a.successors, format)?;
             let m = carrot_envs::generate::random(a.states, a.actions, a.successors, a.seed)
-                .map_err(|e| CliError::usage(format!("generate random: {e}")))?;
+                .map_err(|source| CliError::Generate { what: "random", source })?;
             (m, a.out, a.discount)
         }
         GenerateModel::Forest(a) => {
             let format = out_format(&a.out)?;
             check_size(a.states, 2, 2.min(a.states), format)?;
             let m = carrot_envs::generate::forest(a.states, a.r1, a.r2, a.p)
-                .map_err(|e| CliError::usage(format!("generate forest: {e}")))?;
+                .map_err(|source| CliError::Generate { what: "forest", source })?;
             (m, a.out, a.discount)
         }
     };

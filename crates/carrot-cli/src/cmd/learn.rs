@@ -144,7 +144,7 @@ fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
     let format = carrot_plot::ImageFormat::of_path(path)
         .ok_or_else(|| CliError::usage(format!("--plot {}: expected .png or .svg", path.display())))?;
     let bytes = carrot_plot::render(&plot, format, None, &carrot_plot::PlotLimits::default())
-        .map_err(|e| CliError::runtime(format!("cannot draw {}: {e}", path.display())))?;
+        .map_err(|source| CliError::Draw { what: format!("cannot draw {}", path.display()), source })?;
     crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 

@@ -252,7 +252,7 @@ fn batch(log: &[Transition], spec: &EnvSpec, gamma: f64, args: &LearnArgs, file:
         initial: args.learner.initial_q.unwrap_or(0.0),
         harmonic,
     };
-    let o = batch_q_learning(log, spec, &config).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    let o = batch_q_learning(log, spec, &config).map_err(|e| CliError::invalid_file(file, e))?;
     let rate = if harmonic {
         format!("alpha {}/k in sweep k (the log is stochastic)", config.alpha)
     } else {
@@ -287,7 +287,7 @@ fn batch(log: &[Transition], spec: &EnvSpec, gamma: f64, args: &LearnArgs, file:
 }
 
 fn model_based(log: &[Transition], spec: &EnvSpec, gamma: f64, file: &str) -> Result<Learned> {
-    let ce = certainty_equivalence(log, spec, Some(gamma)).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    let ce = certainty_equivalence(log, spec, Some(gamma)).map_err(|e| CliError::invalid_file(file, e))?;
     let settings = ValueIteration::default();
     let sol = value_iteration(&ce.mdp, &settings)
         .map_err(|e| CliError::plan("value iteration on the maximum-likelihood model", e))?;

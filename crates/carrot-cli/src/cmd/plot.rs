@@ -60,13 +60,13 @@ pub fn run(args: PlotArgs) -> Result<()> {
     }
     let mut files = Vec::with_capacity(args.files.len());
     for (i, path) in args.files.iter().enumerate() {
-        let f = read::read_path(path, &ReadLimits::default())
-            .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+        let f = read::read_path(path, &ReadLimits::default()).map_err(|e| CliError::invalid_file(path.display(), e))?;
         let label = args.labels.get(i).cloned().unwrap_or_else(|| compose::label_of_path(path));
         files.push((label, f));
     }
     let plot = compose::files_plot(files, y, args.window, args.title.as_deref());
     let bytes = render(&plot, format, Some((args.width, args.height)), &PlotLimits::default())
         .map_err(|e| CliError::usage(format!("cannot draw {}: {e}", args.out.display())))?;
-    std::fs::write(&args.out, bytes).map_err(|e| CliError::runtime(format!("{}: {e}", args.out.display())))
+    std::fs::write(&args.out, bytes)
+        .map_err(|source| CliError::WriteFile { file: args.out.display().to_string(), source })
 }

@@ -68,7 +68,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             .map(|p| {
                 read::read_path(p, &ReadLimits::default())
                     .map(|f| (compose::label_of_path(p), f))
-                    .map_err(|e| CliError::input(format!("{}: {e}", p.display())))
+                    .map_err(|e| CliError::invalid_file(p.display(), e))
             })
             .collect()
     };
@@ -147,7 +147,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             },
             &limits,
         )
-        .map_err(|e| CliError::runtime(format!("drawing {}: {e}", path.display())))?;
+        .map_err(|source| CliError::Draw { what: format!("drawing {}", path.display()), source })?;
         sections.push(section);
     }
     if !runs.is_empty() || !curves.is_empty() {
@@ -155,7 +155,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             SectionInput { title: "Learning curves".into(), mdp: Some(&mdp), runs, curves, ..SectionInput::default() },
             &limits,
         )
-        .map_err(|e| CliError::runtime(format!("drawing the learning curves: {e}")))?;
+        .map_err(|source| CliError::Draw { what: "drawing the learning curves".into(), source })?;
         sections.push(section);
     }
     let report = Report {
@@ -163,5 +163,6 @@ pub fn run(args: ReportArgs) -> Result<()> {
         subtitle: format!("{} Q-table(s) on {}", args.qfiles.len(), mdp.name()),
         sections,
     };
-    std::fs::write(&args.out, report.to_html()).map_err(|e| CliError::runtime(format!("{}: {e}", args.out.display())))
+    std::fs::write(&args.out, report.to_html())
+        .map_err(|source| CliError::WriteFile { file: args.out.display().to_string(), source })
 }
