@@ -231,10 +231,15 @@ impl Experiment {
     /// Read an experiment from a JSON object with the keys of the TOML schema
     /// (`config` a list of objects); relative model paths are found from the current directory.
     pub fn from_json(value: &serde_json::Value) -> Result<Experiment, LabError> {
+        Experiment::from_json_in(value, Path::new(""))
+    }
+
+    /// [`Experiment::from_json`], with relative model paths found from `base_dir`.
+    pub fn from_json_in(value: &serde_json::Value, base_dir: &Path) -> Result<Experiment, LabError> {
         let name = "experiment";
         let file: File = serde_json::from_value(value.clone())
             .map_err(|source| LabError::ExperimentJson { file: name.to_string(), source })?;
-        Experiment::build(file, name, Path::new(""))
+        Experiment::build(file, name, base_dir)
     }
 
     fn build(file: File, name: &str, base_dir: &Path) -> Result<Experiment, LabError> {

@@ -55,3 +55,28 @@ fn a_run_stopped_by_its_observer_is_interrupted_after_the_episode_in_progress() 
     assert!(matches!(e, LabError::Interrupted { episodes: 3, .. }), "{e:?}");
     assert_eq!(e.kind(), ErrorKind::Interrupted);
 }
+
+#[test]
+fn an_experiment_config_with_an_unknown_key_names_the_config_and_the_key() {
+    use carrot_lab::experiment::Experiment;
+    let text = "envs = [\"delivery-grid\"]\n[[config]]\nalgorithm = \"sarsa\"\n[[config]]\nalpah = 0.1\n";
+    let e = Experiment::from_toml_named(text, "x.toml", std::path::Path::new("")).unwrap_err();
+    assert!(matches!(&e, LabError::ExperimentConfig { index: 2, .. }), "{e:?}");
+    assert!(e.to_string().starts_with("x.toml: config 2: unknown field `alpah`"), "{e}");
+    assert_eq!(e.kind(), ErrorKind::Input);
+    let json = serde_json::json!({"envs": ["delivery-grid"], "seeds": "0..100000", "config": [{"alpha": [0.1, 0.2]}]});
+    let e = Experiment::from_json(&json).unwrap_err();
+    assert!(matches!(&e, LabError::ExperimentTooLarge { runs: 200_000, .. }), "{e:?}");
+    let e = Experiment::from_json(&serde_json::json!({"envs": [], "config": []})).unwrap_err();
+    assert!(matches!(&e, LabError::ExperimentEmpty { .. }), "{e:?}");
+}
+
+#[test]
+fn a_seed_range_past_the_cap_is_refused_before_it_is_expanded() {
+    use carrot_lab::training::{parse_seeds, MAX_SEEDS};
+    // 2^64 - 1 seeds would be 128 EiB of seeds if the range were collected first
+    let e = parse_seeds("0..18446744073709551615").unwrap_err();
+    assert!(matches!(e, LabError::TooManySeeds { max: MAX_SEEDS, .. }), "{e:?}");
+    assert_eq!(parse_seeds("3..6").unwrap(), [3, 4, 5]);
+    assert!(matches!(parse_seeds("5..5"), Err(LabError::NoSeeds { .. })));
+}
