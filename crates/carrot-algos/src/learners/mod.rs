@@ -225,6 +225,9 @@ pub enum SettingError {
     /// λ outside [0, 1].
     #[error("lambda must be in [0, 1], found {0}")]
     Lambda(f64),
+    /// A learner that starts from its settings, given a table to start from.
+    #[error("{0} starts from q0 (--initial-q), not from a Q-table")]
+    NoInitialTable(&'static str),
 }
 
 fn alpha_found(schedule: &carrot_core::Schedule, lo: f64, hi: f64) -> String {

@@ -402,7 +402,7 @@ impl<const SARSA: bool> Learner for TileCoded<SARSA> {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
         super::tabular::check(s)?;
         if initial.is_some() {
-            return Err(LearnError::Config("tile coding starts from q0 (--initial-q), not from a Q-table".into()));
+            return Err(super::SettingError::NoInitialTable("tile coding").into());
         }
         let na = spec.actions;
         if na == 0 {
@@ -410,7 +410,7 @@ impl<const SARSA: bool> Learner for TileCoded<SARSA> {
         }
         let gamma = s.gamma.unwrap_or(spec.discount);
         if !(0.0..=1.0).contains(&gamma) {
-            return Err(LearnError::Config(format!("the discount gamma must be in [0, 1], found {gamma}")));
+            return Err(super::SettingError::Gamma(gamma).into());
         }
         Ok(TileCoded {
             actions: na,
