@@ -499,15 +499,22 @@ pub struct Covered {
 impl Covered {
     /// The sentence the report prints.
     pub fn sentence(&self) -> String {
-        let left = match self.left {
-            0 => String::new(),
-            n => format!("; {n} still had fewer when the pass reached its cap"),
-        };
+        let pairs = |n: usize| if n == 1 { "1 pair".to_string() } else { format!("{n} pairs") };
+        if self.left == 0 {
+            return format!(
+                "then {} episodes from exploring starts covered the {} tried fewer than {} times",
+                self.episodes,
+                pairs(self.pairs),
+                self.min_visits
+            );
+        }
         format!(
-            "then {} episodes from exploring starts covered the {} tried fewer than {} times{left}",
+            "then {} episodes from exploring starts (the most a covering pass runs: as many as the run's) brought {} of the {} tried fewer than {} times up to it; {} still short (--episodes or --start exploring covers more)",
             self.episodes,
-            if self.pairs == 1 { "1 pair".to_string() } else { format!("{} pairs", self.pairs) },
-            self.min_visits
+            self.pairs - self.left.min(self.pairs),
+            pairs(self.pairs),
+            self.min_visits,
+            self.left
         )
     }
 
