@@ -211,23 +211,12 @@ impl Env for MdpEnv<'_> {
         Ok(Reset { state: self.state, percept: self.mdp.num_percepts().map(|_| self.state) })
     }
 
-    #[inline]
+    #[inline(always)]
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError> {
-        if !self.running {
-            return Err(EnvError::new("step called before reset or after the episode ended"));
-        }
-        if action >= self.mdp.num_actions() {
-            return Err(EnvError::new(format!(
-                "action {action} is out of range: the environment has actions 0..{}",
-                self.mdp.num_actions()
-            )));
-        }
         let s = self.state;
-        if self.mdp.is_terminal(s) {
-            // Only a start distribution that puts mass on a terminal state gets here.
-            return Err(EnvError::new(format!(
-                "state {s} is terminal (the start distribution begins the episode there): no action can be taken"
-            )));
+        // One test on the hot path; which check failed is worked out off it.
+        if !self.running || action >= self.mdp.num_actions() || self.mdp.is_terminal(s) {
+            return Err(self.refusal(action));
         }
         let u: f64 = rng.random();
         let k = self.mdp.sample_index(s, action, u);
@@ -246,8 +235,31 @@ impl Env for MdpEnv<'_> {
         })
     }
 
+    #[inline]
     fn text(&self) -> &str {
         self.last.map_or("", |k| self.mdp.text(k))
+    }
+}
+
+impl MdpEnv<'_> {
+    /// Why a step of `action` is refused (called only when it is).
+    #[cold]
+    #[inline(never)]
+    fn refusal(&self, action: usize) -> EnvError {
+        let s = self.state;
+        if !self.running {
+            EnvError::new("step called before reset or after the episode ended")
+        } else if action >= self.mdp.num_actions() {
+            EnvError::new(format!(
+                "action {action} is out of range: the environment has actions 0..{}",
+                self.mdp.num_actions()
+            ))
+        } else {
+            // Only a start distribution that puts mass on a terminal state gets here.
+            EnvError::new(format!(
+                "state {s} is terminal (the start distribution begins the episode there): no action can be taken"
+            ))
+        }
     }
 }
 
@@ -309,10 +321,10 @@ impl<E: Env> Env for TimeLimit<E> {
         Ok(r)
     }
 
-    #[inline]
+    #[inline(always)]
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError> {
         if self.done {
-            return Err(EnvError::new("step called before reset or after the episode ended"));
+            return Err(ended());
         }
         let mut step = self.env.step(action, rng)?;
         self.elapsed += 1;
@@ -323,9 +335,17 @@ impl<E: Env> Env for TimeLimit<E> {
         Ok(step)
     }
 
+    #[inline]
     fn text(&self) -> &str {
         self.env.text()
     }
+}
+
+/// The error of a step taken before a reset or after the episode ended.
+#[cold]
+#[inline(never)]
+fn ended() -> EnvError {
+    EnvError::new("step called before reset or after the episode ended")
 }
 
 impl<E: Env + ?Sized> Env for &mut E {
@@ -335,10 +355,11 @@ impl<E: Env + ?Sized> Env for &mut E {
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Reset, EnvError> {
         (**self).reset(rng)
     }
-    #[inline]
+    #[inline(always)]
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Result<Step, EnvError> {
         (**self).step(action, rng)
     }
+    #[inline]
     fn text(&self) -> &str {
         (**self).text()
     }

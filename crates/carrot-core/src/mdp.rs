@@ -516,10 +516,10 @@ impl Mdp {
     pub fn sample_index(&self, s: usize, a: usize, u: f64) -> usize {
         let r = self.range(s, a);
         let mut acc = 0.0;
-        for k in r.clone() {
-            acc += self.prob[k];
+        for (i, &p) in self.prob[r.clone()].iter().enumerate() {
+            acc += p;
             if acc > u {
-                return k;
+                return r.start + i;
             }
         }
         r.start

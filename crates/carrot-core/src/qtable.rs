@@ -174,10 +174,12 @@ impl QTable {
         &self.action_names
     }
     /// All values, row-major.
+    #[inline]
     pub fn values(&self) -> &[f64] {
         &self.values
     }
     /// All values, mutable.
+    #[inline]
     pub fn values_mut(&mut self) -> &mut [f64] {
         &mut self.values
     }
@@ -192,7 +194,7 @@ impl QTable {
         self.values[s * self.actions + a] = v;
     }
     /// The row of `s`.
-    #[inline]
+    #[inline(always)]
     pub fn row(&self, s: usize) -> &[f64] {
         &self.values[s * self.actions..(s + 1) * self.actions]
     }
@@ -202,7 +204,7 @@ impl QTable {
         &mut self.values[s * self.actions..(s + 1) * self.actions]
     }
     /// max_a Q(s, a).
-    #[inline]
+    #[inline(always)]
     pub fn max(&self, s: usize) -> f64 {
         self.row(s).iter().copied().fold(f64::NEG_INFINITY, f64::max)
     }
@@ -247,23 +249,31 @@ pub fn argmax_first(row: &[f64]) -> usize {
 /// Index of the largest value, ties broken uniformly at random. Draws one
 /// number only when there is a tie. NaN values are never chosen unless every
 /// value is NaN (then 0).
-#[inline]
+#[inline(always)]
 pub fn argmax_random_ties<R: Rng + ?Sized>(row: &[f64], rng: &mut R) -> usize {
     let mut best = first_number(row);
-    let mut ties = 1u32;
+    let Some(&first) = row.get(best) else {
+        return best;
+    };
+    let (mut m, mut ties) = (first, 1u32);
     for (i, &v) in row.iter().enumerate().skip(best + 1) {
-        if v > row[best] {
-            best = i;
-            ties = 1;
-        } else if v == row[best] {
+        if v > m {
+            (best, m, ties) = (i, v, 1);
+        } else if v == m {
             ties += 1;
         }
     }
     if ties == 1 {
         return best;
     }
+    pick_tie(row, best, m, ties, rng)
+}
+
+/// The tie of `argmax_random_ties`: one draw picks among the `ties` values
+/// equal to `m` from index `best` (the first of them) on.
+#[inline(never)]
+fn pick_tie<R: Rng + ?Sized>(row: &[f64], best: usize, m: f64, ties: u32, rng: &mut R) -> usize {
     let mut pick = rng.random_range(0..ties);
-    let m = row[best];
     for (i, &v) in row.iter().enumerate().skip(best) {
         if v == m {
             if pick == 0 {

@@ -110,7 +110,7 @@ impl Explorer {
     }
 
     /// Choose an action in state `s`, whose values are `row`.
-    #[inline]
+    #[inline(always)]
     pub fn choose<R: Rng + ?Sized>(&mut self, row: &[f64], s: usize, clock: &Clock, rng: &mut R) -> usize {
         match self.kind {
             Exploration::EpsilonGreedy(schedule) => {
@@ -122,28 +122,43 @@ impl Explorer {
                     argmax_random_ties(row, rng)
                 }
             }
-            Exploration::Softmax(schedule) => {
-                let tau = self.param(schedule, clock, s);
-                softmax_into(row, tau, &mut self.buf);
-                let u: f64 = rng.random();
-                sample(&self.buf, u)
-            }
-            Exploration::Ucb(c) => {
-                let base = s * self.actions;
-                if base + self.actions > self.counts.len() {
-                    self.counts.resize(base + self.actions, 0);
-                }
-                let n_s: u64 = self.counts[base..base + self.actions].iter().sum();
-                let ln = ((n_s + 1) as f64).ln();
-                for (a, b) in self.buf.iter_mut().enumerate() {
-                    let n = self.counts[base + a];
-                    *b = if n == 0 { f64::INFINITY } else { row[a] + c * (ln / n as f64).sqrt() };
-                }
-                let a = argmax_random_ties(&self.buf, rng);
-                self.count(s, Some(a));
-                a
-            }
+            Exploration::Softmax(schedule) => self.softmax(schedule, row, s, clock, rng),
+            Exploration::Ucb(c) => self.ucb(c, row, s, rng),
         }
+    }
+
+    /// Softmax's choice: `P(a) ∝ exp(Q(s, a) / τ)`, one uniform draw.
+    #[inline(never)]
+    fn softmax<R: Rng + ?Sized>(
+        &mut self,
+        schedule: Schedule,
+        row: &[f64],
+        s: usize,
+        clock: &Clock,
+        rng: &mut R,
+    ) -> usize {
+        let tau = self.param(schedule, clock, s);
+        softmax_into(row, tau, &mut self.buf);
+        let u: f64 = rng.random();
+        sample(&self.buf, u)
+    }
+
+    /// UCB's choice: the largest `Q(s, a) + c sqrt(ln N(s) / N(s, a))`, untried actions first.
+    #[inline(never)]
+    fn ucb<R: Rng + ?Sized>(&mut self, c: f64, row: &[f64], s: usize, rng: &mut R) -> usize {
+        let base = s * self.actions;
+        if base + self.actions > self.counts.len() {
+            self.counts.resize(base + self.actions, 0);
+        }
+        let n_s: u64 = self.counts[base..base + self.actions].iter().sum();
+        let ln = ((n_s + 1) as f64).ln();
+        for (a, b) in self.buf.iter_mut().enumerate() {
+            let n = self.counts[base + a];
+            *b = if n == 0 { f64::INFINITY } else { row[a] + c * (ln / n as f64).sqrt() };
+        }
+        let a = argmax_random_ties(&self.buf, rng);
+        self.count(s, Some(a));
+        a
     }
 
     /// `Σ_a π(a|s) Q(s, a)` under the strategy as it stands (the expectation

@@ -236,7 +236,7 @@ impl<O: Observer + ?Sized> Observer for Record<'_, O> {
         }
         self.inner.observe(event);
     }
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, e: &carrot_core::Experience<'_>) {
         self.inner.step(e);
     }
@@ -256,19 +256,19 @@ impl<O: Observer + ?Sized> Observer for Record<'_, O> {
 struct Learning<L>(L);
 
 impl<L: Learner> Agent for Learning<L> {
-    #[inline]
+    #[inline(always)]
     fn start<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) {
         self.0.start(clock, obs, rng)
     }
-    #[inline]
+    #[inline(always)]
     fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
         self.0.act(clock, obs, rng)
     }
-    #[inline]
+    #[inline(always)]
     fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, exp: &carrot_core::Experience<'_>, rng: &mut R) {
         self.0.update(clock, exp, rng)
     }
-    #[inline]
+    #[inline(always)]
     fn finish<R: Rng + ?Sized>(&mut self, clock: &Clock, stats: &mut EpisodeStats, rng: &mut R) {
         self.0.finish(clock, stats, rng)
     }

@@ -41,12 +41,12 @@ pub struct QLearning {
 }
 
 impl Agent for QLearning {
-    #[inline]
+    #[inline(always)]
     fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
         self.t.choose(clock, obs, rng)
     }
 
-    #[inline]
+    #[inline(always)]
     fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, _rng: &mut R) {
         let bootstrap = if e.terminated { 0.0 } else { self.t.gamma * self.t.max(e.next_obs) };
         let sa = e.obs * self.t.actions + e.action;

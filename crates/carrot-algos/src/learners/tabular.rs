@@ -84,7 +84,7 @@ impl Tabular {
     }
 
     /// The behaviour policy's action in `s`.
-    #[inline]
+    #[inline(always)]
     pub fn choose<R: Rng + ?Sized>(&mut self, clock: &Clock, s: usize, rng: &mut R) -> usize {
         self.explorer.choose(self.q.row(s), s, clock, rng)
     }
@@ -110,7 +110,7 @@ impl Tabular {
     }
 
     /// α for an update of the pair `sa` (`s * actions + a`), counting the visit when α is counted per visit.
-    #[inline]
+    #[inline(always)]
     pub fn alpha(&mut self, clock: &Clock, sa: usize) -> f64 {
         let n = match self.visits.get_mut(sa) {
             Some(n) => {
@@ -140,7 +140,7 @@ impl Tabular {
     }
 
     /// `Q(sa) += α(sa) * delta`, recording |delta| for the episode's statistics.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&mut self, clock: &Clock, sa: usize, delta: f64) {
         let alpha = self.alpha(clock, sa);
         self.q.values_mut()[sa] += alpha * delta;
@@ -148,14 +148,14 @@ impl Tabular {
     }
 
     /// Record one TD error.
-    #[inline]
+    #[inline(always)]
     pub fn td(&mut self, delta: f64) {
         self.td_sum += delta.abs();
         self.td_count += 1;
     }
 
     /// `max_a Q(s, a)`.
-    #[inline]
+    #[inline(always)]
     pub fn max(&self, s: usize) -> f64 {
         self.q.max(s)
     }
@@ -277,7 +277,7 @@ impl Eligibility {
     /// `q(p) += step(p) * e(p)` and then `e(p) *= decay`, for every pair `p`
     /// with a trace; traces that fall below [`TRACE_MIN`] (all of them when
     /// `decay` is 0) are dropped.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&mut self, q: &mut [f64], step: impl Fn(usize) -> f64, decay: f64) {
         let mut i = 0;
         while i < self.active.len() {
