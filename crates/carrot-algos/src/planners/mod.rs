@@ -15,7 +15,9 @@
 //!   solve) or iteratively to a tolerance.
 //! * [`value_iteration`](mod@value_iteration): Jacobi (parallel, bit-identical whatever the thread
 //!   count) and Gauss-Seidel sweeps, stopping on a residual bound that
-//!   guarantees `||V - V*||_inf <= ε`.
+//!   guarantees `||V - V*||_inf <= ε`; [`SpanValueIteration`], the option that
+//!   stops on the span seminorm with MacQueen's bounds (the same guarantee,
+//!   far fewer sweeps on fast-mixing models).
 //! * [`policy_iteration`]: policy iteration and modified policy iteration.
 //! * [`finite_horizon`]: backward induction under a time limit, with a policy
 //!   that depends on the time step.
@@ -42,7 +44,7 @@ use thiserror::Error;
 pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon};
 pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluation};
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
-pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, ValueIteration};
+pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, SpanValueIteration, ValueIteration};
 
 /// Why a planner failed.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -246,6 +248,10 @@ pub enum Converged {
     Estimate,
     /// Policy iteration: an improvement step changed no action.
     PolicyStable,
+    /// 0 < γ < 1, [`SpanValueIteration`]: the span of a sweep's change fell
+    /// below `ε (1 - γ) / γ`, and the values are MacQueen's midpoint, so
+    /// `||V - V*||_∞ < ε/2` (a guarantee).
+    Span,
 }
 
 /// The order in which a sweep updates states.

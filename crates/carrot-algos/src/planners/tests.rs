@@ -567,3 +567,46 @@ fn every_planner_through_the_trait_agrees_on_v_star_of_delivery_grid_and_reports
         assert_eq!(sol.policy.0[0], pi.policy.0[0]);
     }
 }
+
+#[test]
+fn the_span_rule_keeps_the_residual_rules_guarantee_in_fewer_sweeps() {
+    // Against V* to 1e-13 (the residual rule with a tiny ε) and the exact value of the policy.
+    let cases = [
+        (random(3000, 4, 6, 1).unwrap(), None),
+        (random(500, 3, 2, 7).unwrap(), None),
+        (forest(3, 4.0, 2.0, 0.1).unwrap(), Some(0.9)),
+    ];
+    for (m, discount) in cases {
+        let tight = ValueIteration { tolerance: 1e-13, discount, ..Default::default() }.solve(&m, &mut ()).unwrap();
+        let residual = ValueIteration { discount, ..Default::default() }.solve(&m, &mut ()).unwrap();
+        let span = SpanValueIteration(ValueIteration { discount, ..Default::default() }).solve(&m, &mut ()).unwrap();
+        assert_eq!(span.stop, Stop::Converged(Converged::Span), "{}", m.name());
+        assert!(span.iterations < residual.iterations, "{}: {} vs {}", m.name(), span.iterations, residual.iterations);
+        let gap = span.values.iter().zip(&tight.values).fold(0.0f64, |g, (a, b)| g.max((a - b).abs()));
+        assert!(gap < 0.5e-8, "{}: ||V - V*|| = {gap:e}", m.name());
+        assert_eq!(span.policy, tight.policy, "{}", m.name());
+        let exact = evaluate_exact(&m, &span.policy, discount).unwrap();
+        let off = span.values.iter().zip(&exact.values).fold(0.0f64, |g, (a, b)| g.max((a - b).abs()));
+        assert!(off < 1e-8, "{}: {off:e}", m.name());
+    }
+    // pymdptoolbox's forest under PolicyIteration(P, R, 0.9): V = (26.244, 29.484, 33.484)
+    let m = forest(3, 4.0, 2.0, 0.1).unwrap();
+    let span =
+        SpanValueIteration(ValueIteration { discount: Some(0.9), ..Default::default() }).solve(&m, &mut ()).unwrap();
+    for (v, e) in span.values.iter().zip([26.244, 29.484, 33.484]) {
+        assert!(close(*v, e, 1e-8), "{:?}", span.values);
+    }
+}
+
+#[test]
+fn the_span_rule_refuses_terminating_outcomes_gauss_seidel_and_discounts_outside_zero_one() {
+    let refused = |m: &Mdp, vi: ValueIteration| {
+        matches!(SpanValueIteration(vi).solve(m, &mut ()), Err(PlanError::InvalidSetting(_)))
+    };
+    assert!(refused(&bellman_exercise(), ValueIteration::default()));
+    let m = random(50, 2, 3, 1).unwrap();
+    assert!(refused(&m, ValueIteration { sweep: Sweep::GaussSeidel, ..Default::default() }));
+    assert!(refused(&m, ValueIteration { discount: Some(1.0), ..Default::default() }));
+    assert!(refused(&m, ValueIteration { discount: Some(0.0), ..Default::default() }));
+    assert!(SpanValueIteration(ValueIteration::default()).solve(&m, &mut ()).is_ok());
+}

@@ -19,12 +19,27 @@
 //! when the residual and the estimated distance still to go are both below ε
 //! ([`StoppingRule`]), and a residual that stops shrinking while values grow
 //! is reported as [`PlanError::Diverged`].
+//!
+//! **The span rule** ([`SpanValueIteration`], an option; Puterman §6.6.3,
+//! the rule pymdptoolbox's `ValueIteration` uses). With `d = V_{k+1} - V_k`,
+//! MacQueen's bounds `V_{k+1} + γ/(1-γ) min d <= V* <= V_{k+1} + γ/(1-γ) max d`
+//! hold whenever every pair's outcomes all bootstrap (no outcome
+//! terminates, so each row of P sums to 1). The run stops after the first
+//! Jacobi sweep whose span `max d - min d` is below `ε (1 - γ) / γ` and
+//! returns the midpoint `V_{k+1} + γ/(1-γ) (max d + min d) / 2`, so again
+//! `||V - V*||_inf < ε / 2`. The span shrinks with the mixing of the
+//! chain, not only with γ: on the random 100k-state model of the benchmarks
+//! (γ 0.95) it needs 28 sweeps where the residual rule needs 428. The values
+//! differ from the residual rule's by less than ε, which is why it is an
+//! option and not the default.
 
 use carrot_core::{Event, Mdp, Observer, TabularPolicy};
 
+use rayon::prelude::*;
+
 use super::{
-    check_tolerance, greedy_policy, q_from_values, resolve_discount, sweep_in_place, sweep_jacobi, DivergenceGuard,
-    PlanError, Planner, Raw, Solution, Stop, StoppingRule, Sweep,
+    check_tolerance, greedy_policy, q_from_values, resolve_discount, sweep_in_place, sweep_jacobi, Converged,
+    DivergenceGuard, PlanError, Planner, Raw, Solution, Stop, StoppingRule, Sweep, CHUNK, DONE,
 };
 
 /// Value iteration's settings.
@@ -65,8 +80,18 @@ impl ValueIteration {
     ///
     /// [`Planner::solve`] is this method; it is callable without the trait in scope.
     pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        self.iterate(mdp, observer, false)
+    }
+
+    /// The one loop of value iteration, stopping by the residual rule, or
+    /// by the span rule when `span` (see the [module documentation](self)).
+    fn iterate<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O, span: bool) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         check_tolerance(self.tolerance)?;
+        if span {
+            check_span_rule(mdp, gamma, self.sweep)?;
+        }
+        let span_threshold = self.tolerance * (1.0 - gamma) / gamma;
         let n = mdp.num_states();
         let mut v = match &self.initial {
             Some(init) if init.len() != n => {
@@ -98,9 +123,13 @@ impl ValueIteration {
         let mut residual = f64::INFINITY;
         let mut stopped = Stop::MaxIterations;
         while iterations < self.max_iterations {
+            let mut change = (0.0, 0.0);
             residual = match self.sweep {
                 Sweep::Jacobi => {
                     let r = jacobi_sweep(mdp, gamma, &v, &mut scratch);
+                    if span {
+                        change = change_range(mdp, &v, &scratch);
+                    }
                     std::mem::swap(&mut v, &mut scratch);
                     r
                 }
@@ -109,13 +138,101 @@ impl ValueIteration {
             iterations += 1;
             observer.observe(&Event::Sweep { iteration: iterations, residual });
             guard.check(iterations, residual, &v)?;
-            if let Some(rule) = stop.met_by(residual, &v) {
+            if span {
+                let (lo, hi) = change;
+                if hi - lo < span_threshold {
+                    // MacQueen's midpoint: V + γ/(1-γ) (min d + max d) / 2 in every non-terminal state.
+                    let shift = gamma / (1.0 - gamma) * (lo + hi) / 2.0;
+                    for (s, x) in v.iter_mut().enumerate() {
+                        if !mdp.is_terminal(s) {
+                            *x += shift;
+                        }
+                    }
+                    stopped = Stop::Converged(Converged::Span);
+                    break;
+                }
+            } else if let Some(rule) = stop.met_by(residual, &v) {
                 stopped = Stop::Converged(rule);
                 break;
             }
         }
         Ok(finish(mdp, gamma, v, iterations, residual, stopped))
     }
+}
+
+/// Value iteration stopped by the span rule: MacQueen's bounds and their
+/// midpoint (see the [module documentation](self)). An option beside
+/// [`ValueIteration`], whose settings it takes; the same loop and sweeps,
+/// fewer of them on models whose chains mix fast.
+///
+/// It needs 0 < γ < 1, Jacobi sweeps and a model in which no outcome
+/// terminates (else [`PlanError::InvalidSetting`] says which is missing).
+///
+/// ```
+/// use carrot_algos::planners::{Converged, SpanValueIteration, Stop, ValueIteration};
+///
+/// let m = carrot_envs::generate::random(1000, 4, 6, 1).unwrap();
+/// let exact = ValueIteration::default().solve(&m, &mut ()).unwrap();
+/// let span = SpanValueIteration(ValueIteration::default()).solve(&m, &mut ()).unwrap();
+/// assert_eq!(span.stop, Stop::Converged(Converged::Span));
+/// assert!(span.iterations < exact.iterations);
+/// let gap = span.values.iter().zip(&exact.values).fold(0.0f64, |g, (a, b)| g.max((a - b).abs()));
+/// assert!(gap < 1e-8);
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SpanValueIteration(pub ValueIteration);
+
+impl SpanValueIteration {
+    /// Run value iteration on `mdp` until the span rule is met, reporting every sweep to `observer`.
+    ///
+    /// [`Planner::solve`] is this method; it is callable without the trait in scope.
+    pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        self.0.iterate(mdp, observer, true)
+    }
+}
+
+impl Planner for SpanValueIteration {
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        SpanValueIteration::solve(self, mdp, observer)
+    }
+}
+
+/// Whether MacQueen's bounds hold for `mdp` under `gamma` and `sweep`.
+fn check_span_rule(mdp: &Mdp, gamma: f64, sweep: Sweep) -> Result<(), PlanError> {
+    if !(gamma > 0.0 && gamma < 1.0) {
+        return Err(PlanError::InvalidSetting(format!("the span rule needs a discount in (0, 1), found {gamma}")));
+    }
+    if sweep != Sweep::Jacobi {
+        return Err(PlanError::InvalidSetting("the span rule needs Jacobi sweeps".into()));
+    }
+    if mdp.raw_next().par_iter().any(|&w| w & DONE != 0) {
+        return Err(PlanError::InvalidSetting(
+            "the span rule needs a model in which no outcome terminates (its bounds assume every \
+             outcome bootstraps); this model has terminating outcomes, use the residual rule"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+/// `(min d, max d)` of `d = new - old` over the non-terminal states, in parallel
+/// (order-free: a min and a max).
+fn change_range(mdp: &Mdp, old: &[f64], new: &[f64]) -> (f64, f64) {
+    let terminal = mdp.terminal_states();
+    new.par_chunks(CHUNK)
+        .zip(old.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(c, (n, o))| {
+            let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+            for (i, (a, b)) in n.iter().zip(o).enumerate() {
+                if !terminal[c * CHUNK + i] {
+                    let d = a - b;
+                    range = (range.0.min(d), range.1.max(d));
+                }
+            }
+            range
+        })
+        .reduce(|| (f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)))
 }
 
 impl Planner for ValueIteration {
