@@ -580,27 +580,35 @@ impl<'a> Raw<'a> {
 }
 
 /// Q computed from V by one backup, as a table named like the model
-/// (terminal rows are 0; pairs without outcomes are 0).
+/// (terminal rows are 0; pairs without outcomes are 0). In parallel over
+/// chunks of states; each entry is one backup, so the table does not depend
+/// on the number of threads.
 pub fn q_from_values(mdp: &Mdp, discount: f64, values: &[f64]) -> QTable {
     let raw = Raw::new(mdp);
     let (ns, na) = (mdp.num_states(), mdp.num_actions());
     let mut q = QTable::new(ns, na, 0.0, mdp.state_names().to_vec(), mdp.action_names().to_vec());
-    for s in 0..ns {
-        if mdp.is_terminal(s) {
-            continue;
-        }
-        let row = q.row_mut(s);
-        for (a, x) in row.iter_mut().enumerate() {
-            *x = raw.q(s * na + a, discount, values).unwrap_or(0.0);
-        }
+    if na == 0 {
+        return q;
     }
+    q.values_mut().par_chunks_mut(CHUNK * na).enumerate().for_each(|(c, rows)| {
+        for (i, row) in rows.chunks_mut(na).enumerate() {
+            let s = c * CHUNK + i;
+            if mdp.is_terminal(s) {
+                continue;
+            }
+            for (a, x) in row.iter_mut().enumerate() {
+                *x = raw.q(s * na + a, discount, values).unwrap_or(0.0);
+            }
+        }
+    });
     q
 }
 
-/// The greedy policy of V (first maximizing action; action 0 in terminal states).
+/// The greedy policy of V (first maximizing action; action 0 in terminal
+/// states), in parallel over states.
 pub fn greedy_policy(mdp: &Mdp, discount: f64, values: &[f64]) -> TabularPolicy {
     let raw = Raw::new(mdp);
-    TabularPolicy((0..mdp.num_states()).map(|s| raw.backup(s, discount, values).1).collect())
+    TabularPolicy((0..mdp.num_states()).into_par_iter().map(|s| raw.backup(s, discount, values).1).collect())
 }
 
 pub(crate) fn resolve_discount(mdp: &Mdp, discount: Option<f64>) -> Result<f64, PlanError> {

@@ -281,13 +281,15 @@ fn grading_the_optimum_and_worse_tables() {
 }
 
 #[test]
-fn jacobi_sweeps_are_bit_identical_across_thread_counts() {
+fn jacobi_sweeps_and_the_extracted_q_and_policy_are_bit_identical_across_thread_counts() {
     let m = random(20_000, 4, 6, 11).unwrap();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let vi = ValueIteration { max_iterations: 5, ..Default::default() }.solve(&m, &mut ()).unwrap();
-            vi.values.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            // the values, and Q and the policy extracted from them in parallel
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (bits(&vi.values), bits(vi.q.values()), vi.policy)
         })
     };
     assert_eq!(run(1), run(2));
