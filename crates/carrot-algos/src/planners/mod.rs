@@ -543,20 +543,18 @@ impl<'a> Raw<'a> {
         if self.terminal[s] {
             return (0.0, 0);
         }
-        let mut best = f64::NEG_INFINITY;
-        let mut best_a = 0;
+        let (mut best, mut best_a, mut any) = (f64::NEG_INFINITY, 0, false);
         let base = s * self.num_actions;
         for a in 0..self.num_actions {
             if let Some(q) = self.q(base + a, gamma, v) {
+                any = true;
                 if q > best {
                     best = q;
                     best_a = a;
                 }
             }
         }
-        if best == f64::NEG_INFINITY
-            && (0..self.num_actions).all(|a| self.offsets[base + a] == self.offsets[base + a + 1])
-        {
+        if !any {
             return (0.0, 0);
         }
         (best, best_a)
