@@ -512,17 +512,26 @@ impl Mdp {
     /// Sample the outcome of `(s, a)` from one uniform draw `u` in `[0, 1)`,
     /// by Gymnasium's rule: the first outcome whose cumulative probability
     /// exceeds `u` (the first outcome if none does).
+    ///
+    /// The cumulative sums are added in stored order, as Gymnasium's
+    /// `np.cumsum`; since probabilities are not negative they never
+    /// decrease, so the first sum past `u` is at the index that counts the
+    /// sums not past it. Counting has no branch to mispredict on an even
+    /// split such as FrozenLake's slip of 1/3 each way.
     #[inline]
     pub fn sample_index(&self, s: usize, a: usize, u: f64) -> usize {
         let r = self.range(s, a);
         let mut acc = 0.0;
-        for (i, &p) in self.prob[r.clone()].iter().enumerate() {
+        let mut below = 0;
+        for &p in &self.prob[r.clone()] {
             acc += p;
-            if acc > u {
-                return r.start + i;
-            }
+            below += usize::from(acc <= u);
         }
-        r.start
+        if below < r.len() {
+            r.start + below
+        } else {
+            r.start
+        }
     }
     /// Sample a start state from one uniform draw, by the same rule.
     pub fn sample_start(&self, u: f64) -> usize {
