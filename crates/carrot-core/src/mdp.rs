@@ -1247,6 +1247,42 @@ mod tests {
     }
 
     #[test]
+    fn sampling_picks_the_first_outcome_whose_cumulative_sum_passes_the_draw_skipping_zero_probabilities() {
+        // Gymnasium's rule, by its own scan, against the counting scan.
+        let mut b = MdpBuilder::new(4, 1);
+        for (next, p) in [(0, 0.0), (1, 0.3), (2, 0.0), (3, 0.7)] {
+            b.outcome(0, 0, OutcomeSpec::new(next, p, 0.0));
+        }
+        for s in 1..4 {
+            b.outcome(s, 0, OutcomeSpec::new(0, 1.0 / 3.0, 0.0))
+                .outcome(s, 0, OutcomeSpec::new(1, 1.0 / 3.0, 0.0))
+                .outcome(s, 0, OutcomeSpec::new(2, 1.0 / 3.0, 0.0));
+        }
+        let m = b.build().unwrap();
+        let first_past = |s: usize, u: f64| {
+            let r = m.range(s, 0);
+            let mut acc = 0.0;
+            r.clone()
+                .find(|&k| {
+                    acc += m.probabilities()[k];
+                    acc > u
+                })
+                .unwrap_or(r.start)
+        };
+        for s in 0..4 {
+            for i in 0..=1000 {
+                let u = f64::from(i) / 1000.0 * (1.0 - f64::EPSILON);
+                assert_eq!(m.sample_index(s, 0, u), first_past(s, u), "state {s}, u {u}");
+            }
+            for u in [0.0, 0.3, 1.0 / 3.0, 2.0 / 3.0, 0.999_999_999_999_999_9] {
+                assert_eq!(m.sample_index(s, 0, u), first_past(s, u), "state {s}, u {u}");
+            }
+        }
+        assert_eq!(m.next_state(m.sample_index(0, 0, 0.0)), 1);
+        assert_eq!(m.next_state(m.sample_index(0, 0, 0.3)), 3);
+    }
+
+    #[test]
     fn rejects_bad_sums_and_missing_pairs() {
         let mut b = MdpBuilder::new(2, 1);
         b.outcome(0, 0, OutcomeSpec::new(1, 0.7, 0.0));
