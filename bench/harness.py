@@ -219,6 +219,18 @@ def vi_workload(a):
                    f"2 threads: {k} sweeps, {secs:.2f} s solving, {wall:.2f} s wall for the "
                    f"whole command")
     log(f"   carrot full solve: {k} sweeps, {secs:.2f} s")
+    # the library's span rule (SpanValueIteration, the same guarantee), build, solve and extract included
+    if a.span_solve:
+        env = dict(os.environ, RAYON_NUM_THREADS="2")
+        t0 = time.perf_counter()
+        out, _ = run([a.span_solve, str(S), "1"], env=env)
+        wall = time.perf_counter() - t0
+        d = json.loads(out)
+        a.notes.append(f"carrot library, SpanValueIteration (the span rule, the same guarantee "
+                       f"||V - V*|| < eps/2) on the same model, 2 threads: {d['sweeps']} sweeps, "
+                       f"{d['solve_seconds']:.2f} s solving (Q* and the policy included), "
+                       f"{d['build_seconds']:.2f} s building the model, {wall:.2f} s wall")
+        log(f"   carrot span rule: {d['sweeps']} sweeps, {d['solve_seconds']:.2f} s")
     return S, K, lines
 
 
@@ -245,10 +257,12 @@ def main():
     p.add_argument("--big", action="store_true", help="value iteration at 1M states, not 100k")
     p.add_argument("--fl-episodes", type=int, default=50_000)
     p.add_argument("--dg-episodes", type=int, default=500_000)
+    p.add_argument("--taxi-episodes", type=int, default=20_000, help="0 leaves Taxi out")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--vi-repeats", type=int, default=3)
     p.add_argument("--sweeps", type=int, default=50)
     p.add_argument("--no-c", action="store_true")
+    p.add_argument("--span-solve", help="the span_solve example binary (bench/run.sh builds it)")
     a = p.parse_args()
     a.notes = []
     os.makedirs(a.out_dir, exist_ok=True)
@@ -269,6 +283,8 @@ def main():
                              "FrozenLake8x8-v1", a.fl_episodes, 200, cbin)
     ql += qlearning_workload(a, "delivery-grid (short episodes)", "delivery-grid", None,
                              a.dg_episodes, 1000, cbin)
+    if a.taxi_episodes > 0:
+        ql += qlearning_workload(a, "Taxi-v3", "Taxi-v3", None, a.taxi_episodes, 200, cbin)
     S, K, vi = vi_workload(a)
 
     import numba

@@ -7,6 +7,7 @@
 #   --big               value iteration at 1M states instead of 100k
 #   --fl-episodes N     FrozenLake 8x8 episodes (default 50000)
 #   --dg-episodes N     delivery-grid episodes (default 500000)
+#   --taxi-episodes N   Taxi-v3 episodes, time limit 200 (default 20000; 0 leaves it out)
 #   --repeats N         runs per Q-learning system, the median is reported (default 5)
 #   --sweeps N          value-iteration sweeps per system (default 50)
 # PYTHON picks the interpreter that makes the venv (default python3); gcc compiles the C peer.
@@ -18,6 +19,7 @@ out="$root/target/bench"
 mkdir -p "$out"
 
 cargo build --release --locked -p carrot-cli >&2
+cargo build --release --locked -p carrot-algos --example span_solve >&2
 
 stamp="$venv/.requirements"
 want="$(cat bench/requirements.txt bench/requirements-optional.txt)"
@@ -31,4 +33,5 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; 
     printf '%s' "$want" > "$stamp"
 fi
 
-exec "$venv/bin/python" bench/harness.py --carrot "$root/target/release/carrot" --out-dir "$out" "$@"
+exec "$venv/bin/python" bench/harness.py --carrot "$root/target/release/carrot" \
+    --span-solve "$root/target/release/examples/span_solve" --out-dir "$out" "$@"
