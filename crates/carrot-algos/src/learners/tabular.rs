@@ -2,7 +2,7 @@
 //! learning-rate schedule with its visit counts, the exploration strategy,
 //! and the episode's TD-error statistics.
 
-use carrot_core::{EnvSpec, EpisodeStats, Observe, QTable, Schedule};
+use carrot_core::{EnvSpec, EpisodeStats, Observe, Per, QTable, Schedule};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
@@ -24,6 +24,9 @@ pub struct Tabular {
     visits: Vec<u64>,
     initial: f64,
     last_alpha: f64,
+    /// The episode whose rate `last_alpha` is, for a rate counted per
+    /// episode: computed once per episode, not once per update.
+    alpha_episode: Option<u64>,
     td_sum: f64,
     td_count: u64,
 }
@@ -75,6 +78,7 @@ impl Tabular {
             explorer: Explorer::new(settings.exploration, na),
             alpha: settings.alpha,
             last_alpha: settings.alpha.value(1),
+            alpha_episode: None,
             visits,
             initial: settings.initial_q,
             td_sum: 0.0,
@@ -112,6 +116,13 @@ impl Tabular {
     /// α for an update of the pair `sa` (`s * actions + a`), counting the visit when α is counted per visit.
     #[inline(always)]
     pub fn alpha(&mut self, clock: &Clock, sa: usize) -> f64 {
+        if self.alpha.per == Per::Episode {
+            if self.alpha_episode != Some(clock.episode) {
+                self.last_alpha = self.alpha.value(clock.episode);
+                self.alpha_episode = Some(clock.episode);
+            }
+            return self.last_alpha;
+        }
         let n = match self.visits.get_mut(sa) {
             Some(n) => {
                 *n += 1;
@@ -348,6 +359,38 @@ mod tests {
         for alpha in ["visits:0", "0", "visits:2"] {
             let s = Settings { alpha: alpha.parse().unwrap(), ..Settings::default() };
             assert!(Tabular::new(&s, &spec(), Observe::State, None).is_err(), "{alpha}");
+        }
+    }
+
+    #[test]
+    fn a_rate_counted_per_episode_is_the_schedules_value_at_the_episode_of_each_update() {
+        for alpha in ["exp:0.5:0.99:0.01", "linear:0.5:0.1:7", "exp:0.5:0.99:0.01@step", "visits:1:0.6"] {
+            let schedule: Schedule = alpha.parse().unwrap();
+            let s = Settings { alpha: schedule, ..Settings::default() };
+            let mut t = Tabular::new(&s, &spec(), Observe::State, None).unwrap();
+            let mut visits = [0u64; 4];
+            for (episode, total_steps, sa) in [(0, 0, 0), (0, 1, 1), (3, 9, 0), (3, 10, 0), (8, 40, 3), (8, 41, 1)] {
+                let clock = Clock { episode, t: 0, total_steps };
+                visits[sa] += 1;
+                let want = schedule.at(episode, total_steps, visits[sa]);
+                assert_eq!(t.alpha(&clock, sa).to_bits(), want.to_bits(), "{alpha} at episode {episode}");
+                let mut stats = EpisodeStats {
+                    episode,
+                    steps: 1,
+                    total_steps,
+                    return_: 0.0,
+                    discounted_return: 0.0,
+                    epsilon: 0.0,
+                    alpha: 0.0,
+                    mean_abs_td: 0.0,
+                    terminated: false,
+                    truncated: false,
+                    final_state: 0,
+                    final_reward: 0.0,
+                };
+                t.finish(&mut stats);
+                assert_eq!(stats.alpha.to_bits(), want.to_bits(), "{alpha}");
+            }
         }
     }
 
