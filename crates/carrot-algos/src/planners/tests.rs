@@ -601,11 +601,33 @@ fn the_span_rule_keeps_the_residual_rules_guarantee_in_fewer_sweeps() {
 }
 
 #[test]
-fn the_span_rule_refuses_terminating_outcomes_gauss_seidel_and_discounts_outside_zero_one() {
+fn the_span_rule_counts_the_absorbing_zero_of_terminating_models_and_keeps_its_guarantee() {
+    // Terminal states (the Bellman exercise, FrozenLake) and outcomes that terminate into an
+    // ordinary state (Taxi's drop-off): the span takes in the absorbing state's change of 0.
+    let lake = carrot_envs::gym::make("FrozenLake-v1").unwrap().unwrap();
+    let taxi = carrot_envs::gym::make("Taxi-v3").unwrap().unwrap();
+    for (m, discount) in [(bellman_exercise(), None), (lake, Some(0.95)), (taxi, Some(0.9))] {
+        let tight = ValueIteration { tolerance: 1e-13, discount, ..Default::default() }.solve(&m, &mut ()).unwrap();
+        let span = SpanValueIteration(ValueIteration { discount, ..Default::default() }).solve(&m, &mut ()).unwrap();
+        assert_eq!(span.stop, Stop::Converged(Converged::Span), "{}", m.name());
+        let gap = span.values.iter().zip(&tight.values).fold(0.0f64, |g, (a, b)| g.max((a - b).abs()));
+        assert!(gap < 0.5e-8, "{}: ||V - V*|| = {gap:e}", m.name());
+        for s in (0..m.num_states()).filter(|&s| m.is_terminal(s)) {
+            assert_eq!(span.values[s], 0.0, "{}", m.name());
+        }
+    }
+    assert!(close(
+        SpanValueIteration(ValueIteration::default()).solve(&bellman_exercise(), &mut ()).unwrap().values[0],
+        7.1,
+        1e-8
+    ));
+}
+
+#[test]
+fn the_span_rule_refuses_gauss_seidel_and_discounts_outside_zero_one() {
     let refused = |m: &Mdp, vi: ValueIteration| {
         matches!(SpanValueIteration(vi).solve(m, &mut ()), Err(PlanError::InvalidSetting(_)))
     };
-    assert!(refused(&bellman_exercise(), ValueIteration::default()));
     let m = random(50, 2, 3, 1).unwrap();
     assert!(refused(&m, ValueIteration { sweep: Sweep::GaussSeidel, ..Default::default() }));
     assert!(refused(&m, ValueIteration { discount: Some(1.0), ..Default::default() }));

@@ -23,15 +23,19 @@
 //! **The span rule** ([`SpanValueIteration`], an option; Puterman §6.6.3,
 //! the rule pymdptoolbox's `ValueIteration` uses). With `d = V_{k+1} - V_k`,
 //! MacQueen's bounds `V_{k+1} + γ/(1-γ) min d <= V* <= V_{k+1} + γ/(1-γ) max d`
-//! hold whenever every pair's outcomes all bootstrap (no outcome
-//! terminates, so each row of P sums to 1). The run stops after the first
-//! Jacobi sweep whose span `max d - min d` is below `ε (1 - γ) / γ` and
-//! returns the midpoint `V_{k+1} + γ/(1-γ) (max d + min d) / 2`, so again
-//! `||V - V*||_inf < ε / 2`. The span shrinks with the mixing of the
+//! hold for a chain whose rows of P sum to 1. A terminating outcome is an
+//! outcome into an absorbing state of value 0 whose change is always 0, so
+//! on a model with terminating outcomes (or terminal states) `min d` and
+//! `max d` take that 0 in, and the bounds hold again. The run stops after
+//! the first Jacobi sweep whose span `max d - min d` is below
+//! `ε (1 - γ) / γ` and returns the midpoint
+//! `V_{k+1} + γ/(1-γ) (max d + min d) / 2` in every non-terminal state, so
+//! again `||V - V*||_inf < ε / 2`. The span shrinks with the mixing of the
 //! chain, not only with γ: on the random 100k-state model of the benchmarks
-//! (γ 0.95) it needs 28 sweeps where the residual rule needs 428. The values
-//! differ from the residual rule's by less than ε, which is why it is an
-//! option and not the default.
+//! (γ 0.95) it needs 28 sweeps where the residual rule needs 428; on a model
+//! whose episodes end, the 0 of the absorbing state keeps the span near the
+//! residual and it saves little. The values differ from the residual rule's
+//! by less than ε, which is why it is an option and not the default.
 
 use carrot_core::{Event, Mdp, Observer, TabularPolicy};
 
@@ -88,9 +92,11 @@ impl ValueIteration {
     fn iterate<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O, span: bool) -> Result<Solution, PlanError> {
         let gamma = resolve_discount(mdp, self.discount)?;
         check_tolerance(self.tolerance)?;
-        if span {
-            check_span_rule(mdp, gamma, self.sweep)?;
-        }
+        // Whether the model has the absorbing state of value 0 (terminal states or terminating outcomes).
+        let absorbing = span && {
+            check_span_rule(gamma, self.sweep)?;
+            mdp.terminal_states().contains(&true) || mdp.raw_next().par_iter().any(|&w| w & DONE != 0)
+        };
         let span_threshold = self.tolerance * (1.0 - gamma) / gamma;
         let n = mdp.num_states();
         let mut v = match &self.initial {
@@ -129,6 +135,9 @@ impl ValueIteration {
                     let r = jacobi_sweep(mdp, gamma, &v, &mut scratch);
                     if span {
                         change = change_range(mdp, &v, &scratch);
+                        if absorbing {
+                            change = (change.0.min(0.0), change.1.max(0.0));
+                        }
                     }
                     std::mem::swap(&mut v, &mut scratch);
                     r
@@ -165,8 +174,8 @@ impl ValueIteration {
 /// [`ValueIteration`], whose settings it takes; the same loop and sweeps,
 /// fewer of them on models whose chains mix fast.
 ///
-/// It needs 0 < γ < 1, Jacobi sweeps and a model in which no outcome
-/// terminates (else [`PlanError::InvalidSetting`] says which is missing).
+/// It needs 0 < γ < 1 and Jacobi sweeps (else [`PlanError::InvalidSetting`]
+/// says which is missing).
 ///
 /// ```
 /// use carrot_algos::planners::{Converged, SpanValueIteration, Stop, ValueIteration};
@@ -197,20 +206,13 @@ impl Planner for SpanValueIteration {
     }
 }
 
-/// Whether MacQueen's bounds hold for `mdp` under `gamma` and `sweep`.
-fn check_span_rule(mdp: &Mdp, gamma: f64, sweep: Sweep) -> Result<(), PlanError> {
+/// Whether MacQueen's bounds hold under `gamma` and `sweep`.
+fn check_span_rule(gamma: f64, sweep: Sweep) -> Result<(), PlanError> {
     if !(gamma > 0.0 && gamma < 1.0) {
         return Err(PlanError::InvalidSetting(format!("the span rule needs a discount in (0, 1), found {gamma}")));
     }
     if sweep != Sweep::Jacobi {
         return Err(PlanError::InvalidSetting("the span rule needs Jacobi sweeps".into()));
-    }
-    if mdp.raw_next().par_iter().any(|&w| w & DONE != 0) {
-        return Err(PlanError::InvalidSetting(
-            "the span rule needs a model in which no outcome terminates (its bounds assume every \
-             outcome bootstraps); this model has terminating outcomes, use the residual rule"
-                .into(),
-        ));
     }
     Ok(())
 }
