@@ -512,17 +512,26 @@ impl Mdp {
     /// Sample the outcome of `(s, a)` from one uniform draw `u` in `[0, 1)`,
     /// by Gymnasium's rule: the first outcome whose cumulative probability
     /// exceeds `u` (the first outcome if none does).
+    ///
+    /// The cumulative sums are added in stored order, as Gymnasium's
+    /// `np.cumsum`; since probabilities are not negative they never
+    /// decrease, so the first sum past `u` is at the index that counts the
+    /// sums not past it. Counting has no branch to mispredict on an even
+    /// split such as FrozenLake's slip of 1/3 each way.
     #[inline]
     pub fn sample_index(&self, s: usize, a: usize, u: f64) -> usize {
         let r = self.range(s, a);
         let mut acc = 0.0;
-        for k in r.clone() {
-            acc += self.prob[k];
-            if acc > u {
-                return k;
-            }
+        let mut below = 0;
+        for &p in &self.prob[r.clone()] {
+            acc += p;
+            below += usize::from(acc <= u);
         }
-        r.start
+        if below < r.len() {
+            r.start + below
+        } else {
+            r.start
+        }
     }
     /// Sample a start state from one uniform draw, by the same rule.
     pub fn sample_start(&self, u: f64) -> usize {
@@ -1238,6 +1247,42 @@ mod tests {
         assert_eq!(m.expected_reward(0, 0), 1.5);
         assert_eq!(m.sample_index(0, 0, 0.49), 0);
         assert_eq!(m.sample_index(0, 0, 0.5), 1);
+    }
+
+    #[test]
+    fn sampling_picks_the_first_outcome_whose_cumulative_sum_passes_the_draw_skipping_zero_probabilities() {
+        // Gymnasium's rule, by its own scan, against the counting scan.
+        let mut b = MdpBuilder::new(4, 1);
+        for (next, p) in [(0, 0.0), (1, 0.3), (2, 0.0), (3, 0.7)] {
+            b.outcome(0, 0, OutcomeSpec::new(next, p, 0.0));
+        }
+        for s in 1..4 {
+            b.outcome(s, 0, OutcomeSpec::new(0, 1.0 / 3.0, 0.0))
+                .outcome(s, 0, OutcomeSpec::new(1, 1.0 / 3.0, 0.0))
+                .outcome(s, 0, OutcomeSpec::new(2, 1.0 / 3.0, 0.0));
+        }
+        let m = b.build().unwrap();
+        let first_past = |s: usize, u: f64| {
+            let r = m.range(s, 0);
+            let mut acc = 0.0;
+            r.clone()
+                .find(|&k| {
+                    acc += m.probabilities()[k];
+                    acc > u
+                })
+                .unwrap_or(r.start)
+        };
+        for s in 0..4 {
+            for i in 0..=1000 {
+                let u = f64::from(i) / 1000.0 * (1.0 - f64::EPSILON);
+                assert_eq!(m.sample_index(s, 0, u), first_past(s, u), "state {s}, u {u}");
+            }
+            for u in [0.0, 0.3, 1.0 / 3.0, 2.0 / 3.0, 0.999_999_999_999_999_9] {
+                assert_eq!(m.sample_index(s, 0, u), first_past(s, u), "state {s}, u {u}");
+            }
+        }
+        assert_eq!(m.next_state(m.sample_index(0, 0, 0.0)), 1);
+        assert_eq!(m.next_state(m.sample_index(0, 0, 0.3)), 3);
     }
 
     #[test]

@@ -15,7 +15,9 @@
 //!   solve) or iteratively to a tolerance.
 //! * [`value_iteration`](mod@value_iteration): Jacobi (parallel, bit-identical whatever the thread
 //!   count) and Gauss-Seidel sweeps, stopping on a residual bound that
-//!   guarantees `||V - V*||_inf <= ε`.
+//!   guarantees `||V - V*||_inf <= ε`; [`SpanValueIteration`], the option that
+//!   stops on the span seminorm with MacQueen's bounds (the same guarantee,
+//!   far fewer sweeps on fast-mixing models).
 //! * [`policy_iteration`]: policy iteration and modified policy iteration.
 //! * [`finite_horizon`]: backward induction under a time limit, with a policy
 //!   that depends on the time step.
@@ -42,7 +44,7 @@ use thiserror::Error;
 pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon};
 pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluation};
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
-pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, ValueIteration};
+pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, SpanValueIteration, ValueIteration};
 
 /// Why a planner failed.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -246,6 +248,10 @@ pub enum Converged {
     Estimate,
     /// Policy iteration: an improvement step changed no action.
     PolicyStable,
+    /// 0 < γ < 1, [`SpanValueIteration`]: the span of a sweep's change fell
+    /// below `ε (1 - γ) / γ`, and the values are MacQueen's midpoint, so
+    /// `||V - V*||_∞ < ε/2` (a guarantee).
+    Span,
 }
 
 /// The order in which a sweep updates states.
@@ -537,20 +543,18 @@ impl<'a> Raw<'a> {
         if self.terminal[s] {
             return (0.0, 0);
         }
-        let mut best = f64::NEG_INFINITY;
-        let mut best_a = 0;
+        let (mut best, mut best_a, mut any) = (f64::NEG_INFINITY, 0, false);
         let base = s * self.num_actions;
         for a in 0..self.num_actions {
             if let Some(q) = self.q(base + a, gamma, v) {
+                any = true;
                 if q > best {
                     best = q;
                     best_a = a;
                 }
             }
         }
-        if best == f64::NEG_INFINITY
-            && (0..self.num_actions).all(|a| self.offsets[base + a] == self.offsets[base + a + 1])
-        {
+        if !any {
             return (0.0, 0);
         }
         (best, best_a)
@@ -574,27 +578,35 @@ impl<'a> Raw<'a> {
 }
 
 /// Q computed from V by one backup, as a table named like the model
-/// (terminal rows are 0; pairs without outcomes are 0).
+/// (terminal rows are 0; pairs without outcomes are 0). In parallel over
+/// chunks of states; each entry is one backup, so the table does not depend
+/// on the number of threads.
 pub fn q_from_values(mdp: &Mdp, discount: f64, values: &[f64]) -> QTable {
     let raw = Raw::new(mdp);
     let (ns, na) = (mdp.num_states(), mdp.num_actions());
     let mut q = QTable::new(ns, na, 0.0, mdp.state_names().to_vec(), mdp.action_names().to_vec());
-    for s in 0..ns {
-        if mdp.is_terminal(s) {
-            continue;
-        }
-        let row = q.row_mut(s);
-        for (a, x) in row.iter_mut().enumerate() {
-            *x = raw.q(s * na + a, discount, values).unwrap_or(0.0);
-        }
+    if na == 0 {
+        return q;
     }
+    q.values_mut().par_chunks_mut(CHUNK * na).enumerate().for_each(|(c, rows)| {
+        for (i, row) in rows.chunks_mut(na).enumerate() {
+            let s = c * CHUNK + i;
+            if mdp.is_terminal(s) {
+                continue;
+            }
+            for (a, x) in row.iter_mut().enumerate() {
+                *x = raw.q(s * na + a, discount, values).unwrap_or(0.0);
+            }
+        }
+    });
     q
 }
 
-/// The greedy policy of V (first maximizing action; action 0 in terminal states).
+/// The greedy policy of V (first maximizing action; action 0 in terminal
+/// states), in parallel over states.
 pub fn greedy_policy(mdp: &Mdp, discount: f64, values: &[f64]) -> TabularPolicy {
     let raw = Raw::new(mdp);
-    TabularPolicy((0..mdp.num_states()).map(|s| raw.backup(s, discount, values).1).collect())
+    TabularPolicy((0..mdp.num_states()).into_par_iter().map(|s| raw.backup(s, discount, values).1).collect())
 }
 
 pub(crate) fn resolve_discount(mdp: &Mdp, discount: Option<f64>) -> Result<f64, PlanError> {
