@@ -6,7 +6,7 @@ mod util;
 use std::path::Path;
 
 use serde_json::Value;
-use util::{carrot, json, ok, path, stderr, tmp};
+use util::{carrot, fails, json, ok, path, stderr, tmp};
 
 fn num(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("expected a number, found {v}"))
@@ -395,4 +395,78 @@ fn planning_commands_have_examples_in_their_help() {
         assert!(out.contains("Examples:"), "{cmd:?} --help has no examples");
     }
     assert!(ok(&["generate", "--help"]).contains("offsets     int64   (S*A+1,)"));
+}
+
+#[test]
+fn solve_by_the_span_rule_gives_value_iterations_values_and_says_its_rule() {
+    let span = json(&["solve", "delivery-grid", "--method", "span", "--json"]);
+    let vi = json(&["solve", "delivery-grid", "--method", "vi", "--json"]);
+    assert_eq!(span["algorithm"], "span");
+    assert!(span["stopping_rule"].as_str().unwrap().contains("MacQueen"), "{}", span["stopping_rule"]);
+    let values = |v: &serde_json::Value| v["values"].as_array().unwrap().iter().map(num).collect::<Vec<_>>();
+    for (a, b) in values(&span).iter().zip(values(&vi)) {
+        assert!(close(*a, b, 1e-8), "{a} against {b}");
+    }
+    assert!(close(num(&span["start_value"]), 4.58, 1e-8));
+    // a random model where the span rule stops much sooner than the residual rule
+    let d = tmp();
+    let model = path(&d, "r.npz");
+    ok(&[
+        "generate",
+        "random",
+        "--states",
+        "2000",
+        "--actions",
+        "3",
+        "--successors",
+        "4",
+        "--seed",
+        "2",
+        "--out",
+        &model,
+    ]);
+    let span = json(&["solve", &model, "--method", "span", "--json", "--discount", "0.95"]);
+    let vi = json(&["solve", &model, "--method", "vi", "--json", "--discount", "0.95"]);
+    assert!(
+        num(&span["iterations"]) * 3.0 < num(&vi["iterations"]),
+        "{} against {}",
+        span["iterations"],
+        vi["iterations"]
+    );
+    for (a, b) in values(&span).iter().zip(values(&vi)) {
+        assert!(close(*a, b, 1e-8), "{a} against {b}");
+    }
+}
+
+#[test]
+fn solve_by_the_span_rule_refuses_a_discount_of_one() {
+    fails(&["solve", "FrozenLake-v1", "--method", "span"], 2, "the span rule needs a discount in (0, 1)");
+}
+
+#[test]
+fn solve_on_a_large_model_that_never_ends_chooses_the_span_rule_and_says_so() {
+    let d = tmp();
+    let model = path(&d, "big.npz");
+    ok(&[
+        "generate",
+        "random",
+        "--states",
+        "100000",
+        "--actions",
+        "2",
+        "--successors",
+        "3",
+        "--seed",
+        "4",
+        "--out",
+        &model,
+    ]);
+    let v = json(&["solve", &model, "--json", "--discount", "0.95", "--progress", "none"]);
+    assert_eq!(v["algorithm"], "span");
+    assert!(v["method_chosen"].as_str().unwrap().contains("--method vi"), "{}", v["method_chosen"]);
+    assert!(num(&v["iterations"]) < 100.0, "{}", v["iterations"]);
+    // a small model keeps value iteration's residual rule
+    let small = json(&["solve", "delivery-grid", "--json"]);
+    assert_eq!(small["algorithm"], "vi");
+    assert!(small["method_chosen"].is_null());
 }

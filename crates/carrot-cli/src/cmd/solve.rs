@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use carrot_algos::planners::{
-    FiniteHorizon, ModifiedPolicyIteration, PlanError, Planner, PolicyIteration, Solution, Stop, StoppingRule, Sweep,
-    ValueIteration,
+    FiniteHorizon, ModifiedPolicyIteration, PlanError, Planner, PolicyIteration, Solution, SpanValueIteration, Stop,
+    StoppingRule, Sweep, ValueIteration,
 };
 use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
@@ -29,10 +29,15 @@ Examples:
   carrot solve model.npz.toml --method gs --tolerance 1e-10 --progress json
   carrot solve forest:states=3 --method pi
 
-Methods: vi (value iteration, Jacobi sweeps, parallel), gs (value iteration, Gauss-Seidel sweeps),
-pi (policy iteration, exact evaluation), mpi (modified policy iteration, --sweeps partial sweeps).
-With 0 < γ < 1, vi/gs/mpi stop on the first sweep with residual < T (1-γ)/(2γ), which guarantees
-||V - V*|| <= T/2. With γ = 1 there is no such bound: they stop when the residual is below T and
+Methods: auto (the default: vi, or span on a model of 100,000 states or more with 0 < γ < 1 whose
+episodes never end; the report says so), vi (value iteration, Jacobi sweeps, parallel), gs (value iteration, Gauss-Seidel sweeps),
+pi (policy iteration, exact evaluation), mpi (modified policy iteration, --sweeps partial sweeps),
+span (value iteration stopped by the span rule, Puterman 6.6.3: when the span of a sweep's change,
+max - min, is below T (1-γ)/γ, MacQueen's bounds put V* within T/2 of their midpoint, which span
+reports; 0 < γ < 1 only). With 0 < γ < 1, vi/gs/mpi stop on the first sweep with residual <
+T (1-γ)/(2γ), which guarantees ||V - V*|| <= T/2. Both rules give that guarantee; the span rule
+gets there in far fewer sweeps where values rise together (29 sweeps instead of 427 on a random
+1M-state model at γ = 0.95): use it on large models. With γ = 1 there is no such bound: they stop when the residual is below T and
 the estimated distance still to go, residual·ρ/(1-ρ) with ρ the ratio of the last two residuals,
 is below T too (an estimate; the residual alone stops 40x T away from V* on FrozenLake-v1). The report says which
 rule was used. A model whose values diverge (γ = 1 and a reward cycle that never ends) is an error
@@ -60,8 +65,11 @@ Files by extension. --out: .csv (state,<actions>), .json (with metadata) or .npy
 /// Which planner `carrot solve` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
 pub enum Method {
-    /// Value iteration with Jacobi sweeps (parallel over states).
+    /// vi, or span on a model of at least 100,000 states with 0 < γ < 1 whose episodes never end
+    /// (the report says which).
     #[default]
+    Auto,
+    /// Value iteration with Jacobi sweeps (parallel over states).
     Vi,
     /// Value iteration with Gauss-Seidel sweeps (in place, in state order).
     Gs,
@@ -69,6 +77,9 @@ pub enum Method {
     Pi,
     /// Modified policy iteration (a greedy backup, then --sweeps partial evaluation sweeps).
     Mpi,
+    /// Value iteration with Jacobi sweeps, stopped by the span rule (MacQueen's bounds): the same
+    /// guarantee as vi's in far fewer sweeps when 0 < γ < 1.
+    Span,
 }
 
 /// `carrot solve`.
@@ -121,6 +132,29 @@ pub struct SolveArgs {
     pub precision: usize,
 }
 
+/// From this many states on, `--method auto` stops value iteration by the span rule when
+/// 0 < γ < 1 and no outcome ends an episode (where the span rule saves sweeps: 29 instead of 427
+/// on a random 1M-state model at γ = 0.95); below it, and otherwise, by the residual rule.
+pub const SPAN_FROM_STATES: usize = 100_000;
+
+impl Method {
+    /// The method `auto` stands for on `m` at discount `gamma`, and why, when it is not plain vi.
+    fn resolve(self, m: &Mdp, gamma: f64) -> (Method, Option<String>) {
+        if self != Method::Auto {
+            return (self, None);
+        }
+        let ends = (0..m.num_transitions()).any(|k| m.terminates(k));
+        if m.num_states() >= SPAN_FROM_STATES && gamma > 0.0 && gamma < 1.0 && !ends {
+            let why = format!(
+                "method: the span rule, chosen for {} states at γ = {gamma} with no episode end                  (the same guarantee in fewer sweeps; --method vi for the residual rule)",
+                m.num_states()
+            );
+            return (Method::Span, Some(why));
+        }
+        (Method::Vi, None)
+    }
+}
+
 /// Largest model whose tables the text report prints in full.
 const PRINT_LIMIT: usize = 100;
 
@@ -131,6 +165,8 @@ struct Planned {
     horizon: Option<u32>,
     values: Vec<f64>,
     q: QTable,
+    /// Why `--method auto` chose what it did, when it was not plain vi.
+    chosen: Option<String>,
     /// Stationary policy, or the policy at t = 0 under a horizon.
     policy: Vec<usize>,
     /// `actions[t][s]` under a horizon.
@@ -174,6 +210,8 @@ pub fn run(args: SolveArgs) -> Result<()> {
     if args.horizon == Some(HorizonArg::Limit) && horizon.is_none() {
         eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
     }
+    let (method, mut chosen) = args.method.resolve(&m, args.discount.unwrap_or(m.discount()));
+    let args = SolveArgs { method, ..args };
     let progress_kind =
         if args.json && args.progress == ProgressKind::Auto { ProgressKind::None } else { args.progress };
     let started = Instant::now();
@@ -185,6 +223,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
             let start_value = fh.start_value(&m);
             Planned {
                 method: "backward induction".into(),
+                chosen: None,
                 discount: fh.discount,
                 horizon: Some(h),
                 policy: fh.policy.0,
@@ -205,6 +244,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
             let start_value = sol.start_value(&m);
             Planned {
                 method: name.into(),
+                chosen: chosen.take(),
                 discount: sol.discount,
                 horizon: None,
                 policy: sol.policy.0,
@@ -276,6 +316,18 @@ pub fn run(args: SolveArgs) -> Result<()> {
     }
 }
 
+/// The stopping rule of `args.method` at discount `gamma`, as the report and the JSON say it.
+fn stopping_rule(args: &SolveArgs, gamma: f64) -> String {
+    match args.method {
+        Method::Span => format!(
+            "span of the change < ε(1-γ)/γ = {:.2e}; V is MacQueen's midpoint, so ||V - V*|| < ε/2 = {:.1e}",
+            args.tolerance * (1.0 - gamma) / gamma,
+            args.tolerance / 2.0
+        ),
+        _ => StoppingRule::describe(args.tolerance, gamma),
+    }
+}
+
 /// "stopped at the iteration limit (50 sweeps), residual 8.1e-2, bound ||V - V*|| <= 1.5e0".
 fn stop_text(args: &SolveArgs, p: &Planned) -> String {
     let what = if args.method == Method::Pi { "improvement steps" } else { "sweeps" };
@@ -301,7 +353,10 @@ fn solve_stationary(
         initial: None,
     };
     match args.method {
-        Method::Vi => Ok(("value iteration (Jacobi)", vi(Sweep::Jacobi).solve(m, progress)?)),
+        Method::Vi | Method::Auto => Ok(("value iteration (Jacobi)", vi(Sweep::Jacobi).solve(m, progress)?)),
+        Method::Span => {
+            Ok(("value iteration (Jacobi, span rule)", SpanValueIteration(vi(Sweep::Jacobi)).solve(m, progress)?))
+        }
         Method::Gs => Ok(("value iteration (Gauss-Seidel)", vi(Sweep::GaussSeidel).solve(m, progress)?)),
         Method::Pi => {
             let pi = PolicyIteration {
@@ -330,18 +385,22 @@ fn metadata(args: &SolveArgs, model: &Mdp, p: &Planned) -> Map<String, Value> {
     m.insert("env".into(), json!(args.env));
     let method = match (p.horizon, args.method) {
         (Some(_), _) => "backward-induction",
-        (None, Method::Vi) => "vi",
+        (None, Method::Vi | Method::Auto) => "vi",
         (None, Method::Gs) => "gs",
         (None, Method::Pi) => "pi",
         (None, Method::Mpi) => "mpi",
+        (None, Method::Span) => "span",
     };
     m.insert("algorithm".into(), json!(method));
     m.insert("discount".into(), json!(p.discount));
+    if let Some(why) = &p.chosen {
+        m.insert("method_chosen".into(), json!(why));
+    }
     m.insert("horizon".into(), json!(p.horizon));
     if p.horizon.is_none() {
         m.insert("tolerance".into(), json!(args.tolerance));
         if args.method != Method::Pi {
-            m.insert("stopping_rule".into(), json!(StoppingRule::describe(args.tolerance, p.discount)));
+            m.insert("stopping_rule".into(), json!(stopping_rule(args, p.discount)));
             let bound = p.residual.and_then(|r| StoppingRule::error_bound(p.discount, r));
             m.insert("error_bound".into(), bound.map_or(Value::Null, finite));
         }
@@ -376,7 +435,10 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
         }
     }
     if p.horizon.is_none() && args.method != Method::Pi {
-        let _ = writeln!(out, "stopping rule: {}", StoppingRule::describe(args.tolerance, p.discount));
+        let _ = writeln!(out, "stopping rule: {}", stopping_rule(args, p.discount));
+    }
+    if let Some(why) = &p.chosen {
+        let _ = writeln!(out, "{why}");
     }
     let utilities = m.reward_timing() == RewardTiming::ForBeingIn;
     if utilities {
