@@ -270,15 +270,7 @@ pub fn parse_qtable_csv(text: &str, file: &str) -> Result<QTable, FormatError> {
 }
 
 fn json_number(v: f64) -> String {
-    if v.is_finite() {
-        serde_json::to_string(&v).unwrap_or_else(|_| "null".into())
-    } else if v.is_nan() {
-        "\"NaN\"".into()
-    } else if v > 0.0 {
-        "\"inf\"".into()
-    } else {
-        "\"-inf\"".into()
-    }
+    crate::values::json_number(v).to_string()
 }
 
 fn json_str(s: &str) -> String {

@@ -31,8 +31,10 @@ fn csv_number(x: f64) -> String {
     }
 }
 
-/// A number for JSON: finite values as numbers, others as `"inf"`, `"-inf"`, `"NaN"`.
-fn json_number(x: f64) -> Value {
+/// A number for JSON: finite values as numbers, others as the strings
+/// `"inf"`, `"-inf"` and `"NaN"` (JSON has no such numbers). Every JSON
+/// file carrot writes, and every JSON report, spells them so.
+pub fn json_number(x: f64) -> Value {
     if x.is_finite() {
         json!(x)
     } else if x.is_nan() {

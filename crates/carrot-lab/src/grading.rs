@@ -195,17 +195,7 @@ pub fn add_grade_json(v: &mut Value, grade: &ExactGrade) {
 
 /// A number for JSON: finite values as numbers, others as the strings
 /// `"inf"`, `"-inf"` and `"NaN"` (as Q-table JSON files write them).
-pub fn finite(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else if x.is_nan() {
-        json!("NaN")
-    } else if x > 0.0 {
-        json!("inf")
-    } else {
-        json!("-inf")
-    }
-}
+pub use carrot_formats::values::json_number as finite;
 
 /// A ratio for text: four decimals, or why there is none.
 pub fn ratio_text(r: Option<f64>) -> String {
