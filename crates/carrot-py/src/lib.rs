@@ -1,0 +1,59 @@
+//! The native module of the Python package `carrot` (`carrot._carrot`).
+//!
+//! Python sees models ([`model::PyMdp`]), the planners ([`solve`]), the
+//! learners and grading ([`learn`]), a simulator for the Gymnasium side
+//! ([`sim`]) and any Gymnasium environment as a carrot [`carrot_core::Env`]
+//! ([`pyenv`]). The package's Python layer (`python/carrot/`) turns
+//! pymdptoolbox's and Gymnasium's shapes into these calls and holds the
+//! docstrings users read.
+//!
+//! Long work runs with the GIL released (`Python::detach`), and the episode
+//! loop's observer asks Python for pending signals between episodes, so
+//! Ctrl-C stops a run within one episode (and within about 100 ms).
+
+pub mod error;
+pub mod model;
+pub mod pyenv;
+pub mod sim;
+pub mod solve;
+
+use pyo3::prelude::*;
+
+/// carrot's native module: use it through the `carrot` package.
+#[pymodule]
+fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<model::PyMdp>()?;
+    m.add_class::<sim::Simulator>()?;
+    m.add_function(wrap_pyfunction!(make, m)?)?;
+    m.add_function(wrap_pyfunction!(builtins, m)?)?;
+    m.add_function(wrap_pyfunction!(formats, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
+    m.add("METHODS", solve::method_names())?;
+    m.add("CarrotError", py.get_type::<error::CarrotError>())?;
+    m.add("ModelError", py.get_type::<error::ModelError>())?;
+    m.add("FormatError", py.get_type::<error::FormatError>())?;
+    m.add("EnvironmentError", py.get_type::<error::EnvironmentError>())?;
+    m.add("PlanError", py.get_type::<error::PlanError>())?;
+    m.add("LearnError", py.get_type::<error::LearnError>())?;
+    Ok(())
+}
+
+/// The model a built-in name (with options) or a model file names, as the CLI's ENV argument.
+#[pyfunction]
+fn make(py: Python<'_>, spec: String) -> error::Result<model::PyMdp> {
+    py.detach(move || model::resolve(&spec)).map(model::PyMdp::new)
+}
+
+/// The built-in environments: (name, summary, options) as `carrot envs` lists them.
+#[pyfunction]
+fn builtins() -> Vec<(&'static str, &'static str, &'static str)> {
+    carrot_envs::registry::builtins().iter().map(|b| (b.name, b.summary, b.options)).collect()
+}
+
+/// The model formats: (name, extensions, summary, writable).
+#[pyfunction]
+fn formats() -> Vec<(&'static str, Vec<&'static str>, &'static str, bool)> {
+    carrot_formats::FORMATS.iter().map(|f| (f.name, f.extensions.to_vec(), f.summary, f.write.is_some())).collect()
+}

@@ -1,0 +1,380 @@
+//! `carrot.Mdp`: an explicit model, shared with Python behind an `Arc`.
+//!
+//! The model is immutable once built, so its flat CSR arrays (offsets,
+//! probabilities, expected rewards) are handed to numpy without copying:
+//! the arrays keep the Python object, and so the model, alive, and are
+//! read-only. Next states are stored with the terminated flag in their top
+//! bit, so they are copied out masked.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use carrot_core::{Mdp, MdpBuilder, OutcomeSpec};
+use numpy::ndarray::ArrayView1;
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::error::{Error, Result};
+
+/// Resolve what the CLI accepts as ENV: a built-in name with options, else a model file.
+pub fn resolve(spec: &str) -> Result<Mdp> {
+    if let Some(m) = carrot_envs::registry::make(spec)? {
+        return Ok(m);
+    }
+    let path = Path::new(spec);
+    if !path.exists() {
+        let names: Vec<&str> = carrot_envs::registry::builtins().iter().map(|b| b.name).collect();
+        return Err(Error::Argument(format!(
+            "unknown environment '{spec}': it is neither a built-in ({}) nor an existing file",
+            names.join(", ")
+        )));
+    }
+    Ok(carrot_formats::load_model(path)?)
+}
+
+/// An explicit tabular MDP: states, actions, outcomes with probabilities and
+/// rewards, terminal states, a start distribution, a discount and perhaps a
+/// time limit.
+///
+/// Build one with ``carrot.make(name_or_path)``, ``Mdp.from_arrays(P, R,
+/// discount)`` (pymdptoolbox's shapes) or ``Mdp.from_gymnasium(env)``.
+#[pyclass(name = "Mdp", module = "carrot._carrot", frozen)]
+pub struct PyMdp {
+    pub mdp: Arc<Mdp>,
+}
+
+impl PyMdp {
+    pub fn new(mdp: Mdp) -> PyMdp {
+        PyMdp { mdp: Arc::new(mdp) }
+    }
+}
+
+/// A read-only numpy view of `data`, owned by `owner`.
+fn view<'py, T: numpy::Element>(owner: &Bound<'py, PyMdp>, data: &[T]) -> PyResult<Bound<'py, PyArray1<T>>> {
+    let v = ArrayView1::from(data);
+    // SAFETY: `data` lives in the model behind `owner`'s Arc; the class is
+    // frozen and the model is never mutated or reallocated, and the array
+    // holds a reference to `owner` as its base, so the memory outlives it.
+    let arr = unsafe { PyArray1::borrow_from_array(&v, owner.clone().into_any()) };
+    arr.call_method1("setflags", (false,))?;
+    Ok(arr)
+}
+
+#[pymethods]
+impl PyMdp {
+    /// Build a model from CSR arrays over (state, action) rows (used by
+    /// ``Mdp.from_arrays``): row ``s * A + a`` lists the outcomes of taking
+    /// ``a`` in ``s``. ``reward`` is one expected reward per pair, or, with
+    /// ``outcome_reward``, a reward per outcome.
+    #[staticmethod]
+    #[pyo3(signature = (name, states, actions, indptr, indices, data, reward, terminal, start, discount, outcome_reward=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn _from_csr(
+        py: Python<'_>,
+        name: String,
+        states: usize,
+        actions: usize,
+        indptr: PyReadonlyArray1<'_, u64>,
+        indices: PyReadonlyArray1<'_, u32>,
+        data: PyReadonlyArray1<'_, f64>,
+        reward: PyReadonlyArray1<'_, f64>,
+        terminal: PyReadonlyArray1<'_, bool>,
+        start: PyReadonlyArray1<'_, f64>,
+        discount: f64,
+        outcome_reward: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<PyMdp> {
+        let indptr = indptr.as_slice()?.to_vec();
+        let indices = indices.as_slice()?.to_vec();
+        let data = data.as_slice()?.to_vec();
+        let reward = reward.as_slice()?.to_vec();
+        let terminal = terminal.as_slice()?.to_vec();
+        let start: Vec<(u32, f64)> =
+            start.as_slice()?.iter().enumerate().filter(|(_, &p)| p != 0.0).map(|(s, &p)| (s as u32, p)).collect();
+        let outcome_reward = outcome_reward.map(|r| r.as_slice().map(<[f64]>::to_vec)).transpose()?;
+        let built = py.detach(move || -> Result<Mdp> {
+            match outcome_reward {
+                None => {
+                    Ok(Mdp::from_csr(name, states, actions, indptr, indices, data, reward, terminal, start, discount)?)
+                }
+                Some(r) => build_with_outcome_rewards(
+                    name, states, actions, &indptr, &indices, &data, &r, &terminal, start, discount,
+                ),
+            }
+        })?;
+        Ok(PyMdp::new(built))
+    }
+
+    /// A model from numpy arrays in pymdptoolbox's shapes
+    /// (``mdptoolbox.mdp.ValueIteration(P, R, discount)`` takes the same).
+    ///
+    /// * ``P``: the transition probabilities, an A x S x S array
+    ///   (``P[a, s, s2]``), or a list of A S x S matrices, dense or scipy
+    ///   sparse. Each row must sum to 1.
+    /// * ``R``: the rewards, one of pymdptoolbox's three shapes: S (a reward
+    ///   per state, paid for every action taken there), S x A (a reward per
+    ///   pair), or A x S x S (a reward per transition, an array or a list of
+    ///   matrices; carrot keeps it per outcome, so sampled rewards are exact).
+    /// * ``discount``: γ in [0, 1].
+    /// * ``start``: the start distribution, S probabilities (default: uniform
+    ///   over all states, as pymdptoolbox has none).
+    /// * ``terminal``: indices of terminal states (default: none; an absorbing
+    ///   state of pymdptoolbox is an ordinary state looping on itself).
+    /// * ``name``, ``time_limit``: the model's name and steps per episode.
+    ///
+    /// Example (pymdptoolbox's forest management problem)::
+    ///
+    ///     import mdptoolbox.example, carrot
+    ///     P, R = mdptoolbox.example.forest()
+    ///     model = carrot.Mdp.from_arrays(P, R, 0.9)
+    ///     carrot.solve(model, method="pi")["V"]   # 26.244, 29.484, 33.484
+    #[staticmethod]
+    #[pyo3(signature = (P, R, discount, start=None, terminal=None, name="arrays", time_limit=None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn from_arrays<'py>(
+        py: Python<'py>,
+        P: Bound<'py, PyAny>,
+        R: Bound<'py, PyAny>,
+        discount: f64,
+        start: Option<Bound<'py, PyAny>>,
+        terminal: Option<Bound<'py, PyAny>>,
+        name: &str,
+        time_limit: Option<u32>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        py.import("carrot._models")?.getattr("from_arrays")?.call1((P, R, discount, start, terminal, name, time_limit))
+    }
+
+    /// The model of a Gymnasium environment that publishes one
+    /// (``env.unwrapped.P``, as the toy-text environments do), outcome for
+    /// outcome in Gymnasium's order: its start distribution
+    /// (``initial_state_distrib``, or ``start=``), its time limit
+    /// (``env.spec.max_episode_steps``) and discount 1 unless ``discount=``
+    /// (Gymnasium's returns are undiscounted). A state entered only by
+    /// terminated outcomes is terminal.
+    ///
+    ///     env = gymnasium.make("FrozenLake-v1")
+    ///     carrot.Mdp.from_gymnasium(env)   # the same dynamics as carrot.make("FrozenLake-v1")
+    #[staticmethod]
+    #[pyo3(signature = (env, discount=None, start=None))]
+    fn from_gymnasium<'py>(
+        py: Python<'py>,
+        env: Bound<'py, PyAny>,
+        discount: Option<f64>,
+        start: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        py.import("carrot._models")?.getattr("from_gymnasium")?.call1((env, discount, start))
+    }
+
+    /// Read a model in the shape of Gymnasium's ``P[s][a]`` (the gymnasium-json
+    /// format's text; used by ``Mdp.from_gymnasium``).
+    #[staticmethod]
+    fn _from_gymnasium_json(text: &str, name: &str, time_limit: Option<u32>) -> Result<PyMdp> {
+        let mut m = carrot_formats::gym_json::parse(text, name)?;
+        m.set_name(name);
+        m.set_max_steps(time_limit);
+        Ok(PyMdp::new(m))
+    }
+
+    /// The model's name (a built-in's name, a file's stem...).
+    #[getter]
+    fn name(&self) -> &str {
+        self.mdp.name()
+    }
+    /// Number of states S.
+    #[getter]
+    fn states(&self) -> usize {
+        self.mdp.num_states()
+    }
+    /// Number of actions A.
+    #[getter]
+    fn actions(&self) -> usize {
+        self.mdp.num_actions()
+    }
+    /// Number of stored outcomes (the CSR arrays' length).
+    #[getter]
+    fn transitions_count(&self) -> usize {
+        self.mdp.num_transitions()
+    }
+    /// Number of percepts, or None for a fully observed model.
+    #[getter]
+    fn percepts(&self) -> Option<usize> {
+        self.mdp.num_percepts()
+    }
+    /// The states' names, in index order.
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.mdp.state_names().to_vec()
+    }
+    /// The actions' names, in index order.
+    #[getter]
+    fn action_names(&self) -> Vec<String> {
+        self.mdp.action_names().to_vec()
+    }
+    /// The discount γ in [0, 1].
+    #[getter]
+    fn discount(&self) -> f64 {
+        self.mdp.discount()
+    }
+    /// The time limit in steps per episode, or None.
+    #[getter]
+    fn time_limit(&self) -> Option<u32> {
+        self.mdp.max_steps()
+    }
+    /// Which states are terminal (bool array of length S).
+    #[getter]
+    fn terminal<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        view(slf, slf.get().mdp.terminal_states())
+    }
+    /// The start distribution as S probabilities.
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.mdp.start_dense())
+    }
+    /// Expected rewards R(s, a) as a read-only S x A array (no copy).
+    #[getter]
+    fn rewards<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        let m = &slf.get().mdp;
+        view(slf, m.expected_rewards())?.call_method1("reshape", ((m.num_states(), m.num_actions()),))
+    }
+
+    /// The transitions as CSR arrays over (state, action) rows: a dict with
+    /// ``indptr`` (uint64, S*A + 1), ``indices`` (next states, int64),
+    /// ``data`` (probabilities, float64), ``rewards`` (each outcome's reward),
+    /// ``terminated`` (whether each outcome ends the episode) and ``shape``
+    /// ``(S*A, S)``: ``scipy.sparse.csr_array((data, indices, indptr), shape)``
+    /// is P with row ``s * A + a``. ``indptr`` and ``data`` share the model's
+    /// memory (read-only); the others are copies.
+    fn transitions<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let py = slf.py();
+        let m = &slf.get().mdp;
+        let d = PyDict::new(py);
+        d.set_item("indptr", view(slf, m.offsets())?)?;
+        d.set_item("data", view(slf, m.probabilities())?)?;
+        let n = m.num_transitions();
+        let next: Vec<i64> = (0..n).map(|k| m.next_state(k) as i64).collect();
+        let done: Vec<bool> = (0..n).map(|k| m.terminates(k)).collect();
+        let mut rewards = vec![0.0; n];
+        for sa in 0..m.num_states() * m.num_actions() {
+            let (lo, hi) = (m.offsets()[sa] as usize, m.offsets()[sa + 1] as usize);
+            for (k, r) in rewards.iter_mut().enumerate().take(hi).skip(lo) {
+                *r = m.reward(sa, k);
+            }
+        }
+        d.set_item("indices", PyArray1::from_vec(py, next))?;
+        d.set_item("rewards", PyArray1::from_vec(py, rewards))?;
+        d.set_item("terminated", PyArray1::from_vec(py, done))?;
+        d.set_item("shape", (m.num_states() * m.num_actions(), m.num_states()))?;
+        Ok(d)
+    }
+
+    /// The same model with another time limit (None: no limit).
+    fn with_time_limit(&self, time_limit: Option<u32>) -> PyMdp {
+        let mut m = (*self.mdp).clone();
+        m.set_max_steps(time_limit);
+        PyMdp::new(m)
+    }
+
+    /// The same model with another discount.
+    fn with_discount(&self, discount: f64) -> Result<PyMdp> {
+        let mut m = (*self.mdp).clone();
+        m.set_discount(discount);
+        m.validate()?;
+        Ok(PyMdp::new(m))
+    }
+
+    /// Write the model to ``path``, in the format of its extension, or in
+    /// ``format`` (a name from ``carrot.formats()``). The file is written
+    /// atomically: a failed write leaves nothing behind.
+    #[pyo3(signature = (path, format=None))]
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf, format: Option<String>) -> Result<()> {
+        let m = Arc::clone(&self.mdp);
+        py.detach(move || -> Result<()> {
+            match format {
+                None => carrot_formats::registry::write_model(&m, &path)?,
+                Some(f) => {
+                    let format = carrot_formats::registry::by_name(&f).ok_or_else(|| {
+                        Error::Argument(format!("unknown format '{f}': expected one of {}", writable().join(", ")))
+                    })?;
+                    let bytes = carrot_formats::registry::to_bytes(&m, format, &path.display().to_string())?;
+                    carrot_formats::qtable_io::write_atomic(&path, &bytes)?;
+                }
+            }
+            Ok(())
+        })
+    }
+
+    /// The model's bytes in ``format`` (a name from ``carrot.formats()``).
+    fn to_bytes<'py>(&self, py: Python<'py>, format: &str) -> Result<Bound<'py, pyo3::types::PyBytes>> {
+        let f = carrot_formats::registry::by_name(format).ok_or_else(|| {
+            Error::Argument(format!("unknown format '{format}': expected one of {}", writable().join(", ")))
+        })?;
+        let bytes = carrot_formats::registry::to_bytes(&self.mdp, f, self.mdp.name())?;
+        Ok(pyo3::types::PyBytes::new(py, &bytes))
+    }
+
+    fn __repr__(&self) -> String {
+        let m = &self.mdp;
+        format!(
+            "carrot.Mdp({:?}: {} states, {} actions, {} outcomes, discount {}, time limit {})",
+            m.name(),
+            m.num_states(),
+            m.num_actions(),
+            m.num_transitions(),
+            m.discount(),
+            m.max_steps().map_or("none".to_string(), |t| t.to_string())
+        )
+    }
+
+    fn __eq__(&self, other: &PyMdp) -> bool {
+        self.mdp == other.mdp
+    }
+}
+
+/// The formats a model can be written in.
+pub fn writable() -> Vec<&'static str> {
+    carrot_formats::FORMATS.iter().filter(|f| f.write.is_some()).map(|f| f.name).collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_with_outcome_rewards(
+    name: String,
+    states: usize,
+    actions: usize,
+    indptr: &[u64],
+    indices: &[u32],
+    data: &[f64],
+    reward: &[f64],
+    terminal: &[bool],
+    start: Vec<(u32, f64)>,
+    discount: f64,
+) -> Result<Mdp> {
+    let pairs = states.checked_mul(actions).ok_or_else(|| Error::Argument("S x A overflows".into()))?;
+    if indptr.len() != pairs + 1
+        || indices.len() != data.len()
+        || reward.len() != data.len()
+        || terminal.len() != states
+    {
+        return Err(Error::Argument("CSR arrays do not agree in length".into()));
+    }
+    let mut b = MdpBuilder::new(states, actions);
+    b.name(name).discount(discount).reserve_outcomes(data.len());
+    for (s, &t) in terminal.iter().enumerate() {
+        if t {
+            b.terminal(s);
+        }
+    }
+    for sa in 0..pairs {
+        let (lo, hi) = (indptr[sa] as usize, indptr[sa + 1] as usize);
+        if lo > hi || hi > data.len() {
+            return Err(Error::Argument(format!(
+                "indptr[{sa}..{}] = {lo}..{hi} is not a range of the outcomes",
+                sa + 1
+            )));
+        }
+        for k in lo..hi {
+            b.outcome(sa / actions, sa % actions, OutcomeSpec::new(indices[k] as usize, data[k], reward[k]));
+        }
+    }
+    b.start(start.into_iter().map(|(s, p)| (s as usize, p)).collect());
+    Ok(b.build()?)
+}
