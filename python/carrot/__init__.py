@@ -37,11 +37,16 @@ from ._carrot import (  # noqa: F401
     __version__,
 )
 from .protocol import CarrotClient, EnvProgram, ProtocolError  # noqa: F401
+from . import experiments  # noqa: F401,E402
 
 __all__ = [
     "Mdp",
     "make",
     "solve",
+    "learn",
+    "evaluate",
+    "Learned",
+    "experiments",
     "builtins",
     "formats",
     "METHODS",
@@ -58,6 +63,9 @@ __all__ = [
 
 #: The planners ``solve(method=...)`` takes, as ``carrot solve --method``.
 METHODS = tuple(_carrot.METHODS)
+
+#: The learners ``learn(algorithm=...)`` takes: name -> one-line summary.
+ALGORITHMS = dict(_carrot.ALGORITHMS)
 
 
 def make(spec, time_limit=None):
@@ -156,6 +164,165 @@ def solve(model, method="vi", horizon=None, tolerance=None, max_iterations=None,
     if not isinstance(model, Mdp):
         model = make(model)
     return _carrot._solve(model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount)
+
+
+class Learned:
+    """What ``carrot.learn`` returns for one seed.
+
+    * ``q``: the Q-table, an S x A float64 numpy array (the values ``carrot
+      learn --seed SEED --out q.npy`` writes, bit for bit).
+    * ``metrics``: one row per episode, the columns of ``carrot learn
+      --metrics`` (``episode``, ``return``, ``length``, ``epsilon``,
+      ``alpha``, ``mean_abs_td``, ``terminated``, ``truncated``,
+      ``greedy_value``): a pandas DataFrame when pandas is installed, else a
+      dict of numpy arrays. ``greedy_value`` is NaN except every
+      ``metrics_every`` episodes.
+    * ``summary``: the object ``carrot learn --json`` prints: the run's
+      settings (``algorithm``, ``hyperparameters``, ``time_limit``...), the
+      greedy ``evaluation`` and, on an explicit model, the exact ``grade``.
+    * ``seed``.
+    * ``policy``: the greedy policy of ``q`` (ties to the lowest action).
+    """
+
+    __slots__ = ("seed", "q", "metrics", "summary")
+
+    def __init__(self, raw):
+        import json
+
+        self.seed = raw["seed"]
+        self.q = raw["q"]
+        self.summary = json.loads(raw["summary"])
+        cols = raw["metrics"]
+        try:
+            import pandas
+        except ImportError:
+            self.metrics = cols
+        else:
+            self.metrics = pandas.DataFrame(cols)
+
+    @property
+    def policy(self):
+        return self.q.argmax(axis=1)
+
+    def __repr__(self):
+        return "carrot.Learned(seed=%d, q=%dx%d, %d episodes)" % (
+            self.seed, self.q.shape[0], self.q.shape[1], len(self.metrics["episode"]))
+
+
+def _options(algorithm, episodes, options):
+    opts = dict(options)
+    if algorithm is not None:
+        opts["algorithm"] = algorithm
+    if episodes is not None:
+        opts["episodes"] = episodes
+    return {k.replace("-", "_"): v for k, v in opts.items() if v is not None}
+
+
+def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **options):
+    """Learn a Q-table by interacting with an environment (``carrot learn``).
+
+    ``model_or_env`` is a ``carrot.Mdp``, anything ``carrot.make`` takes
+    (``"FrozenLake8x8-v1"``, a model file), or a Gymnasium environment with
+    Discrete observation and action spaces, which is run in process: the
+    learner calls its ``reset`` and ``step`` directly, keeps ``terminated``
+    and ``truncated`` apart, and seeds its first ``reset(seed=...)`` with
+    ``seed``.
+
+    * ``algorithm``: ``q-learning`` (the default), ``sarsa``,
+      ``expected-sarsa``, ``double-q``, ``nstep-sarsa``, ``tree-backup``,
+      ``sarsa-lambda``, ``q-lambda``, ``mc``, ``dyna-q``
+      (``carrot.ALGORITHMS`` has each one's summary).
+    * ``episodes``: how many [default: the environment's recipe, as the CLI].
+    * ``seed``: every random draw flows from it; the same seed gives the same
+      table, bit for bit, as ``carrot learn ENV --seed SEED``.
+    * ``seeds``: a list of seeds, run in parallel; then a list of results,
+      each the run of that seed alone.
+
+    Every other option is a flag of ``carrot learn``, with ``_`` for ``-``,
+    and the same default (the environment's recipe, else the learner's):
+    ``alpha`` (a number or a schedule: ``0.1``, ``"visits:1"``,
+    ``"exp:0.5:0.999:0.01"``), ``gamma``, ``epsilon`` (ε₀ or a schedule such as
+    ``"const:0.1"``), ``epsilon_min``, ``epsilon_decay``, ``decay_per``
+    (``"episode"`` or ``"step"``), ``exploration`` (``"epsilon-greedy"``,
+    ``"softmax"``, ``"ucb"``), ``temperature``, ``ucb_c``, ``initial_q``,
+    ``n``, ``lambda_`` (or ``**{"lambda": 0.9}``), ``traces``,
+    ``planning_steps``, ``visits``, ``steps`` (a step budget instead of
+    episodes), ``time_limit`` (0: none), ``start`` (``"model"``,
+    ``"uniform"``, ``"exploring"``), ``observe``, ``first_actions``, ``rng``
+    (``"numpy"``: Gymnasium's stream), ``metrics_every`` (the greedy
+    policy's exact value every K episodes), ``eval_episodes``, ``no_grade``.
+    An unknown option is a ``ValueError`` that lists the known ones.
+
+    Returns a ``carrot.Learned`` (``q``, ``metrics``, ``summary``), or a
+    list of them with ``seeds``. Ctrl-C stops the run within a second and
+    raises ``KeyboardInterrupt``.
+
+    Example::
+
+        >>> model = carrot.make("FrozenLake8x8-v1")
+        >>> learned = carrot.learn(model, episodes=20000, seed=1)
+        >>> learned.q.shape
+        (64, 4)
+        >>> learned.summary["grade"]["ratio"] > 0.9
+        True
+    """
+    import json
+
+    if "lambda_" in options:
+        options["lambda"] = options.pop("lambda_")
+    opts = _options(algorithm, episodes, options)
+    many = seeds is not None
+    seed_list = [int(s) for s in (seeds if many else [seed])]
+    target = model_or_env
+    if isinstance(target, (str, bytes)) or hasattr(target, "__fspath__"):
+        import os
+
+        target = make(os.fsdecode(target))
+    if isinstance(target, Mdp):
+        raws = _carrot._learn_model(target, json.dumps(opts), seed_list)
+    else:
+        from . import gym as _gym
+
+        states, actions = _gym.spaces_of(target)
+        spec = getattr(target, "spec", None)
+        name = spec.id if spec is not None else type(target.unwrapped).__name__
+        limit = spec.max_episode_steps if spec is not None else None
+        raws = [
+            _carrot._learn_env(target, name, states, actions, limit, json.dumps(opts), s) for s in seed_list
+        ]
+    results = [Learned(r) for r in raws]
+    return results if many else results[0]
+
+
+def evaluate(model, q, episodes=None, seed=0):
+    """Grade a Q-table on a model (``carrot eval MODEL Q --json``).
+
+    Runs the greedy policy of ``q`` (an S x A array, e.g. ``learned.q``) for
+    ``episodes`` episodes [default: the CLI's] under the model's time limit,
+    and, on explicit models, grades it exactly against the optimum. Returns
+    the dict ``carrot eval --json`` prints, with the same keys:
+    ``mean_return``, ``std_return``, ``ci95``, ``mean_discounted_return``,
+    ``mean_length``, ``goal_rate``, ``episodes``; ``policy_value``,
+    ``optimal_value``, ``ratio``, ``regret`` (each also ``_all``: from every
+    reachable state), ``optimal_action_share``, ``max_q_error``,
+    ``max_q_error_greedy``, ``horizon`` ...
+
+    Example::
+
+        >>> g = carrot.evaluate("delivery-grid", carrot.solve("delivery-grid")["Q"])
+        >>> g["ratio"]
+        1.0
+    """
+    import json
+
+    import numpy as np
+
+    if not isinstance(model, Mdp):
+        model = make(model)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    if episodes is None:
+        episodes = _carrot.EVAL_EPISODES
+    return json.loads(_carrot._evaluate(model, q, int(episodes), int(seed)))
 
 
 def _register_gymnasium():

@@ -50,6 +50,9 @@ pub enum Error {
     /// The episode loop failed (the environment, most often).
     #[error(transparent)]
     Run(#[from] carrot_algos::driver::RunError),
+    /// A run of carrot-lab (learning, evaluation, an experiment) failed.
+    #[error(transparent)]
+    Lab(#[from] carrot_lab::LabError),
     /// Ctrl-C arrived during a long run.
     #[error("interrupted")]
     Interrupted,
@@ -69,6 +72,13 @@ impl From<Error> for PyErr {
             Error::Plan(_) => PlanError::new_err(text),
             Error::Learn(_) => LearnError::new_err(text),
             Error::Env(_) | Error::Run(_) => EnvironmentError::new_err(text),
+            Error::Lab(e) => match e.kind() {
+                carrot_lab::ErrorKind::Usage => PyValueError::new_err(text),
+                carrot_lab::ErrorKind::Input => FormatError::new_err(text),
+                carrot_lab::ErrorKind::Runtime => CarrotError::new_err(text),
+                carrot_lab::ErrorKind::Environment => EnvironmentError::new_err(text),
+                carrot_lab::ErrorKind::Interrupted => PyKeyboardInterrupt::new_err(text),
+            },
             Error::Interrupted => PyKeyboardInterrupt::new_err(text),
             Error::Python(err) => err,
         }

@@ -12,6 +12,7 @@
 //! Ctrl-C stops a run within one episode (and within about 100 ms).
 
 pub mod error;
+pub mod learn;
 pub mod model;
 pub mod pyenv;
 pub mod sim;
@@ -31,6 +32,12 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(formats, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
     m.add("METHODS", solve::method_names())?;
+    m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
+    m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;
+    m.add_class::<learn::PyExperiment>()?;
+    m.add_function(wrap_pyfunction!(learn::_learn_model, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::_learn_env, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::_evaluate, m)?)?;
     m.add("CarrotError", py.get_type::<error::CarrotError>())?;
     m.add("ModelError", py.get_type::<error::ModelError>())?;
     m.add("FormatError", py.get_type::<error::FormatError>())?;
@@ -43,7 +50,8 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// The model a built-in name (with options) or a model file names, as the CLI's ENV argument.
 #[pyfunction]
 fn make(py: Python<'_>, spec: String) -> error::Result<model::PyMdp> {
-    py.detach(move || model::resolve(&spec)).map(model::PyMdp::new)
+    let m = py.detach(|| carrot_lab::model::resolve(&spec, &Default::default()))?;
+    Ok(model::PyMdp::new(m.mdp, m.name))
 }
 
 /// The built-in environments: (name, summary, options) as `carrot envs` lists them.

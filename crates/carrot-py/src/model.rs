@@ -6,7 +6,6 @@
 //! read-only. Next states are stored with the terminated flag in their top
 //! bit, so they are copied out masked.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec};
@@ -17,22 +16,6 @@ use pyo3::types::PyDict;
 
 use crate::error::{Error, Result};
 
-/// Resolve what the CLI accepts as ENV: a built-in name with options, else a model file.
-pub fn resolve(spec: &str) -> Result<Mdp> {
-    if let Some(m) = carrot_envs::registry::make(spec)? {
-        return Ok(m);
-    }
-    let path = Path::new(spec);
-    if !path.exists() {
-        let names: Vec<&str> = carrot_envs::registry::builtins().iter().map(|b| b.name).collect();
-        return Err(Error::Argument(format!(
-            "unknown environment '{spec}': it is neither a built-in ({}) nor an existing file",
-            names.join(", ")
-        )));
-    }
-    Ok(carrot_formats::load_model(path)?)
-}
-
 /// An explicit tabular MDP: states, actions, outcomes with probabilities and
 /// rewards, terminal states, a start distribution, a discount and perhaps a
 /// time limit.
@@ -41,12 +24,21 @@ pub fn resolve(spec: &str) -> Result<Mdp> {
 /// discount)`` (pymdptoolbox's shapes) or ``Mdp.from_gymnasium(env)``.
 #[pyclass(name = "Mdp", module = "carrot._carrot", frozen)]
 pub struct PyMdp {
+    /// The model.
     pub mdp: Arc<Mdp>,
+    /// The name it was made from (a built-in's spec, a path): what picks its
+    /// recipe when it is learned, as the CLI's ENV argument does.
+    pub spec: String,
 }
 
 impl PyMdp {
-    pub fn new(mdp: Mdp) -> PyMdp {
-        PyMdp { mdp: Arc::new(mdp) }
+    /// A model made from `spec`.
+    pub fn new(mdp: Mdp, spec: impl Into<String>) -> PyMdp {
+        PyMdp { mdp: Arc::new(mdp), spec: spec.into() }
+    }
+    /// The same spec, another model (a changed time limit or discount).
+    fn derived(&self, mdp: Mdp) -> PyMdp {
+        PyMdp { mdp: Arc::new(mdp), spec: self.spec.clone() }
     }
 }
 
@@ -92,6 +84,7 @@ impl PyMdp {
         let start: Vec<(u32, f64)> =
             start.as_slice()?.iter().enumerate().filter(|(_, &p)| p != 0.0).map(|(s, &p)| (s as u32, p)).collect();
         let outcome_reward = outcome_reward.map(|r| r.as_slice().map(<[f64]>::to_vec)).transpose()?;
+        let spec = name.clone();
         let built = py.detach(move || -> Result<Mdp> {
             match outcome_reward {
                 None => {
@@ -102,7 +95,7 @@ impl PyMdp {
                 ),
             }
         })?;
-        Ok(PyMdp::new(built))
+        Ok(PyMdp::new(built, spec))
     }
 
     /// A model from numpy arrays in pymdptoolbox's shapes
@@ -172,9 +165,15 @@ impl PyMdp {
         let mut m = carrot_formats::gym_json::parse(text, name)?;
         m.set_name(name);
         m.set_max_steps(time_limit);
-        Ok(PyMdp::new(m))
+        Ok(PyMdp::new(m, name))
     }
 
+    /// The name the model was made from (``carrot.make``'s argument, ``from_arrays``'
+    /// ``name``, the Gymnasium id): what chooses its recipe in ``carrot.learn``.
+    #[getter]
+    fn spec(&self) -> &str {
+        &self.spec
+    }
     /// The model's name (a built-in's name, a file's stem...).
     #[getter]
     fn name(&self) -> &str {
@@ -271,7 +270,7 @@ impl PyMdp {
     fn with_time_limit(&self, time_limit: Option<u32>) -> PyMdp {
         let mut m = (*self.mdp).clone();
         m.set_max_steps(time_limit);
-        PyMdp::new(m)
+        self.derived(m)
     }
 
     /// The same model with another discount.
@@ -279,7 +278,7 @@ impl PyMdp {
         let mut m = (*self.mdp).clone();
         m.set_discount(discount);
         m.validate()?;
-        Ok(PyMdp::new(m))
+        Ok(self.derived(m))
     }
 
     /// Write the model to ``path``, in the format of its extension, or in

@@ -68,6 +68,6 @@ impl Simulator {
     /// The model.
     #[getter]
     fn model(&self) -> PyMdp {
-        PyMdp { mdp: Arc::clone(&self.mdp) }
+        PyMdp { mdp: Arc::clone(&self.mdp), spec: self.mdp.name().to_string() }
     }
 }

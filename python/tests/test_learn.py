@@ -1,0 +1,170 @@
+"""Learning and grading: the CLI's runs, bit for bit, on models and on Gymnasium environments."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import gymnasium
+import numpy as np
+import pandas
+import pytest
+from gymnasium import spaces
+
+import carrot
+
+
+def cli_q(carrot_bin, tmp_path, args):
+    out = tmp_path / "q.npy"
+    subprocess.run([carrot_bin, "learn", *args, "--out", str(out), "--eval-episodes", "0"], check=True,
+                   stdout=subprocess.DEVNULL)
+    return np.load(out)
+
+
+@pytest.mark.parametrize(
+    "env,args,kw",
+    [
+        ("FrozenLake8x8-v1", ["--episodes", "3000", "--seed", "3"], {"episodes": 3000, "seed": 3}),
+        (
+            "CliffWalking-v1",
+            ["--algorithm", "sarsa", "--epsilon", "const:0.1", "--alpha", "0.5", "--episodes", "200", "--seed", "7"],
+            {"algorithm": "sarsa", "epsilon": "const:0.1", "alpha": 0.5, "episodes": 200, "seed": 7},
+        ),
+        ("delivery-grid", ["--algorithm", "dyna-q", "--seed", "1"], {"algorithm": "dyna-q", "seed": 1}),
+        ("robot-nav", ["--start", "exploring", "--alpha", "visits:1", "--seed", "2"], {"start": "exploring", "alpha": "visits:1", "seed": 2}),
+    ],
+)
+def test_the_same_seed_gives_the_clis_q_table_bit_for_bit(carrot_bin, tmp_path, env, args, kw):
+    theirs = cli_q(carrot_bin, tmp_path, [env, *args])
+    ours = carrot.learn(env, eval_episodes=0, **kw).q
+    assert ours.shape == theirs.shape
+    assert ours.tobytes() == theirs.tobytes()
+
+
+def test_seeds_run_in_parallel_each_as_it_runs_alone():
+    many = carrot.learn("FrozenLake-v1", episodes=500, seeds=[0, 1, 2])
+    for learned in many:
+        alone = carrot.learn("FrozenLake-v1", episodes=500, seed=learned.seed)
+        assert learned.q.tobytes() == alone.q.tobytes()
+    assert many[0].q.tobytes() != many[1].q.tobytes()
+
+
+def test_metrics_are_one_row_per_episode_as_a_dataframe():
+    learned = carrot.learn("delivery-grid", episodes=120, seed=0, metrics_every=40)
+    m = learned.metrics
+    assert isinstance(m, pandas.DataFrame) and len(m) == 120
+    assert list(m.columns) == ["episode", "return", "length", "epsilon", "alpha", "mean_abs_td",
+                               "terminated", "truncated", "greedy_value"]
+    assert m["greedy_value"].notna().sum() == 3
+    assert learned.summary["algorithm"] == "q-learning"
+
+
+def test_an_unknown_option_is_a_value_error_naming_it():
+    with pytest.raises(ValueError, match="alfa"):
+        carrot.learn("delivery-grid", alfa=0.1)
+
+
+def test_evaluate_gives_the_keys_and_values_of_carrot_eval_json(carrot_bin, tmp_path):
+    q = carrot.learn("FrozenLake-v1", episodes=2000, seed=4).q
+    np.save(tmp_path / "q.npy", q)
+    theirs = json.loads(subprocess.run(
+        [carrot_bin, "eval", "FrozenLake-v1", str(tmp_path / "q.npy"), "--json", "--seed", "5"],
+        check=True, capture_output=True, text=True).stdout)
+    ours = carrot.evaluate("FrozenLake-v1", q, seed=5)
+    assert set(ours) == set(theirs)
+    for key in theirs:
+        if key not in ("seconds", "q_file", "table"):
+            assert ours[key] == theirs[key], key
+
+
+class Corridor(gymnasium.Env):
+    """A user-written environment: cells 0..n-1, start at 0, 'right' moves on,
+    'left' moves back; reaching the last cell pays +1 and ends the episode;
+    every step costs 0.01. Gymnasium's TimeLimit truncates at 50 steps."""
+
+    def __init__(self, n=6):
+        self.n = n
+        self.observation_space = spaces.Discrete(n)
+        self.action_space = spaces.Discrete(2)
+        self.seeds = []
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.seeds.append(seed)
+        self.s = 0
+        return self.s, {}
+
+    def step(self, action):
+        self.s = min(self.n - 1, self.s + 1) if action == 1 else max(0, self.s - 1)
+        done = self.s == self.n - 1
+        return self.s, (1.0 if done else -0.01), done, False, {}
+
+
+def corridor(n=6):
+    return gymnasium.wrappers.TimeLimit(Corridor(n), 50)
+
+
+def test_a_user_written_gymnasium_env_is_learned_to_its_optimum():
+    env = corridor()
+    learned = carrot.learn(env, episodes=300, seed=3, epsilon=0.3)
+    assert list(learned.policy[:-1]) == [1] * 5  # right, everywhere but the goal
+    # the greedy values are the optimum's: 1 - 0.01 * (steps - 1)
+    q_star = [1 - 0.01 * (5 - s - 1) for s in range(5)]
+    assert np.allclose(learned.q[:5, 1], q_star, atol=0.05)
+    # reset(seed=...) got carrot's seed once, then None (Gymnasium's convention)
+    seeds = env.unwrapped.seeds
+    assert seeds[0] == 3 and all(s is None for s in seeds[1:])
+
+
+def test_a_gymnasium_env_keeps_terminated_and_truncated_apart():
+    learned = carrot.learn(corridor(), episodes=50, seed=0, epsilon="const:1.0", alpha=0.5)
+    m = learned.metrics
+    assert (m["terminated"] & m["truncated"]).sum() == 0
+    assert m["truncated"].any() and m["terminated"].any()
+    assert (m.loc[m["truncated"], "length"] == 50).all()
+
+
+def test_learning_a_gymnasium_env_twice_with_one_seed_gives_the_same_table():
+    a = carrot.learn(gymnasium.make("FrozenLake-v1"), episodes=300, seed=11)
+    b = carrot.learn(gymnasium.make("FrozenLake-v1"), episodes=300, seed=11)
+    assert a.q.tobytes() == b.q.tobytes()
+
+
+def test_an_exception_in_the_env_reaches_the_caller_as_itself():
+    class Broken(Corridor):
+        def step(self, action):
+            raise ZeroDivisionError("the env's own bug")
+
+    with pytest.raises(ZeroDivisionError, match="own bug"):
+        carrot.learn(Broken(), episodes=5)
+
+
+def test_a_continuous_space_is_refused_with_a_clear_error():
+    with pytest.raises(ValueError, match="Discrete"):
+        carrot.learn(gymnasium.make("CartPole-v1"), episodes=1)
+
+
+LONG_RUNS = {
+    "model": "carrot.learn('random:states=20000,actions=4,successors=6,seed=1', episodes=10**9, time_limit=100)",
+    "gymnasium": "carrot.learn(gymnasium.make('FrozenLake-v1'), episodes=10**9)",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(LONG_RUNS))
+def test_ctrl_c_stops_a_long_run_within_a_second(kind):
+    code = "import sys, gymnasium, carrot\nprint('started', flush=True)\n" + LONG_RUNS[kind]
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(1.0)  # well into the run
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    try:
+        _, err = p.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        raise AssertionError("the run ignored Ctrl-C for 10 s")
+    waited = time.monotonic() - sent
+    assert "KeyboardInterrupt" in err, err
+    assert waited < 2.0, "stopped %.2f s after Ctrl-C (a second is the promise; 2x allowed)" % waited
