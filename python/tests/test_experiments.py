@@ -138,6 +138,6 @@ def test_the_ray_backend_gives_the_local_bytes_and_survives_a_killed_worker(tmp_
     remote = carrot.experiments.run(grid, backend="ray", out=tmp_path / "ray", progress=False)
     killer.join()
     assert killed, "no worker was caught running a task: the test proved nothing"
-    assert remote["ran"] == local["ran"] == 24
+    assert remote["ran"] == local["ran"] == local["runs"] == 18
     assert files_of(remote["out"]) == files_of(local["out"])
     assert remote["summary"] == local["summary"]
