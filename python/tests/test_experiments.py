@@ -75,7 +75,11 @@ def ray_cluster(tmp_path_factory):
     port = free_port()
     ray_bin = os.path.join(os.path.dirname(sys.executable), "ray")
     common = ["--num-cpus=1", "--block", "--disable-usage-stats", "--node-ip-address=127.0.0.1"]
-    env = dict(os.environ, RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="1")
+    # a throwaway cluster on this machine: no token authentication (Ray's
+    # default depends on files left by earlier clusters), the same for every
+    # process of the test
+    os.environ["RAY_AUTH_MODE"] = "disabled"
+    env = dict(os.environ)
     logs = tmp_path_factory.mktemp("ray")
     head = subprocess.Popen([ray_bin, "start", "--head", "--port=%d" % port, "--include-dashboard=false", *common],
                             stdout=open(logs / "head.log", "w"), stderr=subprocess.STDOUT, env=env)
@@ -107,6 +111,11 @@ def ray_cluster(tmp_path_factory):
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 p.kill()
+        # `ray start` records the cluster for later ray.init() calls to join;
+        # a cluster stopped by signal leaves the record behind
+        record = pathlib.Path("/tmp/ray/ray_current_cluster")
+        if record.exists() and record.read_text().strip().endswith(":%d" % port):
+            record.unlink()
 
 
 def running_tasks():

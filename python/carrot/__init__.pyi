@@ -1,0 +1,68 @@
+"""Type stubs of the carrot package."""
+
+from os import PathLike
+from typing import Any, Literal, Optional, Sequence, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+from . import experiments as experiments
+from . import protocol as protocol
+from ._carrot import CarrotError as CarrotError
+from ._carrot import EnvironmentError as EnvironmentError
+from ._carrot import FormatError as FormatError
+from ._carrot import LearnError as LearnError
+from ._carrot import Mdp as Mdp
+from ._carrot import ModelError as ModelError
+from ._carrot import PlanError as PlanError
+from ._carrot import Simulator as Simulator
+from ._carrot import __version__ as __version__
+from .protocol import CarrotClient as CarrotClient
+from .protocol import EnvProgram as EnvProgram
+from .protocol import ProtocolError as ProtocolError
+
+METHODS: tuple[str, ...]
+ALGORITHMS: dict[str, str]
+
+ModelLike = Union[Mdp, str, PathLike[str]]
+
+class Learned:
+    seed: int
+    q: npt.NDArray[np.float64]
+    metrics: Any  # pandas.DataFrame, or dict[str, numpy.ndarray] without pandas
+    summary: dict[str, Any]
+    @property
+    def policy(self) -> npt.NDArray[np.int64]: ...
+
+def make(spec: Union[str, PathLike[str]], time_limit: Optional[int] = None) -> Mdp: ...
+def builtins() -> list[tuple[str, str, str]]: ...
+def formats() -> list[tuple[str, list[str], str, bool]]: ...
+def solve(
+    model: ModelLike,
+    method: Literal["vi", "gs", "pi", "mpi"] = "vi",
+    horizon: Union[int, Literal["limit", "none"], None] = None,
+    tolerance: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    sweeps: Optional[int] = None,
+    discount: Optional[float] = None,
+) -> dict[str, Any]: ...
+@overload
+def learn(
+    model_or_env: Any,
+    algorithm: Optional[str] = None,
+    episodes: Optional[int] = None,
+    seed: int = 0,
+    seeds: None = None,
+    **options: Any,
+) -> Learned: ...
+@overload
+def learn(
+    model_or_env: Any,
+    algorithm: Optional[str] = None,
+    episodes: Optional[int] = None,
+    seed: int = 0,
+    *,
+    seeds: Sequence[int],
+    **options: Any,
+) -> list[Learned]: ...
+def evaluate(model: ModelLike, q: npt.ArrayLike, episodes: Optional[int] = None, seed: int = 0) -> dict[str, Any]: ...
