@@ -68,18 +68,22 @@ METHODS = tuple(_carrot.METHODS)
 ALGORITHMS = dict(_carrot.ALGORITHMS)
 
 
-def make(spec, time_limit=None):
+def make(spec, time_limit=None, rewards=None, terminal=None):
     """The model named by ``spec``, exactly as the CLI reads its ENV argument.
 
     ``spec`` is a built-in name (``"delivery-grid"``, ``"FrozenLake8x8-v1"``,
-    ``"Taxi-v3"``...; ``carrot.builtins()`` lists them), a name with options
+    ``"Taxi-v4"``...; ``carrot.builtins()`` lists them), a name with options
     (``"frozen-lake:map=8x8,slippery=false"``, ``"random:states=1000,seed=1"``),
     or the path of a model file in any format carrot reads (course format,
     TOML, ASCII grid, Cassandra's .POMDP/.MDP, gymnasium-json, .npz;
     ``carrot.formats()`` lists them).
 
-    ``time_limit`` replaces the model's time limit (steps per episode); 0
-    removes it, as ``--time-limit 0`` does.
+    * ``time_limit``: replaces the model's time limit (steps per episode);
+      0 removes it, as ``--time-limit 0`` does.
+    * ``rewards``: a rewards file, when ``spec`` is a course-format
+      transitions file given separately (``--rewards``).
+    * ``terminal``: states to treat as terminal, by name or index, for
+      formats without terminal states (``--terminal``).
 
     Returns a ``carrot.Mdp``. Raises ``ValueError`` for an unknown name or a
     bad option, ``carrot.FormatError`` for a file carrot cannot read.
@@ -90,10 +94,14 @@ def make(spec, time_limit=None):
         >>> m.states, m.actions, m.time_limit
         (64, 4, 200)
     """
-    model = _carrot.make(str(spec))
-    if time_limit is not None:
-        model = model.with_time_limit(None if time_limit == 0 else int(time_limit))
-    return model
+    import os
+
+    return _carrot.make(
+        os.fsdecode(spec),
+        None if rewards is None else os.fsdecode(rewards),
+        [str(t) for t in (terminal or [])],
+        None if time_limit is None else int(time_limit),
+    )
 
 
 def builtins():

@@ -26,6 +26,15 @@ def test_make_reads_names_with_options_and_model_files():
     assert course.state_names == carrot.make("personality").state_names
 
 
+def test_make_takes_the_clis_terminal_and_rewards_options(tmp_path):
+    (tmp_path / "t.txt").write_text("0 0 1 0 1.0\n")
+    (tmp_path / "r.txt").write_text("1 5\n")
+    pair = carrot.make(str(tmp_path / "t.txt"), rewards=str(tmp_path / "r.txt"), terminal=["1"])
+    assert pair.states == 2 and pair.terminal[1] and pair.rewards[0, 0] == 5.0
+    with pytest.raises(ValueError, match="--terminal applies"):
+        carrot.make(str(ROOT / "examples" / "chain.toml"), terminal=["left"])
+
+
 def test_make_refuses_an_unknown_name_with_a_value_error():
     with pytest.raises(ValueError, match="unknown environment"):
         carrot.make("no-such-env")

@@ -47,10 +47,19 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// The model a built-in name (with options) or a model file names, as the CLI's ENV argument.
+/// The model a built-in name (with options) or a model file names, as the
+/// CLI's ENV argument with `--rewards`, `--terminal` and `--time-limit`.
 #[pyfunction]
-fn make(py: Python<'_>, spec: String) -> error::Result<model::PyMdp> {
-    let m = py.detach(|| carrot_lab::model::resolve(&spec, &Default::default()))?;
+#[pyo3(signature = (spec, rewards=None, terminal=Vec::new(), time_limit=None))]
+fn make(
+    py: Python<'_>,
+    spec: String,
+    rewards: Option<std::path::PathBuf>,
+    terminal: Vec<String>,
+    time_limit: Option<u32>,
+) -> error::Result<model::PyMdp> {
+    let opts = carrot_lab::model::ModelOptions { rewards, terminal, time_limit, base_dir: None };
+    let m = py.detach(|| carrot_lab::model::resolve(&spec, &opts))?;
     Ok(model::PyMdp::new(m.mdp, m.name))
 }
 
