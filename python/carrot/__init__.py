@@ -20,7 +20,7 @@ A first script::
 
     import carrot
     model = carrot.make("FrozenLake8x8-v1")
-    learned = carrot.learn(model, episodes=20000, seed=1)
+    learned = carrot.learn(model, seed=1)
     print(carrot.evaluate(model, learned.q)["ratio"])
 """
 
@@ -268,7 +268,7 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
     Example::
 
         >>> model = carrot.make("FrozenLake8x8-v1")
-        >>> learned = carrot.learn(model, episodes=20000, seed=1)
+        >>> learned = carrot.learn(model, seed=1)        # the recipe's episodes
         >>> learned.q.shape
         (64, 4)
         >>> learned.summary["grade"]["ratio"] > 0.9

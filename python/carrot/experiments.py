@@ -141,16 +141,18 @@ def _run_local(experiment, todo, out, bar, workers):
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     # run_one releases the GIL: the threads run in parallel
-    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-        futures = [pool.submit(experiment.run_one, i, out) for i in todo]
-        try:
-            for f in as_completed(futures):
-                f.result()
-                bar.tick()
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+    pool = ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+    futures = [pool.submit(experiment.run_one, i, out) for i in todo]
+    try:
+        for f in as_completed(futures):
+            f.result()
+            bar.tick()
+    except BaseException:
+        # Ctrl-C or a failed run: nothing more starts; the runs under way finish
+        # and keep their files, as carrot compare keeps the runs that finished
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
 
 
 def _run_ray(payload, todo, out, bar, max_retries, address):

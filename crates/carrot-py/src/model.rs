@@ -282,8 +282,15 @@ impl PyMdp {
     }
 
     /// Write the model to ``path``, in the format of its extension, or in
-    /// ``format`` (a name from ``carrot.formats()``). The file is written
-    /// atomically: a failed write leaves nothing behind.
+    /// ``format`` (a name from ``carrot.formats()``): the bytes ``carrot
+    /// export MODEL --format FORMAT`` writes. The file is written
+    /// atomically: a failed write leaves nothing behind. A format that
+    /// cannot hold the model (the course format and per-outcome rewards,
+    /// say) raises ``carrot.FormatError`` and writes nothing.
+    ///
+    ///     model.save("lake.toml")                 # TOML, by extension
+    ///     model.save("lake.json", "gym-json")     # Gymnasium's P[s][a] shape
+    ///     model.save("lake.npz")                  # CSR arrays for numpy and scipy
     #[pyo3(signature = (path, format=None))]
     fn save(&self, py: Python<'_>, path: std::path::PathBuf, format: Option<String>) -> Result<()> {
         let m = Arc::clone(&self.mdp);
