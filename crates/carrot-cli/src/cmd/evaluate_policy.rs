@@ -31,9 +31,9 @@ use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
 use serde_json::{json, Value};
 
 use crate::app::ModelOpts;
-use crate::cmd::solve::{parse_horizon, plan_error, HorizonArg};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output;
 use carrot_lab::grading::finite;
 
@@ -134,7 +134,7 @@ fn kind_of(path: &Path) -> Result<FileKind> {
     if ext == "npy" {
         return Ok(FileKind::QTable);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(path.display(), e))?;
     match ext.as_str() {
         "csv" => {
             let header: Vec<String> =
@@ -212,7 +212,7 @@ fn map_pairs(m: &Mdp, pairs: &[(String, String)], file: &str) -> Result<Vec<usiz
 
 fn read_timed(m: &Mdp, path: &Path) -> Result<TimedPolicy> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(&file, e))?;
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     // rows[s] = actions at t = 0.., as (state name, action names)
     let mut rows: Vec<(String, Vec<String>)> = Vec::new();
@@ -271,7 +271,7 @@ pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
     let file = path.display().to_string();
     match kind_of(path)? {
         FileKind::QTable => {
-            let q = crate::cmd::read_policy_table(path)?;
+            let q = carrot_lab::grading::read_policy_table(path)?;
             carrot_lab::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
             Ok(LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0)))
         }
@@ -303,7 +303,7 @@ fn probability(file: &str, at: &str, text: &str) -> Result<f64> {
 /// Read a stochastic policy file (see the module documentation) for model `m`.
 fn read_stochastic(m: &Mdp, path: &Path) -> Result<StochasticPolicy> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{file}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(&file, e))?;
     let mut written: Vec<Written> = Vec::new();
     match kind_of(path)? {
         FileKind::StochasticJson => {
@@ -412,7 +412,7 @@ fn read_stochastic(m: &Mdp, path: &Path) -> Result<StochasticPolicy> {
     }
     // terminal states take no action; any distribution will do
     let rows: Vec<Vec<(usize, f64)>> = rows.into_iter().map(|r| r.unwrap_or_else(|| vec![(0, 1.0)])).collect();
-    StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::input(format!("{file}: {e}")))
+    StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::invalid_file(file, e))
 }
 
 pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
@@ -431,7 +431,7 @@ pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
         (LoadedPolicy::Deterministic(p), h) => evaluate(&m, p.into(), h, args.discount),
         (LoadedPolicy::Greedy(p) | LoadedPolicy::Stochastic(p), h) => evaluate(&m, p.into(), h, args.discount),
     }
-    .map_err(|e| plan_error(&format!("{}: {}", args.env, args.file.display()), e))?;
+    .map_err(|e| CliError::plan(format!("{}: {}", args.env, args.file.display()), e))?;
     let discount = args.discount.unwrap_or(m.discount());
     // in the model's own convention: U = R + γV when rewards are paid for being in a state
     let values = m.values_in_convention(discount, &values);
@@ -445,7 +445,7 @@ pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
     meta.insert("reward_paid".into(), json!(m.reward_timing().name()));
     meta.insert("start_value".into(), finite(start));
     if let Some(p) = &args.out {
-        crate::cmd::solve::write_values(p, m.state_names(), &values, &meta)?;
+        crate::error::written(carrot_formats::values::write_values(p, m.state_names(), &values, &meta))?;
     }
     if args.json {
         let mut v = Value::Object(meta);
