@@ -33,8 +33,9 @@ def load(grid):
     (plain strings, so it pickles small).
     """
     if isinstance(grid, dict):
-        text = json.dumps(grid)
-        return _carrot.Experiment.from_json(text), ("json", text, "", "")
+        # relative model paths are the caller's, wherever the runs execute
+        text, base = json.dumps(grid), os.getcwd()
+        return _carrot.Experiment.from_json(text, base), ("json", text, "experiment", base)
     path = os.fspath(grid)
     if os.path.exists(path):
         with open(path, encoding="utf-8") as f:
@@ -48,7 +49,7 @@ def load(grid):
 def _rebuild(payload):
     kind, text, name, base = payload
     if kind == "json":
-        return _carrot.Experiment.from_json(text)
+        return _carrot.Experiment.from_json(text, base)
     return _carrot.Experiment.from_toml(text, name, base)
 
 

@@ -128,8 +128,10 @@ def running_tasks():
     return found
 
 
-def test_the_ray_backend_gives_the_local_bytes_and_survives_a_killed_worker(tmp_path, ray_cluster):
-    grid = dict(GRID, episodes=3000)
+def test_the_ray_backend_gives_the_local_bytes_and_survives_a_killed_worker(tmp_path, ray_cluster, monkeypatch):
+    # a model file by a path relative to the caller's directory, wherever the workers run
+    monkeypatch.chdir(ROOT)
+    grid = dict(GRID, episodes=3000, envs=GRID["envs"] + ["examples/chain.toml"])
     local = carrot.experiments.run(grid, out=tmp_path / "local", progress=False)
     killed = []
 
@@ -147,6 +149,6 @@ def test_the_ray_backend_gives_the_local_bytes_and_survives_a_killed_worker(tmp_
     remote = carrot.experiments.run(grid, backend="ray", out=tmp_path / "ray", progress=False)
     killer.join()
     assert killed, "no worker was caught running a task: the test proved nothing"
-    assert remote["ran"] == local["ran"] == local["runs"] == 18
+    assert remote["ran"] == local["ran"] == local["runs"] == 27
     assert files_of(remote["out"]) == files_of(local["out"])
     assert remote["summary"] == local["summary"]

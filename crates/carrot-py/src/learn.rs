@@ -215,11 +215,12 @@ impl PyExperiment {
         Ok(PyExperiment { experiment: Arc::new(Experiment::from_toml_named(text, name, &base_dir)?) })
     }
 
-    /// Read a grid from its JSON form (the TOML file's keys).
+    /// Read a grid from its JSON form (the TOML file's keys); relative model
+    /// paths are found from `base_dir`.
     #[staticmethod]
-    fn from_json(text: &str) -> Result<PyExperiment> {
+    fn from_json(text: &str, base_dir: PathBuf) -> Result<PyExperiment> {
         let v: serde_json::Value = serde_json::from_str(text).map_err(|e| Error::Argument(format!("grid: {e}")))?;
-        Ok(PyExperiment { experiment: Arc::new(Experiment::from_json(&v)?) })
+        Ok(PyExperiment { experiment: Arc::new(Experiment::from_json_in(&v, &base_dir)?) })
     }
 
     /// The grid's name.
