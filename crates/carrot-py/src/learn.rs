@@ -132,10 +132,12 @@ pub fn _learn_model<'py>(
     let opts = options(options_json)?;
     let m = lab_model(model);
     let runs = watched(py, |stop| {
-        seeds
-            .par_iter()
-            .map(|&seed| carrot_lab::learn_observed(&m, &opts, seed, &mut StopFlag(stop)))
-            .collect::<Vec<_>>()
+        let one = |&seed: &u64| carrot_lab::learn_observed(&m, &opts, seed, &mut StopFlag(stop));
+        match seeds.as_slice() {
+            // one seed runs on the watched thread itself, no pool in between
+            [seed] => vec![one(seed)],
+            _ => seeds.par_iter().map(one).collect::<Vec<_>>(),
+        }
     })?;
     let mut out = Vec::with_capacity(runs.len());
     for (seed, r) in seeds.iter().zip(runs) {
