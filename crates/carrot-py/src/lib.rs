@@ -1,0 +1,76 @@
+//! The native module of the Python package `carrot` (`carrot._carrot`).
+//!
+//! Python sees models ([`model::PyMdp`]), the planners ([`solve`]), the
+//! learners and grading ([`learn`]), a simulator for the Gymnasium side
+//! ([`sim`]) and any Gymnasium environment as a carrot [`carrot_core::Env`]
+//! ([`pyenv`]). The package's Python layer (`python/carrot/`) turns
+//! pymdptoolbox's and Gymnasium's shapes into these calls and holds the
+//! docstrings users read.
+//!
+//! Long work runs with the GIL released (`Python::detach`), and the episode
+//! loop's observer asks Python for pending signals between episodes, so
+//! Ctrl-C stops a run within one episode (and within about 100 ms).
+
+pub mod error;
+pub mod learn;
+pub mod model;
+pub mod pyenv;
+pub mod sim;
+pub mod solve;
+
+use pyo3::prelude::*;
+
+/// carrot's native module: use it through the `carrot` package.
+#[pymodule]
+fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<model::PyMdp>()?;
+    m.add_class::<sim::Simulator>()?;
+    m.add_function(wrap_pyfunction!(make, m)?)?;
+    m.add_function(wrap_pyfunction!(builtins, m)?)?;
+    m.add_function(wrap_pyfunction!(formats, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
+    m.add("METHODS", solve::method_names())?;
+    m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
+    m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;
+    m.add_class::<learn::PyExperiment>()?;
+    m.add_function(wrap_pyfunction!(learn::_learn_model, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::_learn_env, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::_evaluate, m)?)?;
+    m.add("CarrotError", py.get_type::<error::CarrotError>())?;
+    m.add("ModelError", py.get_type::<error::ModelError>())?;
+    m.add("FormatError", py.get_type::<error::FormatError>())?;
+    m.add("EnvironmentError", py.get_type::<error::EnvironmentError>())?;
+    m.add("PlanError", py.get_type::<error::PlanError>())?;
+    m.add("LearnError", py.get_type::<error::LearnError>())?;
+    Ok(())
+}
+
+/// The model a built-in name (with options) or a model file names, as the
+/// CLI's ENV argument with `--rewards`, `--terminal` and `--time-limit`.
+#[pyfunction]
+#[pyo3(signature = (spec, rewards=None, terminal=Vec::new(), time_limit=None))]
+fn make(
+    py: Python<'_>,
+    spec: String,
+    rewards: Option<std::path::PathBuf>,
+    terminal: Vec<String>,
+    time_limit: Option<u32>,
+) -> error::Result<model::PyMdp> {
+    let opts = carrot_lab::model::ModelOptions { rewards, terminal, time_limit, base_dir: None };
+    let m = py.detach(|| carrot_lab::model::resolve(&spec, &opts))?;
+    Ok(model::PyMdp::new(m.mdp, m.name))
+}
+
+/// The built-in environments: (name, summary, options) as `carrot envs` lists them.
+#[pyfunction]
+fn builtins() -> Vec<(&'static str, &'static str, &'static str)> {
+    carrot_envs::registry::builtins().iter().map(|b| (b.name, b.summary, b.options)).collect()
+}
+
+/// The model formats: (name, extensions, summary, writable).
+#[pyfunction]
+fn formats() -> Vec<(&'static str, Vec<&'static str>, &'static str, bool)> {
+    carrot_formats::FORMATS.iter().map(|f| (f.name, f.extensions.to_vec(), f.summary, f.write.is_some())).collect()
+}

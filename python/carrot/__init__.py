@@ -1,0 +1,345 @@
+"""carrot: tabular reinforcement learning on MDPs, from Python.
+
+The same engine as the ``carrot`` command line, with numpy arrays in and out:
+
+* models: ``carrot.make("FrozenLake8x8-v1")`` (every built-in name and model
+  file the CLI takes), ``carrot.Mdp.from_arrays(P, R, discount)``
+  (pymdptoolbox's shapes), ``carrot.Mdp.from_gymnasium(env)``;
+* planning: ``carrot.solve(model)`` gives V*, Q* and the optimal policy;
+* learning: ``carrot.learn(model_or_env)`` gives a Q-table and per-episode
+  metrics, bit for bit what ``carrot learn`` gives for the same seed, on a
+  built-in, a model, or any Gymnasium environment with Discrete spaces;
+* grading: ``carrot.evaluate(model, q)``, the keys of ``carrot eval --json``;
+* Gymnasium: carrot's environments as ``gymnasium.make("carrot/DeliveryGrid-v0")``;
+* sweeps: ``carrot.experiments.run(grid, backend="local" | "ray")``.
+
+The environment-program protocol (``EnvProgram``, ``CarrotClient``,
+``CarrotGymEnv``) is ``carrot.protocol``.
+
+A first script::
+
+    import carrot
+    model = carrot.make("FrozenLake8x8-v1")
+    learned = carrot.learn(model, seed=1)
+    print(carrot.evaluate(model, learned.q)["ratio"])
+"""
+
+from . import _carrot
+from ._carrot import (  # noqa: F401
+    CarrotError,
+    EnvironmentError,
+    FormatError,
+    LearnError,
+    Mdp,
+    ModelError,
+    PlanError,
+    Simulator,
+    __version__,
+)
+from .protocol import CarrotClient, EnvProgram, ProtocolError  # noqa: F401
+from . import experiments  # noqa: F401,E402
+
+__all__ = [
+    "Mdp",
+    "make",
+    "solve",
+    "learn",
+    "evaluate",
+    "Learned",
+    "experiments",
+    "builtins",
+    "formats",
+    "METHODS",
+    "CarrotError",
+    "ModelError",
+    "FormatError",
+    "EnvironmentError",
+    "PlanError",
+    "LearnError",
+    "EnvProgram",
+    "CarrotClient",
+    "ProtocolError",
+]
+
+#: The planners ``solve(method=...)`` takes, as ``carrot solve --method``.
+METHODS = tuple(_carrot.METHODS)
+
+#: The learners ``learn(algorithm=...)`` takes: name -> one-line summary.
+ALGORITHMS = dict(_carrot.ALGORITHMS)
+
+
+def make(spec, time_limit=None, rewards=None, terminal=None):
+    """The model named by ``spec``, exactly as the CLI reads its ENV argument.
+
+    ``spec`` is a built-in name (``"delivery-grid"``, ``"FrozenLake8x8-v1"``,
+    ``"Taxi-v4"``...; ``carrot.builtins()`` lists them), a name with options
+    (``"frozen-lake:map=8x8,slippery=false"``, ``"random:states=1000,seed=1"``),
+    or the path of a model file in any format carrot reads (course format,
+    TOML, ASCII grid, Cassandra's .POMDP/.MDP, gymnasium-json, .npz;
+    ``carrot.formats()`` lists them).
+
+    * ``time_limit``: replaces the model's time limit (steps per episode);
+      0 removes it, as ``--time-limit 0`` does.
+    * ``rewards``: a rewards file, when ``spec`` is a course-format
+      transitions file given separately (``--rewards``).
+    * ``terminal``: states to treat as terminal, by name or index, for
+      formats without terminal states (``--terminal``).
+
+    Returns a ``carrot.Mdp``. Raises ``ValueError`` for an unknown name or a
+    bad option, ``carrot.FormatError`` for a file carrot cannot read.
+
+    Example::
+
+        >>> m = carrot.make("FrozenLake8x8-v1")
+        >>> m.states, m.actions, m.time_limit
+        (64, 4, 200)
+    """
+    import os
+
+    return _carrot.make(
+        os.fsdecode(spec),
+        None if rewards is None else os.fsdecode(rewards),
+        [str(t) for t in (terminal or [])],
+        None if time_limit is None else int(time_limit),
+    )
+
+
+def builtins():
+    """The built-in environments, as ``carrot envs`` lists them: a list of
+    ``(name, summary, options)``."""
+    return _carrot.builtins()
+
+
+def formats():
+    """The model formats: a list of ``(name, extensions, summary, writable)``.
+    ``Mdp.save(path)`` picks the writable format by the path's extension."""
+    return _carrot.formats()
+
+
+def _horizon(model, horizon):
+    if horizon is None or horizon == "none":
+        return None
+    if horizon == "limit":
+        return model.time_limit
+    h = int(horizon)
+    if h < 1:
+        raise ValueError("the horizon must be at least 1 step (None: infinite)")
+    return h
+
+
+def solve(model, method="vi", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None):
+    """Plan on an explicit model: V*, Q* and an optimal policy (``carrot solve``).
+
+    Arguments (the defaults are the CLI's):
+
+    * ``model``: a ``carrot.Mdp``, or anything ``carrot.make`` takes.
+    * ``method``: ``"vi"`` value iteration with Jacobi sweeps (parallel,
+      the default), ``"gs"`` value iteration with Gauss-Seidel sweeps,
+      ``"pi"`` policy iteration (exact evaluation), ``"mpi"`` modified policy
+      iteration (``sweeps`` partial evaluation sweeps per step, default 5).
+    * ``horizon``: plan over the first H steps by backward induction; an
+      int, ``"limit"`` (the model's time limit) or None (infinite horizon,
+      the default; a time limit is then ignored).
+    * ``tolerance``: with 0 < γ < 1, vi/gs/mpi stop on the first sweep whose
+      residual guarantees ``||V - V*|| <= tolerance / 2`` (default 1e-8);
+      with γ = 1, when the residual and the estimated distance still to go
+      are both below it.
+    * ``max_iterations``: budget of sweeps (vi, gs, mpi; default 100000) or
+      improvement steps (pi; default 10000). A run cut short says so in
+      ``stop``; it does not raise.
+    * ``discount``: γ, instead of the model's.
+
+    Returns a dict:
+
+    * ``V`` (S), ``Q`` (S x A) and ``policy`` (S, action indices; ties go to
+      the lowest index) as numpy arrays. Values are in the model's reward
+      convention (Russell & Norvig's utilities U = R + γV for a model whose
+      rewards are paid for being in a state, as ``robot-nav``).
+    * ``stop``: ``"converged"``, ``"exact"`` or ``"max-iterations"``, and
+      ``converged_by``, the rule met (``Bound``, ``Estimate``,
+      ``PolicyStable``...).
+    * ``iterations``, ``residual``, ``method``, ``discount``, ``horizon``,
+      ``start_value`` (V under the start distribution).
+    * with a horizon, ``timed_policy`` (H x S): the action to take after t
+      steps; ``V``, ``Q`` and ``policy`` are then those of t = 0.
+
+    Example::
+
+        >>> s = carrot.solve("FrozenLake-v1", horizon=100)
+        >>> round(s["start_value"], 3)
+        0.744
+    """
+    if not isinstance(model, Mdp):
+        model = make(model)
+    return _carrot._solve(model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount)
+
+
+class Learned:
+    """What ``carrot.learn`` returns for one seed.
+
+    * ``q``: the Q-table, an S x A float64 numpy array (the values ``carrot
+      learn --seed SEED --out q.npy`` writes, bit for bit).
+    * ``metrics``: one row per episode, the columns of ``carrot learn
+      --metrics`` (``episode``, ``return``, ``length``, ``epsilon``,
+      ``alpha``, ``mean_abs_td``, ``terminated``, ``truncated``,
+      ``greedy_value``): a pandas DataFrame when pandas is installed, else a
+      dict of numpy arrays. ``greedy_value`` is NaN except every
+      ``metrics_every`` episodes.
+    * ``summary``: the object ``carrot learn --json`` prints: the run's
+      settings (``algorithm``, ``hyperparameters``, ``time_limit``...), the
+      greedy ``evaluation`` and, on an explicit model, the exact ``grade``.
+    * ``seed``.
+    * ``policy``: the greedy policy of ``q`` (ties to the lowest action).
+    """
+
+    __slots__ = ("seed", "q", "metrics", "summary")
+
+    def __init__(self, raw):
+        import json
+
+        self.seed = raw["seed"]
+        self.q = raw["q"]
+        self.summary = json.loads(raw["summary"])
+        cols = raw["metrics"]
+        try:
+            import pandas
+        except ImportError:
+            self.metrics = cols
+        else:
+            self.metrics = pandas.DataFrame(cols)
+
+    @property
+    def policy(self):
+        return self.q.argmax(axis=1)
+
+    def __repr__(self):
+        return "carrot.Learned(seed=%d, q=%dx%d, %d episodes)" % (
+            self.seed, self.q.shape[0], self.q.shape[1], len(self.metrics["episode"]))
+
+
+def _options(algorithm, episodes, options):
+    opts = dict(options)
+    if algorithm is not None:
+        opts["algorithm"] = algorithm
+    if episodes is not None:
+        opts["episodes"] = episodes
+    return {k.replace("-", "_"): v for k, v in opts.items() if v is not None}
+
+
+def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **options):
+    """Learn a Q-table by interacting with an environment (``carrot learn``).
+
+    ``model_or_env`` is a ``carrot.Mdp``, anything ``carrot.make`` takes
+    (``"FrozenLake8x8-v1"``, a model file), or a Gymnasium environment with
+    Discrete observation and action spaces, which is run in process: the
+    learner calls its ``reset`` and ``step`` directly, keeps ``terminated``
+    and ``truncated`` apart, and seeds its first ``reset(seed=...)`` with
+    ``seed``.
+
+    * ``algorithm``: ``q-learning`` (the default), ``sarsa``,
+      ``expected-sarsa``, ``double-q``, ``nstep-sarsa``, ``tree-backup``,
+      ``sarsa-lambda``, ``q-lambda``, ``mc``, ``dyna-q``
+      (``carrot.ALGORITHMS`` has each one's summary).
+    * ``episodes``: how many [default: the environment's recipe, as the CLI].
+    * ``seed``: every random draw flows from it; the same seed gives the same
+      table, bit for bit, as ``carrot learn ENV --seed SEED``.
+    * ``seeds``: a list of seeds, run in parallel; then a list of results,
+      each the run of that seed alone.
+
+    Every other option is a flag of ``carrot learn``, with ``_`` for ``-``,
+    and the same default (the environment's recipe, else the learner's):
+    ``alpha`` (a number or a schedule: ``0.1``, ``"visits:1"``,
+    ``"exp:0.5:0.999:0.01"``), ``gamma``, ``epsilon`` (ε₀ or a schedule such as
+    ``"const:0.1"``), ``epsilon_min``, ``epsilon_decay``, ``decay_per``
+    (``"episode"`` or ``"step"``), ``exploration`` (``"epsilon-greedy"``,
+    ``"softmax"``, ``"ucb"``), ``temperature``, ``ucb_c``, ``initial_q``,
+    ``n``, ``lambda_`` (or ``**{"lambda": 0.9}``), ``traces``,
+    ``planning_steps``, ``visits``, ``steps`` (a step budget instead of
+    episodes), ``time_limit`` (0: none), ``start`` (``"model"``,
+    ``"uniform"``, ``"exploring"``), ``observe``, ``first_actions``, ``rng``
+    (``"numpy"``: Gymnasium's stream), ``metrics_every`` (the greedy
+    policy's exact value every K episodes), ``eval_episodes``, ``no_grade``.
+    An unknown option is a ``ValueError`` that lists the known ones.
+
+    Returns a ``carrot.Learned`` (``q``, ``metrics``, ``summary``), or a
+    list of them with ``seeds``. Ctrl-C stops the run within a second and
+    raises ``KeyboardInterrupt``.
+
+    Example::
+
+        >>> model = carrot.make("FrozenLake8x8-v1")
+        >>> learned = carrot.learn(model, seed=1)        # the recipe's episodes
+        >>> learned.q.shape
+        (64, 4)
+        >>> learned.summary["grade"]["ratio"] > 0.9
+        True
+    """
+    import json
+
+    if "lambda_" in options:
+        options["lambda"] = options.pop("lambda_")
+    opts = _options(algorithm, episodes, options)
+    many = seeds is not None
+    seed_list = [int(s) for s in (seeds if many else [seed])]
+    target = model_or_env
+    if isinstance(target, (str, bytes)) or hasattr(target, "__fspath__"):
+        import os
+
+        target = make(os.fsdecode(target))
+    if isinstance(target, Mdp):
+        raws = _carrot._learn_model(target, json.dumps(opts), seed_list)
+    else:
+        from . import gym as _gym
+
+        states, actions = _gym.spaces_of(target)
+        spec = getattr(target, "spec", None)
+        name = spec.id if spec is not None else type(target.unwrapped).__name__
+        limit = spec.max_episode_steps if spec is not None else None
+        raws = [
+            _carrot._learn_env(target, name, states, actions, limit, json.dumps(opts), s) for s in seed_list
+        ]
+    results = [Learned(r) for r in raws]
+    return results if many else results[0]
+
+
+def evaluate(model, q, episodes=None, seed=0):
+    """Grade a Q-table on a model (``carrot eval MODEL Q --json``).
+
+    Runs the greedy policy of ``q`` (an S x A array, e.g. ``learned.q``) for
+    ``episodes`` episodes [default: the CLI's] under the model's time limit,
+    and, on explicit models, grades it exactly against the optimum. Returns
+    the dict ``carrot eval --json`` prints, with the same keys:
+    ``mean_return``, ``std_return``, ``ci95``, ``mean_discounted_return``,
+    ``mean_length``, ``goal_rate``, ``episodes``; ``policy_value``,
+    ``optimal_value``, ``ratio``, ``regret`` (each also ``_all``: from every
+    reachable state), ``optimal_action_share``, ``max_q_error``,
+    ``max_q_error_greedy``, ``horizon`` ...
+
+    Example::
+
+        >>> g = carrot.evaluate("delivery-grid", carrot.solve("delivery-grid")["Q"])
+        >>> g["ratio"]
+        1.0
+    """
+    import json
+
+    import numpy as np
+
+    if not isinstance(model, Mdp):
+        model = make(model)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    if episodes is None:
+        episodes = _carrot.EVAL_EPISODES
+    return json.loads(_carrot._evaluate(model, q, int(episodes), int(seed)))
+
+
+def _register_gymnasium():
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium") is not None:
+        from . import gym as _gym
+
+        _gym.register_envs()
+
+
+_register_gymnasium()
