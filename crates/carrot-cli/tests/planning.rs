@@ -463,7 +463,8 @@ fn solve_on_a_large_model_that_never_ends_chooses_the_span_rule_and_says_so() {
     ]);
     let v = json(&["solve", &model, "--json", "--discount", "0.95", "--progress", "none"]);
     assert_eq!(v["algorithm"], "span");
-    assert!(v["method_chosen"].as_str().unwrap().contains("--method vi"), "{}", v["method_chosen"]);
+    let why = v["method_chosen"].as_str().unwrap();
+    assert!(why.contains("--method vi") && !why.contains("  "), "{why}");
     assert!(num(&v["iterations"]) < 100.0, "{}", v["iterations"]);
     // a small model keeps value iteration's residual rule
     let small = json(&["solve", "delivery-grid", "--json"]);

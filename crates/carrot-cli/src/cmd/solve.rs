@@ -146,7 +146,7 @@ impl Method {
         let ends = (0..m.num_transitions()).any(|k| m.terminates(k));
         if m.num_states() >= SPAN_FROM_STATES && gamma > 0.0 && gamma < 1.0 && !ends {
             let why = format!(
-                "method: the span rule, chosen for {} states at γ = {gamma} with no episode end                  (the same guarantee in fewer sweeps; --method vi for the residual rule)",
+                "method: the span rule, chosen for {} states at γ = {gamma} with no episode end (the same guarantee in fewer sweeps; --method vi for the residual rule)",
                 m.num_states()
             );
             return (Method::Span, Some(why));
