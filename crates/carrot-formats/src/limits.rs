@@ -13,6 +13,8 @@
 //! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
 //! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
 //! | [`MAX_TOML_BYTES`] | 16 MiB | `CARROT_MAX_TOML_BYTES` | the text of a TOML model (its parser takes ~27 bytes per byte) |
+//! | [`MAX_METRICS_BYTES`] | 1 GiB | `CARROT_MAX_METRICS_BYTES` | bytes read from one metrics or curves file |
+//! | [`MAX_METRICS_ROWS`] | 10,000,000 | `CARROT_MAX_METRICS_ROWS` | rows read from one metrics or curves file |
 //! | [`carrot_core::qtable::MAX_CELLS`] | 67,108,864 | `CARROT_MAX_TABLE_CELLS` | cells of a Q-table read from a file or sized from a log |
 
 use thiserror::Error;
@@ -65,8 +67,25 @@ pub const MAX_TOML_BYTES: Cap = Cap {
     what: "bytes of TOML (write large models as .npz or .json)",
 };
 
+/// Bytes read from one metrics or curves file ([`crate::metrics::read_metrics_file`]).
+pub const MAX_METRICS_BYTES: Cap = Cap {
+    name: "MAX_METRICS_BYTES",
+    default: 1 << 30,
+    var: "CARROT_MAX_METRICS_BYTES",
+    what: "bytes of a metrics file",
+};
+
+/// Rows (episodes, or curve points) read from one metrics or curves file:
+/// each costs about 72 bytes once read, so the default is about 720 MB.
+pub const MAX_METRICS_ROWS: Cap = Cap {
+    name: "MAX_METRICS_ROWS",
+    default: 10_000_000,
+    var: "CARROT_MAX_METRICS_ROWS",
+    what: "rows of a metrics file",
+};
+
 /// Every cap of this crate, for docs and tests.
-pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES, MAX_TOML_BYTES];
+pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES, MAX_TOML_BYTES, MAX_METRICS_BYTES, MAX_METRICS_ROWS];
 
 /// The caps in force for one read: the defaults, or what the environment
 /// variables say ([`Limits::from_env`]), or what a caller sets.

@@ -10,10 +10,11 @@
 //! Numbers are written in Rust's shortest round-trip form, so the same run
 //! gives the same bytes.
 
-use std::io::Write;
+use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::FormatError;
+use crate::limits::{MAX_METRICS_BYTES, MAX_METRICS_ROWS};
 use crate::transitions::TransitionFormat;
 
 /// One episode's metrics.
@@ -154,27 +155,6 @@ impl MetricsWriter {
     }
 }
 
-/// The `return` column of a CSV metrics file (as [`MetricsWriter`] writes
-/// it), one value per episode in order. Rows are bounded by the file's
-/// length; a row whose return is not a number is an error at its line.
-pub fn read_returns(path: &Path) -> Result<Vec<f64>, FormatError> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(&name, &e))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    let column = header.split(',').position(|c| c == "return").ok_or_else(|| {
-        FormatError::expected(&name, 1, 1, "a metrics header with a `return` column", &format!("'{header}'"))
-    })?;
-    lines
-        .enumerate()
-        .filter(|(_, l)| !l.is_empty())
-        .map(|(i, l)| {
-            let field = l.split(',').nth(column).unwrap_or_default();
-            field.parse::<f64>().map_err(|_| FormatError::expected(&name, i + 2, 1, "a return", &format!("'{field}'")))
-        })
-        .collect()
-}
-
 /// One point of an aggregated learning curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurvePoint {
@@ -229,6 +209,303 @@ pub fn write_table(path: &Path, header: &[&str], rows: &[Vec<String>]) -> Result
     crate::qtable_io::write_atomic(path, &bytes)
 }
 
+/// What a metrics or curves file holds ([`read_metrics_file`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum MetricsFile {
+    /// Per-episode metrics of one run ([`METRICS_COLUMNS`]).
+    Run(Vec<EpisodeMetrics>),
+    /// Points of aggregated curves ([`CURVE_COLUMNS`]), in file order.
+    Curves(Vec<CurvePoint>),
+}
+
+/// The caps in force for one read of a metrics or curves file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MetricsLimits {
+    /// [`crate::limits::MAX_METRICS_BYTES`].
+    pub bytes: usize,
+    /// [`crate::limits::MAX_METRICS_ROWS`].
+    pub rows: usize,
+}
+
+impl Default for MetricsLimits {
+    /// The defaults of the caps, whatever the environment says.
+    fn default() -> MetricsLimits {
+        MetricsLimits { bytes: MAX_METRICS_BYTES.default, rows: MAX_METRICS_ROWS.default }
+    }
+}
+
+impl MetricsLimits {
+    /// The defaults, overridden by `CARROT_MAX_METRICS_BYTES` and `CARROT_MAX_METRICS_ROWS` when set.
+    pub fn from_env() -> MetricsLimits {
+        MetricsLimits { bytes: MAX_METRICS_BYTES.value(), rows: MAX_METRICS_ROWS.value() }
+    }
+}
+
+/// The encoding a metrics file's name gives: `.csv` is CSV; `.jsonl`,
+/// `.ndjson` and `.json` are JSON Lines (what [`MetricsWriter`] writes for
+/// them); any other name is an error.
+pub fn metrics_format(path: &Path) -> Result<TransitionFormat, FormatError> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("csv") => Ok(TransitionFormat::Csv),
+        Some("jsonl" | "ndjson" | "json") => Ok(TransitionFormat::Jsonl),
+        _ => Err(FormatError::unsupported(
+            &path.display().to_string(),
+            "cannot tell the format of a metrics file from its name: name it .csv or .jsonl",
+        )),
+    }
+}
+
+/// Read the metrics or curves file at `path`, under the caps the
+/// environment sets ([`MetricsLimits::from_env`]). The extension gives the
+/// encoding ([`metrics_format`]); a CSV header with a `config` column makes
+/// it a curves file.
+///
+/// A metrics file is CSV with the header of [`METRICS_COLUMNS`] (columns in
+/// any order, `greedy_value` optional and empty when not computed, flags
+/// `true`/`false` or `1`/`0`), or JSON Lines with the same keys
+/// (`greedy_value` null or absent; a number may be written `"NaN"`, `"inf"`
+/// or `"-inf"`, as [`metrics_row`] writes them). A curves file is CSV with the
+/// header of [`CURVE_COLUMNS`] (`ci95` read only where `n > 1`, else 0).
+/// Errors are at `file:line:column`.
+pub fn read_metrics_file(path: &Path) -> Result<MetricsFile, FormatError> {
+    read_metrics_file_with(path, &MetricsLimits::from_env())
+}
+
+/// [`read_metrics_file`] under the caps `limits`.
+pub fn read_metrics_file_with(path: &Path, limits: &MetricsLimits) -> Result<MetricsFile, FormatError> {
+    let name = path.display().to_string();
+    let format = metrics_format(path)?;
+    let file = std::fs::File::open(path).map_err(|e| FormatError::io(&name, &e))?;
+    read_metrics_from(file, &name, format, limits)
+}
+
+/// The episodes of the metrics file of one run at `path` ([`read_metrics_file`];
+/// a curves file is an error).
+pub fn read_metrics(path: &Path) -> Result<Vec<EpisodeMetrics>, FormatError> {
+    match read_metrics_file(path)? {
+        MetricsFile::Run(m) => Ok(m),
+        MetricsFile::Curves(_) => Err(FormatError::whole_file(
+            crate::error::ErrorKind::Invalid,
+            &path.display().to_string(),
+            "expected the metrics of one run, found an aggregated curves file",
+        )),
+    }
+}
+
+/// Read a metrics or curves file named `name` from `r` ([`read_metrics_file`]).
+pub fn read_metrics_from<R: Read>(
+    r: R,
+    name: &str,
+    format: TransitionFormat,
+    limits: &MetricsLimits,
+) -> Result<MetricsFile, FormatError> {
+    let mut lim = Limited { inner: r, left: limits.bytes as u64, hit: false };
+    let out = match format {
+        TransitionFormat::Csv => read_csv(&mut lim, name, limits),
+        TransitionFormat::Jsonl => read_jsonl(&mut lim, name, limits).map(MetricsFile::Run),
+    };
+    if lim.hit {
+        return Err(MAX_METRICS_BYTES.check_against(limits.bytes + 1, limits.bytes, name).unwrap_err());
+    }
+    out
+}
+
+/// A reader that fails once more than `left` bytes have been read.
+struct Limited<R> {
+    inner: R,
+    left: u64,
+    hit: bool,
+}
+
+impl<R: Read> Read for Limited<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if n as u64 > self.left {
+            self.hit = true;
+            return Err(std::io::Error::other("byte cap reached"));
+        }
+        self.left -= n as u64;
+        Ok(n)
+    }
+}
+
+fn check_rows(rows: usize, limits: &MetricsLimits, name: &str) -> Result<(), FormatError> {
+    MAX_METRICS_ROWS.check_against(rows, limits.rows, name).map(drop)
+}
+
+fn csv_error(name: &str, e: &csv::Error) -> FormatError {
+    match (e.kind(), e.position()) {
+        (csv::ErrorKind::Io(io), _) => FormatError::io(name, io),
+        (_, Some(p)) => FormatError::syntax(name, p.line() as usize, 1, format!("malformed CSV: {e}")),
+        (_, None) => FormatError::whole_file(crate::error::ErrorKind::Syntax, name, format!("malformed CSV: {e}")),
+    }
+}
+
+/// The 1-based column where field `i` of `rec` starts, as a CSV writer
+/// writes the record (a field is quoted when it holds a comma, a quote or a
+/// line break).
+fn field_column(rec: &csv::StringRecord, i: usize) -> usize {
+    1 + rec
+        .iter()
+        .take(i)
+        .map(|f| {
+            let quoted = f.contains([',', '"', '\n', '\r']);
+            f.chars().count() + 1 + if quoted { 2 + f.matches('"').count() } else { 0 }
+        })
+        .sum::<usize>()
+}
+
+/// One CSV record being read: where it is, for errors.
+struct Row<'a> {
+    name: &'a str,
+    rec: &'a csv::StringRecord,
+    line: usize,
+}
+
+impl Row<'_> {
+    fn text(&self, col: usize) -> &str {
+        self.rec.get(col).unwrap_or("").trim()
+    }
+
+    fn bad(&self, col: usize, expected: &str) -> FormatError {
+        let found = self.rec.get(col).unwrap_or("");
+        FormatError::expected(self.name, self.line, field_column(self.rec, col), expected, &format!("'{found}'"))
+    }
+
+    fn parse<T: std::str::FromStr>(&self, col: usize, expected: &str) -> Result<T, FormatError> {
+        self.text(col).parse().map_err(|_| self.bad(col, expected))
+    }
+
+    fn flag(&self, col: usize, column: &str) -> Result<bool, FormatError> {
+        match self.text(col) {
+            "true" | "1" => Ok(true),
+            "false" | "0" => Ok(false),
+            _ => Err(self.bad(col, &format!("true, false, 1 or 0 in column `{column}`"))),
+        }
+    }
+}
+
+fn read_csv<R: Read>(r: R, name: &str, limits: &MetricsLimits) -> Result<MetricsFile, FormatError> {
+    let mut rdr = csv::ReaderBuilder::new().from_reader(r);
+    let header: Vec<String> =
+        rdr.headers().map_err(|e| csv_error(name, &e))?.iter().map(|h| h.trim().to_string()).collect();
+    let missing = |column: &str| {
+        FormatError::expected(
+            name,
+            1,
+            1,
+            &format!("a header with a `{column}` column"),
+            &format!("'{}'", header.join(",")),
+        )
+    };
+    let find = |column: &str| header.iter().position(|h| h == column);
+    let mut rec = csv::StringRecord::new();
+    let mut rows = 0usize;
+    if find("config").is_some() {
+        let cols: Vec<usize> =
+            CURVE_COLUMNS.iter().map(|c| find(c).ok_or_else(|| missing(c))).collect::<Result<_, _>>()?;
+        let mut points = Vec::new();
+        while rdr.read_record(&mut rec).map_err(|e| csv_error(name, &e))? {
+            rows += 1;
+            check_rows(rows, limits, name)?;
+            let row = Row { name, rec: &rec, line: rec.position().map_or(0, |p| p.line() as usize) };
+            let n: u64 = row.parse(cols[3], "a whole number in column `n`")?;
+            points.push(CurvePoint {
+                env: row.text(cols[0]).to_string(),
+                config: row.text(cols[1]).to_string(),
+                episode: row.parse(cols[2], "a whole number in column `episode`")?,
+                n,
+                mean: row.parse(cols[4], "a number in column `mean`")?,
+                ci95: if n > 1 { row.parse(cols[5], "a number in column `ci95`")? } else { 0.0 },
+            });
+        }
+        return Ok(MetricsFile::Curves(points));
+    }
+    let mut cols = [0usize; 9];
+    for (i, c) in METRICS_COLUMNS.iter().enumerate().take(8) {
+        cols[i] = find(c).ok_or_else(|| missing(c))?;
+    }
+    let greedy = find("greedy_value");
+    let mut out = Vec::new();
+    while rdr.read_record(&mut rec).map_err(|e| csv_error(name, &e))? {
+        rows += 1;
+        check_rows(rows, limits, name)?;
+        let row = Row { name, rec: &rec, line: rec.position().map_or(0, |p| p.line() as usize) };
+        out.push(EpisodeMetrics {
+            episode: row.parse(cols[0], "a whole number in column `episode`")?,
+            return_: row.parse(cols[1], "a number in column `return`")?,
+            length: row.parse(cols[2], "a whole number in column `length`")?,
+            epsilon: row.parse(cols[3], "a number in column `epsilon`")?,
+            alpha: row.parse(cols[4], "a number in column `alpha`")?,
+            mean_abs_td: row.parse(cols[5], "a number in column `mean_abs_td`")?,
+            terminated: row.flag(cols[6], "terminated")?,
+            truncated: row.flag(cols[7], "truncated")?,
+            greedy_value: match greedy {
+                Some(g) if !row.text(g).is_empty() => Some(row.parse(g, "a number in column `greedy_value`")?),
+                _ => None,
+            },
+        });
+    }
+    Ok(MetricsFile::Run(out))
+}
+
+fn read_jsonl<R: Read>(r: R, name: &str, limits: &MetricsLimits) -> Result<Vec<EpisodeMetrics>, FormatError> {
+    let mut out = Vec::new();
+    let mut buf = std::io::BufReader::new(r);
+    let mut line = Vec::new();
+    let mut no = 0usize;
+    loop {
+        line.clear();
+        if buf.read_until(b'\n', &mut line).map_err(|e| FormatError::io(name, &e))? == 0 {
+            break;
+        }
+        no += 1;
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        check_rows(out.len() + 1, limits, name)?;
+        let v: serde_json::Value = serde_json::from_slice(&line)
+            .map_err(|e| FormatError::syntax(name, no, e.column().max(1), format!("malformed JSON: {e}")))?;
+        out.push(json_metrics(&v, &String::from_utf8_lossy(&line), name, no)?);
+    }
+    Ok(out)
+}
+
+fn json_metrics(v: &serde_json::Value, text: &str, name: &str, line: usize) -> Result<EpisodeMetrics, FormatError> {
+    use serde_json::Value;
+    let bad = |key: &str, expected: &str| {
+        let column = text.find(&format!("\"{key}\"")).map_or(1, |at| text[..at].chars().count() + 1);
+        let found = v.get(key).map_or_else(|| "no such key".to_string(), |x| x.to_string());
+        FormatError::expected(name, line, column, &format!("{expected} for `{key}`"), &found)
+    };
+    let number = |x: &Value| match x {
+        Value::String(s) if matches!(s.as_str(), "NaN" | "inf" | "-inf") => s.parse().ok(),
+        _ => x.as_f64(),
+    };
+    let num = |k: &str| v.get(k).and_then(number).ok_or_else(|| bad(k, "a number"));
+    let whole = |k: &str| v.get(k).and_then(Value::as_u64).ok_or_else(|| bad(k, "a whole number"));
+    let flag = |k: &str| match v.get(k) {
+        Some(Value::Bool(b)) => Ok(*b),
+        Some(Value::Number(n)) if n.as_u64() == Some(1) => Ok(true),
+        Some(Value::Number(n)) if n.as_u64() == Some(0) => Ok(false),
+        _ => Err(bad(k, "true, false, 1 or 0")),
+    };
+    Ok(EpisodeMetrics {
+        episode: whole("episode")?,
+        return_: num("return")?,
+        length: whole("length")?,
+        epsilon: num("epsilon")?,
+        alpha: num("alpha")?,
+        mean_abs_td: num("mean_abs_td")?,
+        terminated: flag("terminated")?,
+        truncated: flag("truncated")?,
+        greedy_value: match v.get("greedy_value") {
+            None | Some(Value::Null) => None,
+            Some(x) => Some(number(x).ok_or_else(|| bad("greedy_value", "a number or null"))?),
+        },
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -274,8 +551,114 @@ mod tests {
             w.write(&m).unwrap();
         }
         w.finish().unwrap();
-        assert_eq!(read_returns(&path).unwrap(), returns);
-        std::fs::write(&path, "episode,return\n0,x\n").unwrap();
-        assert!(read_returns(&path).unwrap_err().to_string().contains(":2:"));
+        let read: Vec<f64> = read_metrics(&path).unwrap().iter().map(|m| m.return_).collect();
+        assert_eq!(read, returns);
+        let header = METRICS_COLUMNS.join(",");
+        std::fs::write(&path, format!("{header}\n0,x,1,0.5,0.1,0,true,false,\n")).unwrap();
+        assert!(read_metrics(&path).unwrap_err().to_string().contains(":2:"));
+    }
+
+    const CSV: &str = "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value\n\
+                       0,-3.5,4,1,0.5,0.25,true,false,\n\
+                       1,1,2,0.9,0.5,0.125,1,0,0.75\n";
+
+    fn read(text: &str, format: TransitionFormat, limits: &MetricsLimits) -> Result<MetricsFile, FormatError> {
+        read_metrics_from(text.as_bytes(), "m", format, limits)
+    }
+
+    fn run(f: MetricsFile) -> Vec<EpisodeMetrics> {
+        match f {
+            MetricsFile::Run(v) => v,
+            MetricsFile::Curves(_) => panic!("read as curves"),
+        }
+    }
+
+    #[test]
+    fn csv_metrics_read_with_empty_greedy_values_and_numeric_flags() {
+        let m = run(read(CSV, TransitionFormat::Csv, &MetricsLimits::default()).unwrap());
+        assert_eq!(m.len(), 2);
+        assert_eq!((m[0].return_, m[0].length, m[0].terminated, m[0].greedy_value), (-3.5, 4, true, None));
+        assert_eq!((m[1].epsilon, m[1].truncated, m[1].greedy_value), (0.9, false, Some(0.75)));
+    }
+
+    #[test]
+    fn jsonl_metrics_read_the_same_as_csv() {
+        let j = "{\"episode\":0,\"return\":-3.5,\"length\":4,\"epsilon\":1,\"alpha\":0.5,\"mean_abs_td\":0.25,\"terminated\":true,\"truncated\":false,\"greedy_value\":null}\n\n\
+                 {\"episode\":1,\"return\":1,\"length\":2,\"epsilon\":0.9,\"alpha\":0.5,\"mean_abs_td\":0.125,\"terminated\":1,\"truncated\":0,\"greedy_value\":0.75}\n";
+        let a = run(read(j, TransitionFormat::Jsonl, &MetricsLimits::default()).unwrap());
+        let b = run(read(CSV, TransitionFormat::Csv, &MetricsLimits::default()).unwrap());
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn aggregated_curves_read_as_points_with_no_ci_where_one_run() {
+        let csv = "env,config,episode,n,mean,ci95\nlake,a,0,3,1.0,0.5\nlake,\"b, c\",0,1,2.0,\n";
+        let MetricsFile::Curves(c) = read(csv, TransitionFormat::Csv, &MetricsLimits::default()).unwrap() else {
+            panic!("read as a run")
+        };
+        let a = CurvePoint { env: "lake".into(), config: "a".into(), episode: 0, n: 3, mean: 1.0, ci95: 0.5 };
+        let b = CurvePoint { config: "b, c".into(), n: 1, mean: 2.0, ci95: 0.0, ..a.clone() };
+        assert_eq!(c, vec![a, b]);
+    }
+
+    #[test]
+    fn written_metrics_and_curves_read_back_the_same() {
+        let m = run(read(CSV, TransitionFormat::Csv, &MetricsLimits::default()).unwrap());
+        let odd = EpisodeMetrics { return_: f64::NEG_INFINITY, epsilon: f64::INFINITY, ..m[1] };
+        for format in [TransitionFormat::Csv, TransitionFormat::Jsonl] {
+            let mut text = if format == TransitionFormat::Csv {
+                format!("{}\n", METRICS_COLUMNS.join(","))
+            } else {
+                String::new()
+            };
+            for x in m.iter().chain([&odd]) {
+                text.push_str(&metrics_row(x, format));
+            }
+            let back = run(read(&text, format, &MetricsLimits::default()).unwrap());
+            assert_eq!(back[..2], m[..], "{format:?}");
+            assert_eq!(back[2], odd, "{format:?}");
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("curves.csv");
+        let points = vec![CurvePoint {
+            env: "e".into(),
+            config: "q, a=0.1".into(),
+            episode: 2,
+            n: 2,
+            mean: 0.1 + 0.2,
+            ci95: 1.0 / 3.0,
+        }];
+        write_curves(&path, &points).unwrap();
+        assert_eq!(read_metrics_file(&path).unwrap(), MetricsFile::Curves(points));
+    }
+
+    #[test]
+    fn a_bad_field_is_an_error_at_its_line_and_column() {
+        let e = read(&CSV.replace("-3.5", "lots"), TransitionFormat::Csv, &MetricsLimits::default()).unwrap_err();
+        assert_eq!((e.file.as_str(), e.line, e.column), ("m", Some(2), Some(3)), "{e}");
+        assert!(e.message.contains("return") && e.message.contains("'lots'"), "{e}");
+        let curves = "env,config,episode,n,mean,ci95\nlake,\"a, b\",0,x,1.0,0.5\n";
+        let e = read(curves, TransitionFormat::Csv, &MetricsLimits::default()).unwrap_err();
+        assert_eq!((e.line, e.column), (Some(2), Some(15)), "{e}");
+        let j = "\n{\"episode\":0,\"return\":\"lots\"}\n";
+        let e = read(j, TransitionFormat::Jsonl, &MetricsLimits::default()).unwrap_err();
+        assert_eq!((e.line, e.column), (Some(2), Some(14)), "{e}");
+        let e = read("{\"episode\":", TransitionFormat::Jsonl, &MetricsLimits::default()).unwrap_err();
+        assert_eq!((e.kind.clone(), e.line), (crate::ErrorKind::Syntax, Some(1)), "{e}");
+    }
+
+    #[test]
+    fn missing_columns_unknown_names_and_caps_are_typed_errors() {
+        let e = read("episode,return\n0,1\n", TransitionFormat::Csv, &MetricsLimits::default()).unwrap_err();
+        assert_eq!(e.line, Some(1), "{e}");
+        assert!(e.message.contains("`length`"), "{e}");
+        let rows = MetricsLimits { rows: 1, ..MetricsLimits::default() };
+        let e = read(CSV, TransitionFormat::Csv, &rows).unwrap_err();
+        assert!(matches!(&e.kind, crate::ErrorKind::Limit(l) if l.name == "MAX_METRICS_ROWS"), "{e}");
+        let bytes = MetricsLimits { bytes: 20, ..MetricsLimits::default() };
+        let e = read(CSV, TransitionFormat::Csv, &bytes).unwrap_err();
+        assert!(matches!(&e.kind, crate::ErrorKind::Limit(l) if l.name == "MAX_METRICS_BYTES"), "{e}");
+        let e = metrics_format(Path::new("m.txt")).unwrap_err();
+        assert_eq!(e.kind, crate::ErrorKind::Unsupported, "{e}");
     }
 }

@@ -505,7 +505,7 @@ pub fn summarize(experiment: &Experiment, out: &Path) -> Result<Summary, LabErro
             continue;
         }
         let metrics_file = run.metrics_file(out);
-        let returns = carrot_formats::metrics::read_returns(&metrics_file)?;
+        let returns = carrot_formats::metrics::read_metrics(&metrics_file)?.iter().map(|m| m.return_).collect();
         let plan = experiment.plan(&run)?;
         let q = carrot_formats::qtable_io::read_qtable(&q_file)?;
         let grade = due_grade(&experiment.envs[run.env].mdp, &plan, &q);

@@ -16,9 +16,9 @@ use std::time::Instant;
 use carrot_algos::evaluation::grade::{default_horizon, grade_q_table};
 use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
 use carrot_core::{seeded, MdpEnv, Schedule};
+use carrot_formats::transitions::TransitionFormat;
 use carrot_plot::compose::{self, SectionInput};
 use carrot_plot::html::Report;
-use carrot_plot::read::Encoding;
 use carrot_plot::{render, Field, GridHeatmap, ImageFormat, MetricsRecorder, PlotLimits, TableHeatmap, VisitCounter};
 
 type Error = Box<dyn std::error::Error>;
@@ -59,7 +59,7 @@ fn main() -> Result<(), Error> {
             let (rec, v) = obs;
             visits = v;
             let file = std::fs::File::create(out.join(format!("metrics-{alpha}-seed{seed}.csv")))?;
-            carrot_plot::read::write_metrics(std::io::BufWriter::new(file), &rec.episodes, Encoding::Csv)?;
+            carrot_plot::read::write_metrics(std::io::BufWriter::new(file), &rec.episodes, TransitionFormat::Csv)?;
             runs.push(compose::Run { label: label.clone(), metrics: rec.episodes });
             q.get_or_insert(outcome.q);
         }

@@ -1,4 +1,4 @@
-//! [`PlotError`]: why a picture, a report or a metrics file failed.
+//! [`PlotError`]: why a picture or a report failed.
 
 use std::error::Error as StdError;
 
@@ -53,52 +53,4 @@ impl PlotError {
     pub(crate) fn draw<E: StdError + Send + Sync + 'static>(e: E) -> PlotError {
         PlotError::Draw(Box::new(e))
     }
-}
-
-/// Why a metrics or curves file could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum ReadError {
-    /// Reading failed.
-    #[error("reading failed: {0}")]
-    Io(#[from] std::io::Error),
-    /// A CSV record is malformed (the csv error carries the line).
-    #[error("bad CSV: {0}")]
-    Csv(#[from] csv::Error),
-    /// A JSON line is malformed.
-    #[error("line {line}: bad JSON: {source}")]
-    Json {
-        /// 1-based line number.
-        line: u64,
-        /// The parse error.
-        #[source]
-        source: serde_json::Error,
-    },
-    /// The CSV header lacks a column.
-    #[error("the header has no column `{0}`")]
-    MissingColumn(&'static str),
-    /// A field could not be parsed.
-    #[error("line {line}: column `{column}`: cannot read {value:?} as {expected}")]
-    Field {
-        /// 1-based line number.
-        line: u64,
-        /// The column.
-        column: &'static str,
-        /// The text found.
-        value: String,
-        /// What was expected.
-        expected: &'static str,
-    },
-    /// More data than a limit allows.
-    #[error("{what}: more than the limit of {max} ({setting})")]
-    OverLimit {
-        /// What was counted.
-        what: &'static str,
-        /// The limit.
-        max: u64,
-        /// The setting that raises it.
-        setting: &'static str,
-    },
-    /// The format of a file could not be told from its name.
-    #[error("cannot tell the format of {0:?}: name it .csv or .jsonl")]
-    UnknownFormat(String),
 }

@@ -9,7 +9,7 @@
 //!   altitude profile, and the city with the drone as terminal text.
 //! * [`html`]: a self-contained HTML report (inline SVG and CSS, nothing
 //!   fetched) with a summary row per submission.
-//! * [`read`]: readers for metrics files and aggregated curves files.
+//! * [`read`]: metrics files and aggregated curves files (read by carrot-formats) as curves.
 //! * [`data`]: the plain data drawn: per-episode metrics and curves.
 //!
 //! Nothing here prints or touches files except [`read::read_path`]; the
@@ -28,7 +28,7 @@ pub mod record;
 pub mod term;
 
 pub use data::{Band, Curve, EpisodeMetrics, Field};
-pub use error::{PlotError, ReadError};
+pub use error::PlotError;
 pub use figure::{render, Figure, GridHeatmap, ImageFormat, LinePlot, PlotLimits, TableHeatmap};
 pub use grid::PolicyView;
 pub use record::{MetricsRecorder, VisitCounter};

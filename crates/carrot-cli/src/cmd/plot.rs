@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use carrot_plot::compose::{self, YAxis};
-use carrot_plot::read::{self, ReadLimits};
+use carrot_plot::read;
 use carrot_plot::{render, ImageFormat, PlotLimits};
 use clap::Args;
 
@@ -60,7 +60,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
     }
     let mut files = Vec::with_capacity(args.files.len());
     for (i, path) in args.files.iter().enumerate() {
-        let f = read::read_path(path, &ReadLimits::default()).map_err(|e| CliError::invalid_file(path.display(), e))?;
+        let f = read::read_path(path)?;
         let label = args.labels.get(i).cloned().unwrap_or_else(|| compose::label_of_path(path));
         files.push((label, f));
     }

@@ -9,7 +9,7 @@ use carrot_algos::evaluation::grade::{default_horizon, Optimum};
 use carrot_core::MdpEnv;
 use carrot_plot::compose::{self, SectionInput};
 use carrot_plot::html::Report;
-use carrot_plot::read::{self, MetricsFile, ReadLimits};
+use carrot_plot::read::{self, MetricsFile};
 use carrot_plot::PlotLimits;
 use clap::Args;
 
@@ -66,9 +66,8 @@ pub fn run(args: ReportArgs) -> Result<()> {
         paths
             .iter()
             .map(|p| {
-                read::read_path(p, &ReadLimits::default())
-                    .map(|f| (compose::label_of_path(p), f))
-                    .map_err(|e| CliError::invalid_file(p.display(), e))
+                let f = read::read_path(p)?;
+                Ok((compose::label_of_path(p), f))
             })
             .collect()
     };
