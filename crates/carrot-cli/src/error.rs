@@ -122,10 +122,14 @@ pub enum CliError {
         #[source]
         source: std::io::Error,
     },
-    /// A picture that could not be drawn (exit code 1).
+    /// A picture that could not be drawn, or a picture's file name whose
+    /// extension is not .svg or .png: the one variant of every command that
+    /// draws (`plot`, `report`, `learn --plot`, `play --route/--profile`).
+    /// A file name is a usage error (exit code 2), a figure that cannot be
+    /// drawn a runtime failure (exit code 1).
     #[error("{what}: {source}")]
     Draw {
-        /// What was being drawn.
+        /// What was being drawn, or the flag that named the file.
         what: String,
         /// Why.
         #[source]
@@ -185,6 +189,14 @@ impl CliError {
     ) -> CliError {
         CliError::InvalidFile { file: file.to_string(), source: source.into() }
     }
+    /// A picture that could not be drawn (`what`: "cannot draw FILE"), or whose file name is not .svg or .png (`what`: the flag).
+    pub fn draw(what: impl Into<String>, source: carrot_plot::PlotError) -> CliError {
+        CliError::Draw { what: what.into(), source }
+    }
+    /// The picture format of `path`, given with `flag`: a name that is not .svg or .png is [`CliError::Draw`] (exit code 2).
+    pub fn image_format(flag: &str, path: &std::path::Path) -> Result<carrot_plot::ImageFormat> {
+        carrot_plot::ImageFormat::for_path(path).map_err(|e| CliError::draw(flag, e))
+    }
     /// A planner's failure on `env`.
     pub fn plan(env: impl Into<String>, source: PlanError) -> CliError {
         CliError::Plan { env: env.into(), source }
@@ -201,8 +213,11 @@ impl CliError {
             | CliError::Trace(_)
             | CliError::Serve(_)
             | CliError::WriteFile { .. }
-            | CliError::Draw { .. }
             | CliError::Io(_) => EXIT_RUNTIME,
+            CliError::Draw { source, .. } => match source {
+                carrot_plot::PlotError::UnknownImageFormat(_) => EXIT_USAGE,
+                _ => EXIT_RUNTIME,
+            },
             CliError::Interrupted(_) => EXIT_INTERRUPTED,
             CliError::Unconverged(_) => EXIT_UNCONVERGED,
             CliError::Remote(_) | CliError::Environment(_) | CliError::EnvFailed { .. } | CliError::Sampling(_) => {
@@ -272,5 +287,16 @@ mod tests {
         assert_eq!(CliError::from(LabError::NotStarted).code(), 130);
         let remote = RemoteError::Spawn { command: "env".into(), source: std::io::Error::other("no") };
         assert_eq!(CliError::from(remote).code(), 4);
+    }
+
+    #[test]
+    fn a_picture_named_neither_svg_nor_png_is_a_usage_error_and_one_that_cannot_be_drawn_a_runtime_failure() {
+        let named = CliError::image_format("--out", std::path::Path::new("curve.gif")).unwrap_err();
+        assert_eq!(named.code(), EXIT_USAGE, "{named}");
+        assert_eq!(named.to_string(), "--out: curve.gif: name a .svg or .png file");
+        let big = carrot_plot::PlotError::TooLarge { width: 9000, height: 10, max: 8192 };
+        assert_eq!(CliError::draw("--out curve.svg", big).code(), EXIT_RUNTIME);
+        let many = carrot_plot::PlotError::OverLimit { what: "curves", found: 33, max: 32, setting: "max_curves" };
+        assert_eq!(CliError::draw("--plot curve.png", many).code(), EXIT_RUNTIME);
     }
 }

@@ -5,7 +5,7 @@ mod util;
 
 use std::process::{Command, Stdio};
 
-use util::{carrot, fails, stderr};
+use util::{carrot, fails, ok, path, stderr};
 
 #[test]
 fn an_unbounded_env_timeout_is_a_usage_error_not_a_panic() {
@@ -111,4 +111,31 @@ fn a_play_trace_into_a_closed_pipe_exits_zero() {
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn every_drawing_command_exits_2_for_a_picture_named_neither_svg_nor_png_and_1_for_a_figure_it_cannot_draw() {
+    let d = tempfile::tempdir().unwrap();
+    let q = path(&d, "q.csv");
+    let metrics = path(&d, "m.csv");
+    ok(&["learn", "grid4x4", "--episodes", "20", "--eval-episodes", "0", "--out", &q, "--metrics", &metrics]);
+    let gif = path(&d, "x.gif");
+    fails(&["plot", &metrics, "--out", &gif], 2, "name a .svg or .png file");
+    fails(&["learn", "grid4x4", "--episodes", "5", "--plot", &gif], 2, "name a .svg or .png file");
+    fails(&["play", "drone", &q, "--route", &gif], 2, "name a .svg or .png file");
+    fails(&["play", "drone", &q, "--profile", &gif], 2, "name a .svg or .png file");
+    // 33 runs are more curves than one plot draws (PlotLimits::max_curves): the figure cannot be drawn.
+    let runs: Vec<String> = (0..33)
+        .map(|i| {
+            let run = path(&d, &format!("run{i}.csv"));
+            std::fs::copy(&metrics, &run).unwrap();
+            run
+        })
+        .collect();
+    let mut plot = vec!["plot".to_string(), "--out".into(), path(&d, "curves.svg")];
+    plot.extend(runs.iter().cloned());
+    fails(&plot.iter().map(String::as_str).collect::<Vec<_>>(), 1, "cannot draw");
+    let mut report = vec!["report".to_string(), "grid4x4".into(), "--out".into(), path(&d, "r.html")];
+    report.extend(runs.iter().flat_map(|r| ["--metrics".to_string(), r.clone()]));
+    fails(&report.iter().map(String::as_str).collect::<Vec<_>>(), 1, "cannot draw the learning curves");
 }

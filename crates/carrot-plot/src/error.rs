@@ -33,6 +33,9 @@ pub enum PlotError {
         /// The setting that raises it.
         setting: &'static str,
     },
+    /// A file name whose extension names no picture format (the name as given).
+    #[error("{0}: name a .svg or .png file")]
+    UnknownImageFormat(String),
     /// Nothing to draw.
     #[error("nothing to draw: {0}")]
     Empty(&'static str),

@@ -78,6 +78,11 @@ impl ImageFormat {
             _ => None,
         }
     }
+
+    /// [`ImageFormat::of_path`], or [`PlotError::UnknownImageFormat`] naming `path`.
+    pub fn for_path(path: &std::path::Path) -> Result<ImageFormat, PlotError> {
+        ImageFormat::of_path(path).ok_or_else(|| PlotError::UnknownImageFormat(path.display().to_string()))
+    }
 }
 
 /// Something that can be drawn.

@@ -46,12 +46,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     if let Some(p) = &args.plot {
         check_output(p)?;
-        if carrot_plot::ImageFormat::of_path(p).is_none() {
-            return Err(CliError::usage(format!(
-                "--plot {}: expected a file name ending in .png or .svg",
-                p.display()
-            )));
-        }
+        CliError::image_format("--plot", p)?;
     }
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
     if remote && args.env.is_some() {
@@ -141,10 +136,9 @@ fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
         runs.iter().map(|r| carrot_plot::compose::Run { label: label.clone(), metrics: r.episodes.clone() }).collect();
     let title = format!("{} on {}", plan.algorithm, plan.name);
     let plot = carrot_plot::compose::curves_plot(&title, &data, carrot_plot::Field::Return, None);
-    let format = carrot_plot::ImageFormat::of_path(path)
-        .ok_or_else(|| CliError::usage(format!("--plot {}: expected .png or .svg", path.display())))?;
+    let format = CliError::image_format("--plot", path)?;
     let bytes = carrot_plot::render(&plot, format, None, &carrot_plot::PlotLimits::default())
-        .map_err(|source| CliError::Draw { what: format!("cannot draw {}", path.display()), source })?;
+        .map_err(|e| CliError::draw(format!("cannot draw {}", path.display()), e))?;
     crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
 }
 

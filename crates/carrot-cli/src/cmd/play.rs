@@ -184,15 +184,10 @@ pub fn run(args: PlayArgs) -> Result<()> {
     if args.episodes == 0 {
         return Err(CliError::usage("--episodes must be at least 1"));
     }
-    let figure_format = |path: &Option<PathBuf>| -> Result<Option<(PathBuf, ImageFormat)>> {
-        path.as_ref()
-            .map(|p| match ImageFormat::of_path(p) {
-                Some(f) => Ok((p.clone(), f)),
-                None => Err(CliError::usage(format!("{}: name a .svg or .png file", p.display()))),
-            })
-            .transpose()
+    let figure_format = |flag: &str, path: &Option<PathBuf>| -> Result<Option<(PathBuf, ImageFormat)>> {
+        path.as_ref().map(|p| Ok((p.clone(), CliError::image_format(flag, p)?))).transpose()
     };
-    let (route_out, profile_out) = (figure_format(&args.route)?, figure_format(&args.profile)?);
+    let (route_out, profile_out) = (figure_format("--route", &args.route)?, figure_format("--profile", &args.profile)?);
     let flight = match carrot_envs::drone::from_spec(&args.env) {
         Some(d) => Some(Flight::new(d.map_err(|e| CliError::usage(e.to_string()))?)),
         None if route_out.is_some() || profile_out.is_some() => {
@@ -252,18 +247,18 @@ pub fn run(args: PlayArgs) -> Result<()> {
     if let Some(f) = &player.flight {
         let route = f.first.as_deref().unwrap_or_default();
         let title = format!("{}, first episode", args.env);
-        let write = |path: &PathBuf, bytes: std::result::Result<Vec<u8>, carrot_plot::PlotError>| -> Result<()> {
-            let bytes = bytes.map_err(|e| CliError::runtime(format!("cannot draw {}: {e}", path.display())))?;
-            crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes))
+        let write = |out: &(PathBuf, ImageFormat), bytes: std::result::Result<Vec<u8>, carrot_plot::PlotError>| {
+            let bytes = bytes.map_err(|e| CliError::draw(format!("cannot draw {}", out.0.display()), e))?;
+            crate::error::written(carrot_formats::qtable_io::write_atomic(&out.0, &bytes))
         };
         let limits = PlotLimits::default();
         if let Some(out) = &route_out {
             let fig = RouteMap { title: format!("Route: {title}"), city: &f.city, route };
-            write(&out.0, render(&fig, out.1, None, &limits))?;
+            write(out, render(&fig, out.1, None, &limits))?;
         }
         if let Some(out) = &profile_out {
             let fig = AltitudeProfile { title: format!("Altitude: {title}"), city: &f.city, route };
-            write(&out.0, render(&fig, out.1, None, &limits))?;
+            write(out, render(&fig, out.1, None, &limits))?;
         }
     }
     match player.failed {

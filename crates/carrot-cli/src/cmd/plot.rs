@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use carrot_plot::compose::{self, YAxis};
 use carrot_plot::read;
-use carrot_plot::{render, ImageFormat, PlotLimits};
+use carrot_plot::{render, PlotLimits};
 use clap::Args;
 
 use crate::error::{CliError, Result};
@@ -42,8 +42,11 @@ pub struct PlotArgs {
 }
 
 pub fn run(args: PlotArgs) -> Result<()> {
-    let format = ImageFormat::of_path(&args.out)
-        .ok_or_else(|| CliError::usage(format!("--out {}: name a .svg or .png file", args.out.display())))?;
+    let format = CliError::image_format("--out", &args.out)?;
+    let max = PlotLimits::default().max_side;
+    if !(1..=max).contains(&args.width) || !(1..=max).contains(&args.height) {
+        return Err(CliError::usage(format!("--width and --height must be between 1 and {max} pixels")));
+    }
     let y = YAxis::from_name(&args.y).ok_or_else(|| {
         let names: Vec<&str> = carrot_plot::Field::names().chain(["schedules"]).collect();
         CliError::usage(format!("--y {}: expected one of {}", args.y, names.join(", ")))
@@ -66,7 +69,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
     }
     let plot = compose::files_plot(files, y, args.window, args.title.as_deref());
     let bytes = render(&plot, format, Some((args.width, args.height)), &PlotLimits::default())
-        .map_err(|e| CliError::usage(format!("cannot draw {}: {e}", args.out.display())))?;
+        .map_err(|e| CliError::draw(format!("cannot draw {}", args.out.display()), e))?;
     std::fs::write(&args.out, bytes)
         .map_err(|source| CliError::WriteFile { file: args.out.display().to_string(), source })
 }

@@ -146,7 +146,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             },
             &limits,
         )
-        .map_err(|source| CliError::Draw { what: format!("drawing {}", path.display()), source })?;
+        .map_err(|e| CliError::draw(format!("cannot draw the section of {}", path.display()), e))?;
         sections.push(section);
     }
     if !runs.is_empty() || !curves.is_empty() {
@@ -154,7 +154,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             SectionInput { title: "Learning curves".into(), mdp: Some(&mdp), runs, curves, ..SectionInput::default() },
             &limits,
         )
-        .map_err(|source| CliError::Draw { what: "drawing the learning curves".into(), source })?;
+        .map_err(|e| CliError::draw("cannot draw the learning curves", e))?;
         sections.push(section);
     }
     let report = Report {
