@@ -309,6 +309,12 @@ pub fn qtable_to_json(q: &QTable, metadata: &Map<String, Value>) -> String {
     o
 }
 
+/// The JSON document `text` of `file` (a policy, a table): malformed JSON is a
+/// syntax error at its `file:line:column`.
+pub fn parse_json(text: &str, file: &str) -> Result<Value, FormatError> {
+    serde_json::from_str(text).map_err(|e| json_error(&e, file))
+}
+
 /// A JSON syntax error at its line and column, without serde_json's own "at line L column C".
 pub(crate) fn json_error(e: &serde_json::Error, file: &str) -> FormatError {
     let text = e.to_string();

@@ -238,9 +238,7 @@ fn read_timed(m: &Mdp, path: &Path) -> Result<TimedPolicy> {
             rows.push((fields[0].clone(), fields[1..].to_vec()));
         }
     } else {
-        let v: Value = serde_json::from_str(&text).map_err(|e| {
-            CliError::input(format!("{file}:{}:{}: expected JSON: {e}", e.line().max(1), e.column().max(1)))
-        })?;
+        let v = carrot_formats::qtable_io::parse_json(&text, &file)?;
         let Value::Object(o) = v else {
             return Err(CliError::input(format!("{file}: expected an object {{\"state\": [actions...]}}")));
         };
@@ -307,9 +305,7 @@ fn read_stochastic(m: &Mdp, path: &Path) -> Result<StochasticPolicy> {
     let mut written: Vec<Written> = Vec::new();
     match kind_of(path)? {
         FileKind::StochasticJson => {
-            let v: Value = serde_json::from_str(&text).map_err(|e| {
-                CliError::input(format!("{file}:{}:{}: expected JSON: {e}", e.line().max(1), e.column().max(1)))
-            })?;
+            let v = carrot_formats::qtable_io::parse_json(&text, &file)?;
             let Value::Object(o) = v else {
                 return Err(CliError::input(format!("{file}: expected an object {{\"state\": {{\"action\": p}}}}")));
             };
@@ -485,5 +481,22 @@ fn evaluate(
     match horizon {
         Some(h) => evaluate_finite_horizon(m, p, h, discount),
         None => evaluate_exact(m, p, discount).map(|v| v.values),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_malformed_json_policy_is_a_typed_format_error_at_its_line_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        std::fs::write(&path, "{\n  \"s0\": [\"up\", oops]\n}\n").unwrap();
+        let m = carrot_envs::make("grid4x4").unwrap().unwrap();
+        let Err(CliError::Read(e)) = read_timed(&m, &path) else { panic!("not a typed format error") };
+        assert_eq!((e.kind.clone(), e.line, e.column), (carrot_formats::ErrorKind::Syntax, Some(2), Some(16)), "{e}");
+        assert!(e.to_string().starts_with(&format!("{}:2:16: expected JSON", path.display())), "{e}");
+        assert_eq!(CliError::Read(e).code(), crate::error::EXIT_INPUT);
     }
 }
