@@ -123,7 +123,12 @@ The Q-table's state and action names must match the environment's.";
 const SHOW_EXAMPLES: &str = "\
 Examples:
   carrot show q.csv
-  carrot show q.csv --env delivery-grid";
+  carrot show q.csv --env delivery-grid
+
+The policy draws each state's first maximal action. When a state's maximum is tied, a list follows the
+map, headed \"Tied maxima\": each such state with all its tied actions (terminal and reset states left out). Grading
+(eval's exact grade, evaluate-policy, learn's report) takes tied actions with equal probability, as a greedy
+agent breaks ties at random, so a tied state scores the average of its tied actions.";
 
 const CHECK_EXAMPLES: &str = "\
 Examples:

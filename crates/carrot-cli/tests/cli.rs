@@ -217,3 +217,24 @@ fn a_model_that_starts_in_a_terminal_state_is_refused_with_its_file() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("t.course") && stderr(&o).contains("start state 1 is terminal"), "{}", stderr(&o));
 }
+
+#[test]
+fn show_lists_a_tied_maximum_with_its_tied_actions_and_prints_an_untied_table_as_before() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    let row = |s: usize| format!("s{s},{},{},{},{}\n", s as f64 * 0.1, 1.0 + s as f64, -1.0, 0.5);
+    let untied: String = std::iter::once("state,up,down,left,right\n".to_string()).chain((1..=9).map(row)).collect();
+    std::fs::write(&q, &untied).unwrap();
+    let out = ok(&["show", &q, "--env", "delivery-grid", "--color", "never"]);
+    assert!(out.ends_with("Greedy policy (ties to the first action)\n↓ ↓ ↓\n↓ X ↓\n↓ ↓ G\n"), "{out}");
+    // s1: up and right tie at the maximum; s5 (the hazard, a reset state) and s9 (the goal) tie too, but no action
+    // is chosen there.
+    let tied = untied.replace("s1,0.1,2,-1,0.5", "s1,2,1,-1,2").replace("s5,0.5,6,-1,0.5", "s5,0,0,0,0");
+    std::fs::write(&q, &tied).unwrap();
+    let out = ok(&["show", &q, "--env", "delivery-grid", "--color", "never"]);
+    assert!(out.ends_with("↓ ↓ G\nTied maxima (drawn as the first; graded as uniformly random among them, as a greedy agent breaks ties):\n  s1  up, right\n"), "{out}");
+    let out = ok(&["show", &q, "--color", "never"]);
+    assert!(out.contains("Tied maxima") && out.contains("  s1  up, right\n  s5  up, down, left, right\n"), "{out}");
+    let out = ok(&["show", &q, "--env", "delivery-grid", "--color", "always"]);
+    assert!(out.ends_with("  s1  up, right\n"), "{out}");
+}

@@ -294,6 +294,7 @@ pub fn show(q: &QTable, mdp: Option<&carrot_core::Mdp>, precision: usize, paint:
         });
         if let Ok(text) = drawn {
             out.push_str(&text);
+            out.push_str(&carrot_report::tied_maxima(q, mdp, carrot_core::Observe::State));
             return out;
         }
     }
@@ -302,6 +303,7 @@ pub fn show(q: &QTable, mdp: Option<&carrot_core::Mdp>, precision: usize, paint:
         _ => vec![false; q.rows()],
     };
     out.push_str(&carrot_report::policy_list(q.row_names(), &actions, &terminal, q.action_names()));
+    out.push_str(&carrot_report::tied_maxima(q, mdp, carrot_core::Observe::State));
     out
 }
 

@@ -106,18 +106,55 @@ pub fn sparkline(values: &[f64], width: usize) -> String {
 }
 
 /// The greedy policy of `q` (ties to the first action): arrows on the grid
-/// when the model has a layout, else one line per state.
+/// when the model has a layout, else one line per state; followed, when
+/// some state's maximum is tied, by [`tied_maxima`]'s list of them.
 pub fn greedy_policy(q: &QTable, model: Option<&Mdp>, observe: Observe) -> String {
     let actions: Vec<usize> = (0..q.rows()).map(|s| q.greedy_first(s)).collect();
+    let mut out = greedy_map(q, model, observe, &actions);
+    out.push_str(&tied_maxima(q, model, observe));
+    out
+}
+
+/// The heading of [`tied_maxima`]'s list.
+pub const TIED_MAXIMA_LEGEND: &str =
+    "Tied maxima (drawn as the first; graded as uniformly random among them, as a greedy agent breaks ties):";
+
+/// The states of `q` whose maximum is tied, with their tied actions: the
+/// actions of `carrot_algos::planners::argmax_set(row, 0.0)`, the set a
+/// grade's greedy policy (`StochasticPolicy::uniform_greedy(q, 0.0)`)
+/// draws from uniformly. Terminal and reset states of `model` (when `q` is
+/// its state table) are left out: nothing is chosen there. Empty when no
+/// maximum is tied; else [`TIED_MAXIMA_LEGEND`] and one `state  a, b` line per such state.
+pub fn tied_maxima(q: &QTable, model: Option<&Mdp>, observe: Observe) -> String {
+    let model = model.filter(|m| observe == Observe::State && q.rows() == m.num_states());
+    let acted_in = |s: usize| model.is_none_or(|m| !m.terminal_states()[s] && !m.is_reset_state(s));
+    let tied: Vec<(usize, Vec<usize>)> = (0..q.rows())
+        .filter(|&s| acted_in(s))
+        .map(|s| (s, carrot_algos::planners::argmax_set(q.row(s), 0.0)))
+        .filter(|(_, set)| set.len() > 1)
+        .collect();
+    if tied.is_empty() {
+        return String::new();
+    }
+    let w = tied.iter().map(|(s, _)| q.row_names()[*s].chars().count()).max().unwrap_or(0);
+    let mut out = format!("{TIED_MAXIMA_LEGEND}\n");
+    for (s, set) in tied {
+        let names: Vec<&str> = set.iter().map(|&a| q.action_names()[a].as_str()).collect();
+        let _ = writeln!(out, "  {:<w$}  {}", q.row_names()[s], names.join(", "));
+    }
+    out
+}
+
+fn greedy_map(q: &QTable, model: Option<&Mdp>, observe: Observe, actions: &[usize]) -> String {
     match model {
         Some(m) if observe == Observe::State && q.rows() == m.num_states() => {
             let terminal = m.terminal_states();
             match m.layout() {
-                Some(l) => policy_grid(l, &actions, terminal, q.action_names()),
-                None => policy_list(q.row_names(), &actions, terminal, q.action_names()),
+                Some(l) => policy_grid(l, actions, terminal, q.action_names()),
+                None => policy_list(q.row_names(), actions, terminal, q.action_names()),
             }
         }
-        _ => policy_list(q.row_names(), &actions, &[], q.action_names()),
+        _ => policy_list(q.row_names(), actions, &[], q.action_names()),
     }
 }
 
@@ -137,6 +174,25 @@ mod tests {
         };
         let names = vec!["up".to_string(), "right".to_string()];
         assert_eq!(policy_grid(&layout, &[1, 0], &[false, true], &names), "→ # G\n");
+    }
+
+    #[test]
+    fn a_tied_maximum_is_listed_with_its_tied_actions_and_an_untied_table_draws_as_before() {
+        let names = || {
+            (vec!["s1".to_string(), "s2".into(), "s10".into()], vec!["up".to_string(), "right".into(), "down".into()])
+        };
+        let (states, actions) = names();
+        let untied =
+            QTable::from_values(3, 3, vec![1.0, 0.0, 0.5, 0.0, 2.0, 1.0, -1.0, -2.0, -3.0], states, actions).unwrap();
+        assert_eq!(greedy_policy(&untied, None, Observe::State), "s1   up\ns2   right\ns10  up\n");
+        assert_eq!(tied_maxima(&untied, None, Observe::State), "");
+        let (states, actions) = names();
+        let tied =
+            QTable::from_values(3, 3, vec![1.0, 0.0, 1.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0], states, actions).unwrap();
+        assert_eq!(
+            greedy_policy(&tied, None, Observe::State),
+            format!("s1   up\ns2   right\ns10  up\n{TIED_MAXIMA_LEGEND}\n  s1   up, down\n  s10  up, right, down\n")
+        );
     }
 
     #[test]
