@@ -7,7 +7,7 @@ use std::path::Path;
 
 use carrot_lab::experiment::{run_one, summarize, Experiment};
 use carrot_lab::{learn, LearnOptions};
-use util::{ok, path, tmp};
+use util::{ok, path, stderr, tmp};
 
 fn model(spec: &str) -> carrot_lab::Model {
     carrot_lab::model::resolve(spec, &Default::default()).unwrap()
@@ -194,4 +194,39 @@ fn a_relative_model_path_in_an_experiment_is_found_from_its_base_dir() {
     assert_eq!(exp.envs[0].mdp.num_states(), model("delivery-grid").mdp.num_states());
     let e = Experiment::from_toml_str(text, Path::new("/nonexistent")).unwrap_err();
     assert_eq!(e.kind(), carrot_lab::ErrorKind::Usage, "{e}");
+}
+
+#[test]
+fn compare_resolves_a_relative_model_path_from_the_experiment_files_directory_not_the_current_one() {
+    let d = tmp();
+    let exp_dir = d.path().join("exp");
+    let elsewhere = d.path().join("elsewhere");
+    std::fs::create_dir_all(&exp_dir).unwrap();
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    ok(&["export", "delivery-grid", "--format", "toml", "--out", &exp_dir.join("dg.toml").display().to_string()]);
+    let file = exp_dir.join("e.toml");
+    std::fs::write(&file, "envs = [\"dg.toml\"]\nseeds = [0]\nepisodes = 5\n[[config]]\nalgorithm = \"sarsa\"\n")
+        .unwrap();
+    let compare = |cwd: &Path, file: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_carrot"))
+            .current_dir(cwd)
+            .args(["compare", &file.display().to_string(), "--progress", "none"])
+            .output()
+            .unwrap()
+    };
+    // Run from another directory, which has no dg.toml: the file's directory is where it is found.
+    let o = compare(&elsewhere, &file);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(exp_dir.join("e-results/summary.csv").exists());
+    // A relative path given from the current directory resolves the same.
+    let o = compare(d.path(), Path::new("exp/e.toml"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    // No fallback: a model only in the current directory is not found, and the error names both the path and
+    // the directory it was resolved from.
+    std::fs::rename(exp_dir.join("dg.toml"), elsewhere.join("dg.toml")).unwrap();
+    let o = compare(&elsewhere, &file);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains(&exp_dir.join("dg.toml").display().to_string()), "{err}");
+    assert!(err.contains(&format!("resolved from {}", exp_dir.display())), "{err}");
 }

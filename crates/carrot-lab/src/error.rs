@@ -74,6 +74,26 @@ pub enum LabError {
         /// The closest built-in name, if close.
         hint: Option<&'static str>,
     },
+    /// A relative model path, in an experiment read from a directory, that is
+    /// neither a built-in nor a file there. The current directory is not
+    /// searched: an experiment's paths mean the same wherever it is run from.
+    #[error(
+        "unknown environment '{spec}'{}: it is neither a built-in (see `carrot envs`) nor a file {} (a relative \
+         path is resolved from {}, the experiment's directory, not the current directory)",
+        did_you_mean(.hint),
+        .path.display(),
+        .dir.display()
+    )]
+    ModelNotFound {
+        /// The name or path given.
+        spec: String,
+        /// The path looked for.
+        path: PathBuf,
+        /// The directory it was resolved from.
+        dir: PathBuf,
+        /// The closest built-in name, if close.
+        hint: Option<&'static str>,
+    },
     /// No learner has this name.
     #[error("unknown algorithm '{name}'{}: expected one of {}", did_you_mean(.hint), .known.join(", "))]
     UnknownAlgorithm {
@@ -331,6 +351,7 @@ impl LabError {
             E::TerminalNotSupported(_)
             | E::Env(_)
             | E::UnknownEnvironment { .. }
+            | E::ModelNotFound { .. }
             | E::UnknownAlgorithm { .. }
             | E::Schedule { .. }
             | E::Choice { .. }

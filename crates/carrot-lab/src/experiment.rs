@@ -23,6 +23,10 @@
 //! epsilon = "const:0.1"
 //! ```
 //!
+//! An environment is a built-in name or a model file; a relative model path
+//! is resolved from the experiment file's directory ([`Experiment::read`]),
+//! or from the `base_dir` given, never from the current directory.
+//!
 //! A configuration takes the keys of [`LearnerOptions`]. Run `r` writes
 //! `OUT/runs/ENV/CONFIG/seed-N.q.csv` and `.metrics.csv`
 //! ([`RunSpec::dir`]); [`summarize`] writes `OUT/curves.csv` and
@@ -220,12 +224,27 @@ impl Experiment {
         Experiment::build(file, name, base_dir)
     }
 
-    /// Read the experiment file `path` (relative model paths are found from the current directory).
+    /// Read the experiment file `path`. Relative model paths in it are
+    /// resolved from the file's directory, as Cargo resolves the paths of a
+    /// Cargo.toml, whatever the current directory; a path not found there is
+    /// [`LabError::ModelNotFound`], naming the path and the directory (the
+    /// current directory is not searched).
     pub fn read(path: &Path) -> Result<Experiment, LabError> {
         let name = path.display().to_string();
         let text =
             std::fs::read_to_string(path).map_err(|source| LabError::ExperimentRead { file: name.clone(), source })?;
-        Experiment::from_toml_named(&text, &name, Path::new(""))
+        Experiment::from_toml_named(&text, &name, &Experiment::dir_of(path))
+    }
+
+    /// The directory relative model paths of the experiment file `path` are
+    /// resolved from: its parent (the current directory for a bare file
+    /// name), made absolute so that errors name it.
+    pub fn dir_of(path: &Path) -> PathBuf {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf())
     }
 
     /// Read an experiment from a JSON object with the keys of the TOML schema

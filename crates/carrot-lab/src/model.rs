@@ -35,7 +35,9 @@ pub struct ModelOptions {
     pub terminal: Vec<String>,
     /// The episodes' time limit (0: none), set on the model.
     pub time_limit: Option<u32>,
-    /// Where a relative file path is resolved from (`None`: the current directory).
+    /// Where a relative file path is resolved from (`None`: the current
+    /// directory); a relative path not found there is
+    /// [`LabError::ModelNotFound`], and the current directory is not searched.
     pub base_dir: Option<PathBuf>,
 }
 
@@ -62,7 +64,7 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
     } else {
         match carrot_envs::registry::make(spec)? {
             Some(m) => m,
-            None => load_file(spec, &path, &read)?,
+            None => load_file(spec, &path, opts.base_dir.as_deref(), &read)?,
         }
     };
     if let Some(limit) = opts.time_limit {
@@ -71,12 +73,25 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
     Ok(Model { mdp, name: spec.to_string() })
 }
 
-fn load_file(spec: &str, path: &Path, read: &carrot_formats::ReadOptions) -> Result<Mdp, LabError> {
+fn load_file(
+    spec: &str,
+    path: &Path,
+    base_dir: Option<&Path>,
+    read: &carrot_formats::ReadOptions,
+) -> Result<Mdp, LabError> {
     if !path.exists() {
         let names: Vec<&'static str> = carrot_envs::registry::builtins().iter().map(|b| b.name).collect();
         let name = carrot_envs::registry::split_spec(spec).0;
         let hint = carrot_core::suggest::did_you_mean(name, &names);
-        return Err(LabError::UnknownEnvironment { spec: spec.to_string(), hint });
+        return Err(match base_dir {
+            Some(dir) if Path::new(spec).is_relative() => LabError::ModelNotFound {
+                spec: spec.to_string(),
+                path: path.to_path_buf(),
+                dir: dir.to_path_buf(),
+                hint,
+            },
+            _ => LabError::UnknownEnvironment { spec: spec.to_string(), hint },
+        });
     }
     carrot_formats::load_model_with(path, read).map_err(|e| match e.kind {
         // terminal states named for a format that declares its own

@@ -33,6 +33,11 @@ An experiment file:
   algorithm = "sarsa"
   epsilon = "const:0.1"
 
+An environment is a built-in name (with options) or a model file. A relative model path is resolved
+from the experiment file's directory, as Cargo resolves the paths in a Cargo.toml, so the experiment
+runs the same from any directory; there is no fallback to the current directory (the error names the
+path and the directory it was resolved from).
+
 A configuration takes the keys of `carrot learn`'s learner flags with `_` for `-` (algorithm, alpha,
 gamma, epsilon, epsilon_min, epsilon_decay, decay_per, exploration, temperature, ucb_c, initial_q,
 n, lambda, traces, planning_steps, visits). Results go to OUT (default: the file's name + "-results"):
