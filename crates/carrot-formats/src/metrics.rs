@@ -305,7 +305,7 @@ pub fn read_metrics_from<R: Read>(
         TransitionFormat::Jsonl => read_jsonl(&mut lim, name, limits).map(MetricsFile::Run),
     };
     if lim.hit {
-        return Err(MAX_METRICS_BYTES.check_against(limits.bytes + 1, limits.bytes, name).unwrap_err());
+        return Err(MAX_METRICS_BYTES.check_against(limits.bytes.saturating_add(1), limits.bytes, name).unwrap_err());
     }
     out
 }

@@ -7,6 +7,7 @@ use carrot_formats::qtable_io::{
     parse_npy, parse_policy, parse_qtable_csv, parse_qtable_json, parse_qtable_npy, TableFormat,
 };
 use carrot_formats::registry::{parse_bytes, ReadOptions, FORMATS};
+use carrot_formats::transitions::TransitionFormat;
 use proptest::prelude::*;
 
 const COURSE: &str =
@@ -22,6 +23,10 @@ const GRID: &str =
     "// grid\nactions: f b l r\nlegend: m=-5\nslip_each_side: 0.05\nhazard: reset\nmax_steps: 9\nS . m\n. X .\n# . G\n";
 
 const CSV: &str = "state,up,down\ns1,0,-0.1\ns2,-0.271,4.58\n";
+const METRICS: &str = "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value\n\
+0,-3.5,4,1,0.5,0.25,true,false,\n1,inf,2,0.9,0.5,0.125,1,0,0.75\n";
+const METRICS_JSONL: &str = "{\"episode\":0,\"return\":\"-inf\",\"length\":4,\"epsilon\":1,\"alpha\":0.5,\"mean_abs_td\":0.25,\"terminated\":true,\"truncated\":false,\"greedy_value\":null}\n";
+const CURVES: &str = "env,config,episode,n,mean,ci95\nlake,\"q, a=0.1\",0,3,1.0,0.5\nlake,b,0,1,2.0,\n";
 const JSON: &str = "{\"env\": \"x\", \"states\": [\"a\"], \"actions\": [\"x\", \"y\"], \"q\": [[1.5, \"-inf\"]]}";
 
 fn all_parsers(text: &str) {
@@ -36,6 +41,10 @@ fn all_parsers(text: &str) {
     let _ = parse_policy(text, "p.csv", TableFormat::Csv);
     let _ = parse_policy(text, "p.json", TableFormat::Json);
     let _ = parse_qtable_npy(text.as_bytes(), "q.npy");
+    let limits = carrot_formats::metrics::MetricsLimits::default();
+    for format in [TransitionFormat::Csv, TransitionFormat::Jsonl] {
+        let _ = carrot_formats::metrics::read_metrics_from(text.as_bytes(), "m", format, &limits);
+    }
 }
 
 /// A valid file with a few bytes replaced, inserted or removed.
@@ -86,6 +95,13 @@ proptest! {
     fn mutated_tables_never_panic(csv in mutated(CSV), json in mutated(JSON)) {
         all_parsers(&csv);
         all_parsers(&json);
+    }
+
+    #[test]
+    fn mutated_metrics_and_curves_files_never_panic(csv in mutated(METRICS), jsonl in mutated(METRICS_JSONL), curves in mutated(CURVES)) {
+        all_parsers(&csv);
+        all_parsers(&jsonl);
+        all_parsers(&curves);
     }
 
     #[test]
