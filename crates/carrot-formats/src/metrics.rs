@@ -14,7 +14,7 @@ use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::FormatError;
-use crate::limits::{MAX_METRICS_BYTES, MAX_METRICS_ROWS};
+use crate::limits::{LimitError, MAX_METRICS_BYTES, MAX_METRICS_ROWS};
 use crate::transitions::TransitionFormat;
 
 /// One episode's metrics.
@@ -305,7 +305,10 @@ pub fn read_metrics_from<R: Read>(
         TransitionFormat::Jsonl => read_jsonl(&mut lim, name, limits).map(MetricsFile::Run),
     };
     if lim.hit {
-        return Err(MAX_METRICS_BYTES.check_against(limits.bytes.saturating_add(1), limits.bytes, name).unwrap_err());
+        let cap = MAX_METRICS_BYTES;
+        let found = limits.bytes.saturating_add(1);
+        let e = LimitError { name: cap.name, what: cap.what, limit: limits.bytes, found, var: cap.var };
+        return Err(FormatError::limit(name, e));
     }
     out
 }
