@@ -9,7 +9,7 @@ use carrot_algos::evaluation::grade::{default_horizon, Optimum};
 use carrot_core::MdpEnv;
 use carrot_plot::compose::{self, SectionInput};
 use carrot_plot::html::Report;
-use carrot_plot::read::{self, MetricsFile, ReadLimits};
+use carrot_plot::read::{self, MetricsFile};
 use carrot_plot::PlotLimits;
 use clap::Args;
 
@@ -66,9 +66,8 @@ pub fn run(args: ReportArgs) -> Result<()> {
         paths
             .iter()
             .map(|p| {
-                read::read_path(p, &ReadLimits::default())
-                    .map(|f| (compose::label_of_path(p), f))
-                    .map_err(|e| CliError::invalid_file(p.display(), e))
+                let f = read::read_path(p)?;
+                Ok((compose::label_of_path(p), f))
             })
             .collect()
     };
@@ -147,7 +146,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             },
             &limits,
         )
-        .map_err(|source| CliError::Draw { what: format!("drawing {}", path.display()), source })?;
+        .map_err(|e| CliError::draw(format!("cannot draw the section of {}", path.display()), e))?;
         sections.push(section);
     }
     if !runs.is_empty() || !curves.is_empty() {
@@ -155,7 +154,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             SectionInput { title: "Learning curves".into(), mdp: Some(&mdp), runs, curves, ..SectionInput::default() },
             &limits,
         )
-        .map_err(|source| CliError::Draw { what: "drawing the learning curves".into(), source })?;
+        .map_err(|e| CliError::draw("cannot draw the learning curves", e))?;
         sections.push(section);
     }
     let report = Report {
