@@ -6,8 +6,8 @@ use std::time::Duration;
 use carrot_core::Mdp;
 use carrot_remote::{Limits, RemoteEnv};
 
-use crate::app::EnvOpts;
 use crate::error::{CliError, Result};
+use crate::flags::EnvOpts;
 
 /// An environment ready to run.
 pub enum Loaded {

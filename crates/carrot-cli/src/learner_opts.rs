@@ -7,7 +7,7 @@ use carrot_algos::learners::LEARNERS;
 use carrot_lab::options::{DecayPerKind, ExplorationKind, TracesKind, VisitsKind};
 use carrot_lab::LearnerOptions;
 
-use crate::app::choice;
+use crate::flags::choice;
 
 fn algorithm_help() -> String {
     LEARNERS.iter().map(|l| format!("{}: {}", l.name, l.summary)).collect::<Vec<_>>().join("; ")

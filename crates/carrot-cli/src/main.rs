@@ -4,6 +4,7 @@ mod app;
 mod cmd;
 mod envarg;
 mod error;
+mod flags;
 mod horizon;
 mod interrupt;
 mod learner_opts;

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use carrot_core::{Event, Observer};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::app::ProgressKind;
+use crate::flags::ProgressKind;
 
 /// Write `text` to standard output, mapping a closed pipe to success.
 pub fn print(text: &str) -> crate::error::Result<()> {

@@ -1,8 +1,11 @@
 //! `carrot check`: validate a model file and summarise it.
 
+use clap::Args;
+
+use crate::flags::ModelOpts;
+
 use serde_json::json;
 
-use crate::app::CheckArgs;
 use crate::envarg;
 use crate::error::Result;
 use crate::output;
@@ -47,4 +50,24 @@ pub fn run(args: CheckArgs) -> Result<()> {
     let more = if starts.len() > 8 { format!(" ... ({} states)", starts.len()) } else { String::new() };
     out.push_str(&format!("  start        {}{more}\n", starts.iter().take(8).copied().collect::<Vec<_>>().join(", ")));
     output::print(&out)
+}
+
+const CHECK_EXAMPLES: &str = "\
+Examples:
+  carrot check examples/personality.course
+  carrot check transitions.txt --rewards rewards.txt
+  carrot check maze.grid --json";
+
+/// `carrot check`.
+#[derive(Debug, Args)]
+#[command(after_help = CHECK_EXAMPLES)]
+pub struct CheckArgs {
+    /// The model file.
+    #[arg(value_name = "FILE")]
+    pub file: String,
+    #[command(flatten)]
+    pub env_opts: ModelOpts,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 use carrot_lab::experiment::{run_planned, Experiment, RunResult, Summary};
 use carrot_lab::LabError;
 
-use crate::app::ProgressKind;
 use crate::error::{CliError, Result};
+use crate::flags::ProgressKind;
 use crate::output::{self, Progress};
 
 const COMPARE_EXAMPLES: &str = r#"Examples:

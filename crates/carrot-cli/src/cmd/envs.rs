@@ -1,8 +1,9 @@
 //! `carrot envs`: the built-in environments, one line each.
 
+use clap::Args;
+
 use serde_json::json;
 
-use crate::app::EnvsArgs;
 use crate::error::Result;
 use crate::output;
 
@@ -22,4 +23,18 @@ pub fn run(args: EnvsArgs) -> Result<()> {
         "\nOptions go after a colon: NAME:key=value,key=value (see `carrot envs --json` for each one's keys).\n",
     );
     output::print(&out)
+}
+
+const ENVS_EXAMPLES: &str = "\
+Examples:
+  carrot envs
+  carrot envs --json";
+
+/// `carrot envs`.
+#[derive(Debug, Args)]
+#[command(after_help = ENVS_EXAMPLES)]
+pub struct EnvsArgs {
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }

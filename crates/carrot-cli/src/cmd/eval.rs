@@ -3,13 +3,16 @@
 //! Episodes last as long as `carrot learn`'s do: the environment's time
 //! limit, else its recipe's.
 
+use clap::Args;
+
+use crate::flags::{choice, EnvOpts, ObserveKind, Seeding};
+
 use std::path::Path;
 
 use carrot_lab::grading::{eval_text, evaluate_in, evaluate_with, grade_text, EvalOptions, Evaluation};
 use carrot_lab::recipes::LimitSource;
 use carrot_lab::Model;
 
-use crate::app::EvalArgs;
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output;
@@ -63,4 +66,36 @@ fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs) -> Result<()> {
         out.push_str(&grade_text(g));
     }
     output::print(&out)
+}
+
+const EVAL_EXAMPLES: &str = "\
+Examples:
+  carrot eval delivery-grid q.csv
+  carrot eval personality q.csv --episodes 10000 --seed 7 --json
+  carrot eval --env-cmd \"python3 my_env.py\" q.csv
+
+The JSON object has the keys mean_return (undiscounted, \"the reward given\"), std_return, ci95
+(half-width), mean_discounted_return, mean_length, goal_rate and episodes.
+The Q-table's state and action names must match the environment's.";
+
+/// `carrot eval`.
+#[derive(Debug, Args)]
+#[command(after_help = EVAL_EXAMPLES)]
+pub struct EvalArgs {
+    /// The environment, then the Q-table file (the environment is omitted with --env-cmd/--env-tcp).
+    #[arg(value_name = "ENV Q-FILE", num_args = 1..=2, required = true)]
+    pub args: Vec<String>,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    /// Number of episodes.
+    #[arg(long, value_name = "N", default_value_t = carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)]
+    pub episodes: u64,
+    /// Observe states or percepts (must match how the table was learned).
+    #[arg(long, value_parser = choice(ObserveKind::ALL), default_value_t)]
+    pub observe: ObserveKind,
+    #[command(flatten)]
+    pub seeding: Seeding,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -30,9 +30,9 @@ use carrot_algos::planners::{
 use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
 use serde_json::{json, Value};
 
-use crate::app::ModelOpts;
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::flags::ModelOpts;
 use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output;
 use carrot_lab::grading::finite;
@@ -45,19 +45,19 @@ Examples:
   carrot evaluate-policy FrozenLake-v1 policy.json --horizon none
   carrot solve FrozenLake-v1 --horizon 100 --policy timed.csv && carrot evaluate-policy FrozenLake-v1 timed.csv
 
-The file is read by its extension and content: a policy (CSV `state,action` or JSON {\"state\": \"action\"};
-every non-terminal state needs an action, named or numbered), a stochastic policy (CSV with a row per state
-`state,P(up),P(down),...`, CSV with a row per pair `state,action,probability`, or JSON
-{\"state\": {\"action\": probability}}; each state's probabilities sum to 1; Sutton & Barto's uniform random
-policy on examples/sb-gridworld.grid is the header `state,P(up),P(down),P(left),P(right)` and rows
-`1,0.25,0.25,0.25,0.25` to `14,...`), a time-dependent policy (CSV `state,t0,t1,...`
-or JSON {\"state\": [\"action at t0\", ...]}, as `carrot solve --horizon` writes), or a Q-table (.csv, .json
-with a \"q\" key, .npy).
-Values are exact: a linear solve for an infinite horizon, H backups under a horizon H. The default horizon
-is the environment's time limit (none if it has none), as `carrot eval` and `carrot grade` grade.
+The file is read by its extension and content: a policy (CSV `state,action` or JSON {\"state\":
+\"action\"}; every non-terminal state needs an action, named or numbered), a stochastic policy
+(CSV with a row per state `state,P(up),P(down),...`, CSV with a row per pair
+`state,action,probability`, or JSON {\"state\": {\"action\": probability}}; each state's
+probabilities sum to 1; Sutton & Barto's uniform random policy on examples/sb-gridworld.grid is
+the header `state,P(up),P(down),P(left),P(right)` and rows `1,0.25,0.25,0.25,0.25` to `14,...`), a
+time-dependent policy (CSV `state,t0,t1,...` or JSON {\"state\": [\"action at t0\", ...]}, as
+`carrot solve --horizon` writes), or a Q-table (.csv, .json with a \"q\" key, .npy). Values are
+exact: a linear solve for an infinite horizon, H backups under a horizon H. The default horizon is
+the environment's time limit (none if it has none), as `carrot eval` and `carrot grade` grade.
 Values are reported in the model's reward convention: V when rewards are paid on entering a state,
-Russell & Norvig's U(s) = R(s) + γ V(s) when the model declares `reward_paid: for_being_in`.
-The JSON object has start_value, horizon, discount, reward_paid, states and values.";
+Russell & Norvig's U(s) = R(s) + γ V(s) when the model declares `reward_paid: for_being_in`. The
+JSON object has start_value, horizon, discount, reward_paid, states and values.";
 
 /// `carrot evaluate-policy`.
 #[derive(Debug, clap::Args)]

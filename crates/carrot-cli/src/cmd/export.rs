@@ -1,9 +1,12 @@
 //! `carrot export`: write an environment's model to a file format (a row
 //! of the format registry, named by `--format`).
 
+use crate::flags::ModelOpts;
+use clap::Args;
+use std::path::PathBuf;
+
 use clap::builder::PossibleValue;
 
-use crate::app::ExportArgs;
 use crate::envarg;
 use crate::error::{CliError, Result};
 use crate::output;
@@ -31,4 +34,28 @@ pub fn run(args: ExportArgs) -> Result<()> {
             }
         },
     }
+}
+
+const EXPORT_EXAMPLES: &str = "\
+Examples:
+  carrot export personality --format course
+  carrot export delivery-grid --format toml --out delivery.toml
+  carrot export FrozenLake-v1 --format gymnasium-json --out frozen.json
+  carrot export examples/tiger.POMDP --format cassandra";
+
+/// `carrot export`.
+#[derive(Debug, Args)]
+#[command(after_help = EXPORT_EXAMPLES)]
+pub struct ExportArgs {
+    /// The environment.
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    #[command(flatten)]
+    pub env_opts: ModelOpts,
+    /// The format.
+    #[arg(long, short, value_parser = format_values())]
+    pub format: String,
+    /// Write here instead of standard output.
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }

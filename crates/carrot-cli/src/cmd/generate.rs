@@ -23,10 +23,10 @@ or .pomdp/.mdp (Cassandra's). Every format reads back as an ENV (`carrot solve r
 .npz keeps the expected reward of each pair, not the reward of each outcome.
 gymnasium-json has no discount (it reads back with discount 1): pass --discount to planners.
 
-random: for each pair (s, a) in order, K distinct next states uniformly without replacement, weights
-1 - u normalized, a reward uniform in [0, 1); seeded, so the same flags give the same model. No terminal
-states, start state 0, discount 0.95. forest: pymdptoolbox's mdptoolbox.example.forest(S, r1, r2, p),
-actions wait and cut, discount 0.9.
+random: for each pair (s, a) in order, K distinct next states uniformly without replacement,
+weights 1 - u normalized, a reward uniform in [0, 1); seeded, so the same flags give the same
+model. No terminal states, start state 0, discount 0.95. forest: pymdptoolbox's
+mdptoolbox.example.forest(S, r1, r2, p), actions wait and cut, discount 0.9.
 
 The .npz archive (numpy.load) holds, with S states, A actions and T transitions (outcomes):
   offsets     int64   (S*A+1,)  outcomes of pair (s, a) are k in offsets[s*A+a] .. offsets[s*A+a+1]

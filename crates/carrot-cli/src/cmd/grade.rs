@@ -12,9 +12,9 @@ use carrot_algos::evaluation::grade::{Grade, GradeFrom, Optimum};
 use carrot_core::{EnvSpec, Observe};
 use serde_json::{json, Value};
 
-use crate::app::ModelOpts;
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::flags::ModelOpts;
 use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output;
 use carrot_lab::grading::{check_fit, finite, read_policy_table, GradeError};
@@ -25,20 +25,19 @@ Examples:
   carrot grade FrozenLake8x8-v1 alice.npy bob.json carol.csv --format csv --out grades.csv
   carrot grade Taxi-v3 *.json --format json
 
-Each Q-table's greedy policy (ties uniform, as rollouts break them at random) is evaluated exactly,
-with the environment's discount, under its time limit if it has one (--horizon overrides), and
-set beside the optimum, which is computed once. --grade-from says where the values start:
-`start` (the default) from the environment's start distribution, `all` from a uniform start over
-every non-terminal state reachable from it, which also judges the states a good run never visits.
-The output says which was used. Rows are ranked by that policy_value, highest first; files that
-cannot be read or do not fit the environment come last, with the reason.
-Columns: rank, file, policy_value, ratio, regret (all three from --grade-from), optimal_action_share
-(over the reachable states), max_q_error (over reachable pairs), max_q_error_greedy (over the
-greedy actions of the reachable states), grade_from, error.
-The JSON object has env, grade_from, optimal_value, horizon, discount and grades (one object per file).
---json is short for --format json, as in the other commands.
-The exit code is 0 when at least one file was graded, and 3 when none could be (no such file, a
-table that does not fit): the table is still printed, with the reasons.";
+Each Q-table's greedy policy (ties uniform, as rollouts break them at random) is evaluated
+exactly, with the environment's discount, under its time limit if it has one (--horizon
+overrides), and set beside the optimum, which is computed once. --grade-from says where the values
+start: `start` (the default) from the environment's start distribution, `all` from a uniform start
+over every non-terminal state reachable from it, which also judges the states a good run never
+visits. The output says which was used. Rows are ranked by that policy_value, highest first; files
+that cannot be read or do not fit the environment come last, with the reason. Columns: rank, file,
+policy_value, ratio, regret (all three from --grade-from), optimal_action_share (over the
+reachable states), max_q_error (over reachable pairs), max_q_error_greedy (over the greedy actions
+of the reachable states), grade_from, error. The JSON object has env, grade_from, optimal_value,
+horizon, discount and grades (one object per file). --json is short for --format json, as in the
+other commands. The exit code is 0 when at least one file was graded, and 3 when none could be (no
+such file, a table that does not fit): the table is still printed, with the reasons.";
 
 /// How `carrot grade` prints its table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]

@@ -1,19 +1,18 @@
 //! One module per subcommand; `run` is the one `match` on the mode.
 
-mod check;
+pub mod check;
 pub mod compare;
-mod envs;
-mod eval;
+pub mod envs;
+pub mod eval;
 pub mod evaluate_policy;
 pub mod export;
 pub mod generate;
 pub mod grade;
 pub mod learn;
-pub mod offline;
 pub mod play;
 pub mod plot;
 pub mod report;
-mod rollout;
+pub mod rollout;
 pub mod sample;
 pub mod serve;
 pub mod show;
@@ -25,7 +24,7 @@ use crate::error::Result;
 /// Run the command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Learn(a) if a.from.is_some() => offline::run(&a),
+        Command::Learn(a) if a.from.is_some() => learn::offline::run(&a),
         Command::Learn(a) => learn::run(*a),
         Command::Eval(a) => eval::run(a),
         Command::Show(a) => show::run(a),

@@ -15,9 +15,9 @@ use carrot_plot::term::{self, ColorChoice, Paint};
 use carrot_plot::{render, ImageFormat, PlotLimits};
 use clap::Args;
 
-use crate::app::{ModelOpts, RngKind};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::flags::{ModelOpts, RngKind};
 
 /// The longest `--delay`, in seconds.
 pub const MAX_DELAY_SECONDS: f64 = 60.0;

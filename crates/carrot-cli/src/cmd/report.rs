@@ -13,9 +13,9 @@ use carrot_plot::read::{self, MetricsFile};
 use carrot_plot::PlotLimits;
 use clap::Args;
 
-use crate::app::{ModelOpts, RngKind};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::flags::{ModelOpts, RngKind};
 
 /// `carrot report`.
 #[derive(Debug, Args)]

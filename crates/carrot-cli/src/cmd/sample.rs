@@ -14,9 +14,9 @@ use carrot_core::{Env, Experience, Mdp, MdpEnv, Observe, Observer, QTable, TimeL
 use carrot_formats::transitions::{TransitionFormat, TransitionWriter};
 use rand::Rng;
 
-use crate::app::{EnvOpts, ObserveKind, Seeding};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
+use crate::flags::{EnvOpts, ObserveKind, Seeding};
 use crate::output;
 use carrot_lab::recipes::{recipe_for, time_limit};
 
@@ -49,7 +49,7 @@ pub struct SampleArgs {
     #[arg(long, value_name = "POLICY", default_value = "random")]
     pub policy: String,
     /// What a Q-table policy is keyed on: states or percepts.
-    #[arg(long, value_parser = crate::app::choice(ObserveKind::ALL), default_value_t)]
+    #[arg(long, value_parser = crate::flags::choice(ObserveKind::ALL), default_value_t)]
     pub observe: ObserveKind,
     #[command(flatten)]
     pub seeding: Seeding,

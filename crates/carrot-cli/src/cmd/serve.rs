@@ -13,9 +13,9 @@ use std::time::Duration;
 
 use carrot_remote::{EnvFactory, RemoteEnv, RemoteError, Server, ServerConfig, Session};
 
-use crate::app::EnvOpts;
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::flags::EnvOpts;
 
 const SERVE_EXAMPLES: &str = "\
 Examples:

@@ -1,8 +1,11 @@
 //! `carrot show`: a Q-table and its greedy policy.
 
+use crate::flags::ColorKind;
+use clap::Args;
+use std::path::PathBuf;
+
 use carrot_core::Observe;
 
-use crate::app::ShowArgs;
 use crate::envarg;
 use crate::error::Result;
 use crate::output;
@@ -22,9 +25,9 @@ pub fn run(args: ShowArgs) -> Result<()> {
         )?;
     }
     let choice = match args.color {
-        crate::app::ColorKind::Auto => carrot_plot::term::ColorChoice::Auto,
-        crate::app::ColorKind::Always => carrot_plot::term::ColorChoice::Always,
-        crate::app::ColorKind::Never => carrot_plot::term::ColorChoice::Never,
+        crate::flags::ColorKind::Auto => carrot_plot::term::ColorChoice::Auto,
+        crate::flags::ColorKind::Always => carrot_plot::term::ColorChoice::Always,
+        crate::flags::ColorKind::Never => carrot_plot::term::ColorChoice::Never,
     };
     let no_color = std::env::var_os("NO_COLOR");
     if carrot_plot::term::use_colour(choice, std::io::IsTerminal::is_terminal(&std::io::stdout()), no_color.as_deref())
@@ -37,4 +40,33 @@ pub fn run(args: ShowArgs) -> Result<()> {
     out.push_str("\nGreedy policy (ties to the first action)\n");
     out.push_str(&carrot_report::greedy_policy(&q, model.as_ref(), Observe::State));
     output::print(&out)
+}
+
+const SHOW_EXAMPLES: &str = "\
+Examples:
+  carrot show q.csv
+  carrot show q.csv --env delivery-grid
+
+The policy draws each state's first maximal action. When a state's maximum is tied, a list
+headed \"Tied maxima\" follows the map: each such state with all its tied actions (terminal and
+reset states left out). Grading (eval's exact grade, evaluate-policy, learn's report) takes tied
+actions with equal probability, as a greedy agent breaks ties at random, so a tied state scores
+the average of its tied actions.";
+
+/// `carrot show`.
+#[derive(Debug, Args)]
+#[command(after_help = SHOW_EXAMPLES)]
+pub struct ShowArgs {
+    /// The Q-table file.
+    #[arg(value_name = "Q-FILE")]
+    pub qfile: PathBuf,
+    /// The environment, to draw the policy on its grid.
+    #[arg(long, value_name = "ENV")]
+    pub env: Option<String>,
+    /// Digits after the decimal point.
+    #[arg(long, default_value_t = 3)]
+    pub precision: usize,
+    /// Colour the greedy actions, the map and the values: auto (a terminal, unless NO_COLOR is set), always, never.
+    #[arg(long, value_enum, default_value_t)]
+    pub color: ColorKind,
 }

@@ -13,9 +13,9 @@ use carrot_algos::planners::{
 use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
 
-use crate::app::{ModelOpts, ProgressKind};
 use crate::envarg;
 use crate::error::{CliError, Result};
+use crate::flags::{ModelOpts, ProgressKind};
 use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output::{self, Progress};
 use carrot_lab::grading::finite;
@@ -30,21 +30,22 @@ Examples:
   carrot solve forest:states=3 --method pi
 
 Methods: auto (the default: vi, or span on a model of 100,000 states or more with 0 < γ < 1 whose
-episodes never end; the report says so), vi (value iteration, Jacobi sweeps, parallel), gs (value iteration, Gauss-Seidel sweeps),
-pi (policy iteration, exact evaluation), mpi (modified policy iteration, --sweeps partial sweeps),
-span (value iteration stopped by the span rule, Puterman 6.6.3: when the span of a sweep's change,
-max - min, is below T (1-γ)/γ, MacQueen's bounds put V* within T/2 of their midpoint, which span
-reports; 0 < γ < 1 only). With 0 < γ < 1, vi/gs/mpi stop on the first sweep with residual <
-T (1-γ)/(2γ), which guarantees ||V - V*|| <= T/2. Both rules give that guarantee; the span rule
-gets there in far fewer sweeps where values rise together (29 sweeps instead of 427 on a random
-1M-state model at γ = 0.95): use it on large models. With γ = 1 there is no such bound: they stop when the residual is below T and
-the estimated distance still to go, residual·ρ/(1-ρ) with ρ the ratio of the last two residuals,
-is below T too (an estimate; the residual alone stops 40x T away from V* on FrozenLake-v1). The report says which
-rule was used. A model whose values diverge (γ = 1 and a reward cycle that never ends) is an error
-(exit code 1), never an endless loop. A run that reaches --max-iterations before its stopping rule
-writes its results, says \"stopped at the iteration limit\" with the residual and the bound on
-||V - V*|| it gives (γ/(1-γ)·residual), and exits with code 5 unless --allow-unconverged.
-See docs/algorithms.md.
+episodes never end; the report says so), vi (value iteration, Jacobi sweeps, parallel), gs (value
+iteration, Gauss-Seidel sweeps), pi (policy iteration, exact evaluation), mpi (modified policy
+iteration, --sweeps partial sweeps), span (value iteration stopped by the span rule, Puterman
+6.6.3: when the span of a sweep's change, max - min, is below T (1-γ)/γ, MacQueen's bounds put V*
+within T/2 of their midpoint, which span reports; 0 < γ < 1 only). With 0 < γ < 1, vi/gs/mpi stop
+on the first sweep with residual < T (1-γ)/(2γ), which guarantees ||V - V*|| <= T/2. Both rules
+give that guarantee; the span rule gets there in far fewer sweeps where values rise together (29
+sweeps instead of 427 on a random 1M-state model at γ = 0.95): use it on large models. With γ = 1
+there is no such bound: they stop when the residual is below T and the estimated distance still to
+go, residual·ρ/(1-ρ) with ρ the ratio of the last two residuals, is below T too (an estimate; the
+residual alone stops 40x T away from V* on FrozenLake-v1). The report says which rule was used. A
+model whose values diverge (γ = 1 and a reward cycle that never ends) is an error (exit code 1),
+never an endless loop. A run that reaches --max-iterations before its stopping rule writes its
+results, says \"stopped at the iteration limit\" with the residual and the bound on ||V - V*|| it
+gives (γ/(1-γ)·residual), and exits with code 5 unless --allow-unconverged. See
+docs/algorithms.md.
 
 Values are reported in the model's own reward convention: V(s) = max_a Σ P(s'|s,a) [R(s') + γ V(s')]
 when rewards are paid on entering a state (the default), Russell & Norvig's utilities
@@ -52,10 +53,10 @@ U(s) = R(s) + γ V(s) when the model declares `reward_paid: for_being_in` (robot
 same number in both: Q(s,a) = Σ P(s'|s,a) [R(s') + γ V(s')] = Σ P(s'|s,a) U(s').
 
 Without --horizon the problem is the infinite-horizon one: a time limit is ignored (it truncates,
-it does not change the dynamics). With --horizon H the optimum is over the first H steps, by backward
-induction, and the optimal policy depends on the time step t = 0..H-1; then --out and --values
-write Q_0 and V_0 (the whole horizon ahead), and --policy writes one column per time step:
-CSV `state,t0,t1,...` (the action name to take in each state after t steps), or JSON
+it does not change the dynamics). With --horizon H the optimum is over the first H steps, by
+backward induction, and the optimal policy depends on the time step t = 0..H-1; then --out and
+--values write Q_0 and V_0 (the whole horizon ahead), and --policy writes one column per time
+step: CSV `state,t0,t1,...` (the action name to take in each state after t steps), or JSON
 {\"state\": [action at t0, action at t1, ...]}.
 
 Files by extension. --out: .csv (state,<actions>), .json (with metadata) or .npy (S x A float64).

@@ -4,6 +4,12 @@
 //! Training, evaluation and grading share one time limit: the
 //! environment's own (which `--time-limit` sets), else the recipe's.
 
+pub mod offline;
+
+use crate::flags::{choice, EnvOpts, ObserveKind, ProgressKind, Seeding, StartKind};
+use clap::Args;
+use std::path::PathBuf;
+
 use std::fmt::Write;
 
 use carrot_core::{Env, EnvSpec, Mdp, Observe};
@@ -12,14 +18,13 @@ use serde_json::{json, Value};
 use std::path::Path;
 
 use carrot_lab::grading::{eval_text, grade_text, has_goal};
-use carrot_lab::options::{settings_line, StartKind};
+use carrot_lab::options::settings_line;
 use carrot_lab::recipes::LimitSource;
 use carrot_lab::training::{
     aggregate, mean_ci, mean_last, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
 };
 use carrot_lab::LabError;
 
-use crate::app::{LearnArgs, ProgressKind};
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::output::{self, Progress};
@@ -396,4 +401,139 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
         let _ = writeln!(out, "\nwrote {} (one per seed)", seed_path(p, runs.first().map_or(0, |r| r.seed)).display());
     }
     out
+}
+
+const LEARN_EXAMPLES: &str = "\
+Examples:
+  carrot learn                                      the refresher's 3x3 delivery grid, default recipe
+  carrot learn delivery-grid --episodes 2000 --alpha 0.1 --gamma 0.9 --out q.csv
+  carrot learn delivery-grid --algorithm sarsa --epsilon const:0.1
+  carrot learn FrozenLake-v1 --algorithm q-lambda --lambda 0.8 --traces accumulating
+  carrot learn personality --alpha visits:1 --observe percept --out q.json
+  carrot learn delivery-grid --first-actions right --steps 1   replay the refresher's first update
+  carrot learn FrozenLake8x8-v1 --seeds 0..30 --out q.npy --metrics m.csv   30 seeds in parallel
+  carrot learn robot-nav --start exploring --metrics m.csv --metrics-every 50
+  carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
+  carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
+
+Epsilon-greedy: eps_t = max(eps_min, eps0 * decay^t); t counts episodes (or steps with --decay-per
+step). Update (q-learning): Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no
+bootstrap from a terminal S', a time-limit truncation does bootstrap. Ties in argmax are broken at
+random from the seed. docs/algorithms.md writes out every learner's update and how it treats
+terminated and truncated episodes.
+
+Schedules (--alpha, --epsilon, --temperature): a number, const:V, exp:START:DECAY:MIN
+(max(MIN, START*DECAY^t)), linear:START:END:T, poly:START:POWER:MIN (max(MIN, START/(1+t)^POWER)),
+or visits:SCALE[:POWER] (SCALE/n^POWER, n the visits of the pair: visits:1 is the sample average);
+append @episode, @step or @visit to choose what t counts.
+
+Episodes last at most the environment's time limit (--time-limit sets it), else the recipe's (1000
+steps unless the recipe says otherwise); evaluation and grading use the same limit. A model with
+no terminal state learns from uniform starts unless --start says otherwise; a model with terminal
+states learns from its start, then goes on from exploring starts until every reachable pair was
+tried --cover-visits times (30), and says so. Defaults come from the environment's recipe (printed
+with the results); flags override them. The Q-table file format follows the extension: .csv
+(state,<actions> rows), .json (with metadata), .npy. Ctrl-C stops after the episode in progress;
+with --keep-partial the table learned so far is written.";
+
+/// `carrot learn`.
+#[derive(Debug, Args)]
+#[command(after_help = LEARN_EXAMPLES)]
+pub struct LearnArgs {
+    /// The environment [default: delivery-grid].
+    #[arg(value_name = "ENV")]
+    pub env: Option<String>,
+    #[command(flatten)]
+    pub env_opts: EnvOpts,
+    #[command(flatten)]
+    pub learner: crate::learner_opts::LearnerArgs,
+    /// Number of episodes to learn for [default: the recipe's].
+    #[arg(long, value_name = "N", conflicts_with = "steps")]
+    pub episodes: Option<u64>,
+    /// Number of steps to learn for (instead of episodes).
+    #[arg(long, value_name = "N")]
+    pub steps: Option<u64>,
+    /// Where episodes start [default: model, then a covering pass (see --cover-visits); uniform for a
+    /// model with no terminal state].
+    #[arg(long, value_parser = choice(StartKind::ALL), value_name = "WHERE")]
+    pub start: Option<StartKind>,
+    /// With the default start on a model with terminal states: after the run, go on from exploring
+    /// starts at the states whose pairs were tried fewer than K times, until none is (at most as many
+    /// episodes again); 0 never does. `--start model` turns it off too.
+    #[arg(long, value_name = "K", default_value_t = carrot_lab::training::DEFAULT_COVER_VISITS)]
+    pub cover_visits: u64,
+    /// Learn over states or over percepts.
+    #[arg(long, value_parser = choice(ObserveKind::ALL), default_value_t)]
+    pub observe: ObserveKind,
+    /// Force the first actions of the run (names or indices, comma-separated), e.g. to replay a worked example.
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
+    pub first_actions: Vec<String>,
+    #[command(flatten)]
+    pub seeding: Seeding,
+    /// Run these seeds in parallel instead of --seed: a range 0..30 (30 excluded) or a list 1,5,9.
+    /// Each seed's files get `.seedN` before their extension and are byte-identical to a run of that seed alone.
+    #[arg(long, value_name = "SEEDS", conflicts_with = "first_actions")]
+    pub seeds: Option<String>,
+    /// Threads for --seeds [default: one per core].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Write the Q-table here (.csv, .json or .npy).
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Write per-episode metrics here (.csv or .jsonl): return, length, epsilon, alpha, mean |TD error|,
+    /// and the exact value of the greedy policy every --metrics-every episodes on explicit models.
+    #[arg(long, value_name = "FILE")]
+    pub metrics: Option<PathBuf>,
+    /// Draw the learning curve here (.png or .svg): return per episode with a rolling mean; with --seeds,
+    /// the mean over seeds with a 95% band.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// With --metrics: compute the greedy policy's exact value every K episodes (0: never).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub metrics_every: u64,
+    /// Episodes of greedy evaluation after learning (0 to skip).
+    #[arg(long, value_name = "N", default_value_t = carrot_lab::options::DEFAULT_EVAL_EPISODES)]
+    pub eval_episodes: u64,
+    /// Skip the exact grade against the optimum (it is skipped anyway above 200,000 states).
+    #[arg(long)]
+    pub no_grade: bool,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Print only the summary: no Q-table and no policy map.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Progress reporting on stderr.
+    #[arg(long, value_enum, default_value_t)]
+    pub progress: ProgressKind,
+    /// Write the output file even when the run fails or is interrupted part-way (with a warning).
+    #[arg(long)]
+    pub keep_partial: bool,
+    /// Learn offline from a training set (`carrot sample` writes one) instead of running the environment.
+    #[arg(long, value_name = "TRANSITIONS")]
+    pub from: Option<PathBuf>,
+    /// With --from: replay the log by batch Q-learning, or plan in the maximum-likelihood model.
+    #[arg(long, value_enum, default_value_t, requires = "from")]
+    pub offline: offline::OfflineMethod,
+}
+
+impl LearnArgs {
+    /// The run's options, as the library takes them.
+    pub fn options(&self) -> carrot_lab::LearnOptions {
+        carrot_lab::LearnOptions {
+            episodes: self.episodes,
+            steps: self.steps,
+            time_limit: self.env_opts.time_limit,
+            start: self.start,
+            cover_visits: Some(self.cover_visits),
+            observe: self.observe,
+            first_actions: self.first_actions.clone(),
+            seed: self.seeding.seed,
+            rng: self.seeding.rng,
+            metrics_every: self.metrics_every,
+            eval_episodes: self.eval_episodes,
+            no_grade: self.no_grade,
+            ..carrot_lab::LearnOptions::from_learner(self.learner.options())
+        }
+    }
 }

@@ -25,9 +25,10 @@ use carrot_algos::planners::{evaluate_exact, start_value, value_iteration, Value
 use carrot_core::{Env, EnvSpec, Mdp, MdpEnv, Observe, QTable, TabularPolicy, Transition};
 use serde_json::{json, Map, Value};
 
-use crate::app::{LearnArgs, ObserveKind};
+use super::LearnArgs;
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
+use crate::flags::ObserveKind;
 use crate::output;
 use carrot_lab::grading::{eval_json, eval_text};
 use carrot_lab::recipes::recipe_for;
