@@ -22,7 +22,7 @@ pub fn catch() {
     let _ = ctrlc::set_handler(|| {
         if !GRACEFUL.load(Ordering::SeqCst) || REQUESTED.swap(true, Ordering::SeqCst) {
             let again = if REQUESTED.load(Ordering::SeqCst) { " again" } else { "" };
-            crate::output::eprint_line(&format!("interrupted{again}: exiting now"));
+            say(&format!("interrupted{again}: exiting now"));
             // Exiting runs no destructors: remove the files being written first.
             carrot_formats::atomic::remove_partials();
             std::process::exit(crate::error::EXIT_INTERRUPTED);
@@ -30,7 +30,7 @@ pub fn catch() {
         if let Some(stop) = ON_INTERRUPT.get() {
             return stop();
         }
-        crate::output::eprint_line("interrupted: stopping after the episode in progress (Ctrl-C again to exit now)");
+        say("interrupted: stopping after the episode in progress (Ctrl-C again to exit now)");
     });
 }
 
@@ -48,4 +48,10 @@ pub fn on_interrupt(stop: impl Fn() + Send + Sync + 'static) {
 /// Whether an interrupt asked the run to stop.
 pub fn requested() -> bool {
     REQUESTED.load(Ordering::Relaxed)
+}
+
+/// A line on stderr from the handler's thread: a closed stderr is no reason to fail.
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
 }

@@ -27,7 +27,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use carrot_core::QTable;
-use serde_json::{Map, Value};
+use serde_json::{json, Map, Value};
 
 use crate::error::{line_col, quoted, ErrorKind, FormatError};
 
@@ -269,8 +269,23 @@ pub fn parse_qtable_csv(text: &str, file: &str) -> Result<QTable, FormatError> {
     QTable::from_values(n, actions.len(), values, rows, actions).map_err(|e| FormatError::table(file, e))
 }
 
-fn json_number(v: f64) -> String {
-    crate::values::json_number(v).to_string()
+/// A number for JSON: finite values as numbers, others as the strings
+/// `"inf"`, `"-inf"` and `"NaN"` (JSON has no such numbers). Every JSON
+/// file carrot writes, and every JSON report, spells them so.
+pub fn json_number(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else if x.is_nan() {
+        json!("NaN")
+    } else if x > 0.0 {
+        json!("inf")
+    } else {
+        json!("-inf")
+    }
+}
+
+fn json_text(v: f64) -> String {
+    json_number(v).to_string()
 }
 
 fn json_str(s: &str) -> String {
@@ -294,7 +309,7 @@ pub fn qtable_to_json(q: &QTable, metadata: &Map<String, Value>) -> String {
     let _ = writeln!(o, "  \"actions\": [{}],", list(q.action_names()));
     o.push_str("  \"q\": [");
     for s in 0..q.rows() {
-        let row: Vec<String> = q.row(s).iter().map(|&v| json_number(v)).collect();
+        let row: Vec<String> = q.row(s).iter().map(|&v| json_text(v)).collect();
         let _ = write!(o, "{}\n    [{}]", if s == 0 { "" } else { "," }, row.join(", "));
     }
     o.push_str(if q.rows() == 0 { "]\n}\n" } else { "\n  ]\n}\n" });

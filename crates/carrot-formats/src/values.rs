@@ -8,7 +8,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use crate::error::FormatError;
-use crate::qtable_io::{npy_bytes, write_atomic, NpyArray};
+use crate::qtable_io::{json_number, npy_bytes, write_atomic, NpyArray};
 
 /// A CSV field, quoted when it holds a comma, a quote, a line break or
 /// surrounding spaces.
@@ -28,21 +28,6 @@ fn csv_number(x: f64) -> String {
         if x > 0.0 { "inf" } else { "-inf" }.into()
     } else {
         format!("{x}")
-    }
-}
-
-/// A number for JSON: finite values as numbers, others as the strings
-/// `"inf"`, `"-inf"` and `"NaN"` (JSON has no such numbers). Every JSON
-/// file carrot writes, and every JSON report, spells them so.
-pub fn json_number(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else if x.is_nan() {
-        json!("NaN")
-    } else if x > 0.0 {
-        json!("inf")
-    } else {
-        json!("-inf")
     }
 }
 

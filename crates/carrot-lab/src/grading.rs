@@ -195,7 +195,7 @@ pub fn add_grade_json(v: &mut Value, grade: &ExactGrade) {
 
 /// A number for JSON: finite values as numbers, others as the strings
 /// `"inf"`, `"-inf"` and `"NaN"` (as Q-table JSON files write them).
-pub use carrot_formats::values::json_number as finite;
+pub use carrot_formats::qtable_io::json_number as finite;
 
 /// A ratio for text: four decimals, or why there is none.
 pub fn ratio_text(r: Option<f64>) -> String {
