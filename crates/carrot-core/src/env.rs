@@ -301,11 +301,16 @@ impl<'a> MdpEnv<'a> {
     /// model; an empty list keeps the model's start distribution). One draw
     /// per reset, as every start.
     pub fn starting_among(mut self, states: Vec<u32>) -> Self {
+        self.start_among(states);
+        self
+    }
+    /// From the next reset on, start episodes uniformly among `states`
+    /// (as [`MdpEnv::starting_among`], in place).
+    pub fn start_among(&mut self, states: Vec<u32>) {
         debug_assert!(states
             .iter()
             .all(|&s| (s as usize) < self.mdp.num_states() && !self.mdp.is_terminal(s as usize)));
         self.uniform = states;
-        self
     }
     /// Run `mdp` under its own time limit.
     pub fn timed(mdp: &'a Mdp) -> TimeLimit<MdpEnv<'a>> {

@@ -341,12 +341,20 @@ impl Coverage {
     }
 
     /// The states of `m` with a pair that matters tried fewer than
-    /// `min_visits` times, and the number of such pairs.
-    pub fn short_of(&self, m: &Mdp, min_visits: u64) -> (Vec<u32>, usize) {
+    /// `min_visits` times, and the number of such pairs (`reachable` is
+    /// [`Mdp::reachable`]).
+    pub fn short_of(&self, m: &Mdp, reachable: &[bool], min_visits: u64) -> (Vec<u32>, usize) {
+        let candidates: Vec<u32> =
+            (0..m.num_states()).filter(|&s| reachable[s] && !m.is_terminal(s)).map(|s| s as u32).collect();
+        self.short_among(m, &candidates, min_visits)
+    }
+
+    /// [`Coverage::short_of`] among `candidates` only.
+    pub fn short_among(&self, m: &Mdp, candidates: &[u32], min_visits: u64) -> (Vec<u32>, usize) {
         let na = self.actions.max(1);
-        let reachable = m.reachable();
         let (mut states, mut pairs) = (Vec::new(), 0);
-        for s in (0..m.num_states()).filter(|&s| reachable[s] && !m.is_terminal(s)) {
+        for &s in candidates {
+            let s = s as usize;
             let short = (0..na)
                 .filter(|&a| m.has_outcomes(s, a) && self.counts.get(s * na + a).copied().unwrap_or(0) < min_visits)
                 .count();
@@ -443,17 +451,15 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
         // with a pair tried fewer than `min_visits` times, until there is
         // none or the pass has run as many episodes as the run before it.
         let cap = session.done().episodes.max(1);
-        let mut pass = Covered { min_visits, ..Covered::default() };
-        while session.done().stop == Stop::Budget && pass.episodes < cap {
-            let (states, pairs) = self.coverage.short_of(m, min_visits);
-            if pass.episodes == 0 {
-                pass.pairs = pairs;
-            }
-            if states.is_empty() {
-                break;
-            }
+        let reachable = m.reachable();
+        // Visits only grow, so a state once covered stays covered: each
+        // round looks again only at the states still short.
+        let (mut states, mut pairs) = self.coverage.short_of(m, &reachable, min_visits);
+        let mut pass = Covered { min_visits, pairs, ..Covered::default() };
+        let mut env = TimeLimit::with_limit(MdpEnv::new(m), self.limit);
+        while session.done().stop == Stop::Budget && pass.episodes < cap && !states.is_empty() {
             let round = (pairs as u64).min(cap - pass.episodes);
-            let mut env = TimeLimit::with_limit(MdpEnv::new(m).starting_among(states), self.limit);
+            env.inner_mut().start_among(states.clone());
             let run = Run {
                 budget: Budget::Episodes(session.done().episodes + round),
                 script: Vec::new(),
@@ -468,9 +474,10 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
             pass.episodes += after.episodes - before.episodes;
             pass.steps += after.steps - before.steps;
             pass.terminated += after.terminated - before.terminated;
+            (states, pairs) = self.coverage.short_among(m, &states, min_visits);
         }
         if pass.pairs > 0 {
-            pass.left = self.coverage.short_of(m, min_visits).1;
+            pass.left = pairs;
             *self.covered = Some(pass);
         }
         Ok(session.finish())
@@ -723,4 +730,26 @@ pub fn aggregate(env: &str, config: &str, returns: &[&[f64]]) -> Vec<CurvePoint>
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_states_still_short_are_found_among_those_short_before() {
+        let m = carrot_envs::grid4x4::grid4x4();
+        let reachable = m.reachable();
+        let na = m.num_actions();
+        let mut c = Coverage { counts: vec![0; m.num_states() * na], actions: na };
+        let (before, pairs_before) = c.short_of(&m, &reachable, 3);
+        assert!(!before.is_empty());
+        // Visits only grow: every state short now was short before.
+        for (i, n) in c.counts.iter_mut().enumerate() {
+            *n = (i % 5) as u64;
+        }
+        let (all, pairs) = c.short_of(&m, &reachable, 3);
+        assert_eq!(c.short_among(&m, &before, 3), (all.clone(), pairs));
+        assert!(pairs < pairs_before && all.iter().all(|s| before.contains(s)));
+    }
 }
