@@ -2,6 +2,8 @@
 
 mod util;
 
+use std::path::Path;
+
 use util::{carrot, json, ok, path, repo, stderr, tmp};
 
 #[test]
@@ -237,4 +239,37 @@ fn show_lists_a_tied_maximum_with_its_tied_actions_and_prints_an_untied_table_as
     assert!(out.contains("Tied maxima") && out.contains("  s1  up, right\n  s5  up, down, left, right\n"), "{out}");
     let out = ok(&["show", &q, "--env", "delivery-grid", "--color", "always"]);
     assert!(out.ends_with("  s1  up, right\n"), "{out}");
+}
+
+#[test]
+fn every_model_export_reads_back_or_is_refused_before_writing() {
+    let d = tmp();
+    let formats = [("cassandra", "MDP"), ("npz", "npz"), ("gym-json", "json"), ("toml", "toml"), ("course", "txt")];
+    let envs = [
+        "delivery-grid",
+        "grid4x4",
+        "robot-nav",
+        "personality",
+        "forest",
+        "FrozenLake-v1",
+        "FrozenLake8x8-v1",
+        "CliffWalking-v1",
+        "Taxi-v3",
+        "drone:preset=small,weather=calm,drones=0",
+    ];
+    for env in envs {
+        for (format, ext) in formats {
+            let out = path(&d, &format!("m.{ext}"));
+            let _ = std::fs::remove_file(&out);
+            let o = carrot(&["export", env, "--format", format, "--out", &out]);
+            if !o.status.success() {
+                // a format that cannot say what the model says refuses it, and writes nothing
+                assert_eq!(o.status.code(), Some(3), "{env} {format}: {}", stderr(&o));
+                assert!(!Path::new(&out).exists(), "{env} {format}: a refused export left a file");
+                continue;
+            }
+            let back = carrot(&["check", &out]);
+            assert!(back.status.success(), "{env} as {format} does not read back: {}", stderr(&back));
+        }
+    }
 }

@@ -594,6 +594,31 @@ impl Mdp {
             (lo, hi)
         }
     }
+    /// Mark the outcomes that end the episode: `terminates[k]` for outcome
+    /// `k`, in [`Mdp::outcomes`] order. An outcome may terminate on its own
+    /// (Taxi's drop-off); one that enters a terminal state always does, so
+    /// `false` there is refused.
+    pub fn set_terminates(&mut self, terminates: &[bool]) -> Result<(), ModelError> {
+        if terminates.len() != self.next.len() {
+            return Err(ModelError::Shape(format!(
+                "expected {} termination flags (one per transition), found {}",
+                self.next.len(),
+                terminates.len()
+            )));
+        }
+        if let Some(k) = (0..self.next.len()).find(|&k| !terminates[k] && self.terminal[self.next_state(k)]) {
+            return Err(ModelError::Shape(format!(
+                "transition {k} enters terminal state {} but does not end the episode",
+                self.next_state(k)
+            )));
+        }
+        for (n, &t) in self.next.iter_mut().zip(terminates) {
+            if t {
+                *n |= DONE_BIT;
+            }
+        }
+        Ok(())
+    }
     /// Build a model straight from CSR arrays (the path for generated
     /// million-state models, which would not fit a builder's staging area).
     ///

@@ -34,6 +34,9 @@
 //! terminated self-loops) and CliffWalking's goal, and never changes what an
 //! episode does: such a state is only ever reached by ending the episode.
 //! Taxi has no such state (moves between its delivered states do not terminate).
+//! When writing, a terminal state that no outcome enters (and that has no
+//! outcomes of its own) gets a terminated self-loop of reward 0 for every
+//! action, Gymnasium's absorbing state, so that it reads back as terminal.
 #![allow(clippy::result_large_err)] // FormatError, the crate's error type, is returned by value.
 
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec};
@@ -41,12 +44,45 @@ use serde::Deserialize;
 
 use crate::error::{ErrorKind, FormatError};
 
+/// Whether `mdp` can be written as `gymnasium-json`: Gymnasium's `P` lists
+/// outcomes for every action of every state, so a non-terminal state with an
+/// action that has none (a state no move reaches, such as a drone inside a
+/// building) cannot be written, and read back it would be refused.
+pub fn check_writable(mdp: &Mdp, file: &str) -> Result<(), FormatError> {
+    let na = mdp.num_actions();
+    let mut empty = (0..mdp.num_states())
+        .filter(|&s| !mdp.is_terminal(s))
+        .flat_map(|s| (0..na).map(move |a| (s, a)))
+        .filter(|&(s, a)| !mdp.has_outcomes(s, a));
+    let Some((s, a)) = empty.next() else {
+        return Ok(());
+    };
+    let more = empty.count();
+    Err(FormatError::unsupported(
+        file,
+        format!(
+            "state {}, action {} has no outcomes{}, and the state is not terminal: gymnasium-json's P lists \
+             outcomes for every action of every state (write .npz or .toml)",
+            mdp.state_names()[s],
+            mdp.action_names()[a],
+            if more > 0 { format!(" (and {more} pairs more)") } else { String::new() }
+        ),
+    ))
+}
+
 /// Write `mdp` as a `gymnasium-json` object (one line, ending in a newline).
 pub fn to_string(mdp: &Mdp) -> String {
     let (ns, na) = (mdp.num_states(), mdp.num_actions());
+    // A terminal state that no outcome enters would read back as a state
+    // without moves: give it Gymnasium's absorbing self-loops (terminated,
+    // reward 0), by which the reader knows a terminal state.
+    let mut entered = vec![false; ns];
+    for k in 0..mdp.num_transitions() {
+        entered[mdp.next_state(k)] = true;
+    }
     let mut out = String::with_capacity(64 + mdp.num_transitions() * 32);
     out.push_str(&format!("{{\"states\":{ns},\"actions\":{na},\"P\":["));
-    for s in 0..ns {
+    for (s, &is_entered) in entered.iter().enumerate() {
         if s > 0 {
             out.push(',');
         }
@@ -56,6 +92,9 @@ pub fn to_string(mdp: &Mdp) -> String {
                 out.push(',');
             }
             out.push('[');
+            if mdp.is_terminal(s) && !is_entered && !mdp.has_outcomes(s, a) {
+                out.push_str(&format!("[1.0,{s},0.0,true]"));
+            }
             for (i, o) in mdp.outcomes(s, a).enumerate() {
                 if i > 0 {
                     out.push(',');
@@ -201,6 +240,18 @@ mod tests {
              [0.3333333333333333,2,0.30000000000000004,true]],"
         ));
         assert!(text.ends_with("\"initial\":[0.75,0.25,0.0]}\n"), "{text}");
+    }
+
+    #[test]
+    fn a_terminal_state_no_outcome_enters_reads_back_as_terminal() {
+        let mut b = MdpBuilder::new(3, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, -1.0)).outcome(1, 0, OutcomeSpec::new(0, 1.0, 0.0));
+        b.terminal(1).terminal(2).start(vec![(0, 1.0)]);
+        let m = b.build().unwrap();
+        let text = to_string(&m);
+        assert!(text.contains("[[[1.0,2,0.0,true]]]"), "{text}");
+        let back = parse(&text, "m.json").unwrap();
+        assert_eq!(back.terminal_states(), [false, true, true]);
     }
 
     #[test]

@@ -23,8 +23,10 @@
 //! Names, percepts, per-outcome rewards, output texts, reset states and the
 //! time limit are not written; read back, states and actions are numbered and
 //! every outcome of a pair pays the pair's expected reward (so planners give
-//! the same values). An outcome terminates exactly when it enters a terminal
-//! state; an archive whose `terminates` says otherwise is refused.
+//! the same values). An outcome that enters a terminal state terminates; one
+//! may also terminate on its own (Taxi's drop-off), as `terminates` says; an
+//! archive whose outcome enters a terminal state without terminating is
+//! refused.
 //!
 //! Members are stored uncompressed, as `numpy.savez` writes them (not
 //! `numpy.savez_compressed`, which the reader refuses with a clear error).
@@ -183,25 +185,13 @@ pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
             terminates.len()
         )));
     }
-    if let Some(k) = (0..next.len())
-        .find(|&k| terminal.get(next[k] as usize).is_some_and(|&t| t) != terminates[k] && (next[k] as usize) < ns)
-    {
-        return Err(FormatError::unsupported(
-            file,
-            format!(
-                "outcome {k}: `terminates` is {} but it enters state {}, which is {}terminal; the archive can only \
-                 say that outcomes entering a terminal state terminate",
-                terminates[k],
-                next[k],
-                if terminates[k] { "not " } else { "" }
-            ),
-        ));
-    }
     let start: Vec<(u32, f64)> =
         start.into_iter().enumerate().filter(|&(_, p)| p != 0.0).map(|(s, p)| (s as u32, p)).collect();
     let name = crate::course::stem(file);
-    Mdp::from_csr(name, ns, na, offsets, next, prob, reward, terminal, start, discount)
-        .map_err(|e| FormatError::model(file, None, e))
+    let mut m = Mdp::from_csr(name, ns, na, offsets, next, prob, reward, terminal, start, discount)
+        .map_err(|e| FormatError::model(file, None, e))?;
+    m.set_terminates(&terminates).map_err(|e| FormatError::model(file, None, e))?;
+    Ok(m)
 }
 
 #[cfg(test)]
@@ -216,6 +206,18 @@ mod tests {
         b.outcome(1, 0, OutcomeSpec::new(2, 1.0, 0.5)).outcome(1, 1, OutcomeSpec::new(0, 1.0, 0.0));
         b.terminal(2).discount(0.9).start(vec![(0, 0.5), (1, 0.5)]);
         b.build().unwrap()
+    }
+
+    #[test]
+    fn an_outcome_that_ends_the_episode_on_its_own_reads_back_so() {
+        // Taxi's drop-off: it terminates, entering a state that is not terminal.
+        let mut b = MdpBuilder::new(2, 1);
+        b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 20.0).terminates(true)).outcome(1, 0, OutcomeSpec::new(0, 1.0, -1.0));
+        b.start(vec![(0, 1.0)]);
+        let m = b.build().unwrap();
+        let back = parse(&to_bytes(&m, "t.npz").unwrap(), "t.npz").unwrap();
+        assert!(back.terminates(0) && !back.terminates(1));
+        assert_eq!(back.terminal_states(), [false, false]);
     }
 
     #[test]

@@ -202,7 +202,10 @@ pub static FORMATS: &[Format] = &[
         extensions: &["json"],
         sniff: detect::sniff_gym_json,
         read: Reader::Text(|t, f, _| crate::gym_json::parse(t, f).map(|m| named_by_stem(m, f))),
-        write: Some(|m, _| Ok(crate::gym_json::to_string(m).into_bytes())),
+        write: Some(|m, f| {
+            crate::gym_json::check_writable(m, f)?;
+            Ok(crate::gym_json::to_string(m).into_bytes())
+        }),
         expresses: Expresses {
             terminal_states: true,
             terminal_option: false,

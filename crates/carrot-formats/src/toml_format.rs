@@ -442,7 +442,9 @@ pub fn write_toml(mdp: &Mdp) -> String {
             let _ = writeln!(o, "{} = {}", toml_key(&sn[s]), toml_float(*r));
         }
     }
-    for s in 0..mdp.num_states() {
+    // No action is taken in a terminal state: the format has no transitions
+    // from one (a model from Gymnasium keeps its moves out of them all the same).
+    for s in (0..mdp.num_states()).filter(|&s| !mdp.is_terminal(s)) {
         for (a, action) in an.iter().enumerate() {
             for out in mdp.given_outcomes(s, a) {
                 let _ = write!(
