@@ -256,7 +256,10 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
     ``n``, ``lambda_`` (or ``**{"lambda": 0.9}``), ``traces``,
     ``planning_steps``, ``visits``, ``steps`` (a step budget instead of
     episodes), ``time_limit`` (0: none), ``start`` (``"model"``,
-    ``"uniform"``, ``"exploring"``), ``observe``, ``first_actions``, ``rng``
+    ``"uniform"``, ``"exploring"``), ``cover_visits`` (with the default
+    start on a model with terminal states, go on from exploring starts
+    until every reachable pair was tried this often; 30, 0 never),
+    ``observe``, ``first_actions``, ``rng``
     (``"numpy"``: Gymnasium's stream), ``metrics_every`` (the greedy
     policy's exact value every K episodes), ``eval_episodes``, ``no_grade``.
     An unknown option is a ``ValueError`` that lists the known ones.
