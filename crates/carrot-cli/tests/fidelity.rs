@@ -347,9 +347,17 @@ fn the_default_start_covers_an_episodic_maze_and_learns_every_reachable_cell() {
 }
 
 #[test]
-fn an_explicit_model_start_runs_no_covering_pass() {
+fn an_explicit_model_start_a_step_budget_or_a_replay_runs_no_covering_pass() {
     let maze = example("maze.grid");
-    let v = json(&["learn", &maze, "--start", "model", "--json", "--progress", "none", "--eval-episodes", "0"]);
-    assert!(v["stats"]["covering_pass"].is_null(), "{}", v["stats"]);
-    assert!(v["hyperparameters"]["cover_visits"].is_null());
+    for extra in [&["--start", "model"][..], &["--steps", "500"], &["--first-actions", "right", "--episodes", "50"]] {
+        let mut args = vec!["learn", &maze, "--json", "--progress", "none", "--eval-episodes", "0"];
+        args.extend_from_slice(extra);
+        let v = json(&args);
+        assert!(v["stats"]["covering_pass"].is_null(), "{extra:?}: {}", v["stats"]);
+        assert!(v["hyperparameters"]["cover_visits"].is_null(), "{extra:?}");
+    }
+    // the refresher's first update stays one step
+    let v =
+        json(&["learn", "delivery-grid", "--first-actions", "right", "--steps", "1", "--json", "--eval-episodes", "0"]);
+    assert_eq!(v["stats"]["steps"], 1);
 }

@@ -88,7 +88,8 @@ pub struct Plan {
     pub start_is_default: bool,
     /// The covering pass's visits per pair (`None`: no pass): with the
     /// default start on an explicit model with terminal states, learned over
-    /// states, unless the options set [`LearnOptions::cover_visits`] to 0.
+    /// states for a number of episodes with no first actions forced, unless
+    /// the options set [`LearnOptions::cover_visits`] to 0.
     pub cover_visits: Option<u64>,
     /// The environment's random stream.
     pub rng: RngKind,
@@ -130,10 +131,14 @@ impl Plan {
         let script = parse_actions(&opts.first_actions, &spec.action_names, spec.actions)?;
         let observe = opts.observe.observe();
         let cover_visits = opts.cover_visits.unwrap_or(DEFAULT_COVER_VISITS);
+        // Runs of an exact length (a step budget) and replays (first actions)
+        // run what they ask for; a covering pass would add to them.
         let cover_visits = (start_is_default
             && start == StartKind::Model
             && model.is_some()
             && observe == Observe::State
+            && matches!(budget, Budget::Episodes(_))
+            && script.is_empty()
             && cover_visits > 0)
             .then_some(cover_visits);
         let gamma = settings.gamma.unwrap_or(spec.discount);
@@ -507,17 +512,16 @@ impl Covered {
     /// The sentence the report prints.
     pub fn sentence(&self) -> String {
         let pairs = |n: usize| if n == 1 { "1 pair".to_string() } else { format!("{n} pairs") };
+        let episodes = if self.episodes == 1 { "1 episode".to_string() } else { format!("{} episodes", self.episodes) };
         if self.left == 0 {
             return format!(
-                "then {} episodes from exploring starts covered the {} tried fewer than {} times",
-                self.episodes,
+                "then {episodes} from exploring starts covered the {} tried fewer than {} times",
                 pairs(self.pairs),
                 self.min_visits
             );
         }
         format!(
-            "then {} episodes from exploring starts (the most a covering pass runs: as many as the run's) brought {} of the {} tried fewer than {} times up to it; {} still short (--episodes or --start exploring covers more)",
-            self.episodes,
+            "then {episodes} from exploring starts (the most a covering pass runs: as many as the run's) brought {} of the {} tried fewer than {} times up to it; {} still short (--episodes or --start exploring covers more)",
             self.pairs - self.left.min(self.pairs),
             pairs(self.pairs),
             self.min_visits,

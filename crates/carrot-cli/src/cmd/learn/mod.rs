@@ -459,7 +459,8 @@ pub struct LearnArgs {
     pub start: Option<StartKind>,
     /// With the default start on a model with terminal states: after the run, go on from exploring
     /// starts at the states whose pairs were tried fewer than K times, until none is (at most as many
-    /// episodes again); 0 never does. `--start model` turns it off too.
+    /// episodes again); 0 never does. `--start model`, `--steps` and `--first-actions` run exactly
+    /// what they ask for, with no covering pass.
     #[arg(long, value_name = "K", default_value_t = carrot_lab::training::DEFAULT_COVER_VISITS)]
     pub cover_visits: u64,
     /// Learn over states or over percepts.
