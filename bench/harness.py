@@ -69,7 +69,8 @@ def carrot_learn(carrot, env_name, episodes, time_limit):
     cmd = [carrot, "learn", env_name, "--episodes", str(episodes), "--alpha", str(ALPHA),
            "--gamma", str(GAMMA), "--epsilon", EPSILON, "--time-limit", str(time_limit),
            "--seed", str(SEED), "--eval-episodes", "0", "--no-grade", "--progress", "none",
-           "--json"]
+           # the peers run exactly these episodes: no covering pass after them
+           "--cover-visits", "0", "--json"]
     t0 = time.perf_counter()
     out, _ = run(cmd)
     wall = time.perf_counter() - t0

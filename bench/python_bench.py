@@ -37,17 +37,17 @@ def builtin(args):
     def cli():
         out = subprocess.run(
             [args.carrot, "learn", env, "--episodes", str(n), "--seed", "1", "--eval-episodes", "0",
-             "--no-grade", "--json"], check=True, capture_output=True, text=True).stdout
+             "--no-grade", "--cover-visits", "0", "--json"], check=True, capture_output=True, text=True).stdout
         j = json.loads(out)
         return j["stats"]["steps"] / j["seconds"]
 
     def py():
-        s = carrot.learn(env, episodes=n, seed=1, eval_episodes=0, no_grade=True).summary
+        s = carrot.learn(env, episodes=n, seed=1, eval_episodes=0, no_grade=True, cover_visits=0).summary
         return s["stats"]["steps"] / s["seconds"]
 
     def py_wall():
         t = time.perf_counter()
-        s = carrot.learn(env, episodes=n, seed=1, eval_episodes=0, no_grade=True).summary
+        s = carrot.learn(env, episodes=n, seed=1, eval_episodes=0, no_grade=True, cover_visits=0).summary
         return s["stats"]["steps"] / (time.perf_counter() - t)
 
     # interleaved, so that both sides see the same load on a shared machine
