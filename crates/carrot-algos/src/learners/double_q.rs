@@ -115,10 +115,5 @@ impl Learner for DoubleQ {
         let qa = t.q.values().to_vec();
         Ok(DoubleQ { qb: qa.clone(), qa, t })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

@@ -122,10 +122,5 @@ impl Learner for DynaQ {
         let pairs = t.q.values().len();
         Ok(DynaQ { t, planning_steps: s.planning_steps, model: vec![None; pairs], observed: Vec::with_capacity(pairs) })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

@@ -134,10 +134,5 @@ impl Learner for MonteCarlo {
         let first = if s.visits == Visits::First { vec![(0, 0); t.q.values().len()] } else { Vec::new() };
         Ok(MonteCarlo { t, visits: s.visits, episode: Vec::new(), first, segment: 0 })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

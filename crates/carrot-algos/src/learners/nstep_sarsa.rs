@@ -117,13 +117,7 @@ impl Agent for NStepSarsa {
         self.t.finish(stats);
     }
 
-    fn rows(&self) -> Option<usize> {
-        Some(self.t.rows())
-    }
-
-    fn add_row(&mut self, name: String) {
-        self.t.add_row(name);
-    }
+    crate::learners::tabular::tabular_rows!();
 }
 
 impl Learner for NStepSarsa {
@@ -132,10 +126,5 @@ impl Learner for NStepSarsa {
         let t = Tabular::new(s, spec, observe, initial)?;
         Ok(NStepSarsa { t, n: s.n, window: VecDeque::with_capacity(s.n), next: None })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

@@ -124,10 +124,5 @@ impl Learner for QLambda {
         let traces = Eligibility::new(s.traces, t.q.values().len());
         Ok(QLambda { t, lambda: s.lambda, traces, next: None })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

@@ -86,23 +86,12 @@ impl Agent for Sarsa {
         self.t.finish(stats);
     }
 
-    fn rows(&self) -> Option<usize> {
-        Some(self.t.rows())
-    }
-
-    fn add_row(&mut self, name: String) {
-        self.t.add_row(name);
-    }
+    crate::learners::tabular::tabular_rows!();
 }
 
 impl Learner for Sarsa {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
         Ok(Sarsa { t: Tabular::new(s, spec, observe, initial)?, next: None })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

@@ -118,10 +118,5 @@ impl Learner for SarsaLambda {
         let traces = Eligibility::new(s.traces, t.q.values().len());
         Ok(SarsaLambda { t, lambda: s.lambda, traces, next: None })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }

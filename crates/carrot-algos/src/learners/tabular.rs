@@ -332,6 +332,34 @@ impl Eligibility {
     }
 }
 
+/// The `rows` and `add_row` of a learner's `Agent` impl whose table is its
+/// `Tabular` field `t` and that keeps nothing else per row.
+macro_rules! tabular_rows {
+    () => {
+        fn rows(&self) -> Option<usize> {
+            Some(self.t.rows())
+        }
+
+        fn add_row(&mut self, name: String) {
+            self.t.add_row(name);
+        }
+    };
+}
+pub(crate) use tabular_rows;
+
+/// The `table` and `into_table` of a learner whose table is its `Tabular` field `t`.
+macro_rules! tabular_table {
+    () => {
+        fn table(&self) -> carrot_core::QTable {
+            self.t.q.clone()
+        }
+        fn into_table(self) -> carrot_core::QTable {
+            self.t.q
+        }
+    };
+}
+pub(crate) use tabular_table;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -115,13 +115,7 @@ impl Agent for TreeBackup {
         self.t.finish(stats);
     }
 
-    fn rows(&self) -> Option<usize> {
-        Some(self.t.rows())
-    }
-
-    fn add_row(&mut self, name: String) {
-        self.t.add_row(name);
-    }
+    crate::learners::tabular::tabular_rows!();
 }
 
 impl Learner for TreeBackup {
@@ -130,10 +124,5 @@ impl Learner for TreeBackup {
         let t = Tabular::new(s, spec, observe, initial)?;
         Ok(TreeBackup { t, n: s.n, window: VecDeque::with_capacity(s.n) })
     }
-    fn table(&self) -> QTable {
-        self.t.q.clone()
-    }
-    fn into_table(self) -> QTable {
-        self.t.q
-    }
+    crate::learners::tabular::tabular_table!();
 }
