@@ -238,7 +238,10 @@ fn sarsa_greedy_path_walks_away_from_the_cliff_and_q_learning_along_its_edge() {
 fn q_learning_earns_less_online_than_sarsa_on_cliff_walking() {
     let m = cliff_walking();
     let s = cliff_settings(0.5);
-    let later = |o: &LearnOutcome| o.returns[100..].iter().sum::<f64>() / (o.returns.len() - 100) as f64;
+    let later = |o: &LearnOutcome| {
+        let bins = &o.returns.bins()[100..];
+        bins.iter().map(|b| b.sum).sum::<f64>() / bins.iter().map(|b| b.episodes).sum::<u64>() as f64
+    };
     let seeds = 10;
     let (mut online_sarsa, mut online_q) = (0.0, 0.0);
     for seed in 0..seeds {

@@ -122,6 +122,41 @@ fn the_same_seed_gives_identical_tables_and_another_seed_does_not() {
     assert_ne!(bits(&a.q), bits(&c.q));
 }
 
+#[test]
+fn a_long_runs_statistics_stay_within_their_bound_and_count_every_episode() {
+    use carrot_core::returns::{CURVE_BINS, LAST};
+    let m = delivery();
+    let episodes = 5 * CURVE_BINS as u64 + 3;
+    let out = learn(&QL::default().budget(Budget::Episodes(episodes)), &m, None, 1);
+    assert_eq!(out.returns.episodes(), episodes);
+    assert!(out.returns.bins().len() <= CURVE_BINS, "{} bins", out.returns.bins().len());
+    assert_eq!(out.returns.bins().iter().map(|b| b.episodes).sum::<u64>(), episodes);
+    assert_eq!(out.returns.latest().count(), LAST);
+    // The same run, recorded episode by episode, has the same last-100 mean.
+    let mut all = Vec::new();
+    let mut rec = |e: &carrot_core::Event| {
+        if let carrot_core::Event::Episode(s) = e {
+            all.push(s.return_)
+        }
+    };
+    let l = QL::default().budget(Budget::Episodes(episodes));
+    let mut env = TimeLimit::with_limit(MdpEnv::new(&m), m.max_steps().or(Some(1000)));
+    let again = learn_with::<QLearning, _, _, _, _>(
+        &l.settings,
+        &mut env,
+        &l.run,
+        None,
+        &mut seeded(1),
+        &mut seeded(1001),
+        &mut rec,
+    )
+    .unwrap();
+    assert_eq!(again.returns, out.returns);
+    let tail = &all[all.len() - LAST..];
+    assert_eq!(all.len() as u64, episodes);
+    assert_eq!(out.returns.mean_last().to_bits(), (tail.iter().sum::<f64>() / LAST as f64).to_bits());
+}
+
 /// One state that pays 1 per step forever; a time limit of 1 step.
 fn loop_with_time_limit() -> Mdp {
     let mut b = MdpBuilder::new(1, 1);

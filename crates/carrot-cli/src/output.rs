@@ -3,7 +3,7 @@
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
-use carrot_core::{Event, Observer};
+use carrot_core::{Event, Observer, ReturnCurve};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::flags::ProgressKind;
@@ -31,9 +31,8 @@ pub struct Progress {
     bar: ProgressBar,
     started: Instant,
     visible: bool,
-    window: Vec<f64>,
-    next: usize,
-    filled: bool,
+    /// The returns so far: the last-100 mean shown.
+    returns: ReturnCurve,
 }
 
 impl Progress {
@@ -47,19 +46,7 @@ impl Progress {
         if let Ok(style) = ProgressStyle::with_template(&template) {
             bar.set_style(style.progress_chars("=> "));
         }
-        Progress { kind, bar, started: Instant::now(), visible: false, window: Vec::new(), next: 0, filled: false }
-    }
-
-    fn running_mean(&mut self, r: f64) -> f64 {
-        const W: usize = 100;
-        if self.window.len() < W {
-            self.window.push(r);
-        } else {
-            self.window[self.next] = r;
-            self.next = (self.next + 1) % W;
-            self.filled = true;
-        }
-        self.window.iter().sum::<f64>() / self.window.len() as f64
+        Progress { kind, bar, started: Instant::now(), visible: false, returns: ReturnCurve::new() }
     }
 
     fn maybe_show(&mut self) {
@@ -118,14 +105,16 @@ impl Observer for Progress {
     fn observe(&mut self, event: &Event) {
         match *event {
             Event::Episode(st) => {
-                let mean = self.running_mean(st.return_);
+                if self.kind != ProgressKind::None {
+                    self.returns.push(st.return_);
+                }
                 match self.kind {
                     ProgressKind::None => {}
                     ProgressKind::Json => {
                         eprint_line(
                             &serde_json::json!({"event":"episode","episode":st.episode,"steps":st.steps,
                                 "total_steps":st.total_steps,"return":st.return_,"epsilon":st.epsilon,
-                                "mean_return_100":mean,"terminated":st.terminated,"truncated":st.truncated})
+                                "mean_return_100":self.returns.mean_last(),"terminated":st.terminated,"truncated":st.truncated})
                             .to_string(),
                         );
                     }
@@ -133,6 +122,7 @@ impl Observer for Progress {
                         if st.episode % 64 == 0 {
                             self.maybe_show();
                             if self.visible {
+                                let mean = self.returns.mean_last();
                                 self.bar.set_message(format!("mean return {mean:.3}  eps {:.3}", st.epsilon));
                             }
                         }

@@ -21,6 +21,7 @@ pub mod mdp;
 pub mod observer;
 pub mod policy;
 pub mod qtable;
+pub mod returns;
 pub mod rng;
 pub mod schedule;
 pub mod suggest;
@@ -36,5 +37,6 @@ pub use mdp::{
 pub use observer::{Also, EpisodeStats, Event, Experience, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
 pub use qtable::{argmax_first, argmax_random_ties, QTable, TableError};
+pub use returns::ReturnCurve;
 pub use rng::{seeded, CarrotRng};
 pub use schedule::{Curve, Per, Schedule, ScheduleError, SCHEDULE_FORMS};

@@ -35,7 +35,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use carrot_core::Observer;
+use carrot_core::{Observer, ReturnCurve};
 use carrot_formats::metrics::CurvePoint;
 use serde::Deserialize;
 
@@ -43,7 +43,7 @@ use crate::error::{written, LabError};
 use crate::grading::ExactGrade;
 use crate::model::{Model, ModelOptions};
 use crate::options::{LearnOptions, LearnerOptions, DEFAULT_ALGORITHM};
-use crate::training::{aggregate, due_grade, mean_ci, mean_last, parse_seeds, run_seed, Outputs, Plan};
+use crate::training::{aggregate, due_grade, mean_ci, parse_seeds, run_seed, Outputs, Plan};
 
 /// The most runs one experiment may hold, and the most configurations one `[[config]]` may expand to.
 pub const MAX_RUNS: usize = 100_000;
@@ -130,13 +130,13 @@ impl RunSpec {
     }
 }
 
-/// What a finished run left: its per-episode returns and its exact grade.
+/// What a finished run left: its returns and its exact grade.
 #[derive(Debug, Clone)]
 pub struct RunResult {
     /// The run.
     pub spec: RunSpec,
-    /// The undiscounted return of each episode.
-    pub returns: Vec<f64>,
+    /// The undiscounted returns of its episodes.
+    pub returns: ReturnCurve,
     /// The exact grade of its table, when the run grades ([`due_grade`]).
     pub grade: Option<ExactGrade>,
     /// The Q-table file written.
@@ -372,7 +372,7 @@ pub fn run_planned<P: Observer>(
     let r = run_seed(plan.model_env(m), Some(m), plan, &files, run.seed, observer)?;
     Ok(RunResult {
         spec: run.clone(),
-        returns: r.returns().to_vec(),
+        returns: r.returns().clone(),
         grade: r.grade,
         q_file: run.q_file(out),
         metrics_file: run.metrics_file(out),
@@ -432,9 +432,9 @@ impl Summary {
                     continue;
                 }
                 runs.sort_by_key(|r| experiment.seeds.iter().position(|&s| s == r.spec.seed));
-                let returns: Vec<&[f64]> = runs.iter().map(|r| r.returns.as_slice()).collect();
+                let returns: Vec<&ReturnCurve> = runs.iter().map(|r| &r.returns).collect();
                 curves.extend(aggregate(&env.name, &cfg.label, &returns));
-                let last: Vec<f64> = runs.iter().map(|r| mean_last(&r.returns, 100)).collect();
+                let last: Vec<f64> = runs.iter().map(|r| r.returns.mean_last()).collect();
                 let (m, ci) = mean_ci(&last);
                 let ratios: Vec<f64> =
                     runs.iter().filter_map(|r| r.grade.as_ref().and_then(ExactGrade::ratio)).collect();
@@ -524,7 +524,7 @@ pub fn summarize(experiment: &Experiment, out: &Path) -> Result<Summary, LabErro
             continue;
         }
         let metrics_file = run.metrics_file(out);
-        let returns = carrot_formats::metrics::read_metrics(&metrics_file)?.iter().map(|m| m.return_).collect();
+        let returns = ReturnCurve::of(carrot_formats::metrics::read_metrics(&metrics_file)?.iter().map(|m| m.return_));
         let plan = experiment.plan(&run)?;
         let q = carrot_formats::qtable_io::read_qtable(&q_file)?;
         let grade = due_grade(&experiment.envs[run.env].mdp, &plan, &q);

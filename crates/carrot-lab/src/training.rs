@@ -10,8 +10,10 @@ use carrot_algos::driver::{Budget, Run, Stop};
 use carrot_algos::evaluation::grade::{default_horizon, Optimum};
 use carrot_algos::evaluation::EvalReport;
 use carrot_algos::learners::{with_learner, LearnError, LearnOutcome, Learner, Session, Settings, WithLearner};
+use carrot_core::returns::Bin;
 use carrot_core::{
-    Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, Start, TimeLimit,
+    Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, ReturnCurve, Start,
+    TimeLimit,
 };
 use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
 use serde_json::{json, Map, Value};
@@ -192,7 +194,7 @@ impl Plan {
                 "stats".into(),
                 json!({
                     "episodes": o.episodes, "steps": o.steps, "terminated_episodes": o.terminated,
-                    "final_epsilon": o.final_epsilon, "mean_return_last_100": mean_last(&o.returns, 100),
+                    "final_epsilon": o.final_epsilon, "mean_return_last_100": o.returns.mean_last(),
                 }),
             );
         }
@@ -263,6 +265,9 @@ pub struct SeedRun {
     pub coverage: Coverage,
     /// The covering pass, when one ran.
     pub covered: Option<Covered>,
+    /// The returns of the run's own episodes, when a covering pass ran
+    /// after them (else they are the outcome's).
+    own_returns: Option<ReturnCurve>,
     /// The greedy evaluation after learning.
     pub evaluation: Option<EvalReport>,
     /// The exact grade, on an explicit model.
@@ -279,16 +284,15 @@ impl SeedRun {
     /// The returns of the run's own episodes (without a covering pass's,
     /// which start elsewhere): what its learning curve and its last-100
     /// mean are drawn from.
-    pub fn returns(&self) -> &[f64] {
-        let r = &self.outcome.returns;
-        &r[..r.len().saturating_sub(self.covered.map_or(0, |c| c.episodes as usize))]
+    pub fn returns(&self) -> &ReturnCurve {
+        self.own_returns.as_ref().unwrap_or(&self.outcome.returns)
     }
 
     /// The run as `carrot learn --json` reports it (without the files' names).
     pub fn json(&self, plan: &Plan, model: Option<&Mdp>) -> Value {
         let goal = has_goal(model);
         let mut meta = plan.metadata(self.seed, Some(&self.outcome));
-        add_cover(&mut meta, &self.outcome, self.covered.as_ref());
+        add_cover(&mut meta, &self.outcome, self.covered.as_ref().zip(self.own_returns.as_ref()));
         let mut v = Value::Object(meta);
         v["evaluation"] = self.evaluation.as_ref().map_or(Value::Null, |e| grading::eval_json(e, goal));
         v["grade"] = self.grade.as_ref().map_or(Value::Null, |g| {
@@ -441,6 +445,8 @@ struct Go<'a, 'm, E, P> {
     cover: Option<(&'m Mdp, u64)>,
     limit: Option<u32>,
     covered: &'a mut Option<Covered>,
+    /// The returns of the run's own episodes, set when a covering pass follows them.
+    own_returns: &'a mut Option<ReturnCurve>,
 }
 
 impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
@@ -461,6 +467,7 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
         // round looks again only at the states still short.
         let (mut states, mut pairs) = self.coverage.short_of(m, &reachable, min_visits);
         let mut pass = Covered { min_visits, pairs, ..Covered::default() };
+        let own = session.returns().clone();
         let mut env = TimeLimit::with_limit(MdpEnv::new(m), self.limit);
         while session.done().stop == Stop::Budget && pass.episodes < cap && !states.is_empty() {
             let round = (pairs as u64).min(cap - pass.episodes);
@@ -484,6 +491,7 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
         if pass.pairs > 0 {
             pass.left = pairs;
             *self.covered = Some(pass);
+            *self.own_returns = Some(own);
         }
         Ok(session.finish())
     }
@@ -578,6 +586,7 @@ pub fn run_seed<E: Env, P: Observer>(
     let (mut agent_rng, mut env_rng) = rngs(seed, plan.rng);
     let mut coverage = Coverage { counts: Vec::new(), actions: spec.actions };
     let mut covered = None;
+    let mut own_returns = None;
     let started = Instant::now();
     let result = {
         let go = Go {
@@ -591,6 +600,7 @@ pub fn run_seed<E: Env, P: Observer>(
             cover: model.zip(plan.cover_visits),
             limit: plan.limit,
             covered: &mut covered,
+            own_returns: &mut own_returns,
         };
         with_learner(plan.algorithm, &plan.settings, &spec, plan.run.observe, None, go).map_err(LabError::Learn)?
     };
@@ -622,7 +632,7 @@ pub fn run_seed<E: Env, P: Observer>(
         episodes = m.kept.unwrap_or_default();
     }
     let mut meta = plan.metadata(seed, Some(&outcome));
-    add_cover(&mut meta, &outcome, covered.as_ref());
+    add_cover(&mut meta, &outcome, covered.as_ref().zip(own_returns.as_ref()));
     if outcome.stop == Stop::Observer {
         let kept = match (&out, files.keep_partial) {
             (Some(path), true) => {
@@ -665,19 +675,30 @@ pub fn run_seed<E: Env, P: Observer>(
         None
     };
     let grade = model.and_then(|m| due_grade(m, plan, &outcome.q));
-    Ok(SeedRun { seed, outcome, secs, coverage, covered, evaluation, grade, out, metrics: metrics_path, episodes })
+    Ok(SeedRun {
+        seed,
+        outcome,
+        secs,
+        coverage,
+        covered,
+        own_returns,
+        evaluation,
+        grade,
+        out,
+        metrics: metrics_path,
+        episodes,
+    })
 }
 
 /// A covering pass in a run's statistics: `episodes`, `steps`,
 /// `terminated_episodes` and the last-100 mean are the run's own, and the
 /// pass has its own entry (its episodes start elsewhere).
-fn add_cover(meta: &mut Map<String, Value>, outcome: &LearnOutcome, covered: Option<&Covered>) {
-    if let (Some(c), Some(Value::Object(stats))) = (covered, meta.get_mut("stats")) {
-        let main = outcome.returns.len().saturating_sub(c.episodes as usize);
+fn add_cover(meta: &mut Map<String, Value>, outcome: &LearnOutcome, covered: Option<(&Covered, &ReturnCurve)>) {
+    if let (Some((c, own)), Some(Value::Object(stats))) = (covered, meta.get_mut("stats")) {
         stats.insert("episodes".into(), json!(outcome.episodes - c.episodes));
         stats.insert("steps".into(), json!(outcome.steps - c.steps));
         stats.insert("terminated_episodes".into(), json!(outcome.terminated - c.terminated));
-        stats.insert("mean_return_last_100".into(), json!(mean_last(&outcome.returns[..main], 100)));
+        stats.insert("mean_return_last_100".into(), json!(own.mean_last()));
         stats.insert("covering_pass".into(), c.json());
     }
 }
@@ -689,16 +710,6 @@ fn add_cover(meta: &mut Map<String, Value>, outcome: &LearnOutcome, covered: Opt
 pub fn due_grade(m: &Mdp, plan: &Plan, q: &QTable) -> Option<ExactGrade> {
     (plan.run.observe == Observe::State && !plan.no_grade && m.num_states() <= AUTO_GRADE_MAX_STATES)
         .then(|| grading::exact_grade(m, q))
-}
-
-/// The mean of the last `n` values of `v` (0 for none).
-pub fn mean_last(v: &[f64], n: usize) -> f64 {
-    let tail = &v[v.len().saturating_sub(n)..];
-    if tail.is_empty() {
-        0.0
-    } else {
-        tail.iter().sum::<f64>() / tail.len() as f64
-    }
 }
 
 /// The mean and the half-width of the normal 95% interval of `xs`.
@@ -715,19 +726,26 @@ pub fn mean_ci(xs: &[f64]) -> (f64, f64) {
     (mean, 1.96 * (var / n).sqrt())
 }
 
-/// The learning curve over seeds: at each episode, the mean return and its 95% interval.
-pub fn aggregate(env: &str, config: &str, returns: &[&[f64]]) -> Vec<CurvePoint> {
-    let len = returns.iter().map(|r| r.len()).max().unwrap_or(0);
+/// The learning curve over seeds: at each bin of episodes, the mean over
+/// seeds of the bin's mean return, and its 95% interval. While every run
+/// has at most [`carrot_core::returns::CURVE_BINS`] episodes a bin is one
+/// episode; past that, every run's bins are merged to the longest run's
+/// width, so that bin `i` covers the same episodes in every run, and a
+/// point's `episode` is its bin's first.
+pub fn aggregate(env: &str, config: &str, returns: &[&ReturnCurve]) -> Vec<CurvePoint> {
+    let width = returns.iter().map(|r| r.width()).max().unwrap_or(1);
+    let bins: Vec<Vec<Bin>> = returns.iter().map(|r| r.bins_of_width(width)).collect();
+    let len = bins.iter().map(Vec::len).max().unwrap_or(0);
     let mut column = Vec::with_capacity(returns.len());
     (0..len)
         .map(|i| {
             column.clear();
-            column.extend(returns.iter().filter_map(|r| r.get(i).copied()));
+            column.extend(bins.iter().filter_map(|b| b.get(i).map(Bin::mean)));
             let (mean, ci95) = mean_ci(&column);
             CurvePoint {
                 env: env.to_string(),
                 config: config.to_string(),
-                episode: i as u64,
+                episode: i as u64 * width,
                 n: column.len() as u64,
                 mean,
                 ci95,

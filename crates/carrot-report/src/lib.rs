@@ -7,7 +7,7 @@
 
 use std::fmt::Write;
 
-use carrot_core::{GridLayout, Mdp, Observe, QTable};
+use carrot_core::{GridLayout, Mdp, Observe, QTable, ReturnCurve};
 
 /// A Q-table as an aligned text table, shaped like the refresher's slide:
 /// a header of action names, one named row per state.
@@ -84,18 +84,20 @@ pub fn policy_list(state_names: &[String], actions: &[usize], terminal: &[bool],
     out
 }
 
-/// A sparkline of `values` averaged into `width` buckets.
-pub fn sparkline(values: &[f64], width: usize) -> String {
+/// A sparkline of a run's learning curve: its bins averaged into `width` buckets.
+pub fn sparkline(returns: &ReturnCurve, width: usize) -> String {
     const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
-    if values.is_empty() || width == 0 {
+    let bins = returns.bins();
+    if bins.is_empty() || width == 0 {
         return String::new();
     }
-    let buckets = width.min(values.len());
+    let buckets = width.min(bins.len());
     let means: Vec<f64> = (0..buckets)
         .map(|b| {
-            let lo = b * values.len() / buckets;
-            let hi = ((b + 1) * values.len() / buckets).max(lo + 1);
-            values[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
+            let lo = b * bins.len() / buckets;
+            let hi = ((b + 1) * bins.len() / buckets).max(lo + 1);
+            let episodes: u64 = bins[lo..hi].iter().map(|x| x.episodes).sum();
+            bins[lo..hi].iter().map(|x| x.sum).sum::<f64>() / episodes as f64
         })
         .collect();
     let (min, max) = means.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
@@ -227,7 +229,9 @@ mod tests {
 
     #[test]
     fn sparkline_spans_min_to_max() {
-        assert_eq!(sparkline(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], 8), "▁▂▃▄▅▆▇█");
-        assert_eq!(sparkline(&[], 8), "");
+        let of = |v: &[f64]| ReturnCurve::of(v.iter().copied());
+        assert_eq!(sparkline(&of(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]), 8), "▁▂▃▄▅▆▇█");
+        assert_eq!(sparkline(&of(&[]), 8), "");
+        assert_eq!(sparkline(&of(&[0.0, 0.0, 7.0, 7.0]), 2), "▁█");
     }
 }

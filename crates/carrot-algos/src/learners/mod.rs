@@ -43,7 +43,9 @@ pub mod tabular;
 pub mod tile;
 pub mod tree_backup;
 
-use carrot_core::{Env, EnvError, EnvSpec, EpisodeStats, Event, Observe, Observer, QTable, Schedule, TimeLimit};
+use carrot_core::{
+    Env, EnvError, EnvSpec, EpisodeStats, Event, Observe, Observer, QTable, ReturnCurve, Schedule, TimeLimit,
+};
 use rand::Rng;
 
 pub use crate::driver::{Agent, Budget, Clock, Run, RunError, RunSummary, Stop};
@@ -260,10 +262,9 @@ pub struct LearnOutcome {
     pub episodes: u64,
     /// Steps taken.
     pub steps: u64,
-    /// Undiscounted return of each episode, in order.
-    pub returns: Vec<f64>,
-    /// Length of each episode.
-    pub lengths: Vec<u64>,
+    /// The episodes' undiscounted returns: the last 100 and a learning
+    /// curve, in memory that does not grow with the episodes.
+    pub returns: ReturnCurve,
     /// Episodes that ended by termination.
     pub terminated: u64,
     /// ε (or the exploration parameter) at the end.
@@ -272,19 +273,17 @@ pub struct LearnOutcome {
     pub stop: Stop,
 }
 
-/// Records each episode's return and length, and passes everything on.
+/// Counts each episode's return, and passes everything on.
 struct Record<'o, O: ?Sized> {
     inner: &'o mut O,
-    returns: Vec<f64>,
-    lengths: Vec<u64>,
+    returns: ReturnCurve,
     last_epsilon: Option<f64>,
 }
 
 impl<O: Observer + ?Sized> Observer for Record<'_, O> {
     fn observe(&mut self, event: &Event) {
-        if let Event::Episode(EpisodeStats { return_, steps, epsilon, .. }) = *event {
+        if let Event::Episode(EpisodeStats { return_, epsilon, .. }) = *event {
             self.returns.push(return_);
-            self.lengths.push(steps);
             self.last_epsilon = Some(epsilon);
         }
         self.inner.observe(event);
@@ -374,8 +373,7 @@ where
 pub struct Session<L> {
     learning: Learning<L>,
     done: RunSummary,
-    returns: Vec<f64>,
-    lengths: Vec<u64>,
+    returns: ReturnCurve,
     last_epsilon: Option<f64>,
 }
 
@@ -385,8 +383,7 @@ impl<L: Learner> Session<L> {
         Session {
             learning: Learning(learner),
             done: RunSummary::default(),
-            returns: Vec::new(),
-            lengths: Vec::new(),
+            returns: ReturnCurve::new(),
             last_epsilon: None,
         }
     }
@@ -394,6 +391,11 @@ impl<L: Learner> Session<L> {
     /// What the run has done so far.
     pub fn done(&self) -> RunSummary {
         self.done
+    }
+
+    /// The returns of the episodes so far.
+    pub fn returns(&self) -> &ReturnCurve {
+        &self.returns
     }
 
     /// Go on through `run` in `env`: `run.budget` counts the stretches
@@ -413,15 +415,11 @@ impl<L: Learner> Session<L> {
         RE: Rng + ?Sized,
         O: Observer + ?Sized,
     {
-        let mut rec = Record {
-            inner: observer,
-            returns: std::mem::take(&mut self.returns),
-            lengths: std::mem::take(&mut self.lengths),
-            last_epsilon: self.last_epsilon,
-        };
+        let mut rec =
+            Record { inner: observer, returns: std::mem::take(&mut self.returns), last_epsilon: self.last_epsilon };
         let result =
             crate::driver::run_episodes_from(self.done, env, &mut self.learning, run, agent_rng, env_rng, &mut rec);
-        (self.returns, self.lengths, self.last_epsilon) = (rec.returns, rec.lengths, rec.last_epsilon);
+        (self.returns, self.last_epsilon) = (rec.returns, rec.last_epsilon);
         match result {
             Ok(s) => {
                 self.done = s;
@@ -447,7 +445,6 @@ impl<L: Learner> Session<L> {
             episodes: s.episodes,
             steps: s.steps,
             returns: self.returns,
-            lengths: self.lengths,
             terminated: s.terminated,
             final_epsilon: self.last_epsilon.unwrap_or(0.0),
             stop: s.stop,

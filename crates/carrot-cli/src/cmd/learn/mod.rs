@@ -21,7 +21,7 @@ use carrot_lab::grading::{eval_text, grade_text, has_goal};
 use carrot_lab::options::settings_line;
 use carrot_lab::recipes::LimitSource;
 use carrot_lab::training::{
-    aggregate, mean_ci, mean_last, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
+    aggregate, mean_ci, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
 };
 use carrot_lab::LabError;
 
@@ -243,7 +243,7 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
         out,
         "\nReturn per episode: {}  (last 100: mean {:.3})",
         carrot_report::sparkline(r.returns(), 60),
-        mean_last(r.returns(), 100)
+        r.returns().mean_last()
     );
     if let Some(ev) = &r.evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
@@ -300,7 +300,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
         }
     }
     if let Some(p) = &args.metrics {
-        let returns: Vec<&[f64]> = runs.iter().map(|r| r.returns()).collect();
+        let returns: Vec<&carrot_core::ReturnCurve> = runs.iter().map(|r| r.returns()).collect();
         let curve = aggregate(&plan.name, plan.algorithm, &returns);
         let path = p.with_file_name(format!(
             "{}.curve.csv",
@@ -327,8 +327,8 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
             .iter()
             .map(|r| {
                 json!({
-                    "seed": r.seed, "episodes": r.returns().len(), "steps": r.outcome.steps,
-                    "mean_return_last_100": mean_last(r.returns(), 100),
+                    "seed": r.seed, "episodes": r.returns().episodes(), "steps": r.outcome.steps,
+                    "mean_return_last_100": r.returns().mean_last(),
                     "evaluation": r.evaluation.as_ref().map(|e| e.mean_return),
                     "ratio": ratio(r), "ratio_all": ratio_all(r),
                     "optimal_action_share": r.grade.as_ref().and_then(|g| g.grade.as_ref().ok()).map(|g| g.optimal_action_share),
@@ -376,14 +376,14 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
             out,
             "{:>6}  {:>9}  {:>10}  {:>14.3}  {:>8}  {:>9}",
             r.seed,
-            r.returns().len(),
+            r.returns().episodes(),
             r.outcome.steps,
-            mean_last(r.returns(), 100),
+            r.returns().mean_last(),
             fmt(ratio(r)),
             fmt(ratio_all(r))
         );
     }
-    let last: Vec<f64> = runs.iter().map(|r| mean_last(r.returns(), 100)).collect();
+    let last: Vec<f64> = runs.iter().map(|r| r.returns().mean_last()).collect();
     let (m, ci) = mean_ci(&last);
     let _ = writeln!(out, "\nlast-100 mean return over seeds: {m:.3} ± {ci:.3} (95%)");
     let ratios: Vec<f64> = runs.iter().filter_map(ratio).collect();
