@@ -39,4 +39,4 @@ pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
 pub use qtable::{argmax_first, argmax_random_ties, QTable, TableError};
 pub use returns::ReturnCurve;
 pub use rng::{seeded, CarrotRng};
-pub use schedule::{Curve, Per, Schedule, ScheduleError, SCHEDULE_FORMS};
+pub use schedule::{Curve, EpisodeValue, Per, Schedule, ScheduleError, SCHEDULE_FORMS};

@@ -130,6 +130,36 @@ impl Schedule {
         }
     }
 
+    /// A `t` from which [`Schedule::value`] is the floor for good, when the
+    /// curve provably settles there: an exponential with `0 <= decay <= 1`,
+    /// `start >= 0` and `min > 0`. Past it, a caller may use the value at
+    /// `t` for every later `t` without computing `decay^t` again: the same
+    /// bits. (`powi` is within 1e-14 of the true power for every exponent
+    /// it is called with; a computed value below `min (1 - 1e-12)` has a
+    /// true value below `min (1 - 1e-12 + 2e-14)`, which later, smaller,
+    /// true values keep, so their computed values stay below `min`.)
+    pub fn settles_at(&self) -> Option<u64> {
+        let Curve::Exponential { start, decay, min } = self.curve else { return None };
+        if !((0.0..=1.0).contains(&decay) && start >= 0.0 && min > 0.0 && min.is_normal()) {
+            return None;
+        }
+        let below = |t: u64| t > i32::MAX as u64 || start * decay.powi(t as i32) < min * (1.0 - 1e-12);
+        let (mut lo, mut hi) = (0u64, i32::MAX as u64 + 1);
+        if below(0) {
+            return Some(0);
+        }
+        // Invariant: !below(lo) and below(hi).
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if below(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(hi)
+    }
+
     /// The value given the run's clock and the visits of the pair in hand.
     #[inline]
     pub fn at(&self, episode: u64, steps: u64, visits: u64) -> f64 {
@@ -317,9 +347,65 @@ impl FromStr for Schedule {
     }
 }
 
+/// A schedule counted per episode, at the episode in hand: computed once
+/// per episode rather than once per step, and not again once the schedule
+/// has settled at its floor ([`Schedule::settles_at`]). The same bits as
+/// [`Schedule::value`] at every episode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeValue {
+    episode: Option<u64>,
+    value: f64,
+    settled: u64,
+}
+
+impl EpisodeValue {
+    /// Nothing computed yet, for `schedule`.
+    pub fn new(schedule: &Schedule) -> EpisodeValue {
+        EpisodeValue { episode: None, value: 0.0, settled: schedule.settles_at().unwrap_or(u64::MAX) }
+    }
+
+    /// `schedule.value(episode)`, with `schedule` the one this was made for.
+    #[inline(always)]
+    pub fn at(&mut self, schedule: &Schedule, episode: u64) -> f64 {
+        if self.episode != Some(episode) {
+            // Past the floor, the value in hand is the floor's.
+            let floored = episode >= self.settled && self.episode.is_some_and(|e| e >= self.settled);
+            if !floored {
+                self.value = schedule.value(episode);
+            }
+            self.episode = Some(episode);
+        }
+        self.value
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn past_where_an_exponential_settles_every_value_is_its_floor_bit_for_bit() {
+        for &(start, decay, min) in &[(1.0, 0.999, 0.01), (1.0, 0.99, 0.05), (0.5, 0.9999, 0.001), (1.0, 0.0, 0.1)] {
+            let s = Schedule::exponential(start, decay, min);
+            let t0 = s.settles_at().unwrap();
+            if decay > 0.0 {
+                // Not much past where start * decay^t crosses the floor.
+                assert!((t0 as f64) <= (min / start).ln() / decay.ln() + 2.0, "{start} {decay} {min}: {t0}");
+            }
+            for t in t0..t0 + 20_000 {
+                assert_eq!(s.value(t).to_bits(), min.to_bits(), "{start} {decay} {min} at {t}");
+            }
+        }
+        assert_eq!(Schedule::exponential(1.0, 1.0, 0.1).settles_at(), Some(i32::MAX as u64 + 1));
+        assert_eq!(Schedule::exponential(1.0, 1.01, 0.1).settles_at(), None);
+        assert_eq!(Schedule::exponential(1.0, 0.9, 0.0).settles_at(), None);
+        assert_eq!(Schedule::constant(0.1).settles_at(), None);
+        let s = Schedule::exponential(1.0, 0.999, 0.01);
+        let mut cached = EpisodeValue::new(&s);
+        for t in (0..20_000).chain(5..9).chain(19_990..30_000) {
+            assert_eq!(cached.at(&s, t).to_bits(), s.value(t).to_bits(), "at {t}");
+        }
+    }
 
     #[test]
     fn decays_to_the_floor() {

@@ -6,7 +6,7 @@
 //! Every strategy breaks ties between equal values uniformly at random,
 //! drawing from the agent's stream only when there is a tie.
 
-use carrot_core::{argmax_random_ties, Schedule};
+use carrot_core::{argmax_random_ties, EpisodeValue, Schedule};
 use rand::Rng;
 
 use crate::driver::Clock;
@@ -43,20 +43,20 @@ pub struct Explorer {
     counts: Vec<u64>,
     /// ε or τ at the last decision (the bonus weight c for UCB).
     last: f64,
-    /// The episode whose value `last` is, for a schedule counted per episode:
-    /// computed once per episode, not once per step.
-    episode: Option<u64>,
+    /// A schedule counted per episode, at the episode in hand.
+    per_episode: EpisodeValue,
     buf: Vec<f64>,
 }
 
 impl Explorer {
     /// The strategy over `actions` actions.
     pub fn new(kind: Exploration, actions: usize) -> Explorer {
-        let last = match kind {
-            Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => s.value(0),
-            Exploration::Ucb(c) => c,
+        let (last, schedule) = match kind {
+            Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => (s.value(0), s),
+            Exploration::Ucb(c) => (c, Schedule::constant(c)),
         };
-        Explorer { kind, actions, counts: Vec::new(), last, episode: None, buf: vec![0.0; actions] }
+        let per_episode = EpisodeValue::new(&schedule);
+        Explorer { kind, actions, counts: Vec::new(), last, per_episode, buf: vec![0.0; actions] }
     }
 
     /// The strategy.
@@ -97,10 +97,7 @@ impl Explorer {
     #[inline(always)]
     fn param(&mut self, schedule: Schedule, clock: &Clock, s: usize) -> f64 {
         if schedule.per == carrot_core::Per::Episode {
-            if self.episode != Some(clock.episode) {
-                self.last = schedule.value(clock.episode);
-                self.episode = Some(clock.episode);
-            }
+            self.last = self.per_episode.at(&schedule, clock.episode);
             return self.last;
         }
         let visits = if schedule.counts_visits() { self.count(s, None) } else { 0 };

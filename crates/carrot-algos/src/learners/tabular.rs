@@ -2,7 +2,7 @@
 //! learning-rate schedule with its visit counts, the exploration strategy,
 //! and the episode's TD-error statistics.
 
-use carrot_core::{EnvSpec, EpisodeStats, Observe, Per, QTable, Schedule};
+use carrot_core::{EnvSpec, EpisodeStats, EpisodeValue, Observe, Per, QTable, Schedule};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
@@ -24,9 +24,9 @@ pub struct Tabular {
     visits: Vec<u64>,
     initial: f64,
     last_alpha: f64,
-    /// The episode whose rate `last_alpha` is, for a rate counted per
-    /// episode: computed once per episode, not once per update.
-    alpha_episode: Option<u64>,
+    /// A rate counted per episode, at the episode in hand (once per
+    /// episode, not once per update).
+    alpha_episode: EpisodeValue,
     td_sum: f64,
     td_count: u64,
 }
@@ -78,7 +78,7 @@ impl Tabular {
             explorer: Explorer::new(settings.exploration, na),
             alpha: settings.alpha,
             last_alpha: settings.alpha.value(1),
-            alpha_episode: None,
+            alpha_episode: EpisodeValue::new(&settings.alpha),
             visits,
             initial: settings.initial_q,
             td_sum: 0.0,
@@ -117,10 +117,7 @@ impl Tabular {
     #[inline(always)]
     pub fn alpha(&mut self, clock: &Clock, sa: usize) -> f64 {
         if self.alpha.per == Per::Episode {
-            if self.alpha_episode != Some(clock.episode) {
-                self.last_alpha = self.alpha.value(clock.episode);
-                self.alpha_episode = Some(clock.episode);
-            }
+            self.last_alpha = self.alpha_episode.at(&self.alpha, clock.episode);
             return self.last_alpha;
         }
         let n = match self.visits.get_mut(sa) {
