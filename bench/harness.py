@@ -144,6 +144,31 @@ def qlearning_workload(a, name, env_name, gym_id, episodes, time_limit, cbin):
     return lines
 
 
+def scale_workload(a):
+    """Q-learning at scale: one seed on one thread against 8 seeds on 2 threads, on a random model
+    too big for the caches, in the same run. carrot only: the ratio is carrot's own."""
+    env = f"random:states={a.scale_states}"
+    log(f"== Q-learning at scale on {env}: {a.scale_episodes} episodes per seed, time limit 1000")
+    base = [a.carrot, "learn", env, "--episodes", str(a.scale_episodes), "--alpha", str(ALPHA),
+            "--gamma", str(GAMMA), "--epsilon", EPSILON, "--time-limit", "1000", "--eval-episodes",
+            "0", "--no-grade", "--progress", "none", "--cover-visits", "0", "--json"]
+    out, _ = run(base + ["--seed", str(SEED), "--threads", "1"])
+    d = json.loads(out)
+    one = (d["stats"]["steps"], d["seconds"])
+    out, _ = run(base + ["--seeds", "0..8", "--threads", "2"])
+    d = json.loads(out)
+    many = (d["steps"], d["seconds"])
+    rate1 = one[0] / one[1]
+    rows = [("1 seed", 1, one), ("8 seeds (--seeds 0..8)", 2, many)]
+    lines = []
+    for label, threads, (st, sc) in rows:
+        lines.append(f"| {label} | {threads} | {st:,} | {sc:.2f} | {st / sc / 1e6:.3f} "
+                     f"| {st / sc / rate1:.2f}x |")
+    log(f"   1 seed {rate1 / 1e6:.2f} M steps/s; 8 seeds on 2 threads "
+        f"{many[0] / many[1] / 1e6:.2f} M steps/s in all")
+    return lines
+
+
 # ---------------------------------------------------------------------------- value iteration
 
 
@@ -262,6 +287,9 @@ def main():
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--vi-repeats", type=int, default=3)
     p.add_argument("--sweeps", type=int, default=50)
+    p.add_argument("--scale-states", type=int, default=1_000_000,
+                   help="states of the random model for Q-learning at scale (0 leaves it out)")
+    p.add_argument("--scale-episodes", type=int, default=300, help="episodes per seed at scale")
     p.add_argument("--no-c", action="store_true")
     p.add_argument("--span-solve", help="the span_solve example binary (bench/run.sh builds it)")
     a = p.parse_args()
@@ -286,6 +314,7 @@ def main():
                              a.dg_episodes, 1000, cbin)
     if a.taxi_episodes > 0:
         ql += qlearning_workload(a, "Taxi-v3", "Taxi-v3", None, a.taxi_episodes, 200, cbin)
+    scale = scale_workload(a) if a.scale_states > 0 else []
     S, K, vi = vi_workload(a)
 
     import numba
@@ -319,6 +348,14 @@ def main():
         "|---|---|---|---|---|---|---|---|",
         *ql,
         "",
+        *([f"**Q-learning at scale**, random MDP {a.scale_states:,} states x 4 actions x 6 "
+           f"successors, {a.scale_episodes} episodes of 1000 steps per seed, the same flags. "
+           "Seconds: one seed's learning loop; for 8 seeds, the wall time of all of them "
+           "together. The last column is total steps/s over one seed's.",
+           "",
+           "| run | threads | steps | seconds | M steps/s in all | ÷ one seed |",
+           "|---|---|---|---|---|---|",
+           *scale, ""] if scale else []),
         f"**Value iteration**, random MDP {S:,} states x 4 actions x 6 successors "
         f"(seed 1), {K} Jacobi sweeps from V = 0; per sweep. "
         "carrot ÷ peer = the peer's time over carrot's.",

@@ -8,6 +8,8 @@
 #   --fl-episodes N     FrozenLake 8x8 episodes (default 50000)
 #   --dg-episodes N     delivery-grid episodes (default 500000)
 #   --taxi-episodes N   Taxi-v3 episodes, time limit 200 (default 20000; 0 leaves it out)
+#   --scale-states N    states of the random model for Q-learning at scale, 1 seed against 8 (default 1000000; 0 leaves it out)
+#   --scale-episodes N  episodes per seed at scale (default 300)
 #   --repeats N         runs per Q-learning system, the median is reported (default 5)
 #   --sweeps N          value-iteration sweeps per system (default 50)
 # PYTHON picks the interpreter that makes the venv (default python3); gcc compiles the C peer.

@@ -81,6 +81,59 @@ fn the_metrics_file_has_one_row_per_episode_with_the_schedules_in_force() {
 }
 
 #[test]
+fn a_multi_seed_report_counts_every_seeds_steps_and_its_threads() {
+    let v = json(&[
+        "learn",
+        "delivery-grid",
+        "--seeds",
+        "0..3",
+        "--threads",
+        "2",
+        "--eval-episodes",
+        "0",
+        "--progress",
+        "none",
+        "--json",
+    ]);
+    let seeds = v["seeds"].as_array().unwrap();
+    let steps: u64 = seeds.iter().map(|s| s["steps"].as_u64().unwrap()).sum();
+    assert_eq!(v["steps"].as_u64(), Some(steps), "{v}");
+    assert_eq!(v["threads"].as_u64(), Some(2), "{v}");
+    assert!(v["seconds"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(seeds.iter().all(|s| s["seconds"].as_f64().is_some_and(|x| x > 0.0)), "{v}");
+}
+
+#[test]
+fn the_curve_across_seeds_of_long_runs_stays_within_its_bins_and_covers_every_episode() {
+    let d = tmp();
+    let metrics = path(&d, "m.csv");
+    let episodes: usize = 10_000;
+    ok(&[
+        "learn",
+        "delivery-grid",
+        "--episodes",
+        &episodes.to_string(),
+        "--seeds",
+        "0..2",
+        "--metrics",
+        &metrics,
+        "--eval-episodes",
+        "0",
+        "--progress",
+        "none",
+    ]);
+    let curve = std::fs::read_to_string(path(&d, "m.curve.csv")).unwrap();
+    let firsts: Vec<u64> = curve.lines().skip(1).map(|l| l.split(',').nth(2).unwrap().parse().unwrap()).collect();
+    assert!(firsts.len() <= 4096, "{} rows", firsts.len());
+    // 10,000 episodes: bins of 4 (4096 bins hold at most 4 x 4096 = 16,384), the last one short.
+    assert_eq!(firsts.len(), episodes.div_ceil(4));
+    assert!(firsts.iter().enumerate().all(|(i, &f)| f == 4 * i as u64), "{:?}", &firsts[..5]);
+    // Each seed's own metrics file still has every episode.
+    let rows = std::fs::read_to_string(path(&d, "m.seed0.csv")).unwrap().lines().count();
+    assert_eq!(rows, episodes + 1);
+}
+
+#[test]
 fn a_parallel_multi_seed_run_writes_what_each_seed_writes_alone() {
     let d = tmp();
     let many = path(&d, "q.csv");

@@ -280,6 +280,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
     let mut progress = progress_for(args, total);
     progress.show();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let started = std::time::Instant::now();
     let results: Vec<Result<SeedRun>> = pool.install(|| {
         seeds
             .par_iter()
@@ -291,6 +292,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
             .collect()
     });
     progress.finish();
+    let wall = Wall { secs: started.elapsed().as_secs_f64(), threads: pool.current_num_threads() };
     let mut runs = Vec::new();
     let mut errors = Vec::new();
     for r in results {
@@ -311,7 +313,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
     if let Some(p) = &args.plot {
         write_plot(p, plan, &runs.iter().collect::<Vec<_>>())?;
     }
-    let report = multi_report(args, plan, &runs);
+    let report = multi_report(args, plan, &runs, wall);
     output::print(&report)?;
     match errors.into_iter().next() {
         Some(e) => Err(e),
@@ -319,7 +321,15 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
     }
 }
 
-fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
+/// How long the seeds of a run took together, on how many threads.
+#[derive(Debug, Clone, Copy)]
+struct Wall {
+    secs: f64,
+    threads: usize,
+}
+
+fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun], wall: Wall) -> String {
+    let steps: u64 = runs.iter().map(|r| r.outcome.steps).sum();
     let ratio = |r: &SeedRun| r.grade.as_ref().and_then(|g| g.ratio());
     let ratio_all = |r: &SeedRun| r.grade.as_ref().and_then(|g| g.grade.as_ref().ok()).and_then(|g| g.all_states.ratio);
     if args.json {
@@ -333,10 +343,12 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
                     "ratio": ratio(r), "ratio_all": ratio_all(r),
                     "optimal_action_share": r.grade.as_ref().and_then(|g| g.grade.as_ref().ok()).map(|g| g.optimal_action_share),
                     "out": r.out.as_ref().map(|p| p.display().to_string()),
+                    "seconds": r.secs,
                 })
             })
             .collect();
-        let v = json!({"env": plan.name, "algorithm": plan.algorithm, "seeds": rows});
+        let v = json!({"env": plan.name, "algorithm": plan.algorithm, "seeds": rows,
+            "steps": steps, "seconds": wall.secs, "threads": wall.threads});
         return format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default());
     }
     let mut out = String::new();
@@ -386,6 +398,14 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun]) -> String {
     let last: Vec<f64> = runs.iter().map(|r| r.returns().mean_last()).collect();
     let (m, ci) = mean_ci(&last);
     let _ = writeln!(out, "\nlast-100 mean return over seeds: {m:.3} ± {ci:.3} (95%)");
+    let _ = writeln!(
+        out,
+        "{} seeds on {} threads: {steps} steps in {:.2} s ({:.0} steps/s in all, evaluation and grading included)",
+        runs.len(),
+        wall.threads,
+        wall.secs,
+        steps as f64 / wall.secs.max(1e-9)
+    );
     let ratios: Vec<f64> = runs.iter().filter_map(ratio).collect();
     if !ratios.is_empty() {
         let (m, ci) = mean_ci(&ratios);
