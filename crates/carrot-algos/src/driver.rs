@@ -531,9 +531,9 @@ mod tests {
             states: Some(4),
             actions: 1,
             percepts: None,
-            state_names: Vec::new(),
-            action_names: Vec::new(),
-            percept_names: Vec::new(),
+            state_names: Vec::new().into(),
+            action_names: Vec::new().into(),
+            percept_names: Vec::new().into(),
             discount: 1.0,
             max_steps: None,
         };

@@ -230,9 +230,9 @@ fn liar(actions: usize, next: usize) -> Liar {
         states: Some(2),
         actions,
         percepts: None,
-        state_names: vec![],
-        action_names: vec![],
-        percept_names: vec![],
+        state_names: vec![].into(),
+        action_names: vec![].into(),
+        percept_names: vec![].into(),
         discount: 0.9,
         max_steps: None,
     };

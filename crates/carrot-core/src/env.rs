@@ -13,6 +13,11 @@ use rand::Rng;
 use crate::error::EnvError;
 use crate::mdp::Mdp;
 
+/// A list of names (of states, actions or percepts) shared by a model, its
+/// environments and the tables learned in them: cloning one is a reference
+/// count, not a copy of a million strings.
+pub type Names = std::sync::Arc<Vec<String>>;
+
 /// What an environment says about itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnvSpec {
@@ -23,11 +28,11 @@ pub struct EnvSpec {
     /// Number of percepts, if the environment emits percepts.
     pub percepts: Option<usize>,
     /// State names (empty when unnamed).
-    pub state_names: Vec<String>,
+    pub state_names: Names,
     /// Action names (empty when unnamed).
-    pub action_names: Vec<String>,
+    pub action_names: Names,
     /// Percept names (empty when unnamed).
-    pub percept_names: Vec<String>,
+    pub percept_names: Names,
     /// The environment's discount γ.
     pub discount: f64,
     /// The time limit, if any.
@@ -41,9 +46,9 @@ impl EnvSpec {
             states: Some(mdp.num_states()),
             actions: mdp.num_actions(),
             percepts: mdp.num_percepts(),
-            state_names: mdp.state_names().to_vec(),
-            action_names: mdp.action_names().to_vec(),
-            percept_names: mdp.percept_names().to_vec(),
+            state_names: mdp.shared_state_names().clone(),
+            action_names: mdp.shared_action_names().clone(),
+            percept_names: mdp.shared_percept_names().clone(),
             discount: mdp.discount(),
             max_steps: mdp.max_steps(),
         }
@@ -110,6 +115,10 @@ impl Observe {
     }
     /// Names of the observations, if known.
     pub fn names(self, spec: &EnvSpec) -> &[String] {
+        self.shared_names(spec)
+    }
+    /// Names of the observations, shared with the spec.
+    pub fn shared_names(self, spec: &EnvSpec) -> &Names {
         match self {
             Observe::State => &spec.state_names,
             Observe::Percept if spec.percepts.is_some() => &spec.percept_names,

@@ -28,7 +28,7 @@ pub mod suggest;
 pub mod transition;
 pub use transition::Transition;
 
-pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Observe, Reset, Start, Step, TimeLimit};
+pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Names, Observe, Reset, Start, Step, TimeLimit};
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{

@@ -57,6 +57,7 @@
 
 use std::collections::HashMap;
 
+use crate::env::Names;
 use crate::error::ModelError;
 
 /// Tolerance on `|sum of probabilities - 1|` for each (state, action) pair.
@@ -207,9 +208,9 @@ pub struct Mdp {
     name: String,
     num_states: usize,
     num_actions: usize,
-    state_names: Vec<String>,
-    action_names: Vec<String>,
-    percept_names: Vec<String>,
+    state_names: Names,
+    action_names: Names,
+    percept_names: Names,
     offsets: Vec<u64>,
     next: Vec<u32>,
     prob: Vec<f64>,
@@ -267,6 +268,18 @@ impl Mdp {
     }
     /// Percept names (empty when the model has no percepts).
     pub fn percept_names(&self) -> &[String] {
+        &self.percept_names
+    }
+    /// State names, shared (for an environment's spec or a table's rows).
+    pub fn shared_state_names(&self) -> &Names {
+        &self.state_names
+    }
+    /// Action names, shared.
+    pub fn shared_action_names(&self) -> &Names {
+        &self.action_names
+    }
+    /// Percept names, shared.
+    pub fn shared_percept_names(&self) -> &Names {
         &self.percept_names
     }
     /// The discount factor γ.
@@ -692,9 +705,9 @@ impl Mdp {
             name: name.into(),
             num_states,
             num_actions,
-            state_names: (0..num_states).map(|s| s.to_string()).collect(),
-            action_names: (0..num_actions).map(|a| a.to_string()).collect(),
-            percept_names: Vec::new(),
+            state_names: Names::new((0..num_states).map(|s| s.to_string()).collect()),
+            action_names: Names::new((0..num_actions).map(|a| a.to_string()).collect()),
+            percept_names: Names::default(),
             offsets,
             next,
             prob,
@@ -1198,9 +1211,9 @@ impl MdpBuilder {
             name: self.name.clone(),
             num_states: ns,
             num_actions: na,
-            state_names,
-            action_names,
-            percept_names,
+            state_names: state_names.into(),
+            action_names: action_names.into(),
+            percept_names: percept_names.into(),
             offsets,
             next,
             prob,

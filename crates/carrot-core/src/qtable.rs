@@ -11,6 +11,8 @@
 use rand::Rng;
 use thiserror::Error;
 
+use crate::env::Names;
+
 /// The default cap on the cells of a table built from untrusted sizes:
 /// `max(rows, 1) x actions`. 2^26 cells is 512 MiB of values.
 pub const MAX_CELLS: usize = 1 << 26;
@@ -95,8 +97,8 @@ pub struct QTable {
     rows: usize,
     actions: usize,
     values: Vec<f64>,
-    row_names: Vec<String>,
-    action_names: Vec<String>,
+    row_names: Names,
+    action_names: Names,
 }
 
 impl QTable {
@@ -106,7 +108,13 @@ impl QTable {
     /// file, a log or a remote program goes through [`QTable::try_new`]:
     /// `new` allocates what it is asked for, and so aborts on a shape whose
     /// cells do not fit in memory.
-    pub fn new(rows: usize, actions: usize, init: f64, row_names: Vec<String>, action_names: Vec<String>) -> QTable {
+    pub fn new(
+        rows: usize,
+        actions: usize,
+        init: f64,
+        row_names: impl Into<Names>,
+        action_names: impl Into<Names>,
+    ) -> QTable {
         QTable::named(rows, actions, vec![init; rows * actions], row_names, action_names)
     }
     /// A table filled with `init`, for a shape that is not trusted: checked
@@ -116,9 +124,10 @@ impl QTable {
         rows: usize,
         actions: usize,
         init: f64,
-        row_names: Vec<String>,
-        action_names: Vec<String>,
+        row_names: impl Into<Names>,
+        action_names: impl Into<Names>,
     ) -> Result<QTable, TableError> {
+        let (row_names, action_names) = (row_names.into(), action_names.into());
         let cells = check_shape(rows, actions)?;
         check_names(rows, actions, &row_names, &action_names)?;
         let mut values = Vec::new();
@@ -130,12 +139,13 @@ impl QTable {
         rows: usize,
         actions: usize,
         values: Vec<f64>,
-        row_names: Vec<String>,
-        action_names: Vec<String>,
+        row_names: impl Into<Names>,
+        action_names: impl Into<Names>,
     ) -> QTable {
-        let row_names = if row_names.len() == rows { row_names } else { (0..rows).map(|i| i.to_string()).collect() };
-        let action_names =
-            if action_names.len() == actions { action_names } else { (0..actions).map(|i| i.to_string()).collect() };
+        let numbered = |n: usize| Names::new((0..n).map(|i| i.to_string()).collect());
+        let (row_names, action_names) = (row_names.into(), action_names.into());
+        let row_names = if row_names.len() == rows { row_names } else { numbered(rows) };
+        let action_names = if action_names.len() == actions { action_names } else { numbered(actions) };
         QTable { rows, actions, values, row_names, action_names }
     }
 
@@ -145,9 +155,10 @@ impl QTable {
         rows: usize,
         actions: usize,
         values: Vec<f64>,
-        row_names: Vec<String>,
-        action_names: Vec<String>,
+        row_names: impl Into<Names>,
+        action_names: impl Into<Names>,
     ) -> Result<QTable, TableError> {
+        let (row_names, action_names) = (row_names.into(), action_names.into());
         let cells = check_shape(rows, actions)?;
         if values.len() != cells {
             return Err(TableError::Values { rows, actions, found: values.len() });
@@ -221,7 +232,7 @@ impl QTable {
     /// Append a row (for environments that cannot count their states).
     pub fn push_row(&mut self, name: String, init: f64) -> usize {
         self.values.extend(std::iter::repeat_n(init, self.actions));
-        self.row_names.push(name);
+        std::sync::Arc::make_mut(&mut self.row_names).push(name);
         self.rows += 1;
         self.rows - 1
     }

@@ -281,7 +281,7 @@ pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> R
         }
     }
     if q.actions() == spec.actions && !numbered(q.action_names()) && !spec.action_names.is_empty() {
-        for (i, (a, b)) in q.action_names().iter().zip(&spec.action_names).enumerate() {
+        for (i, (a, b)) in q.action_names().iter().zip(spec.action_names.iter()).enumerate() {
             if a != b {
                 problems.push(format!("action {i} is named '{a}', the environment calls it '{b}'"));
             }

@@ -193,7 +193,7 @@ pub fn _evaluate(
         rows,
         cols,
         q.as_array().iter().copied().collect(),
-        m.state_names().iter().take(rows).cloned().collect(),
+        m.state_names().iter().take(rows).cloned().collect::<Vec<_>>(),
         m.action_names().to_vec(),
     )
     .map_err(|e| Error::Argument(format!("q: {e}")))?;

@@ -42,9 +42,9 @@ impl<'py> PyEnv<'py> {
             states: Some(states),
             actions,
             percepts: None,
-            state_names: (0..states).map(|s| s.to_string()).collect(),
-            action_names: (0..actions).map(|a| a.to_string()).collect(),
-            percept_names: Vec::new(),
+            state_names: (0..states).map(|s| s.to_string()).collect::<Vec<_>>().into(),
+            action_names: (0..actions).map(|a| a.to_string()).collect::<Vec<_>>().into(),
+            percept_names: Vec::new().into(),
             discount,
             max_steps: time_limit,
         };

@@ -67,7 +67,7 @@ impl Tabular {
                 known.unwrap_or(0),
                 na,
                 settings.initial_q,
-                observe.names(spec).to_vec(),
+                observe.shared_names(spec).clone(),
                 spec.action_names.clone(),
             ),
         };
@@ -366,9 +366,9 @@ mod tests {
             states: Some(2),
             actions: 2,
             percepts: None,
-            state_names: Vec::new(),
-            action_names: Vec::new(),
-            percept_names: Vec::new(),
+            state_names: Vec::new().into(),
+            action_names: Vec::new().into(),
+            percept_names: Vec::new().into(),
             discount: 0.9,
             max_steps: None,
         }

@@ -78,7 +78,7 @@
 //! ```
 
 use carrot_core::{
-    argmax_random_ties, EnvSpec, EpisodeStats, Experience, FeatureError, FeatureSpace, Observe, QTable, Schedule,
+    argmax_random_ties, EnvSpec, EpisodeStats, Experience, FeatureError, FeatureSpace, Names, Observe, QTable, Schedule,
 };
 use rand::Rng;
 
@@ -203,7 +203,7 @@ pub struct TileCoded<const SARSA: bool> {
     explorer: Explorer,
     /// Observations the environment counts (`None`: it does not).
     count: Option<usize>,
-    names: (Vec<String>, Vec<String>),
+    names: (Names, Names),
     /// Bound: the coder, the space it codes, and the weights `w[tile * A + a]`.
     coder: Option<(TileCoder, Option<FeatureSpace>)>,
     weights: Vec<f64>,
@@ -420,7 +420,7 @@ impl<const SARSA: bool> Learner for TileCoded<SARSA> {
             tilings: TILINGS,
             explorer: Explorer::new(s.exploration, na),
             count: observe.count(spec),
-            names: (observe.names(spec).to_vec(), spec.action_names.clone()),
+            names: (observe.shared_names(spec).clone(), spec.action_names.clone()),
             coder: None,
             weights: Vec::new(),
             visits: Vec::new(),
@@ -440,7 +440,7 @@ impl<const SARSA: bool> Learner for TileCoded<SARSA> {
         match (&self.coder, &self.snapshot) {
             (Some((_, None)), _) => {
                 let n = self.weights.len() / self.actions;
-                let names = if rows.len() == n { rows.clone() } else { Vec::new() };
+                let names = if rows.len() == n { rows.clone() } else { Names::default() };
                 let mut q = QTable::new(n, self.actions, 0.0, names, actions.clone());
                 q.values_mut().copy_from_slice(&self.weights);
                 q
@@ -448,7 +448,7 @@ impl<const SARSA: bool> Learner for TileCoded<SARSA> {
             (_, Some(snap)) => snap.clone(),
             _ => {
                 let n = self.count.filter(|&n| n * self.actions <= carrot_core::qtable::max_cells()).unwrap_or(0);
-                let names = if rows.len() == n { rows.clone() } else { Vec::new() };
+                let names = if rows.len() == n { rows.clone() } else { Names::default() };
                 QTable::new(n, self.actions, self.initial, names, actions.clone())
             }
         }

@@ -584,7 +584,7 @@ impl<'a> Raw<'a> {
 pub fn q_from_values(mdp: &Mdp, discount: f64, values: &[f64]) -> QTable {
     let raw = Raw::new(mdp);
     let (ns, na) = (mdp.num_states(), mdp.num_actions());
-    let mut q = QTable::new(ns, na, 0.0, mdp.state_names().to_vec(), mdp.action_names().to_vec());
+    let mut q = QTable::new(ns, na, 0.0, mdp.shared_state_names().clone(), mdp.shared_action_names().clone());
     if na == 0 {
         return q;
     }

@@ -128,9 +128,9 @@ impl ContinuousDrone {
             states: Some(drone.num_states()),
             actions: ACTIONS.len(),
             percepts: None,
-            state_names: Vec::new(),
-            action_names: ACTIONS.iter().map(|a| a.to_string()).collect(),
-            percept_names: Vec::new(),
+            state_names: Vec::new().into(),
+            action_names: ACTIONS.iter().map(|a| a.to_string()).collect::<Vec<_>>().into(),
+            percept_names: Vec::new().into(),
             discount: c.discount,
             max_steps: c.max_steps,
         };

@@ -33,9 +33,9 @@ impl DroneSim {
             states: Some(drone.num_states()),
             actions: ACTIONS.len(),
             percepts: None,
-            state_names: Vec::new(),
-            action_names: ACTIONS.iter().map(|a| a.to_string()).collect(),
-            percept_names: Vec::new(),
+            state_names: Vec::new().into(),
+            action_names: ACTIONS.iter().map(|a| a.to_string()).collect::<Vec<_>>().into(),
+            percept_names: Vec::new().into(),
             discount: drone.config().discount,
             max_steps: drone.config().max_steps,
         };

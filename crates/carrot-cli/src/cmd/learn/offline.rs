@@ -106,9 +106,9 @@ fn learn_from<E: Env>(
                 states: Some(states),
                 actions,
                 percepts: None,
-                state_names: Vec::new(),
-                action_names: Vec::new(),
-                percept_names: Vec::new(),
+                state_names: Vec::new().into(),
+                action_names: Vec::new().into(),
+                percept_names: Vec::new().into(),
                 discount: DEFAULT_GAMMA,
                 max_steps: None,
             }
