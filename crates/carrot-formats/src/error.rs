@@ -4,7 +4,10 @@
 //! what was expected and what was found (`expected a probability, found
 //! "0.8x"`). Lines and columns are 1-based; columns count characters, not
 //! bytes. Errors that belong to a whole file (a missing pair of a model, an
-//! I/O failure) have no line and read `file: message`.
+//! I/O failure) have no line and read `file: message`. A file that is well
+//! formed but does not fit the model it is read for (a policy naming a state
+//! the model lacks) reads `file does not fit the environment:` followed by
+//! its first ten problems, one a line.
 //!
 //! Errors found by [`carrot_core::MdpBuilder`] validation are wrapped with the
 //! file name, and with the line when the parser knows which line caused them.
@@ -37,7 +40,15 @@ pub enum ErrorKind {
     Table(Box<TableError>),
     /// The file asks for more than a cap of [`crate::limits`] allows (boxed).
     Limit(Box<LimitError>),
+    /// The file is well formed but does not fit the model it is read for:
+    /// every problem found, one per entry (a state or action the model does
+    /// not have, a state given twice, a non-terminal state left out). Built
+    /// by [`FormatError::does_not_fit`].
+    DoesNotFit(Vec<String>),
 }
+
+/// How many problems of a [`ErrorKind::DoesNotFit`] its message shows.
+const SHOWN_PROBLEMS: usize = 10;
 
 /// A failure to read or write a file, located at `file:line:column`.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -57,6 +68,10 @@ pub struct FormatError {
 impl fmt::Display for FormatError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.file)?;
+        if let ErrorKind::DoesNotFit(_) = self.kind {
+            // a sentence about the file: `file does not fit the environment:`
+            return write!(f, " {}", self.message);
+        }
         if let Some(line) = self.line {
             write!(f, ":{line}")?;
             if let Some(col) = self.column {
@@ -124,6 +139,22 @@ impl FormatError {
         FormatError::whole_file(ErrorKind::Unsupported, file, message)
     }
 
+    /// A file that does not fit the model it is read for, for the `problems`
+    /// found (at least one); `part` names the part of the file that does not,
+    /// as in `p.csv (time step 2) does not fit the environment:`.
+    pub fn does_not_fit(file: &str, part: Option<&str>, problems: Vec<String>) -> FormatError {
+        let mut message = part.map_or(String::new(), |p| format!("({p}) "));
+        message.push_str("does not fit the environment:");
+        for p in problems.iter().take(SHOWN_PROBLEMS) {
+            message.push_str("\n  ");
+            message.push_str(p);
+        }
+        if problems.len() > SHOWN_PROBLEMS {
+            message.push_str(&format!("\n  ... and {} more", problems.len() - SHOWN_PROBLEMS));
+        }
+        FormatError::whole_file(ErrorKind::DoesNotFit(problems), file, message)
+    }
+
     /// The same error with its location set, for errors built without one.
     pub fn at(mut self, line: usize, column: usize) -> FormatError {
         self.line = Some(line);
@@ -180,6 +211,19 @@ mod tests {
         assert_eq!(e.to_string(), "m.course: the discount must be in [0, 1], found 2");
         let e = FormatError::model("m.course", Some(4), ModelError::Discount(2.0));
         assert_eq!(e.to_string(), "m.course:4: the discount must be in [0, 1], found 2");
+    }
+
+    #[test]
+    fn a_file_that_does_not_fit_reads_as_a_sentence_and_shows_ten_problems() {
+        let problems: Vec<String> = (1..=12).map(|i| format!("problem {i}")).collect();
+        let e = FormatError::does_not_fit("p.csv", None, problems[..2].to_vec());
+        assert_eq!(e.to_string(), "p.csv does not fit the environment:\n  problem 1\n  problem 2");
+        assert_eq!(e.location(), "p.csv");
+        let e = FormatError::does_not_fit("p.csv", Some("time step 3"), problems.clone());
+        let text = e.to_string();
+        assert!(text.starts_with("p.csv (time step 3) does not fit the environment:\n  problem 1\n"), "{text}");
+        assert!(text.ends_with("\n  problem 10\n  ... and 2 more"), "{text}");
+        assert_eq!(e.kind, ErrorKind::DoesNotFit(problems));
     }
 
     #[test]
