@@ -11,6 +11,7 @@ pub mod limits;
 pub mod load;
 pub mod metrics;
 pub mod npz;
+pub mod policy_io;
 pub mod qtable_io;
 pub mod registry;
 pub mod toml_format;

@@ -27,6 +27,16 @@ const METRICS: &str = "episode,return,length,epsilon,alpha,mean_abs_td,terminate
 0,-3.5,4,1,0.5,0.25,true,false,\n1,inf,2,0.9,0.5,0.125,1,0,0.75\n";
 const METRICS_JSONL: &str = "{\"episode\":0,\"return\":\"-inf\",\"length\":4,\"epsilon\":1,\"alpha\":0.5,\"mean_abs_td\":0.25,\"terminated\":true,\"truncated\":false,\"greedy_value\":null}\n";
 const CURVES: &str = "env,config,episode,n,mean,ci95\nlake,\"q, a=0.1\",0,3,1.0,0.5\nlake,b,0,1,2.0,\n";
+/// Policy files of every kind (see `policy_io`), for states a, b and actions up, down.
+const POLICIES: &[&str] = &[
+    "state,action\na,up\nb,1\n",
+    "{\"a\": \"down\", \"b\": \"up\"}",
+    "state,t0,t1\na,up,down\nb,down,up\n",
+    "{\"a\": [\"up\"], \"b\": [\"down\"]}",
+    "state,P(up),P(down)\na,0.5,0.5\nb,0,1\n",
+    "state,action,probability\na,up,0.5\nb,down,1\na,down,0.5\n",
+    "{\"a\": {\"up\": 0.5, \"down\": 0.5}, \"b\": {\"1\": 1}}",
+];
 const JSON: &str = "{\"env\": \"x\", \"states\": [\"a\"], \"actions\": [\"x\", \"y\"], \"q\": [[1.5, \"-inf\"]]}";
 
 fn all_parsers(text: &str) {
@@ -45,6 +55,17 @@ fn all_parsers(text: &str) {
     for format in [TransitionFormat::Csv, TransitionFormat::Jsonl] {
         let _ = carrot_formats::metrics::read_metrics_from(text.as_bytes(), "m", format, &limits);
     }
+}
+
+/// States a, b and the terminal c; actions up and down.
+fn policy_model() -> carrot_core::Mdp {
+    use carrot_core::OutcomeSpec;
+    let mut b = carrot_core::MdpBuilder::new(3, 2);
+    b.outcome(0, 0, OutcomeSpec::new(1, 1.0, 0.0)).outcome(0, 1, OutcomeSpec::new(2, 1.0, 1.0));
+    b.outcome(1, 0, OutcomeSpec::new(2, 1.0, 1.0)).outcome(1, 1, OutcomeSpec::new(0, 1.0, 0.0));
+    b.state_names(vec!["a".into(), "b".into(), "c".into()]).action_names(vec!["up".into(), "down".into()]);
+    b.terminal(2).start(vec![(0, 1.0)]);
+    b.build().unwrap()
 }
 
 /// A valid file with a few bytes replaced, inserted or removed.
@@ -87,6 +108,17 @@ proptest! {
 
     #[test]
     fn mutated_toml_files_never_panic(text in mutated(TOML)) { all_parsers(&text); }
+
+    #[test]
+    fn mutated_policy_files_never_panic(text in (0..POLICIES.len()).prop_flat_map(|i| mutated(POLICIES[i]))) {
+        let dir = tempfile::tempdir().unwrap();
+        let m = policy_model();
+        for name in ["p.csv", "p.json"] {
+            let path = dir.path().join(name);
+            std::fs::write(&path, &text).unwrap();
+            let _ = carrot_formats::policy_io::read_policy_file(&m, &path);
+        }
+    }
 
     #[test]
     fn mutated_grid_files_never_panic(text in mutated(GRID)) { all_parsers(&text); }

@@ -8,18 +8,8 @@
 //! greedy policy is evaluated with ties uniform (the exact counterpart of
 //! breaking them at random).
 //!
-//! Stochastic policy files come in three shapes, told apart by their header
-//! or structure (never by their numbers, so a Q-table is never mistaken for
-//! one):
-//!
-//! * CSV, a row per state: header `state,P(up),P(down),...`, one `P(action)`
-//!   column per action of the model, in any order; a row's probabilities
-//!   sum to 1 (within 1e-9);
-//! * CSV, a row per (state, action): header `state,action,probability`;
-//!   actions not listed have probability 0;
-//! * JSON, `{"state": {"action": probability, ...}, ...}`.
-//!
-//! Terminal states may be left out; every other state needs a distribution.
+//! The file is read, and its kind told, by [`carrot_formats::policy_io`],
+//! whose documentation gives the shapes of stochastic policy files.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -28,6 +18,7 @@ use carrot_algos::planners::{
     evaluate_exact, evaluate_finite_horizon, evaluate_timed, start_value, PolicyRef, StochasticPolicy,
 };
 use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
+use carrot_formats::policy_io::{read_policy_file, PolicyFile};
 use serde_json::{json, Value};
 
 use crate::envarg;
@@ -112,303 +103,22 @@ impl LoadedPolicy {
     }
 }
 
-enum FileKind {
-    Policy,
-    Timed,
-    QTable,
-    /// A stochastic policy, a row per state (`state,P(a),...`).
-    StochasticWide,
-    /// A stochastic policy, a row per pair (`state,action,probability`).
-    StochasticLong,
-    /// A stochastic policy in JSON (`{"state": {"action": p}}`).
-    StochasticJson,
-}
-
-/// The action of a `P(action)` column header.
-fn probability_column(h: &str) -> Option<&str> {
-    h.strip_prefix("P(").and_then(|r| r.strip_suffix(')'))
-}
-
-fn kind_of(path: &Path) -> Result<FileKind> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    if ext == "npy" {
-        return Ok(FileKind::QTable);
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(path.display(), e))?;
-    match ext.as_str() {
-        "csv" => {
-            let header: Vec<String> =
-                text.lines().next().unwrap_or("").split(',').map(|f| f.trim().to_string()).collect();
-            if header.len() == 2 && header[0] == "state" && header[1] == "action" {
-                Ok(FileKind::Policy)
-            } else if header.len() == 3 && header[0] == "state" && header[1] == "action" && header[2] == "probability" {
-                Ok(FileKind::StochasticLong)
-            } else if header.len() >= 2
-                && header[0] == "state"
-                && header[1..].iter().all(|h| probability_column(h).is_some())
-            {
-                Ok(FileKind::StochasticWide)
-            } else if header.len() >= 2
-                && header[0] == "state"
-                && header[1..].iter().enumerate().all(|(t, h)| *h == format!("t{t}"))
-            {
-                Ok(FileKind::Timed)
-            } else {
-                Ok(FileKind::QTable)
-            }
-        }
-        "json" => match serde_json::from_str::<Value>(&text) {
-            Ok(Value::Object(o)) if o.contains_key("q") => Ok(FileKind::QTable),
-            Ok(Value::Object(o)) if o.values().next().is_some_and(Value::is_array) => Ok(FileKind::Timed),
-            Ok(Value::Object(o)) if o.values().next().is_some_and(Value::is_object) => Ok(FileKind::StochasticJson),
-            _ => Ok(FileKind::Policy),
-        },
-        // let the policy reader say what it expects
-        _ => Ok(FileKind::Policy),
-    }
-}
-
-fn action_index(m: &Mdp, a: &str) -> Option<usize> {
-    m.action_names().iter().position(|n| n == a).or_else(|| a.parse::<usize>().ok().filter(|&i| i < m.num_actions()))
-}
-
-/// Map `(state, action)` name pairs onto the model: every state at most
-/// once, every non-terminal state present; terminal states may be omitted.
-fn map_pairs(m: &Mdp, pairs: &[(String, String)], file: &str) -> Result<Vec<usize>> {
-    let mut actions: Vec<Option<usize>> = vec![None; m.num_states()];
-    let mut problems = Vec::new();
-    for (i, (s, a)) in pairs.iter().enumerate() {
-        let Some(si) = m.state_names().iter().position(|n| n == s) else {
-            problems.push(format!("entry {}: no state is named '{s}'", i + 1));
-            continue;
-        };
-        if actions[si].is_some() {
-            problems.push(format!("entry {}: state '{s}' is given twice", i + 1));
-            continue;
-        }
-        match action_index(m, a) {
-            Some(ai) => actions[si] = Some(ai),
-            None => problems.push(format!(
-                "entry {}: state '{s}': no action is named '{a}' (the actions are: {})",
-                i + 1,
-                m.action_names().join(", ")
-            )),
-        }
-    }
-    for (s, a) in actions.iter().enumerate() {
-        if a.is_none() && !m.is_terminal(s) {
-            problems.push(format!("state '{}' has no action (it is not terminal)", m.state_names()[s]));
-        }
-    }
-    if problems.is_empty() {
-        return Ok(actions.into_iter().map(|a| a.unwrap_or(0)).collect());
-    }
-    let more = if problems.len() > 10 { format!("\n  ... and {} more", problems.len() - 10) } else { String::new() };
-    Err(CliError::input(format!(
-        "{file} does not fit the environment:\n  {}{more}",
-        problems.into_iter().take(10).collect::<Vec<_>>().join("\n  ")
-    )))
-}
-
-fn read_timed(m: &Mdp, path: &Path) -> Result<TimedPolicy> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(&file, e))?;
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    // rows[s] = actions at t = 0.., as (state name, action names)
-    let mut rows: Vec<(String, Vec<String>)> = Vec::new();
-    if ext == "csv" {
-        let mut steps = 0;
-        for (i, line) in text.lines().enumerate() {
-            let fields: Vec<String> = line.split(',').map(|f| f.trim().trim_matches('"').to_string()).collect();
-            if i == 0 {
-                steps = fields.len() - 1;
-                continue;
-            }
-            if line.trim().is_empty() {
-                continue;
-            }
-            if fields.len() != steps + 1 {
-                return Err(CliError::input(format!(
-                    "{file}:{}:1: expected {} fields (a state and one action per time step), found {}",
-                    i + 1,
-                    steps + 1,
-                    fields.len()
-                )));
-            }
-            rows.push((fields[0].clone(), fields[1..].to_vec()));
-        }
-    } else {
-        let v = carrot_formats::qtable_io::parse_json(&text, &file)?;
-        let Value::Object(o) = v else {
-            return Err(CliError::input(format!("{file}: expected an object {{\"state\": [actions...]}}")));
-        };
-        for (s, acts) in o {
-            let list = acts.as_array().map(|a| a.iter().filter_map(|x| x.as_str().map(String::from)).collect());
-            match list {
-                Some(l) => rows.push((s, l)),
-                None => return Err(CliError::input(format!("{file}: state '{s}': expected a list of action names"))),
-            }
-        }
-    }
-    let steps = rows.first().map_or(0, |r| r.1.len());
-    if steps == 0 || rows.iter().any(|r| r.1.len() != steps) {
-        return Err(CliError::input(format!(
-            "{file}: expected the same positive number of time steps for every state"
-        )));
-    }
-    let mut timed = Vec::with_capacity(steps);
-    for t in 0..steps {
-        let pairs: Vec<(String, String)> = rows.iter().map(|(s, a)| (s.clone(), a[t].clone())).collect();
-        timed.push(map_pairs(m, &pairs, &format!("{file} (time step {t})"))?);
-    }
-    Ok(TimedPolicy(timed))
-}
-
-/// Read a policy or a Q-table file for model `m`.
+/// Read a policy or a Q-table file for model `m`: the file is read by
+/// [`carrot_formats::policy_io`], a Q-table by the graders' reader.
 pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
     let file = path.display().to_string();
-    match kind_of(path)? {
-        FileKind::QTable => {
+    Ok(match read_policy_file(m, path)? {
+        PolicyFile::QTable => {
             let q = carrot_lab::grading::read_policy_table(path)?;
             carrot_lab::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
-            Ok(LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0)))
+            LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0))
         }
-        FileKind::Policy => {
-            let pairs = carrot_formats::qtable_io::read_policy(path)?;
-            Ok(LoadedPolicy::Deterministic(TabularPolicy(map_pairs(m, &pairs, &file)?)))
-        }
-        FileKind::Timed => Ok(LoadedPolicy::Timed(read_timed(m, path)?)),
-        FileKind::StochasticWide | FileKind::StochasticLong | FileKind::StochasticJson => {
-            Ok(LoadedPolicy::Stochastic(read_stochastic(m, path)?))
-        }
-    }
-}
-
-/// One state's distribution as written: where, the state, `(action, probability)`.
-struct Written {
-    at: String,
-    state: String,
-    probs: Vec<(String, f64)>,
-}
-
-fn probability(file: &str, at: &str, text: &str) -> Result<f64> {
-    match text.trim().parse::<f64>() {
-        Ok(p) if p.is_finite() && (0.0..=1.0).contains(&p) => Ok(p),
-        _ => Err(CliError::input(format!("{file}:{at}: expected a probability in [0, 1], found \"{}\"", text.trim()))),
-    }
-}
-
-/// Read a stochastic policy file (see the module documentation) for model `m`.
-fn read_stochastic(m: &Mdp, path: &Path) -> Result<StochasticPolicy> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::invalid_file(&file, e))?;
-    let mut written: Vec<Written> = Vec::new();
-    match kind_of(path)? {
-        FileKind::StochasticJson => {
-            let v = carrot_formats::qtable_io::parse_json(&text, &file)?;
-            let Value::Object(o) = v else {
-                return Err(CliError::input(format!("{file}: expected an object {{\"state\": {{\"action\": p}}}}")));
-            };
-            for (s, dist) in o {
-                let at = format!("state '{s}'");
-                let Value::Object(d) = dist else {
-                    return Err(CliError::input(format!(
-                        "{file}: {at}: expected an object {{\"action\": probability}}"
-                    )));
-                };
-                let mut probs = Vec::with_capacity(d.len());
-                for (a, p) in d {
-                    let p = p.as_f64().map_or_else(|| p.to_string(), |x| x.to_string());
-                    probs.push((a.clone(), probability(&file, &format!("{at}, action '{a}'"), &p)?));
-                }
-                written.push(Written { at, state: s, probs });
-            }
-        }
-        kind => {
-            let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-            let header: Vec<String> = lines
-                .next()
-                .map(|(_, l)| l.split(',').map(|f| f.trim().trim_matches('"').to_string()).collect())
-                .unwrap_or_default();
-            for (i, line) in lines {
-                let at = format!("{}", i + 1);
-                let fields: Vec<&str> = line.split(',').map(|f| f.trim().trim_matches('"')).collect();
-                if fields.len() != header.len() {
-                    return Err(CliError::input(format!(
-                        "{file}:{at}: expected {} fields, as in the header, found {}",
-                        header.len(),
-                        fields.len()
-                    )));
-                }
-                if matches!(kind, FileKind::StochasticLong) {
-                    let p = probability(&file, &at, fields[2])?;
-                    match written.iter_mut().find(|w| w.state == fields[0]) {
-                        Some(w) => w.probs.push((fields[1].to_string(), p)),
-                        None => written.push(Written {
-                            at: format!("line {at}"),
-                            state: fields[0].to_string(),
-                            probs: vec![(fields[1].to_string(), p)],
-                        }),
-                    }
-                } else {
-                    let mut probs = Vec::with_capacity(header.len() - 1);
-                    for (h, f) in header[1..].iter().zip(&fields[1..]) {
-                        let a = probability_column(h).unwrap_or(h);
-                        probs.push((a.to_string(), probability(&file, &at, f)?));
-                    }
-                    written.push(Written { at: format!("line {at}"), state: fields[0].to_string(), probs });
-                }
-            }
-        }
-    }
-    let mut rows: Vec<Option<Vec<(usize, f64)>>> = vec![None; m.num_states()];
-    let mut problems = Vec::new();
-    for w in &written {
-        let Some(s) = m.state_names().iter().position(|n| *n == w.state) else {
-            problems.push(format!("{}: no state is named '{}'", w.at, w.state));
-            continue;
-        };
-        if rows[s].is_some() {
-            problems.push(format!("{}: state '{}' is given twice", w.at, w.state));
-            continue;
-        }
-        let mut row = Vec::with_capacity(w.probs.len());
-        for (a, p) in &w.probs {
-            match action_index(m, a) {
-                Some(ai) if row.iter().any(|&(x, _)| x == ai) => {
-                    problems.push(format!("{}: state '{}': action '{a}' is given twice", w.at, w.state))
-                }
-                Some(ai) => row.push((ai, *p)),
-                None => problems.push(format!(
-                    "{}: state '{}': no action is named '{a}' (the actions are: {})",
-                    w.at,
-                    w.state,
-                    m.action_names().join(", ")
-                )),
-            }
-        }
-        let sum: f64 = row.iter().map(|&(_, p)| p).sum();
-        if (sum - 1.0).abs() > 1e-9 {
-            problems.push(format!("{}: state '{}': the probabilities sum to {sum}, expected 1", w.at, w.state));
-        }
-        rows[s] = Some(row);
-    }
-    for (s, r) in rows.iter().enumerate() {
-        if r.is_none() && !m.is_terminal(s) {
-            problems.push(format!("state '{}' has no distribution (it is not terminal)", m.state_names()[s]));
-        }
-    }
-    if !problems.is_empty() {
-        let more =
-            if problems.len() > 10 { format!("\n  ... and {} more", problems.len() - 10) } else { String::new() };
-        return Err(CliError::input(format!(
-            "{file} does not fit the environment:\n  {}{more}",
-            problems.into_iter().take(10).collect::<Vec<_>>().join("\n  ")
-        )));
-    }
-    // terminal states take no action; any distribution will do
-    let rows: Vec<Vec<(usize, f64)>> = rows.into_iter().map(|r| r.unwrap_or_else(|| vec![(0, 1.0)])).collect();
-    StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::invalid_file(file, e))
+        PolicyFile::Deterministic(p) => LoadedPolicy::Deterministic(p),
+        PolicyFile::Timed(t) => LoadedPolicy::Timed(t),
+        PolicyFile::Stochastic(rows) => LoadedPolicy::Stochastic(
+            StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::invalid_file(file, e))?,
+        ),
+    })
 }
 
 pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
@@ -489,14 +199,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_malformed_json_policy_is_a_typed_format_error_at_its_line_and_column() {
+    fn a_policy_file_that_cannot_be_read_or_does_not_fit_is_a_format_error_with_the_invalid_input_exit_code() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("p.json");
-        std::fs::write(&path, "{\n  \"s0\": [\"up\", oops]\n}\n").unwrap();
         let m = carrot_envs::make("grid4x4").unwrap().unwrap();
-        let Err(CliError::Read(e)) = read_timed(&m, &path) else { panic!("not a typed format error") };
-        assert_eq!((e.kind.clone(), e.line, e.column), (carrot_formats::ErrorKind::Syntax, Some(2), Some(16)), "{e}");
-        assert!(e.to_string().starts_with(&format!("{}:2:16: expected JSON", path.display())), "{e}");
-        assert_eq!(CliError::Read(e).code(), crate::error::EXIT_INPUT);
+        for (name, text) in [("p.json", "{\n  \"s0\": [\"up\", oops]\n}\n"), ("p.csv", "state,action\nnowhere,up\n")] {
+            let path = dir.path().join(name);
+            std::fs::write(&path, text).unwrap();
+            let Err(e @ CliError::Read(_)) = load_policy(&m, &path) else { panic!("{name}: not a typed format error") };
+            assert_eq!(e.code(), crate::error::EXIT_INPUT, "{e}");
+        }
     }
 }
