@@ -31,7 +31,8 @@ pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Observe, Reset, 
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{
-    Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeSpec, RewardTiming, MAX_STATES, PROBABILITY_TOLERANCE,
+    Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeColumns, OutcomeSpec, RewardTiming, MAX_STATES,
+    PROBABILITY_TOLERANCE,
 };
 pub use observer::{Also, EpisodeStats, Event, Experience, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};

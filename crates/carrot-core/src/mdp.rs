@@ -642,24 +642,10 @@ impl Mdp {
     ) -> Result<Mdp, ModelError> {
         check_size(num_states, num_actions)?;
         let pairs = num_states * num_actions;
-        if offsets.len() != pairs + 1
-            || pair_reward.len() != pairs
-            || terminal.len() != num_states
-            || next.len() != prob.len()
-            || offsets.last().copied() != Some(next.len() as u64)
-            || offsets.first().copied() != Some(0)
-        {
+        if pair_reward.len() != pairs || terminal.len() != num_states || next.len() != prob.len() {
             return Err(ModelError::Shape("CSR arrays do not agree in length".to_string()));
         }
-        if let Some(i) = offsets.windows(2).position(|w| w[0] > w[1]) {
-            return Err(ModelError::Shape(format!(
-                "CSR offsets must not decrease, but offset {} is {} and offset {} is {}",
-                i,
-                offsets[i],
-                i + 1,
-                offsets[i + 1]
-            )));
-        }
+        check_offsets(&offsets, pairs, next.len())?;
         let mut start = start;
         for &(s, p) in &start {
             if s as usize >= num_states {
@@ -776,6 +762,24 @@ impl Mdp {
     }
 }
 
+/// CSR offsets for `pairs` pairs and `n` transitions: `pairs + 1` of them,
+/// from 0, never decreasing, ending at `n`.
+fn check_offsets(offsets: &[u64], pairs: usize, n: usize) -> Result<(), ModelError> {
+    if offsets.len() != pairs + 1 || offsets.last().copied() != Some(n as u64) || offsets.first().copied() != Some(0) {
+        return Err(ModelError::Shape("CSR arrays do not agree in length".to_string()));
+    }
+    if let Some(i) = offsets.windows(2).position(|w| w[0] > w[1]) {
+        return Err(ModelError::Shape(format!(
+            "CSR offsets must not decrease, but offset {} is {} and offset {} is {}",
+            i,
+            offsets[i],
+            i + 1,
+            offsets[i + 1]
+        )));
+    }
+    Ok(())
+}
+
 fn check_size(num_states: usize, num_actions: usize) -> Result<(), ModelError> {
     if num_states == 0 || num_actions == 0 {
         return Err(ModelError::Empty { states: num_states, actions: num_actions });
@@ -824,6 +828,44 @@ impl OutcomeSpec {
         self.terminates = yes;
         self
     }
+}
+
+/// Outcomes in pair order, as columns (compressed sparse rows), for
+/// [`MdpBuilder::build_from_columns`]: what a reader of a large file hands
+/// the builder instead of one [`OutcomeSpec`] per outcome.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OutcomeColumns {
+    /// `offsets[s * A + a] .. offsets[s * A + a + 1]` are the outcomes of
+    /// the pair `(s, a)`: `S * A + 1` offsets, from 0, never decreasing,
+    /// ending at the number of outcomes.
+    pub offsets: Vec<u64>,
+    /// The next state of each outcome (as given: an outcome into a reset
+    /// state names the reset state).
+    pub next: Vec<u32>,
+    /// The probability of each outcome.
+    pub prob: Vec<f64>,
+    /// The reward of each outcome, added to the reward of the state
+    /// entered; `None` for 0 everywhere.
+    pub reward: Option<Vec<f64>>,
+    /// The percept of each outcome; `None` for a model without percepts.
+    pub percept: Option<Vec<u32>>,
+    /// The output text of each outcome, an index into `texts`; `None` when
+    /// no outcome has one.
+    pub text: Option<Vec<u32>>,
+    /// The output texts, `""` first (in any order: the model numbers them
+    /// in the order its outcomes first use them).
+    pub texts: Vec<String>,
+    /// Whether each outcome ends the episode on its own; `None` for none.
+    pub terminates: Option<Vec<bool>>,
+}
+
+/// The names a model is built with, checked, and its number of percepts.
+struct Names {
+    state_names: Vec<String>,
+    action_names: Vec<String>,
+    percept_names: Vec<String>,
+    uses_percepts: bool,
+    num_percepts: usize,
 }
 
 /// An outcome as the builder stages it, in 40 bytes (an [`OutcomeSpec`]
@@ -1037,6 +1079,95 @@ impl MdpBuilder {
 
     /// Validate and build.
     pub fn build(&self) -> Result<Mdp, ModelError> {
+        let names = self.names(self.max_percept)?;
+        let (ns, na) = (self.num_states, self.num_actions);
+        if let Some((s, a)) = self.bad_action {
+            return Err(ModelError::Shape(format!(
+                "an outcome of state {s} is given for action {a}, but the model has actions 0..{na}"
+            )));
+        }
+        let pairs = ns * na;
+        for (i, o) in self.outcomes.iter().enumerate() {
+            if o.sa >= pairs {
+                return Err(ModelError::StateOutOfRange {
+                    what: "the state or action of an outcome".into(),
+                    state: o.sa / na,
+                    states: ns,
+                });
+            }
+            let (next, percept) = self.given(i);
+            if next >= ns {
+                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: next, states: ns });
+            }
+            if let Some(p) = percept {
+                if p >= names.num_percepts {
+                    return Err(ModelError::PerceptOutOfRange { percept: p, percepts: names.num_percepts });
+                }
+            }
+        }
+        // Every staged next state and percept now fits its `u32`.
+        let order: Option<Vec<usize>> = (!self.in_order).then(|| {
+            let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
+            order.sort_by_key(|&i| self.outcomes[i].sa); // stable: keeps the given order within a pair
+            order
+        });
+        let count = self.outcomes.len();
+        let staged = |k: usize| &self.outcomes[order.as_ref().map_or(k, |v| v[k])];
+        let mut offsets = vec![0u64; pairs + 1];
+        for o in &self.outcomes {
+            offsets[o.sa + 1] += 1;
+        }
+        for i in 0..pairs {
+            offsets[i + 1] += offsets[i];
+        }
+        let with_texts = self.texts.len() > 1;
+        let any_terminates = self.outcomes.iter().any(|o| o.terminates);
+        let columns = OutcomeColumns {
+            offsets,
+            next: (0..count).map(|k| staged(k).next).collect(),
+            prob: (0..count).map(|k| staged(k).prob).collect(),
+            reward: Some((0..count).map(|k| staged(k).reward).collect()),
+            percept: self.max_percept.is_some().then(|| {
+                (0..count)
+                    .map(|k| {
+                        let o = staged(k);
+                        if o.percept == NO_PERCEPT {
+                            o.next
+                        } else {
+                            o.percept
+                        }
+                    })
+                    .collect()
+            }),
+            text: with_texts.then(|| (0..count).map(|k| staged(k).text).collect()),
+            texts: self.texts.clone(),
+            terminates: any_terminates.then(|| (0..count).map(|k| staged(k).terminates).collect()),
+        };
+        self.finish(names, columns)
+    }
+
+    /// Validate and build, the outcomes given as columns in pair order
+    /// rather than one by one with [`MdpBuilder::outcome`] (which must not
+    /// have been called): the way in for readers of large files, which
+    /// stage their rows more compactly than 40 bytes per outcome. The model
+    /// is the one [`MdpBuilder::build`] makes from the same outcomes given
+    /// one by one in pair order, and it is validated the same way.
+    pub fn build_from_columns(&self, columns: OutcomeColumns) -> Result<Mdp, ModelError> {
+        if !self.outcomes.is_empty() {
+            return Err(ModelError::Shape(
+                "outcomes are given both one by one and as columns; give them one way".to_string(),
+            ));
+        }
+        let max_percept = columns.percept.as_ref().map(|p| p.iter().max().map_or(0, |&m| m as usize));
+        let names = self.names(max_percept)?;
+        if let Some(&p) = columns.percept.iter().flatten().find(|&&p| p as usize >= names.num_percepts) {
+            return Err(ModelError::PerceptOutOfRange { percept: p as usize, percepts: names.num_percepts });
+        }
+        self.finish(names, columns)
+    }
+
+    /// The names of states, actions and percepts, checked against the model's size.
+    fn names(&self, max_percept: Option<usize>) -> Result<Names, ModelError> {
         let (ns, na) = (self.num_states, self.num_actions);
         check_size(ns, na)?;
         let names = |given: &Option<Vec<String>>, n: usize, what: &'static str| match given {
@@ -1059,47 +1190,46 @@ impl MdpBuilder {
                 return Err(ModelError::NameCount { what: "state reward", expected: ns, found: r.len() });
             }
         }
-        let uses_percepts = self.max_percept.is_some() || self.percept_names.is_some();
+        let uses_percepts = max_percept.is_some() || self.percept_names.is_some();
         let num_percepts = match &self.percept_names {
             Some(v) => v.len(),
-            None => self.max_percept.map_or(0, |m| m + 1),
+            None => max_percept.map_or(0, |m| m + 1),
         };
         let percept_names = if uses_percepts {
             self.percept_names.clone().unwrap_or_else(|| (0..num_percepts).map(|i| i.to_string()).collect())
         } else {
             Vec::new()
         };
+        Ok(Names { state_names, action_names, percept_names, uses_percepts, num_percepts })
+    }
 
-        if let Some((s, a)) = self.bad_action {
-            return Err(ModelError::Shape(format!(
-                "an outcome of state {s} is given for action {a}, but the model has actions 0..{na}"
-            )));
-        }
+    /// The model from outcomes in pair order: checked, expanded where they
+    /// enter reset states (in place, from the last outcome back), validated.
+    fn finish(&self, names: Names, columns: OutcomeColumns) -> Result<Mdp, ModelError> {
+        let (ns, na) = (self.num_states, self.num_actions);
         let pairs = ns * na;
-        for (i, o) in self.outcomes.iter().enumerate() {
-            if o.sa >= pairs {
-                return Err(ModelError::StateOutOfRange {
-                    what: "the state or action of an outcome".into(),
-                    state: o.sa / na,
-                    states: ns,
-                });
-            }
-            let (next, percept) = self.given(i);
-            if next >= ns {
-                return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: next, states: ns });
-            }
-            if let Some(p) = percept {
-                if p >= num_percepts {
-                    return Err(ModelError::PerceptOutOfRange { percept: p, percepts: num_percepts });
-                }
-            }
+        let OutcomeColumns { mut offsets, mut next, mut prob, reward, percept, text, mut texts, terminates } = columns;
+        let count = next.len();
+        check_offsets(&offsets, pairs, count)?;
+        let agrees = |len: Option<usize>| len.is_none_or(|l| l == count);
+        if ![
+            Some(prob.len()),
+            reward.as_ref().map(Vec::len),
+            percept.as_ref().map(Vec::len),
+            text.as_ref().map(Vec::len),
+            terminates.as_ref().map(Vec::len),
+        ]
+        .into_iter()
+        .all(agrees)
+        {
+            return Err(ModelError::Shape("outcome columns do not agree in length".to_string()));
         }
-        // Every staged next state and percept now fits its `u32`.
-        let order: Option<Vec<usize>> = (!self.in_order).then(|| {
-            let mut order: Vec<usize> = (0..self.outcomes.len()).collect();
-            order.sort_by_key(|&i| self.outcomes[i].sa); // stable: keeps the given order within a pair
-            order
-        });
+        if let Some(&n) = next.iter().find(|&&n| n as usize >= ns) {
+            return Err(ModelError::StateOutOfRange { what: "a next state".into(), state: n as usize, states: ns });
+        }
+        if texts.first().is_none_or(|t| !t.is_empty()) || text.iter().flatten().any(|&t| t as usize >= texts.len()) {
+            return Err(ModelError::Shape("output texts must start with \"\" and be indexed in range".to_string()));
+        }
         let start = self.start_distribution(ns);
         let reset: Vec<u32> = (0..ns).filter(|&s| self.reset[s]).map(|s| s as u32).collect();
         // The start states an outcome into a reset state is expanded into.
@@ -1118,66 +1248,81 @@ impl MdpBuilder {
                 Err(e) => return Err(e.clone()),
             }
         };
-        let width = |o: &Staged| if self.reset[o.next as usize] { reset_to.len() as u64 } else { 1 };
-        let mut offsets = vec![0u64; pairs + 1];
-        for o in &self.outcomes {
-            offsets[o.sa + 1] += width(o);
-        }
-        for i in 0..pairs {
-            offsets[i + 1] += offsets[i];
-        }
-        let n = offsets[pairs] as usize;
-        let mut next = Vec::with_capacity(n);
-        let mut prob = Vec::with_capacity(n);
-        let mut reward = Vec::with_capacity(n);
-        let mut percept = Vec::with_capacity(if uses_percepts { n } else { 0 });
-        let with_texts = self.texts.len() > 1;
-        let mut text_ids = Vec::with_capacity(if with_texts { n } else { 0 });
-        // Texts are numbered in the order the model's outcomes first use them.
-        let mut texts = vec![String::new()];
-        let mut renumber: Vec<Option<u32>> = vec![None; self.texts.len()];
-        renumber[0] = Some(0);
-        let mut reset_groups = Vec::new();
-        let count = self.outcomes.len();
-        for k in 0..count {
-            let o = &self.outcomes[order.as_ref().map_or(k, |v| v[k])];
-            let to_next = o.next as usize;
-            let entry = self.state_reward.as_ref().map_or(0.0, |r| r[to_next]);
-            let id = *renumber[o.text as usize].get_or_insert_with(|| {
-                texts.push(self.texts[o.text as usize].clone());
-                (texts.len() - 1) as u32
-            });
-            let first = next.len() as u64;
-            let mut push = |to: usize, p: f64| {
-                let mut word = to as u32;
-                if o.terminates || self.terminal[to] {
-                    word |= DONE_BIT;
-                }
-                next.push(word);
-                prob.push(p);
-                reward.push(o.reward + entry);
-                if uses_percepts {
-                    percept.push(if o.percept == NO_PERCEPT { o.next } else { o.percept });
-                }
-                if with_texts {
-                    text_ids.push(id);
-                }
-            };
-            if self.reset[to_next] {
-                reset_groups.push(ResetGroup {
-                    first,
-                    len: reset_to.len() as u32,
-                    reset: o.next,
-                    prob: o.prob,
-                    terminates: o.terminates,
-                });
-                for &(st, ps) in reset_to {
-                    push(st as usize, o.prob * ps);
-                }
-            } else {
-                push(to_next, o.prob);
+        let width = |to: u32| if self.reset[to as usize] { reset_to.len() as u64 } else { 1 };
+        if !reset.is_empty() {
+            let (mut stored, mut lo) = (0u64, 0usize);
+            for sa in 0..pairs {
+                let hi = offsets[sa + 1] as usize;
+                stored += next[lo..hi].iter().map(|&to| width(to)).sum::<u64>();
+                offsets[sa + 1] = stored;
+                lo = hi;
             }
         }
+        // Texts are numbered in the order the model's outcomes first use them.
+        let with_texts = text.is_some();
+        let mut text_ids = text.unwrap_or_default();
+        let mut renumber: Vec<Option<u32>> = vec![None; texts.len()];
+        renumber[0] = Some(0);
+        let mut kept = vec![String::new()];
+        for id in text_ids.iter_mut() {
+            *id = *renumber[*id as usize].get_or_insert_with(|| {
+                kept.push(std::mem::take(&mut texts[*id as usize]));
+                (kept.len() - 1) as u32
+            });
+        }
+        drop(texts);
+        let mut reward = reward.unwrap_or_else(|| vec![0.0; count]);
+        let mut percept = match percept {
+            Some(p) => p,
+            None if names.uses_percepts => next.clone(),
+            None => Vec::new(),
+        };
+        let n = offsets[pairs] as usize;
+        next.resize(n, 0);
+        prob.resize(n, 0.0);
+        reward.resize(n, 0.0);
+        if names.uses_percepts {
+            percept.resize(n, 0);
+        }
+        if with_texts {
+            text_ids.resize(n, 0);
+        }
+        let mut reset_groups = Vec::new();
+        let mut end = n;
+        for k in (0..count).rev() {
+            let to_next = next[k];
+            let (p, terminates) = (prob[k], terminates.as_ref().is_some_and(|t| t[k]));
+            let r = reward[k] + self.state_reward.as_ref().map_or(0.0, |sr| sr[to_next as usize]);
+            let (pc, t) = (percept.get(k).copied(), text_ids.get(k).copied());
+            let mut put = |i: usize, to: u32, p: f64| {
+                next[i] = if terminates || self.terminal[to as usize] { to | DONE_BIT } else { to };
+                prob[i] = p;
+                reward[i] = r;
+                if let Some(pc) = pc {
+                    percept[i] = pc;
+                }
+                if let Some(t) = t {
+                    text_ids[i] = t;
+                }
+            };
+            if self.reset[to_next as usize] {
+                end -= reset_to.len();
+                for (j, &(st, ps)) in reset_to.iter().enumerate() {
+                    put(end + j, st, p * ps);
+                }
+                reset_groups.push(ResetGroup {
+                    first: end as u64,
+                    len: reset_to.len() as u32,
+                    reset: to_next,
+                    prob: p,
+                    terminates,
+                });
+            } else {
+                end -= 1;
+                put(end, to_next, p);
+            }
+        }
+        reset_groups.reverse();
         let mut pair_reward = vec![0.0; pairs];
         let mut constant = true;
         for sa in 0..pairs {
@@ -1194,6 +1339,7 @@ impl MdpBuilder {
             }
         }
         let start = start?;
+        let Names { state_names, action_names, percept_names, uses_percepts, .. } = names;
         let mdp = Mdp {
             name: self.name.clone(),
             num_states: ns,
@@ -1208,7 +1354,7 @@ impl MdpBuilder {
             outcome_reward: if constant { None } else { Some(reward) },
             percept: if uses_percepts { Some(percept) } else { None },
             text: if with_texts { Some(text_ids) } else { None },
-            texts,
+            texts: kept,
             terminal: self.terminal.clone(),
             start,
             discount: self.discount,

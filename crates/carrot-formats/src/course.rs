@@ -87,13 +87,15 @@
 //! error lists every missing pair); numbers must be finite; indices must be in
 //! range of the declarations; a state has at most one reward row.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, RewardTiming, MAX_STATES};
+use carrot_core::{Mdp, MdpBuilder, OutcomeColumns, RewardTiming, MAX_STATES};
 
 use crate::error::{quoted, ErrorKind, FormatError};
+use crate::limits::{Limits, COURSE_BYTES_CEILING, MAX_COURSE_BYTES};
+use crate::registry::ReadOptions;
 
 /// The discount of a course file that declares none.
 pub const DEFAULT_DISCOUNT: f64 = 0.9;
@@ -108,27 +110,25 @@ pub(crate) const MAX_LISTED_PAIRS: usize = 200;
 /// `name` is the file name used in error messages; its stem names the model
 /// unless the file declares `name:`.
 pub fn parse_course(text: &str, name: &str) -> Result<Mdp, FormatError> {
-    parse_course_with(text, name, &[])
+    parse_course_with(text, name, &ReadOptions::default())
 }
 
 /// The name errors give to the states of `--terminal`, read as a declaration.
 pub const TERMINAL_OPTION: &str = "--terminal";
 
-/// [`parse_course`], with `terminal` (names or indices, from `--terminal`)
-/// read as a `terminal:` declaration of its own: a file that declares
-/// `terminal:` too is an error (the declaration is given twice).
-pub fn parse_course_with(text: &str, name: &str, terminal: &[String]) -> Result<Mdp, FormatError> {
-    let mut st = Staging::default();
+/// [`parse_course`], with the caps of `opts` (a text longer than
+/// [`MAX_COURSE_BYTES`] is refused) and its `terminal` states (names or
+/// indices, from `--terminal`) read as a `terminal:` declaration of their
+/// own: a file that declares `terminal:` too is an error (the declaration is
+/// given twice).
+pub fn parse_course_with(text: &str, name: &str, opts: &ReadOptions) -> Result<Mdp, FormatError> {
+    let terminal = terminal_text(&opts.terminal);
+    let mut st = Staging::new(&opts.limits);
     st.read(0, name, text, Allow::Both)?;
-    let option = declare_terminal(&mut st, 1, terminal)?;
-    st.finish(&[name, option])
-}
-
-fn declare_terminal(st: &mut Staging, file: usize, terminal: &[String]) -> Result<&'static str, FormatError> {
-    if !terminal.is_empty() {
-        st.read(file, TERMINAL_OPTION, &format!("terminal: {}\n", terminal.join(" ")), Allow::Both)?;
+    if let Some(t) = &terminal {
+        st.read(1, TERMINAL_OPTION, t, Allow::Both)?;
     }
-    Ok(TERMINAL_OPTION)
+    st.finish()
 }
 
 /// Parses a model given as two files: transition rows (and declarations) in
@@ -140,22 +140,25 @@ pub fn parse_course_files(
     rewards_text: &str,
     rewards_name: &str,
 ) -> Result<Mdp, FormatError> {
-    parse_course_files_with(transitions_text, transitions_name, rewards_text, rewards_name, &[])
+    parse_course_files_with(transitions_text, transitions_name, rewards_text, rewards_name, &ReadOptions::default())
 }
 
-/// [`parse_course_files`], with `terminal` read as in [`parse_course_with`].
+/// [`parse_course_files`], with the caps and `terminal` states of `opts`, as in [`parse_course_with`].
 pub fn parse_course_files_with(
     transitions_text: &str,
     transitions_name: &str,
     rewards_text: &str,
     rewards_name: &str,
-    terminal: &[String],
+    opts: &ReadOptions,
 ) -> Result<Mdp, FormatError> {
-    let mut st = Staging::default();
+    let terminal = terminal_text(&opts.terminal);
+    let mut st = Staging::new(&opts.limits);
     st.read(0, transitions_name, transitions_text, Allow::Transitions)?;
     st.read(1, rewards_name, rewards_text, Allow::Rewards)?;
-    let option = declare_terminal(&mut st, 2, terminal)?;
-    st.finish(&[transitions_name, rewards_name, option])
+    if let Some(t) = &terminal {
+        st.read(2, TERMINAL_OPTION, t, Allow::Both)?;
+    }
+    st.finish()
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -173,28 +176,24 @@ struct Loc {
     col: usize,
 }
 
-/// A state, action or percept as written: an index or a name. An index
-/// written in its plain form (`12`) keeps no text of its own (most rows of
-/// large files are such indices, so this saves one allocation per field).
-#[derive(Clone, Debug)]
-struct Ref {
-    text: String,
-    index: Option<usize>,
-    loc: Loc,
-}
+/// A state, action or percept as staged, in a `u32`: an index (below
+/// [`MAX_STATES`], which is below `2^31`), or, with [`NAME_BIT`] set, the
+/// number of a name in [`Staging::symbols`] (names may be declared after
+/// they are used, so they are resolved at the end).
+type RefId = u32;
 
-impl Ref {
-    fn new(written: &str, index: Option<usize>, loc: Loc) -> Ref {
-        let plain = index.is_some_and(|i| i.to_string() == written);
-        Ref { text: if plain { String::new() } else { written.to_string() }, index, loc }
-    }
-    /// The reference as written.
-    fn text(&self) -> std::borrow::Cow<'_, str> {
-        match self.index {
-            Some(i) if self.text.is_empty() => std::borrow::Cow::Owned(i.to_string()),
-            _ => std::borrow::Cow::Borrowed(&self.text),
-        }
-    }
+/// The bit of a [`RefId`] that makes it a name.
+const NAME_BIT: u32 = 1 << 31;
+
+/// A name not declared for the kind looked up.
+const UNDECLARED: u32 = u32::MAX;
+
+/// A reference in a declaration (`terminal:`, `reset:`, `start:`), as written.
+#[derive(Clone, Copy, Debug)]
+struct Ref<'a> {
+    id: RefId,
+    text: &'a str,
+    loc: Loc,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -221,19 +220,54 @@ impl Kind {
     }
 }
 
-struct TransitionRow {
-    state: Ref,
-    action: Ref,
-    next: Ref,
-    percept: Option<Ref>,
-    prob: f64,
-    prob_loc: Loc,
-    text: String,
+/// The transition rows, one column per field: 28 bytes a row (32 with
+/// percepts), no allocation of its own. Where a field was written (its
+/// column, its text) is found again from the line when an error needs it.
+#[derive(Default)]
+struct Rows {
+    state: Vec<RefId>,
+    action: Vec<RefId>,
+    next: Vec<RefId>,
+    /// Empty when the rows give `-` for the percept.
+    percept: Vec<RefId>,
+    prob: Vec<f64>,
+    /// The output text, an index into [`Staging::texts`].
+    text: Vec<u32>,
+    line: Vec<u32>,
 }
 
+/// The kinds of the references of a transition row, in field order.
+const ROW_KINDS: [Kind; 4] = [Kind::State, Kind::Action, Kind::State, Kind::Percept];
+
+impl Rows {
+    /// The columns of references, in field order ([`ROW_KINDS`]).
+    fn refs(&self) -> [&Vec<RefId>; 4] {
+        [&self.state, &self.action, &self.next, &self.percept]
+    }
+    fn refs_mut(&mut self) -> [&mut Vec<RefId>; 4] {
+        [&mut self.state, &mut self.action, &mut self.next, &mut self.percept]
+    }
+    fn len(&self) -> usize {
+        self.state.len()
+    }
+    fn reserve(&mut self, n: usize) {
+        self.state.reserve(n);
+        self.action.reserve(n);
+        self.next.reserve(n);
+        self.prob.reserve(n);
+        self.text.reserve(n);
+        self.line.reserve(n);
+    }
+}
+
+/// The fields of a transition row (`state action next-state percept probability`).
+const ROW_FIELDS: usize = 5;
+
 struct RewardRow {
-    state: Ref,
+    state: RefId,
     reward: f64,
+    file: u32,
+    line: u32,
 }
 
 struct Decl<T> {
@@ -242,27 +276,64 @@ struct Decl<T> {
 }
 
 /// Start states as written, each with its probability if one was given.
-type StartList = Vec<(Ref, Option<f64>)>;
+type StartList<'a> = Vec<(Ref<'a>, Option<f64>)>;
 
-#[derive(Default)]
-struct Staging {
+/// Strings staged once each, numbered in the order first seen.
+struct Interned<'a> {
+    list: Vec<&'a str>,
+    index: HashMap<&'a str, u32>,
+}
+
+impl<'a> Interned<'a> {
+    fn new(first: &[&'a str]) -> Interned<'a> {
+        let mut t = Interned { list: Vec::new(), index: HashMap::new() };
+        for s in first {
+            t.id(s);
+        }
+        t
+    }
+    fn id(&mut self, s: &'a str) -> u32 {
+        if let Some(&i) = self.index.get(s) {
+            return i;
+        }
+        let i = self.list.len() as u32;
+        self.list.push(s);
+        self.index.insert(s, i);
+        i
+    }
+}
+
+struct Staging<'a> {
+    /// [`MAX_COURSE_BYTES`] in force.
+    max_bytes: usize,
     names: [Option<Decl<Vec<String>>>; 3],
-    terminal: Option<Decl<Vec<Ref>>>,
-    reset: Option<Decl<Vec<Ref>>>,
-    start: Option<Decl<StartList>>,
+    terminal: Option<Decl<Vec<Ref<'a>>>>,
+    reset: Option<Decl<Vec<Ref<'a>>>>,
+    start: Option<Decl<StartList<'a>>>,
     discount: Option<Decl<f64>>,
     max_steps: Option<Decl<u32>>,
     reward_paid: Option<Decl<RewardTiming>>,
     model_name: Option<Decl<String>>,
-    transitions: Vec<TransitionRow>,
+    rows: Rows,
     rewards: Vec<RewardRow>,
-    /// The names of the files read so far.
-    files: Vec<String>,
+    /// The names of the files read so far, their texts, and the first row of each.
+    files: Vec<&'a str>,
+    sources: Vec<&'a str>,
+    first_row: Vec<usize>,
+    /// The names written in rows and declarations.
+    symbols: Interned<'a>,
+    /// The output texts, `""` first; the last one seen, to skip the lookup
+    /// for rows that repeat it.
+    texts: Interned<'a>,
+    last_text: (&'a str, u32),
+    /// The largest index written, per kind.
+    max_index: [Option<u32>; 3],
     /// Whether rows give percepts (`Some(true)`), `-` (`Some(false)`), or no row yet.
     with_percepts: Option<bool>,
 }
 
 /// One whitespace-separated field of a line.
+#[derive(Clone, Copy, Default)]
 struct Field<'a> {
     text: &'a str,
     col: usize,
@@ -285,6 +356,42 @@ fn fields(line: &str) -> Vec<Field<'_>> {
         out.push(Field { text: &line[b..], col: sc + 1, end: line.len() });
     }
     out
+}
+
+/// The first fields of a row, split without allocating: the byte scanner
+/// behind [`fields`] for the common line, whose fields are ASCII.
+struct RowFields<'a> {
+    fields: [Field<'a>; ROW_FIELDS],
+    /// How many: 2 is a whole line of 2 fields, [`ROW_FIELDS`] is at least as many.
+    count: usize,
+}
+
+/// [`fields`], up to the fifth, for a line whose first fields are ASCII
+/// (`None` for any other: [`fields`] splits it as Unicode says). Columns
+/// are then byte offsets.
+fn row_fields(line: &str) -> Option<RowFields<'_>> {
+    // `char::is_whitespace` on ASCII: tab, line feed, vertical tab, form feed, carriage return, space.
+    let space = |b: u8| b == b' ' || (b'\t'..=b'\r').contains(&b);
+    let b = line.as_bytes();
+    let mut out = RowFields { fields: [Field::default(); ROW_FIELDS], count: 0 };
+    let mut i = 0;
+    loop {
+        while i < b.len() && space(b[i]) {
+            i += 1;
+        }
+        if i == b.len() || out.count == ROW_FIELDS {
+            return Some(out);
+        }
+        let start = i;
+        while i < b.len() && !space(b[i]) {
+            if !b[i].is_ascii() {
+                return None;
+            }
+            i += 1;
+        }
+        out.fields[out.count] = Field { text: &line[start..i], col: start + 1, end: i };
+        out.count += 1;
+    }
 }
 
 /// The declaration key of a line (`states` in `states: a b`), and the byte
@@ -311,23 +418,6 @@ fn col_of(line: &str, byte: usize) -> usize {
     line[..byte.min(line.len())].chars().count() + 1
 }
 
-fn parse_ref(f: &Field<'_>, file: usize, line: usize, what: Kind, names: &str) -> Result<Ref, FormatError> {
-    let loc = Loc { file, line, col: f.col };
-    if f.text.bytes().all(|b| b.is_ascii_digit()) {
-        return match f.text.parse::<usize>() {
-            Ok(i) if i < MAX_STATES => Ok(Ref::new(f.text, Some(i), loc)),
-            _ => Err(FormatError::expected(
-                names,
-                line,
-                f.col,
-                &format!("a {} index below {MAX_STATES}", what.word()),
-                &quoted(f.text),
-            )),
-        };
-    }
-    Ok(Ref::new(f.text, None, loc))
-}
-
 fn parse_number(f: &Field<'_>, file: &str, line: usize, what: &str) -> Result<f64, FormatError> {
     match f.text.parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
@@ -336,9 +426,149 @@ fn parse_number(f: &Field<'_>, file: &str, line: usize, what: &str) -> Result<f6
     }
 }
 
-impl Staging {
-    fn read(&mut self, file: usize, name: &str, text: &str, allow: Allow) -> Result<(), FormatError> {
-        self.files.push(name.to_string());
+/// Why a reference names no state (action, percept) of the model.
+#[derive(Clone, Copy)]
+enum Unresolved {
+    /// An index past the count.
+    OutOfRange,
+    /// A name the kind's declaration does not list.
+    Unknown,
+    /// A name, and the kind has no declaration.
+    Undeclared,
+}
+
+/// What references resolve against: the count of each kind, and, per
+/// declared kind, the index of each staged name ([`UNDECLARED`] if none).
+struct Resolver {
+    counts: [usize; 3],
+    lookups: [Option<Vec<u32>>; 3],
+    decl_lines: [usize; 3],
+}
+
+impl Resolver {
+    fn index(&self, id: RefId, k: Kind) -> Result<u32, Unresolved> {
+        let k = k as usize;
+        if id & NAME_BIT == 0 {
+            return if (id as usize) < self.counts[k] { Ok(id) } else { Err(Unresolved::OutOfRange) };
+        }
+        match &self.lookups[k] {
+            Some(v) => match v[(id & !NAME_BIT) as usize] {
+                UNDECLARED => Err(Unresolved::Unknown),
+                i => Ok(i),
+            },
+            None => Err(Unresolved::Undeclared),
+        }
+    }
+
+    /// The error for a reference written `text` at `file:line:col`.
+    fn error(&self, u: Unresolved, k: Kind, file: &str, line: usize, col: usize, text: &str) -> FormatError {
+        match u {
+            Unresolved::OutOfRange => FormatError::invalid(
+                file,
+                line,
+                col,
+                format!(
+                    "expected a {} index in 0..{} ({} {} declared on line {}), found {text}",
+                    k.word(),
+                    self.counts[k as usize],
+                    self.counts[k as usize],
+                    k.key(),
+                    self.decl_lines[k as usize],
+                ),
+            ),
+            Unresolved::Unknown => FormatError::invalid(
+                file,
+                line,
+                col,
+                format!("expected a {} index or a name declared in `{}:`, found {}", k.word(), k.key(), quoted(text)),
+            ),
+            Unresolved::Undeclared => FormatError::expected(
+                file,
+                line,
+                col,
+                &format!("a {} index (a 0-based integer; names need a `{}:` declaration)", k.word(), k.key()),
+                &quoted(text),
+            ),
+        }
+    }
+
+    /// A reference of a declaration, resolved.
+    fn resolve(&self, r: &Ref<'_>, k: Kind, files: &[&str]) -> Result<usize, FormatError> {
+        self.index(r.id, k)
+            .map(|i| i as usize)
+            .map_err(|u| self.error(u, k, files[r.loc.file], r.loc.line, r.loc.col, r.text))
+    }
+}
+
+/// The text of a file for [`Staging::read`] that declares `--terminal`.
+fn terminal_text(terminal: &[String]) -> Option<String> {
+    (!terminal.is_empty()).then(|| format!("terminal: {}\n", terminal.join(" ")))
+}
+
+impl<'a> Staging<'a> {
+    fn new(limits: &Limits) -> Staging<'a> {
+        Staging {
+            max_bytes: limits.course_bytes,
+            names: [None, None, None],
+            terminal: None,
+            reset: None,
+            start: None,
+            discount: None,
+            max_steps: None,
+            reward_paid: None,
+            model_name: None,
+            rows: Rows::default(),
+            rewards: Vec::new(),
+            files: Vec::new(),
+            sources: Vec::new(),
+            first_row: Vec::new(),
+            symbols: Interned::new(&[]),
+            texts: Interned::new(&[""]),
+            last_text: ("", 0),
+            max_index: [None; 3],
+            with_percepts: None,
+        }
+    }
+
+    /// A state, action or percept field: an index (a field made only of
+    /// digits), or a name, numbered among the names staged.
+    fn reference(&mut self, f: &Field<'a>, file: &str, line: usize, what: Kind) -> Result<RefId, FormatError> {
+        let mut index = 0usize;
+        for &c in f.text.as_bytes() {
+            if !c.is_ascii_digit() {
+                return Ok(NAME_BIT | self.symbols.id(f.text));
+            }
+            index = index.saturating_mul(10).saturating_add(usize::from(c - b'0'));
+        }
+        if index >= MAX_STATES {
+            return Err(FormatError::expected(
+                file,
+                line,
+                f.col,
+                &format!("a {} index below {MAX_STATES}", what.word()),
+                &quoted(f.text),
+            ));
+        }
+        let id = index as u32;
+        let m = &mut self.max_index[what as usize];
+        *m = Some(m.map_or(id, |m| m.max(id)));
+        Ok(id)
+    }
+
+    fn declared(&mut self, f: &Field<'a>, file_index: usize, file: &str, line: usize) -> Result<Ref<'a>, FormatError> {
+        let id = self.reference(f, file, line, Kind::State)?;
+        Ok(Ref { id, text: f.text, loc: Loc { file: file_index, line, col: f.col } })
+    }
+
+    fn read(&mut self, file: usize, name: &'a str, text: &'a str, allow: Allow) -> Result<(), FormatError> {
+        MAX_COURSE_BYTES.check_against(text.len(), self.max_bytes.min(COURSE_BYTES_CEILING), name)?;
+        self.files.push(name);
+        self.sources.push(text);
+        self.first_row.push(self.rows.len());
+        if allow != Allow::Rewards {
+            // At most one row a line: the columns are sized once.
+            self.rows.reserve(text.bytes().filter(|&b| b == b'\n').count() + 1);
+        }
         for (i, raw) in text.split('\n').enumerate() {
             let line_no = i + 1;
             let line = raw.strip_suffix('\r').unwrap_or(raw);
@@ -350,54 +580,27 @@ impl Staging {
                 self.declaration(file, name, line, line_no, key, after)?;
                 continue;
             }
-            let fs = fields(line);
+            let split = row_fields(line);
+            let all;
+            let fs: &[Field<'a>] = match &split {
+                Some(r) => &r.fields[..r.count],
+                None => {
+                    all = fields(line);
+                    &all
+                }
+            };
             match fs.len() {
                 2 if allow != Allow::Transitions => {
-                    let state = parse_ref(&fs[0], file, line_no, Kind::State, name)?;
+                    let state = self.reference(&fs[0], name, line_no, Kind::State)?;
                     let reward = parse_number(&fs[1], name, line_no, "reward")?;
-                    self.rewards.push(RewardRow { state, reward });
+                    self.rewards.push(RewardRow { state, reward, file: file as u32, line: line_no as u32 });
                 }
-                n if n >= 5 && allow != Allow::Rewards => {
-                    let state = parse_ref(&fs[0], file, line_no, Kind::State, name)?;
-                    let action = parse_ref(&fs[1], file, line_no, Kind::Action, name)?;
-                    let next = parse_ref(&fs[2], file, line_no, Kind::State, name)?;
-                    let has = fs[3].text != "-";
-                    match self.with_percepts {
-                        Some(prev) if prev != has => {
-                            let (e, f) = if prev {
-                                ("a percept, as in the rows before", quoted(fs[3].text))
-                            } else {
-                                ("\"-\" (no percept), as in the rows before", quoted(fs[3].text))
-                            };
-                            return Err(FormatError::expected(name, line_no, fs[3].col, e, &f));
-                        }
-                        _ => self.with_percepts = Some(has),
-                    }
-                    let percept = if has { Some(parse_ref(&fs[3], file, line_no, Kind::Percept, name)?) } else { None };
-                    let prob = match fs[4].text.parse::<f64>() {
-                        Ok(p) if (0.0..=1.0).contains(&p) => p,
-                        _ => {
-                            return Err(FormatError::expected(
-                                name,
-                                line_no,
-                                fs[4].col,
-                                "a probability (a number in [0, 1])",
-                                &quoted(fs[4].text),
-                            ))
-                        }
-                    };
-                    let text = line[fs[4].end..].trim().to_string();
-                    self.transitions.push(TransitionRow {
-                        state,
-                        action,
-                        next,
-                        percept,
-                        prob,
-                        prob_loc: Loc { file, line: line_no, col: fs[4].col },
-                        text,
-                    });
+                n if n >= ROW_FIELDS && allow != Allow::Rewards => {
+                    self.transition(name, line, line_no, &fs[..ROW_FIELDS])?
                 }
-                n => {
+                _ => {
+                    let all = fields(line);
+                    let n = all.len();
                     let expected = match allow {
                         Allow::Both => {
                             "a reward row `state reward` (2 fields) or a transition row \
@@ -408,7 +611,7 @@ impl Staging {
                         }
                         Allow::Rewards => "a reward row `state reward` (2 fields)",
                     };
-                    let col = fs.first().map_or(1, |f| f.col);
+                    let col = all.first().map_or(1, |f| f.col);
                     return Err(FormatError::expected(
                         name,
                         line_no,
@@ -422,11 +625,90 @@ impl Staging {
         Ok(())
     }
 
+    /// Stages the transition row `line`, whose first fields are `fs`.
+    fn transition(&mut self, name: &str, line: &'a str, line_no: usize, fs: &[Field<'a>]) -> Result<(), FormatError> {
+        let state = self.reference(&fs[0], name, line_no, Kind::State)?;
+        let action = self.reference(&fs[1], name, line_no, Kind::Action)?;
+        let next = self.reference(&fs[2], name, line_no, Kind::State)?;
+        let has = fs[3].text != "-";
+        match self.with_percepts {
+            Some(prev) if prev != has => {
+                let (e, f) = if prev {
+                    ("a percept, as in the rows before", quoted(fs[3].text))
+                } else {
+                    ("\"-\" (no percept), as in the rows before", quoted(fs[3].text))
+                };
+                return Err(FormatError::expected(name, line_no, fs[3].col, e, &f));
+            }
+            Some(_) => {}
+            None => {
+                self.with_percepts = Some(has);
+                if has {
+                    self.rows.percept.reserve(self.rows.state.capacity());
+                }
+            }
+        }
+        if has {
+            let p = self.reference(&fs[3], name, line_no, Kind::Percept)?;
+            self.rows.percept.push(p);
+        }
+        let prob = match fs[4].text.parse::<f64>() {
+            Ok(p) if (0.0..=1.0).contains(&p) => p,
+            _ => {
+                return Err(FormatError::expected(
+                    name,
+                    line_no,
+                    fs[4].col,
+                    "a probability (a number in [0, 1])",
+                    &quoted(fs[4].text),
+                ))
+            }
+        };
+        let text = line[fs[4].end..].trim();
+        let text = match text {
+            "" => 0,
+            t if t == self.last_text.0 => self.last_text.1,
+            t => {
+                let id = self.texts.id(t);
+                self.last_text = (t, id);
+                id
+            }
+        };
+        let rows = &mut self.rows;
+        rows.state.push(state);
+        rows.action.push(action);
+        rows.next.push(next);
+        rows.prob.push(prob);
+        rows.text.push(text);
+        rows.line.push(line_no as u32);
+        Ok(())
+    }
+
+    /// The line `line` of file `file`, as [`Staging::read`] split it.
+    fn line_of(&self, file: usize, line: u32) -> &'a str {
+        let raw = self.sources[file].split('\n').nth(line as usize - 1).unwrap_or("");
+        raw.strip_suffix('\r').unwrap_or(raw)
+    }
+
+    /// Field `field` of transition row `i`, as written: its file, line, column and text.
+    fn row_field(&self, i: usize, field: usize) -> (usize, usize, usize, &'a str) {
+        let file = self.first_row.partition_point(|&f| f <= i) - 1;
+        let line = self.rows.line[i];
+        let f = fields(self.line_of(file, line)).get(field).copied().unwrap_or_default();
+        (file, line as usize, f.col, f.text)
+    }
+
+    /// The state of reward row `r`, as written: its file, line, column and text.
+    fn reward_field(&self, r: &RewardRow) -> (usize, usize, usize, &'a str) {
+        let f = fields(self.line_of(r.file as usize, r.line)).first().copied().unwrap_or_default();
+        (r.file as usize, r.line as usize, f.col, f.text)
+    }
+
     fn declaration(
         &mut self,
         file: usize,
         name: &str,
-        line: &str,
+        line: &'a str,
         line_no: usize,
         key: &str,
         after: usize,
@@ -449,7 +731,7 @@ impl Staging {
                     format!(
                         "`{key}:` is declared twice (first on line {} of {})",
                         p.line,
-                        files.get(p.file).map_or(name, |f| f.as_str())
+                        files.get(p.file).copied().unwrap_or(name)
                     ),
                 )),
                 None => Ok(()),
@@ -503,7 +785,7 @@ impl Staging {
                 need_some("terminal states")?;
                 let refs = value_fields
                     .iter()
-                    .map(|f| parse_ref(f, file, line_no, Kind::State, name))
+                    .map(|f| self.declared(f, file, name, line_no))
                     .collect::<Result<Vec<_>, _>>()?;
                 self.terminal = Some(Decl { value: refs, loc });
             }
@@ -512,7 +794,7 @@ impl Staging {
                 need_some("reset states")?;
                 let refs = value_fields
                     .iter()
-                    .map(|f| parse_ref(f, file, line_no, Kind::State, name))
+                    .map(|f| self.declared(f, file, name, line_no))
                     .collect::<Result<Vec<_>, _>>()?;
                 self.reset = Some(Decl { value: refs, loc });
             }
@@ -537,7 +819,7 @@ impl Staging {
                     }
                     weighted = Some(prob.is_some());
                     let sf = Field { text: state_text, col: f.col, end: f.end };
-                    let r = parse_ref(&sf, file, line_no, Kind::State, name)?;
+                    let r = self.declared(&sf, file, name, line_no)?;
                     let p = match prob {
                         None => None,
                         Some(p) => {
@@ -617,105 +899,48 @@ impl Staging {
         Ok(())
     }
 
-    /// Every reference of one kind, in no particular order.
-    fn refs(&self, k: Kind) -> Vec<&Ref> {
-        let mut v: Vec<&Ref> = Vec::new();
-        match k {
-            Kind::State => {
-                for t in &self.transitions {
-                    v.push(&t.state);
-                    v.push(&t.next);
-                }
-                v.extend(self.rewards.iter().map(|r| &r.state));
-                for d in [&self.terminal, &self.reset].into_iter().flatten() {
-                    v.extend(d.value.iter());
-                }
-                if let Some(d) = &self.start {
-                    v.extend(d.value.iter().map(|(r, _)| r));
-                }
-            }
-            Kind::Action => v.extend(self.transitions.iter().map(|t| &t.action)),
-            Kind::Percept => v.extend(self.transitions.iter().filter_map(|t| t.percept.as_ref())),
-        }
-        v
+    /// The error of row `i`'s field `field` (0 state, 1 action, 2 next state, 3 percept).
+    fn row_error(&self, res: &Resolver, u: Unresolved, k: Kind, i: usize, field: usize) -> FormatError {
+        let (file, line, col, text) = self.row_field(i, field);
+        res.error(u, k, self.files[file], line, col, text)
     }
 
-    fn count(&self, k: Kind) -> usize {
-        match &self.names[k as usize] {
+    fn finish(mut self) -> Result<Mdp, FormatError> {
+        let kinds = [Kind::State, Kind::Action, Kind::Percept];
+        let counts = kinds.map(|k| match &self.names[k as usize] {
             Some(d) => d.value.len(),
-            None => self.refs(k).iter().filter_map(|r| r.index).max().map_or(0, |m| m + 1),
-        }
-    }
-
-    fn finish(self, files: &[&str]) -> Result<Mdp, FormatError> {
-        let counts = [self.count(Kind::State), self.count(Kind::Action), self.count(Kind::Percept)];
-        let lookups: Vec<Option<HashMap<&str, usize>>> = self
-            .names
-            .iter()
-            .map(|d| d.as_ref().map(|d| d.value.iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect()))
-            .collect();
+            None => self.max_index[k as usize].map_or(0, |m| m as usize + 1),
+        });
+        let lookups = kinds.map(|k| {
+            self.names[k as usize].as_ref().map(|d| {
+                let map: HashMap<&str, u32> = d.value.iter().enumerate().map(|(i, n)| (n.as_str(), i as u32)).collect();
+                self.symbols.list.iter().map(|s| map.get(s).copied().unwrap_or(UNDECLARED)).collect()
+            })
+        });
+        let decl_lines = kinds.map(|k| self.names[k as usize].as_ref().map_or(0, |d| d.loc.line));
+        let res = Resolver { counts, lookups, decl_lines };
+        let files = self.files.clone();
         if self.names[Kind::Percept as usize].is_none() && counts[2] > MAX_UNDECLARED_PERCEPTS {
-            let r = self.refs(Kind::Percept).into_iter().max_by_key(|r| r.index).cloned();
-            if let Some(r) = r {
+            // the last row that gives the largest percept
+            let max = self.max_index[Kind::Percept as usize].unwrap_or(0);
+            if let Some(i) = self.rows.percept.iter().rposition(|&p| p == max) {
+                let (file, line, col, text) = self.row_field(i, 3);
                 return Err(FormatError::expected(
-                    files[r.loc.file],
-                    r.loc.line,
-                    r.loc.col,
+                    files[file],
+                    line,
+                    col,
                     &format!("a percept index below {MAX_UNDECLARED_PERCEPTS} (or a `percepts:` declaration)"),
-                    &quoted(&r.text()),
+                    &quoted(text),
                 ));
             }
         }
-        let resolve = |r: &Ref, k: Kind| -> Result<usize, FormatError> {
-            let file = files[r.loc.file];
-            let decl = self.names[k as usize].as_ref();
-            match (r.index, &lookups[k as usize]) {
-                (Some(i), _) if i < counts[k as usize] => Ok(i),
-                (Some(_), _) => {
-                    let d = decl.map_or(0, |d| d.loc.line);
-                    Err(FormatError::invalid(
-                        file,
-                        r.loc.line,
-                        r.loc.col,
-                        format!(
-                            "expected a {} index in 0..{} ({} {} declared on line {d}), found {}",
-                            k.word(),
-                            counts[k as usize],
-                            counts[k as usize],
-                            k.key(),
-                            r.text()
-                        ),
-                    ))
-                }
-                (None, Some(map)) => map.get(&*r.text()).copied().ok_or_else(|| {
-                    FormatError::invalid(
-                        file,
-                        r.loc.line,
-                        r.loc.col,
-                        format!(
-                            "expected a {} index or a name declared in `{}:`, found {}",
-                            k.word(),
-                            k.key(),
-                            quoted(&r.text())
-                        ),
-                    )
-                }),
-                (None, None) => Err(FormatError::expected(
-                    file,
-                    r.loc.line,
-                    r.loc.col,
-                    &format!("a {} index (a 0-based integer; names need a `{}:` declaration)", k.word(), k.key()),
-                    &quoted(&r.text()),
-                )),
-            }
-        };
 
         let (ns, na) = (counts[0], counts[1]);
         // Terminal states.
         let mut terminal_line: HashMap<usize, usize> = HashMap::new();
         if let Some(d) = &self.terminal {
             for r in &d.value {
-                let s = resolve(r, Kind::State)?;
+                let s = res.resolve(r, Kind::State, &files)?;
                 terminal_line.insert(s, r.loc.line);
             }
         }
@@ -723,7 +948,7 @@ impl Staging {
         let mut reset_states = Vec::new();
         if let Some(d) = &self.reset {
             for r in &d.value {
-                let s = resolve(r, Kind::State)?;
+                let s = res.resolve(r, Kind::State, &files)?;
                 if let Some(l) = terminal_line.get(&s) {
                     return Err(FormatError::invalid(
                         files[r.loc.file],
@@ -732,78 +957,92 @@ impl Staging {
                         format!(
                             "state {} is declared terminal (line {l}); a reset state sends the agent back to the \
                              start and the episode goes on, so it cannot be terminal",
-                            r.text()
+                            r.text
                         ),
                     ));
                 }
                 reset_states.push(s);
             }
         }
-        // Transition rows, resolved in file order.
-        let mut rows = Vec::with_capacity(self.transitions.len());
-        let mut pairs: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
-        let mut first_of_pair: Vec<(usize, usize)> = Vec::new();
-        for (i, t) in self.transitions.iter().enumerate() {
-            let s = resolve(&t.state, Kind::State)?;
-            let a = resolve(&t.action, Kind::Action)?;
-            let n = resolve(&t.next, Kind::State)?;
-            let p = match &t.percept {
-                Some(r) => Some(resolve(r, Kind::Percept)?),
-                None => None,
-            };
-            if let Some(l) = terminal_line.get(&s) {
+        // Transition rows, resolved in file order, in place.
+        let n = self.rows.len();
+        let with_percepts = !self.rows.percept.is_empty();
+        let refs = if with_percepts { ROW_KINDS.len() } else { ROW_KINDS.len() - 1 };
+        for i in 0..n {
+            let mut got = [0u32; ROW_KINDS.len()];
+            for (f, &k) in ROW_KINDS.iter().enumerate().take(refs) {
+                got[f] = res.index(self.rows.refs()[f][i], k).map_err(|u| self.row_error(&res, u, k, i, f))?;
+            }
+            if let Some(l) = terminal_line.get(&(got[0] as usize)) {
+                let (file, line, col, text) = self.row_field(i, 0);
                 return Err(FormatError::invalid(
-                    files[t.state.loc.file],
-                    t.state.loc.line,
-                    t.state.loc.col,
+                    files[file],
+                    line,
+                    col,
                     format!(
-                        "state {} is declared terminal (line {l}), so no action is taken there; \
-                         expected no transition row from it",
-                        t.state.text()
+                        "state {text} is declared terminal (line {l}), so no action is taken there; \
+                         expected no transition row from it"
                     ),
                 ));
             }
-            rows.push((s, a, n, p));
-            let e = pairs.entry((s, a)).or_default();
-            if e.is_empty() {
-                first_of_pair.push((s, a));
+            for (column, v) in self.rows.refs_mut().into_iter().zip(got).take(refs) {
+                column[i] = v;
             }
-            e.push(i);
         }
-        // Sums, checked in the order pairs first appear.
-        for key in &first_of_pair {
-            let idx = &pairs[key];
-            let sum: f64 = idx.iter().map(|&i| self.transitions[i].prob).sum();
-            if (sum - 1.0).abs() > carrot_core::PROBABILITY_TOLERANCE {
-                let first = &self.transitions[idx[0]];
-                let lines: Vec<String> = idx.iter().map(|&i| self.transitions[i].prob_loc.line.to_string()).collect();
-                return Err(FormatError::invalid(
-                    files[first.prob_loc.file],
-                    first.prob_loc.line,
-                    first.prob_loc.col,
-                    format!(
-                        "the rows of state {}, action {} have probabilities summing to {sum}, expected 1 \
-                         (within 1e-9); the rows are on line{} {}",
-                        self.label(Kind::State, key.0),
-                        self.label(Kind::Action, key.1),
-                        if lines.len() == 1 { "" } else { "s" },
-                        lines.join(", ")
-                    ),
-                ));
+        // The rows in pair order (stable: a pair's rows keep their file order).
+        let rows = &self.rows;
+        let sa = |i: usize| u64::from(rows.state[i]) * na as u64 + u64::from(rows.action[i]);
+        let order: Option<Vec<u32>> = (!(1..n).all(|i| sa(i - 1) <= sa(i))).then(|| {
+            let mut v: Vec<u32> = (0..n as u32).collect();
+            v.sort_by_key(|&i| sa(i as usize));
+            v
+        });
+        let at = |k: usize| order.as_ref().map_or(k, |v| v[k] as usize);
+        // Sums: the error is the first pair, in the order pairs first appear, whose sum is off.
+        let mut present = 0usize;
+        let mut bad: Option<(usize, std::ops::Range<usize>, f64)> = None;
+        let mut k = 0;
+        while k < n {
+            let (k0, key) = (k, sa(at(k)));
+            while k < n && sa(at(k)) == key {
+                k += 1;
             }
+            present += 1;
+            let sum: f64 = (k0..k).map(|j| rows.prob[at(j)]).sum();
+            if (sum - 1.0).abs() > carrot_core::PROBABILITY_TOLERANCE && bad.as_ref().is_none_or(|b| at(k0) < b.0) {
+                bad = Some((at(k0), k0..k, sum));
+            }
+        }
+        if let Some((first, run, sum)) = bad {
+            let (file, line, col, _) = self.row_field(first, 4);
+            let lines: Vec<String> = run.map(|j| rows.line[at(j)].to_string()).collect();
+            return Err(FormatError::invalid(
+                files[file],
+                line,
+                col,
+                format!(
+                    "the rows of state {}, action {} have probabilities summing to {sum}, expected 1 \
+                     (within 1e-9); the rows are on line{} {}",
+                    self.label(Kind::State, rows.state[first] as usize),
+                    self.label(Kind::Action, rows.action[first] as usize),
+                    if lines.len() == 1 { "" } else { "s" },
+                    lines.join(", ")
+                ),
+            ));
         }
         // Missing pairs.
         let nonterminal = ns - terminal_line.len();
-        let present = pairs.len();
         let missing_total = (nonterminal as u128 * na as u128).saturating_sub(present as u128);
         if missing_total > 0 {
+            let mut keys: Vec<u64> = (0..n).map(|j| sa(at(j))).collect();
+            keys.dedup();
             let mut listed = Vec::new();
             'outer: for s in 0..ns {
                 if terminal_line.contains_key(&s) {
                     continue;
                 }
                 for a in 0..na {
-                    if !pairs.contains_key(&(s, a)) {
+                    if keys.binary_search(&(s as u64 * na as u64 + a as u64)).is_err() {
                         listed.push(format!("({}, {})", self.label(Kind::State, s), self.label(Kind::Action, a)));
                         if listed.len() >= MAX_LISTED_PAIRS {
                             break 'outer;
@@ -830,18 +1069,22 @@ impl Staging {
         }
         // Rewards.
         let mut given_rewards = Vec::with_capacity(self.rewards.len());
-        let mut reward_line: HashMap<usize, (usize, usize)> = HashMap::new();
+        let mut reward_line: HashMap<usize, (usize, usize)> = HashMap::with_capacity(self.rewards.len());
         for r in &self.rewards {
-            let s = resolve(&r.state, Kind::State)?;
+            let s = res.index(r.state, Kind::State).map_err(|u| {
+                let (file, line, col, text) = self.reward_field(r);
+                res.error(u, Kind::State, files[file], line, col, text)
+            })? as usize;
             if let Some((f, l)) = reward_line.get(&s) {
+                let (file, line, col, text) = self.reward_field(r);
                 return Err(FormatError::invalid(
-                    files[r.state.loc.file],
-                    r.state.loc.line,
-                    r.state.loc.col,
-                    format!("state {} already has a reward row (line {l} of {})", r.state.text(), files[*f]),
+                    files[file],
+                    line,
+                    col,
+                    format!("state {text} already has a reward row (line {l} of {})", files[*f]),
                 ));
             }
-            reward_line.insert(s, (r.state.loc.file, r.state.loc.line));
+            reward_line.insert(s, (r.file as usize, r.line as usize));
             given_rewards.push((s, r.reward));
         }
         // Start.
@@ -851,7 +1094,7 @@ impl Staging {
                 let mut v = Vec::new();
                 let n = d.value.len() as f64;
                 for (r, p) in &d.value {
-                    v.push((resolve(r, Kind::State)?, p.unwrap_or(1.0 / n)));
+                    v.push((res.resolve(r, Kind::State, &files)?, p.unwrap_or(1.0 / n)));
                 }
                 v
             }
@@ -863,6 +1106,29 @@ impl Staging {
         if ns == 0 || na == 0 {
             return Err(FormatError::model(files[0], None, carrot_core::ModelError::Empty { states: ns, actions: na }));
         }
+        // Every pair of a state not terminal has rows, so the pairs number
+        // at most the rows plus the terminal states' pairs.
+        let pairs = ns * na;
+        let mut offsets = vec![0u64; pairs + 1];
+        for i in 0..n {
+            offsets[sa(i) as usize + 1] += 1;
+        }
+        for i in 0..pairs {
+            offsets[i + 1] += offsets[i];
+        }
+        let columns = OutcomeColumns {
+            offsets,
+            next: (0..n).map(|k| rows.next[at(k)]).collect(),
+            prob: (0..n).map(|k| rows.prob[at(k)]).collect(),
+            reward: None,
+            percept: with_percepts.then(|| (0..n).map(|k| rows.percept[at(k)]).collect()),
+            text: (self.texts.list.len() > 1).then(|| (0..n).map(|k| rows.text[at(k)]).collect()),
+            texts: self.texts.list.iter().map(|t| t.to_string()).collect(),
+            terminates: None,
+        };
+        drop(order);
+        self.rows = Rows::default();
+
         let mut state_reward = vec![0.0; ns];
         for (s, r) in given_rewards {
             state_reward[s] = r;
@@ -878,12 +1144,12 @@ impl Staging {
             .reward_timing(self.reward_paid.as_ref().map_or(RewardTiming::OnEntering, |d| d.value))
             .start(start)
             .state_rewards(state_reward);
-        for (k, slot) in [Kind::State, Kind::Action, Kind::Percept].into_iter().zip(0..) {
-            if let Some(d) = &self.names[slot] {
+        for (k, slot) in kinds.into_iter().zip(0..) {
+            if let Some(d) = self.names[slot].take() {
                 match k {
-                    Kind::State => b.state_names(d.value.clone()),
-                    Kind::Action => b.action_names(d.value.clone()),
-                    Kind::Percept => b.percept_names(d.value.clone()),
+                    Kind::State => b.state_names(d.value),
+                    Kind::Action => b.action_names(d.value),
+                    Kind::Percept => b.percept_names(d.value),
                 };
             }
         }
@@ -893,13 +1159,8 @@ impl Staging {
         for &s in &reset_states {
             b.reset_state(s);
         }
-        for (t, &(s, a, n, p)) in self.transitions.iter().zip(&rows) {
-            let mut o = OutcomeSpec::new(n, t.prob, 0.0).text(t.text.clone());
-            o.percept = p;
-            b.outcome(s, a, o);
-        }
         let start_line = self.start.as_ref().map(|d| (d.loc.file, d.loc.line));
-        b.build().map_err(|e| match (&e, start_line) {
+        b.build_from_columns(columns).map_err(|e| match (&e, start_line) {
             (carrot_core::ModelError::StartDistribution(_), Some((f, l))) => FormatError::model(files[f], Some(l), e),
             _ => FormatError::model(files[0], None, e),
         })
@@ -1080,6 +1341,7 @@ pub fn write_course(mdp: &Mdp) -> Result<String, FormatError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use carrot_core::OutcomeSpec;
 
     /// The five transition rows and four reward rows given in the course text.
     const TEXT_ROWS: &str = "\

@@ -12,6 +12,7 @@
 //! |---|---|---|---|
 //! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
 //! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
+//! | [`MAX_COURSE_BYTES`] | 256 MiB | `CARROT_MAX_COURSE_BYTES` | the text of one course file (its reader keeps 28 bytes per transition row, about 1 per byte; at most [`COURSE_BYTES_CEILING`]) |
 //! | [`MAX_TOML_BYTES`] | 16 MiB | `CARROT_MAX_TOML_BYTES` | the text of a TOML model (its parser takes ~27 bytes per byte) |
 //! | [`MAX_METRICS_BYTES`] | 1 GiB | `CARROT_MAX_METRICS_BYTES` | bytes read from one metrics or curves file |
 //! | [`MAX_METRICS_ROWS`] | 10,000,000 | `CARROT_MAX_METRICS_ROWS` | rows read from one metrics or curves file |
@@ -56,6 +57,25 @@ pub const MAX_ENTRY_UPDATES: Cap = Cap {
     what: "entry updates (cells touched by T, O and R entries)",
 };
 
+/// Bytes of one course file ([`crate::course`]). The reader stages 28
+/// bytes per transition row (32 with percepts; a row is written in 10 bytes
+/// or more, 26 in a typical large file) and the model keeps about 24 more,
+/// so a read costs about 3 bytes per byte of text besides the text itself:
+/// the default (256 MiB, about 10 million rows) keeps it under 1 GB. The
+/// value in force is at most [`COURSE_BYTES_CEILING`], whatever the
+/// variable says.
+pub const MAX_COURSE_BYTES: Cap = Cap {
+    name: "MAX_COURSE_BYTES",
+    default: 256 << 20,
+    var: "CARROT_MAX_COURSE_BYTES",
+    what: "bytes of a course file",
+};
+
+/// The most bytes a course file can have, whatever [`MAX_COURSE_BYTES`]
+/// says: the reader numbers lines, rows and names in 32 bits (and names with
+/// one bit of those 32 set apart), so a text stays below 2 GiB.
+pub const COURSE_BYTES_CEILING: usize = (1 << 31) - 1;
+
 /// Bytes of a TOML model. The TOML parser builds a document tree of about
 /// 27 bytes per byte of text (3 KB per transition) before carrot sees it, so
 /// the default (16 MiB, about 140,000 transitions) keeps a read under
@@ -85,7 +105,8 @@ pub const MAX_METRICS_ROWS: Cap = Cap {
 };
 
 /// Every cap of this crate, for docs and tests.
-pub const CAPS: &[Cap] = &[MAX_OUTCOMES, MAX_ENTRY_UPDATES, MAX_TOML_BYTES, MAX_METRICS_BYTES, MAX_METRICS_ROWS];
+pub const CAPS: &[Cap] =
+    &[MAX_OUTCOMES, MAX_ENTRY_UPDATES, MAX_COURSE_BYTES, MAX_TOML_BYTES, MAX_METRICS_BYTES, MAX_METRICS_ROWS];
 
 /// The caps in force for one read: the defaults, or what the environment
 /// variables say ([`Limits::from_env`]), or what a caller sets.
@@ -97,6 +118,8 @@ pub struct Limits {
     pub entry_updates: usize,
     /// [`MAX_TOML_BYTES`].
     pub toml_bytes: usize,
+    /// [`MAX_COURSE_BYTES`].
+    pub course_bytes: usize,
 }
 
 impl Default for Limits {
@@ -106,6 +129,7 @@ impl Default for Limits {
             outcomes: MAX_OUTCOMES.default,
             entry_updates: MAX_ENTRY_UPDATES.default,
             toml_bytes: MAX_TOML_BYTES.default,
+            course_bytes: MAX_COURSE_BYTES.default,
         }
     }
 }
@@ -117,6 +141,7 @@ impl Limits {
             outcomes: MAX_OUTCOMES.value(),
             entry_updates: MAX_ENTRY_UPDATES.value(),
             toml_bytes: MAX_TOML_BYTES.value(),
+            course_bytes: MAX_COURSE_BYTES.value(),
         }
     }
 }

@@ -36,7 +36,7 @@ pub fn load_model_pair(transitions: &Path, rewards: &Path) -> Result<Mdp, Format
 pub fn load_model_pair_with(transitions: &Path, rewards: &Path, opts: &ReadOptions) -> Result<Mdp, FormatError> {
     let (t, tn) = read_text(transitions)?;
     let (r, rn) = read_text(rewards)?;
-    crate::course::parse_course_files_with(&t, &tn, &r, &rn, &opts.terminal)
+    crate::course::parse_course_files_with(&t, &tn, &r, &rn, opts)
 }
 
 #[cfg(test)]

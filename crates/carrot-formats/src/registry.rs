@@ -273,7 +273,7 @@ pub static FORMATS: &[Format] = &[
         aliases: &[],
         extensions: &["course"],
         sniff: detect::sniff_course,
-        read: Reader::Text(|t, f, o| crate::course::parse_course_with(t, f, &o.terminal)),
+        read: Reader::Text(crate::course::parse_course_with),
         write: Some(|m, _| crate::course::write_course(m).map(String::into_bytes)),
         expresses: Expresses {
             terminal_states: true,
