@@ -1632,6 +1632,53 @@ mod tests {
     }
 
     #[test]
+    fn outcomes_given_as_columns_build_the_model_they_build_given_one_by_one() {
+        // reset states, percepts, texts, rewards per outcome, an outcome terminating on its own
+        let mut one = with_reset();
+        one.outcome(1, 0, OutcomeSpec::new(0, 0.0, 2.0).percept(3).text("zero").terminates(true));
+        one.percept_names(vec!["w".into(), "x".into(), "y".into(), "z".into()]);
+        let want = one.build().unwrap();
+        let mut b = with_reset();
+        b.outcomes.clear();
+        b.texts.truncate(1);
+        b.text_index.clear();
+        b.percept_names(vec!["w".into(), "x".into(), "y".into(), "z".into()]);
+        // texts in another order than first use: the model renumbers them
+        let columns = OutcomeColumns {
+            offsets: vec![0, 2, 5, 6, 6],
+            next: vec![3, 2, 1, 2, 0, 0],
+            prob: vec![0.5, 0.5, 0.2, 0.8, 0.0, 1.0],
+            reward: Some(vec![1.0, 0.5, 0.0, 0.0, 2.0, 0.0]),
+            percept: Some(vec![3, 2, 1, 2, 3, 0]),
+            text: Some(vec![2, 1, 0, 0, 3, 0]),
+            texts: vec!["".into(), "ouch".into(), "home".into(), "zero".into()],
+            terminates: Some(vec![false, false, false, false, true, false]),
+        };
+        assert_eq!(b.build_from_columns(columns.clone()).unwrap(), want);
+        // the checks of the one-by-one way, and the columns' own
+        let mut bad = columns.clone();
+        bad.next[1] = 4;
+        assert!(matches!(b.build_from_columns(bad), Err(ModelError::StateOutOfRange { state: 4, .. })));
+        let mut bad = columns.clone();
+        bad.percept.as_mut().unwrap()[0] = 4;
+        assert_eq!(b.build_from_columns(bad), Err(ModelError::PerceptOutOfRange { percept: 4, percepts: 4 }));
+        let mut bad = columns.clone();
+        bad.prob.pop();
+        assert!(matches!(b.build_from_columns(bad), Err(ModelError::Shape(_))));
+        let mut bad = columns.clone();
+        bad.offsets = vec![0, 3, 2, 6, 6];
+        assert!(matches!(b.build_from_columns(bad), Err(ModelError::Shape(_))));
+        let mut bad = columns.clone();
+        bad.prob[0] = 0.25;
+        assert!(matches!(b.build_from_columns(bad), Err(ModelError::ProbabilitiesDoNotSumToOne { .. })));
+        let mut bad = columns.clone();
+        bad.text.as_mut().unwrap()[0] = 4;
+        assert!(matches!(b.build_from_columns(bad), Err(ModelError::Shape(_))));
+        // not both ways at once
+        assert!(matches!(one.build_from_columns(columns), Err(ModelError::Shape(_))));
+    }
+
+    #[test]
     fn outcomes_given_out_of_pair_order_keep_their_order_within_a_pair_and_texts_number_by_first_use() {
         let mut b = MdpBuilder::new(2, 1);
         b.outcome(1, 0, OutcomeSpec::new(0, 1.0, 0.0).text("b"))

@@ -1563,4 +1563,163 @@ mod tests {
         assert_eq!(back.outcomes(0, 0).next().unwrap().reward, 1.0);
         assert!(back.is_terminal(1));
     }
+
+    /// A small deterministic generator for the files below (splitmix64).
+    struct Draw(u64);
+
+    impl Draw {
+        fn below(&mut self, n: usize) -> usize {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) % n as u64) as usize
+        }
+        fn pick<'a>(&mut self, items: &[&'a str]) -> &'a str {
+            items[self.below(items.len())]
+        }
+    }
+
+    /// A random course file and the model it means, built outcome by outcome
+    /// with [`MdpBuilder`]: rows in any order, names declared anywhere
+    /// (before or after their use) or indices, percepts or `-`, texts
+    /// repeated or not, separators of ASCII and Unicode spaces, `\r\n`
+    /// endings, comments, terminal and reset states, rewards for some states.
+    fn random_file(seed: u64) -> (String, Mdp) {
+        let mut d = Draw(seed);
+        let (ns, na, np) = (1 + d.below(6), 1 + d.below(3), 1 + d.below(3));
+        let percepts = d.below(2) == 1;
+        let named = [d.below(2) == 1, d.below(2) == 1, percepts && d.below(2) == 1];
+        let terminal: Vec<usize> = (1..ns).filter(|_| d.below(4) == 0).collect();
+        let reset = (1..ns).filter(|s| !terminal.contains(s)).find(|_| d.below(3) == 0);
+        let texts = ["", "moved", "moved", "I'm  #1!", "héllo wörld", "a\tb"];
+        let splits: [&[f64]; 5] = [&[1.0], &[0.5, 0.5], &[0.25, 0.75], &[0.2, 0.3, 0.5], &[0.1, 0.2, 0.7]];
+        let mut rows = Vec::new();
+        for s in (0..ns).filter(|s| !terminal.contains(s)) {
+            for a in 0..na {
+                for &p in splits[d.below(splits.len())] {
+                    rows.push((s, a, d.below(ns), d.below(np), p, d.pick(&texts)));
+                }
+            }
+        }
+        for i in (1..rows.len()).rev() {
+            if d.below(3) == 0 {
+                let j = d.below(i + 1);
+                rows.swap(i, j);
+            }
+        }
+        let prefix = ["s", "a", "p"];
+        let write = |k: usize, i: usize, d: &mut Draw| {
+            if named[k] && d.below(2) == 1 {
+                format!("{}{i}", prefix[k])
+            } else {
+                i.to_string()
+            }
+        };
+        let mut lines = Vec::new();
+        for &(s, a, n, p, prob, text) in &rows {
+            let fields =
+                [write(0, s, &mut d), write(1, a, &mut d), write(0, n, &mut d), write(2, p, &mut d), prob.to_string()];
+            let mut line = String::from(d.pick(&["", " ", "\t"]));
+            for (j, f) in fields.iter().enumerate() {
+                if j > 0 {
+                    line.push_str(d.pick(&[" ", "\t", "  ", " \u{3000}", "\u{a0}"]));
+                }
+                line.push_str(if j == 3 && !percepts { "-" } else { f });
+            }
+            if !text.is_empty() || d.below(2) == 1 {
+                line.push(' ');
+                line.push_str(text);
+            }
+            line.push_str(d.pick(&["", "\r", "  "]));
+            lines.push(line);
+        }
+        let mut rewards = vec![0.0; ns];
+        for (s, r) in rewards.iter_mut().enumerate() {
+            if d.below(2) == 1 {
+                *r = d.below(21) as f64 - 10.0;
+                let w = write(0, s, &mut d);
+                lines.push(format!("{w} {r}"));
+            }
+        }
+        let counts = [ns, na, np];
+        let mut decls: Vec<String> = (0..3)
+            .filter(|&k| named[k])
+            .map(|k| {
+                let names: Vec<String> = (0..counts[k]).map(|i| format!("{}{i}", prefix[k])).collect();
+                format!("{}: {}", ["states", "actions", "percepts"][k], names.join(" "))
+            })
+            .collect();
+        if !terminal.is_empty() {
+            let t: Vec<String> = terminal.iter().map(|&s| write(0, s, &mut d)).collect();
+            decls.push(format!("terminal: {}", t.join(" ")));
+        }
+        if let Some(r) = reset {
+            decls.push(format!("reset: {}", write(0, r, &mut d)));
+        }
+        decls.push("# a comment".to_string());
+        for decl in decls {
+            let at = d.below(lines.len() + 1);
+            lines.insert(at, decl);
+        }
+        let mut b = MdpBuilder::new(ns, na);
+        b.name("r").discount(DEFAULT_DISCOUNT).start(vec![(0, 1.0)]).state_rewards(rewards);
+        let names = |k: usize| (0..counts[k]).map(|i| format!("{}{i}", prefix[k])).collect::<Vec<_>>();
+        if named[0] {
+            b.state_names(names(0));
+        }
+        if named[1] {
+            b.action_names(names(1));
+        }
+        if named[2] {
+            b.percept_names(names(2));
+        }
+        for &s in &terminal {
+            b.terminal(s);
+        }
+        if let Some(r) = reset {
+            b.reset_state(r);
+        }
+        for &(s, a, n, p, prob, text) in &rows {
+            let o = OutcomeSpec::new(n, prob, 0.0).text(text);
+            b.outcome(s, a, if percepts { o.percept(p) } else { o });
+        }
+        (lines.join("\n") + "\n", b.build().unwrap())
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn a_random_file_parses_to_the_model_built_outcome_by_outcome(seed in proptest::num::u64::ANY) {
+            let (text, want) = random_file(seed);
+            let got = parse_course(&text, "r.course").map_err(|e| format!("{e}\n{text}"));
+            proptest::prop_assert_eq!(got, Ok(want), "{}", text);
+        }
+    }
+
+    #[test]
+    fn a_file_past_max_course_bytes_is_refused_before_it_is_read() {
+        let opts = ReadOptions { limits: Limits { course_bytes: 10, ..Limits::default() }, ..ReadOptions::default() };
+        let e = parse_course_with("0 0 0 0 1 moved\n", "m.course", &opts).unwrap_err();
+        assert!(matches!(&e.kind, ErrorKind::Limit(l) if l.name == "MAX_COURSE_BYTES"), "{e}");
+        assert_eq!(e.to_string(), "m.course: expected at most 10 bytes of a course file, found 16 (the cap MAX_COURSE_BYTES; raise it with CARROT_MAX_COURSE_BYTES=N)");
+        assert!(parse_course_with("0 0 0 0 1\n", "m.course", &opts).is_ok());
+    }
+
+    #[test]
+    fn errors_in_rows_split_as_unicode_give_columns_in_characters() {
+        // the row is split by `fields`, not the ASCII scanner, and found again for the error
+        assert_eq!(
+            err("states: a b\n0\u{3000}0 c 0 1\n"),
+            "m.course:2:5: expected a state index or a name declared in `states:`, found \"c\""
+        );
+        assert_eq!(
+            err("0 0\u{a0}0 0 0.8x hi\n"),
+            "m.course:1:9: expected a probability (a number in [0, 1]), found \"0.8x\""
+        );
+        assert_eq!(
+            err("states: a\n0 0 007 0 1\n"),
+            "m.course:2:5: expected a state index in 0..1 (1 states declared on line 1), found 007"
+        );
+        assert_eq!(err("0 0 0 0 0.5 a\n0 0\u{2003}0 0 0.25\n0 1 0 0 1\n"), "m.course:1:9: the rows of state 0, action 0 have probabilities summing to 0.75, expected 1 (within 1e-9); the rows are on lines 1, 2");
+    }
 }
