@@ -500,6 +500,18 @@ impl Resolver {
     }
 }
 
+/// A staged column in pair order: `column` itself when `order` is `None`
+/// (the rows were in pair order), else its entries in `order`.
+fn in_order<T: Copy>(mut column: Vec<T>, order: Option<&[u32]>) -> Vec<T> {
+    match order {
+        None => {
+            column.shrink_to_fit();
+            column
+        }
+        Some(order) => order.iter().map(|&i| column[i as usize]).collect(),
+    }
+}
+
 /// The text of a file for [`Staging::read`] that declares `--terminal`.
 fn terminal_text(terminal: &[String]) -> Option<String> {
     (!terminal.is_empty()).then(|| format!("terminal: {}\n", terminal.join(" ")))
@@ -1116,18 +1128,21 @@ impl<'a> Staging<'a> {
         for i in 0..pairs {
             offsets[i + 1] += offsets[i];
         }
+        // The staged columns become the model's, moved when the file gives
+        // the rows in pair order, each freed once copied when it does not.
+        let order = order.as_deref();
+        let rows = std::mem::take(&mut self.rows);
+        drop((rows.state, rows.action, rows.line));
         let columns = OutcomeColumns {
             offsets,
-            next: (0..n).map(|k| rows.next[at(k)]).collect(),
-            prob: (0..n).map(|k| rows.prob[at(k)]).collect(),
+            next: in_order(rows.next, order),
+            prob: in_order(rows.prob, order),
             reward: None,
-            percept: with_percepts.then(|| (0..n).map(|k| rows.percept[at(k)]).collect()),
-            text: (self.texts.list.len() > 1).then(|| (0..n).map(|k| rows.text[at(k)]).collect()),
+            percept: with_percepts.then(|| in_order(rows.percept, order)),
+            text: (self.texts.list.len() > 1).then(|| in_order(rows.text, order)),
             texts: self.texts.list.iter().map(|t| t.to_string()).collect(),
             terminates: None,
         };
-        drop(order);
-        self.rows = Rows::default();
 
         let mut state_reward = vec![0.0; ns];
         for (s, r) in given_rewards {
