@@ -86,6 +86,16 @@
 //! unless its state is declared terminal, and a terminal state has none (the
 //! error lists every missing pair); numbers must be finite; indices must be in
 //! range of the declarations; a state has at most one reward row.
+//!
+//! # Limits
+//!
+//! A file may be at most [`crate::limits::MAX_COURSE_BYTES`] long (256 MiB,
+//! raised by `CARROT_MAX_COURSE_BYTES`, never past
+//! [`crate::limits::COURSE_BYTES_CEILING`]). The reader sizes its staging
+//! once, from the file's line count: 28 bytes per transition row (32 with
+//! percepts), the names and output texts interned, so a file that repeats a
+//! few output texts holds each once. When the rows come in pair order the
+//! staged columns become the model's arrays without a copy.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
