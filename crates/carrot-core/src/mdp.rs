@@ -873,7 +873,7 @@ pub struct OutcomeColumns {
 }
 
 /// The names a model is built with, checked, and its number of percepts.
-struct Names {
+struct BuiltNames {
     state_names: Vec<String>,
     action_names: Vec<String>,
     percept_names: Vec<String>,
@@ -1180,7 +1180,7 @@ impl MdpBuilder {
     }
 
     /// The names of states, actions and percepts, checked against the model's size.
-    fn names(&self, max_percept: Option<usize>) -> Result<Names, ModelError> {
+    fn names(&self, max_percept: Option<usize>) -> Result<BuiltNames, ModelError> {
         let (ns, na) = (self.num_states, self.num_actions);
         check_size(ns, na)?;
         let names = |given: &Option<Vec<String>>, n: usize, what: &'static str| match given {
@@ -1213,12 +1213,12 @@ impl MdpBuilder {
         } else {
             Vec::new()
         };
-        Ok(Names { state_names, action_names, percept_names, uses_percepts, num_percepts })
+        Ok(BuiltNames { state_names, action_names, percept_names, uses_percepts, num_percepts })
     }
 
     /// The model from outcomes in pair order: checked, expanded where they
     /// enter reset states (in place, from the last outcome back), validated.
-    fn finish(&self, names: Names, columns: OutcomeColumns) -> Result<Mdp, ModelError> {
+    fn finish(&self, names: BuiltNames, columns: OutcomeColumns) -> Result<Mdp, ModelError> {
         let (ns, na) = (self.num_states, self.num_actions);
         let pairs = ns * na;
         let OutcomeColumns { mut offsets, mut next, mut prob, reward, percept, text, mut texts, terminates } = columns;
@@ -1352,7 +1352,7 @@ impl MdpBuilder {
             }
         }
         let start = start?;
-        let Names { state_names, action_names, percept_names, uses_percepts, .. } = names;
+        let BuiltNames { state_names, action_names, percept_names, uses_percepts, .. } = names;
         let mdp = Mdp {
             name: self.name.clone(),
             num_states: ns,
