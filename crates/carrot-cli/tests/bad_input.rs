@@ -139,3 +139,12 @@ fn every_drawing_command_exits_2_for_a_picture_named_neither_svg_nor_png_and_1_f
     report.extend(runs.iter().flat_map(|r| ["--metrics".to_string(), r.clone()]));
     fails(&report.iter().map(String::as_str).collect::<Vec<_>>(), 1, "cannot draw the learning curves");
 }
+
+#[test]
+fn a_small_course_file_declaring_billions_of_pairs_is_invalid_input_not_an_abort() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("huge.course");
+    let names = |p: &str| (0..200_000).map(|i| format!("{p}{i}")).collect::<Vec<_>>().join(" ");
+    std::fs::write(&f, format!("states: {}\nactions: {}\nterminal: {}\n", names("s"), names("a"), names("s"))).unwrap();
+    fails(&["check", f.to_str().unwrap()], 3, "more than the cap of 134217728 pairs (MAX_PAIRS)");
+}

@@ -21,6 +21,20 @@ pub enum ModelError {
         /// Actions given.
         actions: usize,
     },
+    /// More (state, action) pairs than the cap in force ([`crate::mdp::MAX_PAIRS`]).
+    #[error(
+        "model too large: {states} states x {actions} actions is more than the cap of {cap} pairs \
+         (MAX_PAIRS); raise it with {}=N",
+        crate::mdp::MAX_PAIRS_VAR
+    )]
+    TooManyPairs {
+        /// States given.
+        states: usize,
+        /// Actions given.
+        actions: usize,
+        /// The cap in force.
+        cap: usize,
+    },
     /// A state index past the end.
     #[error("{what} is state {state}, but the model has states 0..{states}")]
     StateOutOfRange {

@@ -67,6 +67,21 @@ pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
 /// state is the terminated flag).
 pub const MAX_STATES: usize = (u32::MAX >> 1) as usize;
 
+/// The default cap on a model's (state, action) pairs: `states x actions`.
+/// Each pair costs at least 16 bytes (its offset and its reward) before any
+/// outcome, so 2^27 pairs is 2 GiB; a file of a few megabytes that declares
+/// a million states and a million actions is refused here rather than
+/// aborting the process on an allocation of terabytes.
+pub const MAX_PAIRS: usize = 1 << 27;
+
+/// The environment variable that raises (or lowers) [`MAX_PAIRS`].
+pub const MAX_PAIRS_VAR: &str = "CARROT_MAX_MODEL_PAIRS";
+
+/// The cap in force: [`MAX_PAIRS_VAR`] when it holds a number, else [`MAX_PAIRS`].
+pub fn max_pairs() -> usize {
+    std::env::var(MAX_PAIRS_VAR).ok().and_then(|v| v.trim().parse().ok()).unwrap_or(MAX_PAIRS)
+}
+
 const DONE_BIT: u32 = 1 << 31;
 
 /// When a state's reward is paid; see the [module documentation](self#reward-conventions).
@@ -793,15 +808,23 @@ fn check_offsets(offsets: &[u64], pairs: usize, n: usize) -> Result<(), ModelErr
     Ok(())
 }
 
-fn check_size(num_states: usize, num_actions: usize) -> Result<(), ModelError> {
+/// Check a model's shape before anything is allocated for it: at least one
+/// state and one action, at most [`MAX_STATES`] states, and at most
+/// [`max_pairs`] pairs. Returns the number of pairs.
+pub fn check_size(num_states: usize, num_actions: usize) -> Result<usize, ModelError> {
     if num_states == 0 || num_actions == 0 {
         return Err(ModelError::Empty { states: num_states, actions: num_actions });
     }
     if num_states > MAX_STATES || num_actions > u32::MAX as usize {
         return Err(ModelError::TooLarge { states: num_states, actions: num_actions });
     }
-    num_states.checked_mul(num_actions).ok_or(ModelError::TooLarge { states: num_states, actions: num_actions })?;
-    Ok(())
+    let pairs =
+        num_states.checked_mul(num_actions).ok_or(ModelError::TooLarge { states: num_states, actions: num_actions })?;
+    let cap = max_pairs();
+    if pairs > cap {
+        return Err(ModelError::TooManyPairs { states: num_states, actions: num_actions, cap });
+    }
+    Ok(pairs)
 }
 
 /// One outcome as given to [`MdpBuilder::outcome`].
@@ -1412,6 +1435,17 @@ impl MdpBuilder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_model_of_more_pairs_than_the_cap_is_refused_before_anything_is_allocated() {
+        let side = 1 << 14; // 2^28 pairs, twice the default cap
+        let mut b = MdpBuilder::new(side, side);
+        b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 0.0));
+        let e = b.build().unwrap_err();
+        assert!(matches!(e, ModelError::TooManyPairs { cap: MAX_PAIRS, .. }), "{e:?}");
+        assert!(e.to_string().contains(MAX_PAIRS_VAR), "{e}");
+        assert_eq!(check_size(1000, 4), Ok(4000));
+    }
 
     fn chain() -> Mdp {
         let mut b = MdpBuilder::new(2, 1);

@@ -31,15 +31,8 @@ pub fn random(states: usize, actions: usize, successors: usize, seed: u64) -> Re
             "a random model needs between 1 and {states} successors per pair (the number of states), found {successors}"
         )));
     }
-    let pairs = states.checked_mul(actions).ok_or(ModelError::TooLarge { states, actions })?;
+    let pairs = carrot_core::mdp::check_size(states, actions)?;
     let transitions = pairs.checked_mul(successors).ok_or(ModelError::TooLarge { states, actions })?;
-    if states == 0 || actions == 0 || states > carrot_core::MAX_STATES {
-        return Err(if states == 0 || actions == 0 {
-            ModelError::Empty { states, actions }
-        } else {
-            ModelError::TooLarge { states, actions }
-        });
-    }
     let mut rng = seeded(seed);
     let mut offsets = Vec::with_capacity(pairs + 1);
     let mut next: Vec<u32> = Vec::with_capacity(transitions);

@@ -1125,12 +1125,9 @@ impl<'a> Staging<'a> {
         // A file without rows and without `actions:` has no action: the model
         // is empty. Say so before sizing anything by the state count, which a
         // lone `start: 1999999999` makes absurd.
-        if ns == 0 || na == 0 {
-            return Err(FormatError::model(files[0], None, carrot_core::ModelError::Empty { states: ns, actions: na }));
-        }
-        // Every pair of a state not terminal has rows, so the pairs number
-        // at most the rows plus the terminal states' pairs.
-        let pairs = ns * na;
+        // Past the cap on pairs (a few megabytes of names can declare a
+        // trillion of them) it is refused before the offsets are sized.
+        let pairs = carrot_core::mdp::check_size(ns, na).map_err(|e| FormatError::model(files[0], None, e))?;
         let mut offsets = vec![0u64; pairs + 1];
         for i in 0..n {
             offsets[sa(i) as usize + 1] += 1;
