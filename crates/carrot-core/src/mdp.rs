@@ -236,6 +236,9 @@ pub struct Mdp {
     texts: Vec<String>,
     terminal: Vec<bool>,
     start: Vec<(u32, f64)>,
+    /// The cumulative sums of the start probabilities, added in order:
+    /// [`Mdp::sample_start`] searches them.
+    start_cumulative: Vec<f64>,
     discount: f64,
     max_steps: Option<u32>,
     state_reward: Option<Vec<f64>>,
@@ -561,16 +564,13 @@ impl Mdp {
             r.start
         }
     }
-    /// Sample a start state from one uniform draw, by the same rule.
+    /// Sample a start state from one uniform draw, by the same rule: the
+    /// first start whose cumulative probability (the sums added in stored
+    /// order) exceeds `u`, found by binary search since the sums never
+    /// decrease (Taxi starts among 300 states).
     pub fn sample_start(&self, u: f64) -> usize {
-        let mut acc = 0.0;
-        for &(s, p) in &self.start {
-            acc += p;
-            if acc > u {
-                return s as usize;
-            }
-        }
-        self.start.first().map_or(0, |&(s, _)| s as usize)
+        let i = self.start_cumulative.partition_point(|&c| c <= u);
+        self.start.get(i).or(self.start.first()).map_or(0, |&(s, _)| s as usize)
     }
     /// The states an agent can act in: reachable from the start
     /// distribution under any actions, through outcomes that do not end the
@@ -718,6 +718,7 @@ impl Mdp {
             text: None,
             texts: vec![String::new()],
             terminal,
+            start_cumulative: cumulative(&start),
             start,
             discount,
             max_steps: None,
@@ -806,6 +807,18 @@ fn check_offsets(offsets: &[u64], pairs: usize, n: usize) -> Result<(), ModelErr
         )));
     }
     Ok(())
+}
+
+/// The running sums of `start`'s probabilities, added in order.
+fn cumulative(start: &[(u32, f64)]) -> Vec<f64> {
+    let mut acc = 0.0;
+    start
+        .iter()
+        .map(|&(_, p)| {
+            acc += p;
+            acc
+        })
+        .collect()
 }
 
 /// Check a model's shape before anything is allocated for it: at least one
@@ -1392,6 +1405,7 @@ impl MdpBuilder {
             text: if with_texts { Some(text_ids) } else { None },
             texts: kept,
             terminal: self.terminal.clone(),
+            start_cumulative: cumulative(&start),
             start,
             discount: self.discount,
             max_steps: self.max_steps,
@@ -1435,6 +1449,38 @@ impl MdpBuilder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_start_is_sampled_by_the_first_cumulative_sum_past_the_draw_as_a_linear_scan_finds_it() {
+        let linear = |m: &Mdp, u: f64| {
+            let mut acc = 0.0;
+            for &(s, p) in m.start() {
+                acc += p;
+                if acc > u {
+                    return s as usize;
+                }
+            }
+            m.start()[0].0 as usize
+        };
+        let n = 300;
+        let mut b = MdpBuilder::new(n, 1);
+        for s in 0..n {
+            b.outcome(s, 0, OutcomeSpec::new(s, 1.0, 0.0));
+        }
+        // Uneven weights, whose running sums round, and a last sum short of 1.
+        let w: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64).collect();
+        let total: f64 = w.iter().sum();
+        b.start(w.iter().enumerate().map(|(i, x)| (i, x / total)).collect());
+        let m = b.build().unwrap();
+        let mut u = 0.0;
+        while u < 1.0 {
+            assert_eq!(m.sample_start(u), linear(&m, u), "u = {u}");
+            u += 1.0 / 7919.0;
+        }
+        for u in [0.0, 1.0 - f64::EPSILON, 0.999_999_999_999, 1.0] {
+            assert_eq!(m.sample_start(u), linear(&m, u), "u = {u}");
+        }
+    }
 
     #[test]
     fn a_model_of_more_pairs_than_the_cap_is_refused_before_anything_is_allocated() {
