@@ -35,27 +35,32 @@
 use carrot_core::Mdp;
 
 use crate::error::{ErrorKind, FormatError};
-use crate::qtable_io::{npz_bytes, parse_npy, NpyArray};
+use crate::qtable_io::{parse_npy, put_f64, put_u32, ArrayError, NpyArray, NpzBuilder};
 
-/// The arrays of a model, as the module documentation lists them.
-pub fn members(m: &Mdp) -> Vec<(&'static str, NpyArray)> {
-    let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
-    let raw = m.raw_next();
-    vec![
-        ("offsets", NpyArray::I64 { shape: vec![ns * na + 1], data: m.offsets().iter().map(|&o| o as i64).collect() }),
-        ("next", NpyArray::U32 { shape: vec![nt], data: raw.iter().map(|&w| w & Mdp::NEXT_MASK).collect() }),
-        ("prob", NpyArray::F64 { shape: vec![nt], data: m.probabilities().to_vec() }),
-        ("terminates", NpyArray::Bool { shape: vec![nt], data: (0..nt).map(|k| m.terminates(k)).collect() }),
-        ("reward", NpyArray::F64 { shape: vec![ns, na], data: m.expected_rewards().to_vec() }),
-        ("terminal", NpyArray::Bool { shape: vec![ns], data: m.terminal_states().to_vec() }),
-        ("start", NpyArray::F64 { shape: vec![ns], data: m.start_dense() }),
-        ("discount", NpyArray::F64 { shape: vec![], data: vec![m.discount()] }),
-    ]
-}
-
-/// The bytes of a model's archive.
+/// The bytes of a model's archive, written from the model's arrays into one
+/// buffer of the archive's size: a write costs the file's size, not three
+/// copies of the model.
 pub fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
-    npz_bytes(&members(m)).map_err(|e| FormatError::unsupported(file, e.to_string()))
+    let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
+    let pairs = ns * na;
+    let size = (pairs + 1) * 8 + nt * (4 + 8 + 1) + pairs * 8 + ns * (1 + 8) + 8 + 8 * 1024;
+    let mut npz = NpzBuilder::with_capacity(size);
+    let bad = |e: ArrayError| FormatError::unsupported(file, e.to_string());
+    npz.member("offsets", "<i8", &[pairs + 1], m.offsets().len(), |out| {
+        m.offsets().iter().for_each(|&o| out.extend_from_slice(&(o as i64).to_le_bytes()))
+    })
+    .map_err(bad)?;
+    npz.member("next", "<u4", &[nt], nt, |out| put_u32(out, m.raw_next().iter().map(|&w| w & Mdp::NEXT_MASK)))
+        .map_err(bad)?;
+    npz.member("prob", "<f8", &[nt], nt, |out| put_f64(out, m.probabilities())).map_err(bad)?;
+    npz.member("terminates", "|b1", &[nt], nt, |out| out.extend((0..nt).map(|k| m.terminates(k) as u8)))
+        .map_err(bad)?;
+    npz.member("reward", "<f8", &[ns, na], pairs, |out| put_f64(out, m.expected_rewards())).map_err(bad)?;
+    npz.member("terminal", "|b1", &[ns], ns, |out| out.extend(m.terminal_states().iter().map(|&t| t as u8)))
+        .map_err(bad)?;
+    npz.member("start", "<f8", &[ns], ns, |out| put_f64(out, &m.start_dense())).map_err(bad)?;
+    npz.member("discount", "<f8", &[], 1, |out| put_f64(out, &[m.discount()])).map_err(bad)?;
+    npz.finish().map_err(bad)
 }
 
 /// Whether `bytes` start like a zip archive.
@@ -197,6 +202,50 @@ pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_archive_written_from_the_model_is_byte_for_byte_the_one_built_from_copies_of_its_arrays() {
+        use crate::qtable_io::npz_bytes;
+        for m in [carrot_envs_free_model(), {
+            let mut b = carrot_core::MdpBuilder::new(3, 2);
+            for s in 0..2 {
+                for a in 0..2 {
+                    b.outcome(s, a, carrot_core::OutcomeSpec::new(s + 1, 0.25, 1.0 + a as f64)).outcome(
+                        s,
+                        a,
+                        carrot_core::OutcomeSpec::new(0, 0.75, -2.0).terminates(a == 1),
+                    );
+                }
+            }
+            b.terminal(2).start(vec![(0, 0.5), (1, 0.5)]).discount(0.9);
+            b.build().unwrap()
+        }] {
+            let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
+            let copies = vec![
+                (
+                    "offsets",
+                    NpyArray::I64 { shape: vec![ns * na + 1], data: m.offsets().iter().map(|&o| o as i64).collect() },
+                ),
+                (
+                    "next",
+                    NpyArray::U32 { shape: vec![nt], data: m.raw_next().iter().map(|&w| w & Mdp::NEXT_MASK).collect() },
+                ),
+                ("prob", NpyArray::F64 { shape: vec![nt], data: m.probabilities().to_vec() }),
+                ("terminates", NpyArray::Bool { shape: vec![nt], data: (0..nt).map(|k| m.terminates(k)).collect() }),
+                ("reward", NpyArray::F64 { shape: vec![ns, na], data: m.expected_rewards().to_vec() }),
+                ("terminal", NpyArray::Bool { shape: vec![ns], data: m.terminal_states().to_vec() }),
+                ("start", NpyArray::F64 { shape: vec![ns], data: m.start_dense() }),
+                ("discount", NpyArray::F64 { shape: vec![], data: vec![m.discount()] }),
+            ];
+            assert_eq!(to_bytes(&m, "m.npz").unwrap(), npz_bytes(&copies).unwrap());
+        }
+    }
+
+    fn carrot_envs_free_model() -> Mdp {
+        let mut b = carrot_core::MdpBuilder::new(1, 1);
+        b.outcome(0, 0, carrot_core::OutcomeSpec::new(0, 1.0, 0.5));
+        b.build().unwrap()
+    }
     use carrot_core::{MdpBuilder, OutcomeSpec};
 
     fn model() -> Mdp {
@@ -250,7 +299,8 @@ mod tests {
         compressed[cd + 10] = 8;
         let e = parse(&compressed, "m.npz").unwrap_err();
         assert!(e.to_string().contains("is compressed (numpy.savez_compressed)"), "{e}");
-        let only_q = npz_bytes(&[("q", NpyArray::F64 { shape: vec![1, 1], data: vec![0.0] })]).unwrap();
+        let only_q =
+            crate::qtable_io::npz_bytes(&[("q", NpyArray::F64 { shape: vec![1, 1], data: vec![0.0] })]).unwrap();
         let e = parse(&only_q, "q.npz").unwrap_err();
         assert!(e.to_string().contains("expected a member `reward`"), "{e}");
     }

@@ -603,6 +603,15 @@ impl NpyArray {
             | NpyArray::Bool { shape, .. } => shape,
         }
     }
+    /// Append the values, little-endian, as an `.npy` file holds them.
+    fn put(&self, out: &mut Vec<u8>) {
+        match self {
+            NpyArray::F64 { data, .. } => put_f64(out, data),
+            NpyArray::I64 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            NpyArray::U32 { data, .. } => put_u32(out, data.iter().copied()),
+            NpyArray::Bool { data, .. } => out.extend(data.iter().map(|&b| b as u8)),
+        }
+    }
     fn len(&self) -> usize {
         match self {
             NpyArray::F64 { data, .. } => data.len(),
@@ -676,12 +685,7 @@ pub fn npy_bytes(arr: &NpyArray) -> Result<Vec<u8>, ArrayError> {
         return Err(ArrayError::HeaderTooLong);
     }
     let mut out = header;
-    match arr {
-        NpyArray::F64 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-        NpyArray::I64 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-        NpyArray::U32 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-        NpyArray::Bool { data, .. } => out.extend(data.iter().map(|&b| b as u8)),
-    }
+    arr.put(&mut out);
     Ok(out)
 }
 
@@ -825,58 +829,128 @@ fn crc32(bytes: &[u8]) -> u32 {
     !c
 }
 
-/// The bytes of an `.npz` archive: a zip of `<name>.npy` members, stored
-/// uncompressed, as `numpy.savez` writes.
-pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, ArrayError> {
-    let mut out = Vec::new();
-    let mut central = Vec::new();
-    const DOS_DATE: u16 = (1 << 5) | 1; // 1980-01-01, so archives are byte-identical across runs
-    for (name, arr) in members {
-        let data = npy_bytes(arr)?;
-        let fname = format!("{name}.npy");
-        let crc = crc32(&data);
-        let size = u32::try_from(data.len()).map_err(|_| ArrayError::MemberTooLarge(name.to_string()))?;
-        let offset = u32::try_from(out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
-        let nlen = u16::try_from(fname.len()).map_err(|_| ArrayError::NameTooLong(name.to_string()))?;
-        let common = |v: &mut Vec<u8>| {
-            v.extend_from_slice(&20u16.to_le_bytes()); // version needed
-            v.extend_from_slice(&0u16.to_le_bytes()); // flags
-            v.extend_from_slice(&0u16.to_le_bytes()); // stored
-            v.extend_from_slice(&0u16.to_le_bytes()); // time
-            v.extend_from_slice(&DOS_DATE.to_le_bytes());
-            v.extend_from_slice(&crc.to_le_bytes());
-            v.extend_from_slice(&size.to_le_bytes());
-            v.extend_from_slice(&size.to_le_bytes());
-            v.extend_from_slice(&nlen.to_le_bytes());
-            v.extend_from_slice(&0u16.to_le_bytes()); // extra
-        };
-        out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
-        common(&mut out);
-        out.extend_from_slice(fname.as_bytes());
-        out.extend_from_slice(&data);
-        central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
-        central.extend_from_slice(&20u16.to_le_bytes()); // version made by
-        common(&mut central);
-        central.extend_from_slice(&0u16.to_le_bytes()); // comment
-        central.extend_from_slice(&0u16.to_le_bytes()); // disk
-        central.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
-        central.extend_from_slice(&0u32.to_le_bytes()); // external attributes
-        central.extend_from_slice(&offset.to_le_bytes());
-        central.extend_from_slice(fname.as_bytes());
+/// An `.npz` archive built in one buffer: a zip of `<name>.npy` members,
+/// stored uncompressed, as `numpy.savez` writes. Each member's bytes are
+/// written straight into the archive (no copy of an array as bytes beside
+/// it), and its CRC and size are filled in after.
+pub struct NpzBuilder {
+    out: Vec<u8>,
+    central: Vec<u8>,
+    count: usize,
+}
+
+/// 1980-01-01, so archives are byte-identical across runs.
+const DOS_DATE: u16 = (1 << 5) | 1;
+
+impl NpzBuilder {
+    /// An empty archive whose members will take about `capacity` bytes.
+    pub fn with_capacity(capacity: usize) -> NpzBuilder {
+        NpzBuilder { out: Vec::with_capacity(capacity), central: Vec::new(), count: 0 }
     }
-    let count = u16::try_from(members.len()).map_err(|_| ArrayError::TooManyMembers)?;
-    let cd_offset = u32::try_from(out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
-    let cd_size = central.len() as u32;
-    out.extend_from_slice(&central);
-    out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
-    out.extend_from_slice(&0u16.to_le_bytes());
-    out.extend_from_slice(&0u16.to_le_bytes());
-    out.extend_from_slice(&count.to_le_bytes());
-    out.extend_from_slice(&count.to_le_bytes());
-    out.extend_from_slice(&cd_size.to_le_bytes());
-    out.extend_from_slice(&cd_offset.to_le_bytes());
-    out.extend_from_slice(&0u16.to_le_bytes());
-    Ok(out)
+
+    /// Append the member `name.npy`: an array of type `descr` (`<f8`,
+    /// `<i8`, `<u4`, `|b1`) and shape `shape`, whose little-endian values
+    /// `fill` appends (`len` of them).
+    pub fn member(
+        &mut self,
+        name: &str,
+        descr: &str,
+        shape: &[usize],
+        len: usize,
+        fill: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), ArrayError> {
+        let want = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or(ArrayError::ShapeOverflow)?;
+        if want != len {
+            return Err(ArrayError::WrongLength { shape: shape.to_vec(), want, found: len });
+        }
+        let header = npy_header(descr, shape);
+        if header.len() > 65535 + 10 {
+            return Err(ArrayError::HeaderTooLong);
+        }
+        let fname = format!("{name}.npy");
+        let nlen = u16::try_from(fname.len()).map_err(|_| ArrayError::NameTooLong(name.to_string()))?;
+        let offset = u32::try_from(self.out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
+        // The local header, its CRC and sizes filled in once the data is written.
+        self.out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
+        let fields = self.out.len();
+        common_fields(&mut self.out, 0, 0, nlen);
+        self.out.extend_from_slice(fname.as_bytes());
+        let data = self.out.len();
+        self.out.extend_from_slice(&header);
+        fill(&mut self.out);
+        let size = u32::try_from(self.out.len() - data).map_err(|_| ArrayError::MemberTooLarge(name.to_string()))?;
+        let crc = crc32(&self.out[data..]);
+        let mut filled = Vec::with_capacity(26);
+        common_fields(&mut filled, crc, size, nlen);
+        self.out[fields..fields + filled.len()].copy_from_slice(&filled);
+        self.central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
+        self.central.extend_from_slice(&20u16.to_le_bytes()); // version made by
+        self.central.extend_from_slice(&filled);
+        self.central.extend_from_slice(&0u16.to_le_bytes()); // comment
+        self.central.extend_from_slice(&0u16.to_le_bytes()); // disk
+        self.central.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
+        self.central.extend_from_slice(&0u32.to_le_bytes()); // external attributes
+        self.central.extend_from_slice(&offset.to_le_bytes());
+        self.central.extend_from_slice(fname.as_bytes());
+        self.count += 1;
+        Ok(())
+    }
+
+    /// Append `arr` as the member `name.npy`.
+    pub fn array(&mut self, name: &str, arr: &NpyArray) -> Result<(), ArrayError> {
+        self.member(name, arr.descr(), arr.shape(), arr.len(), |out| arr.put(out))
+    }
+
+    /// The archive's bytes.
+    pub fn finish(mut self) -> Result<Vec<u8>, ArrayError> {
+        let count = u16::try_from(self.count).map_err(|_| ArrayError::TooManyMembers)?;
+        let cd_offset = u32::try_from(self.out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
+        let cd_size = self.central.len() as u32;
+        let out = &mut self.out;
+        out.extend_from_slice(&self.central);
+        out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+        out.extend_from_slice(&0u16.to_le_bytes());
+        out.extend_from_slice(&0u16.to_le_bytes());
+        out.extend_from_slice(&count.to_le_bytes());
+        out.extend_from_slice(&count.to_le_bytes());
+        out.extend_from_slice(&cd_size.to_le_bytes());
+        out.extend_from_slice(&cd_offset.to_le_bytes());
+        out.extend_from_slice(&0u16.to_le_bytes());
+        Ok(self.out)
+    }
+}
+
+/// Append float64 values, little-endian.
+pub fn put_f64(out: &mut Vec<u8>, data: &[f64]) {
+    data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()))
+}
+
+/// Append uint32 values, little-endian.
+pub fn put_u32(out: &mut Vec<u8>, data: impl Iterator<Item = u32>) {
+    data.for_each(|v| out.extend_from_slice(&v.to_le_bytes()))
+}
+
+/// The fields a zip member's local header and its central directory entry share.
+fn common_fields(v: &mut Vec<u8>, crc: u32, size: u32, nlen: u16) {
+    v.extend_from_slice(&20u16.to_le_bytes()); // version needed
+    v.extend_from_slice(&0u16.to_le_bytes()); // flags
+    v.extend_from_slice(&0u16.to_le_bytes()); // stored
+    v.extend_from_slice(&0u16.to_le_bytes()); // time
+    v.extend_from_slice(&DOS_DATE.to_le_bytes());
+    v.extend_from_slice(&crc.to_le_bytes());
+    v.extend_from_slice(&size.to_le_bytes());
+    v.extend_from_slice(&size.to_le_bytes());
+    v.extend_from_slice(&nlen.to_le_bytes());
+    v.extend_from_slice(&0u16.to_le_bytes()); // extra
+}
+
+/// The bytes of an `.npz` archive of named arrays ([`NpzBuilder`]).
+pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, ArrayError> {
+    let mut npz = NpzBuilder::with_capacity(0);
+    for (name, arr) in members {
+        npz.array(name, arr)?;
+    }
+    npz.finish()
 }
 
 /// Writes an `.npz` archive of named arrays (`numpy.load(path)[name]`).
