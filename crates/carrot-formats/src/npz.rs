@@ -30,7 +30,8 @@
 //!
 //! Members are stored uncompressed, as `numpy.savez` writes them (not
 //! `numpy.savez_compressed`, which the reader refuses with a clear error).
-//! Reading costs about the file's size again (the arrays), plus the model.
+//! Reading costs about the file's size again (the arrays), plus the model;
+//! writing costs the file's size (one buffer the members are written into).
 
 use carrot_core::Mdp;
 
