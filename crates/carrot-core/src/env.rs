@@ -12,11 +12,7 @@ use rand::Rng;
 
 use crate::error::EnvError;
 use crate::mdp::Mdp;
-
-/// A list of names (of states, actions or percepts) shared by a model, its
-/// environments and the tables learned in them: cloning one is a reference
-/// count, not a copy of a million strings.
-pub type Names = std::sync::Arc<Vec<String>>;
+use crate::names::Names;
 
 /// What an environment says about itself.
 #[derive(Debug, Clone, PartialEq)]

@@ -21,11 +21,11 @@ pub enum ModelError {
         /// Actions given.
         actions: usize,
     },
-    /// More (state, action) pairs than the cap in force ([`crate::mdp::MAX_PAIRS`]).
+    /// More (state, action) pairs than the cap in force ([`crate::limits::MAX_PAIRS`]).
     #[error(
         "model too large: {states} states x {actions} actions is more than the cap of {cap} pairs \
          (MAX_PAIRS); raise it with {}=N",
-        crate::mdp::MAX_PAIRS_VAR
+        crate::limits::MAX_PAIRS_VAR
     )]
     TooManyPairs {
         /// States given.

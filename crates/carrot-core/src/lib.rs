@@ -17,7 +17,9 @@
 pub mod env;
 pub mod error;
 pub mod gridworld;
+pub mod limits;
 pub mod mdp;
+pub mod names;
 pub mod observer;
 pub mod policy;
 pub mod qtable;
@@ -28,13 +30,14 @@ pub mod suggest;
 pub mod transition;
 pub use transition::Transition;
 
-pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Names, Observe, Reset, Start, Step, TimeLimit};
+pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Observe, Reset, Start, Step, TimeLimit};
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{
     Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeColumns, OutcomeSpec, RewardTiming, MAX_STATES,
     PROBABILITY_TOLERANCE,
 };
+pub use names::Names;
 pub use observer::{Also, EpisodeStats, Event, Experience, Observer};
 pub use policy::{Policy, RandomPolicy, TabularPolicy, TimedPolicy};
 pub use qtable::{argmax_first, argmax_random_ties, QTable, TableError};

@@ -57,8 +57,9 @@
 
 use std::collections::HashMap;
 
-use crate::env::Names;
 use crate::error::ModelError;
+use crate::limits::max_pairs;
+use crate::names::Names;
 
 /// Tolerance on `|sum of probabilities - 1|` for each (state, action) pair.
 pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
@@ -66,21 +67,6 @@ pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
 /// Largest number of states a model may have (the top bit of a stored next
 /// state is the terminated flag).
 pub const MAX_STATES: usize = (u32::MAX >> 1) as usize;
-
-/// The default cap on a model's (state, action) pairs: `states x actions`.
-/// Each pair costs at least 16 bytes (its offset and its reward) before any
-/// outcome, so 2^27 pairs is 2 GiB; a file of a few megabytes that declares
-/// a million states and a million actions is refused here rather than
-/// aborting the process on an allocation of terabytes.
-pub const MAX_PAIRS: usize = 1 << 27;
-
-/// The environment variable that raises (or lowers) [`MAX_PAIRS`].
-pub const MAX_PAIRS_VAR: &str = "CARROT_MAX_MODEL_PAIRS";
-
-/// The cap in force: [`MAX_PAIRS_VAR`] when it holds a number, else [`MAX_PAIRS`].
-pub fn max_pairs() -> usize {
-    std::env::var(MAX_PAIRS_VAR).ok().and_then(|v| v.trim().parse().ok()).unwrap_or(MAX_PAIRS)
-}
 
 const DONE_BIT: u32 = 1 << 31;
 
@@ -1488,8 +1474,8 @@ mod tests {
         let mut b = MdpBuilder::new(side, side);
         b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 0.0));
         let e = b.build().unwrap_err();
-        assert!(matches!(e, ModelError::TooManyPairs { cap: MAX_PAIRS, .. }), "{e:?}");
-        assert!(e.to_string().contains(MAX_PAIRS_VAR), "{e}");
+        assert!(matches!(e, ModelError::TooManyPairs { cap: crate::limits::MAX_PAIRS, .. }), "{e:?}");
+        assert!(e.to_string().contains(crate::limits::MAX_PAIRS_VAR), "{e}");
         assert_eq!(check_size(1000, 4), Ok(4000));
     }
 

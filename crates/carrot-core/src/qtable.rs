@@ -11,7 +11,7 @@
 use rand::Rng;
 use thiserror::Error;
 
-use crate::env::Names;
+use crate::names::Names;
 
 /// The default cap on the cells of a table built from untrusted sizes:
 /// `max(rows, 1) x actions`. 2^26 cells is 512 MiB of values.
