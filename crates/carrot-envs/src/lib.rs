@@ -22,9 +22,11 @@
 
 pub mod delivery;
 pub mod drone;
+pub mod error;
 pub mod generate;
 pub mod grid4x4;
 pub mod gym;
+pub mod options;
 pub mod personality;
 pub mod registry;
 pub mod robot_nav;

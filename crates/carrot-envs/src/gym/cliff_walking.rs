@@ -20,7 +20,8 @@
 use carrot_core::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec};
 
 use super::GymError;
-use crate::registry::{EnvsError, Options};
+use crate::error::EnvsError;
+use crate::options::Options;
 
 /// Action names, in Gymnasium's numbering.
 pub const ACTIONS: [&str; 4] = ["up", "right", "down", "left"];

@@ -19,7 +19,8 @@
 use carrot_core::{Direction, GridLayout, Mdp, MdpBuilder, OutcomeSpec};
 
 use super::GymError;
-use crate::registry::{EnvsError, Options};
+use crate::error::EnvsError;
+use crate::options::Options;
 
 /// Gymnasium's `MAPS["4x4"]`.
 pub const MAP_4X4: [&str; 4] = ["SFFF", "FHFH", "FFFH", "HFFG"];
@@ -129,7 +130,7 @@ impl FrozenLakeOptions {
                 return Err(o.bad("reward_schedule", value, "three rewards goal/hole/frozen, e.g. 1/-1/0"));
             }
             for (slot, part) in f.reward_schedule.iter_mut().zip(parts) {
-                *slot = crate::registry::number(part.trim()).filter(|x| x.is_finite()).ok_or_else(|| {
+                *slot = crate::options::number(part.trim()).filter(|x| x.is_finite()).ok_or_else(|| {
                     o.bad("reward_schedule", value, "three finite rewards goal/hole/frozen, e.g. 1/-1/0")
                 })?;
             }

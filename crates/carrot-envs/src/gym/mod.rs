@@ -39,44 +39,16 @@ pub mod cliff_walking;
 pub mod frozen_lake;
 pub mod taxi;
 
-use carrot_core::{Mdp, ModelError};
-use thiserror::Error;
+use carrot_core::Mdp;
 
-use crate::registry::{split_spec, EnvsError, Options};
+use crate::error::EnvsError;
+use crate::options::{split_spec, Options};
 
 pub use cliff_walking::{cliff_walking, CliffWalkingOptions};
 pub use frozen_lake::{frozen_lake, random_map, FrozenLakeMap, FrozenLakeOptions};
 pub use taxi::{taxi, TaxiOptions};
 
-/// What can go wrong when building a Gymnasium environment.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum GymError {
-    /// An option value that does not fit the environment (its options parse,
-    /// but the model they describe cannot be built).
-    #[error("{key}={value}: expected {expected}")]
-    BadValue {
-        /// The key.
-        key: String,
-        /// The value given.
-        value: String,
-        /// What would be accepted.
-        expected: String,
-    },
-    /// A FrozenLake map that cannot be used.
-    #[error("bad FrozenLake map: {0}")]
-    BadMap(String),
-    /// An option that only exists when sampling, not in the explicit model.
-    #[error("option {key} is sample-only and not part of the explicit model: {why}")]
-    SampleOnly {
-        /// The key.
-        key: String,
-        /// Why.
-        why: String,
-    },
-    /// The model broke an invariant (a bug if it happens).
-    #[error(transparent)]
-    Model(#[from] ModelError),
-}
+pub use crate::error::GymError;
 
 /// A Gymnasium id carrot registers, with its settings and time limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

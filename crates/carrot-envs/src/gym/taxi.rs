@@ -28,7 +28,8 @@
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec};
 
 use super::GymError;
-use crate::registry::{EnvsError, Options};
+use crate::error::EnvsError;
+use crate::options::Options;
 
 /// Action names, in Gymnasium's numbering.
 pub const ACTIONS: [&str; 6] = ["south", "north", "east", "west", "pickup", "dropoff"];

@@ -1,0 +1,126 @@
+//! The errors of this crate: [`EnvsError`] (a spec whose options do not
+//! fit, or a model that cannot be built from them) and [`GymError`] (a
+//! Gymnasium environment that cannot be built).
+
+use carrot_core::ModelError;
+use thiserror::Error;
+
+/// An error of this crate: a spec whose options do not fit, or a model that
+/// cannot be built from them.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EnvsError {
+    /// An option the environment does not know.
+    #[error("{env}: unknown option `{key}`{}; {}", hint_text(.hint), accepted_list(.accepted))]
+    UnknownOption {
+        /// The environment.
+        env: String,
+        /// The key given.
+        key: String,
+        /// The accepted key closest to it, if close enough to be a typo.
+        hint: Option<&'static str>,
+        /// The keys the environment accepts.
+        accepted: Vec<&'static str>,
+    },
+    /// An option whose value does not parse or is out of range.
+    #[error("{env}: option `{key}={value}`: expected {expected}")]
+    BadOptionValue {
+        /// The environment.
+        env: String,
+        /// The key.
+        key: String,
+        /// The value given.
+        value: String,
+        /// What the value should be.
+        expected: String,
+    },
+    /// An item of the option list that is not `key=value`.
+    #[error("{env}: malformed option `{item}`: expected key=value (a spec is name:key=value,key=value)")]
+    MalformedOption {
+        /// The environment.
+        env: String,
+        /// The item as given.
+        item: String,
+    },
+    /// A key given twice.
+    #[error("{env}: option `{key}` is given twice")]
+    DuplicateOption {
+        /// The environment.
+        env: String,
+        /// The key.
+        key: String,
+    },
+    /// A Gymnasium environment ([`crate::gym`]) whose options do not fit.
+    #[error("{env}: {error}")]
+    Gym {
+        /// The environment as named.
+        env: String,
+        /// What went wrong.
+        error: GymError,
+    },
+    /// A drone environment ([`crate::drone`]) that cannot be built.
+    #[error("{env}: {error}")]
+    Drone {
+        /// The environment as named.
+        env: String,
+        /// What went wrong.
+        #[source]
+        error: crate::drone::DroneError,
+    },
+    /// The options were fine but the model they describe is not.
+    #[error("{env}: {error}")]
+    Model {
+        /// The environment.
+        env: String,
+        /// What the model breaks.
+        error: ModelError,
+    },
+}
+
+fn hint_text(hint: &Option<&'static str>) -> String {
+    hint.map(|h| format!(" (did you mean `{h}`?)")).unwrap_or_default()
+}
+
+fn accepted_list(accepted: &[&'static str]) -> String {
+    if accepted.is_empty() {
+        "it takes no options".to_string()
+    } else {
+        format!("accepted options: {}", accepted.join(", "))
+    }
+}
+
+impl EnvsError {
+    /// Wrap a model error, naming the environment.
+    pub fn model(env: &str, error: ModelError) -> EnvsError {
+        EnvsError::Model { env: env.to_string(), error }
+    }
+}
+
+/// What can go wrong when building a Gymnasium environment.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum GymError {
+    /// An option value that does not fit the environment (its options parse,
+    /// but the model they describe cannot be built).
+    #[error("{key}={value}: expected {expected}")]
+    BadValue {
+        /// The key.
+        key: String,
+        /// The value given.
+        value: String,
+        /// What would be accepted.
+        expected: String,
+    },
+    /// A FrozenLake map that cannot be used.
+    #[error("bad FrozenLake map: {0}")]
+    BadMap(String),
+    /// An option that only exists when sampling, not in the explicit model.
+    #[error("option {key} is sample-only and not part of the explicit model: {why}")]
+    SampleOnly {
+        /// The key.
+        key: String,
+        /// Why.
+        why: String,
+    },
+    /// The model broke an invariant (a bug if it happens).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
