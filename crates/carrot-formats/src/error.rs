@@ -16,7 +16,6 @@ use std::fmt;
 
 use carrot_core::{ModelError, TableError};
 
-use crate::limits::LimitError;
 use thiserror::Error;
 
 /// What kind of failure a [`FormatError`] is.
@@ -196,6 +195,22 @@ pub(crate) fn quoted(s: &str) -> String {
     } else {
         format!("{s:?}")
     }
+}
+
+/// A count past a cap.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("expected at most {limit} {what}, found {found} (the cap {name}; raise it with {var}=N)")]
+pub struct LimitError {
+    /// The cap's name.
+    pub name: &'static str,
+    /// What is counted.
+    pub what: &'static str,
+    /// The cap in force.
+    pub limit: usize,
+    /// The count found (at least `limit + 1`; counting may stop there).
+    pub found: usize,
+    /// The variable that raises it.
+    pub var: &'static str,
 }
 
 #[cfg(test)]

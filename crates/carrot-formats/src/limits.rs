@@ -18,9 +18,8 @@
 //! | [`MAX_METRICS_ROWS`] | 10,000,000 | `CARROT_MAX_METRICS_ROWS` | rows read from one metrics or curves file |
 //! | [`carrot_core::qtable::MAX_CELLS`] | 67,108,864 | `CARROT_MAX_TABLE_CELLS` | cells of a Q-table read from a file or sized from a log |
 
-use thiserror::Error;
-
 use crate::error::FormatError;
+pub use crate::error::LimitError;
 
 /// A cap: its name, default, the variable that overrides it and what it counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -144,22 +143,6 @@ impl Limits {
             course_bytes: MAX_COURSE_BYTES.value(),
         }
     }
-}
-
-/// A count past a cap.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("expected at most {limit} {what}, found {found} (the cap {name}; raise it with {var}=N)")]
-pub struct LimitError {
-    /// The cap's name.
-    pub name: &'static str,
-    /// What is counted.
-    pub what: &'static str,
-    /// The cap in force.
-    pub limit: usize,
-    /// The count found (at least `limit + 1`; counting may stop there).
-    pub found: usize,
-    /// The variable that raises it.
-    pub var: &'static str,
 }
 
 impl Cap {

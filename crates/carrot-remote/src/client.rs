@@ -43,7 +43,7 @@ use crate::deadline::{write_all_until, DeadlineStream};
 use crate::error::{quote, RemoteError, ReplyError};
 use crate::limits::Limits;
 use crate::protocol::{self, read_line_bounded, LineRead, ResetReply, SpecReply, StepReply};
-use crate::server::ShutdownHandle;
+use crate::shutdown::ShutdownHandle;
 
 /// How many bytes of the program's standard error are kept for error messages.
 const STDERR_TAIL: usize = 2048;

@@ -31,6 +31,7 @@ pub mod error;
 pub mod limits;
 pub mod protocol;
 pub mod server;
+pub mod shutdown;
 
 pub use client::RemoteEnv;
 pub use error::{RemoteError, ReplyError, SpecError};

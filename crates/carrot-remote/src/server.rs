@@ -48,6 +48,7 @@ use crate::deadline::{write_all_until, DeadlineStream};
 use crate::error::RemoteError;
 use crate::limits::Limits;
 use crate::protocol::{self, read_line_bounded, ErrorCode, LineRead};
+pub use crate::shutdown::ShutdownHandle;
 
 /// One connection's environment, as the server drives it: seeds come in as
 /// numbers (not as an RNG), and the model, if any, as gymnasium-json text.
@@ -281,26 +282,6 @@ impl Default for ServerConfig {
             max_line: protocol::DEFAULT_MAX_REQUEST_LINE,
             max_reply_buffer: DEFAULT_MAX_REPLY_BUFFER,
         }
-    }
-}
-
-/// Stops a running [`Server`]. Cheap to clone.
-#[derive(Debug, Clone, Default)]
-pub struct ShutdownHandle(Arc<AtomicBool>);
-
-impl ShutdownHandle {
-    /// Ask the server to stop.
-    pub fn shutdown(&self) {
-        self.0.store(true, Ordering::SeqCst);
-    }
-    /// Whether a stop was asked for.
-    pub fn is_shut_down(&self) -> bool {
-        self.0.load(Ordering::SeqCst)
-    }
-    /// Stop on SIGINT or SIGTERM (and SIGHUP). A process can install this once.
-    pub fn on_signals(&self) -> Result<(), RemoteError> {
-        let me = self.clone();
-        ctrlc::set_handler(move || me.shutdown()).map_err(|e| RemoteError::Signal(e.to_string()))
     }
 }
 
