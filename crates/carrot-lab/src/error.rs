@@ -12,8 +12,6 @@ use carrot_envs::EnvsError;
 use carrot_formats::FormatError;
 use thiserror::Error;
 
-use crate::options::UnknownChoice;
-
 /// What kind of failure a [`LabError`] is, for a caller that reports
 /// classes of failures (the CLI maps each to an exit code).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -189,7 +187,7 @@ pub enum LabError {
     Plan(#[from] PlanError),
     /// A finite horizon whose time-dependent policy does not fit in memory.
     #[error(transparent)]
-    Horizon(#[from] crate::grading::HorizonTooLong),
+    Horizon(#[from] HorizonTooLong),
     /// A Q-table with a NaN entry, which no greedy policy can act on.
     #[error("{file}: Q({state}, {action}) is NaN: expected a number (a greedy policy needs every entry of the table)")]
     NanInTable {
@@ -379,4 +377,33 @@ impl LabError {
 /// `r`, with a failed write as [`LabError::Write`].
 pub fn written<T>(r: Result<T, FormatError>) -> Result<T, LabError> {
     r.map_err(LabError::Write)
+}
+
+/// A name that is none of a set of choices.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown value '{given}': expected one of {}", .known.join(", "))]
+pub struct UnknownChoice {
+    /// The name given.
+    pub given: String,
+    /// The names known.
+    pub known: Vec<&'static str>,
+}
+
+/// A finite horizon whose time-dependent policy does not fit in memory.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "a horizon of {horizon} steps on {states} states needs about {} of memory for the time-dependent policy, \
+     and {} is available",
+    crate::memory::gib(*.need),
+    crate::memory::gib(*.have)
+)]
+pub struct HorizonTooLong {
+    /// The horizon.
+    pub horizon: u32,
+    /// The model's states.
+    pub states: usize,
+    /// Bytes needed.
+    pub need: u128,
+    /// Bytes available.
+    pub have: u128,
 }

@@ -11,6 +11,7 @@ use carrot_algos::evaluation::{evaluate as rollouts, EvalReport};
 use carrot_core::{CarrotRng, Env, EnvSpec, Mdp, Observe, QTable, TimeLimit};
 use serde_json::{json, Value};
 
+pub use crate::error::HorizonTooLong;
 use crate::error::LabError;
 use crate::model::Model;
 use crate::options::{ObserveKind, RngKind};
@@ -70,25 +71,6 @@ pub fn goal_rule(model: Option<&Mdp>) -> impl Fn(usize, f64) -> bool + '_ {
         Some(l) => l.cell_state.iter().position(|&c| c == Some(s as u32)).is_some_and(|i| l.cells[i] == 'G'),
         None => r > 0.0,
     }
-}
-
-/// A finite horizon whose time-dependent policy does not fit in memory.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "a horizon of {horizon} steps on {states} states needs about {} of memory for the time-dependent policy, \
-     and {} is available",
-    crate::memory::gib(*.need),
-    crate::memory::gib(*.have)
-)]
-pub struct HorizonTooLong {
-    /// The horizon.
-    pub horizon: u32,
-    /// The model's states.
-    pub states: usize,
-    /// Bytes needed.
-    pub need: u128,
-    /// Bytes available.
-    pub have: u128,
 }
 
 /// Refuse a horizon whose backward induction cannot fit in memory: the

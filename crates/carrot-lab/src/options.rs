@@ -17,6 +17,7 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::error::LabError;
+pub use crate::error::UnknownChoice;
 use crate::recipes::Recipe;
 
 /// Episodes of greedy evaluation after learning, unless told otherwise.
@@ -35,16 +36,6 @@ pub struct Choice<T: 'static> {
     pub name: &'static str,
     /// What it means, in one line.
     pub help: &'static str,
-}
-
-/// A name that is none of a set of choices.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown value '{given}': expected one of {}", .known.join(", "))]
-pub struct UnknownChoice {
-    /// The name given.
-    pub given: String,
-    /// The names known.
-    pub known: Vec<&'static str>,
 }
 
 /// Defines a closed set of choices once: the enum, its table of names and
