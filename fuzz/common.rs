@@ -21,7 +21,7 @@ pub fn model_format(name: &str, data: &[u8]) {
 
 /// Detection, then every reader.
 pub fn every_format(data: &[u8]) {
-    let _ = carrot_formats::detect::detect_bytes(data);
+    let _ = carrot_formats::registry::detect_bytes(data);
     for f in FORMATS {
         let _ = parse_bytes(data, "fuzz", f, &ReadOptions::default());
     }

@@ -99,13 +99,13 @@
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::Path;
 
 use carrot_core::{Mdp, MdpBuilder, OutcomeColumns, RewardTiming, MAX_STATES};
 
 use crate::error::{quoted, ErrorKind, FormatError};
+use crate::limits::ReadOptions;
 use crate::limits::{Limits, COURSE_BYTES_CEILING, MAX_COURSE_BYTES};
-use crate::registry::ReadOptions;
+use crate::text::stem;
 
 /// The discount of a course file that declares none.
 pub const DEFAULT_DISCOUNT: f64 = 0.9;
@@ -1195,11 +1195,6 @@ impl<'a> Staging<'a> {
             None => i.to_string(),
         }
     }
-}
-
-/// The stem of a file name (`personality` for `examples/personality.course`).
-pub(crate) fn stem(file: &str) -> String {
-    Path::new(file).file_stem().map_or_else(|| file.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
 /// The reward received on entering each state, if the model's rewards can be

@@ -1,4 +1,5 @@
-//! [`detect`]: which model format a file is in, by extension and then by content.
+//! The content sniffers: which model format a file's bytes suggest
+//! ([`crate::registry::detect`] asks them after the extension).
 //!
 //! The extensions and the content sniffers are rows of
 //! [`crate::registry::FORMATS`]. Any extension that no row claims (`.txt`,
@@ -15,13 +16,6 @@
 //!    not a `key: value` header and is a row of map cells (`S . # G X`): grid;
 //! 6. a first line that is not a `key: value` header and is a row of numbers,
 //!    or a `percepts:` or `terminal:` declaration: the course format.
-
-use std::path::Path;
-
-use crate::registry::{Format, FORMATS};
-
-/// A model file format: a row of [`FORMATS`].
-pub type ModelFormat = &'static Format;
 
 /// What a sniffer looks at: the bytes, and the text when they are UTF-8.
 pub struct Content<'a> {
@@ -52,29 +46,6 @@ impl<'a> Content<'a> {
     pub fn first_row(&self) -> Option<&'a str> {
         self.content().find(|l| key_before(l, ':').is_none())
     }
-}
-
-/// The format given by a path's extension alone.
-pub fn format_of_extension(path: &Path) -> Option<ModelFormat> {
-    let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
-    FORMATS.iter().find(|f| f.extensions.contains(&ext.as_str()))
-}
-
-/// The format of a file: by extension first, then by content. `None` when
-/// neither tells.
-pub fn detect(path: &Path, bytes: &[u8]) -> Option<ModelFormat> {
-    format_of_extension(path).or_else(|| detect_bytes(bytes))
-}
-
-/// The format suggested by the bytes alone.
-pub fn detect_bytes(bytes: &[u8]) -> Option<ModelFormat> {
-    let c = Content::new(bytes);
-    FORMATS.iter().find(|f| (f.sniff)(&c))
-}
-
-/// The format suggested by the text alone.
-pub fn detect_content(text: &str) -> Option<ModelFormat> {
-    detect_bytes(text.as_bytes())
 }
 
 const GRID_KEYS: [&str; 8] =
@@ -127,41 +98,4 @@ pub fn sniff_course(c: &Content<'_>) -> bool {
     c.first_row()
         .is_some_and(|row| row.split_whitespace().next().is_some_and(|f| f.bytes().all(|b| b.is_ascii_digit())))
         || c.content().any(|l| key_before(l, ':').is_some_and(|k| k == "percepts" || k == "terminal"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::registry::by_name;
-
-    #[test]
-    fn by_extension_then_content() {
-        let p = |s: &str| Path::new(s).to_path_buf();
-        let f = |n: &str| Some(by_name(n).unwrap());
-        assert_eq!(detect(&p("a.course"), b"{"), f("course"));
-        assert_eq!(detect(&p("a.MAP"), b""), f("grid"));
-        assert_eq!(detect(&p("a.pomdp"), b""), f("cassandra"));
-        assert_eq!(detect(&p("a.npz"), b""), f("npz"));
-        let cases: &[(&str, Option<ModelFormat>)] = &[
-            ("# personality\nstates: happy sad\n0 0 0 0 0.8 It makes me happy when you smile\n", f("course")),
-            ("0 10\n1 -10\n", f("course")),
-            ("states: a b\npercepts: x\n", f("course")),
-            ("name = \"x\"\nstates = [\"a\"]\n", f("toml")),
-            ("# model\n[[transition]]\nfrom = \"a\"\n", f("toml")),
-            ("slip: 0.1\nS.G\n", f("grid")),
-            ("#####\n#S.G#\n#####\n", f("grid")),
-            ("// map\n#####\n", f("grid")),
-            ("discount: 0.9\nactions: up\nS . G\n", f("grid")),
-            ("discount: 0.95\nvalues: reward\nstates: 2\nactions: 2\nT: 0 identity\n", f("cassandra")),
-            ("discount: 0.9\nstates: 3\nT : 0 : 1 : 2 1.0\n", f("cassandra")),
-            ("  {\"P\": {}}", f("gym-json")),
-            ("{\nvalues: 1\n", f("gym-json")),
-            ("hello world\n", None),
-            ("", None),
-        ];
-        for (text, want) in cases {
-            assert_eq!(detect(&p("model.txt"), text.as_bytes()), *want, "for {text:?}");
-        }
-        assert_eq!(detect(&p("model.bin"), b"PK\x03\x04\x14\x00"), f("npz"));
-    }
 }

@@ -127,7 +127,7 @@ pub fn parse_grid(text: &str, file: &str) -> Result<Mdp, FormatError> {
 /// [`parse_grid`] under explicit [`GridLimits`].
 pub fn parse_grid_with(text: &str, file: &str, limits: &GridLimits) -> Result<Mdp, FormatError> {
     let (world, name) = read(text, file, limits)?;
-    let name = name.unwrap_or_else(|| crate::course::stem(file));
+    let name = name.unwrap_or_else(|| crate::text::stem(file));
     world.build(&name).map_err(|e| FormatError::model(file, None, e))
 }
 

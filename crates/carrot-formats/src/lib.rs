@@ -14,11 +14,11 @@ pub mod npz;
 pub mod policy_io;
 pub mod qtable_io;
 pub mod registry;
+mod text;
 pub mod toml_format;
 pub mod transitions;
 pub mod values;
 
-pub use detect::{detect, ModelFormat};
 pub use error::{ErrorKind, FormatError};
 pub use load::{load_model, load_model_pair, load_model_pair_with, load_model_with, ReadOptions};
-pub use registry::{Format, FORMATS};
+pub use registry::{detect, Format, ModelFormat, FORMATS};

@@ -164,3 +164,20 @@ impl Cap {
         Err(FormatError::limit(file, LimitError { name: self.name, what: self.what, limit, found, var: self.var }))
     }
 }
+
+/// What a read may be told beyond the file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// States to treat as terminal (`--terminal`): names or indices. Only
+    /// formats whose row says [`crate::registry::Expresses::terminal_option`] take them.
+    pub terminal: Vec<String>,
+    /// The caps in force.
+    pub limits: Limits,
+}
+
+impl Default for ReadOptions {
+    /// No terminal states, the caps of [`Limits::from_env`].
+    fn default() -> ReadOptions {
+        ReadOptions { terminal: Vec::new(), limits: Limits::from_env() }
+    }
+}

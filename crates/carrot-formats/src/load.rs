@@ -5,24 +5,15 @@ use std::path::Path;
 
 use carrot_core::Mdp;
 
-use crate::detect::ModelFormat;
 use crate::error::FormatError;
+use crate::registry::ModelFormat;
 pub use crate::registry::{load_model, load_model_with, ReadOptions};
+use crate::text::read_text;
 
 /// Parses `text` as a model in `format`; `file` names it in errors. A leading
 /// byte-order mark is ignored.
 pub fn parse_model(text: &str, file: &str, format: ModelFormat) -> Result<Mdp, FormatError> {
     crate::registry::parse_bytes(text.as_bytes(), file, format, &ReadOptions::default())
-}
-
-/// Reads a text file for any parser of this crate: the text without a
-/// leading UTF-8 byte-order mark, and the file's name for errors. Bytes that
-/// are not UTF-8 are an error at the `file:line:column` of the first one.
-pub(crate) fn read_text(path: &Path) -> Result<(String, String), FormatError> {
-    let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
-    let text = crate::registry::text_of(&bytes, &name)?.to_string();
-    Ok((text, name))
 }
 
 /// Reads a model in the course format given as two files: transition rows

@@ -193,7 +193,7 @@ pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
     }
     let start: Vec<(u32, f64)> =
         start.into_iter().enumerate().filter(|&(_, p)| p != 0.0).map(|(s, p)| (s as u32, p)).collect();
-    let name = crate::course::stem(file);
+    let name = crate::text::stem(file);
     let mut m = Mdp::from_csr(name, ns, na, offsets, next, prob, reward, terminal, start, discount)
         .map_err(|e| FormatError::model(file, None, e))?;
     m.set_terminates(&terminates).map_err(|e| FormatError::model(file, None, e))?;

@@ -70,7 +70,7 @@ pub struct TableFile {
 }
 
 fn text<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, FormatError> {
-    crate::registry::text_of(bytes, file)
+    crate::text::text_of(bytes, file)
 }
 
 /// Every Q-table and policy format. `solve --out`, `learn --out`, `show`,
@@ -106,7 +106,7 @@ pub static TABLE_FILES: &[TableFile] = &[
 ];
 
 fn or_list(exts: impl Iterator<Item = &'static str>) -> String {
-    crate::registry::extension_list(&exts.collect::<Vec<_>>())
+    crate::text::extension_list(&exts.collect::<Vec<_>>())
 }
 
 fn row(format: TableFormat) -> &'static TableFile {
@@ -152,7 +152,7 @@ fn policy_row(format: TableFormat, file: &str) -> Result<&'static TableFile, For
 pub use crate::atomic::write_atomic;
 
 fn read_text(path: &Path) -> Result<String, FormatError> {
-    crate::load::read_text(path).map(|(text, _)| text)
+    crate::text::read_text(path).map(|(text, _)| text)
 }
 // ---------------------------------------------------------------- Q-tables
 

@@ -2,7 +2,7 @@
 //!
 //! A row holds the format's name, its extensions, its content sniffer, its
 //! reader and writer, what it can express, and what writing it costs in
-//! memory. [`detect`](crate::detect::detect), [`load_model`],
+//! memory. [`detect()`], [`load_model`],
 //! [`write_model`], `carrot export`, `carrot generate --out` and the
 //! no-panic property tests all read this table, so a new format is one
 //! module and one row.
@@ -26,24 +26,8 @@ use carrot_core::Mdp;
 
 use crate::detect::{self, Content};
 use crate::error::{ErrorKind, FormatError};
-use crate::limits::Limits;
-
-/// What a read may be told beyond the file.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ReadOptions {
-    /// States to treat as terminal (`--terminal`): names or indices. Only
-    /// formats whose row says [`Expresses::terminal_option`] take them.
-    pub terminal: Vec<String>,
-    /// The caps in force.
-    pub limits: Limits,
-}
-
-impl Default for ReadOptions {
-    /// No terminal states, the caps of [`Limits::from_env`].
-    fn default() -> ReadOptions {
-        ReadOptions { terminal: Vec::new(), limits: Limits::from_env() }
-    }
-}
+pub use crate::limits::ReadOptions;
+use crate::text::{extension_list, stem, text_of};
 
 /// A format's reader: of text (UTF-8, the byte-order mark removed) or of bytes.
 #[derive(Clone, Copy)]
@@ -141,7 +125,7 @@ impl Format {
 const TEXT_COST: WriteCost = WriteCost { per_transition: 12 + 120, per_pair: 16 };
 
 fn named_by_stem(mut m: Mdp, file: &str) -> Mdp {
-    m.set_name(crate::course::stem(file));
+    m.set_name(stem(file));
     m
 }
 
@@ -296,18 +280,35 @@ pub fn by_name(name: &str) -> Option<&'static Format> {
     FORMATS.iter().find(|f| f.name == name || f.aliases.contains(&name))
 }
 
-/// `.a, .b or .c` for a list of extensions.
-pub(crate) fn extension_list(exts: &[&str]) -> String {
-    let dotted: Vec<String> = exts.iter().map(|e| format!(".{e}")).collect();
-    match dotted.split_last() {
-        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
-        _ => dotted.join(""),
-    }
+/// A model file format: a row of [`FORMATS`].
+pub type ModelFormat = &'static Format;
+
+/// The format given by a path's extension alone.
+pub fn format_of_extension(path: &Path) -> Option<ModelFormat> {
+    let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
+    FORMATS.iter().find(|f| f.extensions.contains(&ext.as_str()))
+}
+
+/// The format of a file: by extension first, then by content. `None` when
+/// neither tells.
+pub fn detect(path: &Path, bytes: &[u8]) -> Option<ModelFormat> {
+    format_of_extension(path).or_else(|| detect_bytes(bytes))
+}
+
+/// The format suggested by the bytes alone.
+pub fn detect_bytes(bytes: &[u8]) -> Option<ModelFormat> {
+    let c = Content::new(bytes);
+    FORMATS.iter().find(|f| (f.sniff)(&c))
+}
+
+/// The format suggested by the text alone.
+pub fn detect_content(text: &str) -> Option<ModelFormat> {
+    detect_bytes(text.as_bytes())
 }
 
 /// The format that writes files named like `path`, by extension.
 pub fn writer_for(path: &Path) -> Result<&'static Format, FormatError> {
-    let found = detect::format_of_extension(path).filter(|f| f.write.is_some());
+    let found = format_of_extension(path).filter(|f| f.write.is_some());
     found.ok_or_else(|| {
         let exts: Vec<&str> =
             FORMATS.iter().filter(|f| f.write.is_some()).flat_map(|f| f.extensions.iter().copied()).collect();
@@ -338,22 +339,6 @@ pub fn write_model(mdp: &Mdp, path: &Path) -> Result<(), FormatError> {
     crate::qtable_io::write_atomic(path, &bytes)
 }
 
-/// The UTF-8 byte-order mark some editors put at the start of a file.
-const BOM: char = '\u{feff}';
-
-/// `bytes` as text without a leading byte-order mark; bytes that are not
-/// UTF-8 are an error at the `file:line:column` of the first one.
-pub(crate) fn text_of<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, FormatError> {
-    match std::str::from_utf8(bytes) {
-        Ok(t) => Ok(t.strip_prefix(BOM).unwrap_or(t)),
-        Err(e) => {
-            let valid = std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or("");
-            let (line, col) = crate::error::line_col(valid, usize::MAX);
-            Err(FormatError::expected(file, line, col, "UTF-8 text", "a byte that is not UTF-8"))
-        }
-    }
-}
-
 /// Reads `bytes` as a model in `format`; `file` names it in errors.
 pub fn parse_bytes(bytes: &[u8], file: &str, format: &Format, opts: &ReadOptions) -> Result<Mdp, FormatError> {
     if !opts.terminal.is_empty() && !format.expresses.terminal_option {
@@ -374,11 +359,11 @@ pub fn parse_bytes(bytes: &[u8], file: &str, format: &Format, opts: &ReadOptions
 }
 
 /// Reads a model file, detecting its format by extension, then by content
-/// ([`detect`](crate::detect::detect)).
+/// ([`detect()`]).
 pub fn load_model_with(path: &Path, opts: &ReadOptions) -> Result<Mdp, FormatError> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
-    let format = detect::detect(path, &bytes).ok_or_else(|| {
+    let format = detect(path, &bytes).ok_or_else(|| {
         let exts: Vec<&str> = FORMATS.iter().flat_map(|f| f.extensions.iter().copied()).collect();
         FormatError::whole_file(
             ErrorKind::Unsupported,
@@ -402,6 +387,37 @@ mod tests {
     use super::*;
 
     #[test]
+    fn formats_are_detected_by_extension_then_content() {
+        let p = |s: &str| Path::new(s).to_path_buf();
+        let f = |n: &str| Some(by_name(n).unwrap());
+        assert_eq!(detect(&p("a.course"), b"{"), f("course"));
+        assert_eq!(detect(&p("a.MAP"), b""), f("grid"));
+        assert_eq!(detect(&p("a.pomdp"), b""), f("cassandra"));
+        assert_eq!(detect(&p("a.npz"), b""), f("npz"));
+        let cases: &[(&str, Option<ModelFormat>)] = &[
+            ("# personality\nstates: happy sad\n0 0 0 0 0.8 It makes me happy when you smile\n", f("course")),
+            ("0 10\n1 -10\n", f("course")),
+            ("states: a b\npercepts: x\n", f("course")),
+            ("name = \"x\"\nstates = [\"a\"]\n", f("toml")),
+            ("# model\n[[transition]]\nfrom = \"a\"\n", f("toml")),
+            ("slip: 0.1\nS.G\n", f("grid")),
+            ("#####\n#S.G#\n#####\n", f("grid")),
+            ("// map\n#####\n", f("grid")),
+            ("discount: 0.9\nactions: up\nS . G\n", f("grid")),
+            ("discount: 0.95\nvalues: reward\nstates: 2\nactions: 2\nT: 0 identity\n", f("cassandra")),
+            ("discount: 0.9\nstates: 3\nT : 0 : 1 : 2 1.0\n", f("cassandra")),
+            ("  {\"P\": {}}", f("gym-json")),
+            ("{\nvalues: 1\n", f("gym-json")),
+            ("hello world\n", None),
+            ("", None),
+        ];
+        for (text, want) in cases {
+            assert_eq!(detect(&p("model.txt"), text.as_bytes()), *want, "for {text:?}");
+        }
+        assert_eq!(detect(&p("model.bin"), b"PK\x03\x04\x14\x00"), f("npz"));
+    }
+
+    #[test]
     fn names_and_extensions_are_unique_and_every_writer_reads_back() {
         let (mut names, mut exts) = (std::collections::HashSet::new(), std::collections::HashSet::new());
         for f in FORMATS {
@@ -418,7 +434,7 @@ mod tests {
             let bytes = to_bytes(&m, f, &file).unwrap();
             let back = parse_bytes(&bytes, &file, f, &ReadOptions::default()).unwrap();
             assert_eq!((back.num_states(), back.num_actions()), (m.num_states(), m.num_actions()), "{}", f.name);
-            assert_eq!(detect::detect(Path::new(&file), &bytes), Some(f));
+            assert_eq!(detect(Path::new(&file), &bytes), Some(f));
             assert_eq!(back.expected_rewards(), m.expected_rewards(), "{}", f.name);
         }
     }
@@ -447,7 +463,10 @@ mod tests {
 
     #[test]
     fn toml_past_its_byte_cap_is_refused_before_parsing() {
-        let opts = ReadOptions { limits: Limits { toml_bytes: 10, ..Limits::default() }, ..ReadOptions::default() };
+        let opts = ReadOptions {
+            limits: crate::limits::Limits { toml_bytes: 10, ..crate::limits::Limits::default() },
+            ..ReadOptions::default()
+        };
         let e = parse_bytes(b"states = [\"a\", \"b\"]\n", "t.toml", by_name("toml").unwrap(), &opts).unwrap_err();
         assert_eq!(
             e.to_string(),

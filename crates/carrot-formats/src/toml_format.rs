@@ -337,7 +337,7 @@ pub fn parse_toml(text: &str, file: &str) -> Result<Mdp, FormatError> {
         })?,
         None => RewardTiming::OnEntering,
     };
-    b.name(doc.name.clone().unwrap_or_else(|| crate::course::stem(file)))
+    b.name(doc.name.clone().unwrap_or_else(|| crate::text::stem(file)))
         .discount(doc.discount.as_ref().map_or(DEFAULT_DISCOUNT, |g| *g.get_ref()))
         .max_steps(max_steps)
         .reward_timing(reward_timing)

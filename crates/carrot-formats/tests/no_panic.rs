@@ -1,11 +1,11 @@
 //! No parser panics: random bytes, and random mutations of valid files, for
 //! every row of the format registry.
 
-use carrot_formats::detect::{detect_bytes, detect_content};
 use carrot_formats::load::parse_model;
 use carrot_formats::qtable_io::{
     parse_npy, parse_policy, parse_qtable_csv, parse_qtable_json, parse_qtable_npy, TableFormat,
 };
+use carrot_formats::registry::{detect_bytes, detect_content};
 use carrot_formats::registry::{parse_bytes, ReadOptions, FORMATS};
 use carrot_formats::transitions::TransitionFormat;
 use proptest::prelude::*;
