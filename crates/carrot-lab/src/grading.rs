@@ -372,7 +372,7 @@ pub fn evaluate_in<E: Env>(
         return Err(LabError::NoTimeLimit);
     }
     let mut env = TimeLimit::with_limit(env, limit);
-    let (mut a, mut e) = crate::training::rngs(opts.seed, opts.rng);
+    let (mut a, mut e) = crate::options::rngs(opts.seed, opts.rng);
     let report = greedy_evaluation(&mut env, model, q, observe, opts.episodes, (&mut a, &mut e))?;
     // Exact grading: only for explicit models, with a table keyed on states.
     let grade = match model {

@@ -12,7 +12,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use carrot_algos::learners::{Exploration, Settings, Traces, Visits, LEARNERS};
-use carrot_core::{Curve, Observe, Per, Schedule};
+use carrot_core::{CarrotRng, Curve, Observe, Per, Schedule};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -443,6 +443,21 @@ pub fn settings_line(algorithm: &str, s: &Settings, gamma: f64) -> String {
         }
     }
     line
+}
+
+/// The agent's and the environment's random streams for `seed`.
+///
+/// The agent's stream drives exploration and tie-breaking; the
+/// environment's drives resets and transitions. Keeping them apart means a
+/// remote program (which draws nothing here) sees the same agent choices,
+/// and [`RngKind::Numpy`] can reproduce Gymnasium's environment stream exactly.
+pub fn rngs(seed: u64, kind: RngKind) -> (CarrotRng, CarrotRng) {
+    let agent = carrot_core::seeded(seed);
+    let env = match kind {
+        RngKind::Carrot => carrot_core::seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
+        RngKind::Numpy => carrot_core::rng::numpy_seeded(seed),
+    };
+    (agent, env)
 }
 
 #[cfg(test)]

@@ -20,6 +20,7 @@ use serde_json::{json, Map, Value};
 
 use crate::error::{written, LabError};
 use crate::grading::{self, has_goal, ExactGrade};
+pub use crate::options::rngs;
 use crate::options::{settings_json, LearnOptions, RngKind, StartKind};
 use crate::recipes::{recipe_for, time_limit, LimitSource};
 
@@ -35,21 +36,6 @@ pub const DEFAULT_COVER_VISITS: u64 = 30;
 
 /// The most seeds one seed list may name.
 pub const MAX_SEEDS: usize = 100_000;
-
-/// The agent's and the environment's random streams for `seed`.
-///
-/// The agent's stream drives exploration and tie-breaking; the
-/// environment's drives resets and transitions. Keeping them apart means a
-/// remote program (which draws nothing here) sees the same agent choices,
-/// and [`RngKind::Numpy`] can reproduce Gymnasium's environment stream exactly.
-pub fn rngs(seed: u64, kind: RngKind) -> (CarrotRng, CarrotRng) {
-    let agent = carrot_core::seeded(seed);
-    let env = match kind {
-        RngKind::Carrot => carrot_core::seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
-        RngKind::Numpy => carrot_core::rng::numpy_seeded(seed),
-    };
-    (agent, env)
-}
 
 /// Parse actions given by name or index.
 pub fn parse_actions(list: &[String], names: &[String], actions: usize) -> Result<Vec<usize>, LabError> {
