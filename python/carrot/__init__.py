@@ -149,6 +149,9 @@ def solve(model, method="vi", horizon=None, tolerance=None, max_iterations=None,
       ``stop``; it does not raise.
     * ``discount``: γ, instead of the model's.
 
+    The GIL is released while it plans; Ctrl-C stops it between sweeps
+    within a second and raises ``KeyboardInterrupt``.
+
     Returns a dict:
 
     * ``V`` (S), ``Q`` (S x A) and ``policy`` (S, action indices; ties go to

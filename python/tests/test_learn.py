@@ -149,6 +149,9 @@ def test_a_continuous_space_is_refused_with_a_clear_error():
 LONG_RUNS = {
     "model": "carrot.learn('random:states=20000,actions=4,successors=6,seed=1', episodes=10**9, time_limit=100)",
     "gymnasium": "carrot.learn(gymnasium.make('FrozenLake-v1'), episodes=10**9)",
+    # A planner that would sweep for hours: a tolerance it cannot reach at γ = 0.999999.
+    "solve": "carrot.solve(carrot.make('random:states=20000,actions=4,successors=6,seed=1'), method='vi', "
+    "tolerance=1e-300, max_iterations=10**12, discount=0.999999)",
 }
 
 

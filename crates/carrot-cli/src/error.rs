@@ -226,6 +226,7 @@ impl CliError {
             CliError::Plan { source, .. } => match source {
                 PlanError::InvalidSetting(_) => EXIT_USAGE,
                 PlanError::InvalidPolicy(_) => EXIT_INPUT,
+                PlanError::Stopped { .. } => EXIT_INTERRUPTED,
                 _ => EXIT_RUNTIME,
             },
             CliError::Lab(e) => match e.kind() {

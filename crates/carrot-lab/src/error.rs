@@ -368,7 +368,7 @@ impl LabError {
             | E::NoSeeds { .. }
             | E::TooManySeeds { .. } => ErrorKind::Usage,
             E::EnvFailed { .. } | E::Rollout(_) => ErrorKind::Environment,
-            E::Interrupted { .. } | E::NotStarted => ErrorKind::Interrupted,
+            E::Interrupted { .. } | E::NotStarted | E::Plan(PlanError::Stopped { .. }) => ErrorKind::Interrupted,
             E::Plan(_) | E::CreateDir { .. } => ErrorKind::Runtime,
         }
     }

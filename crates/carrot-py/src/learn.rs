@@ -6,11 +6,9 @@
 //! here knows a default.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
 use std::sync::Arc;
 
-use carrot_core::{Observer, QTable};
+use carrot_core::QTable;
 use carrot_formats::metrics::{EpisodeMetrics, METRICS_COLUMNS};
 use carrot_lab::experiment::Experiment;
 use carrot_lab::{LearnOptions, Model};
@@ -21,52 +19,8 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::model::PyMdp;
-use crate::pyenv::{Interrupt, PyEnv, SIGNAL_CHECK_EVERY};
-
-/// An observer that stops a run when a flag is raised (by the thread that watches for Ctrl-C).
-struct StopFlag<'a>(&'a AtomicBool);
-
-impl Observer for StopFlag<'_> {
-    fn should_stop(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
-    }
-}
-
-/// Run `work` on another thread with the GIL released, while this thread
-/// (the one Python's signal handlers run on) checks for signals every
-/// [`SIGNAL_CHECK_EVERY`]; a signal raises the flag `work` is given, and
-/// its exception (KeyboardInterrupt) is returned once `work` has stopped.
-fn watched<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> T + Send) -> Result<T> {
-    let stop = AtomicBool::new(false);
-    let (value, raised) = py.detach(|| {
-        let (done, results) = mpsc::channel();
-        std::thread::scope(|scope| {
-            let stop = &stop;
-            scope.spawn(move || {
-                let _ = done.send(work(stop));
-            });
-            let mut raised = None;
-            loop {
-                match results.recv_timeout(SIGNAL_CHECK_EVERY) {
-                    Ok(v) => return (Some(v), raised),
-                    Err(mpsc::RecvTimeoutError::Disconnected) => return (None, raised),
-                    Err(mpsc::RecvTimeoutError::Timeout) => {
-                        if raised.is_none() {
-                            if let Err(e) = Python::attach(|py| py.check_signals()) {
-                                stop.store(true, Ordering::Relaxed);
-                                raised = Some(e);
-                            }
-                        }
-                    }
-                }
-            }
-        })
-    });
-    if let Some(e) = raised {
-        return Err(Error::Python(e));
-    }
-    value.ok_or_else(|| Error::Argument("the run's thread panicked".into()))
-}
+use crate::pyenv::{Interrupt, PyEnv};
+use crate::signals::{watched, StopFlag};
 
 /// `LearnOptions` from the JSON object the Python layer built from keywords.
 fn options(json: &str) -> Result<LearnOptions> {

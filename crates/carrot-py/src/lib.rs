@@ -15,6 +15,7 @@ pub mod error;
 pub mod learn;
 pub mod model;
 pub mod pyenv;
+pub mod signals;
 pub mod sim;
 pub mod solve;
 

@@ -6,19 +6,20 @@ use std::sync::Arc;
 use carrot_algos::planners::{
     FiniteHorizon, ModifiedPolicyIteration, Planner, PolicyIteration, Solution, Stop, Sweep, ValueIteration,
 };
-use carrot_core::Mdp;
+use carrot_core::{Mdp, Observer};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::error::{Error, Result};
 use crate::model::PyMdp;
+use crate::signals::{watched, StopFlag};
 
 /// One planner `carrot solve --method` names: its name, what it is, how to run it.
 struct Method {
     name: &'static str,
     title: &'static str,
-    run: fn(&Mdp, &Settings) -> std::result::Result<Solution, carrot_algos::planners::PlanError>,
+    run: fn(&Mdp, &Settings, &mut dyn Observer) -> std::result::Result<Solution, carrot_algos::planners::PlanError>,
 }
 
 /// What a caller may override; `None` takes the planner's default.
@@ -29,7 +30,12 @@ struct Settings {
     discount: Option<f64>,
 }
 
-fn vi(m: &Mdp, s: &Settings, sweep: Sweep) -> std::result::Result<Solution, carrot_algos::planners::PlanError> {
+fn vi(
+    m: &Mdp,
+    s: &Settings,
+    sweep: Sweep,
+    o: &mut dyn Observer,
+) -> std::result::Result<Solution, carrot_algos::planners::PlanError> {
     let d = ValueIteration::default();
     ValueIteration {
         tolerance: s.tolerance.unwrap_or(d.tolerance),
@@ -38,30 +44,30 @@ fn vi(m: &Mdp, s: &Settings, sweep: Sweep) -> std::result::Result<Solution, carr
         discount: s.discount,
         initial: None,
     }
-    .solve(m, &mut ())
+    .solve(m, o)
 }
 
 /// The planners, in the order `carrot solve --help` lists them.
 const METHODS: &[Method] = &[
-    Method { name: "vi", title: "value iteration (Jacobi)", run: |m, s| vi(m, s, Sweep::Jacobi) },
-    Method { name: "gs", title: "value iteration (Gauss-Seidel)", run: |m, s| vi(m, s, Sweep::GaussSeidel) },
+    Method { name: "vi", title: "value iteration (Jacobi)", run: |m, s, o| vi(m, s, Sweep::Jacobi, o) },
+    Method { name: "gs", title: "value iteration (Gauss-Seidel)", run: |m, s, o| vi(m, s, Sweep::GaussSeidel, o) },
     Method {
         name: "pi",
         title: "policy iteration",
-        run: |m, s| {
+        run: |m, s, o| {
             let d = PolicyIteration::default();
             PolicyIteration {
                 max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
                 discount: s.discount,
                 initial: None,
             }
-            .solve(m, &mut ())
+            .solve(m, o)
         },
     },
     Method {
         name: "mpi",
         title: "modified policy iteration",
-        run: |m, s| {
+        run: |m, s, o| {
             let d = ModifiedPolicyIteration::default();
             ModifiedPolicyIteration {
                 sweeps: s.sweeps.unwrap_or(d.sweeps),
@@ -70,7 +76,7 @@ const METHODS: &[Method] = &[
                 sweep: d.sweep,
                 discount: s.discount,
             }
-            .solve(m, &mut ())
+            .solve(m, o)
         },
     },
 ];
@@ -116,13 +122,15 @@ pub fn _solve<'py>(
     let (title, sol) = match horizon {
         Some(h) => (
             "backward induction",
-            py.detach(|| FiniteHorizon { horizon: h, discount, keep_all_q: false }.solve(&m, &mut ()))?,
+            watched(py, |stop| {
+                FiniteHorizon { horizon: h, discount, keep_all_q: false }.solve(&m, &mut StopFlag(stop))
+            })??,
         ),
         None => {
             let chosen = METHODS.iter().find(|x| x.name == method).ok_or_else(|| {
                 Error::Argument(format!("unknown method '{method}': expected one of {}", method_names().join(", ")))
             })?;
-            (chosen.title, py.detach(|| (chosen.run)(&m, &settings))?)
+            (chosen.title, watched(py, |stop| (chosen.run)(&m, &settings, &mut StopFlag(stop)))??)
         }
     };
     let values = m.values_in_convention(sol.discount, &sol.values);

@@ -18,7 +18,7 @@
 //! observer as an [`Event::Sweep`]: sweep `k` computes `V_{H-k}`, and its
 //! residual is `||V_{H-k} - V_{H-k+1}||_∞`.
 
-use carrot_core::{Event, Mdp, Observer, TimedPolicy};
+use carrot_core::{Mdp, Observer, TimedPolicy};
 use rayon::prelude::*;
 
 use super::{resolve_discount, PlanError, Planner, PolicyRef, Raw, Solution, Stop, Timed};
@@ -63,7 +63,7 @@ impl Planner for FiniteHorizon {
                     (best - next[s]).abs()
                 })
                 .reduce(|| 0.0, f64::max);
-            observer.observe(&Event::Sweep { iteration: (h - t) as u64, residual });
+            super::swept(observer, (h - t) as u64, residual)?;
             if self.keep_all_q || t == 0 {
                 q.push(super::q_from_values(mdp, gamma, next));
             }

@@ -27,7 +27,8 @@
 //! [`Planner::solve`] takes the model and an
 //! [`Observer`] that receives one
 //! [`Event::Sweep`](carrot_core::Event::Sweep) per sweep (per time step for
-//! backward induction), and returns one [`Solution`]. Why a run stopped is
+//! backward induction) and is asked after each one whether to stop
+//! ([`PlanError::Stopped`]), and returns one [`Solution`]. Why a run stopped is
 //! data ([`Stop`]); a problem whose values diverge is an error
 //! ([`PlanError::Diverged`]), never an endless loop. The docs in
 //! `docs/algorithms.md` state every update and stopping rule.
@@ -75,6 +76,12 @@ pub enum PlanError {
         state: usize,
         /// Its expected reward per step under the policy.
         reward: f64,
+    },
+    /// The observer asked the run to stop (Ctrl-C in the Python package).
+    #[error("stopped by the caller after {iterations} sweeps")]
+    Stopped {
+        /// Sweeps done.
+        iterations: u64,
     },
     /// An iterative solver did not reach its tolerance.
     #[error("policy evaluation did not converge: residual {residual} after {iterations} sweeps")]
@@ -720,3 +727,18 @@ impl DivergenceGuard {
 
 #[cfg(test)]
 mod tests;
+
+/// Report a sweep to `observer`, and stop if it asks ([`Observer::should_stop`]):
+/// every planner's sweep ends here.
+#[inline]
+pub(crate) fn swept<O: carrot_core::Observer + ?Sized>(
+    observer: &mut O,
+    iteration: u64,
+    residual: f64,
+) -> Result<(), PlanError> {
+    observer.observe(&carrot_core::Event::Sweep { iteration, residual });
+    if observer.should_stop() {
+        return Err(PlanError::Stopped { iterations: iteration });
+    }
+    Ok(())
+}

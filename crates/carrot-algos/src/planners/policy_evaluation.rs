@@ -21,7 +21,7 @@
 
 use std::collections::VecDeque;
 
-use carrot_core::{Event, Mdp, Observer};
+use carrot_core::{Mdp, Observer};
 
 use super::value_iteration::finish;
 use super::StoppingRule;
@@ -326,7 +326,7 @@ fn gauss_seidel<O: Observer + ?Sized>(
             scale = scale.max(new.abs());
             values[s] = new;
         }
-        observer.observe(&Event::Sweep { iteration: sweep, residual: delta });
+        super::swept(observer, sweep, delta)?;
         if !delta.is_finite() {
             return Err(PlanError::NotConverged { iterations: sweep, residual: delta });
         }
@@ -387,7 +387,7 @@ impl IterativeEvaluation {
                 Sweep::GaussSeidel => policy_sweep_gauss_seidel(mdp, gamma, &policy, &mut v),
             };
             iterations += 1;
-            observer.observe(&Event::Sweep { iteration: iterations, residual });
+            super::swept(observer, iterations, residual)?;
             guard.check(iterations, residual, &v)?;
             if let Some(rule) = stop.met_by(residual, &v) {
                 stopped = Stop::Converged(rule);

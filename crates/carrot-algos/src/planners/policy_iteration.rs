@@ -12,7 +12,7 @@
 //! residual bound as value iteration, applied to the greedy backup's residual
 //! `||T V - V||_inf < ε (1 - γ) / (2 γ)`.
 
-use carrot_core::{Event, Mdp, Observer, TabularPolicy};
+use carrot_core::{Mdp, Observer, TabularPolicy};
 use rayon::prelude::*;
 
 use super::policy_evaluation::{exact_values, policy_sweep_gauss_seidel, policy_sweep_jacobi};
@@ -77,7 +77,7 @@ impl PolicyIteration {
             iterations += 1;
             let residual =
                 v.iter().zip(&previous).map(|(a, b)| if a == b { 0.0 } else { (a - b).abs() }).fold(0.0, f64::max);
-            observer.observe(&Event::Sweep { iteration: iterations, residual });
+            super::swept(observer, iterations, residual)?;
             let changed = improve(&raw, gamma, &v, &mut policy.0);
             let stuck = changed == 0 && v.iter().any(|x| x.is_infinite());
             previous = v;
@@ -184,7 +184,7 @@ impl ModifiedPolicyIteration {
             residual = greedy_sweep(&raw, gamma, &v, &mut next, &mut actions);
             std::mem::swap(&mut v, &mut next);
             iterations += 1;
-            observer.observe(&Event::Sweep { iteration: iterations, residual });
+            super::swept(observer, iterations, residual)?;
             guard.check(iterations, residual, &v)?;
             if let Some(rule) = stop.met_by(residual, &v) {
                 stopped = Stop::Converged(rule);

@@ -161,6 +161,45 @@ fn sweeps_are_reported_to_the_observer() {
     assert!(sol.residual < ValueIteration::threshold(1e-8, 0.9));
 }
 
+/// Stops after `after` sweeps, as the Python package's Ctrl-C does.
+struct StopAfter {
+    after: u64,
+    seen: u64,
+}
+
+impl carrot_core::Observer for StopAfter {
+    fn observe(&mut self, e: &Event) {
+        if let Event::Sweep { .. } = e {
+            self.seen += 1;
+        }
+    }
+    fn should_stop(&self) -> bool {
+        self.seen >= self.after
+    }
+}
+
+#[test]
+fn every_planner_stops_at_the_sweep_its_observer_asks_it_to() {
+    let m = delivery_grid(0.9);
+    type Run = fn(&Mdp, &mut StopAfter) -> Result<Solution, PlanError>;
+    let planners: [(&str, Run); 6] = [
+        ("pi", |m, o| PolicyIteration::default().solve(m, o)),
+        ("vi", |m, o| ValueIteration::default().solve(m, o)),
+        ("gs", |m, o| ValueIteration { sweep: Sweep::GaussSeidel, ..Default::default() }.solve(m, o)),
+        ("span", |m, o| SpanValueIteration(ValueIteration::default()).solve(m, o)),
+        ("mpi", |m, o| ModifiedPolicyIteration::default().solve(m, o)),
+        ("horizon", |m, o| FiniteHorizon { horizon: 50, discount: None, keep_all_q: false }.solve(m, o)),
+    ];
+    for (name, run) in planners {
+        let mut o = StopAfter { after: 2, seen: 0 };
+        match run(&m, &mut o) {
+            Err(PlanError::Stopped { iterations: 2 }) => {}
+            other => panic!("{name}: expected a stop after 2 sweeps, got {other:?}"),
+        }
+        assert_eq!(o.seen, 2, "{name} swept on after it was asked to stop");
+    }
+}
+
 #[test]
 fn forest_matches_pymdptoolbox_docs() {
     let m = forest(3, 4.0, 2.0, 0.1).unwrap();

@@ -37,7 +37,7 @@
 //! residual and it saves little. The values differ from the residual rule's
 //! by less than ε, which is why it is an option and not the default.
 
-use carrot_core::{Event, Mdp, Observer, TabularPolicy};
+use carrot_core::{Mdp, Observer, TabularPolicy};
 
 use rayon::prelude::*;
 
@@ -145,7 +145,7 @@ impl ValueIteration {
                 Sweep::GaussSeidel => gauss_seidel_sweep(mdp, gamma, &mut v),
             };
             iterations += 1;
-            observer.observe(&Event::Sweep { iteration: iterations, residual });
+            super::swept(observer, iterations, residual)?;
             guard.check(iterations, residual, &v)?;
             if span {
                 let (lo, hi) = change;
