@@ -127,16 +127,21 @@ def _horizon(model, horizon):
     return h
 
 
-def solve(model, method="vi", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None):
+def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None):
     """Plan on an explicit model: V*, Q* and an optimal policy (``carrot solve``).
 
     Arguments (the defaults are the CLI's):
 
     * ``model``: a ``carrot.Mdp``, or anything ``carrot.make`` takes.
-    * ``method``: ``"vi"`` value iteration with Jacobi sweeps (parallel,
-      the default), ``"gs"`` value iteration with Gauss-Seidel sweeps,
-      ``"pi"`` policy iteration (exact evaluation), ``"mpi"`` modified policy
-      iteration (``sweeps`` partial evaluation sweeps per step, default 5).
+    * ``method``: one of ``METHODS``, as ``carrot solve --method``:
+      ``"auto"`` (the default: ``"vi"``, or ``"span"`` on a model of at least
+      100,000 states with 0 < γ < 1 whose episodes never end; the result's
+      ``method_chosen`` says so), ``"vi"`` value iteration with Jacobi sweeps
+      (parallel), ``"gs"`` value iteration with Gauss-Seidel sweeps, ``"pi"``
+      policy iteration (exact evaluation), ``"mpi"`` modified policy
+      iteration (``sweeps`` partial evaluation sweeps per step, default 5),
+      ``"span"`` value iteration stopped by the span rule (the same guarantee
+      in far fewer sweeps when 0 < γ < 1).
     * ``horizon``: plan over the first H steps by backward induction; an
       int, ``"limit"`` (the model's time limit) or None (infinite horizon,
       the default; a time limit is then ignored).
@@ -162,7 +167,8 @@ def solve(model, method="vi", horizon=None, tolerance=None, max_iterations=None,
       ``converged_by``, the rule met (``Bound``, ``Estimate``,
       ``PolicyStable``...).
     * ``iterations``, ``residual``, ``method``, ``discount``, ``horizon``,
-      ``start_value`` (V under the start distribution).
+      ``start_value`` (V under the start distribution), and
+      ``method_chosen``: why ``"auto"`` chose the span rule, else None.
     * with a horizon, ``timed_policy`` (H x S): the action to take after t
       steps; ``V``, ``Q`` and ``policy`` are then those of t = 0.
 

@@ -92,7 +92,7 @@ def builtins() -> list[tuple[str, str, str]]: ...
 def formats() -> list[tuple[str, list[str], str, bool]]: ...
 def _solve(
     model: Mdp,
-    method: str = "vi",
+    method: str = "auto",
     horizon: Optional[int] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,

@@ -28,6 +28,7 @@ pub mod grading;
 pub mod memory;
 pub mod model;
 pub mod options;
+pub mod planning;
 pub mod recipes;
 pub mod training;
 

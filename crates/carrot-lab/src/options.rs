@@ -150,6 +150,20 @@ choices! {
     }
 }
 
+choices! {
+    /// Which planner `carrot solve` and `carrot.solve` run ([`crate::planning`]).
+    #[derive(Default)]
+    pub enum PlanMethod {
+        #[default]
+        Auto = "auto": "vi, or span on a model of at least 100,000 states with 0 < γ < 1 whose episodes never end (the report says which)",
+        Vi = "vi": "Value iteration with Jacobi sweeps (parallel over states)",
+        Gs = "gs": "Value iteration with Gauss-Seidel sweeps (in place, in state order)",
+        Pi = "pi": "Policy iteration (exact evaluation, greedy improvement)",
+        Mpi = "mpi": "Modified policy iteration (a greedy backup, then --sweeps partial evaluation sweeps)",
+        Span = "span": "Value iteration with Jacobi sweeps, stopped by the span rule (MacQueen's bounds): the same guarantee as vi's in far fewer sweeps when 0 < γ < 1",
+    }
+}
+
 impl ObserveKind {
     /// The core's [`Observe`].
     pub fn observe(self) -> Observe {

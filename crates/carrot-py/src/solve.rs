@@ -1,12 +1,10 @@
-//! `carrot.solve`: the CLI's planners (`carrot solve --method`), their
-//! defaults taken from the planners' own `Default`s.
+//! `carrot.solve`: the CLI's planners (`carrot solve --method`), run by
+//! `carrot_lab::planning` with the CLI's defaults.
 
 use std::sync::Arc;
 
-use carrot_algos::planners::{
-    FiniteHorizon, ModifiedPolicyIteration, Planner, PolicyIteration, Solution, Stop, Sweep, ValueIteration,
-};
-use carrot_core::{Mdp, Observer};
+use carrot_algos::planners::{FiniteHorizon, Planner, Stop};
+use carrot_lab::planning::{PlanMethod, PlanSettings};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -15,75 +13,9 @@ use crate::error::{Error, Result};
 use crate::model::PyMdp;
 use crate::signals::{watched, StopFlag};
 
-/// One planner `carrot solve --method` names: its name, what it is, how to run it.
-struct Method {
-    name: &'static str,
-    title: &'static str,
-    run: fn(&Mdp, &Settings, &mut dyn Observer) -> std::result::Result<Solution, carrot_algos::planners::PlanError>,
-}
-
-/// What a caller may override; `None` takes the planner's default.
-struct Settings {
-    tolerance: Option<f64>,
-    max_iterations: Option<u64>,
-    sweeps: Option<u32>,
-    discount: Option<f64>,
-}
-
-fn vi(
-    m: &Mdp,
-    s: &Settings,
-    sweep: Sweep,
-    o: &mut dyn Observer,
-) -> std::result::Result<Solution, carrot_algos::planners::PlanError> {
-    let d = ValueIteration::default();
-    ValueIteration {
-        tolerance: s.tolerance.unwrap_or(d.tolerance),
-        max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
-        sweep,
-        discount: s.discount,
-        initial: None,
-    }
-    .solve(m, o)
-}
-
-/// The planners, in the order `carrot solve --help` lists them.
-const METHODS: &[Method] = &[
-    Method { name: "vi", title: "value iteration (Jacobi)", run: |m, s, o| vi(m, s, Sweep::Jacobi, o) },
-    Method { name: "gs", title: "value iteration (Gauss-Seidel)", run: |m, s, o| vi(m, s, Sweep::GaussSeidel, o) },
-    Method {
-        name: "pi",
-        title: "policy iteration",
-        run: |m, s, o| {
-            let d = PolicyIteration::default();
-            PolicyIteration {
-                max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
-                discount: s.discount,
-                initial: None,
-            }
-            .solve(m, o)
-        },
-    },
-    Method {
-        name: "mpi",
-        title: "modified policy iteration",
-        run: |m, s, o| {
-            let d = ModifiedPolicyIteration::default();
-            ModifiedPolicyIteration {
-                sweeps: s.sweeps.unwrap_or(d.sweeps),
-                tolerance: s.tolerance.unwrap_or(d.tolerance),
-                max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
-                sweep: d.sweep,
-                discount: s.discount,
-            }
-            .solve(m, o)
-        },
-    },
-];
-
-/// The names `method=` takes.
+/// The names `method=` takes: `carrot solve --method`'s.
 pub fn method_names() -> Vec<&'static str> {
-    METHODS.iter().map(|m| m.name).collect()
+    PlanMethod::ALL.iter().map(|c| c.name).collect()
 }
 
 /// The name a stopping reason has in `carrot solve --json` (`termination`).
@@ -97,7 +29,7 @@ fn stop_name(stop: Stop) -> &'static str {
 
 /// Plan on `model`; the Python wrapper `carrot.solve` documents the arguments.
 #[pyfunction]
-#[pyo3(signature = (model, method="vi", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None))]
+#[pyo3(signature = (model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _solve<'py>(
     py: Python<'py>,
@@ -118,7 +50,8 @@ pub fn _solve<'py>(
         return Err(Error::Argument("the horizon must be at least 1 step (None: infinite)".into()));
     }
     let m = Arc::clone(&model.mdp);
-    let settings = Settings { tolerance, max_iterations, sweeps, discount };
+    let settings = PlanSettings { tolerance, max_iterations, sweeps, discount };
+    let mut chosen = None;
     let (title, sol) = match horizon {
         Some(h) => (
             "backward induction",
@@ -127,10 +60,10 @@ pub fn _solve<'py>(
             })??,
         ),
         None => {
-            let chosen = METHODS.iter().find(|x| x.name == method).ok_or_else(|| {
-                Error::Argument(format!("unknown method '{method}': expected one of {}", method_names().join(", ")))
-            })?;
-            (chosen.title, watched(py, |stop| (chosen.run)(&m, &settings, &mut StopFlag(stop)))??)
+            let asked: PlanMethod = method.parse().map_err(|e| Error::Argument(format!("method: {e}")))?;
+            let (method, why) = asked.resolve(&m, discount.unwrap_or(m.discount()));
+            chosen = why;
+            (method.title(), watched(py, |stop| method.solve(&m, &settings, &mut StopFlag(stop)))??)
         }
     };
     let values = m.values_in_convention(sol.discount, &sol.values);
@@ -155,6 +88,7 @@ pub fn _solve<'py>(
     d.set_item("iterations", sol.iterations)?;
     d.set_item("residual", sol.residual)?;
     d.set_item("method", title)?;
+    d.set_item("method_chosen", chosen)?;
     d.set_item("discount", sol.discount)?;
     d.set_item("horizon", horizon)?;
     d.set_item("start_value", start_value)?;

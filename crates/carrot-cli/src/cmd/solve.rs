@@ -6,19 +6,17 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use carrot_algos::planners::{
-    FiniteHorizon, ModifiedPolicyIteration, PlanError, Planner, PolicyIteration, Solution, SpanValueIteration, Stop,
-    StoppingRule, Sweep, ValueIteration,
-};
+use carrot_algos::planners::{FiniteHorizon, Planner, Stop, StoppingRule};
 use carrot_core::{Mdp, QTable, RewardTiming};
 use serde_json::{json, Map, Value};
 
 use crate::envarg;
 use crate::error::{CliError, Result};
-use crate::flags::{ModelOpts, ProgressKind};
+use crate::flags::{choice, ModelOpts, ProgressKind};
 use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output::{self, Progress};
 use carrot_lab::grading::finite;
+use carrot_lab::planning::{PlanMethod as Method, PlanSettings};
 
 const SOLVE_EXAMPLES: &str = "\
 Examples:
@@ -63,26 +61,6 @@ Files by extension. --out: .csv (state,<actions>), .json (with metadata) or .npy
 --values: .csv (state,value), .json ({\"states\": [...], \"values\": [...]}) or .npy (S float64).
 --policy: .csv (state,action) or .json ({\"state\": \"action\"}), in state order.";
 
-/// Which planner `carrot solve` runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
-pub enum Method {
-    /// vi, or span on a model of at least 100,000 states with 0 < γ < 1 whose episodes never end
-    /// (the report says which).
-    #[default]
-    Auto,
-    /// Value iteration with Jacobi sweeps (parallel over states).
-    Vi,
-    /// Value iteration with Gauss-Seidel sweeps (in place, in state order).
-    Gs,
-    /// Policy iteration (exact evaluation, greedy improvement).
-    Pi,
-    /// Modified policy iteration (a greedy backup, then --sweeps partial evaluation sweeps).
-    Mpi,
-    /// Value iteration with Jacobi sweeps, stopped by the span rule (MacQueen's bounds): the same
-    /// guarantee as vi's in far fewer sweeps when 0 < γ < 1.
-    Span,
-}
-
 /// `carrot solve`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = SOLVE_EXAMPLES)]
@@ -93,7 +71,7 @@ pub struct SolveArgs {
     #[command(flatten)]
     pub env_opts: ModelOpts,
     /// The planner.
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = choice(Method::ALL), default_value_t)]
     pub method: Method,
     /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
     #[arg(long, value_name = "T", default_value_t = 1e-8)]
@@ -131,29 +109,6 @@ pub struct SolveArgs {
     /// Digits after the decimal point in the report.
     #[arg(long, default_value_t = 3)]
     pub precision: usize,
-}
-
-/// From this many states on, `--method auto` stops value iteration by the span rule when
-/// 0 < γ < 1 and no outcome ends an episode (where the span rule saves sweeps: 29 instead of 427
-/// on a random 1M-state model at γ = 0.95); below it, and otherwise, by the residual rule.
-pub const SPAN_FROM_STATES: usize = 100_000;
-
-impl Method {
-    /// The method `auto` stands for on `m` at discount `gamma`, and why, when it is not plain vi.
-    fn resolve(self, m: &Mdp, gamma: f64) -> (Method, Option<String>) {
-        if self != Method::Auto {
-            return (self, None);
-        }
-        let ends = (0..m.num_transitions()).any(|k| m.terminates(k));
-        if m.num_states() >= SPAN_FROM_STATES && gamma > 0.0 && gamma < 1.0 && !ends {
-            let why = format!(
-                "method: the span rule, chosen for {} states at γ = {gamma} with no episode end (the same guarantee in fewer sweeps; --method vi for the residual rule)",
-                m.num_states()
-            );
-            return (Method::Span, Some(why));
-        }
-        (Method::Vi, None)
-    }
 }
 
 /// Largest model whose tables the text report prints in full.
@@ -239,9 +194,15 @@ pub fn run(args: SolveArgs) -> Result<()> {
         }
         None => {
             let mut progress = Progress::new(progress_kind, args.max_iterations, "sweeps");
-            let result = solve_stationary(&m, &args, &mut progress);
+            let settings = PlanSettings {
+                tolerance: Some(args.tolerance),
+                max_iterations: args.max_iterations,
+                sweeps: Some(args.sweeps),
+                discount: args.discount,
+            };
+            let result = args.method.solve(&m, &settings, &mut progress);
             progress.finish();
-            let (name, sol) = result.map_err(|e| CliError::plan(&args.env, e))?;
+            let (name, sol) = (args.method.title(), result.map_err(|e| CliError::plan(&args.env, e))?);
             let start_value = sol.start_value(&m);
             Planned {
                 method: name.into(),
@@ -341,56 +302,14 @@ fn stop_text(args: &SolveArgs, p: &Planned) -> String {
     format!("stopped at the iteration limit ({} {what}), residual {residual:.1e}, {bound}", p.iterations)
 }
 
-fn solve_stationary(
-    m: &Mdp,
-    args: &SolveArgs,
-    progress: &mut Progress,
-) -> std::result::Result<(&'static str, Solution), PlanError> {
-    let vi = |sweep| ValueIteration {
-        tolerance: args.tolerance,
-        max_iterations: args.max_iterations.unwrap_or(100_000),
-        sweep,
-        discount: args.discount,
-        initial: None,
-    };
-    match args.method {
-        Method::Vi | Method::Auto => Ok(("value iteration (Jacobi)", vi(Sweep::Jacobi).solve(m, progress)?)),
-        Method::Span => {
-            Ok(("value iteration (Jacobi, span rule)", SpanValueIteration(vi(Sweep::Jacobi)).solve(m, progress)?))
-        }
-        Method::Gs => Ok(("value iteration (Gauss-Seidel)", vi(Sweep::GaussSeidel).solve(m, progress)?)),
-        Method::Pi => {
-            let pi = PolicyIteration {
-                max_iterations: args.max_iterations.unwrap_or(10_000),
-                discount: args.discount,
-                initial: None,
-            };
-            Ok(("policy iteration", pi.solve(m, progress)?))
-        }
-        Method::Mpi => {
-            let mpi = ModifiedPolicyIteration {
-                sweeps: args.sweeps,
-                tolerance: args.tolerance,
-                max_iterations: args.max_iterations.unwrap_or(100_000),
-                sweep: Sweep::Jacobi,
-                discount: args.discount,
-            };
-            Ok(("modified policy iteration", mpi.solve(m, progress)?))
-        }
-    }
-}
-
 fn metadata(args: &SolveArgs, model: &Mdp, p: &Planned) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
     m.insert("env".into(), json!(args.env));
     let method = match (p.horizon, args.method) {
         (Some(_), _) => "backward-induction",
-        (None, Method::Vi | Method::Auto) => "vi",
-        (None, Method::Gs) => "gs",
-        (None, Method::Pi) => "pi",
-        (None, Method::Mpi) => "mpi",
-        (None, Method::Span) => "span",
+        (None, Method::Auto) => Method::Vi.name(),
+        (None, method) => method.name(),
     };
     m.insert("algorithm".into(), json!(method));
     m.insert("discount".into(), json!(p.discount));
