@@ -91,34 +91,39 @@ def qlearning_workload(a, name, env_name, gym_id, episodes, time_limit, cbin):
     model.write_binary(binpath)
 
     rows = []
+    # carrot, the C loop and numba run in turn, repeat by repeat (A B C A B C ...), so that a
+    # drift in the machine's speed during the workload reaches every system alike.
+    runs, c_samples, numba_samples = [], [], []
+    numba_error = None
+    for _ in range(a.repeats):
+        runs.append(carrot_learn(a.carrot, env_name, episodes, time_limit))
+        if cbin:
+            out, _ = run([cbin, binpath, str(episodes), str(time_limit), str(ALPHA), str(GAMMA),
+                          str(SEED + 1)])
+            st, sc, rt = out.split()
+            c_samples.append((int(st), float(sc), float(rt)))
+        if numba_error is None:
+            try:
+                numba_samples.append(qp.numba_loop(model, episodes, time_limit, ALPHA, GAMMA, SEED))
+            except Exception as e:  # noqa: BLE001 - a peer that cannot run is reported, not fatal
+                numba_error = e
     # carrot: its own learning timer (the loop only, as for the peers) and the whole CLI's wall time
-    runs = [carrot_learn(a.carrot, env_name, episodes, time_limit) for _ in range(a.repeats)]
     (steps, secs, ret), n = median_row([r[:3] for r in runs])
     rows.append(("carrot learn (learning loop)", steps, secs, ret, n))
     walls = sorted(runs, key=lambda r: r[3])
     w = walls[len(walls) // 2]
     rows.append(("carrot learn (whole CLI, wall)", w[0], w[3], w[2], n))
     log(f"   carrot: {steps / secs / 1e6:.2f} M steps/s")
-
-    if cbin:
-        samples = []
-        for _ in range(a.repeats):
-            out, _ = run([cbin, binpath, str(episodes), str(time_limit), str(ALPHA), str(GAMMA),
-                          str(SEED + 1)])
-            st, sc, rt = out.split()
-            samples.append((int(st), float(sc), float(rt)))
-        (st, sc, rt), n = median_row(samples)
+    if c_samples:
+        (st, sc, rt), n = median_row(c_samples)
         rows.append(("naive C loop (gcc -O2)", st, sc, rt, n))
         log(f"   C: {st / sc / 1e6:.2f} M steps/s")
-
-    try:
-        samples = [qp.numba_loop(model, episodes, time_limit, ALPHA, GAMMA, SEED)
-                   for _ in range(a.repeats)]
-        (st, sc, rt), n = median_row(samples)
+    if numba_error is not None:
+        a.notes.append(f"numba did not run on {env_name}: {numba_error!r}")
+    elif numba_samples:
+        (st, sc, rt), n = median_row(numba_samples)
         rows.append(("numba (njit over the exported arrays)", st, sc, rt, n))
         log(f"   numba: {st / sc / 1e6:.2f} M steps/s")
-    except Exception as e:  # noqa: BLE001 - a peer that cannot run is reported, not fatal
-        a.notes.append(f"numba did not run on {env_name}: {e!r}")
 
     samples = [qp.pure_python(model, episodes, time_limit, ALPHA, GAMMA, SEED)
                for _ in range(min(a.repeats, 3))]
@@ -340,8 +345,9 @@ def main():
         "",
         f"**Q-learning**, one thread: alpha {ALPHA}, gamma {GAMMA}, "
         "epsilon max(0.01, 0.999^episode), ties at random. "
-        "Each row is the median run by steps/s; seconds are the learning loop's (no start-up, "
-        "no compile), except the wall-time row. carrot ÷ peer > 1 means carrot is faster.",
+        "carrot, the C loop and numba run in turn, repeat by repeat; each row is the median run "
+        "by steps/s; seconds are the learning loop's (no start-up, no compile), except the "
+        "wall-time row. carrot ÷ peer > 1 means carrot is faster.",
         "",
         "| workload | system | runs | steps | M steps/s | ns/step | mean return, last 100 "
         "| carrot ÷ peer |",
