@@ -19,7 +19,9 @@ pub enum Loaded {
 
 /// Load an explicit model: a built-in name or a file.
 pub fn load_model(spec: &str, opts: &EnvOpts) -> Result<Mdp> {
-    Ok(carrot_lab::model::resolve(spec, &model_options(opts))?.mdp)
+    let shared = carrot_lab::model::resolve(spec, &model_options(opts))?.mdp;
+    // Just resolved, so held only here: unwrapped without a copy.
+    Ok(std::sync::Arc::try_unwrap(shared).unwrap_or_else(|m| (*m).clone()))
 }
 
 /// The options of [`carrot_lab::model::resolve`] that `opts` gives.

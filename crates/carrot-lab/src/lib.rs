@@ -71,12 +71,12 @@ pub fn learn_observed<P: Observer>(
     let limited;
     let mdp = match opts.time_limit {
         Some(limit) => {
-            let mut m = model.mdp.clone();
+            let mut m = (*model.mdp).clone();
             m.set_max_steps(if limit == 0 { None } else { Some(limit) });
             limited = m;
             &limited
         }
-        None => &model.mdp,
+        None => model.mdp.as_ref(),
     };
     let plan = training::Plan::new(opts, &model.name, Some(mdp), &carrot_core::EnvSpec::of(mdp))?;
     let files = training::Outputs { record: true, ..Default::default() };

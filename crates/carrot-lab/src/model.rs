@@ -12,8 +12,8 @@ use crate::error::LabError;
 /// An explicit model and the name it was resolved from.
 #[derive(Debug, Clone)]
 pub struct Model {
-    /// The model.
-    pub mdp: Mdp,
+    /// The model, shared (a million-state model is not copied to learn in it).
+    pub mdp: std::sync::Arc<Mdp>,
     /// The name as given: what chooses the recipe ([`crate::recipes::recipe_for`])
     /// and what run files record as `env`.
     pub name: String,
@@ -70,7 +70,7 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
     if let Some(limit) = opts.time_limit {
         mdp.set_max_steps(if limit == 0 { None } else { Some(limit) });
     }
-    Ok(Model { mdp, name: spec.to_string() })
+    Ok(Model { mdp: mdp.into(), name: spec.to_string() })
 }
 
 fn load_file(

@@ -29,7 +29,7 @@ fn options(json: &str) -> Result<LearnOptions> {
 
 /// The model behind a Python `Mdp`, under the name that picks its recipe.
 fn lab_model(m: &PyMdp) -> Model {
-    Model { mdp: (*m.mdp).clone(), name: m.spec.clone() }
+    Model { mdp: std::sync::Arc::clone(&m.mdp), name: m.spec.clone() }
 }
 
 /// A Q-table as an S x A numpy array.

@@ -33,8 +33,8 @@ pub struct PyMdp {
 
 impl PyMdp {
     /// A model made from `spec`.
-    pub fn new(mdp: Mdp, spec: impl Into<String>) -> PyMdp {
-        PyMdp { mdp: Arc::new(mdp), spec: spec.into() }
+    pub fn new(mdp: impl Into<Arc<Mdp>>, spec: impl Into<String>) -> PyMdp {
+        PyMdp { mdp: mdp.into(), spec: spec.into() }
     }
     /// The same spec, another model (a changed time limit or discount).
     fn derived(&self, mdp: Mdp) -> PyMdp {

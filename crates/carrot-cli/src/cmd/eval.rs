@@ -41,7 +41,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         time_limit: args.env_opts.time_limit,
     };
     let ev = match loaded {
-        Loaded::Model(m) => evaluate_with(&Model { mdp: *m, name }, &q, &qfile, &opts)?,
+        Loaded::Model(m) => evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?,
         Loaded::Remote(mut r) => evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?,
     };
     report(&ev, &qfile, &args)
