@@ -518,7 +518,8 @@ pub struct LearnArgs {
     /// Skip the exact grade against the optimum (it is skipped anyway above 200,000 states).
     #[arg(long)]
     pub no_grade: bool,
-    /// Print one JSON object instead of the report.
+    /// Print one JSON object instead of the report (with --seeds: one entry per seed, with its
+    /// steps and seconds, and the `steps`, `seconds` and `threads` of all of them together).
     #[arg(long)]
     pub json: bool,
     /// Print only the summary: no Q-table and no policy map.
