@@ -31,37 +31,51 @@
 //! Members are stored uncompressed, as `numpy.savez` writes them (not
 //! `numpy.savez_compressed`, which the reader refuses with a clear error).
 //! Reading costs about the file's size again (the arrays), plus the model;
-//! writing costs the file's size (one buffer the members are written into).
+//! writing costs a chunk of 64 KiB beside the model (each member is made
+//! twice: once for its CRC, once to be written).
 
 use carrot_core::Mdp;
 
 use crate::error::{ErrorKind, FormatError};
-use crate::qtable_io::{parse_npy, put_f64, put_u32, ArrayError, NpyArray, NpzBuilder};
+use crate::qtable_io::{emit_values, parse_npy, NpyArray, NpzError, NpzWriter};
 
-/// The bytes of a model's archive, written from the model's arrays into one
-/// buffer of the archive's size: a write costs the file's size, not three
-/// copies of the model.
-pub fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
+/// Write a model's archive to `out`, straight from the model's arrays, in
+/// chunks: writing costs no more than a chunk beside the model. `file`
+/// names it in errors.
+pub fn write(m: &Mdp, out: &mut dyn std::io::Write, file: &str) -> Result<(), FormatError> {
+    write_members(m, out).map_err(|e| match e {
+        NpzError::Io(e) => FormatError::io(file, &e),
+        NpzError::Array(e) => FormatError::unsupported(file, e.to_string()),
+    })
+}
+
+fn write_members(m: &Mdp, out: &mut dyn std::io::Write) -> Result<(), NpzError> {
     let (ns, na, nt) = (m.num_states(), m.num_actions(), m.num_transitions());
     let pairs = ns * na;
-    let size = (pairs + 1) * 8 + nt * (4 + 8 + 1) + pairs * 8 + ns * (1 + 8) + 8 + 8 * 1024;
-    let mut npz = NpzBuilder::with_capacity(size);
-    let bad = |e: ArrayError| FormatError::unsupported(file, e.to_string());
-    npz.member("offsets", "<i8", &[pairs + 1], m.offsets().len(), |out| {
-        m.offsets().iter().for_each(|&o| out.extend_from_slice(&(o as i64).to_le_bytes()))
-    })
-    .map_err(bad)?;
-    npz.member("next", "<u4", &[nt], nt, |out| put_u32(out, m.raw_next().iter().map(|&w| w & Mdp::NEXT_MASK)))
-        .map_err(bad)?;
-    npz.member("prob", "<f8", &[nt], nt, |out| put_f64(out, m.probabilities())).map_err(bad)?;
-    npz.member("terminates", "|b1", &[nt], nt, |out| out.extend((0..nt).map(|k| m.terminates(k) as u8)))
-        .map_err(bad)?;
-    npz.member("reward", "<f8", &[ns, na], pairs, |out| put_f64(out, m.expected_rewards())).map_err(bad)?;
-    npz.member("terminal", "|b1", &[ns], ns, |out| out.extend(m.terminal_states().iter().map(|&t| t as u8)))
-        .map_err(bad)?;
-    npz.member("start", "<f8", &[ns], ns, |out| put_f64(out, &m.start_dense())).map_err(bad)?;
-    npz.member("discount", "<f8", &[], 1, |out| put_f64(out, &[m.discount()])).map_err(bad)?;
-    npz.finish().map_err(bad)
+    let mut npz = NpzWriter::new(out);
+    npz.member("offsets", "<i8", &[pairs + 1], m.offsets().len(), |emit| {
+        emit_values(emit, m.offsets().iter().map(|&o| o as i64), i64::to_le_bytes)
+    })?;
+    npz.member("next", "<u4", &[nt], nt, |emit| {
+        emit_values(emit, m.raw_next().iter().map(|&w| w & Mdp::NEXT_MASK), u32::to_le_bytes)
+    })?;
+    npz.member("prob", "<f8", &[nt], nt, |emit| {
+        emit_values(emit, m.probabilities().iter().copied(), f64::to_le_bytes)
+    })?;
+    npz.member("terminates", "|b1", &[nt], nt, |emit| {
+        emit_values(emit, (0..nt).map(|k| m.terminates(k) as u8), |b| [b])
+    })?;
+    npz.member("reward", "<f8", &[ns, na], pairs, |emit| {
+        emit_values(emit, m.expected_rewards().iter().copied(), f64::to_le_bytes)
+    })?;
+    npz.member("terminal", "|b1", &[ns], ns, |emit| {
+        emit_values(emit, m.terminal_states().iter().map(|&t| t as u8), |b| [b])
+    })?;
+    let start = m.start_dense();
+    npz.member("start", "<f8", &[ns], ns, |emit| emit_values(emit, start.iter().copied(), f64::to_le_bytes))?;
+    npz.member("discount", "<f8", &[], 1, |emit| emit(&m.discount().to_le_bytes()))?;
+    npz.finish()?;
+    Ok(())
 }
 
 /// Whether `bytes` start like a zip archive.
@@ -203,6 +217,13 @@ pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The archive's bytes.
+    fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
+        let mut bytes = Vec::new();
+        write(m, &mut bytes, file)?;
+        Ok(bytes)
+    }
 
     #[test]
     fn the_archive_written_from_the_model_is_byte_for_byte_the_one_built_from_copies_of_its_arrays() {

@@ -603,13 +603,13 @@ impl NpyArray {
             | NpyArray::Bool { shape, .. } => shape,
         }
     }
-    /// Append the values, little-endian, as an `.npy` file holds them.
-    fn put(&self, out: &mut Vec<u8>) {
+    /// The values, little-endian, as an `.npy` file holds them, in chunks.
+    fn put(&self, emit: &mut dyn FnMut(&[u8])) {
         match self {
-            NpyArray::F64 { data, .. } => put_f64(out, data),
-            NpyArray::I64 { data, .. } => data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-            NpyArray::U32 { data, .. } => put_u32(out, data.iter().copied()),
-            NpyArray::Bool { data, .. } => out.extend(data.iter().map(|&b| b as u8)),
+            NpyArray::F64 { data, .. } => emit_values(emit, data.iter().copied(), f64::to_le_bytes),
+            NpyArray::I64 { data, .. } => emit_values(emit, data.iter().copied(), i64::to_le_bytes),
+            NpyArray::U32 { data, .. } => emit_values(emit, data.iter().copied(), u32::to_le_bytes),
+            NpyArray::Bool { data, .. } => emit_values(emit, data.iter().map(|&b| b as u8), |b| [b]),
         }
     }
     fn len(&self) -> usize {
@@ -685,7 +685,7 @@ pub fn npy_bytes(arr: &NpyArray) -> Result<Vec<u8>, ArrayError> {
         return Err(ArrayError::HeaderTooLong);
     }
     let mut out = header;
-    arr.put(&mut out);
+    arr.put(&mut |chunk| out.extend_from_slice(chunk));
     Ok(out)
 }
 
@@ -809,32 +809,63 @@ pub fn parse_npy(bytes: &[u8], file: &str) -> Result<NpyArray, FormatError> {
     Ok(arr)
 }
 
-fn crc32(bytes: &[u8]) -> u32 {
-    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| {
-        let mut t = [0u32; 256];
-        for (i, e) in t.iter_mut().enumerate() {
-            let mut c = i as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-            }
-            *e = c;
-        }
-        t
-    });
-    let mut c = !0u32;
-    for &b in bytes {
-        c = table[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
+/// CRC-32 (IEEE, as zip uses), fed in pieces.
+struct Crc32(u32);
+
+impl Crc32 {
+    fn new() -> Crc32 {
+        Crc32(!0)
     }
-    !c
+    fn update(&mut self, bytes: &[u8]) {
+        static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+        let table = TABLE.get_or_init(|| {
+            let mut t = [0u32; 256];
+            for (i, e) in t.iter_mut().enumerate() {
+                let mut c = i as u32;
+                for _ in 0..8 {
+                    c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+                }
+                *e = c;
+            }
+            t
+        });
+        let mut c = self.0;
+        for &b in bytes {
+            c = table[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
+        }
+        self.0 = c;
+    }
+    fn finish(&self) -> u32 {
+        !self.0
+    }
 }
 
-/// An `.npz` archive built in one buffer: a zip of `<name>.npy` members,
-/// stored uncompressed, as `numpy.savez` writes. Each member's bytes are
-/// written straight into the archive (no copy of an array as bytes beside
-/// it), and its CRC and size are filled in after.
-pub struct NpzBuilder {
-    out: Vec<u8>,
+#[cfg(test)]
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = Crc32::new();
+    c.update(bytes);
+    c.finish()
+}
+
+/// Why an archive could not be written: its shape, or the writer.
+#[derive(Debug, thiserror::Error)]
+pub enum NpzError {
+    /// An array or the archive breaks a limit of the formats.
+    #[error(transparent)]
+    Array(#[from] ArrayError),
+    /// The writer failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// An `.npz` archive written as it goes: a zip of `<name>.npy` members,
+/// stored uncompressed, as `numpy.savez` writes. A member's bytes are made
+/// twice, in chunks, by the `fill` it is given: once for its CRC and size,
+/// which the local header needs first, and once to be written. Nothing the
+/// size of an array is held.
+pub struct NpzWriter<W: std::io::Write> {
+    out: W,
+    written: usize,
     central: Vec<u8>,
     count: usize,
 }
@@ -842,50 +873,75 @@ pub struct NpzBuilder {
 /// 1980-01-01, so archives are byte-identical across runs.
 const DOS_DATE: u16 = (1 << 5) | 1;
 
-impl NpzBuilder {
-    /// An empty archive whose members will take about `capacity` bytes.
-    pub fn with_capacity(capacity: usize) -> NpzBuilder {
-        NpzBuilder { out: Vec::with_capacity(capacity), central: Vec::new(), count: 0 }
+impl<W: std::io::Write> NpzWriter<W> {
+    /// An empty archive written to `out`.
+    pub fn new(out: W) -> NpzWriter<W> {
+        NpzWriter { out, written: 0, central: Vec::new(), count: 0 }
+    }
+
+    fn put(&mut self, bytes: &[u8]) -> Result<(), NpzError> {
+        self.out.write_all(bytes)?;
+        self.written += bytes.len();
+        Ok(())
     }
 
     /// Append the member `name.npy`: an array of type `descr` (`<f8`,
-    /// `<i8`, `<u4`, `|b1`) and shape `shape`, whose little-endian values
-    /// `fill` appends (`len` of them).
+    /// `<i8`, `<u4`, `|b1`), shape `shape` and `len` values, whose
+    /// little-endian bytes `fill` hands, chunk by chunk, to the function it
+    /// is given (twice: see the type's documentation).
     pub fn member(
         &mut self,
         name: &str,
         descr: &str,
         shape: &[usize],
         len: usize,
-        fill: impl FnOnce(&mut Vec<u8>),
-    ) -> Result<(), ArrayError> {
+        fill: impl Fn(&mut dyn FnMut(&[u8])),
+    ) -> Result<(), NpzError> {
         let want = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or(ArrayError::ShapeOverflow)?;
         if want != len {
-            return Err(ArrayError::WrongLength { shape: shape.to_vec(), want, found: len });
+            return Err(ArrayError::WrongLength { shape: shape.to_vec(), want, found: len }.into());
         }
         let header = npy_header(descr, shape);
         if header.len() > 65535 + 10 {
-            return Err(ArrayError::HeaderTooLong);
+            return Err(ArrayError::HeaderTooLong.into());
         }
         let fname = format!("{name}.npy");
         let nlen = u16::try_from(fname.len()).map_err(|_| ArrayError::NameTooLong(name.to_string()))?;
-        let offset = u32::try_from(self.out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
-        // The local header, its CRC and sizes filled in once the data is written.
-        self.out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
-        let fields = self.out.len();
-        common_fields(&mut self.out, 0, 0, nlen);
-        self.out.extend_from_slice(fname.as_bytes());
-        let data = self.out.len();
-        self.out.extend_from_slice(&header);
-        fill(&mut self.out);
-        let size = u32::try_from(self.out.len() - data).map_err(|_| ArrayError::MemberTooLarge(name.to_string()))?;
-        let crc = crc32(&self.out[data..]);
-        let mut filled = Vec::with_capacity(26);
-        common_fields(&mut filled, crc, size, nlen);
-        self.out[fields..fields + filled.len()].copy_from_slice(&filled);
+        let offset = u32::try_from(self.written).map_err(|_| ArrayError::ArchiveTooLarge)?;
+        // The first pass: the CRC and the size of the member's data.
+        let mut crc = Crc32::new();
+        crc.update(&header);
+        let mut size = header.len();
+        fill(&mut |chunk| {
+            crc.update(chunk);
+            size += chunk.len();
+        });
+        let size = u32::try_from(size).map_err(|_| ArrayError::MemberTooLarge(name.to_string()))?;
+        let mut fields = Vec::with_capacity(26);
+        common_fields(&mut fields, crc.finish(), size, nlen);
+        self.put(&0x0403_4b50u32.to_le_bytes())?;
+        self.put(&fields)?;
+        self.put(fname.as_bytes())?;
+        self.put(&header)?;
+        // The second pass: the data itself.
+        let mut failed = None;
+        let mut written = 0usize;
+        let out = &mut self.out;
+        fill(&mut |chunk| {
+            if failed.is_none() {
+                match out.write_all(chunk) {
+                    Ok(()) => written += chunk.len(),
+                    Err(e) => failed = Some(e),
+                }
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e.into());
+        }
+        self.written += written;
         self.central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
         self.central.extend_from_slice(&20u16.to_le_bytes()); // version made by
-        self.central.extend_from_slice(&filled);
+        self.central.extend_from_slice(&fields);
         self.central.extend_from_slice(&0u16.to_le_bytes()); // comment
         self.central.extend_from_slice(&0u16.to_le_bytes()); // disk
         self.central.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
@@ -897,37 +953,48 @@ impl NpzBuilder {
     }
 
     /// Append `arr` as the member `name.npy`.
-    pub fn array(&mut self, name: &str, arr: &NpyArray) -> Result<(), ArrayError> {
-        self.member(name, arr.descr(), arr.shape(), arr.len(), |out| arr.put(out))
+    pub fn array(&mut self, name: &str, arr: &NpyArray) -> Result<(), NpzError> {
+        self.member(name, arr.descr(), arr.shape(), arr.len(), |emit| arr.put(emit))
     }
 
-    /// The archive's bytes.
-    pub fn finish(mut self) -> Result<Vec<u8>, ArrayError> {
+    /// Write the central directory; the writer is handed back.
+    pub fn finish(mut self) -> Result<W, NpzError> {
         let count = u16::try_from(self.count).map_err(|_| ArrayError::TooManyMembers)?;
-        let cd_offset = u32::try_from(self.out.len()).map_err(|_| ArrayError::ArchiveTooLarge)?;
-        let cd_size = self.central.len() as u32;
-        let out = &mut self.out;
-        out.extend_from_slice(&self.central);
-        out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
-        out.extend_from_slice(&0u16.to_le_bytes());
-        out.extend_from_slice(&0u16.to_le_bytes());
-        out.extend_from_slice(&count.to_le_bytes());
-        out.extend_from_slice(&count.to_le_bytes());
-        out.extend_from_slice(&cd_size.to_le_bytes());
-        out.extend_from_slice(&cd_offset.to_le_bytes());
-        out.extend_from_slice(&0u16.to_le_bytes());
+        let cd_offset = u32::try_from(self.written).map_err(|_| ArrayError::ArchiveTooLarge)?;
+        let central = std::mem::take(&mut self.central);
+        let mut end = Vec::with_capacity(22);
+        end.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+        end.extend_from_slice(&0u16.to_le_bytes());
+        end.extend_from_slice(&0u16.to_le_bytes());
+        end.extend_from_slice(&count.to_le_bytes());
+        end.extend_from_slice(&count.to_le_bytes());
+        end.extend_from_slice(&(central.len() as u32).to_le_bytes());
+        end.extend_from_slice(&cd_offset.to_le_bytes());
+        end.extend_from_slice(&0u16.to_le_bytes());
+        self.put(&central)?;
+        self.put(&end)?;
         Ok(self.out)
     }
 }
 
-/// Append float64 values, little-endian.
-pub fn put_f64(out: &mut Vec<u8>, data: &[f64]) {
-    data.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()))
-}
-
-/// Append uint32 values, little-endian.
-pub fn put_u32(out: &mut Vec<u8>, data: impl Iterator<Item = u32>) {
-    data.for_each(|v| out.extend_from_slice(&v.to_le_bytes()))
+/// Hand `values`, little-endian, to `emit` in chunks of about 64 KiB.
+pub fn emit_values<T, const N: usize>(
+    emit: &mut dyn FnMut(&[u8]),
+    values: impl Iterator<Item = T>,
+    to_le: impl Fn(T) -> [u8; N],
+) {
+    const CHUNK: usize = 1 << 16;
+    let mut chunk = Vec::with_capacity(CHUNK);
+    for v in values {
+        chunk.extend_from_slice(&to_le(v));
+        if chunk.len() + N > CHUNK {
+            emit(&chunk);
+            chunk.clear();
+        }
+    }
+    if !chunk.is_empty() {
+        emit(&chunk);
+    }
 }
 
 /// The fields a zip member's local header and its central directory entry share.
@@ -944,9 +1011,9 @@ fn common_fields(v: &mut Vec<u8>, crc: u32, size: u32, nlen: u16) {
     v.extend_from_slice(&0u16.to_le_bytes()); // extra
 }
 
-/// The bytes of an `.npz` archive of named arrays ([`NpzBuilder`]).
-pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, ArrayError> {
-    let mut npz = NpzBuilder::with_capacity(0);
+/// The bytes of an `.npz` archive of named arrays ([`NpzWriter`]).
+pub fn npz_bytes(members: &[(&str, NpyArray)]) -> Result<Vec<u8>, NpzError> {
+    let mut npz = NpzWriter::new(Vec::new());
     for (name, arr) in members {
         npz.array(name, arr)?;
     }

@@ -38,8 +38,13 @@ pub enum Reader {
     Bytes(fn(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<Mdp, FormatError>),
 }
 
-/// A format's writer: the file's bytes, `file` naming it in errors.
-pub type Writer = fn(mdp: &Mdp, file: &str) -> Result<Vec<u8>, FormatError>;
+/// A format's writer: the file's bytes written to `out`, `file` naming it in errors.
+pub type Writer = fn(mdp: &Mdp, out: &mut dyn std::io::Write, file: &str) -> Result<(), FormatError>;
+
+/// `bytes` written to `out` (the text formats build their text, then write it).
+fn put(out: &mut dyn std::io::Write, file: &str, bytes: &[u8]) -> Result<(), FormatError> {
+    out.write_all(bytes).map_err(|e| FormatError::io(file, &e))
+}
 
 /// What a format can express. What it cannot is dropped on writing (or
 /// refused, where the writer says so) and takes a default on reading.
@@ -140,7 +145,7 @@ pub static FORMATS: &[Format] = &[
         read: Reader::Text(|t, f, o| {
             crate::cassandra::parse_with(t, f, &o.terminal, &o.limits).map(|m| named_by_stem(m, f))
         }),
-        write: Some(|m, f| crate::cassandra::to_string(m, f).map(String::into_bytes)),
+        write: Some(|m, out, f| put(out, f, crate::cassandra::to_string(m, f)?.as_bytes())),
         expresses: Expresses {
             terminal_states: true,
             terminal_option: true,
@@ -162,7 +167,7 @@ pub static FORMATS: &[Format] = &[
         extensions: &["npz"],
         sniff: |c| crate::npz::sniff(c.bytes),
         read: Reader::Bytes(|b, f, _| crate::npz::parse(b, f)),
-        write: Some(crate::npz::to_bytes),
+        write: Some(crate::npz::write),
         expresses: Expresses {
             terminal_states: true,
             terminal_option: false,
@@ -186,9 +191,9 @@ pub static FORMATS: &[Format] = &[
         extensions: &["json"],
         sniff: detect::sniff_gym_json,
         read: Reader::Text(|t, f, _| crate::gym_json::parse(t, f).map(|m| named_by_stem(m, f))),
-        write: Some(|m, f| {
+        write: Some(|m, out, f| {
             crate::gym_json::check_writable(m, f)?;
-            Ok(crate::gym_json::to_string(m).into_bytes())
+            put(out, f, crate::gym_json::to_string(m).as_bytes())
         }),
         expresses: Expresses {
             terminal_states: true,
@@ -214,7 +219,7 @@ pub static FORMATS: &[Format] = &[
             crate::limits::MAX_TOML_BYTES.check_against(t.len(), o.limits.toml_bytes, f)?;
             crate::toml_format::parse_toml(t, f)
         }),
-        write: Some(|m, _| Ok(crate::toml_format::write_toml(m).into_bytes())),
+        write: Some(|m, out, f| put(out, f, crate::toml_format::write_toml(m).as_bytes())),
         expresses: Expresses {
             terminal_states: true,
             terminal_option: false,
@@ -258,7 +263,7 @@ pub static FORMATS: &[Format] = &[
         extensions: &["course"],
         sniff: detect::sniff_course,
         read: Reader::Text(crate::course::parse_course_with),
-        write: Some(|m, _| crate::course::write_course(m).map(String::into_bytes)),
+        write: Some(|m, out, f| put(out, f, crate::course::write_course(m)?.as_bytes())),
         expresses: Expresses {
             terminal_states: true,
             terminal_option: true,
@@ -326,17 +331,30 @@ pub fn writer_for(path: &Path) -> Result<&'static Format, FormatError> {
 
 /// The bytes of `mdp` in `format`; `file` names it in errors.
 pub fn to_bytes(mdp: &Mdp, format: &Format, file: &str) -> Result<Vec<u8>, FormatError> {
-    match format.write {
-        Some(w) => w(mdp, file),
-        None => Err(FormatError::unsupported(file, format!("the {} format is read, not written", format.name))),
-    }
+    let mut bytes = Vec::new();
+    writer_of(format, file)?(mdp, &mut bytes, file)?;
+    Ok(bytes)
+}
+
+fn writer_of(format: &Format, file: &str) -> Result<Writer, FormatError> {
+    format
+        .write
+        .ok_or_else(|| FormatError::unsupported(file, format!("the {} format is read, not written", format.name)))
 }
 
 /// Writes `mdp` to `path` atomically, in the format of its extension.
 pub fn write_model(mdp: &Mdp, path: &Path) -> Result<(), FormatError> {
-    let format = writer_for(path)?;
-    let bytes = to_bytes(mdp, format, &path.display().to_string())?;
-    crate::qtable_io::write_atomic(path, &bytes)
+    write_model_as(mdp, writer_for(path)?, path)
+}
+
+/// Writes `mdp` to `path` atomically in `format`, as the format writes it:
+/// the npz archive goes out in chunks, so no copy of the model is held.
+pub fn write_model_as(mdp: &Mdp, format: &Format, path: &Path) -> Result<(), FormatError> {
+    let name = path.display().to_string();
+    let write = writer_of(format, &name)?;
+    let mut file = crate::atomic::AtomicFile::create(path)?;
+    write(mdp, &mut file, &name)?;
+    file.commit()
 }
 
 /// Reads `bytes` as a model in `format`; `file` names it in errors.

@@ -301,8 +301,7 @@ impl PyMdp {
                     let format = carrot_formats::registry::by_name(&f).ok_or_else(|| {
                         Error::Argument(format!("unknown format '{f}': expected one of {}", writable().join(", ")))
                     })?;
-                    let bytes = carrot_formats::registry::to_bytes(&m, format, &path.display().to_string())?;
-                    carrot_formats::qtable_io::write_atomic(&path, &bytes)?;
+                    carrot_formats::registry::write_model_as(&m, format, &path)?;
                 }
             }
             Ok(())
