@@ -24,15 +24,18 @@ pub fn run(args: ExportArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let format = carrot_formats::registry::by_name(&args.format)
         .ok_or_else(|| CliError::usage(format!("--format {}: no such format", args.format)))?;
+    if let Some(path) = &args.out {
+        // Written as the format goes (an npz in chunks). A failed write is a runtime failure; a
+        // model the format cannot say is refused as invalid input, and leaves no file.
+        return match carrot_formats::registry::write_model_as(&m, format, path) {
+            Err(e) if e.kind == carrot_formats::ErrorKind::Io => crate::error::written(Err(e)),
+            r => Ok(r?),
+        };
+    }
     let bytes = carrot_formats::registry::to_bytes(&m, format, &args.env)?;
-    match &args.out {
-        Some(path) => crate::error::written(carrot_formats::qtable_io::write_atomic(path, &bytes)),
-        None => match String::from_utf8(bytes) {
-            Ok(text) => output::print(&text),
-            Err(_) => {
-                Err(CliError::usage(format!("the {} format is binary: give --out FILE to write it", format.name)))
-            }
-        },
+    match String::from_utf8(bytes) {
+        Ok(text) => output::print(&text),
+        Err(_) => Err(CliError::usage(format!("the {} format is binary: give --out FILE to write it", format.name))),
     }
 }
 
