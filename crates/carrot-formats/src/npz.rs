@@ -218,11 +218,9 @@ pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
 mod tests {
     use super::*;
 
-    /// The archive's bytes.
+    /// The archive's bytes, as the registry writes them.
     fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
-        let mut bytes = Vec::new();
-        write(m, &mut bytes, file)?;
-        Ok(bytes)
+        crate::registry::to_bytes(m, crate::registry::by_name("npz").unwrap(), file)
     }
 
     #[test]

@@ -453,7 +453,8 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
         // round looks again only at the states still short.
         let (mut states, mut pairs) = self.coverage.short_of(m, &reachable, min_visits);
         let mut pass = Covered { min_visits, pairs, ..Covered::default() };
-        let own = session.returns().clone();
+        // The run's own returns, before the pass adds its episodes (only a pass that runs needs them).
+        let own = (pairs > 0).then(|| session.returns().clone());
         let mut env = TimeLimit::with_limit(MdpEnv::new(m), self.limit);
         while session.done().stop == Stop::Budget && pass.episodes < cap && !states.is_empty() {
             let round = (pairs as u64).min(cap - pass.episodes);
@@ -477,7 +478,7 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
         if pass.pairs > 0 {
             pass.left = pairs;
             *self.covered = Some(pass);
-            *self.own_returns = Some(own);
+            *self.own_returns = own;
         }
         Ok(session.finish())
     }
