@@ -19,7 +19,7 @@ if ! "$venv/bin/python" -c 'import gymnasium, sys; sys.exit(gymnasium.__version_
 fi
 
 if [ "$#" -eq 0 ]; then
-    (cd "$root" && cargo build --quiet -p carrot-envs --example gym_export)
+    (cd "$root" && cargo build --quiet -p carrot-lab --example gym_export)
     set -- --exporter "${CARGO_TARGET_DIR:-$root/target}/debug/examples/gym_export"
 fi
 exec "$venv/bin/python" "$here/differential.py" "$@"

@@ -64,7 +64,7 @@ pub enum EnvsError {
         env: String,
         /// What went wrong.
         #[source]
-        error: crate::drone::DroneError,
+        error: crate::drone::error::DroneError,
     },
     /// The options were fine but the model they describe is not.
     #[error("{env}: {error}")]

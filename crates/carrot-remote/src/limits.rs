@@ -47,7 +47,8 @@ pub const DEFAULT_MAX_CELLS: usize = 1 << 28;
 /// Default cap on the length of one name in a spec, in bytes.
 pub const DEFAULT_MAX_NAME_BYTES: usize = 1024;
 
-pub use crate::protocol::DEFAULT_MAX_REPLY_LINE;
+/// Default limit on one reply line read by a client (256 MiB: a `model` reply can be large).
+pub const DEFAULT_MAX_REPLY_LINE: usize = 256 << 20;
 
 /// One of the caps of [`Limits`] (or of [`crate::ServerConfig`]), as named in errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -22,8 +22,7 @@ pub const PROTOCOL_VERSION: u64 = 1;
 /// Default limit on one line, in bytes, for a server reading requests (1 MiB).
 pub const DEFAULT_MAX_REQUEST_LINE: usize = 1 << 20;
 
-/// Default limit on one reply line read by a client (256 MiB: a `model` reply can be large).
-pub const DEFAULT_MAX_REPLY_LINE: usize = 256 << 20;
+pub use crate::limits::DEFAULT_MAX_REPLY_LINE;
 
 /// Default time a client waits for one reply.
 pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(10);

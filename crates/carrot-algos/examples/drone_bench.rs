@@ -3,7 +3,7 @@
 //! and tabular Q-learning against the value-iteration optimum.
 //!
 //! ```text
-//! cargo run --release -p carrot-envs --example drone_bench -- [SPEC_OPTIONS] [STEPS] [ALPHA]
+//! cargo run --release -p carrot-algos --example drone_bench -- [SPEC_OPTIONS] [STEPS] [ALPHA]
 //! ```
 //!
 //! `SPEC_OPTIONS` are the drone options of the model to solve and learn

@@ -2,9 +2,9 @@
 //! action sequence with numpy-compatible seeding.
 //!
 //! ```text
-//! cargo run -p carrot-envs --example gym_export -- FrozenLake8x8-v1
-//! cargo run -p carrot-envs --example gym_export -- 'frozen-lake:map=SFFF/FHFH/FFFH/HFFG,slippery=false'
-//! cargo run -p carrot-envs --example gym_export -- --rollout Taxi-v3 42 0,1,2,3,4,5
+//! cargo run -p carrot-lab --example gym_export -- FrozenLake8x8-v1
+//! cargo run -p carrot-lab --example gym_export -- 'frozen-lake:map=SFFF/FHFH/FFFH/HFFG,slippery=false'
+//! cargo run -p carrot-lab --example gym_export -- --rollout Taxi-v3 42 0,1,2,3,4,5
 //! ```
 //!
 //! The rollout prints `{"states":[...]}`: the state after `reset(seed=SEED)`,
