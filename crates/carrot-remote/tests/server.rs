@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use carrot_core::{seeded, Env, MdpEnv};
 use carrot_remote::{EnvFactory, RemoteEnv, RemoteError, Server, ServerConfig};
-use common::{ask, Running, TIMEOUT};
+use common::{ask, test_python, Running, TIMEOUT};
 
 fn personality() -> EnvFactory {
     EnvFactory::model(Arc::new(carrot_envs::personality::personality()))
@@ -253,16 +253,9 @@ fn shutdown_closes_idle_connections_and_returns() {
 
 #[test]
 fn the_gymnasium_wrapper_passes_gymnasiums_env_checker() {
-    // CI points CARROT_TEST_PYTHON at a venv with gymnasium; there, a missing
-    // gymnasium is a failure, not a skip.
-    let chosen = std::env::var("CARROT_TEST_PYTHON").ok();
-    let python = chosen.clone().unwrap_or_else(|| "python3".into());
-    let have = Command::new(&python).args(["-c", "import gymnasium"]).output().is_ok_and(|o| o.status.success());
-    if !have {
-        assert!(chosen.is_none(), "CARROT_TEST_PYTHON={python} has no gymnasium");
-        eprintln!("gymnasium is not installed: the wrapper is not checked (set CARROT_TEST_PYTHON)");
-        return;
-    }
+    // CI points CARROT_TEST_PYTHON at a venv with gymnasium; there, and
+    // whenever CI=true, a missing gymnasium is a failure, not a skip.
+    let Some(python) = test_python("gymnasium") else { return };
     let server = Running::start(personality(), ServerConfig::default());
     let script = format!(
         "import sys; sys.path.insert(0, {python:?})\n\

@@ -87,3 +87,24 @@ pub fn ring(n: usize) -> carrot_core::Mdp {
     }
     b.build().unwrap()
 }
+
+/// The Python interpreter to test with, if it can import `module`:
+/// `CARROT_TEST_PYTHON`, else `python3`. Where a missing one would make a
+/// test pass without checking anything, it fails instead: when
+/// `CARROT_TEST_PYTHON` names an interpreter, and under CI (`CI=true`, as
+/// `.ci/run` runs). Elsewhere (a plain `cargo test` on a machine without the
+/// module) it says what is not checked and returns `None`.
+pub fn test_python(module: &str) -> Option<String> {
+    let chosen = std::env::var("CARROT_TEST_PYTHON").ok();
+    let python = chosen.clone().unwrap_or_else(|| "python3".into());
+    let import = format!("import {module}");
+    let have = std::process::Command::new(&python).args(["-c", &import]).output().is_ok_and(|o| o.status.success());
+    if have {
+        return Some(python);
+    }
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    assert!(chosen.is_none(), "CARROT_TEST_PYTHON={python} cannot import {module}");
+    assert!(!ci, "CI=true but {python} cannot import {module} (set CARROT_TEST_PYTHON to a venv that has it)");
+    eprintln!("{python} cannot import {module}: not checked here (set CARROT_TEST_PYTHON; under CI this fails)");
+    None
+}
