@@ -116,7 +116,7 @@ fn main() {
     );
 
     // Tabular Q-learning on the discrete drone (its explicit model).
-    let m = carrot_envs::make(&format!("drone:{options}")).unwrap().unwrap();
+    let m = carrot_envs::make(&format!("drone:{options}")).unwrap();
     let t0 = Instant::now();
     let out = learn::<QLearning, _, _, _, _>(
         &s,

@@ -101,7 +101,7 @@ fn a_second_run_goes_on_from_the_weights_of_the_first_and_the_greedy_agent_refus
     assert_eq!(moved_back_to_zero, 0);
     assert_ne!(learner.weights(), &after_one[..]);
     // Its greedy policy acts only in the feature space it learned in.
-    let m = carrot_envs::make("drone").unwrap().unwrap();
+    let m = carrot_envs::make("drone").unwrap();
     let e = run_episodes(
         &mut carrot_core::MdpEnv::timed(&m),
         &mut learner.greedy(),

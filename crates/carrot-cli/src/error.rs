@@ -239,6 +239,19 @@ impl CliError {
         }
     }
 
+    /// The CLI's own advice after a library's error, where a command helps
+    /// (the libraries' messages name no command).
+    pub fn advice(&self) -> Option<&'static str> {
+        match self {
+            CliError::Lab(
+                LabError::UnknownEnvironment { .. }
+                | LabError::ModelNotFound { .. }
+                | LabError::Env(carrot_envs::EnvsError::UnknownEnv { .. }),
+            ) => Some("`carrot envs` lists the built-in environments"),
+            _ => None,
+        }
+    }
+
     /// Whether this is a closed output pipe (`carrot ... | head`), which is
     /// success: a write of the CLI's own output whose I/O error is `BrokenPipe`.
     /// (A broken pipe to an environment program is that program's failure,

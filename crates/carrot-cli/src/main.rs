@@ -20,6 +20,9 @@ fn main() {
         Err(e) if e.is_broken_pipe() => error::EXIT_OK,
         Err(e) => {
             output::eprint_line(&format!("error: {e}"));
+            if let Some(advice) = e.advice() {
+                output::eprint_line(&format!("hint: {advice}"));
+            }
             e.code()
         }
     };

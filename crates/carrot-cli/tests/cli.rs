@@ -102,6 +102,12 @@ fn unknown_environments_are_usage_errors() {
     let o = carrot(&["learn", "no-such-env"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("unknown environment 'no-such-env'"), "{}", stderr(&o));
+    // a mistyped id names the closest one; the hint to list them is the CLI's own
+    let o = carrot(&["learn", "FrozenLake-v2"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("unknown environment 'FrozenLake-v2' (did you mean 'FrozenLake-v1'?)"), "{e}");
+    assert!(e.lines().last().is_some_and(|l| l == "hint: `carrot envs` lists the built-in environments"), "{e}");
 }
 
 #[test]

@@ -36,6 +36,75 @@ pub struct EnvSpec {
 }
 
 impl EnvSpec {
+    /// The spec of an environment with `actions` actions, and nothing else
+    /// said yet: no state count, no percepts, no names, discount 1 (as a
+    /// model's default), no time limit. The methods below say the rest.
+    ///
+    /// ```
+    /// use carrot_core::EnvSpec;
+    ///
+    /// let spec = EnvSpec::new(2).states(5).discount(0.9).action_names(["left", "right"]).max_steps(50);
+    /// assert_eq!((spec.states, spec.actions, spec.discount), (Some(5), 2, 0.9));
+    /// assert_eq!(spec.action_names[1], "right");
+    /// assert_eq!(spec.max_steps, Some(50));
+    /// ```
+    pub fn new(actions: usize) -> EnvSpec {
+        EnvSpec {
+            states: None,
+            actions,
+            percepts: None,
+            state_names: Names::default(),
+            action_names: Names::default(),
+            percept_names: Names::default(),
+            discount: 1.0,
+            max_steps: None,
+        }
+    }
+
+    /// The number of states: an environment that counts them can be
+    /// learned in with a table indexed by state.
+    pub fn states(mut self, states: usize) -> EnvSpec {
+        self.states = Some(states);
+        self
+    }
+
+    /// The number of percepts the environment emits.
+    pub fn percepts(mut self, percepts: usize) -> EnvSpec {
+        self.percepts = Some(percepts);
+        self
+    }
+
+    /// The discount γ.
+    pub fn discount(mut self, discount: f64) -> EnvSpec {
+        self.discount = discount;
+        self
+    }
+
+    /// The time limit: at most `steps` steps per episode (applied by
+    /// [`TimeLimit`], never by the environment).
+    pub fn max_steps(mut self, steps: u32) -> EnvSpec {
+        self.max_steps = Some(steps);
+        self
+    }
+
+    /// The state names, in index order.
+    pub fn state_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = S>) -> EnvSpec {
+        self.state_names = names.into_iter().map(Into::into).collect::<Vec<String>>().into();
+        self
+    }
+
+    /// The action names, in index order.
+    pub fn action_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = S>) -> EnvSpec {
+        self.action_names = names.into_iter().map(Into::into).collect::<Vec<String>>().into();
+        self
+    }
+
+    /// The percept names, in index order.
+    pub fn percept_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = S>) -> EnvSpec {
+        self.percept_names = names.into_iter().map(Into::into).collect::<Vec<String>>().into();
+        self
+    }
+
     /// The spec of an explicit model.
     pub fn of(mdp: &Mdp) -> EnvSpec {
         EnvSpec {

@@ -9,6 +9,14 @@ use thiserror::Error;
 /// cannot be built from them.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EnvsError {
+    /// A name that is no built-in environment.
+    #[error("unknown environment `{name}`{}", hint_text(.hint))]
+    UnknownEnv {
+        /// The name given (without its options).
+        name: String,
+        /// The built-in name closest to it, if close enough to be a typo.
+        hint: Option<&'static str>,
+    },
     /// An option the environment does not know.
     #[error("{env}: unknown option `{key}`{}; {}", hint_text(.hint), accepted_list(.accepted))]
     UnknownOption {

@@ -18,7 +18,28 @@
 //!
 //! A *spec* names an environment and its options:
 //! `robot-nav:slip=0.1,step_reward=-0.02`. [`make`] builds it, [`builtins`]
-//! lists every name (see [`registry`]).
+//! lists every name (see [`registry`]). A mistyped name or option is an
+//! [`EnvsError`] that names the closest known one.
+//!
+//! ```
+//! use carrot_envs::{make, EnvsError};
+//!
+//! let lake = make("frozen-lake:map=8x8,slippery=false")?;
+//! assert_eq!((lake.num_states(), lake.num_actions(), lake.max_steps()), (64, 4, Some(200)));
+//! assert_eq!(make("FrozenLake8x8-v1")?.num_states(), 64); // Gymnasium's id
+//!
+//! let e = make("FrozenLake-v2").unwrap_err();
+//! assert!(matches!(e, EnvsError::UnknownEnv { hint: Some("FrozenLake-v1"), .. }));
+//! let e = make("frozen-lake:slipery=false").unwrap_err();
+//! assert!(e.to_string().contains("did you mean `slippery`?"), "{e}");
+//! # Ok::<(), EnvsError>(())
+//! ```
+//!
+//! Examples that use the built-ins with carrot's algorithms live above
+//! this crate: `crates/carrot-algos/examples/drone_bench.rs` (the drone's
+//! figures) and `crates/carrot-lab/examples/gym_export.rs` (a Gymnasium
+//! environment's model and a replayed trajectory as JSON, for the
+//! differential test against Gymnasium).
 
 pub mod delivery;
 pub mod drone;

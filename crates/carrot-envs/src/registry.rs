@@ -196,7 +196,7 @@ fn gym_infos() -> &'static [EnvInfo] {
         let ids = gym::gym_ids().iter().map(|g| EnvInfo {
             name: g.id,
             summary: g.summary,
-            options: keys_of(g.carrot.split(':').next().unwrap_or(g.carrot)),
+            options: keys_of(split_spec(g.carrot).0),
         });
         names.chain(ids).collect()
     })
@@ -210,31 +210,43 @@ pub fn builtins() -> Vec<EnvInfo> {
 
 /// Build the environment a spec names: `name` or `name:key=value,...`.
 ///
-/// * `Ok(Some(mdp))`: a built-in, built with the options given; its name is
-///   the spec (`delivery-grid`, `robot-nav:slip=0`).
-/// * `Ok(None)`: the name is not a built-in; the caller may try the spec as a path.
+/// * `Ok(mdp)`: a built-in, built with the options given; its name is the
+///   spec (`delivery-grid`, `robot-nav:slip=0`).
+/// * `Err(EnvsError::UnknownEnv { .. })`: the name is not a built-in (the
+///   error names the closest one); a caller that also takes file paths
+///   tries the spec as a path.
 /// * `Err(_)`: a built-in with options that do not fit.
 ///
 /// ```
-/// let m = carrot_envs::make("delivery-grid").unwrap().unwrap();
+/// use carrot_envs::EnvsError;
+///
+/// let m = carrot_envs::make("delivery-grid").unwrap();
 /// assert_eq!(m.num_states(), 9);
-/// assert!(carrot_envs::make("no-such-env").unwrap().is_none());
+/// let e = carrot_envs::make("FrozenLake-v2").unwrap_err();
+/// assert!(matches!(e, EnvsError::UnknownEnv { hint: Some("FrozenLake-v1"), .. }));
+/// assert_eq!(e.to_string(), "unknown environment `FrozenLake-v2` (did you mean `FrozenLake-v1`?)");
 /// assert!(carrot_envs::make("delivery-grid:slipp=0.1").is_err());
 /// ```
-pub fn make(spec: &str) -> Result<Option<Mdp>, EnvsError> {
+pub fn make(spec: &str) -> Result<Mdp, EnvsError> {
     let (name, options) = split_spec(spec);
     if let Some(b) = BUILTINS.iter().find(|b| b.info.name == name) {
         let options = Options::parse(name, options)?;
         options.check_keys(b.keys)?;
         let mut mdp = (b.build)(&options)?;
         mdp.set_name(options.spec());
-        return Ok(Some(mdp));
+        return Ok(mdp);
     }
     // ---- plug-in point: environments that parse their own options ----
-    if let Some(result) = gym::make(spec.trim()) {
-        return result.map(Some);
+    if let Some(result) = gym::make(spec) {
+        return result;
     }
-    Ok(None)
+    Err(unknown(name))
+}
+
+/// The error for a name that is no built-in, with the closest one.
+fn unknown(name: &str) -> EnvsError {
+    let names: Vec<&'static str> = builtins().iter().map(|b| b.name).collect();
+    EnvsError::UnknownEnv { name: name.to_string(), hint: carrot_core::suggest::did_you_mean(name, &names) }
 }
 
 /// Most transitions a `random` spec may ask for (about 2.4 GiB of model).
@@ -288,19 +300,19 @@ mod tests {
         unique.dedup();
         assert_eq!(unique.len(), names.len(), "a name is listed twice");
         for name in names {
-            let m = make(name).unwrap().unwrap_or_else(|| panic!("{name} not found"));
+            let m = make(name).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(m.name(), name);
         }
-        let m = make("robot-nav:slip=0, step_reward=-0.1").unwrap().unwrap();
+        let m = make("robot-nav:slip=0, step_reward=-0.1").unwrap();
         assert_eq!(m.name(), "robot-nav:slip=0,step_reward=-0.1");
         assert_eq!(m.outcomes(7, 0).count(), 1);
     }
 
     #[test]
     fn gymnasium_specs_go_through_the_gym_module() {
-        let m = make("FrozenLake-v1").unwrap().unwrap();
+        let m = make("FrozenLake-v1").unwrap();
         assert_eq!((m.num_states(), m.num_actions(), m.max_steps()), (16, 4, Some(100)));
-        let m = make("frozen-lake:map=8x8,slippery=false").unwrap().unwrap();
+        let m = make("frozen-lake:map=8x8,slippery=false").unwrap();
         assert_eq!(m.num_states(), 64);
         let e = make("taxi:rainy=maybe").unwrap_err();
         assert!(matches!(&e, EnvsError::BadOptionValue { env, .. } if env == "taxi"), "{e:?}");
@@ -311,10 +323,15 @@ mod tests {
 
     #[test]
     fn unknown_names_are_left_to_the_caller() {
-        assert_eq!(make("no-such-env"), Ok(None));
-        assert_eq!(make("examples/personality.course"), Ok(None));
-        assert_eq!(make("C:/maps/x.map"), Ok(None));
-        assert_eq!(make("Delivery-Grid"), Ok(None));
+        let unknown = |spec: &str| match make(spec) {
+            Err(EnvsError::UnknownEnv { name, hint }) => (name, hint),
+            other => panic!("{spec}: {other:?}"),
+        };
+        assert_eq!(unknown("no-such-env"), ("no-such-env".into(), None));
+        assert_eq!(unknown("examples/personality.course"), ("examples/personality.course".into(), None));
+        assert_eq!(unknown("C:/maps/x.map"), ("C".into(), None));
+        assert_eq!(unknown("Delivery-Grid"), ("Delivery-Grid".into(), Some("delivery-grid")));
+        assert_eq!(unknown("FrozenLake-v2:map=8x8"), ("FrozenLake-v2".into(), Some("FrozenLake-v1")));
     }
 
     #[test]
@@ -360,18 +377,18 @@ mod tests {
 
     #[test]
     fn empty_option_list_is_no_options() {
-        let m = make("delivery-grid:").unwrap().unwrap();
+        let m = make("delivery-grid:").unwrap();
         assert_eq!(m.name(), "delivery-grid");
-        assert_eq!(m, make("delivery-grid").unwrap().unwrap());
+        assert_eq!(m, make("delivery-grid").unwrap());
     }
 
     #[test]
     fn options_change_the_model() {
-        let m = make("delivery-grid:slip=0.2,discount=0.5").unwrap().unwrap();
+        let m = make("delivery-grid:slip=0.2,discount=0.5").unwrap();
         assert_eq!(m.discount(), 0.5);
         let probs: Vec<f64> = m.outcomes(0, 3).map(|o| o.prob).collect();
         assert_eq!(probs, [0.8, 0.1, 0.1]);
-        let m = make("personality:discount=0.5").unwrap().unwrap();
+        let m = make("personality:discount=0.5").unwrap();
         assert_eq!(m.discount(), 0.5);
     }
 
@@ -408,11 +425,11 @@ mod tests {
             assert!(e.starts_with(says), "{spec}: {e}");
         }
         // and the same values: any case, `-` for `_`, on/off, fractions
-        let a = make("frozen-lake:map=4x4,Is-Slippery=Off").unwrap().unwrap();
-        let b = make("frozen-lake:map=4x4,slippery=false").unwrap().unwrap();
+        let a = make("frozen-lake:map=4x4,Is-Slippery=Off").unwrap();
+        let b = make("frozen-lake:map=4x4,slippery=false").unwrap();
         assert_eq!(a.num_transitions(), b.num_transitions());
-        let m = make("robot-nav:slip=1/4").unwrap().unwrap();
-        let mut quarter = make("robot-nav:slip=0.25").unwrap().unwrap();
+        let m = make("robot-nav:slip=1/4").unwrap();
+        let mut quarter = make("robot-nav:slip=0.25").unwrap();
         quarter.set_name(m.name());
         assert_eq!(m, quarter);
         assert_eq!(split_spec(" taxi:rainy=true "), ("taxi", "rainy=true"));
@@ -424,7 +441,7 @@ mod tests {
     #[test]
     fn every_builtin_is_valid_and_rows_sum_to_one() {
         for info in builtins() {
-            let m = make(info.name).unwrap().unwrap();
+            let m = make(info.name).unwrap();
             m.validate().unwrap();
             assert!(!info.summary.is_empty());
             for s in 0..m.num_states() {

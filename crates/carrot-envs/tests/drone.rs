@@ -14,7 +14,7 @@ fn drone_of(options: &str) -> Drone {
 
 fn model_of(options: &str) -> Mdp {
     let spec = if options.is_empty() { "drone".to_string() } else { format!("drone:{options}") };
-    make(&spec).unwrap().unwrap()
+    make(&spec).unwrap()
 }
 
 #[test]

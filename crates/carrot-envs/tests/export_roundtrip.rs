@@ -81,7 +81,7 @@ fn the_grids_round_trip_with_and_without_slip() {
     for spec in
         ["delivery-grid", "delivery-grid:slip=0.2", "grid4x4", "grid4x4:slip=0.1", "robot-nav", "robot-nav:slip=0"]
     {
-        let m = carrot_envs::make(spec).unwrap().unwrap();
+        let m = carrot_envs::make(spec).unwrap();
         course_round_trip(&m);
         toml_round_trip(&m);
     }
@@ -106,7 +106,7 @@ fn every_registered_builtin_exports_in_both_formats() {
         // the drone's default (23,328 states) takes minutes through TOML in a
         // debug build: a one-row city has every kind of outcome, in 864 states
         let spec = if b.info.name == "drone" { "drone:map=D.a" } else { b.info.name };
-        let m = carrot_envs::make(spec).unwrap().unwrap();
+        let m = carrot_envs::make(spec).unwrap();
         // random MDPs and forest pay rewards per (state, action), the drone
         // per outcome (collisions, deliveries, battery used), which the
         // course format cannot write; it must say so rather than write them

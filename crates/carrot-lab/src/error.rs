@@ -63,7 +63,7 @@ pub enum LabError {
     Env(#[from] EnvsError),
     /// A name that is neither a built-in environment nor an existing file.
     #[error(
-        "unknown environment '{spec}'{}: it is neither a built-in (see `carrot envs`) nor an existing file",
+        "unknown environment '{spec}'{}: it is neither a built-in environment nor an existing file",
         did_you_mean(.hint)
     )]
     UnknownEnvironment {
@@ -76,7 +76,7 @@ pub enum LabError {
     /// neither a built-in nor a file there. The current directory is not
     /// searched: an experiment's paths mean the same wherever it is run from.
     #[error(
-        "unknown environment '{spec}'{}: it is neither a built-in (see `carrot envs`) nor a file {} (a relative \
+        "unknown environment '{spec}'{}: it is neither a built-in environment nor a file {} (a relative \
          path is resolved from {}, the experiment's directory, not the current directory)",
         did_you_mean(.hint),
         .path.display(),

@@ -62,9 +62,10 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
         };
         carrot_formats::load_model_pair_with(&path, &rewards, &read)?
     } else {
-        match carrot_envs::registry::make(spec)? {
-            Some(m) => m,
-            None => load_file(spec, &path, opts.base_dir.as_deref(), &read)?,
+        match carrot_envs::registry::make(spec) {
+            Ok(m) => m,
+            Err(carrot_envs::EnvsError::UnknownEnv { .. }) => load_file(spec, &path, opts.base_dir.as_deref(), &read)?,
+            Err(e) => return Err(e.into()),
         }
     };
     if let Some(limit) = opts.time_limit {

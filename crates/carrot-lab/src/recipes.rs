@@ -203,7 +203,7 @@ mod tests {
     use super::*;
 
     fn recipe(spec: &str) -> Recipe {
-        let m = carrot_envs::registry::make(spec).unwrap().unwrap();
+        let m = carrot_envs::registry::make(spec).unwrap();
         recipe_for(spec, Some(&m))
     }
 

@@ -33,7 +33,7 @@ fn timed<T>(what: &str, f: impl FnOnce() -> Result<T, Error>) -> Result<T, Error
 fn main() -> Result<(), Error> {
     let out = PathBuf::from(std::env::args().nth(1).ok_or("usage: sample_report OUT-DIR")?);
     std::fs::create_dir_all(&out)?;
-    let mdp = carrot_envs::make("FrozenLake8x8-v1")?.ok_or("no FrozenLake8x8-v1")?;
+    let mdp = carrot_envs::make("FrozenLake8x8-v1")?;
     let limits = PlotLimits::default();
     let episodes = 3000;
     let mut sections = Vec::new();

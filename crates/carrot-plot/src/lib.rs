@@ -14,6 +14,25 @@
 //!
 //! Nothing here prints or touches files except [`read::read_path`]; the
 //! caller decides where bytes go.
+//!
+//! A learning curve, its rolling mean over 10 episodes, as SVG (PNG is the
+//! same call with [`ImageFormat::Png`]):
+//!
+//! ```
+//! use carrot_plot::{render, Curve, ImageFormat, LinePlot, PlotLimits};
+//!
+//! let returns: Vec<f64> = (0..200).map(|e| -10.0 + 10.0 * (1.0 - (-(e as f64) / 40.0).exp())).collect();
+//! let curve = Curve::new("q-learning", returns).rolling(10);
+//! let plot = LinePlot::new("corridor", "return per episode (sum of rewards)", vec![curve]);
+//! let svg = String::from_utf8(render(&plot, ImageFormat::Svg, None, &PlotLimits::default())?)?;
+//! assert!(svg.starts_with("<svg") && svg.contains("q-learning") && svg.contains("corridor"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! `crates/carrot-plot/examples/sample_report.rs` draws every kind of
+//! picture and the HTML report from a few runs on FrozenLake
+//! (`cargo run -p carrot-plot --example sample_report -- OUT-DIR`; CI opens
+//! the report in a browser).
 
 pub mod colour;
 pub mod compose;

@@ -115,12 +115,14 @@ impl PyMdp {
     ///   state of pymdptoolbox is an ordinary state looping on itself).
     /// * ``name``, ``time_limit``: the model's name and steps per episode.
     ///
-    /// Example (pymdptoolbox's forest management problem)::
+    /// Example (pymdptoolbox's forest management problem):
     ///
-    ///     import mdptoolbox.example, carrot
-    ///     P, R = mdptoolbox.example.forest()
-    ///     model = carrot.Mdp.from_arrays(P, R, 0.9)
-    ///     carrot.solve(model, method="pi")["V"]   # 26.244, 29.484, 33.484
+    /// ```python
+    /// import mdptoolbox.example, carrot
+    /// P, R = mdptoolbox.example.forest()
+    /// model = carrot.Mdp.from_arrays(P, R, 0.9)
+    /// carrot.solve(model, method="pi")["V"]   # 26.244, 29.484, 33.484
+    /// ```
     #[staticmethod]
     #[pyo3(signature = (P, R, discount, start=None, terminal=None, name="arrays", time_limit=None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
@@ -145,8 +147,10 @@ impl PyMdp {
     /// (Gymnasium's returns are undiscounted). A state entered only by
     /// terminated outcomes is terminal.
     ///
-    ///     env = gymnasium.make("FrozenLake-v1")
-    ///     carrot.Mdp.from_gymnasium(env)   # the same dynamics as carrot.make("FrozenLake-v1")
+    /// ```python
+    /// env = gymnasium.make("FrozenLake-v1")
+    /// carrot.Mdp.from_gymnasium(env)   # the same dynamics as carrot.make("FrozenLake-v1")
+    /// ```
     #[staticmethod]
     #[pyo3(signature = (env, discount=None, start=None))]
     fn from_gymnasium<'py>(
@@ -288,9 +292,11 @@ impl PyMdp {
     /// cannot hold the model (the course format and per-outcome rewards,
     /// say) raises ``carrot.FormatError`` and writes nothing.
     ///
-    ///     model.save("lake.toml")                 # TOML, by extension
-    ///     model.save("lake.json", "gym-json")     # Gymnasium's P[s][a] shape
-    ///     model.save("lake.npz")                  # CSR arrays for numpy and scipy
+    /// ```python
+    /// model.save("lake.toml")                 # TOML, by extension
+    /// model.save("lake.json", "gym-json")     # Gymnasium's P[s][a] shape
+    /// model.save("lake.npz")                  # CSR arrays for numpy and scipy
+    /// ```
     #[pyo3(signature = (path, format=None))]
     fn save(&self, py: Python<'_>, path: std::path::PathBuf, format: Option<String>) -> Result<()> {
         let m = Arc::clone(&self.mdp);

@@ -4,6 +4,27 @@
 //! Everything here returns a `String`; the CLI decides where it goes.
 //! Nothing here panics on a table without actions or a policy shorter than
 //! its states: a missing action is drawn `?` and listed `(no action)`.
+//!
+//! ```
+//! use carrot_core::QTable;
+//!
+//! // a corridor a -> b -> goal: "right" is worth more in a and b
+//! let names = |v: &[&str]| v.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+//! let mut q = QTable::new(3, 2, 0.0, names(&["a", "b", "goal"]), names(&["left", "right"]));
+//! q.row_mut(0).copy_from_slice(&[0.5, 0.9]);
+//! q.row_mut(1).copy_from_slice(&[0.4, 1.0]);
+//! assert_eq!(
+//!     carrot_report::qtable(&q, 2),
+//!     "state  left  right\n\
+//!      a      0.50   0.90\n\
+//!      b      0.40   1.00\n\
+//!      goal   0.00   0.00\n"
+//! );
+//!
+//! let greedy: Vec<usize> = (0..3).map(|s| q.greedy_first(s)).collect();
+//! let policy = carrot_report::policy_list(q.row_names(), &greedy, &[false, false, true], q.action_names());
+//! assert_eq!(policy, "a     right\nb     right\ngoal  (terminal)\n");
+//! ```
 
 use std::fmt::Write;
 

@@ -15,7 +15,7 @@
 //! the best any policy, even one that looks at the clock, can do in `H` steps.
 //!
 //! Like value iteration, each step of the induction is reported to the
-//! observer as an [`Event::Sweep`]: sweep `k` computes `V_{H-k}`, and its
+//! observer as an [`Event::Sweep`](carrot_core::Event::Sweep): sweep `k` computes `V_{H-k}`, and its
 //! residual is `||V_{H-k} - V_{H-k+1}||_∞`.
 
 use carrot_core::{Mdp, Observer, TimedPolicy};

@@ -201,7 +201,7 @@ mod tests {
     #[test]
     fn a_policy_file_that_cannot_be_read_or_does_not_fit_is_a_format_error_with_the_invalid_input_exit_code() {
         let dir = tempfile::tempdir().unwrap();
-        let m = carrot_envs::make("grid4x4").unwrap().unwrap();
+        let m = carrot_envs::make("grid4x4").unwrap();
         for (name, text) in [("p.json", "{\n  \"s0\": [\"up\", oops]\n}\n"), ("p.csv", "state,action\nnowhere,up\n")] {
             let path = dir.path().join(name);
             std::fs::write(&path, text).unwrap();

@@ -946,7 +946,6 @@ pub fn simulator(options: &str) -> Result<DroneSim, crate::EnvsError> {
 /// assert!(carrot_envs::drone::from_spec("delivery-grid").is_none());
 /// ```
 pub fn from_spec(spec: &str) -> Option<Result<Drone, crate::EnvsError>> {
-    let spec = spec.trim();
-    let (name, options) = spec.split_once(':').unwrap_or((spec, ""));
-    (name.trim() == NAME).then(|| crate::Options::parse(NAME, options).and_then(|o| from_options(&o)))
+    let (name, options) = crate::options::split_spec(spec);
+    (name == NAME).then(|| crate::Options::parse(NAME, options).and_then(|o| from_options(&o)))
 }
