@@ -48,6 +48,7 @@ use std::collections::VecDeque;
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
 use rand::Rng;
 
+use super::tabular::NextAction;
 use super::{check_n, LearnError, Learner, Settings, Tabular};
 use crate::driver::{Agent, Clock};
 
@@ -58,7 +59,7 @@ pub struct NStepSarsa {
     n: usize,
     /// `(S_k * actions + A_k, R_{k+1})` of the pairs not yet updated, oldest first.
     window: VecDeque<(usize, f64)>,
-    next: Option<usize>,
+    next: NextAction,
 }
 
 impl NStepSarsa {
@@ -79,30 +80,17 @@ impl NStepSarsa {
 impl Agent for NStepSarsa {
     #[inline]
     fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.window.clear();
     }
 
-    #[inline]
-    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
-        match self.next.take() {
-            Some(a) => a,
-            None => self.t.choose(clock, obs, rng),
-        }
-    }
+    crate::learners::tabular::next_action_act!();
 
     #[inline]
     fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, rng: &mut R) {
         let na = self.t.actions;
         self.window.push_back((e.obs * na + e.action, e.reward));
-        let boot = if e.terminated {
-            self.next = None;
-            None
-        } else {
-            let a = self.t.choose_next(clock, e.next_obs, rng);
-            self.next = Some(a);
-            Some(e.next_obs * na + a)
-        };
+        let boot = self.next.choose_after(&mut self.t, clock, e, rng).map(|a| e.next_obs * na + a);
         if e.terminated || e.truncated {
             while !self.window.is_empty() {
                 self.update_oldest(clock, boot);
@@ -113,7 +101,7 @@ impl Agent for NStepSarsa {
     }
 
     fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.t.finish(stats);
     }
 
@@ -124,7 +112,7 @@ impl Learner for NStepSarsa {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
         check_n(s.n)?;
         let t = Tabular::new(s, spec, observe, initial)?;
-        Ok(NStepSarsa { t, n: s.n, window: VecDeque::with_capacity(s.n), next: None })
+        Ok(NStepSarsa { t, n: s.n, window: VecDeque::with_capacity(s.n), next: NextAction::default() })
     }
     crate::learners::tabular::tabular_table!();
 }

@@ -53,7 +53,7 @@ use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
 use rand::Rng;
 
 use super::explore::Explorer;
-use super::tabular::Eligibility;
+use super::tabular::{Eligibility, NextAction};
 use super::{LearnError, Learner, Settings, Tabular};
 use crate::driver::{Agent, Clock};
 
@@ -63,35 +63,24 @@ pub struct QLambda {
     t: Tabular,
     lambda: f64,
     traces: Eligibility,
-    next: Option<usize>,
+    next: NextAction,
 }
 
 impl Agent for QLambda {
     #[inline]
     fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.traces.clear();
     }
 
-    #[inline]
-    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
-        match self.next.take() {
-            Some(a) => a,
-            None => self.t.choose(clock, obs, rng),
-        }
-    }
+    crate::learners::tabular::next_action_act!();
 
     #[inline]
     fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, rng: &mut R) {
         let na = self.t.actions;
-        let (bootstrap, greedy) = if e.terminated {
-            self.next = None;
-            (0.0, false)
-        } else {
-            let next = self.t.choose_next(clock, e.next_obs, rng);
-            self.next = Some(next);
-            let row = self.t.q.row(e.next_obs);
-            (self.t.gamma * self.t.max(e.next_obs), Explorer::is_greedy(row, next))
+        let (bootstrap, greedy) = match self.next.choose_after(&mut self.t, clock, e, rng) {
+            Some(next) => (self.t.gamma * self.t.max(e.next_obs), Explorer::is_greedy(self.t.q.row(e.next_obs), next)),
+            None => (0.0, false),
         };
         let sa = e.obs * na + e.action;
         let delta = e.reward + bootstrap - self.t.q.values()[sa];
@@ -103,7 +92,7 @@ impl Agent for QLambda {
     }
 
     fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.traces.clear();
         self.t.finish(stats);
     }
@@ -122,7 +111,7 @@ impl Learner for QLambda {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
         let t = Tabular::new(s, spec, observe, initial)?;
         let traces = Eligibility::new(s.traces, t.q.values().len());
-        Ok(QLambda { t, lambda: s.lambda, traces, next: None })
+        Ok(QLambda { t, lambda: s.lambda, traces, next: NextAction::default() })
     }
     crate::learners::tabular::tabular_table!();
 }

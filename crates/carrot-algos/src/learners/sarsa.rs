@@ -41,6 +41,7 @@
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
 use rand::Rng;
 
+use super::tabular::NextAction;
 use super::{LearnError, Learner, Settings, Tabular};
 use crate::driver::{Agent, Clock};
 
@@ -48,41 +49,28 @@ use crate::driver::{Agent, Clock};
 #[derive(Debug, Clone)]
 pub struct Sarsa {
     t: Tabular,
-    next: Option<usize>,
+    next: NextAction,
 }
 
 impl Agent for Sarsa {
     #[inline]
     fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
     }
 
-    #[inline]
-    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
-        match self.next.take() {
-            Some(a) => a,
-            None => self.t.choose(clock, obs, rng),
-        }
-    }
+    crate::learners::tabular::next_action_act!();
 
     #[inline]
     fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, rng: &mut R) {
         let na = self.t.actions;
-        let bootstrap = if e.terminated {
-            self.next = None;
-            0.0
-        } else {
-            let next = self.t.choose_next(clock, e.next_obs, rng);
-            self.next = Some(next);
-            self.t.gamma * self.t.q.values()[e.next_obs * na + next]
-        };
+        let bootstrap = self.next.sarsa_bootstrap(&mut self.t, clock, e, rng);
         let sa = e.obs * na + e.action;
         let delta = e.reward + bootstrap - self.t.q.values()[sa];
         self.t.apply(clock, sa, delta);
     }
 
     fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.t.finish(stats);
     }
 
@@ -91,7 +79,7 @@ impl Agent for Sarsa {
 
 impl Learner for Sarsa {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
-        Ok(Sarsa { t: Tabular::new(s, spec, observe, initial)?, next: None })
+        Ok(Sarsa { t: Tabular::new(s, spec, observe, initial)?, next: NextAction::default() })
     }
     crate::learners::tabular::tabular_table!();
 }

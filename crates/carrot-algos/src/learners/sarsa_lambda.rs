@@ -49,7 +49,7 @@
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
 use rand::Rng;
 
-use super::tabular::Eligibility;
+use super::tabular::{Eligibility, NextAction};
 use super::{LearnError, Learner, Settings, Tabular};
 use crate::driver::{Agent, Clock};
 
@@ -59,35 +59,22 @@ pub struct SarsaLambda {
     t: Tabular,
     lambda: f64,
     traces: Eligibility,
-    next: Option<usize>,
+    next: NextAction,
 }
 
 impl Agent for SarsaLambda {
     #[inline]
     fn start<R: Rng + ?Sized>(&mut self, _clock: &Clock, _obs: usize, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.traces.clear();
     }
 
-    #[inline]
-    fn act<R: Rng + ?Sized>(&mut self, clock: &Clock, obs: usize, rng: &mut R) -> usize {
-        match self.next.take() {
-            Some(a) => a,
-            None => self.t.choose(clock, obs, rng),
-        }
-    }
+    crate::learners::tabular::next_action_act!();
 
     #[inline]
     fn update<R: Rng + ?Sized>(&mut self, clock: &Clock, e: &Experience<'_>, rng: &mut R) {
         let na = self.t.actions;
-        let bootstrap = if e.terminated {
-            self.next = None;
-            0.0
-        } else {
-            let next = self.t.choose_next(clock, e.next_obs, rng);
-            self.next = Some(next);
-            self.t.gamma * self.t.q.values()[e.next_obs * na + next]
-        };
+        let bootstrap = self.next.sarsa_bootstrap(&mut self.t, clock, e, rng);
         let sa = e.obs * na + e.action;
         let delta = e.reward + bootstrap - self.t.q.values()[sa];
         self.t.apply_traces(clock, &mut self.traces, sa, delta, self.t.gamma * self.lambda);
@@ -97,7 +84,7 @@ impl Agent for SarsaLambda {
     }
 
     fn finish<R: Rng + ?Sized>(&mut self, _clock: &Clock, stats: &mut EpisodeStats, _rng: &mut R) {
-        self.next = None;
+        self.next.clear();
         self.traces.clear();
         self.t.finish(stats);
     }
@@ -116,7 +103,7 @@ impl Learner for SarsaLambda {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
         let t = Tabular::new(s, spec, observe, initial)?;
         let traces = Eligibility::new(s.traces, t.q.values().len());
-        Ok(SarsaLambda { t, lambda: s.lambda, traces, next: None })
+        Ok(SarsaLambda { t, lambda: s.lambda, traces, next: NextAction::default() })
     }
     crate::learners::tabular::tabular_table!();
 }

@@ -2,7 +2,7 @@
 //! learning-rate schedule with its visit counts, the exploration strategy,
 //! and the episode's TD-error statistics.
 
-use carrot_core::{EnvSpec, EpisodeStats, EpisodeValue, Observe, Per, QTable, Schedule};
+use carrot_core::{EnvSpec, EpisodeStats, EpisodeValue, Experience, Observe, Per, QTable, Schedule};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
@@ -328,6 +328,74 @@ impl Eligibility {
         self.active.is_empty()
     }
 }
+
+/// The next action of an on-policy target: chosen in `update` from the
+/// agent's stream (never at a terminated step) and taken by the next `act`,
+/// so the action the target used is the action taken. SARSA, SARSA(λ),
+/// n-step SARSA and Q(λ) keep one.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NextAction(Option<usize>);
+
+impl NextAction {
+    /// Forget the chosen action (an episode starts or ends).
+    #[inline]
+    pub fn clear(&mut self) {
+        self.0 = None;
+    }
+
+    /// The action to take in `obs`: the one chosen for it by the last
+    /// update, else the behaviour policy's choice now.
+    #[inline]
+    pub fn act<R: Rng + ?Sized>(&mut self, t: &mut Tabular, clock: &Clock, obs: usize, rng: &mut R) -> usize {
+        match self.0.take() {
+            Some(a) => a,
+            None => t.choose(clock, obs, rng),
+        }
+    }
+
+    /// After the step `e`: the action the behaviour policy takes next in
+    /// `e.next_obs`, chosen now and kept for the next `act`, or `None` when
+    /// the step terminated (nothing is chosen, nothing is drawn).
+    #[inline]
+    pub fn choose_after<R: Rng + ?Sized>(
+        &mut self,
+        t: &mut Tabular,
+        clock: &Clock,
+        e: &Experience<'_>,
+        rng: &mut R,
+    ) -> Option<usize> {
+        self.0 = if e.terminated { None } else { Some(t.choose_next(clock, e.next_obs, rng)) };
+        self.0
+    }
+
+    /// SARSA's bootstrap after the step `e`: `γ Q(S', A')` with `A'` chosen
+    /// now ([`NextAction::choose_after`]), 0 when the step terminated.
+    #[inline]
+    pub fn sarsa_bootstrap<R: Rng + ?Sized>(
+        &mut self,
+        t: &mut Tabular,
+        clock: &Clock,
+        e: &Experience<'_>,
+        rng: &mut R,
+    ) -> f64 {
+        match self.choose_after(t, clock, e, rng) {
+            Some(next) => t.gamma * t.q.values()[e.next_obs * t.actions + next],
+            None => 0.0,
+        }
+    }
+}
+
+/// The `act` of a learner's `Agent` impl whose next action is its
+/// [`NextAction`] field `next` and whose table is its `Tabular` field `t`.
+macro_rules! next_action_act {
+    () => {
+        #[inline]
+        fn act<R: rand::Rng + ?Sized>(&mut self, clock: &crate::driver::Clock, obs: usize, rng: &mut R) -> usize {
+            self.next.act(&mut self.t, clock, obs, rng)
+        }
+    };
+}
+pub(crate) use next_action_act;
 
 /// The `rows` and `add_row` of a learner's `Agent` impl whose table is its
 /// `Tabular` field `t` and that keeps nothing else per row.
