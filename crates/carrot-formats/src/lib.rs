@@ -1,7 +1,7 @@
 //! Every file carrot reads or writes. This is the only crate that parses.
 //!
 //! A model format is a row of [`FORMATS`]: found by extension or by content
-//! ([`detect`]), read into a [`carrot_core::Mdp`] ([`load_model`], or
+//! ([`detect()`]), read into a [`carrot_core::Mdp`] ([`load_model`], or
 //! [`load::parse_model`] from text) and written back ([`registry::write_model`],
 //! atomically, or [`registry::to_bytes`]). A parse error says where and what:
 //!

@@ -254,7 +254,7 @@ impl MdpBuilder {
     }
     /// Declare `s` a reset state: every outcome that enters it is replaced,
     /// at [`MdpBuilder::build`], by one outcome per start state (see the
-    /// [module documentation](self#reset-states)). A reset state cannot be
+    /// [module documentation](super#reset-states)). A reset state cannot be
     /// terminal.
     pub fn reset_state(&mut self, s: usize) -> &mut Self {
         if s < self.reset.len() {
