@@ -113,15 +113,6 @@ pub enum CliError {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
-    /// A file that could not be written (exit code 1).
-    #[error("{file}: {source}")]
-    WriteFile {
-        /// The file.
-        file: String,
-        /// The system's reason.
-        #[source]
-        source: std::io::Error,
-    },
     /// A picture that could not be drawn, or a picture's file name whose
     /// extension is not .svg or .png: the one variant of every command that
     /// draws (`plot`, `report`, `learn --plot`, `play --route/--profile`).
@@ -212,7 +203,6 @@ impl CliError {
             | CliError::Threads(_)
             | CliError::Trace(_)
             | CliError::Serve(_)
-            | CliError::WriteFile { .. }
             | CliError::Io(_) => EXIT_RUNTIME,
             CliError::Draw { source, .. } => match source {
                 carrot_plot::PlotError::UnknownImageFormat(_) => EXIT_USAGE,

@@ -141,6 +141,29 @@ fn every_drawing_command_exits_2_for_a_picture_named_neither_svg_nor_png_and_1_f
 }
 
 #[test]
+fn plot_and_report_write_atomically_and_a_missing_directory_is_a_runtime_error() {
+    let d = tempfile::tempdir().unwrap();
+    let q = path(&d, "q.csv");
+    let metrics = path(&d, "m.csv");
+    ok(&["learn", "grid4x4", "--episodes", "20", "--eval-episodes", "0", "--out", &q, "--metrics", &metrics]);
+    let missing = d.path().join("no-such-dir/x.svg").display().to_string();
+    fails(&["plot", &metrics, "--out", &missing], 1, &format!("cannot write {missing}: No such file"));
+    let missing = d.path().join("no-such-dir/r.html").display().to_string();
+    fails(&["report", "grid4x4", &q, "--out", &missing], 1, &format!("cannot write {missing}: No such file"));
+    // written whole: the page and the picture replace what was there, and leave no temporary file
+    let (svg, html) = (path(&d, "c.svg"), path(&d, "r.html"));
+    std::fs::write(&svg, "old").unwrap();
+    std::fs::write(&html, "old").unwrap();
+    ok(&["plot", &metrics, "--out", &svg]);
+    ok(&["report", "grid4x4", &q, "--out", &html, "--eval-episodes", "10"]);
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    assert!(std::fs::read_to_string(&html).unwrap().contains("<html"));
+    let names: Vec<String> =
+        std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| !n.contains("partial")), "{names:?}");
+}
+
+#[test]
 fn a_small_course_file_declaring_billions_of_pairs_is_invalid_input_not_an_abort() {
     let d = tempfile::tempdir().unwrap();
     let f = d.path().join("huge.course");

@@ -12,6 +12,26 @@ use rand::Rng;
 /// Discount given to [`random`] models.
 pub const RANDOM_DISCOUNT: f64 = 0.95;
 
+/// The defaults of a `random` spec and `carrot generate random`: states,
+/// actions, next states per pair.
+pub const RANDOM_STATES: usize = 100;
+/// See [`RANDOM_STATES`].
+pub const RANDOM_ACTIONS: usize = 4;
+/// See [`RANDOM_STATES`].
+pub const RANDOM_SUCCESSORS: usize = 6;
+
+/// The defaults of a `forest` spec and `carrot generate forest`, which are
+/// pymdptoolbox's: `S`, `r1`, `r2`, `p` and the discount.
+pub const FOREST_STATES: usize = 3;
+/// See [`FOREST_STATES`].
+pub const FOREST_R1: f64 = 4.0;
+/// See [`FOREST_STATES`].
+pub const FOREST_R2: f64 = 2.0;
+/// See [`FOREST_STATES`].
+pub const FOREST_P: f64 = 0.1;
+/// See [`FOREST_STATES`].
+pub const FOREST_DISCOUNT: f64 = 0.9;
+
 /// A random sparse MDP, the same for the same arguments.
 ///
 /// The rule, drawn from `carrot_core::seeded(seed)` pair by pair in the
@@ -109,7 +129,7 @@ pub fn forest(states: usize, r1: f64, r2: f64, p: f64) -> Result<Mdp, ModelError
     b.name(format!("forest-{states}"))
         .state_names((0..states).map(|s| s.to_string()).collect())
         .action_names(vec!["wait".into(), "cut".into()])
-        .discount(0.9)
+        .discount(FOREST_DISCOUNT)
         .start(vec![(0, 1.0)]);
     for s in 0..states {
         let wait_reward = if s == last { r1 } else { 0.0 };

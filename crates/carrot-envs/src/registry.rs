@@ -253,9 +253,9 @@ fn unknown(name: &str) -> EnvsError {
 const RANDOM_MAX_TRANSITIONS: u128 = 200_000_000;
 
 fn build_random(o: &Options) -> Result<Mdp, EnvsError> {
-    let states = o.usize_or("states", 100)?;
-    let actions = o.usize_or("actions", 4)?;
-    let successors = o.usize_or("successors", 6)?;
+    let states = o.usize_or("states", crate::generate::RANDOM_STATES)?;
+    let actions = o.usize_or("actions", crate::generate::RANDOM_ACTIONS)?;
+    let successors = o.usize_or("successors", crate::generate::RANDOM_SUCCESSORS)?;
     let transitions = states as u128 * actions as u128 * successors as u128;
     if transitions > RANDOM_MAX_TRANSITIONS {
         return Err(EnvsError::model(
@@ -274,13 +274,13 @@ fn build_random(o: &Options) -> Result<Mdp, EnvsError> {
 
 fn build_forest(o: &Options) -> Result<Mdp, EnvsError> {
     let mut m = crate::generate::forest(
-        o.usize_or("states", 3)?,
-        o.f64_or("r1", 4.0)?,
-        o.f64_or("r2", 2.0)?,
-        o.probability_or("p", 0.1)?,
+        o.usize_or("states", crate::generate::FOREST_STATES)?,
+        o.f64_or("r1", crate::generate::FOREST_R1)?,
+        o.f64_or("r2", crate::generate::FOREST_R2)?,
+        o.probability_or("p", crate::generate::FOREST_P)?,
     )
     .map_err(|e| EnvsError::model(o.env(), e))?;
-    m.set_discount(o.probability_or("discount", 0.9)?);
+    m.set_discount(o.probability_or("discount", crate::generate::FOREST_DISCOUNT)?);
     Ok(m)
 }
 

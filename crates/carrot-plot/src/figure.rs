@@ -198,9 +198,13 @@ fn points(c: &Curve, ys: &[f64]) -> Vec<(f64, f64)> {
     c.episodes.iter().zip(ys).filter(|(_, y)| y.is_finite()).map(|(&x, &y)| (x as f64, y)).collect()
 }
 
+/// A line plot's size when none is asked for, in pixels (`carrot plot
+/// --width`, `--height`).
+pub const LINE_PLOT_SIZE: (u32, u32) = (900, 540);
+
 impl Figure for LinePlot {
     fn default_size(&self) -> (u32, u32) {
-        (900, 540)
+        LINE_PLOT_SIZE
     }
 
     fn draw<DB>(&self, root: &DrawingArea<DB, Shift>, limits: &PlotLimits) -> Result<(), PlotError>

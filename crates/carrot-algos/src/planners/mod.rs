@@ -47,6 +47,15 @@ pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluatio
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
 pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, SpanValueIteration, ValueIteration};
 
+/// The default ε of the iterative planners (value iteration, modified policy
+/// iteration, iterative evaluation): with γ < 1 a result within ε of the
+/// fixed point (`carrot solve --tolerance` shows it as its default).
+pub const DEFAULT_TOLERANCE: f64 = 1e-8;
+
+/// The default partial evaluation sweeps per step of modified policy
+/// iteration (`carrot solve --sweeps`).
+pub const DEFAULT_MPI_SWEEPS: u32 = 5;
+
 /// Why a planner failed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {

@@ -353,7 +353,12 @@ pub struct IterativeEvaluation {
 
 impl Default for IterativeEvaluation {
     fn default() -> Self {
-        IterativeEvaluation { tolerance: 1e-8, max_iterations: 100_000, sweep: Sweep::Jacobi, discount: None }
+        IterativeEvaluation {
+            tolerance: super::DEFAULT_TOLERANCE,
+            max_iterations: 100_000,
+            sweep: Sweep::Jacobi,
+            discount: None,
+        }
     }
 }
 

@@ -154,8 +154,8 @@ pub struct ModifiedPolicyIteration {
 impl Default for ModifiedPolicyIteration {
     fn default() -> Self {
         ModifiedPolicyIteration {
-            sweeps: 5,
-            tolerance: 1e-8,
+            sweeps: super::DEFAULT_MPI_SWEEPS,
+            tolerance: super::DEFAULT_TOLERANCE,
             max_iterations: 100_000,
             sweep: Sweep::Jacobi,
             discount: None,

@@ -63,7 +63,13 @@ pub struct ValueIteration {
 
 impl Default for ValueIteration {
     fn default() -> Self {
-        ValueIteration { tolerance: 1e-8, max_iterations: 100_000, sweep: Sweep::Jacobi, discount: None, initial: None }
+        ValueIteration {
+            tolerance: super::DEFAULT_TOLERANCE,
+            max_iterations: 100_000,
+            sweep: Sweep::Jacobi,
+            discount: None,
+            initial: None,
+        }
     }
 }
 

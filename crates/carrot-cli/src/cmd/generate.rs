@@ -68,10 +68,10 @@ pub struct RandomArgs {
     #[arg(long, value_name = "N")]
     pub states: usize,
     /// A, the number of actions.
-    #[arg(long, value_name = "A", default_value_t = 4)]
+    #[arg(long, value_name = "A", default_value_t = carrot_envs::generate::RANDOM_ACTIONS)]
     pub actions: usize,
     /// K, the number of distinct next states of each (state, action).
-    #[arg(long, value_name = "K", default_value_t = 6)]
+    #[arg(long, value_name = "K", default_value_t = carrot_envs::generate::RANDOM_SUCCESSORS)]
     pub successors: usize,
     /// Seed of the generator.
     #[arg(long, default_value_t = 0)]
@@ -88,16 +88,16 @@ pub struct RandomArgs {
 #[derive(Debug, clap::Args)]
 pub struct ForestArgs {
     /// S, the number of states (ages of the forest).
-    #[arg(long, value_name = "S", default_value_t = 3)]
+    #[arg(long, value_name = "S", default_value_t = carrot_envs::generate::FOREST_STATES)]
     pub states: usize,
     /// Reward for waiting in the oldest state.
-    #[arg(long, value_name = "R1", default_value_t = 4.0)]
+    #[arg(long, value_name = "R1", default_value_t = carrot_envs::generate::FOREST_R1)]
     pub r1: f64,
     /// Reward for cutting in the oldest state.
-    #[arg(long, value_name = "R2", default_value_t = 2.0)]
+    #[arg(long, value_name = "R2", default_value_t = carrot_envs::generate::FOREST_R2)]
     pub r2: f64,
     /// Probability of a fire each year.
-    #[arg(long, value_name = "P", default_value_t = 0.1)]
+    #[arg(long, value_name = "P", default_value_t = carrot_envs::generate::FOREST_P)]
     pub p: f64,
     /// Override the discount (default 0.9).
     #[arg(long, value_name = "G")]

@@ -34,10 +34,10 @@ pub struct PlotArgs {
     #[arg(long)]
     pub title: Option<String>,
     /// Width in pixels.
-    #[arg(long, default_value_t = 900)]
+    #[arg(long, default_value_t = carrot_plot::figure::LINE_PLOT_SIZE.0)]
     pub width: u32,
     /// Height in pixels.
-    #[arg(long, default_value_t = 540)]
+    #[arg(long, default_value_t = carrot_plot::figure::LINE_PLOT_SIZE.1)]
     pub height: u32,
 }
 
@@ -70,6 +70,5 @@ pub fn run(args: PlotArgs) -> Result<()> {
     let plot = compose::files_plot(files, y, args.window, args.title.as_deref());
     let bytes = render(&plot, format, Some((args.width, args.height)), &PlotLimits::default())
         .map_err(|e| CliError::draw(format!("cannot draw {}", args.out.display()), e))?;
-    std::fs::write(&args.out, bytes)
-        .map_err(|source| CliError::WriteFile { file: args.out.display().to_string(), source })
+    crate::error::written(carrot_formats::atomic::write_atomic(&args.out, &bytes))
 }

@@ -74,7 +74,7 @@ pub struct SolveArgs {
     #[arg(long, value_parser = choice(Method::ALL), default_value_t)]
     pub method: Method,
     /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
-    #[arg(long, value_name = "T", default_value_t = 1e-8)]
+    #[arg(long, value_name = "T", default_value_t = carrot_algos::planners::DEFAULT_TOLERANCE)]
     pub tolerance: f64,
     /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi).
     #[arg(long, value_name = "N")]
@@ -83,7 +83,7 @@ pub struct SolveArgs {
     #[arg(long)]
     pub allow_unconverged: bool,
     /// Partial evaluation sweeps per step of modified policy iteration.
-    #[arg(long, value_name = "M", default_value_t = 5)]
+    #[arg(long, value_name = "M", default_value_t = carrot_algos::planners::DEFAULT_MPI_SWEEPS)]
     pub sweeps: u32,
     /// Plan over the first H steps by backward induction (`limit`: the environment's time limit).
     #[arg(long, value_name = "H", value_parser = parse_horizon)]

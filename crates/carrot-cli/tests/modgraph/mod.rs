@@ -526,3 +526,40 @@ impl Graph {
         out
     }
 }
+
+/// The tokens of `text`'s code outside `#[cfg(test)]` items, comments and
+/// literals: identifiers, `::` and single punctuation characters.
+pub fn code_tokens(text: &str) -> Vec<String> {
+    without_test_items(tokens(&strip(text)))
+        .into_iter()
+        .map(|t| match t {
+            Tok::Ident(w) => w,
+            Tok::Path => "::".to_string(),
+            Tok::Punct(c) => c.to_string(),
+        })
+        .collect()
+}
+
+/// The paths (`a::b::c`) of `text`'s code outside `#[cfg(test)]` items.
+pub fn code_paths(text: &str) -> Vec<String> {
+    let t = code_tokens(text);
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < t.len() {
+        let ident = |s: &str| s.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_');
+        if ident(&t[i]) && t.get(i + 1).map(String::as_str) == Some("::") && (i == 0 || t[i - 1] != "::") {
+            let mut p = t[i].clone();
+            let mut j = i + 1;
+            while t.get(j).map(String::as_str) == Some("::") && t.get(j + 1).is_some_and(|s| ident(s)) {
+                p.push_str("::");
+                p.push_str(&t[j + 1]);
+                j += 2;
+            }
+            out.push(p);
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
