@@ -97,7 +97,7 @@ pub trait Observer {
         false
     }
     /// The learner's table after `episode`, when [`Observer::wants_table`] said so.
-    fn table(&mut self, _episode: u64, _q: &crate::QTable) {}
+    fn table(&mut self, _episode: u64, _q: &crate::qtable::QTable) {}
 }
 
 impl Observer for () {}
@@ -125,7 +125,7 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn wants_table(&self, episode: u64) -> bool {
         self.0.wants_table(episode) || self.1.wants_table(episode)
     }
-    fn table(&mut self, episode: u64, q: &crate::QTable) {
+    fn table(&mut self, episode: u64, q: &crate::qtable::QTable) {
         if self.0.wants_table(episode) {
             self.0.table(episode, q);
         }
@@ -154,7 +154,7 @@ impl<O: Observer> Observer for Option<O> {
     fn wants_table(&self, episode: u64) -> bool {
         self.as_ref().is_some_and(|o| o.wants_table(episode))
     }
-    fn table(&mut self, episode: u64, q: &crate::QTable) {
+    fn table(&mut self, episode: u64, q: &crate::qtable::QTable) {
         if let Some(o) = self {
             o.table(episode, q)
         }
@@ -178,7 +178,7 @@ impl<O: Observer + ?Sized> Observer for Also<'_, O> {
     fn wants_table(&self, episode: u64) -> bool {
         self.0.wants_table(episode)
     }
-    fn table(&mut self, episode: u64, q: &crate::QTable) {
+    fn table(&mut self, episode: u64, q: &crate::qtable::QTable) {
         self.0.table(episode, q)
     }
 }

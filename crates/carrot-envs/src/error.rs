@@ -1,6 +1,7 @@
 //! The errors of this crate: [`EnvsError`] (a spec whose options do not
-//! fit, or a model that cannot be built from them) and [`GymError`] (a
-//! Gymnasium environment that cannot be built).
+//! fit, or a model that cannot be built from them), [`GymError`] (a
+//! Gymnasium environment that cannot be built) and [`DroneError`] (a drone
+//! environment that cannot be built).
 
 use carrot_core::ModelError;
 use thiserror::Error;
@@ -72,7 +73,7 @@ pub enum EnvsError {
         env: String,
         /// What went wrong.
         #[source]
-        error: crate::drone::error::DroneError,
+        error: DroneError,
     },
     /// The options were fine but the model they describe is not.
     #[error("{env}: {error}")]
@@ -131,4 +132,44 @@ pub enum GymError {
     /// The model broke an invariant (a bug if it happens).
     #[error(transparent)]
     Model(#[from] ModelError),
+}
+
+/// Why a drone environment cannot be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DroneError {
+    /// A map that does not parse or cannot be flown.
+    #[error("bad city map: {0}")]
+    BadMap(String),
+    /// A setting out of range.
+    #[error("{what}: expected {expected}, found {found}")]
+    BadSetting {
+        /// The setting.
+        what: &'static str,
+        /// What it should be.
+        expected: &'static str,
+        /// The value given.
+        found: String,
+    },
+    /// More states than an index can hold.
+    #[error("{states} states is more than the {max} a state index can hold")]
+    TooManyStates {
+        /// States the configuration has.
+        states: u128,
+        /// The cap ([`carrot_core::MAX_STATES`]).
+        max: usize,
+    },
+    /// The explicit model would be too big; the simulator still works.
+    #[error(
+        "the explicit model would have {transitions} transitions, more than the cap of {cap} \
+         (raise it with max_transitions=N, or use the simulator, carrot_envs::drone::Drone::simulator)"
+    )]
+    TooManyTransitions {
+        /// Transitions the model would have.
+        transitions: u64,
+        /// The cap in force.
+        cap: u64,
+    },
+    /// The model builder refused the model.
+    #[error("the model is invalid: {0}")]
+    Model(#[source] ModelError),
 }

@@ -5,10 +5,10 @@
 use carrot_core::{Mdp, QTable};
 
 use crate::data::{default_window, Curve, EpisodeMetrics, Field};
+use crate::error::PlotError;
 use crate::figure::{render, GridHeatmap, ImageFormat, LinePlot, PlotLimits, TableHeatmap};
 use crate::grid::PolicyView;
 use crate::html::{EnvSummary, FigureSvg, Section};
-use crate::PlotError;
 
 /// One run's metrics and its label; runs that share a label are seeds of
 /// one configuration.

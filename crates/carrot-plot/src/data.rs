@@ -182,14 +182,14 @@ impl Curve {
     }
 
     /// Checks that every series has one value per episode.
-    pub(crate) fn check(&self) -> Result<(), crate::PlotError> {
+    pub(crate) fn check(&self) -> Result<(), crate::error::PlotError> {
         let n = self.episodes.len();
         let lens = [("curve values", self.mean.len())]
             .into_iter()
             .chain(self.band.iter().flat_map(|b| [("band lower edge", b.lo.len()), ("band upper edge", b.hi.len())]));
         for (what, found) in lens {
             if found != n {
-                return Err(crate::PlotError::Shape { what, expected: n, found });
+                return Err(crate::error::PlotError::Shape { what, expected: n, found });
             }
         }
         Ok(())

@@ -11,9 +11,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::colour::{self, Rgb};
+use crate::error::PlotError;
 use crate::figure::{Figure, PlotLimits};
 use crate::term::Paint;
-use crate::PlotError;
 
 /// A city from above: a grid of obstacle heights with its marked cells.
 #[derive(Debug, Clone, PartialEq)]

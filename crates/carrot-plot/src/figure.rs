@@ -19,8 +19,8 @@ use plotters::prelude::*;
 
 use crate::colour::{self, Rgb};
 use crate::data::Curve;
+use crate::error::PlotError;
 use crate::grid::{self, Kind, PolicyView};
-use crate::PlotError;
 
 /// Default cap on a picture's width and height, in pixels.
 pub const MAX_SIDE: u32 = 8192;

@@ -6,7 +6,7 @@
 
 use carrot_core::GridLayout;
 
-use crate::PlotError;
+use crate::error::PlotError;
 
 /// What kind of cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

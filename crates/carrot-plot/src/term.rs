@@ -13,8 +13,8 @@ use std::fmt::Write;
 use carrot_core::{GridLayout, QTable};
 
 use crate::colour::{self, Rgb};
+use crate::error::PlotError;
 use crate::grid::{self, Kind, PolicyView};
-use crate::PlotError;
 
 /// When to colour: `--color auto|always|never`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

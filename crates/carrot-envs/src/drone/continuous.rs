@@ -369,8 +369,8 @@ impl Env for ContinuousDrone {
 /// assert_eq!(env.state().z, 1);
 /// assert!((step.reward - (-1.0 - 0.1 * 3.0)).abs() < 1e-12); // a second and 3% of battery (base 1, climb 2)
 /// ```
-pub fn simulator(options: &str) -> Result<ContinuousDrone, crate::EnvsError> {
-    Ok(ContinuousDrone::new(super::from_options(&crate::Options::parse(super::NAME, options)?)?))
+pub fn simulator(options: &str) -> Result<ContinuousDrone, crate::error::EnvsError> {
+    Ok(ContinuousDrone::new(super::from_options(&crate::options::Options::parse(super::NAME, options)?)?))
 }
 
 #[cfg(test)]

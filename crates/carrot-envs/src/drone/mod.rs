@@ -87,14 +87,13 @@
 
 pub mod city;
 pub mod continuous;
-pub mod error;
 pub mod sim;
 
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, MAX_STATES};
 
+pub use crate::error::DroneError;
 pub use city::City;
 pub use continuous::ContinuousDrone;
-pub use error::DroneError;
 pub use sim::DroneSim;
 
 /// The registry name.
@@ -859,9 +858,9 @@ pub const OPTION_KEYS: &[&str] = &[
 
 /// The environment a `drone` spec's options describe (see `docs/drone.md`):
 /// the preset's configuration with the options given on top.
-pub fn from_options(o: &crate::Options) -> Result<Drone, crate::EnvsError> {
+pub fn from_options(o: &crate::options::Options) -> Result<Drone, crate::error::EnvsError> {
     let env = o.env();
-    let wrap = |error: DroneError| crate::EnvsError::Drone { env: env.to_string(), error };
+    let wrap = |error: DroneError| crate::error::EnvsError::Drone { env: env.to_string(), error };
     let preset = Preset::from_name(o.choice_or("preset", &Preset::NAMES, "small")?).unwrap_or(Preset::Small);
     let seed = o.get("seed").map(|_| o.u64_or("seed", 0)).transpose()?;
     let mut c = preset.config(seed).map_err(wrap)?;
@@ -933,8 +932,8 @@ pub fn from_options(o: &crate::Options) -> Result<Drone, crate::EnvsError> {
 /// sim.reset(&mut seeded(0)).unwrap();
 /// assert!(sim.step(carrot_envs::drone::action::ASCEND, &mut seeded(1)).is_ok());
 /// ```
-pub fn simulator(options: &str) -> Result<DroneSim, crate::EnvsError> {
-    Ok(from_options(&crate::Options::parse(NAME, options)?)?.simulator())
+pub fn simulator(options: &str) -> Result<DroneSim, crate::error::EnvsError> {
+    Ok(from_options(&crate::options::Options::parse(NAME, options)?)?.simulator())
 }
 
 /// The drone environment an ENV spec names (`drone`, `drone:preset=small`),
@@ -945,7 +944,7 @@ pub fn simulator(options: &str) -> Result<DroneSim, crate::EnvsError> {
 /// assert!(carrot_envs::drone::from_spec("drone:preset=small").unwrap().is_ok());
 /// assert!(carrot_envs::drone::from_spec("delivery-grid").is_none());
 /// ```
-pub fn from_spec(spec: &str) -> Option<Result<Drone, crate::EnvsError>> {
+pub fn from_spec(spec: &str) -> Option<Result<Drone, crate::error::EnvsError>> {
     let (name, options) = crate::options::split_spec(spec);
-    (name == NAME).then(|| crate::Options::parse(NAME, options).and_then(|o| from_options(&o)))
+    (name == NAME).then(|| crate::options::Options::parse(NAME, options).and_then(|o| from_options(&o)))
 }
