@@ -53,6 +53,8 @@ pub enum Command {
     Solve(crate::cmd::solve::SolveArgs),
     /// The exact value of a policy (or a Q-table's greedy policy) from every state, with no sampling.
     EvaluatePolicy(crate::cmd::evaluate_policy::EvaluatePolicyArgs),
+    /// Estimate a policy's values from experience (TD(0), n-step TD, Monte Carlo, TD(lambda)), beside the exact V^pi.
+    Predict(Box<crate::cmd::predict::PredictArgs>),
     /// Grade many Q-tables at once against the optimum, into one ranked table.
     Grade(crate::cmd::grade::GradeArgs),
     /// Generate a model: random sparse MDPs, pymdptoolbox's forest.

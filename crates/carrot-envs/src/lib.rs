@@ -12,6 +12,7 @@
 //! | `robot-nav`     | [`robot_nav`]   | robot navigation on Russell & Norvig's 4x3 world        |
 //! | `personality`   | [`personality`] | the course's Agent_with_Personality, with percepts      |
 //! | `drone`         | [`drone`]       | the refresher's drone delivery: city, battery, weather  |
+//! | `random-walk`   | [`random_walk`] | Sutton & Barto's random walk (Example 6.2, Figure 7.2)  |
 //!
 //! The grids are built with [`carrot_core::GridWorld`], the one definition
 //! of grid movement that map files use too.
@@ -28,6 +29,7 @@ pub mod grid4x4;
 pub mod gym;
 pub mod options;
 pub mod personality;
+pub mod random_walk;
 pub mod registry;
 pub mod robot_nav;
 

@@ -33,7 +33,7 @@ use crate::gym;
 
 pub use crate::error::EnvsError;
 pub use crate::options::{split_spec, Options};
-use crate::{delivery, grid4x4, personality, robot_nav};
+use crate::{delivery, grid4x4, personality, random_walk, robot_nav};
 
 /// One line of `carrot envs`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,6 +128,15 @@ static BUILTINS: &[Builtin] = &[
         keys: crate::drone::OPTION_KEYS,
         build: build_drone,
     },
+    Builtin {
+        info: EnvInfo {
+            name: random_walk::NAME,
+            summary: "Sutton & Barto's random walk (Example 6.2; Figure 7.2: states=19,left=-1): +1 at the right end",
+            options: "states=N (5), left=R (0), right=R (1)",
+        },
+        keys: &["states", "left", "right"],
+        build: build_random_walk,
+    },
     // ---- plug-in point: more environments go here, one `Builtin` each ----
     // The generators (crate::generate: random MDPs, forest management) add
     // their entries here, with their keys and a
@@ -166,6 +175,16 @@ fn build_robot_nav(o: &Options) -> Result<Mdp, EnvsError> {
 
 fn build_personality(o: &Options) -> Result<Mdp, EnvsError> {
     personality::build(o.probability_or("discount", personality::DISCOUNT)?).map_err(|e| EnvsError::model(o.env(), e))
+}
+
+fn build_random_walk(o: &Options) -> Result<Mdp, EnvsError> {
+    let d = random_walk::RandomWalk::default();
+    let w = random_walk::RandomWalk {
+        states: o.usize_or("states", d.states)?,
+        left: o.f64_or("left", d.left)?,
+        right: o.f64_or("right", d.right)?,
+    };
+    w.build().map_err(|e| EnvsError::model(o.env(), e))
 }
 
 fn build_drone(o: &Options) -> Result<Mdp, EnvsError> {

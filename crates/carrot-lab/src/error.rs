@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use carrot_algos::driver::RunError;
 use carrot_algos::learners::LearnError;
 use carrot_algos::planners::PlanError;
+use carrot_algos::prediction::PredictError;
 use carrot_core::{EnvError, ScheduleError};
 use carrot_envs::EnvsError;
 use carrot_formats::FormatError;
@@ -298,6 +299,39 @@ pub enum LabError {
         /// The cap.
         max: usize,
     },
+    /// A policy file whose distributions are not valid for the model.
+    #[error("{file}: {source}")]
+    Policy {
+        /// The file.
+        file: String,
+        /// Why.
+        #[source]
+        source: PlanError,
+    },
+    /// A prediction run that could not be built or run.
+    #[error(transparent)]
+    Predict(PredictError),
+    /// A prediction option that the algorithm does not read.
+    #[error("--{flag} does not apply to --algorithm {algorithm}")]
+    NotRead {
+        /// The option.
+        flag: &'static str,
+        /// The algorithm.
+        algorithm: String,
+    },
+    /// A prediction sweep larger than [`crate::prediction::MAX_SWEEP_POINTS`].
+    #[error(
+        "{configs} configurations x {checkpoints} checkpoints is more than the {max} points a sweep may keep \
+         (raise --metrics-every or give fewer values)"
+    )]
+    SweepTooLarge {
+        /// Configurations (values of α x n x λ).
+        configs: usize,
+        /// Checkpoints per configuration.
+        checkpoints: u64,
+        /// The cap.
+        max: u64,
+    },
     /// A directory that could not be created.
     #[error("cannot create {}: {source}", .dir.display())]
     CreateDir {
@@ -334,7 +368,9 @@ impl LabError {
     pub fn kind(&self) -> ErrorKind {
         use LabError as E;
         match self {
-            E::Read(_) | E::DoesNotFit { .. } | E::NanInTable { .. } => ErrorKind::Input,
+            E::Read(_) | E::DoesNotFit { .. } | E::NanInTable { .. } | E::Policy { .. } => ErrorKind::Input,
+            E::Predict(PredictError::Run(RunError::Env { .. })) => ErrorKind::Environment,
+            E::Predict(_) | E::NotRead { .. } | E::SweepTooLarge { .. } => ErrorKind::Usage,
             E::Write(e) => match e.kind {
                 carrot_formats::ErrorKind::Io => ErrorKind::Runtime,
                 carrot_formats::ErrorKind::Unsupported => ErrorKind::Usage,

@@ -4,6 +4,7 @@
 //! * [`model::resolve`]: a registry name with options or a model file, as a [`model::Model`].
 //! * [`LearnOptions`] and [`learn`]: `carrot learn`'s run, bit for bit.
 //! * [`evaluate`]: `carrot eval --json`'s object.
+//! * [`prediction::predict`]: `carrot predict`'s runs and sweeps.
 //! * [`experiment`]: `carrot compare`'s grids, run by run.
 //! * [`recipes`], [`options`], [`training`], [`grading`]: the pieces they are made of.
 //!
@@ -29,6 +30,8 @@ pub mod memory;
 pub mod model;
 pub mod options;
 pub mod planning;
+pub mod policy;
+pub mod prediction;
 pub mod recipes;
 pub mod training;
 

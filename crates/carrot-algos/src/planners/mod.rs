@@ -403,6 +403,24 @@ impl StochasticPolicy {
     }
 }
 
+/// Acting by the distribution: one uniform draw per step, the first action
+/// whose cumulative probability passes it (the last one, against rounding).
+impl carrot_core::Policy for StochasticPolicy {
+    #[inline]
+    fn action<R: rand::Rng + ?Sized>(&self, obs: usize, _t: usize, rng: &mut R) -> usize {
+        let r = self.offsets[obs]..self.offsets[obs + 1];
+        let u: f64 = rng.random();
+        let mut acc = 0.0;
+        for k in r.clone() {
+            acc += self.probs[k];
+            if u < acc {
+                return self.actions[k] as usize;
+            }
+        }
+        r.last().map_or(0, |k| self.actions[k] as usize)
+    }
+}
+
 /// Indices within `tol · max(1, |max|)` of the row maximum (never empty for a non-empty row).
 pub fn argmax_set(row: &[f64], tol: f64) -> Vec<usize> {
     let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -12,13 +12,11 @@
 //! whose documentation gives the shapes of stochastic policy files.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use carrot_algos::planners::{
-    evaluate_exact, evaluate_finite_horizon, evaluate_timed, start_value, PolicyRef, StochasticPolicy,
-};
-use carrot_core::{EnvSpec, Mdp, Observe, TabularPolicy, TimedPolicy};
-use carrot_formats::policy_io::{read_policy_file, PolicyFile};
+use carrot_algos::planners::{evaluate_exact, evaluate_finite_horizon, evaluate_timed, start_value, PolicyRef};
+use carrot_core::Mdp;
+use carrot_lab::policy::{load_policy, LoadedPolicy};
 use serde_json::{json, Value};
 
 use crate::envarg;
@@ -77,48 +75,6 @@ pub struct EvaluatePolicyArgs {
     /// Digits after the decimal point.
     #[arg(long, default_value_t = 4)]
     pub precision: usize,
-}
-
-/// A policy read from a file.
-pub enum LoadedPolicy {
-    /// One action per state.
-    Deterministic(TabularPolicy),
-    /// A Q-table's greedy policy, uniform over ties.
-    Greedy(StochasticPolicy),
-    /// A distribution over actions per state, from a stochastic policy file.
-    Stochastic(StochasticPolicy),
-    /// `actions[t][s]`.
-    Timed(TimedPolicy),
-}
-
-impl LoadedPolicy {
-    /// What it is, for reports.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            LoadedPolicy::Deterministic(_) => "policy",
-            LoadedPolicy::Greedy(_) => "greedy policy of a Q-table (ties uniform)",
-            LoadedPolicy::Stochastic(_) => "stochastic policy",
-            LoadedPolicy::Timed(_) => "time-dependent policy",
-        }
-    }
-}
-
-/// Read a policy or a Q-table file for model `m`: the file is read by
-/// [`carrot_formats::policy_io`], a Q-table by the graders' reader.
-pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy> {
-    let file = path.display().to_string();
-    Ok(match read_policy_file(m, path)? {
-        PolicyFile::QTable => {
-            let q = carrot_lab::grading::read_policy_table(path)?;
-            carrot_lab::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
-            LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0))
-        }
-        PolicyFile::Deterministic(p) => LoadedPolicy::Deterministic(p),
-        PolicyFile::Timed(t) => LoadedPolicy::Timed(t),
-        PolicyFile::Stochastic(rows) => LoadedPolicy::Stochastic(
-            StochasticPolicy::from_rows(&rows, m.num_actions()).map_err(|e| CliError::invalid_file(file, e))?,
-        ),
-    })
 }
 
 pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
@@ -205,8 +161,10 @@ mod tests {
         for (name, text) in [("p.json", "{\n  \"s0\": [\"up\", oops]\n}\n"), ("p.csv", "state,action\nnowhere,up\n")] {
             let path = dir.path().join(name);
             std::fs::write(&path, text).unwrap();
-            let Err(e @ CliError::Read(_)) = load_policy(&m, &path) else { panic!("{name}: not a typed format error") };
-            assert_eq!(e.code(), crate::error::EXIT_INPUT, "{e}");
+            let Err(e @ carrot_lab::LabError::Read(_)) = load_policy(&m, &path) else {
+                panic!("{name}: not a typed format error")
+            };
+            assert_eq!(CliError::from(e).code(), crate::error::EXIT_INPUT);
         }
     }
 }

@@ -11,6 +11,7 @@ pub mod grade;
 pub mod learn;
 pub mod play;
 pub mod plot;
+pub mod predict;
 pub mod report;
 pub mod rollout;
 pub mod sample;
@@ -34,6 +35,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Rollout(a) => rollout::run(a),
         Command::Solve(a) => solve::run(a),
         Command::EvaluatePolicy(a) => evaluate_policy::run(a),
+        Command::Predict(a) => predict::run(*a),
         Command::Grade(a) => grade::run(a),
         Command::Generate(a) => generate::run(a),
         Command::Sample(a) => sample::run(a),
