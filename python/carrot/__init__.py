@@ -127,7 +127,10 @@ def _horizon(model, horizon):
     return h
 
 
-def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None):
+def solve(
+    model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None,
+    criterion="discounted",
+):
     """Plan on an explicit model: V*, Q* and an optimal policy (``carrot solve``).
 
     Arguments (the defaults are the CLI's):
@@ -153,6 +156,12 @@ def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=Non
       improvement steps (pi; default 10000). A run cut short says so in
       ``stop``; it does not raise.
     * ``discount``: γ, instead of the model's.
+    * ``criterion``: ``"discounted"`` (the default) or ``"average"``, as
+      ``carrot solve --criterion``: the long-run average reward per step of a
+      continuing unichain model by relative value iteration; the result's
+      ``gain`` is the gain ρ and ``V`` the bias h relative to the start state
+      (``method``, ``horizon`` and ``discount`` do not apply). A model that is
+      episodic or multichain raises ``carrot.PlanError`` saying why.
 
     The GIL is released while it plans; Ctrl-C stops it between sweeps
     within a second and raises ``KeyboardInterrupt``.
@@ -168,7 +177,8 @@ def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=Non
       ``PolicyStable``...).
     * ``iterations``, ``residual``, ``method``, ``discount``, ``horizon``,
       ``start_value`` (V under the start distribution), and
-      ``method_chosen``: why ``"auto"`` chose the span rule, else None.
+      ``method_chosen``: why ``"auto"`` chose the span rule, else None;
+      ``criterion`` and ``gain`` (None under the discounted criterion).
     * with a horizon, ``timed_policy`` (H x S): the action to take after t
       steps; ``V``, ``Q`` and ``policy`` are then those of t = 0.
 
@@ -180,7 +190,9 @@ def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=Non
     """
     if not isinstance(model, Mdp):
         model = make(model)
-    return _carrot._solve(model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount)
+    return _carrot._solve(
+        model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount, criterion
+    )
 
 
 class Learned:

@@ -50,6 +50,7 @@ def solve(
     max_iterations: Optional[int] = None,
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
+    criterion: Literal["discounted", "average"] = "discounted",
 ) -> dict[str, Any]: ...
 @overload
 def learn(

@@ -98,6 +98,7 @@ def _solve(
     max_iterations: Optional[int] = None,
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
+    criterion: str = "discounted",
 ) -> dict[str, Any]: ...
 def _learn_model(model: Mdp, options_json: str, seeds: list[int]) -> list[dict[str, Any]]: ...
 def _learn_env(

@@ -224,7 +224,10 @@ impl CliError {
                 EXIT_ENV
             }
             CliError::Plan { source, .. } => match source {
-                PlanError::InvalidSetting(_) => EXIT_USAGE,
+                PlanError::InvalidSetting(_)
+                | PlanError::NotContinuing { .. }
+                | PlanError::Multichain { .. }
+                | PlanError::GainNotConstant { .. } => EXIT_USAGE,
                 PlanError::InvalidPolicy(_) => EXIT_INPUT,
                 PlanError::Stopped { .. } => EXIT_INTERRUPTED,
                 _ => EXIT_RUNTIME,

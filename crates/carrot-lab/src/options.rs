@@ -164,6 +164,16 @@ choices! {
     }
 }
 
+choices! {
+    /// What `carrot solve` and `carrot.solve` optimise ([`crate::planning`]).
+    #[derive(Default)]
+    pub enum Criterion {
+        #[default]
+        Discounted = "discounted": "The expected discounted return (the total reward at γ = 1): V*, Q* and an optimal policy",
+        Average = "average": "The long-run average reward per step: the gain ρ and the bias h, by relative value iteration (continuing unichain models)",
+    }
+}
+
 impl ObserveKind {
     /// The core's [`Observe`].
     pub fn observe(self) -> Observe {

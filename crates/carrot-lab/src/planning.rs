@@ -3,11 +3,12 @@
 //! to run each, with the same defaults from the CLI and from Python.
 
 use carrot_algos::planners::{
-    ModifiedPolicyIteration, PlanError, PolicyIteration, Solution, SpanValueIteration, Sweep, ValueIteration,
+    ModifiedPolicyIteration, PlanError, PolicyIteration, RelativeValueIteration, Solution, SpanValueIteration, Sweep,
+    ValueIteration,
 };
 use carrot_core::{Mdp, Observer};
 
-pub use crate::options::PlanMethod;
+pub use crate::options::{Criterion, PlanMethod};
 
 /// From this many states on, `auto` stops value iteration by the span rule when
 /// 0 < γ < 1 and no outcome ends an episode (where the span rule saves sweeps: 29 instead of 427
@@ -92,4 +93,22 @@ impl PlanMethod {
             .solve(m, observer),
         }
     }
+}
+
+/// The average-reward criterion on `m`: relative value iteration with the
+/// tolerance and budget of `settings` (its own defaults otherwise; `sweeps`
+/// and `discount` do not apply), reporting every sweep to `observer`.
+/// [`Solution::gain`] is the gain and [`Solution::values`] the bias.
+pub fn solve_average<O: Observer + ?Sized>(
+    m: &Mdp,
+    settings: &PlanSettings,
+    observer: &mut O,
+) -> Result<Solution, PlanError> {
+    let d = RelativeValueIteration::default();
+    RelativeValueIteration {
+        tolerance: settings.tolerance.unwrap_or(d.tolerance),
+        max_iterations: settings.max_iterations.unwrap_or(d.max_iterations),
+        tau: d.tau,
+    }
+    .solve(m, observer)
 }

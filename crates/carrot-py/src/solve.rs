@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use carrot_algos::planners::{FiniteHorizon, Planner, Stop};
-use carrot_lab::planning::{PlanMethod, PlanSettings};
+use carrot_lab::planning::{Criterion, PlanMethod, PlanSettings};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -29,7 +29,7 @@ fn stop_name(stop: Stop) -> &'static str {
 
 /// Plan on `model`; the Python wrapper `carrot.solve` documents the arguments.
 #[pyfunction]
-#[pyo3(signature = (model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None))]
+#[pyo3(signature = (model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None, criterion="discounted"))]
 #[allow(clippy::too_many_arguments)]
 pub fn _solve<'py>(
     py: Python<'py>,
@@ -40,7 +40,14 @@ pub fn _solve<'py>(
     max_iterations: Option<u64>,
     sweeps: Option<u32>,
     discount: Option<f64>,
+    criterion: &str,
 ) -> Result<Bound<'py, PyDict>> {
+    let criterion: Criterion = criterion.parse().map_err(|e| Error::Argument(format!("criterion: {e}")))?;
+    if criterion == Criterion::Average && (horizon.is_some() || discount.is_some() || method != "auto") {
+        return Err(Error::Argument(
+            "criterion=\"average\" runs relative value iteration: method, horizon and discount do not apply".into(),
+        ));
+    }
     if let Some(t) = tolerance {
         if !(t > 0.0 && t.is_finite()) {
             return Err(Error::Argument(format!("tolerance must be positive, found {t}")));
@@ -53,6 +60,10 @@ pub fn _solve<'py>(
     let settings = PlanSettings { tolerance, max_iterations, sweeps, discount };
     let mut chosen = None;
     let (title, sol) = match horizon {
+        None if criterion == Criterion::Average => (
+            "relative value iteration",
+            watched(py, |stop| carrot_lab::planning::solve_average(&m, &settings, &mut StopFlag(stop)))??,
+        ),
         Some(h) => (
             "backward induction",
             watched(py, |stop| {
@@ -66,7 +77,9 @@ pub fn _solve<'py>(
             (method.title(), watched(py, |stop| method.solve(&m, &settings, &mut StopFlag(stop)))??)
         }
     };
-    let values = m.values_in_convention(sol.discount, &sol.values);
+    // The bias of the average criterion is reported as it is; V in the model's convention.
+    let values =
+        if sol.gain.is_some() { sol.values.clone() } else { m.values_in_convention(sol.discount, &sol.values) };
     let start_value = carrot_algos::planners::start_value(&m, &values);
     let d = PyDict::new(py);
     let (s, a) = (m.num_states(), m.num_actions());
@@ -92,5 +105,7 @@ pub fn _solve<'py>(
     d.set_item("discount", sol.discount)?;
     d.set_item("horizon", horizon)?;
     d.set_item("start_value", start_value)?;
+    d.set_item("criterion", criterion.name())?;
+    d.set_item("gain", sol.gain)?;
     Ok(d)
 }

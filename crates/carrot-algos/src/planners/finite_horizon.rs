@@ -78,6 +78,7 @@ impl Planner for FiniteHorizon {
             residual: 0.0,
             stop: Stop::Exact,
             discount: gamma,
+            gain: None,
             timed: Some(Timed { horizon: self.horizon, values, q, policy: TimedPolicy(actions) }),
         })
     }

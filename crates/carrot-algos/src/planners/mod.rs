@@ -33,6 +33,7 @@
 //! ([`PlanError::Diverged`]), never an endless loop. The docs in
 //! `docs/algorithms.md` state every update and stopping rule.
 
+pub mod average_reward;
 pub mod finite_horizon;
 pub mod policy_evaluation;
 pub mod policy_iteration;
@@ -42,6 +43,7 @@ use carrot_core::{Mdp, Observer, QTable, TabularPolicy, TimedPolicy};
 use rayon::prelude::*;
 use thiserror::Error;
 
+pub use average_reward::RelativeValueIteration;
 pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon};
 pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluation};
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
@@ -52,7 +54,7 @@ pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, SpanValueIteration, 
 pub enum PlanError {
     /// The values grow without bound (γ = 1 with a reward cycle that never ends).
     #[error(
-        "values diverge: after {iteration} sweeps V({state}) = {value} and still growing; {}",
+        "values diverge: after {iteration} iterations V({state}) = {value} and still growing; {}",
         diverge_cause(*discount)
     )]
     Diverged {
@@ -97,6 +99,46 @@ pub enum PlanError {
     /// A setting out of range (tolerance, discount, horizon).
     #[error("invalid setting: {0}")]
     InvalidSetting(String),
+    /// The average-reward criterion on a model whose episodes end.
+    #[error(
+        "the average-reward criterion needs a continuing model, and state {state} {}: use the discounted \
+         criterion (the return of an episode)",
+        if *.terminal { "is terminal" } else { "has an outcome that ends the episode" }
+    )]
+    NotContinuing {
+        /// A state that is terminal or has an ending outcome.
+        state: String,
+        /// Whether the state is terminal (else one of its outcomes ends the episode).
+        terminal: bool,
+    },
+    /// The average-reward criterion on a multichain model.
+    #[error(
+        "the model is multichain: {first} and {second} are two of {classes} closed classes of states ({why}), \
+         so the long-run average reward depends on where a run starts; the average criterion needs a unichain model"
+    )]
+    Multichain {
+        /// How many closed classes.
+        classes: usize,
+        /// The first class, by its first states.
+        first: String,
+        /// The second.
+        second: String,
+        /// Why they are closed.
+        why: String,
+    },
+    /// Relative value iteration whose bounds on the gain stopped closing: the optimal gain is not one number.
+    #[error(
+        "the optimal average reward differs between states: after {iterations} sweeps it lies between {low} and \
+         {high} and the bounds have stopped closing; the average criterion needs a unichain model"
+    )]
+    GainNotConstant {
+        /// Sweeps done.
+        iterations: u64,
+        /// The lower bound on the gain.
+        low: f64,
+        /// The upper bound.
+        high: f64,
+    },
 }
 
 /// The stopping rule of the iterative planners (value iteration, modified
@@ -209,7 +251,9 @@ pub trait Planner {
 /// by max|r| / (1 - γ)).
 fn diverge_cause(discount: f64) -> String {
     if discount >= 1.0 {
-        "with discount 1 some policy collects reward forever without terminating".to_string()
+        "with discount 1 some policy collects reward forever without terminating (on a continuing model, \
+         `--criterion average` plans for the average reward per step instead)"
+            .to_string()
     } else {
         format!(
             "with discount {discount} the values are bounded by max|r|/(1-γ), so the rewards are too large \
@@ -297,6 +341,10 @@ pub struct Solution {
     pub stop: Stop,
     /// The discount used.
     pub discount: f64,
+    /// The gain ρ, the average reward per step, under the average-reward
+    /// criterion ([`RelativeValueIteration`]; `values` is then the bias);
+    /// `None` for the discounted and total criteria.
+    pub gain: Option<f64>,
     /// The time-dependent part of a finite-horizon solution (`None` for the
     /// stationary planners).
     pub timed: Option<Timed>,

@@ -129,7 +129,7 @@ fn diverging_values_are_a_clear_error() {
         }
     }
     let e = ValueIteration::default().solve(&m, &mut ()).unwrap_err();
-    assert!(e.to_string().starts_with("values diverge: after 1001 sweeps V(0) = 1001"), "{e}");
+    assert!(e.to_string().starts_with("values diverge: after 1001 iterations V(0) = 1001"), "{e}");
     assert!(matches!(PolicyIteration::default().solve(&m, &mut ()), Err(PlanError::Diverged { state: 0, .. })));
     assert!(matches!(ModifiedPolicyIteration::default().solve(&m, &mut ()), Err(PlanError::Diverged { .. })));
     let stay = TabularPolicy(vec![0, 0]);

@@ -246,7 +246,7 @@ impl Planner for ValueIteration {
 pub(crate) fn finish(mdp: &Mdp, gamma: f64, values: Vec<f64>, iterations: u64, residual: f64, stop: Stop) -> Solution {
     let q = q_from_values(mdp, gamma, &values);
     let policy: TabularPolicy = greedy_policy(mdp, gamma, &values);
-    Solution { values, q, policy, iterations, residual, stop, discount: gamma, timed: None }
+    Solution { values, q, policy, iterations, residual, stop, discount: gamma, gain: None, timed: None }
 }
 
 /// One Jacobi sweep: `out[s] = max_a Q(s, a)` from `v`, in parallel over

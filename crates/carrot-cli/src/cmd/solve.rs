@@ -16,7 +16,7 @@ use crate::flags::{choice, ModelOpts, ProgressKind};
 use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output::{self, Progress};
 use carrot_lab::grading::finite;
-use carrot_lab::planning::{PlanMethod as Method, PlanSettings};
+use carrot_lab::planning::{Criterion, PlanMethod as Method, PlanSettings};
 
 const SOLVE_EXAMPLES: &str = "\
 Examples:
@@ -59,7 +59,16 @@ step: CSV `state,t0,t1,...` (the action name to take in each state after t steps
 
 Files by extension. --out: .csv (state,<actions>), .json (with metadata) or .npy (S x A float64).
 --values: .csv (state,value), .json ({\"states\": [...], \"values\": [...]}) or .npy (S float64).
---policy: .csv (state,action) or .json ({\"state\": \"action\"}), in state order.";
+--policy: .csv (state,action) or .json ({\"state\": \"action\"}), in state order.
+
+--criterion average plans for the long-run average reward per step of a continuing model (no
+terminal state, no outcome that ends an episode): relative value iteration with the aperiodicity
+transformation (τ = 1/2, so periodic models converge too) reports the gain ρ (the optimal average
+reward, the same from every state of a unichain model) and the bias h, relative to the start state
+(h(start) = 0: h(s) is the extra total reward of starting in s), with Q(s,a) = r(s,a) + Σ P h - ρ
+and its greedy policy. It stops when the bounds on the gain are within T (the gain is then within
+T/2). A model with two sets of states that no action leaves is multichain, an error; so is one whose
+bounds stop closing. `carrot solve forest --criterion average` gives pymdptoolbox's 3.24.";
 
 /// `carrot solve`.
 #[derive(Debug, clap::Args)]
@@ -73,6 +82,9 @@ pub struct SolveArgs {
     /// The planner.
     #[arg(long, value_parser = choice(Method::ALL), default_value_t)]
     pub method: Method,
+    /// What to optimise: the discounted return, or the average reward per step (gain and bias).
+    #[arg(long, value_parser = choice(Criterion::ALL), default_value_t)]
+    pub criterion: Criterion,
     /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
     #[arg(long, value_name = "T", default_value_t = 1e-8)]
     pub tolerance: f64,
@@ -131,6 +143,8 @@ struct Planned {
     residual: Option<f64>,
     termination: &'static str,
     start_value: f64,
+    /// The gain under the average-reward criterion (`values` is then the bias).
+    gain: Option<f64>,
 }
 
 fn termination(t: Stop) -> &'static str {
@@ -166,6 +180,19 @@ pub fn run(args: SolveArgs) -> Result<()> {
     if args.horizon == Some(HorizonArg::Limit) && horizon.is_none() {
         eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
     }
+    if args.criterion == Criterion::Average {
+        for (given, flag) in [
+            (horizon.is_some(), "--horizon"),
+            (args.discount.is_some(), "--discount"),
+            (args.method != Method::Auto, "--method"),
+        ] {
+            if given {
+                return Err(CliError::usage(format!(
+                    "{flag} does not apply to --criterion average (relative value iteration, no discount, no horizon)"
+                )));
+            }
+        }
+    }
     let (method, mut chosen) = args.method.resolve(&m, args.discount.unwrap_or(m.discount()));
     let args = SolveArgs { method, ..args };
     let progress_kind =
@@ -190,6 +217,7 @@ pub fn run(args: SolveArgs) -> Result<()> {
                 residual: None,
                 termination: termination(fh.stop),
                 start_value,
+                gain: None,
             }
         }
         None => {
@@ -200,9 +228,14 @@ pub fn run(args: SolveArgs) -> Result<()> {
                 sweeps: Some(args.sweeps),
                 discount: args.discount,
             };
-            let result = args.method.solve(&m, &settings, &mut progress);
+            let (name, result) = match args.criterion {
+                Criterion::Average => {
+                    ("relative value iteration", carrot_lab::planning::solve_average(&m, &settings, &mut progress))
+                }
+                Criterion::Discounted => (args.method.title(), args.method.solve(&m, &settings, &mut progress)),
+            };
             progress.finish();
-            let (name, sol) = (args.method.title(), result.map_err(|e| CliError::plan(&args.env, e))?);
+            let sol = result.map_err(|e| CliError::plan(&args.env, e))?;
             let start_value = sol.start_value(&m);
             Planned {
                 method: name.into(),
@@ -217,13 +250,16 @@ pub fn run(args: SolveArgs) -> Result<()> {
                 residual: Some(sol.residual),
                 termination: termination(sol.stop),
                 start_value,
+                gain: sol.gain,
             }
         }
     };
     let secs = started.elapsed().as_secs_f64();
     // Report V in the model's own convention (U = R + γV when rewards are paid for being in a state).
     let mut planned = planned;
-    planned.values = m.values_in_convention(planned.discount, &planned.values);
+    if planned.gain.is_none() {
+        planned.values = m.values_in_convention(planned.discount, &planned.values);
+    }
     planned.start_value = carrot_algos::planners::start_value(&m, &planned.values);
     let unconverged = (planned.termination == "max-iterations").then(|| stop_text(&args, &planned));
     if let (Some(t), true) = (&unconverged, args.allow_unconverged) {
@@ -280,6 +316,12 @@ pub fn run(args: SolveArgs) -> Result<()> {
 
 /// The stopping rule of `args.method` at discount `gamma`, as the report and the JSON say it.
 fn stopping_rule(args: &SolveArgs, gamma: f64) -> String {
+    if args.criterion == Criterion::Average {
+        return format!(
+            "bounds on the gain within ε = {:.1e} (span of a sweep's change < τε, τ = 1/2), so |ρ - gain| < ε/2",
+            args.tolerance
+        );
+    }
     match args.method {
         Method::Span => format!(
             "span of the change < ε(1-γ)/γ = {:.2e}; V is MacQueen's midpoint, so ||V - V*|| < ε/2 = {:.1e}",
@@ -307,12 +349,17 @@ fn metadata(args: &SolveArgs, model: &Mdp, p: &Planned) -> Map<String, Value> {
     m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
     m.insert("env".into(), json!(args.env));
     let method = match (p.horizon, args.method) {
+        _ if p.gain.is_some() => "relative-value-iteration",
         (Some(_), _) => "backward-induction",
         (None, Method::Auto) => Method::Vi.name(),
         (None, method) => method.name(),
     };
     m.insert("algorithm".into(), json!(method));
     m.insert("discount".into(), json!(p.discount));
+    if let Some(g) = p.gain {
+        m.insert("criterion".into(), json!(Criterion::Average.name()));
+        m.insert("gain".into(), finite(g));
+    }
     if let Some(why) = &p.chosen {
         m.insert("method_chosen".into(), json!(why));
     }
@@ -375,9 +422,20 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
         (Some(h), _) => format!(" (V_0: the first {h} steps)"),
         _ => String::new(),
     };
-    let _ = writeln!(out, "start value {:.6}{horizon_note}", p.start_value);
+    match p.gain {
+        Some(g) => {
+            let _ = writeln!(
+                out,
+                "gain ρ = {g:.9} (the optimal average reward per step); values are the bias h, h(start) = 0"
+            );
+        }
+        None => {
+            let _ = writeln!(out, "start value {:.6}{horizon_note}", p.start_value);
+        }
+    }
     if m.num_states() <= PRINT_LIMIT {
         let label = match (p.horizon.is_some(), utilities) {
+            _ if p.gain.is_some() => "h (bias, relative to the start state)",
             (true, false) => "V_0",
             (true, true) => "U_0",
             (false, false) => "V*",
@@ -389,7 +447,12 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
         for (n, v) in m.state_names().iter().zip(&p.values) {
             let _ = writeln!(out, "{n:<w$}  {v:.prec$}");
         }
-        let _ = writeln!(out, "\n{}", if p.horizon.is_some() { "Q_0" } else { "Q*" });
+        let q_label = match (p.horizon, p.gain) {
+            (Some(_), _) => "Q_0",
+            (None, Some(_)) => "Q(s,a) = r(s,a) + Σ P(s'|s,a) h(s') - ρ",
+            (None, None) => "Q*",
+        };
+        let _ = writeln!(out, "\n{q_label}");
         out.push_str(&carrot_report::qtable(&p.q, prec));
         let title = if p.horizon.is_some() { "Optimal policy at t = 0" } else { "Optimal policy" };
         let _ = writeln!(out, "\n{title} (ties to the first action)");
