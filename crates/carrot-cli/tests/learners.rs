@@ -69,7 +69,10 @@ fn the_metrics_file_has_one_row_per_episode_with_the_schedules_in_force() {
     ok(&["learn", "--episodes", "20", "--metrics", &m, "--metrics-every", "10", "--eval-episodes", "0"]);
     let text = std::fs::read_to_string(&m).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value");
+    assert_eq!(
+        lines[0],
+        "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value,first_action"
+    );
     assert_eq!(lines.len(), 21);
     // epsilon = max(0.05, 0.99^episode), the delivery grid's recipe
     assert!(lines[1].starts_with("0,"), "{}", lines[1]);
@@ -78,6 +81,8 @@ fn the_metrics_file_has_one_row_per_episode_with_the_schedules_in_force() {
     // the exact greedy value every 10 episodes, empty otherwise
     assert_eq!(lines[1].split(',').nth(8), Some(""));
     assert!(lines[10].split(',').nth(8).unwrap().parse::<f64>().is_ok(), "{}", lines[10]);
+    // the episode's first action, an index of the grid's four, in the last column
+    assert!(lines[1..].iter().all(|l| l.split(',').nth(9).unwrap().parse::<usize>().is_ok_and(|a| a < 4)), "{text}");
 }
 
 #[test]
@@ -325,4 +330,19 @@ fn grade_fails_when_no_file_could_be_graded_and_takes_json_like_the_other_comman
     ok(&["learn", "--out", &q, "--eval-episodes", "0"]);
     let v = json(&["grade", "delivery-grid", &q, "--json"]);
     assert_eq!(v["grades"].as_array().unwrap().len(), 1, "{v}");
+}
+
+#[test]
+fn the_metrics_first_action_is_the_action_the_episode_began_with() {
+    let d = tmp();
+    let m = path(&d, "m.csv");
+    // a scripted first action (right, index 3) opens the first episode
+    ok(&["learn", "--first-actions", "right", "--episodes", "2", "--metrics", &m, "--eval-episodes", "0"]);
+    let text = std::fs::read_to_string(&m).unwrap();
+    assert!(text.lines().nth(1).unwrap().ends_with(",3"), "{text}");
+    let j = path(&d, "m.jsonl");
+    ok(&["learn", "--first-actions", "down", "--episodes", "1", "--metrics", &j, "--eval-episodes", "0"]);
+    let row: serde_json::Value =
+        serde_json::from_str(std::fs::read_to_string(&j).unwrap().lines().next().unwrap()).unwrap();
+    assert_eq!(row["first_action"], 1);
 }

@@ -1,10 +1,12 @@
 //! Per-episode metrics and aggregated learning curves, as CSV or JSON Lines.
 //!
 //! A metrics file has one row per episode with the columns
-//! `episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value`
+//! `episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value,first_action`
 //! (`greedy_value`, the exact value of the greedy policy from the start,
 //! is empty, or `null` in JSON Lines, on the episodes where it was not
-//! computed). A curve file aggregates runs:
+//! computed; `first_action`, the index of the episode's first action, is
+//! the last column, so that readers of the older columns keep working, and
+//! may be absent from a file). A curve file aggregates runs:
 //! `env,config,episode,n,mean,ci95` (the mean return over `n` runs and the
 //! half-width of its normal-approximation 95% confidence interval).
 //! Numbers are written in Rust's shortest round-trip form, so the same run
@@ -38,6 +40,8 @@ pub struct EpisodeMetrics {
     pub truncated: bool,
     /// The exact value of the greedy policy after the episode, when computed.
     pub greedy_value: Option<f64>,
+    /// The index of the episode's first action (Example 6.7's "left from A"), when recorded.
+    pub first_action: Option<usize>,
 }
 
 impl From<&carrot_core::EpisodeStats> for EpisodeMetrics {
@@ -53,13 +57,24 @@ impl From<&carrot_core::EpisodeStats> for EpisodeMetrics {
             terminated: s.terminated,
             truncated: s.truncated,
             greedy_value: None,
+            first_action: None,
         }
     }
 }
 
 /// The metrics file's columns, in order.
-pub const METRICS_COLUMNS: [&str; 9] =
-    ["episode", "return", "length", "epsilon", "alpha", "mean_abs_td", "terminated", "truncated", "greedy_value"];
+pub const METRICS_COLUMNS: [&str; 10] = [
+    "episode",
+    "return",
+    "length",
+    "epsilon",
+    "alpha",
+    "mean_abs_td",
+    "terminated",
+    "truncated",
+    "greedy_value",
+    "first_action",
+];
 
 fn json_number(x: f64) -> String {
     if x.is_finite() {
@@ -89,7 +104,7 @@ fn csv_number(x: f64) -> String {
 pub fn metrics_row(m: &EpisodeMetrics, format: TransitionFormat) -> String {
     match format {
         TransitionFormat::Csv => format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             m.episode,
             csv_number(m.return_),
             m.length,
@@ -98,10 +113,11 @@ pub fn metrics_row(m: &EpisodeMetrics, format: TransitionFormat) -> String {
             csv_number(m.mean_abs_td),
             m.terminated,
             m.truncated,
-            m.greedy_value.map(csv_number).unwrap_or_default()
+            m.greedy_value.map(csv_number).unwrap_or_default(),
+            m.first_action.map(|a| a.to_string()).unwrap_or_default()
         ),
         TransitionFormat::Jsonl => format!(
-            "{{\"episode\":{},\"return\":{},\"length\":{},\"epsilon\":{},\"alpha\":{},\"mean_abs_td\":{},\"terminated\":{},\"truncated\":{},\"greedy_value\":{}}}\n",
+            "{{\"episode\":{},\"return\":{},\"length\":{},\"epsilon\":{},\"alpha\":{},\"mean_abs_td\":{},\"terminated\":{},\"truncated\":{},\"greedy_value\":{},\"first_action\":{}}}\n",
             m.episode,
             json_number(m.return_),
             m.length,
@@ -110,7 +126,8 @@ pub fn metrics_row(m: &EpisodeMetrics, format: TransitionFormat) -> String {
             json_number(m.mean_abs_td),
             m.terminated,
             m.truncated,
-            m.greedy_value.map_or_else(|| "null".to_string(), json_number)
+            m.greedy_value.map_or_else(|| "null".to_string(), json_number),
+            m.first_action.map_or_else(|| "null".to_string(), |a| a.to_string())
         ),
     }
 }
@@ -424,11 +441,12 @@ fn read_csv<R: Read>(r: R, name: &str, limits: &MetricsLimits) -> Result<Metrics
         }
         return Ok(MetricsFile::Curves(points));
     }
-    let mut cols = [0usize; 9];
+    let mut cols = [0usize; 8];
     for (i, c) in METRICS_COLUMNS.iter().enumerate().take(8) {
         cols[i] = find(c).ok_or_else(|| missing(c))?;
     }
     let greedy = find("greedy_value");
+    let first = find("first_action");
     let mut out = Vec::new();
     while rdr.read_record(&mut rec).map_err(|e| csv_error(name, &e))? {
         rows += 1;
@@ -445,6 +463,10 @@ fn read_csv<R: Read>(r: R, name: &str, limits: &MetricsLimits) -> Result<Metrics
             truncated: row.flag(cols[7], "truncated")?,
             greedy_value: match greedy {
                 Some(g) if !row.text(g).is_empty() => Some(row.parse(g, "a number in column `greedy_value`")?),
+                _ => None,
+            },
+            first_action: match first {
+                Some(f) if !row.text(f).is_empty() => Some(row.parse(f, "an action index in column `first_action`")?),
                 _ => None,
             },
         });
@@ -506,6 +528,14 @@ fn json_metrics(v: &serde_json::Value, text: &str, name: &str, line: usize) -> R
             None | Some(Value::Null) => None,
             Some(x) => Some(number(x).ok_or_else(|| bad("greedy_value", "a number or null"))?),
         },
+        first_action: match v.get("first_action") {
+            None | Some(Value::Null) => None,
+            Some(x) => Some(
+                x.as_u64()
+                    .and_then(|a| usize::try_from(a).ok())
+                    .ok_or_else(|| bad("first_action", "an action index or null"))?,
+            ),
+        },
     })
 }
 
@@ -525,11 +555,15 @@ mod tests {
             terminated: true,
             truncated: false,
             greedy_value: None,
+            first_action: None,
         };
-        assert_eq!(metrics_row(&m, TransitionFormat::Csv), "3,-1.5,4,0.5,0.1,0.25,true,false,\n");
-        let j = metrics_row(&EpisodeMetrics { greedy_value: Some(2.0), ..m }, TransitionFormat::Jsonl);
+        assert_eq!(metrics_row(&m, TransitionFormat::Csv), "3,-1.5,4,0.5,0.1,0.25,true,false,,\n");
+        let with = EpisodeMetrics { greedy_value: Some(2.0), first_action: Some(1), ..m };
+        assert_eq!(metrics_row(&with, TransitionFormat::Csv), "3,-1.5,4,0.5,0.1,0.25,true,false,2.0,1\n");
+        let j = metrics_row(&with, TransitionFormat::Jsonl);
         let v: serde_json::Value = serde_json::from_str(&j).unwrap();
-        assert_eq!(v["greedy_value"], 2.0);
+        assert_eq!((v["greedy_value"].as_f64(), v["first_action"].as_u64()), (Some(2.0), Some(1)));
+        assert!(j.ends_with(",\"first_action\":1}\n"), "the last key: {j}");
         assert_eq!(v.as_object().unwrap().len(), METRICS_COLUMNS.len());
     }
 
@@ -550,12 +584,15 @@ mod tests {
                 terminated: true,
                 truncated: false,
                 greedy_value: None,
+                first_action: Some(i),
             };
             w.write(&m).unwrap();
         }
         w.finish().unwrap();
         let read: Vec<f64> = read_metrics(&path).unwrap().iter().map(|m| m.return_).collect();
         assert_eq!(read, returns);
+        let firsts: Vec<Option<usize>> = read_metrics(&path).unwrap().iter().map(|m| m.first_action).collect();
+        assert_eq!(firsts, [Some(0), Some(1), Some(2)]);
         let header = METRICS_COLUMNS.join(",");
         std::fs::write(&path, format!("{header}\n0,x,1,0.5,0.1,0,true,false,\n")).unwrap();
         assert!(read_metrics(&path).unwrap_err().to_string().contains(":2:"));
@@ -582,6 +619,8 @@ mod tests {
         assert_eq!(m.len(), 2);
         assert_eq!((m[0].return_, m[0].length, m[0].terminated, m[0].greedy_value), (-3.5, 4, true, None));
         assert_eq!((m[1].epsilon, m[1].truncated, m[1].greedy_value), (0.9, false, Some(0.75)));
+        // a file written before the `first_action` column reads as it did
+        assert!(m.iter().all(|r| r.first_action.is_none()));
     }
 
     #[test]

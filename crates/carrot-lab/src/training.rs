@@ -379,6 +379,8 @@ struct Metrics<'m> {
     optimum: Option<(&'m Mdp, Optimum)>,
     pending: Option<EpisodeMetrics>,
     failed: Option<LabError>,
+    /// The first action of the episode in progress.
+    first: Option<usize>,
 }
 
 impl Metrics<'_> {
@@ -400,7 +402,13 @@ impl Observer for Metrics<'_> {
     fn observe(&mut self, event: &Event) {
         if let Event::Episode(st) = event {
             self.flush();
-            self.pending = Some(EpisodeMetrics::from(st));
+            self.pending = Some(EpisodeMetrics { first_action: self.first.take(), ..EpisodeMetrics::from(st) });
+        }
+    }
+    #[inline]
+    fn step(&mut self, e: &Experience<'_>) {
+        if e.t == 0 {
+            self.first = Some(e.action);
         }
     }
     fn should_stop(&self) -> bool {
@@ -566,6 +574,7 @@ pub fn run_seed<E: Env, P: Observer>(
             optimum,
             pending: None,
             failed: None,
+            first: None,
         })
     } else {
         None

@@ -233,6 +233,7 @@ mod tests {
             terminated: true,
             truncated: false,
             greedy_value: None,
+            first_action: None,
         }
     }
 

@@ -144,6 +144,7 @@ mod tests {
             terminated: true,
             truncated: false,
             greedy_value: Some(0.75),
+            first_action: None,
         }];
         for (format, name) in [(TransitionFormat::Csv, "m.csv"), (TransitionFormat::Jsonl, "m.jsonl")] {
             let path = dir.path().join(name);

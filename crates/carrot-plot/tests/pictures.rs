@@ -53,6 +53,7 @@ fn metrics(n: u64, slope: f64, seed: u64) -> Vec<EpisodeMetrics> {
             terminated: true,
             truncated: false,
             greedy_value: None,
+            first_action: None,
         })
         .collect()
 }
