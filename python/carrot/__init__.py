@@ -159,8 +159,9 @@ def solve(
     * ``criterion``: ``"discounted"`` (the default) or ``"average"``, as
       ``carrot solve --criterion``: the long-run average reward per step of a
       continuing unichain model by relative value iteration; the result's
-      ``gain`` is the gain ρ and ``V`` the bias h relative to the start state
-      (``method``, ``horizon`` and ``discount`` do not apply). A model that is
+      ``gain`` is the gain ρ and ``V`` the bias h relative to the start state;
+      ``method`` ``"auto"``/``"vi"`` is relative value iteration, ``"pi"``
+      policy iteration (``horizon`` and ``discount`` do not apply). A model that is
       episodic or multichain raises ``carrot.PlanError`` saying why.
 
     The GIL is released while it plans; Ctrl-C stops it between sweeps

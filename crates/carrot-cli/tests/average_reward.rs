@@ -83,6 +83,9 @@ fn pymdptoolbox_small_example_has_the_gain_35_over_9_with_its_policy() {
     // the bias relative to the start: h(s0) = 0, h(s1) = -(1 + ρ) / 0.8
     assert_eq!(num(&v["values"][0]), 0.0);
     assert!((num(&v["values"][1]) + (1.0 + 35.0 / 9.0) / 0.8).abs() < 1e-8, "{}", v["values"]);
+    let pi = json(&["solve", &model, "--criterion", "average", "--method", "pi", "--json"]);
+    assert!((num(&pi["gain"]) - 35.0 / 9.0).abs() < 1e-12, "{}", pi["gain"]);
+    assert_eq!((&pi["policy"], pi["algorithm"].as_str()), (&v["policy"], Some("policy-iteration-average")));
     let text = ok(&["solve", &model, "--criterion", "average"]);
     assert!(text.contains("gain ρ = 3.88888888") && text.contains("bias"), "{text}");
 }
@@ -99,7 +102,7 @@ fn pymdptoolbox_forest_example_waits_everywhere_with_gain_3_24() {
 fn the_criterion_says_where_it_does_not_apply() {
     fails(&["solve", "random-walk", "--criterion", "average"], 2, "state left-end is terminal");
     fails(&["solve", "forest", "--criterion", "average", "--discount", "0.9"], 2, "--discount does not apply");
-    fails(&["solve", "forest", "--criterion", "average", "--method", "pi"], 2, "--method does not apply");
+    fails(&["solve", "forest", "--criterion", "average", "--method", "gs"], 2, "method gs does not apply");
     let d = tmp();
     let model = path(&d, "two.toml");
     std::fs::write(

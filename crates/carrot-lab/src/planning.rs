@@ -3,8 +3,8 @@
 //! to run each, with the same defaults from the CLI and from Python.
 
 use carrot_algos::planners::{
-    ModifiedPolicyIteration, PlanError, PolicyIteration, RelativeValueIteration, Solution, SpanValueIteration, Sweep,
-    ValueIteration,
+    AveragePolicyIteration, ModifiedPolicyIteration, PlanError, PolicyIteration, RelativeValueIteration, Solution,
+    SpanValueIteration, Sweep, ValueIteration,
 };
 use carrot_core::{Mdp, Observer};
 
@@ -95,20 +95,45 @@ impl PlanMethod {
     }
 }
 
-/// The average-reward criterion on `m`: relative value iteration with the
-/// tolerance and budget of `settings` (its own defaults otherwise; `sweeps`
-/// and `discount` do not apply), reporting every sweep to `observer`.
-/// [`Solution::gain`] is the gain and [`Solution::values`] the bias.
+/// The average-reward criterion on `m` by `method`: relative value
+/// iteration (`auto`, `vi`) or policy iteration (`pi`), with the tolerance
+/// and budget of `settings` (their own defaults otherwise; `sweeps` and
+/// `discount` do not apply), reporting every sweep or improvement step to
+/// `observer`. [`Solution::gain`] is the gain and [`Solution::values`] the bias.
 pub fn solve_average<O: Observer + ?Sized>(
     m: &Mdp,
+    method: PlanMethod,
     settings: &PlanSettings,
     observer: &mut O,
 ) -> Result<Solution, PlanError> {
-    let d = RelativeValueIteration::default();
-    RelativeValueIteration {
-        tolerance: settings.tolerance.unwrap_or(d.tolerance),
-        max_iterations: settings.max_iterations.unwrap_or(d.max_iterations),
-        tau: d.tau,
+    match method {
+        PlanMethod::Auto | PlanMethod::Vi => {
+            let d = RelativeValueIteration::default();
+            RelativeValueIteration {
+                tolerance: settings.tolerance.unwrap_or(d.tolerance),
+                max_iterations: settings.max_iterations.unwrap_or(d.max_iterations),
+                tau: d.tau,
+            }
+            .solve(m, observer)
+        }
+        PlanMethod::Pi => {
+            let d = AveragePolicyIteration::default();
+            AveragePolicyIteration {
+                max_iterations: settings.max_iterations.unwrap_or(d.max_iterations),
+                tolerance: settings.tolerance.map_or(d.tolerance, |t| t.min(d.tolerance)),
+            }
+            .solve(m, observer)
+        }
+        other => Err(PlanError::InvalidSetting(format!(
+            "method {other} does not apply to the average criterion: vi (relative value iteration) or pi (policy iteration)"
+        ))),
     }
-    .solve(m, observer)
+}
+
+/// What the report calls the average criterion's `method`.
+pub fn average_title(method: PlanMethod) -> &'static str {
+    match method {
+        PlanMethod::Pi => "policy iteration (average reward)",
+        _ => "relative value iteration",
+    }
 }

@@ -43,9 +43,9 @@ pub fn _solve<'py>(
     criterion: &str,
 ) -> Result<Bound<'py, PyDict>> {
     let criterion: Criterion = criterion.parse().map_err(|e| Error::Argument(format!("criterion: {e}")))?;
-    if criterion == Criterion::Average && (horizon.is_some() || discount.is_some() || method != "auto") {
+    if criterion == Criterion::Average && (horizon.is_some() || discount.is_some()) {
         return Err(Error::Argument(
-            "criterion=\"average\" runs relative value iteration: method, horizon and discount do not apply".into(),
+            "criterion=\"average\" is the long-run average: horizon and discount do not apply".into(),
         ));
     }
     if let Some(t) = tolerance {
@@ -60,10 +60,12 @@ pub fn _solve<'py>(
     let settings = PlanSettings { tolerance, max_iterations, sweeps, discount };
     let mut chosen = None;
     let (title, sol) = match horizon {
-        None if criterion == Criterion::Average => (
-            "relative value iteration",
-            watched(py, |stop| carrot_lab::planning::solve_average(&m, &settings, &mut StopFlag(stop)))??,
-        ),
+        None if criterion == Criterion::Average => {
+            let method: PlanMethod = method.parse().map_err(|e| Error::Argument(format!("method: {e}")))?;
+            let solved =
+                watched(py, |stop| carrot_lab::planning::solve_average(&m, method, &settings, &mut StopFlag(stop)))??;
+            (carrot_lab::planning::average_title(method), solved)
+        }
         Some(h) => (
             "backward induction",
             watched(py, |stop| {

@@ -72,13 +72,7 @@ impl RelativeValueIteration {
             return Err(PlanError::InvalidSetting(format!("tau must be in (0, 1], found {}", self.tau)));
         }
         let n = mdp.num_states();
-        if let Some(state) = (0..n).find(|&s| mdp.is_terminal(s)) {
-            return Err(PlanError::NotContinuing { state: mdp.state_names()[state].clone(), terminal: true });
-        }
-        if let Some(k) = (0..mdp.num_transitions()).find(|&k| mdp.terminates(k)) {
-            let s = mdp.offsets().partition_point(|&o| o as usize <= k).saturating_sub(1) / mdp.num_actions().max(1);
-            return Err(PlanError::NotContinuing { state: mdp.state_names()[s].clone(), terminal: false });
-        }
+        continuing(mdp)?;
         let raw = Raw::new(mdp);
         let all = closed_classes(mdp, |s, out| {
             for a in 0..mdp.num_actions() {
@@ -141,6 +135,169 @@ impl RelativeValueIteration {
         sol.gain = Some(gain);
         Ok(sol)
     }
+}
+
+/// Policy iteration for the average-reward criterion (Puterman §8.6.1):
+/// exact evaluation of the gain and bias of `π_k` (a linear solve of
+/// `h(s) + ρ = r(s, π(s)) + Σ P h` with `h(start) = 0`, dense LU up to
+/// [`super::policy_evaluation::DIRECT_LIMIT`] states, relative value
+/// iteration under the policy beyond), then greedy improvement
+/// `π_{k+1}(s) ∈ argmax_a r(s, a) + Σ P h`, keeping the current action
+/// unless another is better by more than a relative 1e-12. It stops when no
+/// action changes; the gain and bias are then those of an optimal policy.
+/// Every policy it meets must be unichain: one with two closed classes is
+/// [`PlanError::Multichain`] (relative value iteration handles such models
+/// when their optimal gain is one number).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AveragePolicyIteration {
+    /// Improvement-step budget (default 10,000).
+    pub max_iterations: u64,
+    /// ε of the iterative evaluation of large models (default 1e-10).
+    pub tolerance: f64,
+}
+
+impl Default for AveragePolicyIteration {
+    fn default() -> Self {
+        AveragePolicyIteration { max_iterations: 10_000, tolerance: 1e-10 }
+    }
+}
+
+impl AveragePolicyIteration {
+    /// Run it; each improvement step reports `max_s |h_k(s) - h_{k-1}(s)|` as its residual.
+    pub fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        check_tolerance(self.tolerance)?;
+        continuing(mdp)?;
+        let raw = Raw::new(mdp);
+        let (n, na) = (mdp.num_states(), mdp.num_actions());
+        let reference = mdp.start().first().map_or(0, |&(s, _)| s as usize);
+        let zeros = vec![0.0; n];
+        let mut policy: Vec<usize> = (0..n).map(|s| raw.backup(s, 1.0, &zeros).1).collect();
+        let mut h = zeros;
+        let mut iterations = 0;
+        let mut stop = Stop::MaxIterations;
+        let mut gain;
+        loop {
+            let classes = closed_classes(mdp, |s, out| out.extend(mdp.range(s, policy[s]).map(|k| mdp.next_state(k))));
+            if classes.len() > 1 {
+                return Err(multichain(mdp, &classes, "a policy met by policy iteration never leaves either"));
+            }
+            let (g, next) = evaluate_average(mdp, &raw, &policy, reference, &h, self.tolerance)?;
+            gain = g;
+            iterations += 1;
+            let residual = next.iter().zip(&h).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            h = next;
+            super::swept(observer, iterations, residual)?;
+            let mut changed = 0;
+            for (s, cur) in policy.iter_mut().enumerate() {
+                let (mut best, mut best_a) = (f64::NEG_INFINITY, *cur);
+                for a in 0..na {
+                    if let Some(q) = raw.q(s * na + a, 1.0, &h) {
+                        if q > best {
+                            (best, best_a) = (q, a);
+                        }
+                    }
+                }
+                let current = raw.q(s * na + *cur, 1.0, &h).unwrap_or(f64::NEG_INFINITY);
+                if best_a != *cur && current < best - 1e-12 * best.abs().max(1.0) {
+                    *cur = best_a;
+                    changed += 1;
+                }
+            }
+            if changed == 0 {
+                stop = Stop::Converged(Converged::PolicyStable);
+                break;
+            }
+            if iterations >= self.max_iterations {
+                break;
+            }
+        }
+        let mut sol = finish(mdp, 1.0, h, iterations, 0.0, stop);
+        for x in sol.q.values_mut() {
+            *x -= gain;
+        }
+        sol.policy = carrot_core::TabularPolicy(policy);
+        sol.gain = Some(gain);
+        Ok(sol)
+    }
+}
+
+impl Planner for AveragePolicyIteration {
+    fn solve<O: Observer + ?Sized>(&self, mdp: &Mdp, observer: &mut O) -> Result<Solution, PlanError> {
+        AveragePolicyIteration::solve(self, mdp, observer)
+    }
+}
+
+/// The gain and bias (`h(reference) = 0`) of the unichain policy `policy`:
+/// a dense solve up to `DIRECT_LIMIT` states, else relative value iteration
+/// under the policy from `warm` to `tolerance`.
+fn evaluate_average(
+    mdp: &Mdp,
+    raw: &Raw<'_>,
+    policy: &[usize],
+    reference: usize,
+    warm: &[f64],
+    tolerance: f64,
+) -> Result<(f64, Vec<f64>), PlanError> {
+    let n = mdp.num_states();
+    let na = mdp.num_actions();
+    let reward = |s: usize| raw.reward[s * na + policy[s]];
+    if n <= super::policy_evaluation::DIRECT_LIMIT {
+        // unknowns: h(s) for s != reference, and ρ in the reference's place
+        let mut a = vec![0.0; n * n];
+        let mut b = vec![0.0; n];
+        for s in 0..n {
+            if s != reference {
+                a[s * n + s] += 1.0;
+            }
+            a[s * n + reference] += 1.0;
+            b[s] = reward(s);
+            for k in mdp.range(s, policy[s]) {
+                let t = mdp.next_state(k);
+                if t != reference {
+                    a[s * n + t] -= mdp.probabilities()[k];
+                }
+            }
+        }
+        if super::policy_evaluation::lu_solve(&mut a, &mut b, n).is_some() {
+            let gain = b[reference];
+            b[reference] = 0.0;
+            return Ok((gain, b));
+        }
+        return Err(PlanError::GainNotConstant { iterations: 0, low: f64::NAN, high: f64::NAN });
+    }
+    let tau = 0.5;
+    let mut h = warm.to_vec();
+    let mut w = vec![0.0; n];
+    for _ in 0..RelativeValueIteration::default().max_iterations {
+        sweep_jacobi(&h, &mut w, |s| {
+            (1.0 - tau) * h[s] + tau * (reward(s) + raw.expected_next(s * na + policy[s], &h).unwrap_or(0.0))
+        });
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (x, y) in w.iter().zip(&h) {
+            lo = lo.min(x - y);
+            hi = hi.max(x - y);
+        }
+        let at = w[reference];
+        for (x, y) in h.iter_mut().zip(&w) {
+            *x = y - at;
+        }
+        if (hi - lo) / tau < tolerance {
+            return Ok(((lo + hi) / (2.0 * tau), h));
+        }
+    }
+    Err(PlanError::NotConverged { iterations: RelativeValueIteration::default().max_iterations, residual: f64::NAN })
+}
+
+/// The criterion's first check: no terminal state, no outcome that ends an episode.
+fn continuing(mdp: &Mdp) -> Result<(), PlanError> {
+    if let Some(state) = (0..mdp.num_states()).find(|&s| mdp.is_terminal(s)) {
+        return Err(PlanError::NotContinuing { state: mdp.state_names()[state].clone(), terminal: true });
+    }
+    if let Some(k) = (0..mdp.num_transitions()).find(|&k| mdp.terminates(k)) {
+        let s = mdp.offsets().partition_point(|&o| o as usize <= k).saturating_sub(1) / mdp.num_actions().max(1);
+        return Err(PlanError::NotContinuing { state: mdp.state_names()[s].clone(), terminal: false });
+    }
+    Ok(())
 }
 
 impl Planner for RelativeValueIteration {
@@ -323,6 +480,26 @@ mod tests {
         assert!((sol.values[1] - 1.0).abs() < 1e-9, "{:?}", sol.values);
         let plain = RelativeValueIteration { tau: 1.0, max_iterations: 1000, ..rvi(1e-12) }.solve(&m, &mut ()).unwrap();
         assert_eq!(plain.stop, Stop::MaxIterations, "without the transformation the span never closes");
+    }
+
+    #[test]
+    fn policy_iteration_gives_the_same_gain_bias_and_policy_exactly() {
+        for m in [
+            small(),
+            carrot_envs::make("forest").unwrap().unwrap(),
+            carrot_envs::make("forest:states=10,p=0.05").unwrap().unwrap(),
+        ] {
+            let pi = AveragePolicyIteration::default().solve(&m, &mut ()).unwrap();
+            let vi = rvi(1e-12).solve(&m, &mut ()).unwrap();
+            assert_eq!(pi.policy, vi.policy);
+            assert_eq!(pi.stop, Stop::Converged(Converged::PolicyStable));
+            assert!((pi.gain.unwrap() - vi.gain.unwrap()).abs() < 1e-9, "{:?} {:?}", pi.gain, vi.gain);
+            for (a, b) in pi.values.iter().zip(&vi.values) {
+                assert!((a - b).abs() < 1e-8, "{:?} {:?}", pi.values, vi.values);
+            }
+        }
+        let g = AveragePolicyIteration::default().solve(&small(), &mut ()).unwrap().gain.unwrap();
+        assert!((g - 35.0 / 9.0).abs() < 1e-12, "{g}");
     }
 
     #[test]

@@ -43,7 +43,7 @@ use carrot_core::{Mdp, Observer, QTable, TabularPolicy, TimedPolicy};
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use average_reward::RelativeValueIteration;
+pub use average_reward::{AveragePolicyIteration, RelativeValueIteration};
 pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon};
 pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluation};
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};

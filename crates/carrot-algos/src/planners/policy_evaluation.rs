@@ -255,7 +255,7 @@ fn direct(raw: &Raw<'_>, policy: &PolicyRef<'_>, gamma: f64, unknown: &[usize], 
 
 /// Solve `A x = b` in place (A row-major m x m, overwritten; b becomes x) by
 /// Gaussian elimination with partial pivoting. `None` when a pivot vanishes.
-fn lu_solve(a: &mut [f64], b: &mut [f64], m: usize) -> Option<()> {
+pub(crate) fn lu_solve(a: &mut [f64], b: &mut [f64], m: usize) -> Option<()> {
     for col in 0..m {
         let mut piv = col;
         for r in col + 1..m {

@@ -67,8 +67,10 @@ transformation (τ = 1/2, so periodic models converge too) reports the gain ρ (
 reward, the same from every state of a unichain model) and the bias h, relative to the start state
 (h(start) = 0: h(s) is the extra total reward of starting in s), with Q(s,a) = r(s,a) + Σ P h - ρ
 and its greedy policy. It stops when the bounds on the gain are within T (the gain is then within
-T/2). A model with two sets of states that no action leaves is multichain, an error; so is one whose
-bounds stop closing. `carrot solve forest --criterion average` gives pymdptoolbox's 3.24.";
+T/2). --method pi is policy iteration for the average reward instead (exact evaluation of each
+policy's gain and bias, greedy improvement; every policy it meets must be unichain). A model with
+two sets of states that no action leaves is multichain, an error; so is one whose bounds stop
+closing. `carrot solve forest --criterion average` gives pymdptoolbox's 3.24.";
 
 /// `carrot solve`.
 #[derive(Debug, clap::Args)]
@@ -181,14 +183,10 @@ pub fn run(args: SolveArgs) -> Result<()> {
         eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
     }
     if args.criterion == Criterion::Average {
-        for (given, flag) in [
-            (horizon.is_some(), "--horizon"),
-            (args.discount.is_some(), "--discount"),
-            (args.method != Method::Auto, "--method"),
-        ] {
+        for (given, flag) in [(horizon.is_some(), "--horizon"), (args.discount.is_some(), "--discount")] {
             if given {
                 return Err(CliError::usage(format!(
-                    "{flag} does not apply to --criterion average (relative value iteration, no discount, no horizon)"
+                    "{flag} does not apply to --criterion average (the long-run average: no discount, no horizon)"
                 )));
             }
         }
@@ -229,9 +227,10 @@ pub fn run(args: SolveArgs) -> Result<()> {
                 discount: args.discount,
             };
             let (name, result) = match args.criterion {
-                Criterion::Average => {
-                    ("relative value iteration", carrot_lab::planning::solve_average(&m, &settings, &mut progress))
-                }
+                Criterion::Average => (
+                    carrot_lab::planning::average_title(args.method),
+                    carrot_lab::planning::solve_average(&m, args.method, &settings, &mut progress),
+                ),
                 Criterion::Discounted => (args.method.title(), args.method.solve(&m, &settings, &mut progress)),
             };
             progress.finish();
@@ -316,6 +315,9 @@ pub fn run(args: SolveArgs) -> Result<()> {
 
 /// The stopping rule of `args.method` at discount `gamma`, as the report and the JSON say it.
 fn stopping_rule(args: &SolveArgs, gamma: f64) -> String {
+    if args.criterion == Criterion::Average && args.method == Method::Pi {
+        return "exact evaluation of each policy's gain and bias; stops when no action changes".to_string();
+    }
     if args.criterion == Criterion::Average {
         return format!(
             "bounds on the gain within ε = {:.1e} (span of a sweep's change < τε, τ = 1/2), so |ρ - gain| < ε/2",
@@ -349,6 +351,7 @@ fn metadata(args: &SolveArgs, model: &Mdp, p: &Planned) -> Map<String, Value> {
     m.insert("carrot_version".into(), json!(env!("CARGO_PKG_VERSION")));
     m.insert("env".into(), json!(args.env));
     let method = match (p.horizon, args.method) {
+        (None, Method::Pi) if p.gain.is_some() => "policy-iteration-average",
         _ if p.gain.is_some() => "relative-value-iteration",
         (Some(_), _) => "backward-induction",
         (None, Method::Auto) => Method::Vi.name(),
