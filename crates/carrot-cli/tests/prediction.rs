@@ -223,3 +223,28 @@ fn a_deterministic_policy_file_a_time_dependent_one_and_bad_options() {
     let o = carrot(&["predict", "random-walk", &bad]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
 }
+
+#[test]
+fn snapshots_keep_the_estimate_every_k_episodes_as_numpy_reads_them() {
+    let dir = tmp();
+    let snaps = path(&dir, "v.npz");
+    let args = ["predict", "random-walk", "uniform", "--initial-v", "0.5", "--episodes", "10", "--runs", "3"];
+    let v = json(&[&args[..], &["--snapshot-every", "5", "--snapshots", &snaps, "--json"]].concat());
+    let last: Vec<f64> = v["configs"][0]["values"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    fails(
+        &[&args[..], &["--alpha", "0.1,0.2", "--snapshot-every", "5", "--snapshots", &snaps]].concat(),
+        2,
+        "one combination",
+    );
+    fails(&[&args[..], &["--snapshot-every", "5"]].concat(), 2, "--snapshots");
+    let Some(python) = numpy_python() else { return };
+    let script = format!(
+        "import numpy as np, json\nz = np.load({snaps:?})\nassert z['v'].shape == (3, 7), z['v'].shape\n\
+         assert z['episodes'].tolist() == [0, 5, 10]\nassert (z['v'][0, 1:6] == 0.5).all()\n\
+         print(json.dumps(z['v'][2].tolist()))\n"
+    );
+    let out = std::process::Command::new(&python).args(["-c", &script]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read: Vec<f64> = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(read, last, "the last snapshot is the final estimate");
+}

@@ -299,6 +299,24 @@ pub enum LabError {
         /// The cap.
         max: usize,
     },
+    /// Snapshots asked of a sweep of several configurations.
+    #[error(
+        "--snapshot-every keeps the estimates of one combination, and the sweep has {configs}: give one value of each"
+    )]
+    SnapshotsOfASweep {
+        /// Configurations in the sweep.
+        configs: usize,
+    },
+    /// More snapshot cells than a table may hold.
+    #[error("{snapshots} snapshots x {states} states is more than the {max} cells a table may hold (raise --snapshot-every)")]
+    SnapshotsTooLarge {
+        /// Snapshots asked for.
+        snapshots: u64,
+        /// States of the model.
+        states: usize,
+        /// The cap.
+        max: u64,
+    },
     /// A policy file whose distributions are not valid for the model.
     #[error("{file}: {source}")]
     Policy {
@@ -370,7 +388,11 @@ impl LabError {
         match self {
             E::Read(_) | E::DoesNotFit { .. } | E::NanInTable { .. } | E::Policy { .. } => ErrorKind::Input,
             E::Predict(PredictError::Run(RunError::Env { .. })) => ErrorKind::Environment,
-            E::Predict(_) | E::NotRead { .. } | E::SweepTooLarge { .. } => ErrorKind::Usage,
+            E::Predict(_)
+            | E::NotRead { .. }
+            | E::SweepTooLarge { .. }
+            | E::SnapshotsOfASweep { .. }
+            | E::SnapshotsTooLarge { .. } => ErrorKind::Usage,
             E::Write(e) => match e.kind {
                 carrot_formats::ErrorKind::Io => ErrorKind::Runtime,
                 carrot_formats::ErrorKind::Unsupported => ErrorKind::Usage,

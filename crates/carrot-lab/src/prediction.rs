@@ -56,6 +56,8 @@ pub struct PredictOptions {
     pub runs: u64,
     /// The RMS error every K episodes (0: only at the end).
     pub metrics_every: u64,
+    /// The estimate every K episodes, kept whole (0: none; one configuration only).
+    pub snapshot_every: u64,
     /// The first run's seed.
     pub seed: u64,
     /// The random streams' kind.
@@ -77,6 +79,7 @@ impl Default for PredictOptions {
             episodes: 100,
             runs: 1,
             metrics_every: 0,
+            snapshot_every: 0,
             seed: 0,
             rng: RngKind::Carrot,
         }
@@ -109,9 +112,20 @@ pub struct ConfigResult {
     pub values: Vec<f64>,
 }
 
+/// The estimate every K episodes ([`PredictOptions::snapshot_every`]), averaged over the runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshots {
+    /// The episodes done at each snapshot: 0 (the initial values), K, 2K, ...
+    pub episodes: Vec<u64>,
+    /// `values[k * S + s]`: V(s) at snapshot k (0 at terminal states).
+    pub values: Vec<f64>,
+}
+
 /// What a prediction run or sweep produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prediction {
+    /// The estimate every K episodes, when asked for.
+    pub snapshots: Option<Snapshots>,
     /// `V^π`, exactly (`None` for a time-dependent policy).
     pub exact: Option<Vec<f64>>,
     /// One per configuration, in the order α, then n, then λ.
@@ -253,6 +267,8 @@ pub fn rms(v: &[f64], exact: &[f64], counted: &[bool]) -> f64 {
 
 /// Adds each checkpoint's RMS error into its slot; stops when the caller's observer says so.
 struct Checkpoints<'a, O: ?Sized> {
+    snap_every: u64,
+    snaps: &'a mut [f64],
     exact: Option<&'a [f64]>,
     counted: &'a [bool],
     every: u64,
@@ -280,9 +296,17 @@ impl<O: Observer + ?Sized> Observer for Checkpoints<'_, O> {
         self.inner.should_stop()
     }
     fn wants_table(&self, episode: u64) -> bool {
-        self.slot(episode).is_some()
+        self.slot(episode).is_some() || (self.snap_every > 0 && (episode + 1).is_multiple_of(self.snap_every))
     }
     fn table(&mut self, episode: u64, q: &QTable) {
+        if self.snap_every > 0 && (episode + 1).is_multiple_of(self.snap_every) {
+            let (k, n) = (((episode + 1) / self.snap_every) as usize, q.rows());
+            if let Some(row) = self.snaps.get_mut(k * n..(k + 1) * n) {
+                for (x, v) in row.iter_mut().zip(q.values()) {
+                    *x += v;
+                }
+            }
+        }
         if let (Some(exact), Some(k)) = (self.exact, self.slot(episode)) {
             self.sums[k] += rms(q.values(), exact, self.counted);
         }
@@ -348,6 +372,17 @@ pub fn predict<O: Observer + ?Sized>(
             max: MAX_SWEEP_POINTS,
         });
     }
+    let snap_count = opts.episodes.checked_div(opts.snapshot_every).map(|k| k + 1);
+    if let Some(k) = snap_count {
+        if configs.len() > 1 {
+            return Err(LabError::SnapshotsOfASweep { configs: configs.len() });
+        }
+        if k.saturating_mul(m.num_states() as u64) > carrot_core::qtable::MAX_CELLS as u64 {
+            let max = carrot_core::qtable::MAX_CELLS as u64;
+            return Err(LabError::SnapshotsTooLarge { snapshots: k, states: m.num_states(), max });
+        }
+    }
+    let mut snaps = vec![0.0; snap_count.unwrap_or(0) as usize * m.num_states()];
     let exact = match policy.stationary() {
         Some(p) => Some(evaluate_exact(m, p, opts.gamma)?.values),
         None => None,
@@ -367,6 +402,8 @@ pub fn predict<O: Observer + ?Sized>(
                 run: &run,
                 rngs: rngs(opts.seed.wrapping_add(r), opts.rng),
                 observer: Checkpoints {
+                    snap_every: opts.snapshot_every,
+                    snaps: &mut snaps,
                     exact: exact.as_deref(),
                     counted: &counted,
                     every: opts.metrics_every,
@@ -406,7 +443,22 @@ pub fn predict<O: Observer + ?Sized>(
         }
         results.push(ConfigResult { config, curve, mean_rms, values });
     }
-    Ok(Prediction { exact, results, episodes: opts.episodes, runs: opts.runs })
+    let snapshots = snap_count.map(|k| {
+        let n = m.num_states();
+        for (i, x) in snaps.iter_mut().enumerate() {
+            let s = i % n;
+            // the initial values were never snapshotted: row 0 is them; a terminal state is worth 0
+            *x = if !counted[s] {
+                0.0
+            } else if i < n {
+                opts.initial_v
+            } else {
+                *x / opts.runs as f64
+            };
+        }
+        Snapshots { episodes: (0..k).map(|j| j * opts.snapshot_every).collect(), values: snaps }
+    });
+    Ok(Prediction { snapshots, exact, results, episodes: opts.episodes, runs: opts.runs })
 }
 
 #[cfg(test)]

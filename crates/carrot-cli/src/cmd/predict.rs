@@ -40,7 +40,9 @@ of the curve after 0 episodes (Figure 7.2's measure with K = 1 over its 10 episo
 in a list is skipped (it learns nothing). A time-dependent policy has no stationary V^pi: its
 estimate is shown without an error. --metrics writes the curves as CSV (columns algorithm, alpha,
 n, lambda, episodes, runs, rms); --out writes the final estimate (averaged over the runs) of a
-single combination as .csv, .json or .npy. Episodes last at most the environment's time limit
+single combination as .csv, .json or .npy; --snapshot-every K --snapshots FILE.npz keeps its
+estimate (averaged over the runs) after 0, K, 2K, ... episodes: numpy.load(FILE)['v'] has shape
+(snapshots, states), ['episodes'] the episodes done at each. Episodes last at most the environment's time limit
 (--time-limit sets it), else its recipe's; a truncated episode bootstraps.";
 
 /// `carrot predict`.
@@ -91,6 +93,12 @@ pub struct PredictArgs {
     /// Write the RMS error curves here (CSV).
     #[arg(long, value_name = "FILE")]
     pub metrics: Option<PathBuf>,
+    /// Keep the estimate every K episodes (one combination only; with --snapshots).
+    #[arg(long, value_name = "K", requires = "snapshots")]
+    pub snapshot_every: Option<u64>,
+    /// Write the snapshots here (.npz: `v` float64 [k, states], `episodes` int64 [k]).
+    #[arg(long, value_name = "FILE.npz", requires = "snapshot_every")]
+    pub snapshots: Option<PathBuf>,
     /// Write the final estimate here (.csv, .json or .npy; one combination only).
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -129,9 +137,18 @@ pub fn run(args: PredictArgs) -> Result<()> {
         episodes: args.episodes,
         runs: args.runs,
         metrics_every: args.metrics_every,
+        snapshot_every: args.snapshot_every.unwrap_or(0),
         seed: args.seeding.seed,
         rng: args.seeding.rng,
     };
+    if args.snapshot_every == Some(0) {
+        return Err(CliError::usage("--snapshot-every must be at least 1"));
+    }
+    if let Some(p) = &args.snapshots {
+        if p.extension().is_none_or(|e| !e.eq_ignore_ascii_case("npz")) {
+            return Err(CliError::usage(format!("--snapshots {}: expected a file name ending in .npz", p.display())));
+        }
+    }
     if args.replacing_traces && args.algorithm != "td-lambda" {
         return Err(CliError::usage(format!("--replacing-traces does not apply to --algorithm {}", args.algorithm)));
     }
@@ -146,6 +163,16 @@ pub fn run(args: PredictArgs) -> Result<()> {
     let result = predict(&m, &policy, &opts, limit, &mut ())?;
     if let Some(p) = &args.metrics {
         crate::error::written(carrot_formats::metrics::write_table(p, &CURVE_HEADER, &result.rows(&args.algorithm)))?;
+    }
+    if let (Some(p), Some(snaps)) = (&args.snapshots, &result.snapshots) {
+        use carrot_formats::qtable_io::{write_npz, NpyArray};
+        let k = snaps.episodes.len();
+        let v = NpyArray::F64 { shape: vec![k, m.num_states()], data: snaps.values.clone() };
+        let episodes = NpyArray::I64 {
+            shape: vec![k],
+            data: snaps.episodes.iter().map(|&e| i64::try_from(e).unwrap_or(i64::MAX)).collect(),
+        };
+        crate::error::written(write_npz(p, &[("v", v), ("episodes", episodes)]))?;
     }
     if let (Some(p), Some(r)) = (&args.out, result.results.first()) {
         let mut meta = serde_json::Map::new();
