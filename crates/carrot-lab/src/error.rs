@@ -299,6 +299,14 @@ pub enum LabError {
         /// The cap.
         max: usize,
     },
+    /// More runs per configuration than [`crate::prediction::MAX_RUNS`].
+    #[error("--runs {runs}: at most {max}")]
+    TooManyRuns {
+        /// Runs asked for.
+        runs: u64,
+        /// The cap.
+        max: u64,
+    },
     /// Snapshots asked of a sweep of several configurations.
     #[error(
         "--snapshot-every keeps the estimates of one combination, and the sweep has {configs}: give one value of each"
@@ -392,6 +400,7 @@ impl LabError {
             | E::NotRead { .. }
             | E::SweepTooLarge { .. }
             | E::SnapshotsOfASweep { .. }
+            | E::TooManyRuns { .. }
             | E::SnapshotsTooLarge { .. } => ErrorKind::Usage,
             E::Write(e) => match e.kind {
                 carrot_formats::ErrorKind::Io => ErrorKind::Runtime,

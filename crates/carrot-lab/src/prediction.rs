@@ -356,11 +356,7 @@ pub fn predict<O: Observer + ?Sized>(
         return Err(LabError::EmptyBudget);
     }
     if opts.runs > MAX_RUNS {
-        return Err(LabError::TooManySeeds {
-            text: opts.runs.to_string(),
-            count: opts.runs as usize,
-            max: MAX_RUNS as usize,
-        });
+        return Err(LabError::TooManyRuns { runs: opts.runs, max: MAX_RUNS });
     }
     let configs = configs(opts)?;
     let at = checkpoints(opts.episodes, opts.metrics_every);

@@ -228,8 +228,9 @@ impl Planner for AveragePolicyIteration {
 }
 
 /// The gain and bias (`h(reference) = 0`) of the unichain policy `policy`:
-/// a dense solve up to `DIRECT_LIMIT` states, else relative value iteration
-/// under the policy from `warm` to `tolerance`.
+/// a dense solve up to `DIRECT_LIMIT` states, else (or when the solve is
+/// numerically singular) relative value iteration under the policy from
+/// `warm` to `tolerance`.
 fn evaluate_average(
     mdp: &Mdp,
     raw: &Raw<'_>,
@@ -263,7 +264,7 @@ fn evaluate_average(
             b[reference] = 0.0;
             return Ok((gain, b));
         }
-        return Err(PlanError::GainNotConstant { iterations: 0, low: f64::NAN, high: f64::NAN });
+        // numerically singular: evaluate by iteration instead
     }
     let tau = 0.5;
     let mut h = warm.to_vec();
