@@ -188,6 +188,8 @@ def solve(
         >>> s = carrot.solve("FrozenLake-v1", horizon=100)
         >>> round(s["start_value"], 3)
         0.744
+        >>> round(carrot.solve("forest", criterion="average")["gain"], 6)
+        3.24
     """
     if not isinstance(model, Mdp):
         model = make(model)
