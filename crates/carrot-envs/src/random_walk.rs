@@ -81,10 +81,12 @@ impl RandomWalk {
             .discount(1.0)
             .start(vec![(n / 2 + 1, 1.0)]);
         b.terminal(0).terminal(n + 1);
+        // the rewards are paid on entering the ends, as the course format writes them
+        let mut rewards = vec![0.0; total];
+        (rewards[0], rewards[n + 1]) = (self.left, self.right);
+        b.state_rewards(rewards);
         for k in 1..=n {
-            let left = OutcomeSpec::new(k - 1, 1.0, if k == 1 { self.left } else { 0.0 });
-            let right = OutcomeSpec::new(k + 1, 1.0, if k == n { self.right } else { 0.0 });
-            b.outcome(k, 0, left).outcome(k, 1, right);
+            b.outcome(k, 0, OutcomeSpec::new(k - 1, 1.0, 0.0)).outcome(k, 1, OutcomeSpec::new(k + 1, 1.0, 0.0));
         }
         b.build()
     }
