@@ -70,3 +70,4 @@ pub mod driver;
 pub mod evaluation;
 pub mod learners;
 pub mod planners;
+pub mod prediction;
