@@ -9,3 +9,4 @@ pub mod driver;
 pub mod evaluation;
 pub mod learners;
 pub mod planners;
+pub mod pomdp;

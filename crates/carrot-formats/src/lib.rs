@@ -1,5 +1,6 @@
 //! Every file carrot reads or writes. This is the only crate that parses.
 
+pub mod alpha;
 pub mod atomic;
 pub mod cassandra;
 pub mod course;

@@ -185,6 +185,9 @@ pub enum LabError {
     /// A planner failed (the optimum for the metrics' exact values).
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// A belief solver that could not run or failed.
+    #[error(transparent)]
+    Pomdp(#[from] carrot_algos::pomdp::PomdpError),
     /// A finite horizon whose time-dependent policy does not fit in memory.
     #[error(transparent)]
     Horizon(#[from] HorizonTooLong),
@@ -370,6 +373,8 @@ impl LabError {
             E::EnvFailed { .. } | E::Rollout(_) => ErrorKind::Environment,
             E::Interrupted { .. } | E::NotStarted | E::Plan(PlanError::Stopped { .. }) => ErrorKind::Interrupted,
             E::Plan(_) | E::CreateDir { .. } => ErrorKind::Runtime,
+            E::Pomdp(carrot_algos::pomdp::PomdpError::Lp(_)) => ErrorKind::Runtime,
+            E::Pomdp(_) => ErrorKind::Usage,
         }
     }
 }

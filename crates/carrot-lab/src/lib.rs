@@ -29,6 +29,7 @@ pub mod memory;
 pub mod model;
 pub mod options;
 pub mod planning;
+pub mod pomdp;
 pub mod recipes;
 pub mod training;
 

@@ -164,6 +164,20 @@ choices! {
     }
 }
 
+choices! {
+    /// Which belief solver `carrot solve` runs on a model with percepts ([`crate::pomdp`]).
+    #[derive(Default)]
+    pub enum BeliefMethod {
+        #[default]
+        Auto = "auto": "hsvi (both bounds, refined until their gap at the start belief is below --gap)",
+        Hsvi = "hsvi": "Heuristic search value iteration: α-vector lower bound, sawtooth upper bound over the fast informed bound",
+        Pbvi = "pbvi": "Point-based value iteration over beliefs reached from the start (a lower bound; the fast informed bound above it)",
+        Exact = "exact": "Incremental pruning with linear-program pruning (exact value iteration over beliefs; small problems)",
+        Fib = "fib": "The fast informed bound (an upper bound) and the blind policies (a lower bound), in one pass",
+        Qmdp = "qmdp": "QMDP (an upper bound: the value of seeing the state from the next step on) and the blind policies",
+    }
+}
+
 impl ObserveKind {
     /// The core's [`Observe`].
     pub fn observe(self) -> Observe {

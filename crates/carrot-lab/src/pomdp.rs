@@ -1,0 +1,294 @@
+//! What `carrot solve` runs on a model with percepts: a belief solver
+//! ([`BeliefMethod`]), its report as data, as JSON and as text.
+//!
+//! Every method reports the lower and upper bound on the optimal value at
+//! the start belief, their gap and why it stopped; the lower bound's
+//! α-vectors are the policy (at belief `b`, the action of the vector with
+//! the largest `b · α`).
+
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+use carrot_algos::pomdp::{
+    blind_lower_bound, fast_informed_bound, qmdp, AlphaSet, Budget, Hsvi, IncrementalPruning, Pbvi, Pomdp, PomdpStop,
+};
+use carrot_core::Mdp;
+use carrot_formats::alpha::AlphaVectors;
+use serde_json::{json, Value};
+
+use crate::error::LabError;
+pub use crate::options::BeliefMethod;
+
+/// The gap at the start belief a belief solver stops at, unless told otherwise.
+pub const DEFAULT_GAP: f64 = 1e-3;
+
+/// The time budget of a belief solver, in seconds, unless told otherwise.
+pub const DEFAULT_SECONDS: f64 = 60.0;
+
+/// Largest number of α-vectors the text report lists and the JSON includes.
+pub const LIST_LIMIT: usize = 50;
+
+/// What a belief solve may set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeliefSettings {
+    /// The method.
+    pub method: BeliefMethod,
+    /// Stop when the gap at the start belief is at most this.
+    pub gap: f64,
+    /// The time budget in seconds.
+    pub seconds: f64,
+    /// Trials (hsvi), rounds (pbvi) or epochs (exact) at most.
+    pub max_iterations: Option<u64>,
+    /// γ, instead of the model's.
+    pub discount: Option<f64>,
+    /// Tolerance of the quick bounds' sweeps.
+    pub tolerance: f64,
+}
+
+impl Default for BeliefSettings {
+    fn default() -> BeliefSettings {
+        BeliefSettings {
+            method: BeliefMethod::Auto,
+            gap: DEFAULT_GAP,
+            seconds: DEFAULT_SECONDS,
+            max_iterations: None,
+            discount: None,
+            tolerance: 1e-8,
+        }
+    }
+}
+
+impl BeliefMethod {
+    /// What the report calls it.
+    pub fn title(self) -> &'static str {
+        match self {
+            BeliefMethod::Auto | BeliefMethod::Hsvi => "heuristic search value iteration (HSVI, sawtooth upper bound)",
+            BeliefMethod::Pbvi => "point-based value iteration (PBVI)",
+            BeliefMethod::Exact => "incremental pruning (exact, linear-program pruning)",
+            BeliefMethod::Fib => "the fast informed bound and the blind policies",
+            BeliefMethod::Qmdp => "QMDP and the blind policies",
+        }
+    }
+}
+
+/// A belief solve's result.
+#[derive(Debug, Clone)]
+pub struct BeliefReport {
+    /// The method run (`auto` resolved).
+    pub method: BeliefMethod,
+    /// γ.
+    pub discount: f64,
+    /// Lower bound at the start belief.
+    pub lower: f64,
+    /// Upper bound at the start belief.
+    pub upper: f64,
+    /// The target gap.
+    pub target_gap: f64,
+    /// Why it stopped.
+    pub stop: PomdpStop,
+    /// Trials, rounds or epochs run.
+    pub iterations: u64,
+    /// The lower bound's α-vectors (the policy).
+    pub alphas: AlphaSet,
+    /// Points of the upper bound (hsvi).
+    pub upper_points: Option<usize>,
+    /// Beliefs in the final set (pbvi).
+    pub beliefs: Option<usize>,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// The start belief, dense.
+    pub start: Vec<f64>,
+    /// The model's state, action and percept names.
+    pub states: Vec<String>,
+    /// Action names.
+    pub actions: Vec<String>,
+    /// Percept names.
+    pub percepts: Vec<String>,
+}
+
+impl BeliefReport {
+    /// `upper - lower`.
+    pub fn gap(&self) -> f64 {
+        self.upper - self.lower
+    }
+    /// Whether the run ended before its target gap.
+    pub fn unconverged(&self) -> bool {
+        matches!(self.stop, PomdpStop::TimeBudget | PomdpStop::IterationBudget | PomdpStop::NoProgress)
+            && self.gap() > self.target_gap
+    }
+    /// The α-vectors as a file holds them.
+    pub fn alpha_vectors(&self) -> AlphaVectors {
+        AlphaVectors {
+            states: self.alphas.num_states(),
+            actions: self.alphas.actions().to_vec(),
+            values: self.alphas.values().to_vec(),
+        }
+    }
+    /// Why it stopped, in words.
+    pub fn stop_text(&self) -> String {
+        let what = match self.method {
+            BeliefMethod::Pbvi => "rounds",
+            BeliefMethod::Exact => "epochs",
+            _ => "trials",
+        };
+        match self.stop {
+            PomdpStop::Converged => {
+                format!("converged: gap {:.3e} <= {:.1e} after {} {what}", self.gap(), self.target_gap, self.iterations)
+            }
+            PomdpStop::TimeBudget => format!(
+                "stopped at the time budget after {} {what}, gap {:.3e} (target {:.1e})",
+                self.iterations,
+                self.gap(),
+                self.target_gap
+            ),
+            PomdpStop::IterationBudget => format!(
+                "stopped at the iteration limit ({} {what}), gap {:.3e} (target {:.1e})",
+                self.iterations,
+                self.gap(),
+                self.target_gap
+            ),
+            PomdpStop::NoProgress => format!(
+                "stopped after {} {what}: the belief set is full and the bound no longer rises; gap {:.3e}",
+                self.iterations,
+                self.gap()
+            ),
+            PomdpStop::Done => format!("one pass; gap {:.3e}", self.gap()),
+        }
+    }
+    /// The report as JSON.
+    pub fn to_json(&self) -> Value {
+        let mut v = json!({
+            "model": "pomdp",
+            "algorithm": self.method.name(),
+            "discount": self.discount,
+            "lower": self.lower,
+            "upper": self.upper,
+            "gap": self.gap(),
+            "target_gap": self.target_gap,
+            "termination": self.stop.name(),
+            "iterations": self.iterations,
+            "seconds": self.seconds,
+            "alpha_vectors": self.alphas.len(),
+            "upper_points": self.upper_points,
+            "beliefs": self.beliefs,
+            "states": self.states,
+            "actions": self.actions,
+            "percepts": self.percepts,
+            "start_belief": self.start,
+        });
+        if self.alphas.len() <= LIST_LIMIT {
+            v["alphas"] = Value::Array(
+                (0..self.alphas.len())
+                    .map(|i| json!({"action": self.actions[self.alphas.action(i)], "values": self.alphas.vector(i)}))
+                    .collect(),
+            );
+        }
+        v
+    }
+    /// The report as text.
+    pub fn text(&self, env: &str, digits: usize) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "carrot solve {env}: the agent senses {} percepts ({}), not the state: planned over beliefs by {}, discount {}",
+            self.percepts.len(),
+            short_list(&self.percepts),
+            self.method.title(),
+            self.discount
+        );
+        let _ = writeln!(out, "{} in {:.3} s", self.stop_text(), self.seconds);
+        let _ = writeln!(
+            out,
+            "value at the start belief: between {:.digits$} and {:.digits$} (gap {:.3e})",
+            self.lower,
+            self.upper,
+            self.gap()
+        );
+        let mut sizes = format!("lower bound: {} α-vectors", self.alphas.len());
+        if let Some(n) = self.upper_points {
+            let _ = write!(sizes, "; upper bound: {n} belief points over the fast informed bound");
+        }
+        if let Some(n) = self.beliefs {
+            let _ = write!(sizes, "; {n} beliefs");
+        }
+        let _ = writeln!(out, "{sizes}");
+        if self.alphas.len() <= LIST_LIMIT && self.states.len() <= 10 {
+            let _ = writeln!(out, "\nα-vectors (at belief b, act as the vector with the largest b · α)");
+            let w = self.actions.iter().map(|n| n.chars().count()).max().unwrap_or(0).max(6);
+            let _ = write!(out, "{:<w$}", "action");
+            for s in &self.states {
+                let _ = write!(out, "  {s:>12}");
+            }
+            out.push('\n');
+            for i in 0..self.alphas.len() {
+                let _ = write!(out, "{:<w$}", self.actions[self.alphas.action(i)]);
+                for x in self.alphas.vector(i) {
+                    let _ = write!(out, "  {x:>12.digits$}");
+                }
+                out.push('\n');
+            }
+        }
+        out
+    }
+}
+
+fn short_list(names: &[String]) -> String {
+    if names.len() <= 6 {
+        names.join(", ")
+    } else {
+        format!("{}, ...", names[..5].join(", "))
+    }
+}
+
+/// Solve `mdp`, a model with percepts, over beliefs.
+pub fn solve(mdp: &Mdp, settings: &BeliefSettings) -> Result<BeliefReport, LabError> {
+    let started = Instant::now();
+    let pomdp = Pomdp::new(mdp, settings.discount)?;
+    let deadline = Duration::try_from_secs_f64(settings.seconds).ok().and_then(|d| started.checked_add(d));
+    let budget = Budget { deadline, max_iterations: settings.max_iterations };
+    let tol = settings.tolerance;
+    let b0 = pomdp.start();
+    let method = match settings.method {
+        BeliefMethod::Auto => BeliefMethod::Hsvi,
+        m => m,
+    };
+    let (lower, upper, stop, iterations, alphas, upper_points, beliefs) = match method {
+        BeliefMethod::Auto | BeliefMethod::Hsvi => {
+            let s = Hsvi { target_gap: settings.gap, budget, tolerance: tol }.solve(&pomdp);
+            (s.bounds.lower, s.bounds.upper, s.bounds.stop, s.bounds.iterations, s.lower, Some(s.upper_points), None)
+        }
+        BeliefMethod::Pbvi => {
+            let s = Pbvi { target_gap: settings.gap, budget, tolerance: tol, ..Pbvi::default() }.solve(&pomdp);
+            (s.bounds.lower, s.bounds.upper, s.bounds.stop, s.bounds.iterations, s.lower, None, Some(s.beliefs))
+        }
+        BeliefMethod::Exact => {
+            // From HSVI's lower bound: exact value iteration from a set near V*.
+            let start = Hsvi { target_gap: settings.gap, budget, tolerance: tol }.solve(&pomdp).lower;
+            let s = IncrementalPruning { target_gap: settings.gap, budget, tolerance: tol, initial: Some(start) }
+                .solve(&pomdp)?;
+            (s.bounds.lower, s.bounds.upper, s.bounds.stop, s.bounds.iterations, s.alphas, None, None)
+        }
+        BeliefMethod::Fib | BeliefMethod::Qmdp => {
+            let up = if method == BeliefMethod::Fib { fast_informed_bound(&pomdp, tol) } else { qmdp(&pomdp, tol) };
+            let blind = blind_lower_bound(&pomdp, tol);
+            (blind.value(b0).0, up.value(b0), PomdpStop::Done, up.sweeps, blind, None, None)
+        }
+    };
+    Ok(BeliefReport {
+        method,
+        discount: pomdp.discount(),
+        lower,
+        upper,
+        target_gap: settings.gap,
+        stop,
+        iterations,
+        alphas,
+        upper_points,
+        beliefs,
+        seconds: started.elapsed().as_secs_f64(),
+        start: b0.dense(pomdp.num_states()),
+        states: pomdp.state_names().to_vec(),
+        actions: pomdp.action_names().to_vec(),
+        percepts: pomdp.percept_names().to_vec(),
+    })
+}
