@@ -24,8 +24,10 @@
 //! most `ε`, or the budget ends. A walk is at most
 //! `ln(ε / (U - L)_max) / ln γ` deep, so a trial always ends.
 //!
-//! The α-set is pruned whenever it has doubled: a vector is kept when it is
-//! the best at some belief the search has backed up (or at `b0`). Any
+//! The α-set is pruned whenever it has doubled, and at the end: a vector
+//! is dropped when another is at least as large everywhere, and (when it
+//! has doubled) when it is not the best at any belief of the upper bound's
+//! points or at `b0`. Any
 //! subset of lower-bound vectors is a lower bound, so this loses no proof.
 //! The search is sequential: the same bits whatever the thread count.
 
@@ -244,6 +246,7 @@ impl Hsvi {
                 pruned_at = s.lower.len().max(16);
             }
         };
+        s.lower.prune_dominated();
         let lower = s.lower(&b0);
         let upper = s.upper.value(&b0);
         HsviSolution {
@@ -256,8 +259,10 @@ impl Hsvi {
     }
 }
 
-/// Keep the vectors that are the best at `b0` or at a point of the upper bound.
+/// Keep the vectors that are the best at `b0` or at a point of the upper
+/// bound, and not pointwise dominated.
 fn prune(lower: &mut AlphaSet, b0: &Belief, points: &[(Belief, f64, f64)]) {
+    lower.prune_dominated();
     let mut keep = vec![false; lower.len()];
     keep[lower.value(b0).1] = true;
     for (b, _, _) in points {

@@ -17,6 +17,7 @@ use crate::horizon::{parse_horizon, HorizonArg};
 use crate::output::{self, Progress};
 use carrot_lab::grading::finite;
 use carrot_lab::planning::{PlanMethod as Method, PlanSettings};
+use carrot_lab::pomdp::BeliefMethod;
 
 const SOLVE_EXAMPLES: &str = "\
 Examples:
@@ -26,6 +27,16 @@ Examples:
   carrot solve FrozenLake8x8-v1 --horizon limit       the same, with the environment's own time limit
   carrot solve model.npz.toml --method gs --tolerance 1e-10 --progress json
   carrot solve forest:states=3 --method pi
+  carrot solve examples/tiger.POMDP --alpha tiger.alpha   plan over beliefs: bounds at the start belief
+  carrot solve examples/tiger.POMDP --fully-observed      the MDP's answer, an upper bound
+
+A model whose outcomes carry percepts (a .POMDP file with observations, a course file with percepts)
+is solved over beliefs: the agent senses percepts, not the state. --belief-method hsvi (the
+default) refines a lower bound (α-vectors) and an upper bound (sawtooth over the fast informed
+bound) until their gap at the start belief is at most --gap, or --time-budget or --max-iterations
+ends (then exit code 5 unless --allow-unconverged); pbvi, exact (incremental pruning), fib and qmdp
+are the others. The report gives both bounds, the gap and why it stopped; --alpha writes the lower
+bound's vectors (the policy) in pomdp-solve's .alpha format. See docs/pomdp.md.
 
 Methods: auto (the default: vi, or span on a model of 100,000 states or more with 0 < γ < 1 whose
 episodes never end; the report says so), vi (value iteration, Jacobi sweeps, parallel), gs (value
@@ -109,6 +120,23 @@ pub struct SolveArgs {
     /// Digits after the decimal point in the report.
     #[arg(long, default_value_t = 3)]
     pub precision: usize,
+    /// On a model with percepts, plan as if the agent saw the state: the MDP's answer, an upper
+    /// bound on the value over beliefs.
+    #[arg(long)]
+    pub fully_observed: bool,
+    /// The belief solver, on a model with percepts.
+    #[arg(long, value_name = "METHOD", value_parser = choice(BeliefMethod::ALL), default_value_t)]
+    pub belief_method: BeliefMethod,
+    /// On a model with percepts: stop when the upper minus the lower bound at the start belief is at most G.
+    #[arg(long, value_name = "G", default_value_t = carrot_lab::pomdp::DEFAULT_GAP)]
+    pub gap: f64,
+    /// On a model with percepts: the belief solver's time budget.
+    #[arg(long, value_name = "SECONDS", default_value_t = carrot_lab::pomdp::DEFAULT_SECONDS)]
+    pub time_budget: f64,
+    /// On a model with percepts: write the lower bound's α-vectors (the policy) here, in pomdp-solve's
+    /// .alpha format.
+    #[arg(long, value_name = "FILE")]
+    pub alpha: Option<PathBuf>,
 }
 
 /// Largest model whose tables the text report prints in full.
@@ -143,6 +171,9 @@ fn termination(t: Stop) -> &'static str {
 
 pub fn run(args: SolveArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
+    if m.num_percepts().is_some() && !args.fully_observed {
+        return solve_beliefs(&args, &m);
+    }
     if !(args.tolerance > 0.0 && args.tolerance.is_finite()) {
         return Err(CliError::usage(format!("--tolerance must be positive, found {}", args.tolerance)));
     }
@@ -247,6 +278,10 @@ pub fn run(args: SolveArgs) -> Result<()> {
     }
     if args.json {
         let mut v = Value::Object(meta);
+        if m.num_percepts().is_some() {
+            v["fully_observed"] = json!(true);
+            v["start_value_is"] = json!("an upper bound on the value over beliefs");
+        }
         v["seconds"] = json!(secs);
         v["start_value"] = finite(planned.start_value);
         v["states"] = json!(m.state_names());
@@ -376,6 +411,13 @@ fn report(m: &Mdp, args: &SolveArgs, p: &Planned, secs: f64) -> String {
         _ => String::new(),
     };
     let _ = writeln!(out, "start value {:.6}{horizon_note}", p.start_value);
+    if let Some(n) = m.num_percepts() {
+        let _ = writeln!(
+            out,
+            "fully observed (--fully-observed): the agent is taken to see the state, not its {n} percepts, so this is \
+             an upper bound on the value over beliefs (without --fully-observed, `carrot solve` plans over beliefs)"
+        );
+    }
     if m.num_states() <= PRINT_LIMIT {
         let label = match (p.horizon.is_some(), utilities) {
             (true, false) => "V_0",
@@ -457,4 +499,53 @@ pub fn write_timed_policy(path: &Path, states: &[String], actions: &[String], ti
         }
     };
     crate::error::written(carrot_formats::qtable_io::write_atomic(path, text.as_bytes()))
+}
+
+/// `carrot solve` on a model with percepts: a belief solver's bounds at the start belief.
+fn solve_beliefs(args: &SolveArgs, m: &Mdp) -> Result<()> {
+    if args.horizon.is_some() {
+        return Err(CliError::usage(format!(
+            "{}: --horizon on a model with percepts: the belief solvers plan over the infinite horizon (pass \
+             --fully-observed for the finite-horizon MDP answer)",
+            args.env
+        )));
+    }
+    for (flag, v) in [("--gap", args.gap), ("--time-budget", args.time_budget)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(CliError::usage(format!("{flag} must be positive, found {v}")));
+        }
+    }
+    let settings = carrot_lab::pomdp::BeliefSettings {
+        method: args.belief_method,
+        gap: args.gap,
+        seconds: args.time_budget,
+        max_iterations: args.max_iterations,
+        discount: args.discount,
+        tolerance: args.tolerance,
+    };
+    let r = carrot_lab::pomdp::solve(m, &settings)?;
+    if let Some(p) = &args.alpha {
+        crate::error::written(carrot_formats::alpha::write_alpha(p, &r.alpha_vectors()))?;
+    }
+    if args.json {
+        let mut v = r.to_json();
+        v["env"] = json!(args.env);
+        v["carrot_version"] = json!(env!("CARGO_PKG_VERSION"));
+        output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()))?;
+    } else {
+        let mut text = r.text(&args.env, args.precision);
+        if let Some(p) = &args.alpha {
+            let _ = writeln!(text, "wrote α-vectors to {}", p.display());
+        }
+        output::print(&text)?;
+    }
+    if r.unconverged() && !args.allow_unconverged {
+        return Err(CliError::unconverged(format!(
+            "{}: {}; the bounds above hold but are wider than --gap (raise --time-budget or --max-iterations, or pass \
+             --allow-unconverged to accept them)",
+            args.env,
+            r.stop_text()
+        )));
+    }
+    Ok(())
 }
