@@ -113,8 +113,10 @@ impl BeliefReport {
     }
     /// Whether the run ended before its target gap.
     pub fn unconverged(&self) -> bool {
-        matches!(self.stop, PomdpStop::TimeBudget | PomdpStop::IterationBudget | PomdpStop::NoProgress)
-            && self.gap() > self.target_gap
+        matches!(
+            self.stop,
+            PomdpStop::TimeBudget | PomdpStop::IterationBudget | PomdpStop::NoProgress | PomdpStop::SizeLimit
+        ) && self.gap() > self.target_gap
     }
     /// The α-vectors as a file holds them.
     pub fn alpha_vectors(&self) -> AlphaVectors {
@@ -153,6 +155,11 @@ impl BeliefReport {
                 self.gap()
             ),
             PomdpStop::Done => format!("one pass; gap {:.3e}", self.gap()),
+            PomdpStop::SizeLimit => format!(
+                "stopped after {} {what}: the bounds reached their size cap (MAX_BOUND_ENTRIES); gap {:.3e}",
+                self.iterations,
+                self.gap()
+            ),
         }
     }
     /// The report as JSON.

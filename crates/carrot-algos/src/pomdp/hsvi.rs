@@ -21,7 +21,7 @@
 //! α-vector) and of the upper bound (a new point). Every α-vector is the
 //! value of a plan and every point the backup of an upper bound, so the
 //! two bounds hold at every step; trials stop when the gap at `b0` is at
-//! most `ε`, or the budget ends. A walk is at most
+//! most `ε`, or the budget ends, or the bounds hold [`MAX_BOUND_ENTRIES`] numbers. A walk is at most
 //! `ln(ε / (U - L)_max) / ln γ` deep, so a trial always ends.
 //!
 //! The α-set is pruned whenever it has doubled, and at the end: a vector
@@ -33,6 +33,11 @@
 
 use super::bounds::{blind_lower_bound, fast_informed_bound, StateActionBound};
 use super::{AlphaSet, Backup, Belief, Bounds, Budget, Pomdp, PomdpStop, Successors};
+
+/// Most numbers the two bounds may hold together (α-vector entries and
+/// belief-point entries: 1 GiB of `f64`); a search that reaches it stops
+/// ([`PomdpStop::SizeLimit`]) with the bounds it has.
+pub const MAX_BOUND_ENTRIES: usize = 1 << 27;
 
 /// HSVI's settings.
 #[derive(Debug, Clone, Copy)]
@@ -201,6 +206,10 @@ impl Hsvi {
             let gap = s.upper.value(&b0) - s.lower(&b0);
             if gap <= self.target_gap {
                 break PomdpStop::Converged;
+            }
+            let held = s.lower.values().len() + s.upper.points.iter().map(|p| p.0.states.len()).sum::<usize>();
+            if held > MAX_BOUND_ENTRIES {
+                break PomdpStop::SizeLimit;
             }
             if let Some(why) = self.budget.spent(trials) {
                 break why;

@@ -136,6 +136,8 @@ pub enum PomdpStop {
     Done,
     /// The belief set is full and a round did not raise the bound at `b0` (PBVI).
     NoProgress,
+    /// The bounds reached their size cap (HSVI's `MAX_BOUND_ENTRIES`).
+    SizeLimit,
 }
 
 impl PomdpStop {
@@ -147,6 +149,7 @@ impl PomdpStop {
             PomdpStop::IterationBudget => "iteration-budget",
             PomdpStop::Done => "done",
             PomdpStop::NoProgress => "no-progress",
+            PomdpStop::SizeLimit => "size-limit",
         }
     }
 }

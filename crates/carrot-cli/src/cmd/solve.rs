@@ -87,7 +87,8 @@ pub struct SolveArgs {
     /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
     #[arg(long, value_name = "T", default_value_t = 1e-8)]
     pub tolerance: f64,
-    /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi).
+    /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi); on a model with percepts, of the
+    /// belief solver's trials (hsvi), rounds (pbvi) or epochs (exact).
     #[arg(long, value_name = "N")]
     pub max_iterations: Option<u64>,
     /// Exit 0 when the budget runs out before the stopping rule (otherwise exit code 5).
