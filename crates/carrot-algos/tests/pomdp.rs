@@ -162,3 +162,50 @@ fn fully_observed_models_and_undiscounted_ones_are_refused() {
     assert_eq!(Pomdp::new(&mdp, None).unwrap_err(), PomdpError::NoPercepts);
     assert!(matches!(Pomdp::new(&load("tiger.POMDP"), Some(1.0)), Err(PomdpError::Discount(_))));
 }
+
+#[test]
+fn successors_are_beliefs_and_their_probabilities_sum_to_one() {
+    // 1d: every successor is a distribution and P(o | b, a) sums to one over o
+    // (no outcome of 1d ends the episode).
+    let p = Pomdp::new(&load("1d.POMDP"), None).unwrap();
+    let mut succ = carrot_algos::pomdp::Successors::new(&p);
+    let mut child = Belief::default();
+    let beliefs = [p.start().clone(), Belief::from_dense(&[0.1, 0.2, 0.3, 0.4]).unwrap()];
+    for b in &beliefs {
+        for a in 0..p.num_actions() {
+            succ.expand(&p, b, a);
+            let total: f64 = (0..p.num_percepts()).map(|o| succ.prob(o)).sum();
+            assert!((total - 1.0).abs() < 1e-12, "{total}");
+            for o in 0..p.num_percepts() {
+                succ.belief(o, &mut child);
+                if succ.prob(o) > 0.0 {
+                    assert!((child.probs().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+                    assert!(child.states().windows(2).all(|w| w[0] < w[1]));
+                    assert_eq!(update(&p, b, a, o).unwrap().0, child);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn hsvi_gives_the_same_bits_twice() {
+    let p = tiger();
+    let run = || Hsvi { target_gap: 1e-3, budget: Budget::default(), tolerance: 1e-10 }.solve(&p);
+    let (a, b) = (run(), run());
+    assert_eq!(a.lower, b.lower);
+    assert_eq!(a.bounds, b.bounds);
+    assert_eq!(a.upper_points, b.upper_points);
+}
+
+#[test]
+fn tigers_hsvi_policy_is_its_five_classic_vectors() {
+    // From the uniform start the optimal policy listens until it has heard the
+    // tiger on one side twice more than on the other: the pruned lower bound
+    // is open-left, open-right and one listening vector for each of the
+    // beliefs after -1, 0 and +1 net percepts.
+    let s = Hsvi { target_gap: 1e-3, budget: Budget::default(), tolerance: 1e-10 }.solve(&tiger());
+    let mut actions = s.lower.actions().to_vec();
+    actions.sort();
+    assert_eq!(actions, vec![0, 0, 0, 1, 2], "{:?}", s.lower);
+}

@@ -77,7 +77,10 @@ fn a_budget_that_ends_before_the_gap_exits_5_with_the_bounds() {
 }
 
 #[test]
-fn a_horizon_on_a_model_with_percepts_is_refused() {
+fn flags_of_the_fully_observed_answer_are_refused_on_a_model_with_percepts() {
     fails(&["solve", &tiger(), "--horizon", "5"], 2, "--horizon on a model with percepts");
     fails(&["solve", &tiger(), "--discount", "1"], 2, "belief solvers need a discount in [0, 1)");
+    // what is written over states, and the MDP planners, need --fully-observed
+    fails(&["solve", &tiger(), "--out", "q.csv"], 2, "--out writes the fully observed answer");
+    fails(&["solve", &tiger(), "--method", "pi"], 2, "--method chooses an MDP planner");
 }

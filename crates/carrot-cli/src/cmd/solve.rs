@@ -511,6 +511,24 @@ fn solve_beliefs(args: &SolveArgs, m: &Mdp) -> Result<()> {
             args.env
         )));
     }
+    for (flag, given) in
+        [("--out", args.out.is_some()), ("--values", args.values.is_some()), ("--policy", args.policy.is_some())]
+    {
+        if given {
+            return Err(CliError::usage(format!(
+                "{}: {flag} writes the fully observed answer (over states), and the model has percepts: pass \
+                 --fully-observed for it, or --alpha for the policy over beliefs",
+                args.env
+            )));
+        }
+    }
+    if args.method != Method::Auto {
+        return Err(CliError::usage(format!(
+            "{}: --method chooses an MDP planner, and the model has percepts: pass --fully-observed to use it, or \
+             --belief-method to choose the belief solver",
+            args.env
+        )));
+    }
     for (flag, v) in [("--gap", args.gap), ("--time-budget", args.time_budget)] {
         if !(v > 0.0 && v.is_finite()) {
             return Err(CliError::usage(format!("{flag} must be positive, found {v}")));
