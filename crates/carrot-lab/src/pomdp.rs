@@ -204,6 +204,13 @@ impl BeliefReport {
             self.discount
         );
         let _ = writeln!(out, "{} in {:.3} s", self.stop_text(), self.seconds);
+        // Enough digits to tell the bounds apart.
+        let gap = self.gap();
+        let digits = if gap > 0.0 && gap.is_finite() {
+            digits.max((((-gap.log10()).ceil().max(0.0)) as usize + 1).min(12))
+        } else {
+            digits
+        };
         let _ = writeln!(
             out,
             "value at the start belief: between {:.digits$} and {:.digits$} (gap {:.3e})",
@@ -211,7 +218,8 @@ impl BeliefReport {
             self.upper,
             self.gap()
         );
-        let mut sizes = format!("lower bound: {} α-vectors", self.alphas.len());
+        let what = if self.method == BeliefMethod::Exact { "value function V_n" } else { "lower bound" };
+        let mut sizes = format!("{what}: {} α-vectors", self.alphas.len());
         if let Some(n) = self.upper_points {
             let _ = write!(sizes, "; upper bound: {n} belief points over the fast informed bound");
         }
