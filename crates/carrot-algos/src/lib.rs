@@ -71,3 +71,4 @@ pub mod evaluation;
 pub mod learners;
 pub mod planners;
 pub mod prediction;
+pub mod pomdp;

@@ -26,6 +26,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod alpha;
 pub mod atomic;
 pub mod cassandra;
 pub mod course;

@@ -32,6 +32,7 @@ pub mod options;
 pub mod planning;
 pub mod policy;
 pub mod prediction;
+pub mod pomdp;
 pub mod recipes;
 pub mod training;
 
