@@ -158,7 +158,7 @@ fn iteration_budget_is_reported_as_the_reason() {
 
 #[test]
 fn fully_observed_models_and_undiscounted_ones_are_refused() {
-    let mdp = carrot_envs::registry::make("delivery-grid").unwrap().unwrap();
+    let mdp = carrot_envs::registry::make("delivery-grid").unwrap();
     assert_eq!(Pomdp::new(&mdp, None).unwrap_err(), PomdpError::NoPercepts);
     assert!(matches!(Pomdp::new(&load("tiger.POMDP"), Some(1.0)), Err(PomdpError::Discount(_))));
 }

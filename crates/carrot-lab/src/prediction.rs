@@ -470,7 +470,7 @@ mod tests {
 
     #[test]
     fn example_6_2_td0_from_one_half_gets_closer_to_the_true_values_and_the_sweep_is_reproducible() {
-        let m = carrot_envs::make("random-walk").unwrap().unwrap();
+        let m = carrot_envs::make("random-walk").unwrap();
         let p = LoadedPolicy::uniform(7, 2).unwrap();
         let opts = PredictOptions {
             alpha: vec![Schedule::constant(0.1), Schedule::constant(0.05)],

@@ -462,7 +462,7 @@ mod tests {
     fn pymdptoolbox_forest_example_waits_everywhere_with_gain_3_24() {
         // pymdptoolbox's test_RelativeValueIteration_exampleForest: policy (0, 0, 0); the gain is
         // 0.81 * 4 = 3.24 (its doctest's 3.24; the test's 2.43 is an older stopping rule's).
-        let m = carrot_envs::make("forest").unwrap().unwrap();
+        let m = carrot_envs::make("forest").unwrap();
         let sol = rvi(1e-12).solve(&m, &mut ()).unwrap();
         assert_eq!(sol.policy.0, vec![0, 0, 0]);
         assert!((sol.gain.unwrap() - 3.24).abs() < 1e-9, "{:?}", sol.gain);
@@ -487,8 +487,8 @@ mod tests {
     fn policy_iteration_gives_the_same_gain_bias_and_policy_exactly() {
         for m in [
             small(),
-            carrot_envs::make("forest").unwrap().unwrap(),
-            carrot_envs::make("forest:states=10,p=0.05").unwrap().unwrap(),
+            carrot_envs::make("forest").unwrap(),
+            carrot_envs::make("forest:states=10,p=0.05").unwrap(),
         ] {
             let pi = AveragePolicyIteration::default().solve(&m, &mut ()).unwrap();
             let vi = rvi(1e-12).solve(&m, &mut ()).unwrap();
@@ -514,7 +514,7 @@ mod tests {
         let e = rvi(1e-8).solve(&b.build().unwrap(), &mut ()).unwrap_err();
         assert!(matches!(e, PlanError::Multichain { classes: 2, .. }), "{e}");
         assert!(e.to_string().contains("{1}") && e.to_string().contains("{2}"), "{e}");
-        let walk = carrot_envs::make("random-walk").unwrap().unwrap();
+        let walk = carrot_envs::make("random-walk").unwrap();
         let e = rvi(1e-8).solve(&walk, &mut ()).unwrap_err();
         assert!(matches!(e, PlanError::NotContinuing { terminal: true, .. }), "{e}");
         assert!(e.to_string().contains("left-end"), "{e}");

@@ -20,7 +20,7 @@
 //!
 //! ```
 //! use carrot_algos::prediction::{ConstantAlphaMc, Predictor, PredictSettings};
-//! let m = carrot_envs::make("random-walk").unwrap().unwrap();
+//! let m = carrot_envs::make("random-walk").unwrap();
 //! let mc = ConstantAlphaMc::build(&PredictSettings::default(), &carrot_core::EnvSpec::of(&m)).unwrap();
 //! assert_eq!(mc.values(), [0.0; 7]);
 //! ```

@@ -26,7 +26,7 @@
 //! use carrot_algos::prediction::{predict, PredictSettings, TdZero};
 //! use carrot_core::{seeded, MdpEnv, RandomPolicy};
 //!
-//! let m = carrot_envs::make("random-walk").unwrap().unwrap();
+//! let m = carrot_envs::make("random-walk").unwrap();
 //! let out = predict::<TdZero, _, _, _, _, _>(
 //!     &PredictSettings { alpha: carrot_core::Schedule::constant(0.05), ..PredictSettings::default() },
 //!     &RandomPolicy(2),

@@ -23,7 +23,7 @@
 //!
 //! ```
 //! use carrot_algos::prediction::{NStepTd, Predictor, PredictSettings};
-//! let m = carrot_envs::make("random-walk:states=19,left=-1").unwrap().unwrap();
+//! let m = carrot_envs::make("random-walk:states=19,left=-1").unwrap();
 //! let s = PredictSettings { n: 4, ..PredictSettings::default() };
 //! assert_eq!(NStepTd::build(&s, &carrot_core::EnvSpec::of(&m)).unwrap().values().len(), 21);
 //! ```

@@ -15,7 +15,7 @@
 //!
 //! ```
 //! use carrot_algos::prediction::{Predictor, PredictSettings, TdZero};
-//! let m = carrot_envs::make("random-walk").unwrap().unwrap();
+//! let m = carrot_envs::make("random-walk").unwrap();
 //! let td = TdZero::build(&PredictSettings::default(), &carrot_core::EnvSpec::of(&m)).unwrap();
 //! assert_eq!(td.values().len(), 7);
 //! ```

@@ -22,7 +22,7 @@
 //!
 //! ```
 //! use carrot_algos::prediction::{Predictor, PredictSettings, TdLambda};
-//! let m = carrot_envs::make("random-walk").unwrap().unwrap();
+//! let m = carrot_envs::make("random-walk").unwrap();
 //! let s = PredictSettings { lambda: 0.8, ..PredictSettings::default() };
 //! assert_eq!(TdLambda::build(&s, &carrot_core::EnvSpec::of(&m)).unwrap().values().len(), 7);
 //! ```

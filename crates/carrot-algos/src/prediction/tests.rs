@@ -8,7 +8,7 @@ use crate::driver::Budget;
 use crate::learners::Visits;
 
 fn walk(spec: &str) -> carrot_core::Mdp {
-    carrot_envs::make(spec).unwrap().unwrap()
+    carrot_envs::make(spec).unwrap()
 }
 
 fn run<L: Predictor>(s: &PredictSettings, m: &carrot_core::Mdp, episodes: u64, seed: u64) -> Vec<f64> {
