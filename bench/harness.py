@@ -81,7 +81,7 @@ def carrot_learn(carrot, env_name, episodes, time_limit):
 def qlearning_workload(a, name, env_name, gym_id, episodes, time_limit, cbin):
     log(f"== Q-learning on {env_name}: {episodes} episodes, time limit {time_limit}")
     path = os.path.join(a.out_dir, f"{env_name}.json")
-    run([a.carrot, "export", env_name, "--format", "gymnasium-json", "--out", path])
+    run([a.carrot, "export", env_name, "--format", "gymnasium-json", "--drop", "names,time-limit", "--out", path])
     with open(path) as f:
         model = qp.Model(json.load(f))
     if gym_id:

@@ -119,6 +119,7 @@ def test_save_writes_the_bytes_carrot_export_writes(tmp_path, carrot_bin, fmt):
         model = carrot.make(spec)
         try:
             model.save(str(ours))
+            assert fmt in ("toml", "course", "cassandra"), "%s wrote %s: it cannot say its names" % (fmt, spec)
         except carrot.FormatError:
             # the format cannot hold this model: the CLI refuses it too
             assert subprocess.run([carrot_bin, "export", spec, "--format", fmt, "--out", str(theirs)]).returncode != 0
@@ -135,7 +136,7 @@ def test_a_saved_model_reads_back_with_the_same_optimum(tmp_path, spec, fmt):
     ext = [f[1][0] for f in carrot.formats() if f[0] == fmt][0]
     path = tmp_path / ("model." + ext)
     m = carrot.make(spec)
-    m.save(str(path))
+    m.save(str(path), drop=["names", "time-limit", "discount", "outcome-rewards"])
     back = carrot.make(str(path))
     assert (back.states, back.actions) == (m.states, m.actions)
     assert np.allclose(carrot.solve(back)["V"], carrot.solve(m)["V"], atol=1e-6)
@@ -151,3 +152,25 @@ def test_solve_under_a_horizon_gives_the_time_dependent_optimum():
 def test_solve_reports_an_iteration_limit_as_its_stop():
     s = carrot.solve("FrozenLake8x8-v1", max_iterations=3)
     assert s["stop"] == "max-iterations" and s["iterations"] == 3
+
+
+def test_saving_refuses_a_field_the_format_cannot_say_and_writes_nothing(tmp_path):
+    # gymnasium-json has no discount: the file would read back undiscounted
+    m = carrot.Mdp.from_arrays(*mdptoolbox.example.forest(), 0.9)
+    path = tmp_path / "m.json"
+    with pytest.raises(carrot.FormatError, match=r"cannot say the model's discount 0.9.*toml"):
+        m.save(str(path))
+    assert not path.exists()
+    m.save(str(path), drop=["discount"])
+    assert carrot.make(str(path)).discount == 1.0
+    with pytest.raises(ValueError, match=r"unknown field 'colour'"):
+        m.to_bytes("toml", drop=["colour"])
+
+
+def test_a_saved_toml_model_is_the_same_model(tmp_path):
+    for spec in ("delivery-grid", "personality", "robot-nav", "FrozenLake-v1"):
+        m = carrot.make(spec)
+        m.save(str(tmp_path / "m.toml"))
+        back = carrot.make(str(tmp_path / "m.toml"))
+        assert (back.discount, back.time_limit, back.state_names, back.action_names, back.percepts) == (
+            m.discount, m.time_limit, m.state_names, m.action_names, m.percepts), spec

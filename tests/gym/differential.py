@@ -85,7 +85,8 @@ class Carrot:
 
     def export(self, env):
         if self.carrot:
-            return self.run([self.carrot, "export", env, "--format", "gymnasium-json"])
+            # the dynamics only: Gymnasium's P has no names or time limit
+            return self.run([self.carrot, "export", env, "--format", "gymnasium-json", "--drop", "names,time-limit"])
         return self.run([self.exporter, env])
 
     def rollout(self, env, seed, actions):

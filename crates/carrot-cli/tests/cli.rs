@@ -192,8 +192,13 @@ fn npy_q_tables_have_a_numpy_header() {
 #[test]
 fn the_personality_example_file_is_the_builtin_model() {
     let file = repo().join("examples/personality.course").display().to_string();
+    let drop = "--drop=discount,names,percepts,texts";
     for fmt in ["gymnasium-json", "course"] {
-        assert_eq!(ok(&["export", &file, "--format", fmt]), ok(&["export", "personality", "--format", fmt]), "{fmt}");
+        assert_eq!(
+            ok(&["export", &file, "--format", fmt, drop]),
+            ok(&["export", "personality", "--format", fmt, drop]),
+            "{fmt}"
+        );
     }
 }
 
@@ -239,6 +244,20 @@ fn show_lists_a_tied_maximum_with_its_tied_actions_and_prints_an_untied_table_as
     assert!(out.contains("Tied maxima") && out.contains("  s1  up, right\n  s5  up, down, left, right\n"), "{out}");
     let out = ok(&["show", &q, "--env", "delivery-grid", "--color", "always"]);
     assert!(out.ends_with("  s1  up, right\n"), "{out}");
+}
+
+#[test]
+fn an_export_that_would_drop_a_field_is_refused_naming_it_unless_told_to_drop_it() {
+    // gymnasium-json has no discount: written silently, the file would read back undiscounted
+    let d = tmp();
+    let out = path(&d, "m.json");
+    let o = carrot(&["export", "forest", "--format", "gymnasium-json", "--out", &out]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot say the model's discount 0.9"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("toml"), "{}", stderr(&o));
+    assert!(!Path::new(&out).exists());
+    ok(&["export", "forest", "--format", "gymnasium-json", "--drop", "discount,names", "--out", &out]);
+    assert!(ok(&["check", &out]).contains("discount     1"), "{}", ok(&["check", &out]));
 }
 
 #[test]

@@ -127,7 +127,8 @@ fn export_writes_every_registry_writer_that_reads_back() {
         [("course", "course"), ("toml", "toml"), ("gymnasium-json", "json"), ("cassandra", "mdp"), ("npz", "npz")];
     for (format, ext) in formats {
         let f = path(&d, &format!("m.{ext}"));
-        util::ok(&["export", "delivery-grid", "--format", format, "--out", &f]);
+        // the formats that cannot say the grid's discount or names are told to leave them out
+        util::ok(&["export", "delivery-grid", "--format", format, "--drop", "discount,names", "--out", &f]);
         let c = util::json(&["check", &f, "--json"]);
         assert_eq!(c["states"], 9, "{format}: {c}");
     }
@@ -156,5 +157,9 @@ fn learn_from_logs_with_absurd_indices_in_any_column_fails_cleanly() {
 
 #[test]
 fn export_of_a_binary_format_to_standard_output_is_a_usage_error() {
-    fails(&["export", "delivery-grid", "--format", "npz"], 2, "the npz format is binary: give --out FILE");
+    fails(
+        &["export", "delivery-grid", "--format", "npz", "--drop", "names"],
+        2,
+        "the npz format is binary: give --out FILE",
+    );
 }

@@ -34,8 +34,8 @@ pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Observe, Reset, 
 pub use error::{EnvError, ModelError};
 pub use gridworld::{Cell, CellKind, GridWorld, HazardMode};
 pub use mdp::{
-    Direction, GridLayout, Mdp, MdpBuilder, Outcome, OutcomeColumns, OutcomeSpec, RewardTiming, MAX_STATES,
-    PROBABILITY_TOLERANCE,
+    Direction, GridLayout, Mdp, MdpBuilder, MdpParts, Outcome, OutcomeColumns, OutcomeSpec, ResetRun, RewardTiming,
+    MAX_STATES, PROBABILITY_TOLERANCE,
 };
 pub use names::Names;
 pub use observer::{Also, EpisodeStats, Event, Experience, Observer};

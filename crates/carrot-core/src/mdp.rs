@@ -61,6 +61,9 @@ use crate::error::ModelError;
 use crate::limits::max_pairs;
 use crate::names::Names;
 
+mod parts;
+pub use parts::{MdpParts, ResetRun};
+
 /// Tolerance on `|sum of probabilities - 1|` for each (state, action) pair.
 pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
 

@@ -219,8 +219,11 @@ mod tests {
     use super::*;
 
     /// The archive's bytes, as the registry writes them.
+    /// The archive of `m`; its rewards per outcome, which npz cannot say, dropped (the
+    /// archive keeps their expectations per pair).
     fn to_bytes(m: &Mdp, file: &str) -> Result<Vec<u8>, FormatError> {
-        crate::registry::to_bytes(m, crate::registry::by_name("npz").unwrap(), file)
+        let drop = [crate::registry::Field::OutcomeRewards];
+        crate::registry::to_bytes_dropping(m, crate::registry::by_name("npz").unwrap(), file, &drop)
     }
 
     #[test]

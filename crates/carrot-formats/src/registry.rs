@@ -46,8 +46,10 @@ fn put(out: &mut dyn std::io::Write, file: &str, bytes: &[u8]) -> Result<(), For
     out.write_all(bytes).map_err(|e| FormatError::io(file, &e))
 }
 
-/// What a format can express. What it cannot is dropped on writing (or
-/// refused, where the writer says so) and takes a default on reading.
+/// What a format can express. What it cannot takes a default on reading;
+/// on writing, a model that has it is refused ([`check_fields`]) unless the
+/// caller chose to drop it. Reset states are the exception: a format
+/// without them gets the outcomes they expand into, the same dynamics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Expresses {
     /// Terminal states.
@@ -69,6 +71,13 @@ pub struct Expresses {
     pub time_limit: bool,
     /// Reset states.
     pub reset_states: bool,
+    /// A reward convention other than the default (rewards paid for being
+    /// in a state, [`carrot_core::RewardTiming::ForBeingIn`]).
+    pub reward_convention: bool,
+    /// Rewards per state entered (so outcomes of one pair may pay
+    /// differently when they enter different states); the writer refuses
+    /// rewards per outcome that are not of this form.
+    pub entry_rewards: bool,
 }
 
 /// Bytes of working memory per transition and per (state, action) pair
@@ -156,6 +165,8 @@ pub static FORMATS: &[Format] = &[
             discount: true,
             time_limit: false,
             reset_states: false,
+            reward_convention: false,
+            entry_rewards: false,
         },
         write_cost: TEXT_COST,
         max_transitions: None,
@@ -178,6 +189,8 @@ pub static FORMATS: &[Format] = &[
             discount: true,
             time_limit: false,
             reset_states: false,
+            reward_convention: false,
+            entry_rewards: false,
         },
         // the model, the arrays copied, the archive built in memory
         write_cost: WriteCost { per_transition: 12 + 13 + 13, per_pair: 16 + 16 + 16 },
@@ -205,6 +218,8 @@ pub static FORMATS: &[Format] = &[
             discount: false,
             time_limit: false,
             reset_states: false,
+            reward_convention: false,
+            entry_rewards: false,
         },
         write_cost: TEXT_COST,
         max_transitions: None,
@@ -230,6 +245,8 @@ pub static FORMATS: &[Format] = &[
             discount: true,
             time_limit: true,
             reset_states: true,
+            reward_convention: true,
+            entry_rewards: true,
         },
         write_cost: TEXT_COST,
         max_transitions: None,
@@ -252,6 +269,8 @@ pub static FORMATS: &[Format] = &[
             discount: true,
             time_limit: true,
             reset_states: true,
+            reward_convention: false,
+            entry_rewards: false,
         },
         write_cost: TEXT_COST,
         max_transitions: None,
@@ -274,6 +293,8 @@ pub static FORMATS: &[Format] = &[
             discount: true,
             time_limit: true,
             reset_states: true,
+            reward_convention: true,
+            entry_rewards: true,
         },
         write_cost: TEXT_COST,
         max_transitions: None,
@@ -329,10 +350,150 @@ pub fn writer_for(path: &Path) -> Result<&'static Format, FormatError> {
     })
 }
 
-/// The bytes of `mdp` in `format`; `file` names it in errors.
+/// A field of a model that some formats cannot say: what [`check_fields`]
+/// refuses to drop silently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Field {
+    /// A discount other than 1 (what a format without one reads back).
+    Discount,
+    /// State or action names other than their indices.
+    Names,
+    /// Percepts.
+    Percepts,
+    /// Output texts of transitions.
+    Texts,
+    /// A time limit.
+    TimeLimit,
+    /// Rewards paid for being in a state (Russell & Norvig's `R(s)`).
+    RewardConvention,
+    /// Outcomes of one pair that pay different rewards.
+    OutcomeRewards,
+}
+
+impl Field {
+    /// Every field, in the order messages list them.
+    pub const ALL: [Field; 7] = [
+        Field::Discount,
+        Field::Names,
+        Field::Percepts,
+        Field::Texts,
+        Field::TimeLimit,
+        Field::RewardConvention,
+        Field::OutcomeRewards,
+    ];
+
+    /// The name used in messages and in `--drop` (`time-limit`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Field::Discount => "discount",
+            Field::Names => "names",
+            Field::Percepts => "percepts",
+            Field::Texts => "texts",
+            Field::TimeLimit => "time-limit",
+            Field::RewardConvention => "reward-convention",
+            Field::OutcomeRewards => "outcome-rewards",
+        }
+    }
+
+    /// The field called `name` (`_` may stand for `-`).
+    pub fn from_name(name: &str) -> Option<Field> {
+        let name = name.replace('_', "-");
+        Field::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// What the field is, for messages.
+    fn describe(self, mdp: &Mdp) -> String {
+        match self {
+            Field::Discount => format!("discount {}", mdp.discount()),
+            Field::Names => "state and action names".to_string(),
+            Field::Percepts => "percepts".to_string(),
+            Field::Texts => "output texts".to_string(),
+            Field::TimeLimit => format!("time limit {}", mdp.max_steps().unwrap_or(0)),
+            Field::RewardConvention => format!("reward convention {}", mdp.reward_timing().name()),
+            Field::OutcomeRewards => "rewards per outcome".to_string(),
+        }
+    }
+
+    /// Whether `mdp` has the field (a value the format's default would not give back).
+    pub fn held_by(self, mdp: &Mdp) -> bool {
+        let indexed = |names: &[String]| names.iter().enumerate().all(|(i, n)| n.parse::<usize>() == Ok(i));
+        match self {
+            Field::Discount => mdp.discount() != 1.0,
+            Field::Names => !indexed(mdp.state_names()) || !indexed(mdp.action_names()),
+            Field::Percepts => mdp.num_percepts().is_some(),
+            Field::Texts => mdp.has_texts(),
+            Field::TimeLimit => mdp.max_steps().is_some(),
+            Field::RewardConvention => mdp.reward_timing() != carrot_core::RewardTiming::OnEntering,
+            Field::OutcomeRewards => (0..mdp.num_states() * mdp.num_actions()).any(|sa| {
+                let (s, a) = (sa / mdp.num_actions(), sa % mdp.num_actions());
+                let r = mdp.range(s, a);
+                r.clone().any(|k| mdp.reward(sa, k) != mdp.reward(sa, r.start))
+            }),
+        }
+    }
+
+    /// Whether a format that expresses `e` can say the field.
+    pub fn expressed_by(self, e: &Expresses) -> bool {
+        match self {
+            Field::Discount => e.discount,
+            Field::Names => e.names,
+            Field::Percepts => e.percepts,
+            Field::Texts => e.texts,
+            Field::TimeLimit => e.time_limit,
+            Field::RewardConvention => e.reward_convention,
+            // a format of rewards per state entered writes those, and its writer refuses the rest
+            Field::OutcomeRewards => e.outcome_rewards || e.entry_rewards,
+        }
+    }
+}
+
+/// The fields `mdp` has that `format` cannot say.
+pub fn unexpressed(mdp: &Mdp, format: &Format) -> Vec<Field> {
+    Field::ALL.into_iter().filter(|f| !f.expressed_by(&format.expresses) && f.held_by(mdp)).collect()
+}
+
+/// Refuses to write `mdp` in `format` when the model has a field the format
+/// cannot say and `drop` does not name it: the error names each field and
+/// the writable formats that can say them all. Every writer goes through
+/// this one check ([`to_bytes`], [`write_model_as`]), so no writer drops a
+/// field without being told to.
+pub fn check_fields(mdp: &Mdp, format: &Format, file: &str, drop: &[Field]) -> Result<(), FormatError> {
+    let lost: Vec<Field> = unexpressed(mdp, format).into_iter().filter(|f| !drop.contains(f)).collect();
+    if lost.is_empty() {
+        return Ok(());
+    }
+    let can: Vec<&str> = FORMATS
+        .iter()
+        .filter(|f| f.write.is_some() && lost.iter().all(|l| l.expressed_by(&f.expresses)))
+        .map(|f| f.name)
+        .collect();
+    let what: Vec<String> = lost.iter().map(|f| f.describe(mdp)).collect();
+    let names: Vec<&str> = lost.iter().map(|f| f.name()).collect();
+    Err(FormatError::unsupported(
+        file,
+        format!(
+            "the {} format cannot say the model's {}; write {} instead, or drop {} explicitly ({})",
+            format.name,
+            what.join(", "),
+            if can.is_empty() { "no format".to_string() } else { can.join(" or ") },
+            if lost.len() == 1 { "it" } else { "them" },
+            names.join(",")
+        ),
+    ))
+}
+
+/// The bytes of `mdp` in `format`; `file` names it in errors. A field the
+/// format cannot say is refused ([`check_fields`]).
 pub fn to_bytes(mdp: &Mdp, format: &Format, file: &str) -> Result<Vec<u8>, FormatError> {
+    to_bytes_dropping(mdp, format, file, &[])
+}
+
+/// [`to_bytes`], leaving out the fields in `drop` where the format cannot say them.
+pub fn to_bytes_dropping(mdp: &Mdp, format: &Format, file: &str, drop: &[Field]) -> Result<Vec<u8>, FormatError> {
+    let write = writer_of(format, file)?;
+    check_fields(mdp, format, file, drop)?;
     let mut bytes = Vec::new();
-    writer_of(format, file)?(mdp, &mut bytes, file)?;
+    write(mdp, &mut bytes, file)?;
     Ok(bytes)
 }
 
@@ -348,10 +509,18 @@ pub fn write_model(mdp: &Mdp, path: &Path) -> Result<(), FormatError> {
 }
 
 /// Writes `mdp` to `path` atomically in `format`, as the format writes it:
-/// the npz archive goes out in chunks, so no copy of the model is held.
+/// the npz archive goes out in chunks, so no copy of the model is held. A
+/// field the format cannot say is refused before the file is created
+/// ([`check_fields`]).
 pub fn write_model_as(mdp: &Mdp, format: &Format, path: &Path) -> Result<(), FormatError> {
+    write_model_dropping(mdp, format, path, &[])
+}
+
+/// [`write_model_as`], leaving out the fields in `drop` where the format cannot say them.
+pub fn write_model_dropping(mdp: &Mdp, format: &Format, path: &Path, drop: &[Field]) -> Result<(), FormatError> {
     let name = path.display().to_string();
     let write = writer_of(format, &name)?;
+    check_fields(mdp, format, &name, drop)?;
     let mut file = crate::atomic::AtomicFile::create(path)?;
     write(mdp, &mut file, &name)?;
     file.commit()
@@ -449,12 +618,91 @@ mod tests {
         let m = carrot_envs_free_model();
         for f in FORMATS.iter().filter(|f| f.write.is_some()) {
             let file = format!("m.{}", f.extensions[0]);
-            let bytes = to_bytes(&m, f, &file).unwrap();
+            let bytes = to_bytes_dropping(&m, f, &file, &unexpressed(&m, f)).unwrap();
             let back = parse_bytes(&bytes, &file, f, &ReadOptions::default()).unwrap();
             assert_eq!((back.num_states(), back.num_actions()), (m.num_states(), m.num_actions()), "{}", f.name);
             assert_eq!(detect(Path::new(&file), &bytes), Some(f));
             assert_eq!(back.expected_rewards(), m.expected_rewards(), "{}", f.name);
         }
+    }
+
+    /// A model that has `field` and nothing else a format might not say.
+    fn model_with(field: Field) -> Mdp {
+        let mut b = carrot_core::MdpBuilder::new(2, 2);
+        let text = |o: carrot_core::OutcomeSpec| if field == Field::Texts { o.text("hello") } else { o };
+        let percept = |o: carrot_core::OutcomeSpec| if field == Field::Percepts { o.percept(0) } else { o };
+        let r = 1.0;
+        b.outcome(0, 0, percept(text(carrot_core::OutcomeSpec::new(1, 1.0, 0.0))));
+        if field == Field::OutcomeRewards {
+            b.outcome(0, 1, carrot_core::OutcomeSpec::new(0, 0.5, 0.0));
+            b.outcome(0, 1, carrot_core::OutcomeSpec::new(1, 0.5, r));
+        } else {
+            b.outcome(0, 1, percept(carrot_core::OutcomeSpec::new(0, 1.0, 0.0)));
+        }
+        b.terminal(1).start(vec![(0, 1.0)]);
+        if field == Field::Percepts {
+            b.percept_names(vec!["p".into()]);
+        }
+        match field {
+            Field::Discount => {
+                b.discount(0.5);
+            }
+            Field::Names => {
+                b.state_names(vec!["a".into(), "b".into()]);
+            }
+            Field::TimeLimit => {
+                b.max_steps(Some(7));
+            }
+            Field::RewardConvention => {
+                b.state_rewards(vec![0.0, 1.0]).reward_timing(carrot_core::RewardTiming::ForBeingIn);
+            }
+            _ => {}
+        }
+        if field != Field::Discount {
+            b.discount(1.0);
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn every_writer_writes_every_field_the_model_has_or_refuses_naming_it() {
+        for field in Field::ALL {
+            let m = model_with(field);
+            assert_eq!(Field::ALL.iter().filter(|f| f.held_by(&m)).collect::<Vec<_>>(), [&field], "{field:?}");
+            for f in FORMATS.iter().filter(|f| f.write.is_some()) {
+                let file = format!("m.{}", f.extensions[0]);
+                match to_bytes(&m, f, &file) {
+                    Ok(bytes) => {
+                        assert!(field.expressed_by(&f.expresses), "{} wrote a model with {field:?}", f.name);
+                        let back = parse_bytes(&bytes, &file, f, &ReadOptions::default()).unwrap();
+                        assert!(field.held_by(&back), "{} lost {field:?}", f.name);
+                    }
+                    Err(e) => {
+                        let text = e.to_string();
+                        // a format that can say the field may still refuse the model for another reason
+                        // (the course format and a reward per outcome); one that cannot names the field
+                        if !field.expressed_by(&f.expresses) {
+                            assert!(text.contains(field.name()), "{}: {text}", f.name);
+                            assert!(text.contains("toml"), "{}: {text}", f.name);
+                            let dropped = to_bytes_dropping(&m, f, &file, &[field]).unwrap();
+                            let back = parse_bytes(&dropped, &file, f, &ReadOptions::default()).unwrap();
+                            assert!(!field.held_by(&back), "{}", f.name);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_refusal_leaves_no_file() {
+        let dir = std::env::temp_dir().join(format!("carrot-refusal-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.json");
+        let e = write_model(&model_with(Field::Discount), &path).unwrap_err();
+        assert!(e.to_string().contains("discount 0.5"), "{e}");
+        assert!(!path.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     fn carrot_envs_free_model() -> Mdp {

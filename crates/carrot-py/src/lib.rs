@@ -31,6 +31,7 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(make, m)?)?;
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(formats, m)?)?;
+    m.add_function(wrap_pyfunction!(_check_size, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
     m.add("METHODS", solve::method_names())?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
@@ -74,4 +75,14 @@ fn builtins() -> Vec<(&'static str, &'static str, &'static str)> {
 #[pyfunction]
 fn formats() -> Vec<(&'static str, Vec<&'static str>, &'static str, bool)> {
     carrot_formats::FORMATS.iter().map(|f| (f.name, f.extensions.to_vec(), f.summary, f.write.is_some())).collect()
+}
+
+/// Whether a model of `states` x `actions` fits carrot's caps
+/// (`carrot_core::mdp::check_size`: at most `MAX_STATES` states and
+/// `CARROT_MAX_MODEL_PAIRS` pairs): `carrot.ModelError` if not. The Python
+/// layer asks before it stages any array for the model.
+#[pyfunction]
+fn _check_size(states: usize, actions: usize) -> error::Result<()> {
+    carrot_core::mdp::check_size(states, actions)?;
+    Ok(())
 }

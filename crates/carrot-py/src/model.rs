@@ -285,35 +285,41 @@ impl PyMdp {
     /// ``format`` (a name from ``carrot.formats()``): the bytes ``carrot
     /// export MODEL --format FORMAT`` writes. The file is written
     /// atomically: a failed write leaves nothing behind. A format that
-    /// cannot hold the model (the course format and per-outcome rewards,
-    /// say) raises ``carrot.FormatError`` and writes nothing.
+    /// cannot say a field the model has (its discount, state and action
+    /// names, percepts, output texts, time limit, reward convention or
+    /// rewards per outcome) raises ``carrot.FormatError`` naming the field
+    /// and the formats that can, and writes nothing; ``drop=["names",
+    /// "time-limit"]`` writes the model without those fields (``carrot
+    /// export --drop``).
     ///
-    ///     model.save("lake.toml")                 # TOML, by extension
-    ///     model.save("lake.json", "gym-json")     # Gymnasium's P[s][a] shape
-    ///     model.save("lake.npz")                  # CSR arrays for numpy and scipy
-    #[pyo3(signature = (path, format=None))]
-    fn save(&self, py: Python<'_>, path: std::path::PathBuf, format: Option<String>) -> Result<()> {
+    ///     model.save("lake.toml")                 # TOML, by extension: every field
+    ///     model.save("lake.json", "gym-json", drop=["names", "time-limit"])   # Gymnasium's P[s][a]
+    ///     model.save("lake.npz", drop=["names", "time-limit"])                # CSR arrays for numpy and scipy
+    #[pyo3(signature = (path, format=None, drop=Vec::new()))]
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf, format: Option<String>, drop: Vec<String>) -> Result<()> {
         let m = Arc::clone(&self.mdp);
+        let drop = fields(&drop)?;
         py.detach(move || -> Result<()> {
-            match format {
-                None => carrot_formats::registry::write_model(&m, &path)?,
-                Some(f) => {
-                    let format = carrot_formats::registry::by_name(&f).ok_or_else(|| {
-                        Error::Argument(format!("unknown format '{f}': expected one of {}", writable().join(", ")))
-                    })?;
-                    carrot_formats::registry::write_model_as(&m, format, &path)?;
-                }
-            }
+            let format = match format {
+                None => carrot_formats::registry::writer_for(&path)?,
+                Some(f) => format_named(&f)?,
+            };
+            carrot_formats::registry::write_model_dropping(&m, format, &path, &drop)?;
             Ok(())
         })
     }
 
-    /// The model's bytes in ``format`` (a name from ``carrot.formats()``).
-    fn to_bytes<'py>(&self, py: Python<'py>, format: &str) -> Result<Bound<'py, pyo3::types::PyBytes>> {
-        let f = carrot_formats::registry::by_name(format).ok_or_else(|| {
-            Error::Argument(format!("unknown format '{format}': expected one of {}", writable().join(", ")))
-        })?;
-        let bytes = carrot_formats::registry::to_bytes(&self.mdp, f, self.mdp.name())?;
+    /// The model's bytes in ``format`` (a name from ``carrot.formats()``);
+    /// ``drop`` as for ``save``.
+    #[pyo3(signature = (format, drop=Vec::new()))]
+    fn to_bytes<'py>(
+        &self,
+        py: Python<'py>,
+        format: &str,
+        drop: Vec<String>,
+    ) -> Result<Bound<'py, pyo3::types::PyBytes>> {
+        let f = format_named(format)?;
+        let bytes = carrot_formats::registry::to_bytes_dropping(&self.mdp, f, self.mdp.name(), &fields(&drop)?)?;
         Ok(pyo3::types::PyBytes::new(py, &bytes))
     }
 
@@ -333,6 +339,51 @@ impl PyMdp {
     fn __eq__(&self, other: &PyMdp) -> bool {
         self.mdp == other.mdp
     }
+
+    /// Pickling (and so ``copy``, ``copy.deepcopy``, ``multiprocessing``
+    /// and Ray): the model's stored arrays and names, rebuilt unchanged by
+    /// ``Mdp._from_pickle``, so the copy equals the model bit for bit.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (PickleState,))> {
+        Ok((slf.get_type().getattr("_from_pickle")?, (PickleState::of(slf.get()),)))
+    }
+
+    /// The model a pickled state holds (see ``__reduce__``); every length
+    /// and index is checked before the model is built.
+    #[staticmethod]
+    fn _from_pickle(py: Python<'_>, state: PickleState) -> Result<PyMdp> {
+        py.detach(move || state.model())
+    }
+
+    /// A model is immutable: its copy is itself.
+    fn __copy__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
+        slf
+    }
+
+    /// A model is immutable: its deep copy is itself (as for a tuple of numbers).
+    fn __deepcopy__<'py>(slf: Bound<'py, Self>, _memo: Bound<'py, PyAny>) -> Bound<'py, Self> {
+        slf
+    }
+}
+
+/// The writable format called `name`.
+fn format_named(name: &str) -> Result<&'static carrot_formats::registry::Format> {
+    carrot_formats::registry::by_name(name)
+        .filter(|f| f.write.is_some())
+        .ok_or_else(|| Error::Argument(format!("unknown format '{name}': expected one of {}", writable().join(", "))))
+}
+
+/// The fields `drop=` names.
+fn fields(names: &[String]) -> Result<Vec<carrot_formats::registry::Field>> {
+    use carrot_formats::registry::Field;
+    names
+        .iter()
+        .map(|n| {
+            Field::from_name(n).ok_or_else(|| {
+                let known: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
+                Error::Argument(format!("drop: unknown field '{n}': expected one of {}", known.join(", ")))
+            })
+        })
+        .collect()
 }
 
 /// The formats a model can be written in.
@@ -382,4 +433,188 @@ fn build_with_outcome_rewards(
     }
     b.start(start.into_iter().map(|(s, p)| (s as usize, p)).collect());
     Ok(b.build()?)
+}
+
+/// The version of the pickled form, first in the state tuple.
+const PICKLE_VERSION: u32 = 1;
+
+/// Little-endian bytes of a slice of plain numbers.
+fn le_bytes<T: Copy, const N: usize>(v: &[T], f: fn(T) -> [u8; N]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(v.len() * N);
+    for &x in v {
+        out.extend_from_slice(&f(x));
+    }
+    out
+}
+
+/// The numbers `bytes` holds, `N` bytes each; `what` names them in errors.
+fn from_le<T, const N: usize>(what: &str, bytes: &[u8], f: fn([u8; N]) -> T) -> Result<Vec<T>> {
+    if !bytes.len().is_multiple_of(N) {
+        return Err(Error::Argument(format!("pickled model: {what} has {} bytes, not a multiple of {N}", bytes.len())));
+    }
+    Ok(bytes.chunks_exact(N).map(|c| f(c.try_into().unwrap_or([0; N]))).collect())
+}
+
+fn direction_name(d: carrot_core::Direction) -> &'static str {
+    match d {
+        carrot_core::Direction::Up => "up",
+        carrot_core::Direction::Down => "down",
+        carrot_core::Direction::Left => "left",
+        carrot_core::Direction::Right => "right",
+    }
+}
+
+fn direction_of(name: &str) -> Result<carrot_core::Direction> {
+    use carrot_core::Direction::*;
+    [Up, Down, Left, Right]
+        .into_iter()
+        .find(|&d| direction_name(d) == name)
+        .ok_or_else(|| Error::Argument(format!("pickled model: unknown direction {name:?}")))
+}
+
+/// The layout of a grid as plain values: rows, cols, the cells as text,
+/// each cell's state (-1 for a wall), each action's direction.
+type LayoutState = (usize, usize, String, Vec<i64>, Vec<Option<String>>);
+
+/// A reset run as plain values (`carrot_core::ResetRun`).
+type RunState = (u64, u32, u32, f64, bool);
+
+/// The pickled state of a model: every stored field of `carrot_core::MdpParts`,
+/// numbers as little-endian bytes, names as lists of strings.
+#[derive(FromPyObject, IntoPyObject)]
+#[pyo3(from_item_all)]
+struct PickleState {
+    version: u32,
+    spec: String,
+    name: String,
+    shape: (usize, usize),
+    names: (Vec<String>, Vec<String>, Vec<String>),
+    offsets: Vec<u8>,
+    next: Vec<u8>,
+    prob: Vec<u8>,
+    pair_reward: Vec<u8>,
+    outcome_reward: Option<Vec<u8>>,
+    percept: Option<Vec<u8>>,
+    text: Option<Vec<u8>>,
+    texts: Vec<String>,
+    /// One byte per state, 1 for terminal.
+    terminal: Vec<u8>,
+    start: (Vec<u8>, Vec<u8>),
+    discount: f64,
+    max_steps: Option<u32>,
+    state_reward: Option<Vec<u8>>,
+    layout: Option<LayoutState>,
+    reset: Vec<u8>,
+    reset_runs: Vec<RunState>,
+    reward_timing: String,
+}
+
+impl PickleState {
+    fn of(m: &PyMdp) -> PickleState {
+        let p = m.mdp.to_parts();
+        let f64s = |v: &[f64]| le_bytes(v, f64::to_le_bytes);
+        let u32s = |v: &[u32]| le_bytes(v, u32::to_le_bytes);
+        let (start_states, start_probs): (Vec<u32>, Vec<f64>) = p.start.iter().copied().unzip();
+        PickleState {
+            version: PICKLE_VERSION,
+            spec: m.spec.clone(),
+            name: p.name,
+            shape: (p.num_states, p.num_actions),
+            names: (p.state_names.to_vec(), p.action_names.to_vec(), p.percept_names.to_vec()),
+            offsets: le_bytes(&p.offsets, u64::to_le_bytes),
+            next: u32s(&p.next),
+            prob: f64s(&p.prob),
+            pair_reward: f64s(&p.pair_reward),
+            outcome_reward: p.outcome_reward.as_deref().map(f64s),
+            percept: p.percept.as_deref().map(u32s),
+            text: p.text.as_deref().map(u32s),
+            texts: p.texts,
+            terminal: p.terminal.iter().map(|&t| u8::from(t)).collect(),
+            start: (u32s(&start_states), f64s(&start_probs)),
+            discount: p.discount,
+            max_steps: p.max_steps,
+            state_reward: p.state_reward.as_deref().map(f64s),
+            layout: p.layout.map(|l| {
+                (
+                    l.rows,
+                    l.cols,
+                    l.cells.iter().collect(),
+                    l.cell_state.iter().map(|c| c.map_or(-1, i64::from)).collect(),
+                    l.action_dirs.iter().map(|d| d.map(|d| direction_name(d).to_string())).collect(),
+                )
+            }),
+            reset: u32s(&p.reset),
+            reset_runs: p.reset_runs.iter().map(|r| (r.first, r.len, r.reset, r.prob, r.terminates)).collect(),
+            reward_timing: p.reward_timing.name().to_string(),
+        }
+    }
+
+    fn model(self) -> Result<PyMdp> {
+        if self.version != PICKLE_VERSION {
+            return Err(Error::Argument(format!(
+                "pickled model of version {}: this carrot reads version {PICKLE_VERSION}",
+                self.version
+            )));
+        }
+        let f64s = |what: &str, b: &[u8]| from_le(what, b, f64::from_le_bytes);
+        let u32s = |what: &str, b: &[u8]| from_le(what, b, u32::from_le_bytes);
+        let opt = |what: &str, b: Option<Vec<u8>>| b.map(|b| f64s(what, &b)).transpose();
+        let start_states = u32s("start states", &self.start.0)?;
+        let start_probs = f64s("start probabilities", &self.start.1)?;
+        if start_states.len() != start_probs.len() {
+            return Err(Error::Argument("pickled model: start states and probabilities differ in number".into()));
+        }
+        let layout = match self.layout {
+            None => None,
+            Some((rows, cols, cells, cell_state, dirs)) => Some(carrot_core::GridLayout {
+                rows,
+                cols,
+                cells: cells.chars().collect(),
+                cell_state: cell_state
+                    .iter()
+                    .map(|&c| if c < 0 { Ok(None) } else { u32::try_from(c).map(Some) })
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| Error::Argument("pickled model: a grid cell's state is out of range".into()))?,
+                action_dirs: dirs.iter().map(|d| d.as_deref().map(direction_of).transpose()).collect::<Result<_>>()?,
+            }),
+        };
+        let parts = carrot_core::MdpParts {
+            name: self.name,
+            num_states: self.shape.0,
+            num_actions: self.shape.1,
+            state_names: Arc::new(self.names.0),
+            action_names: Arc::new(self.names.1),
+            percept_names: Arc::new(self.names.2),
+            offsets: from_le("offsets", &self.offsets, u64::from_le_bytes)?,
+            next: u32s("next states", &self.next)?,
+            prob: f64s("probabilities", &self.prob)?,
+            pair_reward: f64s("pair rewards", &self.pair_reward)?,
+            outcome_reward: opt("outcome rewards", self.outcome_reward)?,
+            percept: self.percept.map(|b| u32s("percepts", &b)).transpose()?,
+            text: self.text.map(|b| u32s("texts", &b)).transpose()?,
+            texts: self.texts,
+            terminal: self.terminal.iter().map(|&t| t != 0).collect(),
+            start: start_states.into_iter().zip(start_probs).collect(),
+            discount: self.discount,
+            max_steps: self.max_steps,
+            state_reward: opt("state rewards", self.state_reward)?,
+            layout,
+            reset: u32s("reset states", &self.reset)?,
+            reset_runs: self
+                .reset_runs
+                .into_iter()
+                .map(|(first, len, reset, prob, terminates)| carrot_core::ResetRun {
+                    first,
+                    len,
+                    reset,
+                    prob,
+                    terminates,
+                })
+                .collect(),
+            reward_timing: carrot_core::RewardTiming::from_name(&self.reward_timing).ok_or_else(|| {
+                Error::Argument(format!("pickled model: unknown reward convention {:?}", self.reward_timing))
+            })?,
+        };
+        Ok(PyMdp::new(Mdp::from_parts(parts)?, self.spec))
+    }
 }
