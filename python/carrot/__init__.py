@@ -45,6 +45,7 @@ __all__ = [
     "solve",
     "learn",
     "evaluate",
+    "evaluate_policy",
     "Learned",
     "experiments",
     "builtins",
@@ -170,7 +171,10 @@ def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=Non
       ``start_value`` (V under the start distribution), and
       ``method_chosen``: why ``"auto"`` chose the span rule, else None.
     * with a horizon, ``timed_policy`` (H x S): the action to take after t
-      steps; ``V``, ``Q`` and ``policy`` are then those of t = 0.
+      steps; ``V``, ``Q`` and ``policy`` are then those of t = 0; and
+      pymdptoolbox's ``FiniteHorizon`` shapes: ``V_table`` (S x (H + 1),
+      column t the optimal values with t steps taken, the last all 0) and
+      ``policy_table`` (S x H, column t the action to take after t steps).
 
     Example::
 
@@ -247,9 +251,11 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
 
     * ``algorithm``: ``q-learning`` (the default), ``sarsa``,
       ``expected-sarsa``, ``double-q``, ``nstep-sarsa``, ``tree-backup``,
-      ``sarsa-lambda``, ``q-lambda``, ``mc``, ``dyna-q``
-      (``carrot.ALGORITHMS`` has each one's summary).
-    * ``episodes``: how many [default: the environment's recipe, as the CLI].
+      ``sarsa-lambda``, ``q-lambda``, ``mc``, ``dyna-q``, ``tile-q``,
+      ``tile-sarsa`` (``carrot.ALGORITHMS`` has each one's summary).
+    * ``episodes``: how many, exactly [default: the environment's recipe,
+      as the CLI, followed on a model with terminal states by the covering
+      pass (``cover_visits``)]; 0 learns nothing (the initial table).
     * ``seed``: every random draw flows from it; the same seed gives the same
       table, bit for bit, as ``carrot learn ENV --seed SEED``.
     * ``seeds``: a list of seeds, run in parallel; then a list of results,
@@ -257,17 +263,20 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
 
     Every other option is a flag of ``carrot learn``, with ``_`` for ``-``,
     and the same default (the environment's recipe, else the learner's):
-    ``alpha`` (a number or a schedule: ``0.1``, ``"visits:1"``,
-    ``"exp:0.5:0.999:0.01"``), ``gamma``, ``epsilon`` (ε₀ or a schedule such as
-    ``"const:0.1"``), ``epsilon_min``, ``epsilon_decay``, ``decay_per``
+    ``alpha`` (a number, a constant in [0, 1], or a schedule: ``0.1``,
+    ``"visits:1"``, ``"exp:0.5:0.999:0.01"``), ``gamma``, ``epsilon`` (a
+    number is a constant ε; a schedule such as ``"exp:1:0.99:0.01"``, the
+    textbook decay; with ``epsilon_decay`` or ``epsilon_min``, a number is
+    that decay's ε₀), ``epsilon_min``, ``epsilon_decay``, ``decay_per``
     (``"episode"`` or ``"step"``), ``exploration`` (``"epsilon-greedy"``,
-    ``"softmax"``, ``"ucb"``), ``temperature``, ``ucb_c``, ``initial_q``,
+    ``"softmax"``, ``"ucb"``), ``temperature`` (a number is a constant),
+    ``ucb_c``, ``initial_q``,
     ``n``, ``lambda_`` (or ``**{"lambda": 0.9}``), ``traces``,
     ``planning_steps``, ``visits``, ``steps`` (a step budget instead of
     episodes), ``time_limit`` (0: none), ``start`` (``"model"``,
     ``"uniform"``, ``"exploring"``), ``cover_visits`` (with the default
-    start on a model with terminal states, go on from exploring starts
-    until every reachable pair was tried this often; 30, 0 never),
+    start and budget on a model with terminal states, go on from exploring
+    starts until every reachable pair was tried this often; 30, 0 never),
     ``observe``, ``first_actions``, ``rng``
     (``"numpy"``: Gymnasium's stream), ``metrics_every`` (the greedy
     policy's exact value every K episodes), ``eval_episodes``, ``no_grade``.
@@ -307,8 +316,9 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
         spec = getattr(target, "spec", None)
         name = spec.id if spec is not None else type(target.unwrapped).__name__
         limit = spec.max_episode_steps if spec is not None else None
+        model = _gym.model_of(target)
         raws = [
-            _carrot._learn_env(target, name, states, actions, limit, json.dumps(opts), s) for s in seed_list
+            _carrot._learn_env(target, name, states, actions, limit, json.dumps(opts), s, model) for s in seed_list
         ]
     results = [Learned(r) for r in raws]
     return results if many else results[0]
@@ -343,6 +353,51 @@ def evaluate(model, q, episodes=None, seed=0):
     if episodes is None:
         episodes = _carrot.EVAL_EPISODES
     return json.loads(_carrot._evaluate(model, q, int(episodes), int(seed)))
+
+
+def evaluate_policy(model, policy, horizon="limit", discount=None):
+    """The exact value of a policy from every state (``carrot evaluate-policy``), no sampling.
+
+    * ``model``: a ``carrot.Mdp``, or anything ``carrot.make`` takes.
+    * ``policy``: one of
+      - S integers: the action in each state (deterministic; e.g.
+        ``carrot.solve(m)["policy"]``, pymdptoolbox's ``policy``);
+      - an S x A array of floats: the probability of each action in each
+        state (stochastic; each row sums to 1, e.g. the uniform random
+        policy ``np.full((S, A), 1 / A)``);
+      - an H x S array of integers: the action after t steps (time-dependent;
+        ``carrot.solve(m, horizon=H)["timed_policy"]``), which needs a horizon.
+    * ``horizon``: ``"limit"`` (the default, as the CLI: the model's time
+      limit, none if it has none), a number of steps, or None (infinite).
+    * ``discount``: γ, instead of the model's.
+
+    Returns a dict: ``V`` (S values, in the model's reward convention, as
+    ``carrot solve`` reports them), ``start_value``, ``horizon``,
+    ``discount``, ``policy`` (its kind) and ``reward_paid``.
+
+    Example (pymdptoolbox's forest; its ``mdp.PolicyIteration`` gives V = 26.244, 29.484, 33.484)::
+
+        >>> import mdptoolbox.example
+        >>> m = carrot.Mdp.from_arrays(*mdptoolbox.example.forest(), 0.9)
+        >>> [round(v, 3) for v in carrot.evaluate_policy(m, [0, 0, 0])["V"]]
+        [26.244, 29.484, 33.484]
+    """
+    import numpy as np
+
+    if not isinstance(model, Mdp):
+        model = make(model)
+    h = _horizon(model, horizon)
+    p = np.asarray(policy)
+    if p.ndim == 1 and (np.issubdtype(p.dtype, np.integer) or p.size == 0):
+        return _carrot._evaluate_policy(model, h, discount, actions=np.ascontiguousarray(p, dtype=np.int64))
+    if p.ndim == 2 and np.issubdtype(p.dtype, np.floating):
+        return _carrot._evaluate_policy(model, h, discount, probabilities=np.ascontiguousarray(p, dtype=np.float64))
+    if p.ndim == 2 and np.issubdtype(p.dtype, np.integer):
+        return _carrot._evaluate_policy(model, h, discount, timed=np.ascontiguousarray(p, dtype=np.int64))
+    raise ValueError(
+        "policy must be S integers (an action per state), an S x A array of floats (probabilities) or an "
+        "H x S array of integers (an action per step), found %s of shape %s" % (p.dtype, p.shape)
+    )
 
 
 def _register_gymnasium():

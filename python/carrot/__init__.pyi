@@ -44,7 +44,7 @@ def builtins() -> list[tuple[str, str, str]]: ...
 def formats() -> list[tuple[str, list[str], str, bool]]: ...
 def solve(
     model: ModelLike,
-    method: Literal["vi", "gs", "pi", "mpi"] = "vi",
+    method: Literal["auto", "vi", "gs", "pi", "mpi", "span"] = "auto",
     horizon: Union[int, Literal["limit", "none"], None] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
@@ -71,3 +71,9 @@ def learn(
     **options: Any,
 ) -> list[Learned]: ...
 def evaluate(model: ModelLike, q: npt.ArrayLike, episodes: Optional[int] = None, seed: int = 0) -> dict[str, Any]: ...
+def evaluate_policy(
+    model: ModelLike,
+    policy: npt.ArrayLike,
+    horizon: Union[int, Literal["limit", "none"], None] = "limit",
+    discount: Optional[float] = None,
+) -> dict[str, Any]: ...

@@ -154,12 +154,6 @@ def test_the_ray_backend_gives_the_local_bytes_and_survives_a_killed_worker(tmp_
     assert remote["summary"] == local["summary"]
 
 
-def _start_value_on_a_worker(model):
-    import carrot as c
-
-    return c.solve(model)["start_value"], model
-
-
 def test_a_model_passes_to_a_ray_task_and_back_unchanged(ray_cluster):
     import ray
 
@@ -168,7 +162,12 @@ def test_a_model_passes_to_a_ray_task_and_back_unchanged(ray_cluster):
     # a model made in this process, from arrays: only its pickled state can carry it
     P = np.array([[[0.5, 0.5], [0.8, 0.2]], [[0.0, 1.0], [0.1, 0.9]]])
     model = carrot.Mdp.from_arrays(P, np.array([[5.0, 10.0], [-1.0, 2.0]]), 0.96, name="small")
-    task = ray.remote(max_retries=0)(_start_value_on_a_worker)
+    def start_value_on_a_worker(m):  # nested: Ray sends it by value, not by this module's name
+        import carrot as c
+
+        return c.solve(m)["start_value"], m
+
+    task = ray.remote(max_retries=0)(start_value_on_a_worker)
     value, back = ray.get(task.remote(model), timeout=120)
     assert value == carrot.solve(model)["start_value"]
     assert back == model and back.spec == "small"

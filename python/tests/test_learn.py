@@ -8,6 +8,7 @@ import sys
 import time
 
 import gymnasium
+import mdptoolbox.example
 import numpy as np
 import pandas
 import pytest
@@ -171,3 +172,71 @@ def test_ctrl_c_stops_a_long_run_within_a_second(kind):
     waited = time.monotonic() - sent
     assert "KeyboardInterrupt" in err, err
     assert waited < 2.0, "stopped %.2f s after Ctrl-C (a second is the promise; 2x allowed)" % waited
+
+
+GYM_IDS = [i for i in ("FrozenLake-v1", "FrozenLake8x8-v1", "CliffWalking-v1", "CliffWalkingSlippery-v1", "Taxi-v4")
+           if i in gymnasium.registry]
+
+
+def test_every_gymnasium_id_carrot_has_is_checked():
+    # the list above is every built-in Gymnasium registers too: none left out
+    names = {b[0] for b in carrot.builtins()}
+    assert set(GYM_IDS) == {n for n in names if n in gymnasium.registry}
+
+
+@pytest.mark.parametrize("name", GYM_IDS)
+def test_gymnasiums_env_carrots_id_and_the_name_get_one_recipe_and_one_table(name):
+    # the recipe follows the model: Gymnasium's slippery lake gets the slippery recipe, not the dry one
+    kw = dict(seed=3, episodes=200)
+    by_name = carrot.learn(name, rng="numpy", **kw)  # Gymnasium's random stream, drawn as Gymnasium draws it
+    for env in (gymnasium.make(name), gymnasium.make("carrot/" + name)):
+        learned = carrot.learn(env, **kw)
+        assert np.array_equal(learned.q, by_name.q), env
+        for key in ("alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min"):
+            assert learned.summary["hyperparameters"].get(key) == by_name.summary["hyperparameters"].get(key), key
+
+
+def test_a_file_holding_a_builtin_gets_the_builtins_recipe(tmp_path):
+    path = tmp_path / "lake.toml"
+    carrot.make("FrozenLake-v1").save(str(path))
+    a = carrot.learn(str(path), episodes=50, seed=1).summary["hyperparameters"]
+    b = carrot.learn("FrozenLake-v1", episodes=50, seed=1).summary["hyperparameters"]
+    assert a["alpha"] == b["alpha"] == "visits:1:0.6"
+
+
+def test_a_bare_epsilon_is_a_constant():
+    m = carrot.learn("CliffWalking-v1", episodes=100, seed=0, epsilon=0.1).metrics
+    assert np.all(np.asarray(m["epsilon"]) == 0.1)
+    decayed = carrot.learn("CliffWalking-v1", episodes=100, seed=0, epsilon="exp:1:0.99:0.01").metrics
+    assert np.asarray(decayed["epsilon"])[-1] < 0.5
+    # with a decay, a number is the schedule's start
+    started = carrot.learn("CliffWalking-v1", episodes=100, seed=0, epsilon=0.5, epsilon_decay=0.9).metrics
+    assert np.asarray(started["epsilon"])[0] == 0.5 and np.asarray(started["epsilon"])[-1] < 0.5
+
+
+def test_an_explicit_budget_runs_exactly_that_budget():
+    learned = carrot.learn("CliffWalking-v1", episodes=500, seed=0)
+    assert len(learned.metrics["episode"]) == 500
+    assert learned.summary["stats"]["episodes"] == 500
+    assert "cover_visits" not in learned.summary["hyperparameters"]
+    # the recipe's own budget is followed by the covering pass, and says so
+    default = carrot.learn("delivery-grid", seed=0)
+    assert default.summary["hyperparameters"]["cover_visits"] == 30
+
+
+def test_alpha_zero_and_zero_episodes_work():
+    still = carrot.learn("delivery-grid", alpha=0, initial_q=0.5, episodes=30, seed=0)
+    assert np.all(still.q == 0.5)
+    nothing = carrot.learn("delivery-grid", episodes=0, initial_q=0.25, seed=0)
+    assert np.all(nothing.q == 0.25) and len(nothing.metrics["episode"]) == 0
+
+
+def test_errors_name_pythons_keywords_not_cli_flags():
+    continuing = carrot.Mdp.from_arrays(*mdptoolbox.example.forest(), 0.9)
+    with pytest.raises(ValueError, match=r"time_limit=N") as e:
+        carrot.learn(continuing, time_limit=0)
+    assert "--" not in str(e.value)
+    with pytest.raises(ValueError, match=r"^epsilon=: ") as e:
+        carrot.learn("delivery-grid", epsilon="exp:1")
+    with pytest.raises(ValueError, match=r"steps= must be at least 1"):
+        carrot.learn("delivery-grid", steps=0)

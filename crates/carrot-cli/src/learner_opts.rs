@@ -26,9 +26,10 @@ pub struct LearnerArgs {
     /// Discount gamma [default: the environment's, unless its recipe says otherwise].
     #[arg(long, visible_alias = "discount", value_name = "GAMMA", allow_negative_numbers = true)]
     pub gamma: Option<f64>,
-    /// Exploration epsilon: eps0 (a number, decayed by --epsilon-decay to --epsilon-min) or a whole
-    /// schedule (exp:1.0:0.99:0.01, linear:1:0.05:500, const:0.1, ...).
-    #[arg(long, value_name = "EPS0|SCHEDULE", allow_hyphen_values = true)]
+    /// Exploration epsilon: a number is a constant epsilon (with --epsilon-decay or --epsilon-min,
+    /// the exponential schedule's eps0); or a whole schedule (exp:1:0.99:0.01, the textbook decay;
+    /// linear:1:0.05:500, ...) [default: the recipe's decay].
+    #[arg(long, value_name = "EPS|SCHEDULE", allow_hyphen_values = true)]
     pub epsilon: Option<String>,
     /// Floor eps_min of the exponential epsilon schedule.
     #[arg(long, value_name = "EPS_MIN", allow_negative_numbers = true)]

@@ -35,9 +35,23 @@ fn a_nan_in_a_q_table_is_an_invalid_input_naming_the_entry() {
 }
 
 #[test]
-fn zero_episodes_are_usage_errors() {
-    fails(&["learn", "--episodes", "0"], 2, "at least 1");
+fn zero_steps_and_zero_evaluation_episodes_are_usage_errors() {
+    fails(&["learn", "--steps", "0"], 2, "at least 1");
     fails(&["eval", "delivery-grid", "q.csv", "--episodes", "0"], 2, "at least 1");
+}
+
+#[test]
+fn zero_episodes_learn_nothing_and_alpha_zero_changes_nothing() {
+    // a zero-episode baseline: the initial table, graded
+    let out = ok(&["learn", "delivery-grid", "--episodes", "0", "--initial-q", "0.5", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["stats"]["episodes"], 0, "{out}");
+    // alpha 0 (Figure 7.2's left edge): every update leaves Q as it was
+    let d = tempfile::tempdir().unwrap();
+    let q = d.path().join("q.csv").display().to_string();
+    ok(&["learn", "delivery-grid", "--alpha", "0", "--initial-q", "0.5", "--episodes", "20", "--out", &q]);
+    let text = std::fs::read_to_string(&q).unwrap();
+    assert!(text.lines().skip(1).all(|l| l.split(',').skip(1).all(|x| x.parse::<f64>() == Ok(0.5))), "{text}");
 }
 
 #[test]

@@ -78,12 +78,24 @@ fn json_q_tables_carry_their_provenance() {
     assert_eq!(v["seed"], 3);
     assert_eq!(v["hyperparameters"]["alpha"], 0.1);
     assert_eq!(v["stats"]["episodes"], 100);
-    // 100 episodes from the model's start leave pairs short of 30 visits: the covering pass's are apart
-    assert_eq!(v["hyperparameters"]["cover_visits"], 30);
-    assert!(v["stats"]["covering_pass"]["episodes"].as_u64().unwrap() > 0);
+    // an explicit budget runs exactly that budget: no covering pass after it
+    assert!(v["hyperparameters"].get("cover_visits").is_none(), "{v}");
+    assert!(v["stats"].get("covering_pass").is_none(), "{v}");
     assert!(v["carrot_version"].is_string());
     // and it reads back for evaluation
     ok(&["eval", "delivery-grid", &q]);
+}
+
+#[test]
+fn the_recipes_budget_is_followed_by_a_covering_pass_that_is_reported() {
+    let d = tmp();
+    let q = path(&d, "q.json");
+    // the maze's recipe budget leaves pairs short of 30 visits: the covering pass's episodes are apart
+    ok(&["learn", "grid4x4", "--seed", "3", "--out", &q]);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&q).unwrap()).unwrap();
+    assert_eq!(v["hyperparameters"]["cover_visits"], 30, "{v}");
+    assert_eq!(v["stats"]["episodes"], 1000, "{v}");
+    assert!(v["stats"]["covering_pass"]["episodes"].as_u64().unwrap() > 0, "{v}");
 }
 
 #[test]

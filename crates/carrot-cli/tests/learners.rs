@@ -59,7 +59,7 @@ fn schedules_are_written_as_text_and_recorded_in_the_metadata() {
     assert_eq!(h["epsilon"], "linear:1:0.1:100");
     assert_eq!(h["alpha"], "visits:1:1");
     fails(&["learn", "--epsilon", "exp:1:0.9"], 2, "exp takes 3 numbers");
-    fails(&["learn", "--alpha", "1.5"], 2, "alpha must be in (0, 1]");
+    fails(&["learn", "--alpha", "1.5"], 2, "alpha must be in [0, 1]");
 }
 
 #[test]

@@ -291,8 +291,12 @@ fn generate_random_writes_the_documented_npz_arrays() {
     ok(&["generate", "random", "--states", "20", "--actions", "3", "--successors", "4", "--seed", "5", "--out", &g]);
     assert_eq!(bytes, std::fs::read(&g).unwrap());
     let j = path(&d, "r.json");
-    ok(&["generate", "random", "--states", "20", "--actions", "3", "--successors", "4", "--seed", "5", "--out", &j]);
-    // gymnasium-json carries no discount (Gymnasium's returns are undiscounted): give it back
+    // gymnasium-json carries no discount (Gymnasium's returns are undiscounted): the model's 0.95 is
+    // refused rather than dropped, and an undiscounted model is written, to be solved at 0.95
+    let gen = ["generate", "random", "--states", "20", "--actions", "3", "--successors", "4", "--seed", "5"];
+    fails(&[&gen[..], &["--out", &j]].concat(), 3, "cannot say the model's discount 0.95");
+    assert!(!std::path::Path::new(&j).exists());
+    ok(&[&gen[..], &["--discount", "1", "--out", &j]].concat());
     let a = json(&["solve", &j, "--discount", "0.95", "--json"]);
     let toml = path(&d, "r.toml");
     ok(&["generate", "random", "--states", "20", "--actions", "3", "--successors", "4", "--seed", "5", "--out", &toml]);

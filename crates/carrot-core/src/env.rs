@@ -329,6 +329,13 @@ impl<'a> MdpEnv<'a> {
     pub fn state(&self) -> usize {
         self.state
     }
+    /// The stored outcome the last step took (an index of the model's
+    /// transition arrays), or `None` before the first step of an episode:
+    /// its probability is what Gymnasium's toy-text environments report as
+    /// `info["prob"]`.
+    pub fn last_outcome(&self) -> Option<usize> {
+        self.last
+    }
     /// Put the environment in state `s` (for tests and scripted examples).
     pub fn set_state(&mut self, s: usize) {
         self.state = s;

@@ -130,7 +130,7 @@ pub enum LabError {
     #[error("--start uniform|exploring needs an explicit model (a built-in or a file)")]
     StartNeedsModel,
     /// A budget of no episodes or no steps.
-    #[error("--episodes and --steps must be at least 1")]
+    #[error("--steps must be at least 1")]
     EmptyBudget,
     /// Both a step and an episode budget.
     #[error("give either episodes or steps, not both")]

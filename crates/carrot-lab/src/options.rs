@@ -284,7 +284,9 @@ learner_options! {
     alpha: Option<String>,
     /// Discount γ [default: the environment's, unless its recipe says otherwise].
     gamma: Option<f64>,
-    /// Exploration ε: ε₀ (decayed by `epsilon_decay` to `epsilon_min`) or a whole schedule.
+    /// Exploration ε: a number (a constant ε; with `epsilon_decay` or
+    /// `epsilon_min`, the exponential schedule's ε₀) or a whole schedule
+    /// (`exp:1:0.99:0.01`, the textbook decay).
     #[serde(default, deserialize_with = "text")]
     epsilon: Option<String>,
     /// Floor of the exponential ε schedule.
@@ -341,8 +343,11 @@ impl LearnerOptions {
             Some(t) => schedule("alpha", t)?,
             None => recipe.alpha,
         };
+        let decays = self.epsilon_decay.is_some() || self.epsilon_min.is_some();
         let mut epsilon = match self.epsilon.as_deref() {
             Some(t) if t.trim().parse::<f64>().is_err() => schedule("epsilon", t)?,
+            // a bare number is a constant ε, as every textbook means it
+            Some(t) if !decays => schedule("epsilon", t)?,
             given => {
                 let Curve::Exponential { start, decay, min } = recipe.epsilon.curve else {
                     return Err(LabError::RecipeEpsilonNotExponential);

@@ -6,10 +6,15 @@
 //! environment: Gymnasium's environments are undiscounted (γ = 1), yet
 //! Q-learning on them works best with γ < 1.
 //!
-//! A recipe is chosen by the environment's name and by what its model is
-//! (its size, whether its moves slip), never by re-reading the option text:
-//! `frozen-lake:map=8x8,slippery=off` gets the deterministic lake's recipe
-//! because the model it builds does not slip.
+//! A recipe follows the model, not its name: it is chosen by what the model
+//! is (its size, whether its moves slip), never by re-reading the option
+//! text: `frozen-lake:map=8x8,slippery=off` gets the deterministic lake's
+//! recipe because the model it builds does not slip. A model whose name
+//! names no recipe (a file, `carrot.Mdp.from_gymnasium`, a Gymnasium id
+//! under the `carrot/` namespace) gets the recipe of the built-in with the
+//! same dynamics ([`identify`]), and a recipe's name without a model (a
+//! Gymnasium environment learned in process) is read through the built-in
+//! it names, so `gym.make("FrozenLake-v1")` gets the slippery lake's recipe.
 
 use carrot_core::{EnvSpec, Mdp, Schedule};
 
@@ -109,7 +114,19 @@ fn slips(m: &Mdp) -> bool {
 /// least 0.867 (optimum 0.913) in every seed; Taxi-v3/v4 and
 /// CliffWalking-v1 reach the optimum.
 pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
+    let spec = spec.trim().strip_prefix(NAMESPACE).unwrap_or(spec.trim());
     let name = carrot_envs::registry::split_spec(spec).0;
+    if !has_recipe(name) {
+        if let Some(twin) = model.and_then(identify) {
+            return recipe_for(twin, model);
+        }
+    }
+    // A name without a model is read through the built-in it names.
+    let built = match model {
+        None if has_recipe(name) => carrot_envs::registry::make(spec).ok().flatten(),
+        _ => None,
+    };
+    let model = model.or(built.as_ref());
     let slippery = model.is_some_and(slips);
     match name {
         "delivery-grid" => Recipe { episodes: 500, epsilon: Schedule::exponential(1.0, 0.99, 0.05), ..GENERIC },
@@ -198,6 +215,90 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
     }
 }
 
+/// The namespace carrot's environments are registered under in Gymnasium
+/// (`carrot/FrozenLake-v1`): the recipe is the built-in's.
+pub const NAMESPACE: &str = "carrot/";
+
+/// The names [`recipe_for`] has a recipe of its own for.
+const RECIPE_NAMES: &[&str] = &[
+    "delivery-grid",
+    "grid4x4",
+    "robot-nav",
+    "personality",
+    "FrozenLake-v1",
+    "frozen-lake",
+    "FrozenLake8x8-v1",
+    "CliffWalking-v1",
+    "CliffWalkingSlippery-v1",
+    "cliff-walking",
+    "Taxi-v3",
+    "Taxi-v4",
+    "taxi",
+];
+
+fn has_recipe(name: &str) -> bool {
+    RECIPE_NAMES.contains(&name)
+}
+
+/// The built-ins with a recipe, one spec per distinct model: what [`identify`] compares with.
+const TWINS: &[&str] = &[
+    "delivery-grid",
+    "grid4x4",
+    "robot-nav",
+    "personality",
+    "FrozenLake-v1",
+    "frozen-lake:slippery=false",
+    "FrozenLake8x8-v1",
+    "frozen-lake:map=8x8,slippery=false",
+    "CliffWalking-v1",
+    "CliffWalkingSlippery-v1",
+    "Taxi-v4",
+    "taxi:rainy=true",
+];
+
+/// Whether `a` and `b` have the same dynamics, outcome for outcome: the
+/// same states, actions, terminal states, start distribution and outcomes
+/// of every pair taken outside a terminal state (next state, probability,
+/// reward, whether it terminates). Names, discount, time limit and the
+/// moves out of terminal states, which are never taken, may differ (a TOML
+/// file has none of the latter, a gymnasium-json file no names).
+pub fn same_dynamics(a: &Mdp, b: &Mdp) -> bool {
+    let (s, n) = (a.num_states(), a.num_actions());
+    if s != b.num_states()
+        || n != b.num_actions()
+        || a.terminal_states() != b.terminal_states()
+        || a.start() != b.start()
+    {
+        return false;
+    }
+    (0..s).filter(|&st| !a.is_terminal(st)).all(|st| {
+        (0..n).all(|ac| {
+            let (ra, rb) = (a.range(st, ac), b.range(st, ac));
+            let sa = st * n + ac;
+            ra.len() == rb.len()
+                && ra.zip(rb).all(|(i, j)| {
+                    a.next_state(i) == b.next_state(j)
+                        && a.probabilities()[i] == b.probabilities()[j]
+                        && a.terminates(i) == b.terminates(j)
+                        && a.reward(sa, i) == b.reward(sa, j)
+                })
+        })
+    })
+}
+
+/// The spec of the built-in with a recipe whose model has the same
+/// dynamics as `m` ([`same_dynamics`]), if any: what gives a file holding
+/// FrozenLake, or Gymnasium's FrozenLake read through its `P`, the lake's
+/// recipe.
+pub fn identify(m: &Mdp) -> Option<&'static str> {
+    static BUILT: std::sync::OnceLock<Vec<(&'static str, Mdp)>> = std::sync::OnceLock::new();
+    // built once, the first time a model is identified: a few hundred states each
+    let built = BUILT.get_or_init(|| {
+        TWINS.iter().filter_map(|&spec| carrot_envs::registry::make(spec).ok().flatten().map(|b| (spec, b))).collect()
+    });
+    built.iter().find(|(_, b)| same_dynamics(b, m)).map(|(spec, _)| *spec)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -218,5 +319,24 @@ mod tests {
         assert_eq!(recipe("taxi:rainy=true").alpha, Schedule::constant(0.1));
         assert_eq!(recipe("cliff-walking:slippery=true"), recipe("CliffWalkingSlippery-v1"));
         assert_eq!(recipe_for("no-such-env", None), GENERIC);
+    }
+
+    #[test]
+    fn a_model_gets_its_recipe_by_what_it_is_whatever_its_name() {
+        for twin in TWINS {
+            let m = carrot_envs::registry::make(twin).unwrap().unwrap();
+            // the size table of identify() knows every twin
+            assert_eq!(identify(&m), Some(*twin), "{twin}");
+            let mut renamed = m.clone();
+            renamed.set_name("lake.toml");
+            assert_eq!(recipe_for("some/file.toml", Some(&renamed)), recipe(twin), "{twin}");
+            assert_eq!(recipe_for(&format!("carrot/{twin}"), Some(&m)), recipe(twin), "{twin}");
+        }
+        // a name without a model is read through the built-in it names: Gymnasium's slippery lake
+        assert_eq!(recipe_for("FrozenLake-v1", None), recipe("FrozenLake-v1"));
+        assert_eq!(recipe_for("CliffWalkingSlippery-v1", None), recipe("CliffWalkingSlippery-v1"));
+        assert_eq!(recipe_for("Taxi-v4", None), recipe("Taxi-v4"));
+        let random = carrot_envs::registry::make("random:states=16,actions=4").unwrap().unwrap();
+        assert_eq!(identify(&random), None);
     }
 }

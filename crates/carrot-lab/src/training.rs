@@ -97,7 +97,7 @@ impl Plan {
         let algorithm = learner.algorithm()?;
         let settings = learner.settings(&recipe)?;
         let budget = match (opts.steps, opts.episodes) {
-            (Some(0), _) | (_, Some(0)) => return Err(LabError::EmptyBudget),
+            (Some(0), _) => return Err(LabError::EmptyBudget),
             (Some(_), Some(_)) => return Err(LabError::TwoBudgets),
             (Some(s), None) => Budget::Steps(s),
             (None, Some(e)) => Budget::Episodes(e),
@@ -119,9 +119,11 @@ impl Plan {
         let script = parse_actions(&opts.first_actions, &spec.action_names, spec.actions)?;
         let observe = opts.observe.observe();
         let cover_visits = opts.cover_visits.unwrap_or(DEFAULT_COVER_VISITS);
-        // Runs of an exact length (a step budget) and replays (first actions)
-        // run what they ask for; a covering pass would add to them.
+        // Runs of an exact length (a budget given, of episodes or steps) and
+        // replays (first actions) run what they ask for; a covering pass
+        // would add to them. It follows the recipe's own budget only.
         let cover_visits = (start_is_default
+            && opts.episodes.is_none()
             && start == StartKind::Model
             && model.is_some()
             && observe == Observe::State

@@ -12,7 +12,7 @@ fn a_learner_setting_out_of_range_is_a_typed_setting_error() {
     let opts = LearnOptions { alpha: Some("1.5".into()), episodes: Some(5), ..Default::default() };
     let e = learn(&model("delivery-grid"), &opts, 0).unwrap_err();
     assert!(matches!(&e, LabError::Learn(LearnError::Config(SettingError::Alpha { lo, .. })) if *lo == 1.5), "{e:?}");
-    assert_eq!(e.to_string(), "the learning rate alpha must be in (0, 1], found 1.5");
+    assert_eq!(e.to_string(), "the learning rate alpha must be in [0, 1], found 1.5");
     assert_eq!(e.kind(), ErrorKind::Usage);
     let opts = LearnOptions { lambda: Some(2.0), algorithm: Some("q-lambda".into()), ..Default::default() };
     let e = learn(&model("delivery-grid"), &opts, 0).unwrap_err();
@@ -29,10 +29,13 @@ fn an_unknown_environment_suggests_the_closest_builtin() {
 }
 
 #[test]
-fn an_episode_budget_of_zero_or_two_budgets_are_usage_errors() {
+fn a_step_budget_of_zero_or_two_budgets_are_usage_errors_and_zero_episodes_learn_nothing() {
     let m = model("grid4x4");
-    let zero = LearnOptions { episodes: Some(0), ..Default::default() };
+    let zero = LearnOptions { steps: Some(0), ..Default::default() };
     assert!(matches!(learn(&m, &zero, 0), Err(LabError::EmptyBudget)));
+    let none = LearnOptions { episodes: Some(0), initial_q: Some(0.5), ..Default::default() };
+    let l = learn(&m, &none, 0).unwrap();
+    assert!(l.episodes.is_empty() && l.q.values().iter().all(|&v| v == 0.5));
     let both = LearnOptions { episodes: Some(3), steps: Some(3), ..Default::default() };
     assert!(matches!(learn(&m, &both, 0), Err(LabError::TwoBudgets)));
 }

@@ -27,6 +27,24 @@ fn options(json: &str) -> Result<LearnOptions> {
     serde_json::from_str(json).map_err(|e| Error::Argument(format!("learn options: {e}")))
 }
 
+/// A run's error in Python's words: the errors whose text names a flag of
+/// `carrot learn` name the keyword of `carrot.learn` instead (chosen by
+/// variant, never by text); every other error is itself.
+fn in_python_words(e: carrot_lab::LabError) -> Error {
+    use carrot_lab::LabError as E;
+    match e {
+        E::Schedule { flag, source } => Error::Argument(format!("{flag}=: {source}")),
+        E::NoTimeLimit => Error::Argument(
+            "this model has no terminal state, so an episode without a time limit never ends: give time_limit=N".into(),
+        ),
+        E::StartNeedsModel => {
+            Error::Argument("start='uniform' or 'exploring' needs an explicit model (a carrot.Mdp or a file)".into())
+        }
+        E::EmptyBudget => Error::Argument("steps= must be at least 1".into()),
+        e => Error::Lab(e),
+    }
+}
+
 /// The model behind a Python `Mdp`, under the name that picks its recipe.
 fn lab_model(m: &PyMdp) -> Model {
     Model { mdp: std::sync::Arc::clone(&m.mdp), name: m.spec.clone() }
@@ -95,16 +113,19 @@ pub fn _learn_model<'py>(
     })?;
     let mut out = Vec::with_capacity(runs.len());
     for (seed, r) in seeds.iter().zip(runs) {
-        let l = r?;
+        let l = r.map_err(in_python_words)?;
         out.push(learned_dict(py, *seed, &l.q, &l.episodes, &l.summary)?);
     }
     Ok(out)
 }
 
 /// Learn in a Gymnasium environment with Discrete spaces, in process: the
-/// loop calls its `reset` and `step` with the GIL held.
+/// loop calls its `reset` and `step` with the GIL held. `model`, when the
+/// environment publishes one (its `P`, or a carrot environment's model),
+/// picks the recipe: that of the built-in with the same dynamics
+/// (`carrot_lab::recipes::identify`), else the one `name` names.
 #[pyfunction]
-#[pyo3(signature = (env, name, states, actions, time_limit, options_json, seed))]
+#[pyo3(signature = (env, name, states, actions, time_limit, options_json, seed, model=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _learn_env<'py>(
     py: Python<'py>,
@@ -115,11 +136,13 @@ pub fn _learn_env<'py>(
     time_limit: Option<u32>,
     options_json: &str,
     seed: u64,
+    model: Option<PyRef<'py, PyMdp>>,
 ) -> Result<Bound<'py, PyDict>> {
     let opts = options(options_json)?;
+    let name = model.as_ref().and_then(|m| carrot_lab::recipes::identify(&m.mdp)).unwrap_or(name);
     let mut env = PyEnv::new(env, states, actions, 1.0, time_limit, seed);
     let spec = carrot_core::Env::spec(&env).clone();
-    let plan = carrot_lab::training::Plan::new(&opts, name, None, &spec)?;
+    let plan = carrot_lab::training::Plan::new(&opts, name, None, &spec).map_err(in_python_words)?;
     let files = carrot_lab::training::Outputs { record: true, ..Default::default() };
     let mut interrupt = Interrupt::default();
     let r = carrot_lab::training::run_seed(&mut env, None, &plan, &files, seed, &mut interrupt);

@@ -14,6 +14,7 @@
 pub mod error;
 pub mod learn;
 pub mod model;
+pub mod policy;
 pub mod pyenv;
 pub mod signals;
 pub mod sim;
@@ -32,7 +33,9 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(formats, m)?)?;
     m.add_function(wrap_pyfunction!(_check_size, m)?)?;
+    m.add_function(wrap_pyfunction!(_identify, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::_evaluate_policy, m)?)?;
     m.add("METHODS", solve::method_names())?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
     m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;
@@ -85,4 +88,11 @@ fn formats() -> Vec<(&'static str, Vec<&'static str>, &'static str, bool)> {
 fn _check_size(states: usize, actions: usize) -> error::Result<()> {
     carrot_core::mdp::check_size(states, actions)?;
     Ok(())
+}
+
+/// The built-in whose model has `model`'s dynamics, if it has a recipe
+/// (`carrot_lab::recipes::identify`): `"Taxi-v4"`, `"frozen-lake:slippery=false"`...
+#[pyfunction]
+fn _identify(model: &model::PyMdp) -> Option<&'static str> {
+    carrot_lab::recipes::identify(&model.mdp)
 }

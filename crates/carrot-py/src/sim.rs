@@ -53,6 +53,28 @@ impl Simulator {
         Ok((s.state, s.reward, s.terminated))
     }
 
+    /// The probability of the outcome the last step took (1.0 before the
+    /// first step of an episode): Gymnasium's ``info["prob"]``.
+    #[getter]
+    fn prob(&self) -> f64 {
+        self.env.last_outcome().map_or(1.0, |k| self.mdp.probabilities()[k])
+    }
+
+    /// A copy in the same state, with the same random stream (``copy.copy``
+    /// and ``copy.deepcopy`` of a ``carrot.gym.CarrotEnv``): the model is shared.
+    fn __copy__(&self) -> Simulator {
+        let mdp = Arc::clone(&self.mdp);
+        // SAFETY: as in `new`: the copy holds its own Arc of the model.
+        let model: &'static Mdp = unsafe { &*Arc::as_ptr(&mdp) };
+        let mut env = MdpEnv::new(model);
+        env.clone_from(&self.env);
+        Simulator { env, rng: self.rng.clone(), mdp }
+    }
+
+    fn __deepcopy__(&self, _memo: Bound<'_, PyAny>) -> Simulator {
+        self.__copy__()
+    }
+
     /// The output text of the last transition ("" when none).
     #[getter]
     fn text(&self) -> &str {

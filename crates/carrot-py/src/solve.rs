@@ -76,6 +76,13 @@ pub fn _solve<'py>(
     if let Some(t) = &sol.timed {
         let flat: Vec<i64> = t.policy.0.iter().flat_map(|row| row.iter().map(|&x| x as i64)).collect();
         d.set_item("timed_policy", PyArray1::from_vec(py, flat).reshape([t.policy.0.len(), s])?)?;
+        // pymdptoolbox's FiniteHorizon shapes: V S x (H + 1) (column t: t steps taken), policy S x H
+        let steps = t.values.len();
+        let by_step: Vec<Vec<f64>> = t.values.iter().map(|v| m.values_in_convention(sol.discount, v)).collect();
+        let table: Vec<f64> = (0..s).flat_map(|st| by_step.iter().map(move |v| v[st])).collect();
+        d.set_item("V_table", PyArray1::from_vec(py, table).reshape([s, steps])?)?;
+        let policy: Vec<i64> = (0..s).flat_map(|st| t.policy.0.iter().map(move |row| row[st] as i64)).collect();
+        d.set_item("policy_table", PyArray1::from_vec(py, policy).reshape([s, t.policy.0.len()])?)?;
     }
     d.set_item("stop", stop_name(sol.stop))?;
     d.set_item(

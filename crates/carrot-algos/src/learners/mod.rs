@@ -197,8 +197,8 @@ pub enum SettingError {
     /// γ outside [0, 1].
     #[error("the discount gamma must be in [0, 1], found {0}")]
     Gamma(f64),
-    /// α's schedule reaches outside (0, 1].
-    #[error("the learning rate alpha must be in (0, 1], found {}", alpha_found(.schedule, *.lo, *.hi))]
+    /// α's schedule reaches outside [0, 1].
+    #[error("the learning rate alpha must be in [0, 1], found {}", alpha_found(.schedule, *.lo, *.hi))]
     Alpha {
         /// The schedule.
         schedule: carrot_core::Schedule,

@@ -216,7 +216,8 @@ pub fn max_ties(row: &[f64]) -> (f64, usize) {
 /// The checks every learner shares.
 pub(crate) fn check(s: &Settings) -> Result<(), LearnError> {
     let (lo, hi) = s.alpha.range();
-    if !(s.alpha.positive() && lo >= 0.0 && hi <= 1.0) {
+    // α = 0 is allowed: no update at all (the left edge of Sutton & Barto's Figure 7.2)
+    if !(lo >= 0.0 && hi <= 1.0) {
         return Err(SettingError::Alpha { schedule: s.alpha, lo, hi }.into());
     }
     s.alpha.check("the learning rate alpha", 0.0, 1.0)?;
@@ -376,11 +377,12 @@ mod tests {
 
     #[test]
     fn a_rate_counted_per_visit_is_accepted_though_it_tends_to_zero() {
-        for alpha in ["visits:1", "visits:0.8", "visits:1:0.6"] {
+        // α = 0 is no update at all, a legitimate edge (Sutton & Barto's Figure 7.2)
+        for alpha in ["visits:1", "visits:0.8", "visits:1:0.6", "visits:0", "0"] {
             let s = Settings { alpha: alpha.parse().unwrap(), ..Settings::default() };
             assert!(Tabular::new(&s, &spec(), Observe::State, None).is_ok(), "{alpha}");
         }
-        for alpha in ["visits:0", "0", "visits:2"] {
+        for alpha in ["visits:2", "-0.1", "1.5"] {
             let s = Settings { alpha: alpha.parse().unwrap(), ..Settings::default() };
             assert!(Tabular::new(&s, &spec(), Observe::State, None).is_err(), "{alpha}");
         }

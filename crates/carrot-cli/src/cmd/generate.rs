@@ -201,6 +201,11 @@ pub fn run(args: GenerateArgs) -> Result<()> {
 }
 
 /// Write any model in the format of `path`'s extension: the registry's writer.
+/// A failed write is a runtime failure; a model the format cannot say (a
+/// field it would drop) is refused as invalid input, and leaves no file.
 pub fn write_model(m: &Mdp, path: &Path) -> Result<()> {
-    crate::error::written(carrot_formats::registry::write_model(m, path))
+    match carrot_formats::registry::write_model(m, path) {
+        Err(e) if e.kind == carrot_formats::ErrorKind::Io => crate::error::written(Err(e)),
+        r => Ok(r?),
+    }
 }

@@ -36,8 +36,9 @@ const DEFAULT_ENV: &str = "delivery-grid";
 const PRINT_MAX_ROWS: usize = 64;
 
 pub fn run(args: LearnArgs) -> Result<()> {
-    if args.episodes == Some(0) || args.steps == Some(0) {
-        return Err(CliError::usage("--episodes and --steps must be at least 1"));
+    // --episodes 0 is a run of no episodes (the initial table, a baseline); a step budget needs a step
+    if args.steps == Some(0) {
+        return Err(CliError::usage("--steps must be at least 1"));
     }
     if args.metrics_every > 0 && args.metrics.is_none() {
         return Err(CliError::usage("--metrics-every needs --metrics FILE"));
@@ -436,8 +437,10 @@ Examples:
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
   carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
 
-Epsilon-greedy: eps_t = max(eps_min, eps0 * decay^t); t counts episodes (or steps with --decay-per
-step). Update (q-learning): Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no
+Epsilon-greedy: --epsilon 0.1 is a constant epsilon; the recipes decay it, eps_t = max(eps_min,
+eps0 * decay^t), written --epsilon exp:1:0.99:0.01 (t counts episodes, or steps with --decay-per
+step); --epsilon-decay or --epsilon-min make a number eps0 of that decay. --alpha 0 and --episodes 0
+are allowed (no update; no episode). Update (q-learning): Q(S,A) <- Q(S,A) + alpha [R + gamma max_a Q(S',a) - Q(S,A)]; no
 bootstrap from a terminal S', a time-limit truncation does bootstrap. Ties in argmax are broken at
 random from the seed. docs/algorithms.md writes out every learner's update and how it treats
 terminated and truncated episodes.
@@ -450,8 +453,8 @@ append @episode, @step or @visit to choose what t counts.
 Episodes last at most the environment's time limit (--time-limit sets it), else the recipe's (1000
 steps unless the recipe says otherwise); evaluation and grading use the same limit. A model with
 no terminal state learns from uniform starts unless --start says otherwise; a model with terminal
-states learns from its start, then goes on from exploring starts until every reachable pair was
-tried --cover-visits times (30), and says so. Defaults come from the environment's recipe (printed
+states learns from its start for the recipe's episodes, then goes on from exploring starts until
+every reachable pair was tried --cover-visits times (30), and says so; --episodes N runs exactly N. Defaults come from the environment's recipe (printed
 with the results); flags override them. The Q-table file format follows the extension: .csv
 (state,<actions> rows), .json (with metadata), .npy. Ctrl-C stops after the episode in progress;
 with --keep-partial the table learned so far is written.";
@@ -479,8 +482,8 @@ pub struct LearnArgs {
     pub start: Option<StartKind>,
     /// With the default start on a model with terminal states: after the run, go on from exploring
     /// starts at the states whose pairs were tried fewer than K times, until none is (at most as many
-    /// episodes again); 0 never does. `--start model`, `--steps` and `--first-actions` run exactly
-    /// what they ask for, with no covering pass.
+    /// episodes again); 0 never does. `--episodes`, `--start model`, `--steps` and `--first-actions`
+    /// run exactly what they ask for, with no covering pass.
     #[arg(long, value_name = "K", default_value_t = carrot_lab::training::DEFAULT_COVER_VISITS)]
     pub cover_visits: u64,
     /// Learn over states or over percepts.
