@@ -184,7 +184,24 @@ def solve(model, method="auto", horizon=None, tolerance=None, max_iterations=Non
     """
     if not isinstance(model, Mdp):
         model = make(model)
-    return _carrot._solve(model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount)
+    return Solution(
+        _carrot._solve(model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount), model
+    )
+
+
+class Solution(dict):
+    """What ``carrot.solve`` returns: a dict (its keys are documented there)
+    that also shows itself in a notebook: a summary table and, on a grid,
+    the policy map and value heatmap."""
+
+    def __init__(self, values, model):
+        super().__init__(values)
+        self.model = model
+
+    def _repr_html_(self):
+        from . import _show
+
+        return _show.solution_html(self, self.model)
 
 
 class Learned:
@@ -203,11 +220,17 @@ class Learned:
       greedy ``evaluation`` and, on an explicit model, the exact ``grade``.
     * ``seed``.
     * ``policy``: the greedy policy of ``q`` (ties to the lowest action).
+    * ``model``: the ``carrot.Mdp`` it was learned on (None for a Gymnasium
+      environment).
+
+    In a notebook it shows a summary, its learning curve, and on a grid the
+    greedy policy's map and values.
     """
 
-    __slots__ = ("seed", "q", "metrics", "summary")
+    __slots__ = ("seed", "q", "metrics", "summary", "model")
 
-    def __init__(self, raw):
+    def __init__(self, raw, model=None):
+        self.model = model
         import json
 
         self.seed = raw["seed"]
@@ -224,6 +247,12 @@ class Learned:
     @property
     def policy(self):
         return self.q.argmax(axis=1)
+
+    def _repr_html_(self):
+        """In a notebook: a summary, the learning curve, and on a grid the greedy policy's map."""
+        from . import _show
+
+        return _show.learned_html(self, self.model)
 
     def __repr__(self):
         return "carrot.Learned(seed=%d, q=%dx%d, %d episodes)" % (
@@ -320,7 +349,7 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
         raws = [
             _carrot._learn_env(target, name, states, actions, limit, json.dumps(opts), s, model) for s in seed_list
         ]
-    results = [Learned(r) for r in raws]
+    results = [Learned(r, target if isinstance(target, Mdp) else None) for r in raws]
     return results if many else results[0]
 
 

@@ -26,7 +26,14 @@ ALGORITHMS: dict[str, str]
 
 ModelLike = Union[Mdp, str, PathLike[str]]
 
+class Solution(dict[str, Any]):
+    model: Mdp
+    def __init__(self, values: dict[str, Any], model: Mdp) -> None: ...
+    def _repr_html_(self) -> str: ...
+
 class Learned:
+    model: Optional[Mdp]
+    def _repr_html_(self) -> str: ...
     seed: int
     q: npt.NDArray[np.float64]
     metrics: Any  # pandas.DataFrame, or dict[str, numpy.ndarray] without pandas
@@ -50,7 +57,7 @@ def solve(
     max_iterations: Optional[int] = None,
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
-) -> dict[str, Any]: ...
+) -> Solution: ...
 @overload
 def learn(
     model_or_env: Any,

@@ -16,6 +16,7 @@ pub mod learn;
 pub mod model;
 pub mod policy;
 pub mod pyenv;
+pub mod show;
 pub mod signals;
 pub mod sim;
 pub mod solve;
@@ -36,6 +37,8 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_identify, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
     m.add_function(wrap_pyfunction!(policy::_evaluate_policy, m)?)?;
+    m.add_function(wrap_pyfunction!(show::_svg_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(show::_svg_curve, m)?)?;
     m.add("METHODS", solve::method_names())?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
     m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;

@@ -336,6 +336,12 @@ impl PyMdp {
         )
     }
 
+    /// The model in a notebook: a summary table and, on a grid, the optimal
+    /// policy map and value heatmap (``carrot._show``).
+    fn _repr_html_<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py().import("carrot._show")?.getattr("mdp_html")?.call1((slf,))
+    }
+
     fn __eq__(&self, other: &PyMdp) -> bool {
         self.mdp == other.mdp
     }
