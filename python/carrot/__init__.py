@@ -408,7 +408,7 @@ def evaluate_policy(model, policy, horizon="limit", discount=None):
 
         >>> import mdptoolbox.example
         >>> m = carrot.Mdp.from_arrays(*mdptoolbox.example.forest(), 0.9)
-        >>> [round(v, 3) for v in carrot.evaluate_policy(m, [0, 0, 0])["V"]]
+        >>> carrot.evaluate_policy(m, [0, 0, 0])["V"].round(3).tolist()
         [26.244, 29.484, 33.484]
     """
     import numpy as np
