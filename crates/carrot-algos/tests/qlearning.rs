@@ -201,9 +201,12 @@ fn learning_over_percepts_keys_the_table_on_percepts() {
 fn bad_hyperparameters_and_scripts_are_errors_not_panics() {
     let m = delivery();
     let mut env = MdpEnv::new(&m);
-    let l = QL::default().alpha(0.0);
+    // alpha 0 is allowed (no update); outside [0, 1] is an error
+    let l = QL::default().alpha(1.5);
     let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
     assert!(e.to_string().contains("learning rate"), "{e}");
+    let q = QL::default().alpha(0.0).learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap().q;
+    assert!(q.values().iter().all(|&v| v == 0.0));
     let mut l = QL::default();
     l.run.script = vec![9];
     let e = l.learn(&mut env, None, &mut seeded(0), &mut seeded(1)).unwrap_err();
