@@ -26,7 +26,14 @@ ALGORITHMS: dict[str, str]
 
 ModelLike = Union[Mdp, str, PathLike[str]]
 
+class Solution(dict[str, Any]):
+    model: Mdp
+    def __init__(self, values: dict[str, Any], model: Mdp) -> None: ...
+    def _repr_html_(self) -> str: ...
+
 class Learned:
+    model: Optional[Mdp]
+    def _repr_html_(self) -> str: ...
     seed: int
     q: npt.NDArray[np.float64]
     metrics: Any  # pandas.DataFrame, or dict[str, numpy.ndarray] without pandas
@@ -44,14 +51,14 @@ def builtins() -> list[tuple[str, str, str]]: ...
 def formats() -> list[tuple[str, list[str], str, bool]]: ...
 def solve(
     model: ModelLike,
-    method: Literal["vi", "gs", "pi", "mpi"] = "vi",
+    method: Literal["auto", "vi", "gs", "pi", "mpi", "span"] = "auto",
     horizon: Union[int, Literal["limit", "none"], None] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
     criterion: Literal["discounted", "average"] = "discounted",
-) -> dict[str, Any]: ...
+) -> Solution: ...
 @overload
 def learn(
     model_or_env: Any,
@@ -72,3 +79,9 @@ def learn(
     **options: Any,
 ) -> list[Learned]: ...
 def evaluate(model: ModelLike, q: npt.ArrayLike, episodes: Optional[int] = None, seed: int = 0) -> dict[str, Any]: ...
+def evaluate_policy(
+    model: ModelLike,
+    policy: npt.ArrayLike,
+    horizon: Union[int, Literal["limit", "none"], None] = "limit",
+    discount: Optional[float] = None,
+) -> dict[str, Any]: ...

@@ -78,12 +78,24 @@ fn json_q_tables_carry_their_provenance() {
     assert_eq!(v["seed"], 3);
     assert_eq!(v["hyperparameters"]["alpha"], 0.1);
     assert_eq!(v["stats"]["episodes"], 100);
-    // 100 episodes from the model's start leave pairs short of 30 visits: the covering pass's are apart
-    assert_eq!(v["hyperparameters"]["cover_visits"], 30);
-    assert!(v["stats"]["covering_pass"]["episodes"].as_u64().unwrap() > 0);
+    // an explicit budget runs exactly that budget: no covering pass after it
+    assert!(v["hyperparameters"].get("cover_visits").is_none(), "{v}");
+    assert!(v["stats"].get("covering_pass").is_none(), "{v}");
     assert!(v["carrot_version"].is_string());
     // and it reads back for evaluation
     ok(&["eval", "delivery-grid", &q]);
+}
+
+#[test]
+fn the_recipes_budget_is_followed_by_a_covering_pass_that_is_reported() {
+    let d = tmp();
+    let q = path(&d, "q.json");
+    // the maze's recipe budget leaves pairs short of 30 visits: the covering pass's episodes are apart
+    ok(&["learn", "grid4x4", "--seed", "3", "--out", &q]);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&q).unwrap()).unwrap();
+    assert_eq!(v["hyperparameters"]["cover_visits"], 30, "{v}");
+    assert_eq!(v["stats"]["episodes"], 1000, "{v}");
+    assert!(v["stats"]["covering_pass"]["episodes"].as_u64().unwrap() > 0, "{v}");
 }
 
 #[test]
@@ -198,8 +210,13 @@ fn npy_q_tables_have_a_numpy_header() {
 #[test]
 fn the_personality_example_file_is_the_builtin_model() {
     let file = repo().join("examples/personality.course").display().to_string();
+    let drop = "--drop=discount,names,percepts,texts";
     for fmt in ["gymnasium-json", "course"] {
-        assert_eq!(ok(&["export", &file, "--format", fmt]), ok(&["export", "personality", "--format", fmt]), "{fmt}");
+        assert_eq!(
+            ok(&["export", &file, "--format", fmt, drop]),
+            ok(&["export", "personality", "--format", fmt, drop]),
+            "{fmt}"
+        );
     }
 }
 
@@ -245,6 +262,20 @@ fn show_lists_a_tied_maximum_with_its_tied_actions_and_prints_an_untied_table_as
     assert!(out.contains("Tied maxima") && out.contains("  s1  up, right\n  s5  up, down, left, right\n"), "{out}");
     let out = ok(&["show", &q, "--env", "delivery-grid", "--color", "always"]);
     assert!(out.ends_with("  s1  up, right\n"), "{out}");
+}
+
+#[test]
+fn an_export_that_would_drop_a_field_is_refused_naming_it_unless_told_to_drop_it() {
+    // gymnasium-json has no discount: written silently, the file would read back undiscounted
+    let d = tmp();
+    let out = path(&d, "m.json");
+    let o = carrot(&["export", "forest", "--format", "gymnasium-json", "--out", &out]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot say the model's discount 0.9"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("toml"), "{}", stderr(&o));
+    assert!(!Path::new(&out).exists());
+    ok(&["export", "forest", "--format", "gymnasium-json", "--drop", "discount,names", "--out", &out]);
+    assert!(ok(&["check", &out]).contains("discount     1"), "{}", ok(&["check", &out]));
 }
 
 #[test]

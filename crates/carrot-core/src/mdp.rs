@@ -63,6 +63,9 @@ mod builder;
 
 pub use builder::{MdpBuilder, OutcomeColumns, OutcomeSpec};
 
+mod parts;
+pub use parts::{MdpParts, ResetRun};
+
 /// Tolerance on `|sum of probabilities - 1|` for each (state, action) pair.
 pub const PROBABILITY_TOLERANCE: f64 = 1e-9;
 
