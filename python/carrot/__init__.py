@@ -226,9 +226,10 @@ class Learned:
     * ``metrics``: one row per episode, the columns of ``carrot learn
       --metrics`` (``episode``, ``return``, ``length``, ``epsilon``,
       ``alpha``, ``mean_abs_td``, ``terminated``, ``truncated``,
-      ``greedy_value``): a pandas DataFrame when pandas is installed, else a
-      dict of numpy arrays. ``greedy_value`` is NaN except every
-      ``metrics_every`` episodes.
+      ``greedy_value``, ``first_action``): a pandas DataFrame when pandas is
+      installed, else a dict of numpy arrays. ``greedy_value`` is NaN except
+      every ``metrics_every`` episodes; ``first_action`` is the index of the
+      episode's first action (NaN for an episode that took none).
     * ``summary``: the object ``carrot learn --json`` prints: the run's
       settings (``algorithm``, ``hyperparameters``, ``time_limit``...), the
       greedy ``evaluation`` and, on an explicit model, the exact ``grade``.

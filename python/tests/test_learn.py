@@ -57,7 +57,8 @@ def test_metrics_are_one_row_per_episode_as_a_dataframe():
     m = learned.metrics
     assert isinstance(m, pandas.DataFrame) and len(m) == 120
     assert list(m.columns) == ["episode", "return", "length", "epsilon", "alpha", "mean_abs_td",
-                               "terminated", "truncated", "greedy_value"]
+                               "terminated", "truncated", "greedy_value", "first_action"]
+    assert m["first_action"].between(0, 3).all()  # delivery-grid starts in no terminal state
     assert m["greedy_value"].notna().sum() == 3
     assert learned.summary["algorithm"] == "q-learning"
 

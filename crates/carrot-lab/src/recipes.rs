@@ -123,7 +123,7 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
     }
     // A name without a model is read through the built-in it names.
     let built = match model {
-        None if has_recipe(name) => carrot_envs::registry::make(spec).ok().flatten(),
+        None if has_recipe(name) => carrot_envs::registry::make(spec).ok(),
         _ => None,
     };
     let model = model.or(built.as_ref());
@@ -294,7 +294,7 @@ pub fn identify(m: &Mdp) -> Option<&'static str> {
     static BUILT: std::sync::OnceLock<Vec<(&'static str, Mdp)>> = std::sync::OnceLock::new();
     // built once, the first time a model is identified: a few hundred states each
     let built = BUILT.get_or_init(|| {
-        TWINS.iter().filter_map(|&spec| carrot_envs::registry::make(spec).ok().flatten().map(|b| (spec, b))).collect()
+        TWINS.iter().filter_map(|&spec| carrot_envs::registry::make(spec).ok().map(|b| (spec, b))).collect()
     });
     built.iter().find(|(_, b)| same_dynamics(b, m)).map(|(spec, _)| *spec)
 }
@@ -324,7 +324,7 @@ mod tests {
     #[test]
     fn a_model_gets_its_recipe_by_what_it_is_whatever_its_name() {
         for twin in TWINS {
-            let m = carrot_envs::registry::make(twin).unwrap().unwrap();
+            let m = carrot_envs::registry::make(twin).unwrap();
             // the size table of identify() knows every twin
             assert_eq!(identify(&m), Some(*twin), "{twin}");
             let mut renamed = m.clone();
@@ -336,7 +336,7 @@ mod tests {
         assert_eq!(recipe_for("FrozenLake-v1", None), recipe("FrozenLake-v1"));
         assert_eq!(recipe_for("CliffWalkingSlippery-v1", None), recipe("CliffWalkingSlippery-v1"));
         assert_eq!(recipe_for("Taxi-v4", None), recipe("Taxi-v4"));
-        let random = carrot_envs::registry::make("random:states=16,actions=4").unwrap().unwrap();
+        let random = carrot_envs::registry::make("random:states=16,actions=4").unwrap();
         assert_eq!(identify(&random), None);
     }
 }

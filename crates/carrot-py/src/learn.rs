@@ -70,6 +70,8 @@ fn metrics_dict<'py>(py: Python<'py>, rows: &[EpisodeMetrics]) -> PyResult<Bound
             "terminated" => d.set_item(name, PyArray1::from_vec(py, rows.iter().map(|m| m.terminated).collect()))?,
             "truncated" => d.set_item(name, PyArray1::from_vec(py, rows.iter().map(|m| m.truncated).collect()))?,
             "greedy_value" => d.set_item(name, col(|m| m.greedy_value.unwrap_or(f64::NAN)))?,
+            // NaN where the episode took no action (it began in a terminal state).
+            "first_action" => d.set_item(name, col(|m| m.first_action.map_or(f64::NAN, |a| a as f64)))?,
             _ => {}
         }
     }

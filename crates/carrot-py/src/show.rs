@@ -64,6 +64,7 @@ pub fn _svg_curve(
             terminated: false,
             truncated: false,
             greedy_value: None,
+            first_action: None,
         })
         .collect();
     svg(&curves_plot(title, &[Run { label: title.to_string(), metrics }], Field::Return, None))

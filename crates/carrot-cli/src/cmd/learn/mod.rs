@@ -505,7 +505,8 @@ pub struct LearnArgs {
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Write per-episode metrics here (.csv or .jsonl): return, length, epsilon, alpha, mean |TD error|,
-    /// and the exact value of the greedy policy every --metrics-every episodes on explicit models.
+    /// the exact value of the greedy policy every --metrics-every episodes on explicit models, and the
+    /// episode's first action (last column).
     #[arg(long, value_name = "FILE")]
     pub metrics: Option<PathBuf>,
     /// Draw the learning curve here (.png or .svg): return per episode with a rolling mean; with --seeds,
