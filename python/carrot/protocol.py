@@ -35,6 +35,7 @@ As a ``gymnasium.Env`` (needs gymnasium)::
 import json
 import socket
 import sys
+import time
 
 PROTOCOL = 1
 
@@ -122,6 +123,8 @@ class EnvProgram:
 
     def handle(self, line):
         """The reply (a dict) to one request line; sets ``self._closing`` on close."""
+        if not line.strip():
+            return _error("bad_request", 'the request line is blank: expected a JSON object such as {"op":"spec"}')
         try:
             request = json.loads(line)
         except ValueError as e:
@@ -199,8 +202,6 @@ class EnvProgram:
                 self._send(stdout, _error("line_too_long", "the request line is longer than %d bytes" % MAX_LINE))
                 break
             text = raw.decode("utf-8", "replace").strip()
-            if not text:
-                continue
             try:
                 reply = self.handle(text)
             except Exception as e:  # the environment's own bug: report it, then stop
@@ -218,19 +219,48 @@ class CarrotClient:
     """A connection to ``carrot serve`` (or any protocol-1 server).
 
     Every method sends one request and returns the reply as a dict; an error
-    reply raises ProtocolError.
+    reply raises ProtocolError. ``timeout`` (seconds) bounds each request as
+    a whole, sending it and receiving the whole reply: a server that trickles
+    its reply a byte at a time is cut off at the deadline (``TimeoutError``).
     """
+
+    #: The longest reply line read (bytes), as the Rust client's default.
+    MAX_REPLY = 1 << 28
 
     def __init__(self, host="127.0.0.1", port=None, timeout=10.0):
         if port is None:
             host, _, port = host.rpartition(":")
+        self._timeout = timeout
         self._sock = socket.create_connection((host, int(port)), timeout=timeout)
-        self._file = self._sock.makefile("rwb")
+        self._buf = b""
+
+    def _left(self, deadline, message):
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError("no whole reply to %s within %s s" % (json.dumps(message), self._timeout))
+        return left
+
+    def _readline(self, deadline, message):
+        while b"\n" not in self._buf:
+            if len(self._buf) > self.MAX_REPLY:
+                raise ValueError("the reply to %s is longer than %d bytes" % (json.dumps(message), self.MAX_REPLY))
+            self._sock.settimeout(self._left(deadline, message))
+            try:
+                chunk = self._sock.recv(1 << 16)
+            except socket.timeout:
+                self._left(deadline, message)
+                continue
+            if not chunk:
+                return b""
+            self._buf += chunk
+        line, _, self._buf = self._buf.partition(b"\n")
+        return line + b"\n"
 
     def request(self, message):
-        self._file.write(json.dumps(message, separators=(",", ":")).encode() + b"\n")
-        self._file.flush()
-        line = self._file.readline(1 << 28)
+        deadline = time.monotonic() + self._timeout
+        self._sock.settimeout(self._left(deadline, message))
+        self._sock.sendall(json.dumps(message, separators=(",", ":")).encode() + b"\n")
+        line = self._readline(deadline, message)
         if not line:
             raise ConnectionError("the server closed the connection before it answered %s" % json.dumps(message))
         reply = json.loads(line)
@@ -266,7 +296,6 @@ class CarrotClient:
         except (OSError, ValueError, ProtocolError):
             pass
         finally:
-            self._file.close()
             self._sock.close()
 
     def __enter__(self):

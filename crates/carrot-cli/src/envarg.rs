@@ -51,7 +51,7 @@ pub fn env_limits(opts: &EnvOpts) -> Result<Limits> {
     if opts.env_max_states == 0 {
         return Err(CliError::usage("--env-max-states must be at least 1"));
     }
-    Ok(Limits::with_max_states(opts.env_max_states))
+    Ok(Limits::from_env_with_max_states(opts.env_max_states))
 }
 
 /// Load whatever the options name: a program, a server, or ENV.

@@ -70,11 +70,11 @@ impl Cap {
     /// Every cap: its setting and how a user raises it.
     const TABLE: [(Cap, &'static str, &'static str); 6] = [
         (Cap::States, "max_states", "--env-max-states"),
-        (Cap::Actions, "max_actions", "Limits::max_actions"),
-        (Cap::Percepts, "max_percepts", "Limits::max_percepts"),
+        (Cap::Actions, "max_actions", "the environment variable CARROT_ENV_MAX_ACTIONS"),
+        (Cap::Percepts, "max_percepts", "the environment variable CARROT_ENV_MAX_PERCEPTS"),
         (Cap::Cells, "max_cells", "--env-max-states (it allows 16 cells per state)"),
-        (Cap::NameBytes, "max_name_bytes", "Limits::max_name_bytes"),
-        (Cap::ReplyLine, "max_reply_line", "Limits::max_reply_line"),
+        (Cap::NameBytes, "max_name_bytes", "the environment variable CARROT_ENV_MAX_NAME_BYTES"),
+        (Cap::ReplyLine, "max_reply_line", "the environment variable CARROT_ENV_MAX_REPLY_LINE"),
     ];
 
     fn row(self) -> (&'static str, &'static str) {
@@ -140,6 +140,25 @@ impl Limits {
     pub fn with_max_states(max_states: usize) -> Limits {
         let d = Limits::default();
         Limits { max_states, max_cells: d.max_cells.max(max_states.saturating_mul(Limits::CELLS_PER_STATE)), ..d }
+    }
+
+    /// [`Limits::with_max_states`], with the caps no flag sets raised (or
+    /// lowered) by the environment variables `CARROT_ENV_MAX_ACTIONS`,
+    /// `CARROT_ENV_MAX_PERCEPTS`, `CARROT_ENV_MAX_NAME_BYTES` and
+    /// `CARROT_ENV_MAX_REPLY_LINE` when they hold a number: what the
+    /// command line uses, and what its messages name.
+    pub fn from_env_with_max_states(max_states: usize) -> Limits {
+        let var = |name: &str, default: usize| {
+            std::env::var(name).ok().and_then(|v| v.trim().parse().ok()).filter(|&v| v > 0).unwrap_or(default)
+        };
+        let d = Limits::with_max_states(max_states);
+        Limits {
+            max_actions: var("CARROT_ENV_MAX_ACTIONS", d.max_actions),
+            max_percepts: var("CARROT_ENV_MAX_PERCEPTS", d.max_percepts),
+            max_name_bytes: var("CARROT_ENV_MAX_NAME_BYTES", d.max_name_bytes),
+            max_reply_line: var("CARROT_ENV_MAX_REPLY_LINE", d.max_reply_line),
+            ..d
+        }
     }
 
     /// The value of `cap`.

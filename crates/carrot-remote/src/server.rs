@@ -606,12 +606,7 @@ fn run_session(conn: &Conn<'_>, session: &mut dyn Session) -> io::Result<Ending>
                 return Ok(Ending::Linger);
             }
             Ok(LineRead::Line) => {
-                last = Instant::now();
                 let line = std::mem::take(&mut buf);
-                if line.iter().all(u8::is_ascii_whitespace) {
-                    conn.slot.last_request_ms.store(conn.shared.now_ms(), Ordering::SeqCst);
-                    continue;
-                }
                 conn.slot.last_request_ms.store(IN_REQUEST, Ordering::SeqCst);
                 let (reply, after) = answer(&line, session, &mut phase, config.max_reply_buffer);
                 drop(line);
@@ -681,6 +676,10 @@ fn answer_built(line: &[u8], session: &mut dyn Session, phase: &mut Phase) -> (R
             None => text.to_string(),
         }
     };
+    if line.iter().all(u8::is_ascii_whitespace) {
+        // Every line gets its reply, a blank one too (docs/protocol.md): a client waiting on it is not left hanging.
+        return bad(String::from("the request line is blank: expected a JSON object such as {\"op\":\"spec\"}"));
+    }
     if line.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
         return match serde_json::from_slice::<IgnoredAny>(line) {
             Ok(_) => bad(String::from("the request must be a JSON object")),

@@ -67,6 +67,9 @@ fn garbage_and_protocol_misuse_get_error_replies_and_the_connection_stays_usable
     };
     assert_eq!(code(ask(&mut s, &mut r, "\u{1b}[31mhello\u{0}")), "bad_request");
     assert_eq!(code(ask(&mut s, &mut r, "[1,2,3]")), "bad_request");
+    // A blank line gets its reply too: a client that sent one is not left waiting.
+    assert_eq!(code(ask(&mut s, &mut r, "")), "bad_request");
+    assert_eq!(code(ask(&mut s, &mut r, "  \t")), "bad_request");
     assert_eq!(code(ask(&mut s, &mut r, r#"{"op":"dance"}"#)), "unknown_op");
     assert_eq!(code(ask(&mut s, &mut r, r#"{"op":"step","action":0}"#)), "no_episode");
     assert_eq!(ask(&mut s, &mut r, r#"{"op":"reset","seed":7,"extra":"ignored"}"#), r#"{"state":0,"percept":0}"#);

@@ -66,7 +66,7 @@ pub struct EvaluatePolicyArgs {
     #[arg(long, value_name = "H", value_parser = parse_horizon)]
     pub horizon: Option<HorizonArg>,
     /// Discount γ in [0, 1] [default: the environment's].
-    #[arg(long, visible_alias = "gamma", value_name = "G")]
+    #[arg(long, visible_alias = "gamma", value_name = "G", allow_negative_numbers = true)]
     pub discount: Option<f64>,
     /// Write the values here (.csv `state,value`, .json or .npy).
     #[arg(long, short, value_name = "FILE")]

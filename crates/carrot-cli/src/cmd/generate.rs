@@ -77,7 +77,7 @@ pub struct RandomArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Override the discount (default 0.95).
-    #[arg(long, value_name = "G")]
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub discount: Option<f64>,
     /// The file to write (.npz, .json, .toml or .course).
     #[arg(long, short, value_name = "FILE")]
@@ -91,16 +91,16 @@ pub struct ForestArgs {
     #[arg(long, value_name = "S", default_value_t = 3)]
     pub states: usize,
     /// Reward for waiting in the oldest state.
-    #[arg(long, value_name = "R1", default_value_t = 4.0)]
+    #[arg(long, value_name = "R1", default_value_t = 4.0, allow_negative_numbers = true)]
     pub r1: f64,
     /// Reward for cutting in the oldest state.
-    #[arg(long, value_name = "R2", default_value_t = 2.0)]
+    #[arg(long, value_name = "R2", default_value_t = 2.0, allow_negative_numbers = true)]
     pub r2: f64,
     /// Probability of a fire each year.
-    #[arg(long, value_name = "P", default_value_t = 0.1)]
+    #[arg(long, value_name = "P", default_value_t = 0.1, allow_negative_numbers = true)]
     pub p: f64,
     /// Override the discount (default 0.9).
-    #[arg(long, value_name = "G")]
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub discount: Option<f64>,
     /// The file to write (.npz, .json, .toml or .course).
     #[arg(long, short, value_name = "FILE")]

@@ -34,7 +34,7 @@ pub struct PlayArgs {
     #[command(flatten)]
     pub env_opts: ModelOpts,
     /// Seconds between steps when animating in a terminal (at most 60).
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.5)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.5, allow_negative_numbers = true)]
     pub delay: f64,
     /// Episodes to play.
     #[arg(long, default_value_t = 1)]

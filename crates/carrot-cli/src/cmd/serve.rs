@@ -47,7 +47,7 @@ pub struct ServeArgs {
     #[arg(long, value_name = "N", default_value_t = carrot_remote::server::DEFAULT_MAX_CONNECTIONS)]
     pub max_connections: usize,
     /// Seconds a connection may stay silent (or take to send one request line) before it is closed.
-    #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 300.0, allow_negative_numbers = true)]
     pub idle_timeout: f64,
     /// The longest request line accepted, in bytes.
     #[arg(long, value_name = "BYTES", default_value_t = carrot_remote::protocol::DEFAULT_MAX_REQUEST_LINE)]

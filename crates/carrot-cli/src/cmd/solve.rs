@@ -74,7 +74,7 @@ pub struct SolveArgs {
     #[arg(long, value_parser = choice(Method::ALL), default_value_t)]
     pub method: Method,
     /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
-    #[arg(long, value_name = "T", default_value_t = 1e-8)]
+    #[arg(long, value_name = "T", default_value_t = 1e-8, allow_negative_numbers = true)]
     pub tolerance: f64,
     /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi).
     #[arg(long, value_name = "N")]
@@ -89,7 +89,7 @@ pub struct SolveArgs {
     #[arg(long, value_name = "H", value_parser = parse_horizon)]
     pub horizon: Option<HorizonArg>,
     /// Discount γ in [0, 1] [default: the environment's].
-    #[arg(long, visible_alias = "gamma", value_name = "G")]
+    #[arg(long, visible_alias = "gamma", value_name = "G", allow_negative_numbers = true)]
     pub discount: Option<f64>,
     /// Write Q* here (.csv, .json or .npy); Q_0 with --horizon.
     #[arg(long, short, value_name = "FILE")]
