@@ -19,7 +19,9 @@
 //!
 //! No action is taken in a terminal state. A step budget that runs out in
 //! the middle of an episode ends it there, marked truncated (the agent
-//! bootstraps, as at a time limit). The environment is a [`TimeLimit`], the
+//! bootstraps, as at a time limit). The observer is asked whether to stop
+//! between episodes and every [`STOP_CHECK_EVERY`] steps inside one, so
+//! that an endless episode stops too. The environment is a [`TimeLimit`], the
 //! one place where time limits truncate.
 //!
 //! An [`Agent`] holds what it learns and its hyperparameters; the loop holds
@@ -33,6 +35,13 @@ use carrot_core::{
     Env, EnvError, EpisodeStats, Event, Experience, FeatureError, FeatureSpace, Observe, Observer, TimeLimit,
 };
 use rand::Rng;
+
+/// How often, in steps, the loop asks its observer inside an episode
+/// whether to stop (it also asks between episodes). A run stopped there
+/// ends in the middle of the episode: the episode is not finished (no
+/// [`Agent::finish`], no [`Event::Episode`]) and the summary counts its
+/// steps but not it.
+pub const STOP_CHECK_EVERY: u64 = 1024;
 
 /// Where the loop is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -355,6 +364,12 @@ where
             if exp.terminated || exp.truncated {
                 break (exp.terminated, exp.truncated, step.reward);
             }
+            // Inside an episode too, the observer may stop the run (an
+            // endless episode, a slow step): asked every STOP_CHECK_EVERY steps.
+            if clock.t.is_multiple_of(STOP_CHECK_EVERY) && observer.should_stop() {
+                summary.stop = Stop::Observer;
+                return Ok(summary);
+            }
         };
         summary.episodes += 1;
         summary.terminated += terminated as u64;
@@ -556,5 +571,36 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(e, RunError::Features(FeatureError::Uncounted)), "{e}");
+    }
+
+    /// Asks to stop once it has seen `after` steps.
+    struct StopAfter {
+        after: u64,
+        seen: u64,
+    }
+
+    impl Observer for StopAfter {
+        fn step(&mut self, _: &Experience<'_>) {
+            self.seen += 1;
+        }
+        fn should_stop(&self) -> bool {
+            self.seen >= self.after
+        }
+    }
+
+    #[test]
+    fn an_endless_episode_stops_within_stop_check_every_steps_of_the_observer_asking() {
+        let mut b = MdpBuilder::new(1, 2);
+        b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 1.0)).outcome(0, 1, OutcomeSpec::new(0, 1.0, 1.0));
+        let m = b.build().unwrap();
+        let mut env = MdpEnv::timed(&m);
+        let mut observer = StopAfter { after: 3000, seen: 0 };
+        let run = Run::new(Budget::Episodes(1));
+        let s =
+            run_episodes(&mut env, &mut Acting(&RandomPolicy(2)), &run, &mut seeded(0), &mut seeded(1), &mut observer)
+                .unwrap();
+        assert_eq!(s.stop, Stop::Observer);
+        assert_eq!(s.episodes, 0, "the episode stopped in the middle is not counted");
+        assert_eq!(s.steps, 3 * STOP_CHECK_EVERY, "asked at the first multiple of STOP_CHECK_EVERY past 3000");
     }
 }

@@ -8,7 +8,7 @@
 //! | 3 | invalid input file (malformed model, Q-table or policy; names that do not match) |
 //! | 4 | an environment program failed (crashed, timed out, broke the protocol) |
 //! | 5 | `solve` stopped at its iteration limit before its stopping rule (results are still written; `--allow-unconverged` exits 0) |
-//! | 130 | interrupted (Ctrl-C): a learning run stopped after the episode in progress; with `--keep-partial` its table was written |
+//! | 130 | interrupted (Ctrl-C or SIGTERM): a run stopped within a second and wrote none of its files; with `--keep-partial` what it had is kept under their partial names |
 
 use carrot_algos::driver::RunError;
 use carrot_algos::planners::PlanError;
@@ -41,7 +41,7 @@ Exit codes:
   3  invalid input file (malformed model, Q-table or policy, names that do not match)
   4  environment program failure (crashed, timed out, broke the protocol)
   5  solve stopped at its iteration limit before its stopping rule (see --allow-unconverged)
-  130  interrupted (Ctrl-C); learn --keep-partial keeps the table learned so far";
+  130  interrupted (Ctrl-C, SIGTERM): no file of the run written; --keep-partial keeps q.partial.csv";
 
 /// What went wrong, with the exit code it maps to ([`CliError::code`]).
 ///
@@ -71,6 +71,10 @@ pub enum CliError {
     /// A file that could not be read or is not valid (exit code 3).
     #[error(transparent)]
     Read(#[from] FormatError),
+    /// An output that cannot be written, found before the run: two outputs
+    /// naming one file (exit code 2), anything else (exit code 1).
+    #[error(transparent)]
+    Output(#[from] carrot_formats::atomic::OutputError),
     /// An environment program or server that failed (exit code 4).
     #[error(transparent)]
     Remote(#[from] RemoteError),
@@ -216,6 +220,10 @@ impl CliError {
             | CliError::Io(_) => EXIT_RUNTIME,
             CliError::Draw { source, .. } => match source {
                 carrot_plot::PlotError::UnknownImageFormat(_) => EXIT_USAGE,
+                _ => EXIT_RUNTIME,
+            },
+            CliError::Output(e) => match e {
+                carrot_formats::atomic::OutputError::SameFile { .. } => EXIT_USAGE,
                 _ => EXIT_RUNTIME,
             },
             CliError::Interrupted(_) => EXIT_INTERRUPTED,

@@ -19,7 +19,7 @@ pub struct EnvOpts {
     #[arg(long, value_name = "HOST:PORT")]
     pub env_tcp: Option<String>,
     /// Seconds an environment program or server has for each request: to take it and to send its whole reply.
-    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, allow_negative_numbers = true)]
     pub env_timeout: f64,
     /// The most states an environment program or server may declare (its Q-table is sized from them);
     /// it also allows 16 Q-table cells (state × action) per state, or 2^28 cells if more.
@@ -118,4 +118,21 @@ pub enum ColorKind {
     Always,
     /// Never.
     Never,
+}
+
+/// The most threads `--threads` may ask for: past it a machine spends its
+/// time creating threads (and the system refuses them, EAGAIN) before any work.
+pub const MAX_THREADS: usize = 1024;
+
+/// `--threads N`, checked against [`MAX_THREADS`] before any thread is
+/// created (`None`, the default, is one per core: rayon's 0).
+pub fn threads(n: Option<usize>) -> crate::error::Result<usize> {
+    match n {
+        Some(0) => Err(crate::error::CliError::usage("--threads must be at least 1 (leave it out for one per core)")),
+        Some(n) if n > MAX_THREADS => Err(crate::error::CliError::usage(format!(
+            "--threads {n} is more than the {MAX_THREADS} threads carrot runs at most"
+        ))),
+        Some(n) => Ok(n),
+        None => Ok(0),
+    }
 }

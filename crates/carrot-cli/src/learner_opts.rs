@@ -21,14 +21,20 @@ pub struct LearnerArgs {
     #[arg(long, value_name = "NAME", long_help = format!("The learning algorithm [default: q-learning]. {}", algorithm_help()))]
     pub algorithm: Option<String>,
     /// Learning rate alpha: a number or a schedule (e.g. 0.1, visits:1 for 1/n per pair, exp:0.5:0.999:0.01).
-    #[arg(long, visible_alias = "learning-rate", value_name = "SCHEDULE", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        visible_alias = "learning-rate",
+        value_name = "SCHEDULE",
+        allow_hyphen_values = true,
+        allow_negative_numbers = true
+    )]
     pub alpha: Option<String>,
     /// Discount gamma [default: the environment's, unless its recipe says otherwise].
     #[arg(long, visible_alias = "discount", value_name = "GAMMA", allow_negative_numbers = true)]
     pub gamma: Option<f64>,
     /// Exploration epsilon: eps0 (a number, decayed by --epsilon-decay to --epsilon-min) or a whole
     /// schedule (exp:1.0:0.99:0.01, linear:1:0.05:500, const:0.1, ...).
-    #[arg(long, value_name = "EPS0|SCHEDULE", allow_hyphen_values = true)]
+    #[arg(long, value_name = "EPS0|SCHEDULE", allow_hyphen_values = true, allow_negative_numbers = true)]
     pub epsilon: Option<String>,
     /// Floor eps_min of the exponential epsilon schedule.
     #[arg(long, value_name = "EPS_MIN", allow_negative_numbers = true)]
@@ -43,10 +49,10 @@ pub struct LearnerArgs {
     #[arg(long, value_parser = choice(ExplorationKind::ALL), value_name = "STRATEGY")]
     pub exploration: Option<ExplorationKind>,
     /// Softmax temperature: a number or a schedule [default: exp:1:0.999:0.01].
-    #[arg(long, value_name = "SCHEDULE")]
+    #[arg(long, value_name = "SCHEDULE", allow_negative_numbers = true)]
     pub temperature: Option<String>,
     /// UCB's bonus weight c [default: 1].
-    #[arg(long, value_name = "C")]
+    #[arg(long, value_name = "C", allow_negative_numbers = true)]
     pub ucb_c: Option<f64>,
     /// Initial value of every Q(s,a) (set it high for optimistic initial values) [default: 0].
     #[arg(long, value_name = "Q0", allow_negative_numbers = true)]
@@ -55,12 +61,12 @@ pub struct LearnerArgs {
     #[arg(long, value_name = "N")]
     pub n: Option<usize>,
     /// sarsa-lambda, q-lambda: the trace decay lambda [default: 0.9].
-    #[arg(long, value_name = "LAMBDA")]
+    #[arg(long, value_name = "LAMBDA", allow_negative_numbers = true)]
     pub lambda: Option<f64>,
     /// sarsa-lambda, q-lambda: how traces grow on a visit [default: replacing].
     #[arg(long, value_parser = choice(TracesKind::ALL), value_name = "KIND")]
     pub traces: Option<TracesKind>,
-    /// dyna-q: planning updates from the learned model per real step [default: 5].
+    /// dyna-q: planning updates from the learned model per real step [default: 5; at most 10000].
     #[arg(long, value_name = "N")]
     pub planning_steps: Option<usize>,
     /// mc: average the first visit of a pair in each episode, or every visit [default: every].

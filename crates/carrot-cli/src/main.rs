@@ -18,6 +18,11 @@ fn main() {
     let code = match cmd::run(cli) {
         Ok(()) => error::EXIT_OK,
         Err(e) if e.is_broken_pipe() => error::EXIT_OK,
+        // A run an interrupt stopped (a request to a program given up, say) is interrupted, whatever failed.
+        Err(e) if interrupt::requested() && e.code() != error::EXIT_INTERRUPTED => {
+            output::eprint_line(&format!("interrupted: {e}"));
+            error::EXIT_INTERRUPTED
+        }
         Err(e) => {
             output::eprint_line(&format!("error: {e}"));
             e.code()

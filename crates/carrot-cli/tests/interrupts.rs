@@ -84,11 +84,12 @@ fn a_second_interrupt_during_learning_exits_130_and_leaves_no_partial_file() {
         out.to_str().unwrap(),
     ]);
     wait_for_partial(&mut child, dir.path());
+    // The first stops the episode in progress (within 1,024 steps); the
+    // second, sent at once, exits at once: either way, 130 and no partial file.
     signal(&child, "INT");
-    std::thread::sleep(Duration::from_millis(50));
-    assert!(child.try_wait().unwrap().is_none(), "the first interrupt waits for the episode in progress");
     signal(&child, "INT");
     let code = exit_code(&mut child);
     assert_eq!(code, Some(130));
     assert_eq!(partials(dir.path()), Vec::<String>::new());
+    assert!(!out.exists() && !metrics.exists(), "an interrupted run writes neither file");
 }

@@ -161,14 +161,21 @@ fn a_failing_program_exits_4_names_the_request_and_writes_nothing() {
 }
 
 #[test]
-fn keep_partial_writes_what_a_failed_run_has_with_a_warning() {
+fn keep_partial_keeps_what_a_failed_run_has_under_the_partial_name() {
     let dir = tempfile::tempdir().unwrap();
     let cmd = faulty_program(dir.path(), "crash.py", "sys.exit(3)");
     let q = dir.path().join("q.csv");
     let res = run(&["learn", "--env-cmd", &cmd, "--episodes", "3", "--out", path_str(&q), "--keep-partial"]);
     assert_eq!(res.status.code(), Some(4));
-    assert!(text(&res.stderr).contains("warning: the run failed"), "{}", text(&res.stderr));
-    assert!(std::fs::read_to_string(&q).unwrap().starts_with("state,0,1\n"));
+    assert!(text(&res.stderr).contains("(--keep-partial)"), "{}", text(&res.stderr));
+    assert!(!q.exists(), "a failed run never writes --out itself");
+    let kept = dir.path().join("q.partial.csv");
+    assert!(
+        text(&res.stderr).contains(&format!("wrote what the run had to {}", kept.display())),
+        "{}",
+        text(&res.stderr)
+    );
+    assert!(std::fs::read_to_string(&kept).unwrap().starts_with("state,0,1\n"));
 
     let t = dir.path().join("t.csv");
     let args = ["sample", "--env-cmd", &cmd, "--episodes", "3", "--max-episode-steps", "3", "--out", path_str(&t)];
@@ -178,8 +185,9 @@ fn keep_partial_writes_what_a_failed_run_has_with_a_warning() {
     assert!(!t.exists(), "no --keep-partial: nothing written");
     let res = run(&[&args[..], &["--keep-partial"]].concat());
     assert_eq!(res.status.code(), Some(4));
-    assert!(text(&res.stderr).contains("warning: the run failed; wrote the 4 transitions"), "{}", text(&res.stderr));
-    let rows = std::fs::read_to_string(&t).unwrap();
+    assert!(text(&res.stderr).contains("wrote the 4 transitions sampled to"), "{}", text(&res.stderr));
+    assert!(!t.exists(), "a failed run never writes --out itself");
+    let rows = std::fs::read_to_string(dir.path().join("t.partial.csv")).unwrap();
     assert_eq!(
         rows,
         "episode,t,state,action,reward,next_state,percept,terminated,truncated,text\n\

@@ -86,7 +86,7 @@ pub trait Observer {
     /// Called for every transition of an episode loop, after the agent learned from it.
     #[inline]
     fn step(&mut self, _experience: &Experience<'_>) {}
-    /// Asked between episodes: `true` ends the run there (an interrupt, a failed log write).
+    /// Asked between episodes, and every 1,024 steps inside one: `true` ends the run there (an interrupt, a failed log write).
     #[inline]
     fn should_stop(&self) -> bool {
         false

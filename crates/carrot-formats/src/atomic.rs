@@ -365,10 +365,8 @@ fn probe_directory(path: &Path, dir: &Path) -> Result<(), OutputError> {
     if !dir.is_dir() {
         return Err(OutputError::NoDirectory { path: path.to_path_buf(), dir: dir.to_path_buf() });
     }
-    temp_beside(&dir.join("probe")).map(drop).map_err(|e| OutputError::DirectoryNotWritable {
-        path: path.to_path_buf(),
-        dir: dir.to_path_buf(),
-        reason: os_reason(&e),
+    tempfile::Builder::new().prefix(".carrot-probe-").tempfile_in(dir).map(drop).map_err(|e| {
+        OutputError::DirectoryNotWritable { path: path.to_path_buf(), dir: dir.to_path_buf(), reason: os_reason(&e) }
     })
 }
 

@@ -153,6 +153,15 @@ impl MetricsWriter {
         tmp.commit()?;
         Ok(())
     }
+
+    /// Flush and keep the rows written so far under the partial name of
+    /// the destination ([`crate::atomic::partial_path`]: `m.csv` ->
+    /// `m.partial.csv`), leaving the destination as it was; returns the file written.
+    pub fn finish_partial(self) -> Result<PathBuf, FormatError> {
+        let name = self.path.display().to_string();
+        let tmp = self.out.into_inner().map_err(|e| FormatError::io(&name, e.error()))?;
+        tmp.commit_partial()
+    }
 }
 
 /// One point of an aggregated learning curve.

@@ -193,6 +193,15 @@ impl TransitionWriter {
         tmp.commit()?;
         Ok(self.rows)
     }
+
+    /// Flush and keep the rows written so far under the partial name of
+    /// the destination ([`crate::atomic::partial_path`]), leaving the
+    /// destination as it was; returns the file written and the number of rows.
+    pub fn finish_partial(self) -> Result<(PathBuf, u64), FormatError> {
+        let name = self.path.display().to_string();
+        let tmp = self.out.into_inner().map_err(|e| FormatError::io(&name, e.error()))?;
+        Ok((tmp.commit_partial()?, self.rows))
+    }
 }
 
 /// Write `rows` to `path` atomically, in the format its extension names.

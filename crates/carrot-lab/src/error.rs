@@ -152,7 +152,7 @@ pub enum LabError {
     #[error(transparent)]
     Learn(LearnError),
     /// The environment failed during the run.
-    #[error("environment failed during episode {episode}, step {step}: {source}")]
+    #[error("environment failed during episode {episode}, step {step}: {source}{}", kept_tail(.kept))]
     EnvFailed {
         /// Episode number.
         episode: u64,
@@ -161,23 +161,23 @@ pub enum LabError {
         /// The failure.
         #[source]
         source: EnvError,
-        /// Where the table learned so far was written (`keep_partial`).
-        kept: Option<PathBuf>,
+        /// The files written with what the run had (`keep_partial`): their partial names.
+        kept: Vec<PathBuf>,
     },
     /// A rollout (evaluation) that could not run.
     #[error(transparent)]
     Rollout(#[from] RunError),
     /// The observer stopped the run (Ctrl-C).
-    #[error("interrupted after {episodes} episodes ({steps} steps){}", interrupted_tail(.out, *.kept))]
+    #[error("interrupted after {episodes} episodes ({steps} steps){}", interrupted_tail(.asked, .kept))]
     Interrupted {
         /// Episodes finished.
         episodes: u64,
         /// Steps taken.
         steps: u64,
-        /// The output file the run was asked to write.
-        out: Option<PathBuf>,
-        /// Whether the table learned so far was written there.
-        kept: bool,
+        /// The files the run was asked to write (none of them was written).
+        asked: Vec<PathBuf>,
+        /// The files written with what the run had (`keep_partial`): their partial names.
+        kept: Vec<PathBuf>,
     },
     /// A run that was never started because the batch was stopped first.
     #[error("not started")]
@@ -245,6 +245,34 @@ pub enum LabError {
         /// The file.
         file: String,
     },
+    /// An experiment whose `seeds` is neither a range text nor a list of seeds.
+    #[error("{file}: `seeds`: {found} is not a seed: expected whole numbers from 0 to 2^64 - 1, as a list ([0, 1, 2]) or a range text (\"0..10\", the end excluded)")]
+    ExperimentBadSeeds {
+        /// The file.
+        file: String,
+        /// What was found (the first value that is not a seed), as JSON.
+        found: String,
+    },
+    /// An experiment that names one seed twice (its runs would write one file twice).
+    #[error("{file}: `seeds` names seed {seed} twice: each seed runs once (remove the repeat)")]
+    ExperimentDuplicateSeed {
+        /// The file.
+        file: String,
+        /// The seed.
+        seed: u64,
+    },
+    /// Two configurations (or environments) that would write one directory.
+    #[error("{file}: {what} '{}' and '{}' would both write {dir}: give them different names", .labels[0], .labels[1])]
+    ExperimentSameDirectory {
+        /// The file.
+        file: String,
+        /// `configurations` or `environments`.
+        what: &'static str,
+        /// The two labels (boxed, to keep errors small).
+        labels: Box<[String; 2]>,
+        /// The directory name they share.
+        dir: String,
+    },
     /// A `[[config]]` that does not fit the learner's options.
     #[error("{file}: config {index}: {source}")]
     ExperimentConfig {
@@ -309,11 +337,29 @@ pub enum LabError {
     },
 }
 
-fn interrupted_tail(out: &Option<PathBuf>, kept: bool) -> String {
-    match (out, kept) {
-        (Some(p), true) => format!("; wrote the table learned so far to {} (--keep-partial)", p.display()),
-        (Some(_), false) => "; nothing written (--keep-partial keeps the table)".to_string(),
-        (None, _) => String::new(),
+fn names(paths: &[PathBuf]) -> String {
+    paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" and ")
+}
+
+fn interrupted_tail(asked: &[PathBuf], kept: &[PathBuf]) -> String {
+    match (asked.is_empty(), kept.is_empty()) {
+        (true, _) => String::new(),
+        (false, true) => {
+            format!("; {} not written (as they were before the run; --keep-partial keeps what a run has)", names(asked))
+        }
+        (false, false) => format!(
+            "; {} not written (as they were before the run); wrote what the run had to {} (--keep-partial)",
+            names(asked),
+            names(kept)
+        ),
+    }
+}
+
+fn kept_tail(kept: &[PathBuf]) -> String {
+    if kept.is_empty() {
+        String::new()
+    } else {
+        format!("; wrote what the run had to {} (--keep-partial)", names(kept))
     }
 }
 
@@ -345,6 +391,9 @@ impl LabError {
             | E::ExperimentJson { .. }
             | E::ExperimentEmpty { .. }
             | E::ExperimentNoSeeds { .. }
+            | E::ExperimentBadSeeds { .. }
+            | E::ExperimentDuplicateSeed { .. }
+            | E::ExperimentSameDirectory { .. }
             | E::ExperimentConfig { .. } => ErrorKind::Input,
             E::TerminalNotSupported(_)
             | E::Env(_)

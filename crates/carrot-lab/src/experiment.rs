@@ -29,7 +29,8 @@
 //!
 //! A configuration takes the keys of [`LearnerOptions`]. Run `r` writes
 //! `OUT/runs/ENV/CONFIG/seed-N.q.csv` and `.metrics.csv`
-//! ([`RunSpec::dir`]); [`summarize`] writes `OUT/curves.csv` and
+//! ([`RunSpec::dir`]; ENV and CONFIG are [`dir_name`]s, one per label, so
+//! two labels never share a directory; a seed named twice is refused); [`summarize`] writes `OUT/curves.csv` and
 //! `OUT/summary.csv`.
 
 use std::fmt::Write as _;
@@ -52,12 +53,13 @@ pub const MAX_RUNS: usize = 100_000;
 pub const SUMMARY_COLUMNS: [&str; 9] =
     ["env", "config", "rank", "runs", "mean_return_last_100", "ci95", "ratio", "ratio_ci95", "worst_ratio"];
 
-/// Seeds as a range text or a list.
+/// Seeds as a range text or a list (anything else is kept to say what it is).
 #[derive(Debug, Deserialize)]
 #[serde(untagged)]
 enum Seeds {
     Text(String),
     List(Vec<u64>),
+    Other(serde_json::Value),
 }
 
 /// The experiment as written.
@@ -145,12 +147,54 @@ pub struct RunResult {
     pub metrics_file: PathBuf,
 }
 
-/// A file-system-safe form of a label.
-fn slug(s: &str) -> String {
-    let mut out: String =
-        s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect();
-    out.truncate(80);
-    out
+/// The longest directory name of a configuration or an environment.
+const MAX_DIR_NAME: usize = 80;
+
+/// The directory name of a label (a configuration's or an environment's):
+/// the label itself when it is already a safe name (ASCII letters, digits,
+/// `.`, `-` and `_`, at most 80 characters, not `.` or `..`), so that the
+/// results of such labels resume as before; else its safe form (other
+/// characters as `_`, cut to 63 characters) followed by `-` and 16 hex
+/// digits of a stable hash (FNV-1a) of the whole label. Two labels that
+/// differ get different directories ("fast learner" and "fast_learner",
+/// two long names sharing their first 80 characters), and none escapes
+/// `runs/` (`..` is `__-HASH`).
+pub fn dir_name(label: &str) -> String {
+    let safe: String = label
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') { c } else { '_' })
+        .collect();
+    let kept = safe == label && !label.is_empty() && label.len() <= MAX_DIR_NAME && label != "." && label != "..";
+    if kept {
+        return safe;
+    }
+    let mut base: String = safe.chars().take(63).collect();
+    if base.chars().all(|c| c == '.') {
+        base = base.replace('.', "_");
+    }
+    format!("{base}-{:016x}", fnv1a(label.as_bytes()))
+}
+
+/// FNV-1a, 64 bits: a hash that stays the same across versions and machines.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// Refuse two labels that would write one directory.
+fn distinct_dirs(file: &str, what: &'static str, labels: &[&str]) -> Result<(), LabError> {
+    let mut dirs: Vec<(String, &str)> = labels.iter().map(|l| (dir_name(l), *l)).collect();
+    dirs.sort();
+    for w in dirs.windows(2) {
+        if w[0].0 == w[1].0 {
+            return Err(LabError::ExperimentSameDirectory {
+                file: file.to_string(),
+                what,
+                labels: Box::new([w[0].1.to_string(), w[1].1.to_string()]),
+                dir: w[0].0.clone(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Expand a `[[config]]` table: every list value is an axis.
@@ -270,11 +314,24 @@ impl Experiment {
             Some(Seeds::Text(t)) => parse_seeds(t)?,
             Some(Seeds::List(l)) if !l.is_empty() => l.clone(),
             Some(Seeds::List(_)) => return Err(LabError::ExperimentNoSeeds { file: name.to_string() }),
+            Some(Seeds::Other(v)) => {
+                let bad = match v {
+                    serde_json::Value::Array(items) => items.iter().find(|x| x.as_u64().is_none()).unwrap_or(v),
+                    _ => v,
+                };
+                return Err(LabError::ExperimentBadSeeds { file: name.to_string(), found: bad.to_string() });
+            }
         };
+        let mut sorted = seeds.clone();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(LabError::ExperimentDuplicateSeed { file: name.to_string(), seed: w[0] });
+        }
         let mut configs = Vec::new();
         for (i, t) in file.configs.iter().enumerate() {
             configs.extend(expand(t, name, i)?);
         }
+        distinct_dirs(name, "configurations", &configs.iter().map(|c| c.label.as_str()).collect::<Vec<_>>())?;
         let runs = file.envs.len().saturating_mul(configs.len()).saturating_mul(seeds.len());
         if runs > MAX_RUNS {
             return Err(LabError::ExperimentTooLarge { file: name.to_string(), runs, max: MAX_RUNS });
@@ -285,6 +342,7 @@ impl Experiment {
             ..ModelOptions::default()
         };
         let envs = file.envs.iter().map(|e| crate::model::resolve(e, &opts)).collect::<Result<Vec<_>, _>>()?;
+        distinct_dirs(name, "environments", &envs.iter().map(|m| m.name.as_str()).collect::<Vec<_>>())?;
         Ok(Experiment {
             name: name.to_string(),
             envs,
@@ -302,7 +360,7 @@ impl Experiment {
         let mut runs = Vec::new();
         for (e, env) in self.envs.iter().enumerate() {
             for (c, cfg) in self.configs.iter().enumerate() {
-                let (env_dir, cfg_dir) = (slug(&env.name), slug(&cfg.label));
+                let (env_dir, cfg_dir) = (dir_name(&env.name), dir_name(&cfg.label));
                 for &seed in &self.seeds {
                     runs.push(RunSpec {
                         env: e,
@@ -517,6 +575,15 @@ impl Summary {
 /// Q-table file exists), from their files, and write `curves.csv` and
 /// `summary.csv` there: the bytes `carrot compare` writes when those are the runs that finished.
 pub fn summarize(experiment: &Experiment, out: &Path) -> Result<Summary, LabError> {
+    let summary = finished_on_disk(experiment, out)?;
+    summary.write(out)?;
+    Ok(summary)
+}
+
+/// The aggregate of the runs of `experiment` whose files under `out` are
+/// complete (those whose Q-table file exists: a run commits its metrics,
+/// then its table, and only when it completes), without writing it.
+pub fn finished_on_disk(experiment: &Experiment, out: &Path) -> Result<Summary, LabError> {
     let mut results = Vec::new();
     for run in experiment.runs() {
         let q_file = run.q_file(out);
@@ -530,7 +597,75 @@ pub fn summarize(experiment: &Experiment, out: &Path) -> Result<Summary, LabErro
         let grade = due_grade(&experiment.envs[run.env].mdp, &plan, &q);
         results.push(RunResult { spec: run, returns, grade, q_file, metrics_file });
     }
-    let summary = Summary::of(experiment, &results);
-    summary.write(out)?;
-    Ok(summary)
+    Ok(Summary::of(experiment, &results))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn experiment(text: &str) -> Result<Experiment, LabError> {
+        Experiment::from_toml_str(text, Path::new(""))
+    }
+
+    #[test]
+    fn configuration_labels_that_sanitise_alike_get_distinct_directories() {
+        let e = experiment(
+            "envs = [\"delivery-grid\"]\n[[config]]\nname = \"fast learner\"\n[[config]]\nname = \"fast_learner\"\n",
+        )
+        .unwrap();
+        let dirs: Vec<PathBuf> = e.runs().iter().map(|r| r.dir.clone()).collect();
+        assert_eq!(dirs.len(), 2);
+        assert_ne!(dirs[0], dirs[1]);
+        // A name that was already safe keeps today's directory, so its results resume.
+        assert_eq!(dirs[1], Path::new("runs/delivery-grid/fast_learner"));
+        assert!(dirs[0].to_string_lossy().starts_with("runs/delivery-grid/fast_learner-"), "{dirs:?}");
+    }
+
+    #[test]
+    fn long_labels_sharing_their_first_80_characters_get_distinct_directories() {
+        let long = "a".repeat(80);
+        let (x, y) = (dir_name(&format!("{long}x")), dir_name(&format!("{long}y")));
+        assert_ne!(x, y);
+        assert!(x.len() <= MAX_DIR_NAME && y.len() <= MAX_DIR_NAME);
+        assert_eq!(dir_name(&long), long, "80 safe characters are kept as they are");
+    }
+
+    #[test]
+    fn a_configuration_named_dot_dot_stays_inside_its_directory() {
+        let e = experiment("envs = [\"delivery-grid\"]\n[[config]]\nname = \"..\"\n").unwrap();
+        let dir = &e.runs()[0].dir;
+        assert!(dir.components().all(|c| matches!(c, std::path::Component::Normal(_))), "{dir:?}");
+        assert_eq!(dir.components().count(), 3, "runs/ENV/CONFIG: {dir:?}");
+        for label in [".", "..", "", "../x", "/etc"] {
+            let d = dir_name(label);
+            assert!(!d.contains('/') && d != "." && d != ".." && !d.is_empty(), "{label:?} -> {d:?}");
+        }
+    }
+
+    #[test]
+    fn two_configurations_with_one_name_are_refused() {
+        let e = experiment("envs = [\"delivery-grid\"]\n[[config]]\nname = \"a\"\n[[config]]\nname = \"a\"\n");
+        let e = e.unwrap_err();
+        assert!(matches!(e, LabError::ExperimentSameDirectory { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_seed_named_twice_is_refused() {
+        for seeds in ["[0, 0]", "\"3,3\""] {
+            let e = experiment(&format!("envs = [\"delivery-grid\"]\nseeds = {seeds}\n[[config]]\n")).unwrap_err();
+            assert!(e.to_string().contains("names seed"), "{e}");
+            assert_eq!(e.kind(), crate::ErrorKind::Input);
+        }
+    }
+
+    #[test]
+    fn a_negative_seed_says_what_a_seed_is() {
+        let e = experiment("envs = [\"delivery-grid\"]\nseeds = [-1]\n[[config]]\n").unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("`seeds`: -1 is not a seed: expected whole numbers from 0"), "{text}");
+        assert!(!text.contains("untagged"), "{text}");
+        let e = experiment("envs = [\"delivery-grid\"]\nseeds = 3\n[[config]]\n").unwrap_err();
+        assert!(e.to_string().contains("3 is not a seed"), "{e}");
+    }
 }

@@ -361,6 +361,20 @@ pub fn evaluate_in<E: Env>(
     table: &str,
     opts: &EvalOptions,
 ) -> Result<Evaluation, LabError> {
+    evaluate_in_observed(env, model, name, q, table, opts, &mut ())
+}
+
+/// [`evaluate_in`], with an observer that can stop the rollouts (an
+/// interrupt): a stopped evaluation is [`LabError::Interrupted`].
+pub fn evaluate_in_observed<E: Env, O: carrot_core::Observer>(
+    env: E,
+    model: Option<&Mdp>,
+    name: &str,
+    q: &QTable,
+    table: &str,
+    opts: &EvalOptions,
+    observer: &mut O,
+) -> Result<Evaluation, LabError> {
     if opts.episodes == 0 {
         return Err(LabError::NoEvaluationEpisodes);
     }
@@ -373,7 +387,12 @@ pub fn evaluate_in<E: Env>(
     }
     let mut env = TimeLimit::with_limit(env, limit);
     let (mut a, mut e) = crate::options::rngs(opts.seed, opts.rng);
-    let report = greedy_evaluation(&mut env, model, q, observe, opts.episodes, (&mut a, &mut e))?;
+    let run = Run::new(Budget::Episodes(opts.episodes)).observing(observe);
+    let (report, done) =
+        carrot_algos::evaluation::evaluate_observed(&mut env, q, &run, &mut a, &mut e, goal_rule(model), observer)?;
+    if done.stop == carrot_algos::driver::Stop::Observer {
+        return Err(LabError::Interrupted { episodes: done.episodes, steps: done.steps, asked: vec![], kept: vec![] });
+    }
     // Exact grading: only for explicit models, with a table keyed on states.
     let grade = match model {
         Some(m) if observe == Observe::State && q.rows() == m.num_states() => Some(exact_grade(m, q)),
@@ -389,8 +408,20 @@ pub fn evaluate_in<E: Env>(
 /// `goal_rate`, `episodes`, `time_limit`, then the grade's keys of
 /// [`add_grade_json`]).
 pub fn evaluate(model: &Model, q: &QTable, episodes: u64, seed: u64) -> Result<Value, LabError> {
+    evaluate_observed(model, q, episodes, seed, &mut ())
+}
+
+/// [`evaluate`], with an observer that can stop the rollouts (Python's Ctrl-C).
+pub fn evaluate_observed<O: carrot_core::Observer>(
+    model: &Model,
+    q: &QTable,
+    episodes: u64,
+    seed: u64,
+    observer: &mut O,
+) -> Result<Value, LabError> {
     let opts = EvalOptions { episodes, seed, ..EvalOptions::default() };
-    Ok(evaluate_with(model, q, "the Q-table", &opts)?.json())
+    let env = carrot_core::MdpEnv::new(&model.mdp);
+    Ok(evaluate_in_observed(env, Some(&model.mdp), &model.name, q, "the Q-table", &opts, observer)?.json())
 }
 
 /// [`evaluate`] with every option of `carrot eval` (`table` names the table in errors).

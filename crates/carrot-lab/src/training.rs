@@ -232,7 +232,10 @@ pub struct Outputs {
     pub out: Option<PathBuf>,
     /// The per-episode metrics file.
     pub metrics: Option<PathBuf>,
-    /// Write the table even when the run fails or is interrupted part-way.
+    /// When the run fails or is interrupted part-way, keep the table and the
+    /// metrics it has under their partial names
+    /// ([`carrot_formats::atomic::partial_path`]: `q.partial.csv`); the
+    /// files themselves are written only by a run that completes.
     pub keep_partial: bool,
     /// Keep every episode's metrics in memory ([`SeedRun::episodes`]).
     pub record: bool,
@@ -598,37 +601,45 @@ pub fn run_seed<E: Env, P: Observer>(
             return Err(e);
         }
     }
+    // The files a run was asked for, committed only when it completes;
+    // a run that stops early keeps what it has under their partial names
+    // when asked to (`keep_partial`), and leaves the files as they were.
+    let asked: Vec<PathBuf> = out.iter().chain(&metrics_path).cloned().collect();
+    let keep = |q: Option<&QTable>, meta: &Map<String, Value>, metrics: Option<Metrics<'_>>| {
+        let mut kept = Vec::new();
+        if !files.keep_partial {
+            return Ok(kept);
+        }
+        if let Some(w) = metrics.and_then(|m| m.writer) {
+            kept.push(written(w.finish_partial())?);
+        }
+        if let (Some(path), Some(q)) = (&out, q) {
+            let partial = carrot_formats::atomic::partial_path(path);
+            written(carrot_formats::qtable_io::write_qtable(&partial, q, meta))?;
+            kept.push(partial);
+        }
+        Ok::<_, LabError>(kept)
+    };
     let outcome = match result {
         Ok(o) => o,
         Err(LearnError::Env { episode, step, source, partial }) => {
-            let mut kept = None;
-            if let (Some(path), true, Some(q)) = (&out, files.keep_partial, partial) {
-                let meta = plan.metadata(seed, None);
-                written(carrot_formats::qtable_io::write_qtable(path, &q, &meta))?;
-                kept = Some(path.clone());
-            }
+            let kept = keep(partial.as_deref(), &plan.metadata(seed, None), metrics.take())?;
             return Err(LabError::EnvFailed { episode, step, source, kept });
         }
         Err(e) => return Err(LabError::Learn(e)),
     };
+    let mut meta = plan.metadata(seed, Some(&outcome));
+    add_cover(&mut meta, &outcome, covered.as_ref().zip(own_returns.as_ref()));
+    if outcome.stop == Stop::Observer {
+        let kept = keep(Some(&outcome.q), &meta, metrics.take())?;
+        return Err(LabError::Interrupted { episodes: outcome.episodes, steps: outcome.steps, asked, kept });
+    }
     let mut episodes = Vec::new();
     if let Some(m) = metrics.take() {
         if let Some(w) = m.writer {
             written(w.finish())?;
         }
         episodes = m.kept.unwrap_or_default();
-    }
-    let mut meta = plan.metadata(seed, Some(&outcome));
-    add_cover(&mut meta, &outcome, covered.as_ref().zip(own_returns.as_ref()));
-    if outcome.stop == Stop::Observer {
-        let kept = match (&out, files.keep_partial) {
-            (Some(path), true) => {
-                written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
-                true
-            }
-            _ => false,
-        };
-        return Err(LabError::Interrupted { episodes: outcome.episodes, steps: outcome.steps, out, kept });
     }
     if let Some(path) = &out {
         written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;

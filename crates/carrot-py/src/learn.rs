@@ -152,7 +152,8 @@ pub fn _evaluate(
     )
     .map_err(|e| Error::Argument(format!("q: {e}")))?;
     let lm = lab_model(model);
-    let v = watched(py, |_| carrot_lab::evaluate(&lm, &table, episodes, seed))??;
+    let v =
+        watched(py, |stop| carrot_lab::grading::evaluate_observed(&lm, &table, episodes, seed, &mut StopFlag(stop)))??;
     Ok(v.to_string())
 }
 

@@ -60,7 +60,8 @@ fn make(
     time_limit: Option<u32>,
 ) -> error::Result<model::PyMdp> {
     let opts = carrot_lab::model::ModelOptions { rewards, terminal, time_limit, base_dir: None };
-    let m = py.detach(|| carrot_lab::model::resolve(&spec, &opts))?;
+    // Reading a file may wait with no deadline (a FIFO no process writes): Ctrl-C still returns.
+    let m = signals::watched_detached(py, move || carrot_lab::model::resolve(&spec, &opts))??;
     Ok(model::PyMdp::new(m.mdp, m.name))
 }
 

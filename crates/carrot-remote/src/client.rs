@@ -169,6 +169,40 @@ fn child_io(
     }
 }
 
+/// The process groups of the programs running now (spawned, not yet
+/// reaped), for [`kill_all_programs`].
+static GROUPS: Mutex<Vec<u32>> = Mutex::new(Vec::new());
+
+/// The stop every request of this process also looks at ([`stop_requests_on`]).
+static PROCESS_STOP: std::sync::OnceLock<ShutdownHandle> = std::sync::OnceLock::new();
+
+/// From now on, every request of every [`RemoteEnv`] of this process (the
+/// `spec` request of a spawn or a connect too) gives up within about 50 ms
+/// once `stop` is shut down ([`RemoteError::Stopped`]), as
+/// [`RemoteEnv::stop_on`] does for one: what a command-line interrupt
+/// uses, so that a silent program never holds a stopped run. Set once; a
+/// second call is ignored.
+pub fn stop_requests_on(stop: ShutdownHandle) {
+    let _ = PROCESS_STOP.set(stop);
+}
+
+/// Kill the process group of every environment program this process runs
+/// (what they started goes with them): for a signal handler about to end
+/// the process without dropping its [`RemoteEnv`]s (destructors do not run
+/// on `std::process::exit`).
+pub fn kill_all_programs() {
+    let groups: Vec<u32> = GROUPS.lock().map(|mut g| g.drain(..).collect()).unwrap_or_default();
+    for pgid in groups {
+        kill_group(pgid);
+    }
+}
+
+fn forget_group(pgid: u32) {
+    if let Ok(mut g) = GROUPS.lock() {
+        g.retain(|&p| p != pgid);
+    }
+}
+
 /// Kill every process in the group `pgid` (the program and whatever it started).
 fn kill_group(pgid: u32) {
     if let Ok(pgid) = libc::pid_t::try_from(pgid) {
@@ -222,6 +256,9 @@ impl RemoteEnv {
                 });
             }
         };
+        if let Ok(mut g) = GROUPS.lock() {
+            g.push(child.id());
+        }
         let (requests, requests_rx) = mpsc::channel();
         let (events_tx, events) = mpsc::channel();
         let queued = Arc::new(Queued::default());
@@ -504,7 +541,7 @@ impl RemoteEnv {
         let max = self.limits.max_reply_line;
         let deadline = Instant::now() + timeout;
         let req = || request.to_string();
-        let stop = self.stop.clone();
+        let stop = self.stop.clone().or_else(|| PROCESS_STOP.get().cloned());
         let stopping = || stop.as_ref().is_some_and(ShutdownHandle::is_shut_down);
         let tick = if stop.is_some() { STOP_TICK.min(timeout) } else { timeout };
         let mut line = Vec::with_capacity(request.len() + 1);
@@ -620,6 +657,7 @@ impl ChildTransport {
         if self.reaped {
             return None;
         }
+        forget_group(self.child.id());
         kill_group(self.child.id());
         let _ = self.child.kill();
         self.reaped = true;

@@ -84,7 +84,7 @@ pub enum RemoteError {
         line: String,
     },
     /// The environment answered with an error reply.
-    #[error("the request {request} was refused with error `{code}`: {message}")]
+    #[error("the request {request} was refused with error `{}`: {}", crate::limits::display_safe(.code), crate::limits::display_safe(.message))]
     Reply {
         /// The request line.
         request: String,
@@ -135,8 +135,8 @@ pub enum RemoteError {
         /// The system's reason.
         source: std::io::Error,
     },
-    /// A request in progress was given up because its server is stopping.
-    #[error("the request {request} was given up: the server is stopping")]
+    /// A request in progress was given up because its server (or the run) is stopping.
+    #[error("the request {request} was given up: carrot is stopping")]
     Stopped {
         /// The request line.
         request: String,
@@ -178,7 +178,7 @@ pub enum ReplyError {
     #[error("the reply is not a JSON object: {0}")]
     NotJson(String),
     /// An error reply.
-    #[error("the reply is the error `{code}`: {message}")]
+    #[error("the reply is the error `{}`: {}", crate::limits::display_safe(.code), crate::limits::display_safe(.message))]
     Refused {
         /// Its code.
         code: String,
@@ -270,8 +270,17 @@ fn stderr_tail(s: &str) -> String {
     if s.trim().is_empty() {
         String::from("; it wrote nothing to stderr")
     } else {
-        format!("; its stderr ends with:\n{}", s.trim_end())
+        format!("; its stderr ends with:\n{}", terminal_safe(s.trim_end()))
     }
+}
+
+/// A program's text as it is safe to print on a terminal: control
+/// characters other than newlines and tabs (escape sequences, carriage
+/// returns, C1 controls, DEL) written as `\u{..}` escapes.
+pub(crate) fn terminal_safe(text: &str) -> String {
+    text.chars()
+        .map(|c| if c.is_control() && c != '\n' && c != '\t' { c.escape_unicode().to_string() } else { c.to_string() })
+        .collect()
 }
 
 fn fmt_secs(d: Duration) -> String {
@@ -291,4 +300,26 @@ pub(crate) fn quote(line: &[u8]) -> String {
         cut.push_str("...");
     }
     format!("{cut:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_programs_stderr_and_error_replies_reach_the_terminal_with_escapes_escaped() {
+        let e = RemoteError::Exited {
+            command: "p".into(),
+            request: "{}".into(),
+            status: "exit status: 1".into(),
+            stderr: "line one\n\u{1b}]0;owned\u{7}\u{1b}[2Jline two\r".into(),
+        };
+        let text = e.to_string();
+        assert!(!text.chars().any(|c| c.is_control() && c != '\n'), "{text:?}");
+        assert!(text.contains("line one\n") && text.contains("\\u{1b}[2Jline two"), "{text:?}");
+        let e = RemoteError::Reply { request: "{}".into(), code: "x\u{1b}[31m".into(), message: "m\u{9b}1J".into() };
+        assert!(!e.to_string().chars().any(char::is_control), "{:?}", e.to_string());
+        let e = ReplyError::Refused { code: "\u{1b}c".into(), message: "\u{7}".into() };
+        assert!(!e.to_string().chars().any(char::is_control), "{:?}", e.to_string());
+    }
 }

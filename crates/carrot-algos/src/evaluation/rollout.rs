@@ -104,9 +104,33 @@ where
     RE: Rng + ?Sized,
     G: Fn(usize, f64) -> bool,
 {
+    evaluate_observed(env, policy, run, agent_rng, env_rng, is_goal, &mut ()).map(|(report, _)| report)
+}
+
+/// [`evaluate`], with an observer that sees every event and can stop the
+/// run (an interrupt): the report covers the episodes that finished, and
+/// the summary says why the run stopped.
+pub fn evaluate_observed<E, P, RA, RE, G, O>(
+    env: &mut TimeLimit<E>,
+    policy: &P,
+    run: &Run,
+    agent_rng: &mut RA,
+    env_rng: &mut RE,
+    is_goal: G,
+    observer: &mut O,
+) -> Result<(EvalReport, crate::driver::RunSummary), RunError>
+where
+    E: Env,
+    P: Policy,
+    RA: Rng + ?Sized,
+    RE: Rng + ?Sized,
+    G: Fn(usize, f64) -> bool,
+    O: Observer,
+{
     let mut graded = Graded { stats: ReturnStats::default(), is_goal };
-    run_episodes(env, &mut Acting(policy), run, agent_rng, env_rng, &mut graded)?;
-    Ok(graded.stats.report())
+    let mut both = (carrot_core::Also(&mut graded), carrot_core::Also(observer));
+    let summary = run_episodes(env, &mut Acting(policy), run, agent_rng, env_rng, &mut both)?;
+    Ok((graded.stats.report(), summary))
 }
 
 /// What a replay saw: the state after the first reset, after each step and

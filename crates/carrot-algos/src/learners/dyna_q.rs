@@ -118,9 +118,31 @@ impl Agent for DynaQ {
 
 impl Learner for DynaQ {
     fn build(s: &Settings, spec: &EnvSpec, observe: Observe, initial: Option<QTable>) -> Result<Self, LearnError> {
+        crate::learners::check_planning_steps(s.planning_steps)?;
         let t = Tabular::new(s, spec, observe, initial)?;
         let pairs = t.q.values().len();
         Ok(DynaQ { t, planning_steps: s.planning_steps, model: vec![None; pairs], observed: Vec::with_capacity(pairs) })
     }
     crate::learners::tabular::tabular_table!();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn planning_steps_past_the_cap_are_refused_before_the_run() {
+        let spec = EnvSpec::of(&one_state_model());
+        let s = Settings { planning_steps: 1 << 62, ..Settings::default() };
+        let Err(e) = DynaQ::build(&s, &spec, Observe::State, None) else { panic!("accepted") };
+        assert!(e.to_string().contains("planning_steps (--planning-steps) must be in 0..=10000"), "{e}");
+        let s = Settings { planning_steps: crate::learners::MAX_PLANNING_STEPS, ..Settings::default() };
+        assert!(DynaQ::build(&s, &spec, Observe::State, None).is_ok());
+    }
+
+    fn one_state_model() -> carrot_core::Mdp {
+        let mut b = carrot_core::MdpBuilder::new(1, 1);
+        b.outcome(0, 0, carrot_core::OutcomeSpec::new(0, 1.0, 1.0)).max_steps(Some(3));
+        b.build().unwrap()
+    }
 }

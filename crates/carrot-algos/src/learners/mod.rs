@@ -224,6 +224,14 @@ pub enum SettingError {
         /// The cap.
         max: usize,
     },
+    /// Dyna-Q's planning updates per step past [`MAX_PLANNING_STEPS`].
+    #[error("planning_steps (--planning-steps) must be in 0..={max}, found {steps}")]
+    PlanningStepsTooLarge {
+        /// The count given.
+        steps: usize,
+        /// The cap.
+        max: usize,
+    },
     /// λ outside [0, 1].
     #[error("lambda must be in [0, 1], found {0}")]
     Lambda(f64),
@@ -249,6 +257,19 @@ pub const MAX_N: usize = 1 << 16;
 pub(crate) fn check_n(n: usize) -> Result<(), LearnError> {
     if n == 0 || n > MAX_N {
         return Err(SettingError::NTooLarge { n, max: MAX_N }.into());
+    }
+    Ok(())
+}
+
+/// The most planning updates Dyna-Q makes per real step
+/// (`--planning-steps`): one step's work stays bounded, so that a run stops
+/// within a second of being asked (the episode loop asks every 1,024 steps).
+pub const MAX_PLANNING_STEPS: usize = 10_000;
+
+/// Check Dyna-Q's planning steps against [`MAX_PLANNING_STEPS`].
+pub(crate) fn check_planning_steps(steps: usize) -> Result<(), LearnError> {
+    if steps > MAX_PLANNING_STEPS {
+        return Err(SettingError::PlanningStepsTooLarge { steps, max: MAX_PLANNING_STEPS }.into());
     }
     Ok(())
 }

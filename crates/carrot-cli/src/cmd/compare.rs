@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use carrot_lab::experiment::{run_planned, Experiment, RunResult, Summary};
+use carrot_lab::experiment::{finished_on_disk, run_planned, Experiment, RunResult, RunSpec, Summary};
 use carrot_lab::LabError;
 
 use crate::error::{CliError, Result};
@@ -43,8 +43,11 @@ gamma, epsilon, epsilon_min, epsilon_decay, decay_per, exploration, temperature,
 n, lambda, traces, planning_steps, visits). Results go to OUT (default: the file's name + "-results"):
 runs/ENV/CONFIG/seed-N.q.csv and .metrics.csv for every run, curves.csv (mean return and 95% CI per
 episode over seeds), summary.csv (ranked by the exact grade from the start where there is one, else
-by the last 100 episodes' mean return). Ctrl-C stops after the runs in progress; finished runs keep
-their files."#;
+by the last 100 episodes' mean return). Every file is written whole when its run completes. Ctrl-C
+or SIGTERM stops the runs in progress within a second and starts no other: their files stay as
+they were (a finished run's, from this or an earlier invocation, are kept), and curves.csv and
+summary.csv are rewritten from every run whose files are complete (left as they were when there is
+none). --threads is at most 1024."#;
 
 /// `carrot compare`.
 #[derive(Debug, clap::Args)]
@@ -56,7 +59,7 @@ pub struct CompareArgs {
     /// Directory for the results [default: the file's name without extension, then "-results"].
     #[arg(long, short, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Threads [default: one per core].
+    /// Threads [default: one per core; at most 1024].
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     /// Progress reporting on stderr.
@@ -73,11 +76,13 @@ pub fn run(args: CompareArgs) -> Result<()> {
     // Every run's plan, checked before any run starts.
     let runs = exp.runs();
     let plans = runs.iter().map(|r| exp.prepare(r, &out)).collect::<std::result::Result<Vec<_>, _>>()?;
+    let threads = crate::flags::threads(args.threads)?;
+    check_outputs(&runs, &out)?;
     crate::interrupt::install();
     let total: Option<u64> = plans.iter().map(|p| p.run.budget.episodes()).sum();
     let mut progress = Progress::new(args.progress, total, "episodes");
     progress.show();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let results: Vec<std::result::Result<RunResult, LabError>> = pool.install(|| {
         use rayon::prelude::*;
         runs.par_iter()
@@ -104,25 +109,52 @@ pub fn run(args: CompareArgs) -> Result<()> {
             )),
         }
     }
-    let summary = Summary::of(&exp, &finished);
-    summary.write(&out)?;
-    let done = summary.finished;
+    let done = finished.len();
     let mut head = format!(
         "carrot compare: {} environments x {} configurations x {} seeds, {done} of {total} runs finished",
         exp.envs.len(),
         exp.configs.len(),
         exp.seeds.len(),
     );
-    let _ = write!(head, "\nwrote {} (curves.csv, summary.csv, runs/)", out.display());
+    // Every run finished: the summary of this invocation's runs. Else the
+    // summary of every run whose files are complete (this invocation's and
+    // an earlier one's), so that a stopped rerun never drops finished
+    // results; with none, curves.csv and summary.csv stay as they were.
+    let summary = if done == total { Summary::of(&exp, &finished) } else { finished_on_disk(&exp, &out)? };
+    if done == total || summary.finished > 0 {
+        summary.write(&out)?;
+        let from = if done == total {
+            String::new()
+        } else {
+            format!(", from the {} runs whose files are complete", summary.finished)
+        };
+        let _ = write!(head, "\nwrote {} (curves.csv, summary.csv{from}; runs/)", out.display());
+    } else {
+        let _ = write!(head, "\n{} holds no complete run: curves.csv and summary.csv not written", out.display());
+    }
     output::print(&format!("{head}\n{}", summary.text()))?;
     if let Some(f) = failed.first() {
         return Err(CliError::runtime(format!("{} runs failed; the first: {f}", failed.len())));
     }
     if interrupted > 0 {
         return Err(CliError::interrupted(format!(
-            "interrupted: {done} of {total} runs finished and kept in {}; {interrupted} stopped or not started",
+            "interrupted: {done} of {total} runs finished and kept in {}; {interrupted} stopped or not started (their files are as they were)",
             out.display()
         )));
     }
     Ok(())
+}
+
+/// Check every file the runs and the summary will write, before any run
+/// starts: each directory takes a new file, and no two runs share a file.
+fn check_outputs(runs: &[RunSpec], out: &std::path::Path) -> Result<()> {
+    let mut files: Vec<(String, PathBuf)> = Vec::with_capacity(2 * runs.len() + 2);
+    for r in runs {
+        files.push((format!("run {}", r.id), r.q_file(out)));
+        files.push((format!("run {}", r.id), r.metrics_file(out)));
+    }
+    files.push(("the summary".into(), out.join("curves.csv")));
+    files.push(("the summary".into(), out.join("summary.csv")));
+    let named: Vec<(&str, &std::path::Path)> = files.iter().map(|(f, p)| (f.as_str(), p.as_path())).collect();
+    Ok(carrot_formats::atomic::check_outputs(&named)?)
 }

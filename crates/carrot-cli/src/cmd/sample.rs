@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use carrot_algos::driver::{run_episodes, Agent, Budget, Clock, Run, RunError};
+use carrot_algos::driver::{run_episodes, Agent, Budget, Clock, Run, RunError, Stop};
 use carrot_core::{Env, Experience, Mdp, MdpEnv, Observe, Observer, QTable, TimeLimit, Transition};
 use carrot_formats::transitions::{TransitionFormat, TransitionWriter};
 use rand::Rng;
@@ -31,7 +31,8 @@ Columns: episode, t, state, action, reward, next_state, percept, terminated, tru
 The format follows the extension: .jsonl (or .ndjson, .json) is JSON Lines, anything else CSV.
 Episodes last at most the environment's time limit (--time-limit sets it), else its recipe's
 (1000 steps unless the recipe says otherwise); a cut episode ends with a row marked truncated.
-A run that fails part-way writes nothing, unless --keep-partial is given.";
+A run that fails or is interrupted part-way (Ctrl-C, SIGTERM) leaves --out as it was; with --keep-partial
+the rows sampled so far go to its partial name (t.partial.csv) and the message names it.";
 
 /// `carrot sample`.
 #[derive(Debug, clap::Args)]
@@ -56,7 +57,7 @@ pub struct SampleArgs {
     /// Write the training set here (.csv or .jsonl).
     #[arg(long, short, value_name = "FILE")]
     pub out: PathBuf,
-    /// Write the rows sampled so far even when the run fails part-way (with a warning).
+    /// When the run fails or is interrupted part-way, keep the rows sampled so far as FILE's partial name (t.partial.csv).
     #[arg(long)]
     pub keep_partial: bool,
 }
@@ -162,7 +163,7 @@ impl Observer for Log {
         }
     }
     fn should_stop(&self) -> bool {
-        self.failed.is_some()
+        self.failed.is_some() || crate::interrupt::requested()
     }
 }
 
@@ -202,23 +203,35 @@ fn run_in<E: Env>(env: E, model: Option<&Mdp>, name: &str, behaviour: &Behaviour
     let (mut agent_rng, mut env_rng) = args.seeding.streams(0);
     let run = Run::new(Budget::Episodes(args.episodes)).observing(observe);
     let mut agent = Acting { behaviour, actions: spec.actions };
+    crate::interrupt::install();
     let result = run_episodes(&mut env, &mut agent, &run, &mut agent_rng, &mut env_rng, &mut log);
     if let Some(e) = log.failed {
         return Err(e);
     }
     let out = args.out.display();
+    // What a run that stops early keeps: nothing (the file is as it was), or with
+    // --keep-partial the rows sampled so far under the file's partial name.
+    let kept = |writer: TransitionWriter| -> Result<String> {
+        if !args.keep_partial {
+            return Ok(format!("{out} not written (as it was before the run; --keep-partial keeps the rows sampled)"));
+        }
+        let (path, rows) = crate::error::written(writer.finish_partial())?;
+        Ok(format!(
+            "{out} not written (as it was before the run); wrote the {rows} transitions sampled to {} (--keep-partial)",
+            path.display()
+        ))
+    };
     match result {
+        Ok(summary) if summary.stop == Stop::Observer => {
+            let what = kept(log.writer)?;
+            Err(CliError::interrupted(format!("interrupted after {} episodes; {what}", summary.episodes)))
+        }
         Ok(summary) => {
             let rows = crate::error::written(log.writer.finish())?;
             output::print(&format!("wrote {rows} transitions ({} episodes) to {out}\n", summary.episodes))
         }
         Err(RunError::Env { episode, step, source }) => {
-            if args.keep_partial {
-                let rows = crate::error::written(log.writer.finish())?;
-                output::eprint_line(&format!(
-                    "warning: the run failed; wrote the {rows} transitions sampled before the failure ({episode} complete episodes) to {out} (--keep-partial)"
-                ));
-            }
+            output::eprint_line(&format!("warning: the run failed; {}", kept(log.writer)?));
             Err(CliError::EnvFailed { episode, step, source })
         }
         Err(e) => Err(CliError::Sampling(e)),

@@ -23,7 +23,6 @@ use carrot_lab::recipes::LimitSource;
 use carrot_lab::training::{
     aggregate, mean_ci, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
 };
-use carrot_lab::LabError;
 
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
@@ -44,20 +43,17 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     if let Some(p) = &args.out {
         crate::error::written(carrot_formats::qtable_io::table_format(p))?;
-        check_output(p)?;
-    }
-    if let Some(p) = &args.metrics {
-        check_output(p)?;
     }
     if let Some(p) = &args.plot {
-        check_output(p)?;
         CliError::image_format("--plot", p)?;
     }
+    crate::flags::threads(args.threads)?;
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
     if remote && args.env.is_some() {
         return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));
     }
     let seeds = args.seeds.as_deref().map(parse_seeds).transpose()?;
+    check_outputs(&args, seeds.as_deref())?;
     let name = envarg::display_name(args.env.as_deref(), DEFAULT_ENV, &args.env_opts);
     crate::interrupt::install();
     let opts = args.options();
@@ -71,7 +67,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
                     let mut progress = progress_for(&args, plan.run.budget.episodes());
                     let r = run_seed(env, Some(&m), &plan, &outputs(&args, None), args.seeding.seed, &mut progress);
                     progress.finish();
-                    report_one(&args, &plan, Some(&m), warn_kept(r)?)
+                    report_one(&args, &plan, Some(&m), r?)
                 }
             }
         }
@@ -83,7 +79,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
             let mut progress = progress_for(&args, plan.run.budget.episodes());
             let result = run_seed(r.as_mut(), None, &plan, &outputs(&args, None), args.seeding.seed, &mut progress);
             progress.finish();
-            report_one(&args, &plan, None, warn_kept(result)?)
+            report_one(&args, &plan, None, result?)
         }
     }
 }
@@ -102,36 +98,41 @@ fn outputs(args: &LearnArgs, seed: Option<u64>) -> Outputs {
     }
 }
 
-/// Say so when a failed run kept its partial table (`--keep-partial`).
-fn warn_kept(r: std::result::Result<SeedRun, LabError>) -> std::result::Result<SeedRun, LabError> {
-    if let Err(LabError::EnvFailed { kept: Some(path), .. }) = &r {
-        output::eprint_line(&format!(
-            "warning: the run failed; wrote the partial Q-table to {} (--keep-partial)",
-            path.display()
-        ));
-    }
-    r
-}
-
 fn progress_for(args: &LearnArgs, total: Option<u64>) -> Progress {
     let kind = if args.json && args.progress == ProgressKind::Auto { ProgressKind::None } else { args.progress };
     Progress::new(kind, total, "episodes")
 }
 
-/// Check that a file can be written where it is asked for, before the work.
-fn check_output(path: &Path) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
+/// Check every file the run will write, before the work: each can be
+/// written where it is asked for, and no two name one file.
+fn check_outputs(args: &LearnArgs, seeds: Option<&[u64]>) -> Result<()> {
+    let mut outputs: Vec<(String, PathBuf)> = Vec::new();
+    let mut per_seed = |flag: &str, p: &Option<PathBuf>| {
+        if let Some(p) = p {
+            match seeds {
+                None => outputs.push((flag.to_string(), p.clone())),
+                Some(seeds) => outputs.extend(seeds.iter().map(|&s| (format!("{flag} (seed {s})"), seed_path(p, s)))),
+            }
+        }
     };
-    if !dir.is_dir() {
-        return Err(CliError::runtime(format!(
-            "cannot write {}: No such file or directory (checked before the run: there is no directory {})",
-            path.display(),
-            dir.display()
-        )));
+    per_seed("--out", &args.out);
+    per_seed("--metrics", &args.metrics);
+    if let (Some(p), Some(_)) = (&args.metrics, seeds) {
+        outputs.push(("--metrics (the curve over seeds)".into(), curve_path(p)));
     }
-    Ok(())
+    if let Some(p) = &args.plot {
+        outputs.push(("--plot".into(), p.clone()));
+    }
+    let named: Vec<(&str, &Path)> = outputs.iter().map(|(f, p)| (f.as_str(), p.as_path())).collect();
+    Ok(carrot_formats::atomic::check_outputs(&named)?)
+}
+
+/// Where `--metrics FILE` with `--seeds` writes the curve over seeds: `FILE`'s stem + `.curve.csv`.
+fn curve_path(metrics: &Path) -> PathBuf {
+    metrics.with_file_name(format!(
+        "{}.curve.csv",
+        metrics.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    ))
 }
 
 /// Draw the learning curve of `runs` into `path`.
@@ -279,7 +280,7 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
     let total = plan.run.budget.episodes().map(|e| e * seeds.len() as u64);
     let mut progress = progress_for(args, total);
     progress.show();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(crate::flags::threads(args.threads)?).build()?;
     let started = std::time::Instant::now();
     let results: Vec<Result<SeedRun>> = pool.install(|| {
         seeds
@@ -301,22 +302,43 @@ fn run_seeds(args: &LearnArgs, plan: &Plan, m: &Mdp, seeds: &[u64]) -> Result<()
             Err(e) => errors.push(e),
         }
     }
-    if let Some(p) = &args.metrics {
-        let returns: Vec<&carrot_core::ReturnCurve> = runs.iter().map(|r| r.returns()).collect();
-        let curve = aggregate(&plan.name, plan.algorithm, &returns);
-        let path = p.with_file_name(format!(
-            "{}.curve.csv",
-            p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
-        ));
-        crate::error::written(carrot_formats::metrics::write_curves(&path, &curve))?;
-    }
-    if let Some(p) = &args.plot {
-        write_plot(p, plan, &runs.iter().collect::<Vec<_>>())?;
+    // What is drawn from every seed (the curve over seeds, the plot) is
+    // written only when every seed completed: a stopped or failed seed
+    // leaves the earlier files as they were.
+    let curve = args.metrics.as_deref().map(curve_path);
+    if errors.is_empty() {
+        if let Some(path) = &curve {
+            let returns: Vec<&carrot_core::ReturnCurve> = runs.iter().map(|r| r.returns()).collect();
+            let points = aggregate(&plan.name, plan.algorithm, &returns);
+            crate::error::written(carrot_formats::metrics::write_curves(path, &points))?;
+        }
+        if let Some(p) = &args.plot {
+            write_plot(p, plan, &runs.iter().collect::<Vec<_>>())?;
+        }
     }
     let report = multi_report(args, plan, &runs, wall);
     output::print(&report)?;
     match errors.into_iter().next() {
-        Some(e) => Err(e),
+        Some(e) => {
+            let unwritten: Vec<String> = curve.iter().chain(&args.plot).map(|p| p.display().to_string()).collect();
+            let finished: Vec<u64> = runs.iter().map(|r| r.seed).collect();
+            let seeds_kept = if finished.is_empty() || (args.out.is_none() && args.metrics.is_none()) {
+                String::new()
+            } else {
+                format!("; the files of the {} seeds that completed ({finished:?}) were written", finished.len())
+            };
+            let tail = if unwritten.is_empty() {
+                String::new()
+            } else {
+                format!("; {} not written (not every seed completed)", unwritten.join(" and "))
+            };
+            output::eprint_line(&format!(
+                "carrot learn: {} of {} seeds completed{seeds_kept}{tail}",
+                runs.len(),
+                seeds.len()
+            ));
+            Err(e)
+        }
         None => Ok(()),
     }
 }
@@ -453,8 +475,12 @@ no terminal state learns from uniform starts unless --start says otherwise; a mo
 states learns from its start, then goes on from exploring starts until every reachable pair was
 tried --cover-visits times (30), and says so. Defaults come from the environment's recipe (printed
 with the results); flags override them. The Q-table file format follows the extension: .csv
-(state,<actions> rows), .json (with metadata), .npy. Ctrl-C stops after the episode in progress;
-with --keep-partial the table learned so far is written.";
+(state,<actions> rows), .json (with metadata), .npy. Ctrl-C or SIGTERM stops the run within a second, inside an
+episode too; the files asked for are written only by a run that completes, so an interrupted or failed run
+leaves --out, --metrics and --plot as they were; with --keep-partial the table and the metrics so
+far go to their partial names (q.partial.csv, m.partial.csv) and the message names them. With
+--seeds, each seed's files are written when that seed completes, and the curve over seeds
+(m.curve.csv) and --plot only when every seed did.";
 
 /// `carrot learn`.
 #[derive(Debug, Args)]
@@ -495,7 +521,7 @@ pub struct LearnArgs {
     /// Each seed's files get `.seedN` before their extension and are byte-identical to a run of that seed alone.
     #[arg(long, value_name = "SEEDS", conflicts_with = "first_actions")]
     pub seeds: Option<String>,
-    /// Threads for --seeds [default: one per core].
+    /// Threads for --seeds [default: one per core; at most 1024].
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     /// Write the Q-table here (.csv, .json or .npy).
@@ -528,7 +554,8 @@ pub struct LearnArgs {
     /// Progress reporting on stderr.
     #[arg(long, value_enum, default_value_t)]
     pub progress: ProgressKind,
-    /// Write the output file even when the run fails or is interrupted part-way (with a warning).
+    /// When the run fails or is interrupted part-way, keep the table and the metrics it has under their
+    /// partial names (q.partial.csv, m.partial.csv); --out and --metrics stay as they were.
     #[arg(long)]
     pub keep_partial: bool,
     /// Learn offline from a training set (`carrot sample` writes one) instead of running the environment.
