@@ -112,6 +112,7 @@ fn two_outputs_naming_one_file_are_refused_before_the_run() {
         std::os::unix::fs::symlink("x.csv", dir.path().join("y.csv")).unwrap();
         fails(&["learn", "--quiet", "--out", &x, "--metrics", &path(&dir, "y.csv")], 2, "both name");
     }
+    fails(&["solve", "delivery-grid", "--out", &x, "--values", &x], 2, "--out and --values both name");
     // With --seeds, the per-seed names count.
     fails(&["learn", "--quiet", "--seeds", "0..2", "--out", &x, "--metrics", &x], 2, "both name");
     assert_eq!(names(dir.path()).iter().filter(|n| n.ends_with(".csv") && *n != "y.csv").count(), 0, "nothing written");

@@ -172,6 +172,7 @@ pub fn run(args: SampleArgs) -> Result<()> {
         return Err(CliError::usage("--episodes must be at least 1"));
     }
     let behaviour = Behaviour::parse(&args.policy)?;
+    carrot_formats::atomic::check_outputs(&[("--out", &args.out)])?;
     let remote = args.env_opts.env_cmd.is_some() || args.env_opts.env_tcp.is_some();
     if remote && args.env.is_some() {
         return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp, not both"));

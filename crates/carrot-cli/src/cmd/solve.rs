@@ -163,6 +163,12 @@ pub fn run(args: SolveArgs) -> Result<()> {
             }
         }
     }
+    let outputs: Vec<(&str, &std::path::Path)> =
+        [("--out", &args.out), ("--values", &args.values), ("--policy", &args.policy)]
+            .into_iter()
+            .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+            .collect();
+    carrot_formats::atomic::check_outputs(&outputs)?;
     if args.horizon == Some(HorizonArg::Limit) && horizon.is_none() {
         eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
     }
