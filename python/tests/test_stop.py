@@ -66,7 +66,7 @@ def test_every_ctrl_c_raises_not_only_the_first():
 
 
 def test_planning_steps_past_the_cap_are_refused_at_once():
-    with pytest.raises(carrot.LearnError, match=r"planning_steps \(--planning-steps\) must be in 0..=10000"):
+    with pytest.raises(ValueError, match=r"planning_steps \(--planning-steps\) must be in 0..=10000"):
         carrot.learn("FrozenLake-v1", algorithm="dyna-q", planning_steps=2**62, episodes=1)
 
 
