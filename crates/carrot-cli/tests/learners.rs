@@ -256,7 +256,10 @@ fn compare_runs_the_example_experiment_and_each_run_equals_carrot_learn() {
     assert!(report.contains("q-learning alpha=0.5"), "{report}");
     let summary = std::fs::read_to_string(d.path().join("res/summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 5, "{summary}");
-    let run = d.path().join("res/runs/delivery-grid/q-learning_alpha_0.5/seed-3.q.csv");
+    // The label has a space and an `=`: its directory is its safe form with a stable hash.
+    let dir = carrot_lab::experiment::dir_name("q-learning alpha=0.5");
+    assert!(dir.starts_with("q-learning_alpha_0.5-"), "{dir}");
+    let run = d.path().join("res/runs/delivery-grid").join(dir).join("seed-3.q.csv");
     let alone = path(&d, "alone.csv");
     ok(&[
         "learn",
