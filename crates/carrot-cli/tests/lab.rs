@@ -162,7 +162,12 @@ fn run_one_and_summarize_write_the_bytes_of_carrot_compare() {
     assert_eq!(runs.len(), 2 * 3 * 2);
     let ids: std::collections::BTreeSet<&str> = runs.iter().map(|r| r.id.as_str()).collect();
     assert_eq!(ids.len(), runs.len(), "run ids are distinct");
-    assert_eq!(runs[0].id, "delivery-grid/q-learning_alpha_0.1/seed-0");
+    // A label with a space and an `=` gets its safe form and a stable hash (one directory per label).
+    assert_eq!(
+        runs[0].id,
+        format!("delivery-grid/{}/seed-0", carrot_lab::experiment::dir_name("q-learning alpha=0.1"))
+    );
+    assert!(runs[0].id.starts_with("delivery-grid/q-learning_alpha_0.1-"), "{}", runs[0].id);
     let lib_out = d.path().join("lib");
     for r in &runs {
         run_one(&exp, r, &lib_out).unwrap();
