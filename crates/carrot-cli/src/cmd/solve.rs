@@ -99,7 +99,7 @@ pub struct SolveArgs {
     #[arg(long, value_parser = choice(Criterion::ALL), default_value_t)]
     pub criterion: Criterion,
     /// ε: with γ < 1 the result is guaranteed within ε of V* (vi, gs, mpi).
-    #[arg(long, value_name = "T", default_value_t = carrot_algos::planners::DEFAULT_TOLERANCE)]
+    #[arg(long, value_name = "T", default_value_t = carrot_algos::planners::DEFAULT_TOLERANCE, allow_negative_numbers = true)]
     pub tolerance: f64,
     /// Budget of sweeps (vi, gs, mpi) or improvement steps (pi); on a model with percepts, of the
     /// belief solver's trials (hsvi), rounds (pbvi) or epochs (exact).
@@ -115,7 +115,7 @@ pub struct SolveArgs {
     #[arg(long, value_name = "H", value_parser = parse_horizon)]
     pub horizon: Option<HorizonArg>,
     /// Discount γ in [0, 1] [default: the environment's].
-    #[arg(long, visible_alias = "gamma", value_name = "G")]
+    #[arg(long, visible_alias = "gamma", value_name = "G", allow_negative_numbers = true)]
     pub discount: Option<f64>,
     /// Write Q* here (.csv, .json or .npy); Q_0 with --horizon.
     #[arg(long, short, value_name = "FILE")]
@@ -211,6 +211,12 @@ pub fn run(args: SolveArgs) -> Result<()> {
             }
         }
     }
+    let outputs: Vec<(&str, &std::path::Path)> =
+        [("--out", &args.out), ("--values", &args.values), ("--policy", &args.policy)]
+            .into_iter()
+            .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+            .collect();
+    carrot_formats::atomic::check_outputs(&outputs)?;
     if args.horizon == Some(HorizonArg::Limit) && horizon.is_none() {
         eprintln!("note: {} has no time limit; solving the infinite-horizon problem", args.env);
     }
