@@ -70,5 +70,5 @@ pub mod driver;
 pub mod evaluation;
 pub mod learners;
 pub mod planners;
-pub mod prediction;
 pub mod pomdp;
+pub mod prediction;

@@ -31,8 +31,8 @@ pub mod model;
 pub mod options;
 pub mod planning;
 pub mod policy;
-pub mod prediction;
 pub mod pomdp;
+pub mod prediction;
 pub mod recipes;
 pub mod training;
 

@@ -415,8 +415,8 @@ pub fn predict<O: Observer + ?Sized>(
                 return Err(LabError::Interrupted {
                     episodes: out.summary.episodes,
                     steps: out.summary.steps,
-                    out: None,
-                    kept: false,
+                    asked: Vec::new(),
+                    kept: Vec::new(),
                 });
             }
             for (s, v) in values.iter_mut().zip(&out.values) {

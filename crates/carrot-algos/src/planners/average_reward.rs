@@ -485,11 +485,8 @@ mod tests {
 
     #[test]
     fn policy_iteration_gives_the_same_gain_bias_and_policy_exactly() {
-        for m in [
-            small(),
-            carrot_envs::make("forest").unwrap(),
-            carrot_envs::make("forest:states=10,p=0.05").unwrap(),
-        ] {
+        for m in [small(), carrot_envs::make("forest").unwrap(), carrot_envs::make("forest:states=10,p=0.05").unwrap()]
+        {
             let pi = AveragePolicyIteration::default().solve(&m, &mut ()).unwrap();
             let vi = rvi(1e-12).solve(&m, &mut ()).unwrap();
             assert_eq!(pi.policy, vi.policy);

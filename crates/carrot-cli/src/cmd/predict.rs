@@ -160,6 +160,13 @@ pub fn run(args: PredictArgs) -> Result<()> {
             configs.len()
         )));
     }
+    // Refuse outputs that cannot be written (or that name one file) before the work, not after it.
+    let outputs: Vec<(&str, &std::path::Path)> =
+        [("--metrics", &args.metrics), ("--snapshots", &args.snapshots), ("--out", &args.out)]
+            .into_iter()
+            .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+            .collect();
+    carrot_formats::atomic::check_outputs(&outputs)?;
     let result = predict(&m, &policy, &opts, limit, &mut ())?;
     if let Some(p) = &args.metrics {
         crate::error::written(carrot_formats::metrics::write_table(p, &CURVE_HEADER, &result.rows(&args.algorithm)))?;
