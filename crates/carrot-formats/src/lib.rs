@@ -18,6 +18,7 @@ mod policy_text;
 mod qtable_csv;
 pub mod qtable_io;
 mod qtable_json;
+pub mod read;
 pub mod registry;
 mod text;
 pub mod toml_format;

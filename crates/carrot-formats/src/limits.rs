@@ -8,12 +8,19 @@
 //! environment variable it names; an error says which cap was passed and
 //! how to raise it.
 //!
+//! Every file is read through [`crate::read::read_capped`] under one of
+//! the byte caps, which reads at most the cap + 1 bytes whatever the file
+//! is (a pipe, a FIFO, a device): the length its metadata gives is never
+//! trusted.
+//!
 //! | cap | default | variable | what it bounds |
 //! |---|---|---|---|
 //! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
 //! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
 //! | [`MAX_COURSE_BYTES`] | 256 MiB | `CARROT_MAX_COURSE_BYTES` | the text of one course file (its reader keeps 28 bytes per transition row, about 1 per byte; at most [`COURSE_BYTES_CEILING`]) |
 //! | [`MAX_TOML_BYTES`] | 16 MiB | `CARROT_MAX_TOML_BYTES` | the text of a TOML model (its parser takes ~27 bytes per byte) |
+//! | [`MAX_FILE_BYTES`] | 1 GiB | `CARROT_MAX_FILE_BYTES` | bytes read from one model file of a format without a cap of its own (.npz, .json, .POMDP, a map), a Q-table, a policy |
+//! | [`MAX_EXPERIMENT_BYTES`] | 16 MiB | `CARROT_MAX_EXPERIMENT_BYTES` | the text of an experiment file (`carrot compare`) |
 //! | [`MAX_METRICS_BYTES`] | 1 GiB | `CARROT_MAX_METRICS_BYTES` | bytes read from one metrics or curves file |
 //! | [`MAX_METRICS_ROWS`] | 10,000,000 | `CARROT_MAX_METRICS_ROWS` | rows read from one metrics or curves file |
 //! | [`carrot_core::qtable::MAX_CELLS`] | 67,108,864 | `CARROT_MAX_TABLE_CELLS` | cells of a Q-table read from a file or sized from a log |
@@ -86,6 +93,23 @@ pub const MAX_TOML_BYTES: Cap = Cap {
     what: "bytes of TOML (write large models as .npz or .json)",
 };
 
+/// Bytes read from one file of a format without a byte cap of its own: a
+/// model as `.npz`, gymnasium-json, Cassandra or a map (whose readers then
+/// bound what they build by their own caps), a Q-table or a policy. The
+/// largest Q-table ([`carrot_core::qtable::MAX_CELLS`] cells) takes 512 MiB
+/// as `.npy` (about 1.3 GB as CSV: raise the cap for such a file).
+pub const MAX_FILE_BYTES: Cap =
+    Cap { name: "MAX_FILE_BYTES", default: 1 << 30, var: "CARROT_MAX_FILE_BYTES", what: "bytes of a file" };
+
+/// Bytes of an experiment file (`carrot compare`, TOML: its parser builds
+/// about 27 bytes of document per byte of text).
+pub const MAX_EXPERIMENT_BYTES: Cap = Cap {
+    name: "MAX_EXPERIMENT_BYTES",
+    default: 16 << 20,
+    var: "CARROT_MAX_EXPERIMENT_BYTES",
+    what: "bytes of an experiment file",
+};
+
 /// Bytes read from one metrics or curves file ([`crate::metrics::read_metrics_file`]).
 pub const MAX_METRICS_BYTES: Cap = Cap {
     name: "MAX_METRICS_BYTES",
@@ -104,8 +128,28 @@ pub const MAX_METRICS_ROWS: Cap = Cap {
 };
 
 /// Every cap of this crate, for docs and tests.
-pub const CAPS: &[Cap] =
-    &[MAX_OUTCOMES, MAX_ENTRY_UPDATES, MAX_COURSE_BYTES, MAX_TOML_BYTES, MAX_METRICS_BYTES, MAX_METRICS_ROWS];
+pub const CAPS: &[Cap] = &[
+    MAX_OUTCOMES,
+    MAX_ENTRY_UPDATES,
+    MAX_COURSE_BYTES,
+    MAX_TOML_BYTES,
+    MAX_FILE_BYTES,
+    MAX_EXPERIMENT_BYTES,
+    MAX_METRICS_BYTES,
+    MAX_METRICS_ROWS,
+];
+
+/// Which byte cap a model format's files are read under (a row of
+/// [`crate::registry::FORMATS`] says).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ByteCap {
+    /// [`MAX_COURSE_BYTES`].
+    Course,
+    /// [`MAX_TOML_BYTES`].
+    Toml,
+    /// [`MAX_FILE_BYTES`].
+    File,
+}
 
 /// The caps in force for one read: the defaults, or what the environment
 /// variables say ([`Limits::from_env`]), or what a caller sets.
@@ -119,6 +163,8 @@ pub struct Limits {
     pub toml_bytes: usize,
     /// [`MAX_COURSE_BYTES`].
     pub course_bytes: usize,
+    /// [`MAX_FILE_BYTES`].
+    pub file_bytes: usize,
 }
 
 impl Default for Limits {
@@ -129,11 +175,23 @@ impl Default for Limits {
             entry_updates: MAX_ENTRY_UPDATES.default,
             toml_bytes: MAX_TOML_BYTES.default,
             course_bytes: MAX_COURSE_BYTES.default,
+            file_bytes: MAX_FILE_BYTES.default,
         }
     }
 }
 
 impl Limits {
+    /// The byte cap of a format, and its value in force; a file whose
+    /// format is not known before it is read (`None`) is read under
+    /// [`MAX_FILE_BYTES`], and then its format's own cap applies to its text.
+    pub fn bytes_for(&self, cap: Option<ByteCap>) -> (Cap, usize) {
+        match cap {
+            Some(ByteCap::Course) => (MAX_COURSE_BYTES, self.course_bytes.min(COURSE_BYTES_CEILING)),
+            Some(ByteCap::Toml) => (MAX_TOML_BYTES, self.toml_bytes),
+            Some(ByteCap::File) | None => (MAX_FILE_BYTES, self.file_bytes),
+        }
+    }
+
     /// The defaults, overridden by the environment variables that are set.
     pub fn from_env() -> Limits {
         Limits {
@@ -141,6 +199,7 @@ impl Limits {
             entry_updates: MAX_ENTRY_UPDATES.value(),
             toml_bytes: MAX_TOML_BYTES.value(),
             course_bytes: MAX_COURSE_BYTES.value(),
+            file_bytes: MAX_FILE_BYTES.value(),
         }
     }
 }

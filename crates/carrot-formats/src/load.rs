@@ -25,8 +25,9 @@ pub fn load_model_pair(transitions: &Path, rewards: &Path) -> Result<Mdp, Format
 /// [`load_model_pair`] with options: `--terminal` states are read as the
 /// pair's `terminal:` declaration.
 pub fn load_model_pair_with(transitions: &Path, rewards: &Path, opts: &ReadOptions) -> Result<Mdp, FormatError> {
-    let (t, tn) = read_text(transitions)?;
-    let (r, rn) = read_text(rewards)?;
+    let (cap, limit) = opts.limits.bytes_for(Some(crate::limits::ByteCap::Course));
+    let (t, tn) = read_text(transitions, &cap, limit)?;
+    let (r, rn) = read_text(rewards, &cap, limit)?;
     crate::course::parse_course_files_with(&t, &tn, &r, &rn, opts)
 }
 

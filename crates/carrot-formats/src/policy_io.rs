@@ -117,11 +117,12 @@ pub fn read_policy_file(m: &Mdp, path: &Path) -> Result<PolicyFile, FormatError>
     if ext == "npy" {
         return Ok(PolicyFile::QTable);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(&file, &e))?;
+    let cap = crate::limits::MAX_FILE_BYTES;
+    let (text, _) = crate::text::read_text(path, &cap, cap.value())?;
     match kind_of(&ext, &text) {
         FileKind::QTable => Ok(PolicyFile::QTable),
         FileKind::Policy => {
-            let pairs = crate::qtable_io::read_policy(path)?;
+            let pairs = crate::qtable_io::parse_policy(&text, &file, crate::qtable_io::table_format(path)?)?;
             Ok(PolicyFile::Deterministic(TabularPolicy(map_pairs(m, &pairs, &file, None)?)))
         }
         FileKind::Timed => read_timed(m, &text, ext == "csv", &file).map(PolicyFile::Timed),

@@ -163,7 +163,8 @@ fn policy_row(format: TableFormat, file: &str) -> Result<&'static TableFile, For
 pub use crate::atomic::write_atomic;
 
 fn read_text(path: &Path) -> Result<String, FormatError> {
-    crate::text::read_text(path).map(|(text, _)| text)
+    let cap = crate::limits::MAX_FILE_BYTES;
+    crate::text::read_text(path, &cap, cap.value()).map(|(text, _)| text)
 }
 // ---------------------------------------------------------------- Q-tables
 
@@ -178,7 +179,8 @@ pub fn write_qtable(path: &Path, q: &QTable, metadata: &Map<String, Value>) -> R
 pub fn read_qtable(path: &Path) -> Result<QTable, FormatError> {
     let name = display(path);
     let r = row(table_format(path)?);
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
+    let cap = crate::limits::MAX_FILE_BYTES;
+    let bytes = crate::read::read_capped(path, &cap, cap.value())?;
     (r.read_qtable)(&bytes, &name)
 }
 

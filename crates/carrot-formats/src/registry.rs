@@ -26,6 +26,7 @@ use carrot_core::Mdp;
 
 use crate::detect::{self, Content};
 use crate::error::{ErrorKind, FormatError};
+use crate::limits::ByteCap;
 pub use crate::limits::ReadOptions;
 use crate::text::{extension_list, stem, text_of};
 
@@ -104,6 +105,8 @@ pub struct Format {
     pub write_cost: WriteCost,
     /// The most transitions the format can hold, if bounded.
     pub max_transitions: Option<u64>,
+    /// The cap on the bytes read from one file of the format.
+    pub byte_cap: ByteCap,
 }
 
 impl fmt::Debug for Format {
@@ -159,6 +162,7 @@ pub static FORMATS: &[Format] = &[
         },
         write_cost: TEXT_COST,
         max_transitions: None,
+        byte_cap: ByteCap::File,
     },
     Format {
         name: "npz",
@@ -183,6 +187,7 @@ pub static FORMATS: &[Format] = &[
         write_cost: WriteCost { per_transition: 12 + 13 + 13, per_pair: 16 + 16 + 16 },
         // each member stays under 4 GiB: 8 bytes per transition
         max_transitions: Some((1 << 29) - 1),
+        byte_cap: ByteCap::File,
     },
     Format {
         name: "gym-json",
@@ -208,6 +213,7 @@ pub static FORMATS: &[Format] = &[
         },
         write_cost: TEXT_COST,
         max_transitions: None,
+        byte_cap: ByteCap::File,
     },
     Format {
         name: "toml",
@@ -233,6 +239,7 @@ pub static FORMATS: &[Format] = &[
         },
         write_cost: TEXT_COST,
         max_transitions: None,
+        byte_cap: ByteCap::Toml,
     },
     Format {
         name: "grid",
@@ -255,6 +262,7 @@ pub static FORMATS: &[Format] = &[
         },
         write_cost: TEXT_COST,
         max_transitions: None,
+        byte_cap: ByteCap::File,
     },
     Format {
         name: "course",
@@ -277,6 +285,7 @@ pub static FORMATS: &[Format] = &[
         },
         write_cost: TEXT_COST,
         max_transitions: None,
+        byte_cap: ByteCap::Course,
     },
 ];
 
@@ -380,7 +389,8 @@ pub fn parse_bytes(bytes: &[u8], file: &str, format: &Format, opts: &ReadOptions
 /// ([`detect()`]).
 pub fn load_model_with(path: &Path, opts: &ReadOptions) -> Result<Mdp, FormatError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
+    let (cap, limit) = opts.limits.bytes_for(format_of_extension(path).map(|f| f.byte_cap));
+    let bytes = crate::read::read_capped(path, &cap, limit)?;
     let format = detect(path, &bytes).ok_or_else(|| {
         let exts: Vec<&str> = FORMATS.iter().flat_map(|f| f.extensions.iter().copied()).collect();
         FormatError::whole_file(

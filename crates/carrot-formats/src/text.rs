@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use crate::error::FormatError;
+use crate::limits::Cap;
 
 /// The UTF-8 byte-order mark some editors put at the start of a file.
 const BOM: char = '\u{feff}';
@@ -21,15 +22,25 @@ pub(crate) fn text_of<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, Format
     }
 }
 
-/// Reads a text file for any parser of this crate: the text without a
-/// leading UTF-8 byte-order mark, and the file's name for errors. Bytes that
-/// are not UTF-8 are an error at the `file:line:column` of the first one.
-pub(crate) fn read_text(path: &Path) -> Result<(String, String), FormatError> {
+/// Reads a text file for any parser of this crate, at most `limit` bytes
+/// of it ([`crate::read::read_capped`], `cap` naming the limit): the text
+/// without a leading UTF-8 byte-order mark, and the file's name for errors.
+/// Bytes that are not UTF-8 are an error at the `file:line:column` of the
+/// first one.
+pub(crate) fn read_text(path: &Path, cap: &Cap, limit: usize) -> Result<(String, String), FormatError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(&name, &e))?;
-    let text = text_of(&bytes, &name)?.to_string();
+    let mut bytes = crate::read::read_capped(path, cap, limit)?;
+    text_of(&bytes, &name)?;
+    if bytes.starts_with(BOM_BYTES) {
+        bytes.drain(..BOM_BYTES.len());
+    }
+    // text_of checked the bytes
+    let text = String::from_utf8(bytes).map_err(|e| FormatError::io(&name, &std::io::Error::other(e)))?;
     Ok((text, name))
 }
+
+/// [`BOM`] as UTF-8 bytes.
+const BOM_BYTES: &[u8] = "\u{feff}".as_bytes();
 
 /// The stem of a file name (`personality` for `examples/personality.course`).
 pub(crate) fn stem(file: &str) -> String {

@@ -207,7 +207,8 @@ pub fn write_transitions(path: &Path, rows: &[Transition]) -> Result<(), FormatE
 /// Read a training set; the format comes from the extension, or from the
 /// content when the extension is neither (a first character `{` is JSON Lines).
 pub fn read_transitions(path: &Path) -> Result<Vec<Transition>, FormatError> {
-    let (text, name) = crate::text::read_text(path)?;
+    let cap = crate::limits::MAX_FILE_BYTES;
+    let (text, name) = crate::text::read_text(path, &cap, cap.value())?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let jsonl = match ext.as_deref() {
         Some("jsonl" | "ndjson" | "json") => true,

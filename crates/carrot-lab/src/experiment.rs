@@ -231,9 +231,14 @@ impl Experiment {
     /// current directory is not searched).
     pub fn read(path: &Path) -> Result<Experiment, LabError> {
         let name = path.display().to_string();
+        let read = |source: std::io::Error| LabError::ExperimentRead { file: name.clone(), source };
+        let cap = carrot_formats::limits::MAX_EXPERIMENT_BYTES;
+        let file = std::fs::File::open(path).map_err(read)?;
+        let bytes = carrot_formats::read::read_capped_from(file, &cap, cap.value()).map_err(|e| read(e.into()))?;
         let text =
-            std::fs::read_to_string(path).map_err(|source| LabError::ExperimentRead { file: name.clone(), source })?;
-        Experiment::from_toml_named(&text, &name, &Experiment::dir_of(path))
+            String::from_utf8(bytes).map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        Experiment::from_toml_named(text, &name, &Experiment::dir_of(path))
     }
 
     /// The directory relative model paths of the experiment file `path` are
