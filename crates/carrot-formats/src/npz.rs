@@ -30,6 +30,9 @@
 //!
 //! Members are stored uncompressed, as `numpy.savez` writes them (not
 //! `numpy.savez_compressed`, which the reader refuses with a clear error).
+//! Only the eight members above are decoded; duplicate names and members
+//! that overlap are refused ([`zip_members`]), so what is decoded is
+//! bounded by the file's size (an "overlap bomb" is an error).
 //! Reading costs about the file's size again (the arrays), plus the model;
 //! writing costs a chunk of 64 KiB beside the model (each member is made
 //! twice: once for its CRC, once to be written).
@@ -93,6 +96,11 @@ fn le32(b: &[u8], at: usize) -> Option<usize> {
 
 /// The members of a stored (uncompressed) zip archive: `(name, data)`, each a
 /// slice of `bytes` (nothing is copied), read from the central directory.
+/// Two members with one name, or two members whose bytes (local header and
+/// data) overlap, are refused: every byte of the file belongs to at most one
+/// member, so what the members hold together is at most the file's size,
+/// whatever the central directory says (an "overlap bomb" of 65,535 entries
+/// pointing at one member is an error, not 65,535 decodings of it).
 pub fn zip_members<'a>(bytes: &'a [u8], file: &str) -> Result<Vec<(String, &'a [u8])>, FormatError> {
     let bad =
         |m: &str| FormatError::whole_file(ErrorKind::Syntax, file, format!("expected an .npz (zip) archive: {m}"));
@@ -105,6 +113,8 @@ pub fn zip_members<'a>(bytes: &'a [u8], file: &str) -> Result<Vec<(String, &'a [
     let count = le16(bytes, eocd + 10).ok_or_else(|| bad("cut short"))?;
     let mut at = le32(bytes, eocd + 16).ok_or_else(|| bad("cut short"))?;
     let mut out = Vec::with_capacity(count.min(64));
+    // (first byte, one past the last, index in `out`) of each member's local header and data
+    let mut spans: Vec<(usize, usize, usize)> = Vec::with_capacity(count.min(64));
     for _ in 0..count {
         if !bytes.get(at..).is_some_and(|b| b.starts_with(b"PK\x01\x02")) {
             return Err(bad("a central directory entry is missing"));
@@ -135,19 +145,43 @@ pub fn zip_members<'a>(bytes: &'a [u8], file: &str) -> Result<Vec<(String, &'a [
         }
         let start = local + 30 + lnlen + lxlen;
         let data = start.checked_add(size).and_then(|end| bytes.get(start..end)).ok_or_else(|| bad("cut short"))?;
+        spans.push((local, start + size, out.len()));
         out.push((name, data));
         at += 46 + nlen + xlen + clen;
     }
+    let mut names: Vec<&str> = out.iter().map(|(n, _)| n.as_str()).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(bad(&format!("two members are named {:?}", w[0])));
+    }
+    spans.sort_unstable();
+    for w in spans.windows(2) {
+        let ((_, end, a), (next, _, b)) = (w[0], w[1]);
+        if next < end {
+            return Err(bad(&format!("members {:?} and {:?} overlap", out[a].0, out[b].0)));
+        }
+    }
     Ok(out)
 }
+
+/// The members of a model archive, without `.npy`.
+const MEMBERS: [&str; 8] = ["offsets", "next", "prob", "terminates", "reward", "terminal", "start", "discount"];
 
 /// Reads a model archive (see the module documentation).
 pub fn parse(bytes: &[u8], file: &str) -> Result<Mdp, FormatError> {
     let invalid = |m: String| FormatError::whole_file(ErrorKind::Invalid, file, m);
     let mut arrays: Vec<(String, NpyArray)> = Vec::new();
+    // only the members a model holds are decoded; others are ignored
     for (name, data) in zip_members(bytes, file)? {
+        let key = name.trim_end_matches(".npy");
+        if !MEMBERS.contains(&key) {
+            continue;
+        }
+        if arrays.iter().any(|(n, _)| n == key) {
+            return Err(invalid(format!("member `{key}` is given twice (as {key} and {key}.npy)")));
+        }
         let member = format!("{file}[{name}]");
-        arrays.push((name.trim_end_matches(".npy").to_string(), parse_npy(data, &member)?));
+        arrays.push((key.to_string(), parse_npy(data, &member)?));
     }
     let mut take = |key: &str| -> Result<NpyArray, FormatError> {
         let i = arrays.iter().position(|(n, _)| n == key).ok_or_else(|| {
@@ -323,6 +357,69 @@ mod tests {
             crate::qtable_io::npz_bytes(&[("q", NpyArray::F64 { shape: vec![1, 1], data: vec![0.0] })]).unwrap();
         let e = parse(&only_q, "q.npz").unwrap_err();
         assert!(e.to_string().contains("expected a member `reward`"), "{e}");
+    }
+
+    /// An archive whose central directory has `count` entries, each a copy
+    /// of the first entry of `z` (so each points at its first member) named
+    /// by `name(i)`, a name as long as the first member's.
+    fn bomb(z: &[u8], count: usize, name: impl Fn(usize) -> String) -> Vec<u8> {
+        let cd = le32(z, z.len() - 22 + 16).unwrap();
+        let nlen = le16(z, cd + 28).unwrap();
+        let entry = &z[cd..cd + 46 + nlen];
+        let mut out = z[..cd].to_vec();
+        for i in 0..count {
+            let n = name(i);
+            assert_eq!(n.len(), nlen);
+            out.extend_from_slice(&entry[..46]);
+            out.extend_from_slice(n.as_bytes());
+        }
+        let cd_len = out.len() - cd;
+        out.extend_from_slice(b"PK\x05\x06\0\0\0\0");
+        out.extend_from_slice(&(count as u16).to_le_bytes());
+        out.extend_from_slice(&(count as u16).to_le_bytes());
+        out.extend_from_slice(&(cd_len as u32).to_le_bytes());
+        out.extend_from_slice(&(cd as u32).to_le_bytes());
+        out.extend_from_slice(&0u16.to_le_bytes());
+        out
+    }
+
+    #[test]
+    fn an_overlap_bomb_is_refused_without_decoding_its_entries() {
+        // 65,535 central directory entries, all pointing at one member
+        let z = to_bytes(&model(), "m.npz").unwrap();
+        let first = String::from_utf8(z[30..30 + le16(&z, 26).unwrap()].to_vec()).unwrap();
+        assert_eq!(first, "offsets.npy");
+        let b = bomb(&z, 65535, |i| format!("{i:05}_x.npy"));
+        let e = parse(&b, "bomb.npz").unwrap_err();
+        assert!(e.to_string().contains("members \"00000_x.npy\" and \"00001_x.npy\" overlap"), "{e}");
+        // the same entries under the names a model needs: duplicates
+        let b = bomb(&z, 65535, |_| "offsets.npy".into());
+        let e = parse(&b, "bomb.npz").unwrap_err();
+        assert!(e.to_string().contains("two members are named \"offsets.npy\""), "{e}");
+        // two entries, one member: refused too
+        let e = parse(&bomb(&z, 2, |i| format!("{i:05}_x.npy")), "bomb.npz").unwrap_err();
+        assert!(e.to_string().contains("overlap"), "{e}");
+    }
+
+    #[test]
+    fn members_a_model_does_not_hold_are_not_decoded() {
+        // an extra member that is not an array at all: ignored, not read
+        let m = model();
+        let mut members: Vec<(&str, NpyArray)> = Vec::new();
+        let z = to_bytes(&m, "m.npz").unwrap();
+        for (name, data) in zip_members(&z, "m.npz").unwrap() {
+            let arr = parse_npy(data, "m").unwrap();
+            members.push((Box::leak(name.trim_end_matches(".npy").to_string().into_boxed_str()), arr));
+        }
+        members.push(("comment", NpyArray::U32 { shape: vec![1], data: vec![7] }));
+        let mut with_extra = crate::qtable_io::npz_bytes(&members).unwrap();
+        // spoil the extra member's NPY magic: a decoder that read it would fail
+        let at = with_extra.windows(11).rposition(|w| w == b"comment.npy").unwrap();
+        let local = with_extra[..at].windows(4).rposition(|w| w == b"PK\x03\x04").unwrap();
+        let data = local + 30 + 11;
+        with_extra[data] = b'X';
+        let back = parse(&with_extra, "x.npz").unwrap();
+        assert_eq!(back.offsets(), m.offsets());
     }
 
     proptest::proptest! {
