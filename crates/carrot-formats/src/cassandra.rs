@@ -37,7 +37,10 @@
 //! not S x S x A. What the format can describe in a few bytes is capped
 //! ([`crate::limits`]): a file may expand to at most [`MAX_OUTCOMES`]
 //! outcomes (`T: * uniform` over 7000 states would be 49 million), and its
-//! wildcard entries may touch at most [`MAX_ENTRY_UPDATES`] cells.
+//! wildcard entries may touch at most [`MAX_ENTRY_UPDATES`] cells, or, for a
+//! larger model, [`ENTRY_UPDATES_PER_CELL`] per cell of its dense T and O
+//! (up to [`ENTRY_UPDATES_CEILING`]); the entries its rows hold stay within
+//! [`MAX_ENTRY_UPDATES`] (16 bytes each) whatever the model's size.
 //!
 //! In MDP mode (no `observations:` line) O entries are an error, and R
 //! entries take `*` (or nothing) in the observation position: `R: a : s : s'`
@@ -93,28 +96,28 @@ fn tokenize_line<'a>(
         Some(k) => (&line[..k], Some(&line[k..])),
         None => (line, None),
     };
-    if let Some(c) = comment {
-        if let Some(rest) = c.strip_prefix("# terminal:") {
-            let base = line.len() - rest.len();
-            for (off, word) in split_words(rest) {
-                let col = line[..base + off].chars().count() + 1;
-                terminal_comments.push((word.to_string(), i + 1, col));
-            }
-        }
-    }
+    let mut cols = Columns::new(line);
     for (off, word) in split_words(body) {
         let mut start = 0;
         for (j, ch) in word.char_indices() {
             if ch == ':' {
                 if j > start {
-                    out.push_back(tok(line, i, off + start, &word[start..j]));
+                    out.push_back(tok(&mut cols, i, off + start, &word[start..j]));
                 }
-                out.push_back(tok(line, i, off + j, ":"));
+                out.push_back(tok(&mut cols, i, off + j, ":"));
                 start = j + 1;
             }
         }
         if start < word.len() {
-            out.push_back(tok(line, i, off + start, &word[start..]));
+            out.push_back(tok(&mut cols, i, off + start, &word[start..]));
+        }
+    }
+    if let Some(c) = comment {
+        if let Some(rest) = c.strip_prefix("# terminal:") {
+            let base = line.len() - rest.len();
+            for (off, word) in split_words(rest) {
+                terminal_comments.push((word.to_string(), i + 1, cols.at(base + off)));
+            }
         }
     }
 }
@@ -162,8 +165,33 @@ impl<'a> Tokens<'a> {
     }
 }
 
-fn tok<'a>(line: &'a str, i: usize, byte: usize, text: &'a str) -> Token<'a> {
-    Token { text, line: i + 1, col: line[..byte].chars().count() + 1 }
+/// The 1-based column (in characters) of byte offsets of one line, asked in
+/// increasing order: each call counts only the characters since the last,
+/// so a line of a million tokens costs one pass, not a million.
+struct Columns<'a> {
+    line: &'a str,
+    byte: usize,
+    col: usize,
+}
+
+impl<'a> Columns<'a> {
+    fn new(line: &'a str) -> Columns<'a> {
+        Columns { line, byte: 0, col: 1 }
+    }
+    fn at(&mut self, byte: usize) -> usize {
+        if byte < self.byte {
+            // not asked in order: count from the start
+            self.byte = 0;
+            self.col = 1;
+        }
+        self.col += self.line[self.byte..byte].chars().count();
+        self.byte = byte;
+        self.col
+    }
+}
+
+fn tok<'a>(cols: &mut Columns<'a>, i: usize, byte: usize, text: &'a str) -> Token<'a> {
+    Token { text, line: i + 1, col: cols.at(byte) }
 }
 
 fn split_words(s: &str) -> impl Iterator<Item = (usize, &str)> {
@@ -500,7 +528,7 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
     // Entries, into sparse rows: T over next states per (a, s), O over
     // observations per (a, s'). Memory is what the file stores, plus one
     // row per pair; wildcard expansions are counted against MAX_ENTRY_UPDATES.
-    let mut budget = Budget { used: 0, limit: limits.entry_updates, file };
+    let mut budget = Budget::new(limits.entry_updates, ns, na, if pomdp { no } else { 0 }, file);
     let mut t = vec![Row::default(); na * ns];
     let mut o = vec![Row::default(); if pomdp { na * ns } else { 0 }];
     let mut rules: Vec<RewardRule> = Vec::new();
@@ -519,9 +547,9 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
         let a = p.reference(&actions, "an action")?;
         // T and O share their grammar: `X: a : i : j v`, `X: a : i row`, `X: a matrix`,
         // with rows over `width` items (next states for T, observations for O).
-        let (rows, width, items, what) = match kind {
-            "T" => (&mut t, ns, &states, "a next state"),
-            "O" => (&mut o, no, &obs, "an observation"),
+        let (rows, width, items, what, table) = match kind {
+            "T" => (&mut t, ns, &states, "a next state", 0),
+            "O" => (&mut o, no, &obs, "an observation", 1),
             _ => {
                 parse_reward(&mut p, a, &states, &obs, pomdp, cost, &mut rules)?;
                 continue;
@@ -539,9 +567,14 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
                 budget.spend(cells)?;
                 for a in a.range(na) {
                     for i in i.range(ns) {
+                        let row = &mut rows[ti(a, i)];
+                        let before = row.entries.len();
                         match j {
-                            Ref::One(j) => rows[ti(a, i)].set(j, v),
-                            Ref::All => rows[ti(a, i)].fill_with(v),
+                            Ref::One(j) => row.set(j, v),
+                            Ref::All => row.fill_with(v),
+                        }
+                        if budget.store(table, before, row.entries.len()) {
+                            budget.compact(table, rows)?;
                         }
                     }
                 }
@@ -562,7 +595,11 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
                 )?;
                 for a in a.range(na) {
                     for i in i.range(ns) {
+                        let before = rows[ti(a, i)].entries.len();
                         rows[ti(a, i)] = row.clone();
+                        if budget.store(table, before, row.entries.len()) {
+                            budget.compact(table, rows)?;
+                        }
                     }
                 }
             }
@@ -588,8 +625,14 @@ pub fn parse_with(text: &str, file: &str, terminal: &[String], limits: &Limits) 
             };
             let stored = matrix.iter().fold(0usize, |n, r| n.saturating_add(r.entries.len().max(1)));
             budget.spend(a.range(na).len().saturating_mul(stored))?;
+            let entries = matrix.iter().fold(0usize, |n, r| n.saturating_add(r.entries.len()));
             for a in a.range(na) {
-                rows[ti(a, 0)..ti(a, 0) + ns].clone_from_slice(&matrix);
+                let held = &mut rows[ti(a, 0)..ti(a, 0) + ns];
+                let before = held.iter().map(|r| r.entries.len()).sum();
+                held.clone_from_slice(&matrix);
+                if budget.store(table, before, entries) {
+                    budget.compact(table, rows)?;
+                }
             }
         }
     }
@@ -791,17 +834,54 @@ fn check_row(row: &mut [f64], file: &str, line: usize, col: usize, what: &str) -
     Ok(())
 }
 
-/// The work a file's wildcards and keywords expand to, against [`MAX_ENTRY_UPDATES`].
+/// The most entry updates a file may make whatever its size, unless
+/// [`MAX_ENTRY_UPDATES`] is raised past it: about a minute of reading.
+pub const ENTRY_UPDATES_CEILING: usize = 1_000_000_000;
+
+/// Entry updates allowed per cell of the model's dense T and O: a file may
+/// set each cell twice (a wildcard, then the cell).
+pub const ENTRY_UPDATES_PER_CELL: usize = 2;
+
+/// The work a file's wildcards and keywords expand to, and the entries its
+/// rows hold, against [`MAX_ENTRY_UPDATES`]. The updates (time) may scale
+/// with the model's size: [`ENTRY_UPDATES_PER_CELL`] per cell of its dense T
+/// and O, up to [`ENTRY_UPDATES_CEILING`], or the cap if that is more. The
+/// entries held (memory, 16 bytes each) stay within the cap whatever the
+/// model's size: past twice the cap, the rows are compacted (one entry per
+/// index), and more than the cap left is an error.
 struct Budget<'a> {
     used: usize,
     limit: usize,
+    /// Entries held by the rows of T and of O.
+    stored: [usize; 2],
+    store_limit: usize,
     file: &'a str,
 }
 
-impl Budget<'_> {
+impl<'a> Budget<'a> {
+    /// The budget of a model of `ns` states, `na` actions and `no`
+    /// observations (0 for an MDP) under the cap `cap`.
+    fn new(cap: usize, ns: usize, na: usize, no: usize, file: &'a str) -> Budget<'a> {
+        let cells = ns.saturating_mul(na).saturating_mul(ns.saturating_add(no));
+        let scaled = cells.saturating_mul(ENTRY_UPDATES_PER_CELL).min(ENTRY_UPDATES_CEILING);
+        Budget { used: 0, limit: cap.max(scaled), stored: [0, 0], store_limit: cap, file }
+    }
     fn spend(&mut self, cells: usize) -> Result<(), FormatError> {
         self.used = self.used.saturating_add(cells);
         MAX_ENTRY_UPDATES.check_against(self.used, self.limit, self.file).map(|_| ())
+    }
+    /// Rows of `table` that held `before` entries hold `after`: whether
+    /// the rows now hold so many that they must be compacted ([`Budget::compact`]).
+    fn store(&mut self, table: usize, before: usize, after: usize) -> bool {
+        self.stored[table] = (self.stored[table] + after).saturating_sub(before);
+        self.stored[0] + self.stored[1] > self.store_limit.saturating_mul(2)
+    }
+    /// Compact the rows of `table`; an error if they still hold more than the cap.
+    fn compact(&mut self, table: usize, rows: &mut [Row]) -> Result<(), FormatError> {
+        rows.iter_mut().for_each(Row::compact);
+        self.stored[table] = rows.iter().map(|r| r.entries.len()).sum();
+        let held = self.stored[0] + self.stored[1];
+        MAX_ENTRY_UPDATES.check_against(held, self.store_limit, self.file).map(|_| ())
     }
 }
 
@@ -1466,21 +1546,83 @@ mod tests {
     }
 
     #[test]
+    fn a_long_line_is_tokenized_in_one_pass_with_columns_in_characters() {
+        // 1,000,000 numbers on one line after a 2-state T: matrix; the error is
+        // at the first number past the matrix, its column counted in characters
+        let text = format!("states: 2\nactions: a\nT: a\n{}\n", vec!["0.5"; 1_000_000].join(" "));
+        let e = parse(&text, "m.mdp", &[]).unwrap_err();
+        assert_eq!(e.to_string(), "m.mdp:4:17: expected a T:, O: or R: entry, found \"0.5\"");
+        // U+3000 is whitespace of 3 bytes: one column
+        let text = "states: s0 b\nactions: a\nT:\u{3000}a : s0 : zz 1\n";
+        assert_eq!(
+            parse(text, "m.mdp", &[]).unwrap_err().to_string(),
+            "m.mdp:3:13: expected a next state (a name, an index below 2, or *), found \"zz\""
+        );
+    }
+
+    #[test]
+    fn three_hundred_thousand_state_names_read_in_one_pass() {
+        let names: Vec<String> = (0..300_000).map(|i| format!("s{i}")).collect();
+        let text = format!("states: {}\nactions: go\nT: go identity\n", names.join(" "));
+        let m = parse(&text, "l.mdp", &[]).unwrap();
+        assert_eq!((m.num_states(), m.state_names()[299_999].as_str()), (300_000, "s299999"));
+    }
+
+    #[test]
     fn wildcard_work_past_the_update_cap_is_refused() {
-        // each line touches 100 x 100 rows: 30 lines are 300,000 updates
+        // 100 states x 100 actions: 1,000,000 cells of T, so 2,000,000 updates
+        // are allowed; each line touches 100 x 100 rows, 201 lines are 2,010,000
         let mut text = String::from("states: 100\nactions: 100\n");
-        for _ in 0..30 {
+        for _ in 0..201 {
             text.push_str("T: * : * : 0 1\n");
         }
         let limits = Limits { entry_updates: 100_000, ..Limits::default() };
-        assert!(parse_with(&text[..text.len() - 15 * 20], "w.mdp", &[], &limits).is_ok());
+        assert!(parse_with(&text[..text.len() - 15], "w.mdp", &[], &limits).is_ok());
         let e = parse_with(&text, "w.mdp", &[], &limits).unwrap_err();
         assert!(matches!(&e.kind, ErrorKind::Limit(l) if l.name == "MAX_ENTRY_UPDATES"), "{e:?}");
         assert_eq!(
             e.to_string(),
-            "w.mdp: expected at most 100000 entry updates (cells touched by T, O and R entries), found 110000 \
+            "w.mdp: expected at most 2000000 entry updates (cells touched by T, O and R entries), found 2010000 \
              (the cap MAX_ENTRY_UPDATES; raise it with CARROT_MAX_ENTRY_UPDATES=N)"
         );
+    }
+
+    #[test]
+    fn the_update_cap_scales_with_the_model_so_a_large_public_file_reads() {
+        // as auvNavigation2D does: `T: a : * : s' p` lines touching every
+        // state, 2000 states x 4 actions: 24,000,000 updates, past the
+        // 20,000,000 of the cap but within 2 per cell of T (32,000,000)
+        let (ns, na) = (2000, 4);
+        let mut text = format!("states: {ns}\nactions: {na}\nT: * uniform\n");
+        for a in 0..na {
+            for n in 0..ns * 3 / 4 {
+                text.push_str(&format!("T: {a} : * : {n} 0\n"));
+            }
+            text.push_str(&format!("T: {a} : * : * 0\n"));
+            for n in 0..ns * 3 / 4 {
+                text.push_str(&format!("T: {a} : * : {n} 0\n"));
+            }
+            text.push_str(&format!("T: {a} : * : 0 1\n"));
+        }
+        let m = parse_with(&text, "auv.mdp", &[], &Limits::default()).unwrap();
+        assert_eq!(m.num_transitions(), ns * na);
+        // the rows hold 2 x 1500 entries at most: a cap below that refuses the file
+        let tight = Limits { entry_updates: 1_000_000, ..Limits::default() };
+        let e = parse_with(&text, "auv.mdp", &[], &tight).unwrap_err();
+        assert!(matches!(&e.kind, ErrorKind::Limit(l) if l.name == "MAX_ENTRY_UPDATES"), "{e}");
+    }
+
+    #[test]
+    fn entries_held_stay_within_the_cap_whatever_the_model_size() {
+        // every line sets a new next state in all 1000 rows: the updates are
+        // within 2 per cell, but the rows would hold 1000 x 1000 entries
+        let mut text = String::from("states: 1000\nactions: 1\n");
+        for n in 0..1000 {
+            text.push_str(&format!("T: * : * : {n} 0.001\n"));
+        }
+        let limits = Limits { entry_updates: 100_000, ..Limits::default() };
+        let e = parse_with(&text, "w.mdp", &[], &limits).unwrap_err();
+        assert!(matches!(&e.kind, ErrorKind::Limit(l) if l.name == "MAX_ENTRY_UPDATES" && l.limit == 100_000), "{e}");
     }
 
     #[test]

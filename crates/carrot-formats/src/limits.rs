@@ -16,7 +16,7 @@
 //! | cap | default | variable | what it bounds |
 //! |---|---|---|---|
 //! | [`MAX_OUTCOMES`] | 4,194,304 | `CARROT_MAX_OUTCOMES` | outcomes a Cassandra file expands to |
-//! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch |
+//! | [`MAX_ENTRY_UPDATES`] | 20,000,000 | `CARROT_MAX_ENTRY_UPDATES` | T/O/R cells a Cassandra file's wildcards touch (or 2 per cell of the model's dense T and O, up to 10^9, if more), and entries its rows hold |
 //! | [`MAX_COURSE_BYTES`] | 256 MiB | `CARROT_MAX_COURSE_BYTES` | the text of one course file (its reader keeps 28 bytes per transition row, about 1 per byte; at most [`COURSE_BYTES_CEILING`]) |
 //! | [`MAX_TOML_BYTES`] | 16 MiB | `CARROT_MAX_TOML_BYTES` | the text of a TOML model (its parser takes ~27 bytes per byte) |
 //! | [`MAX_FILE_BYTES`] | 1 GiB | `CARROT_MAX_FILE_BYTES` | bytes read from one model file of a format without a cap of its own (.npz, .json, .POMDP, a map), a Q-table, a policy |
@@ -54,8 +54,11 @@ pub const MAX_OUTCOMES: Cap = Cap {
 
 /// Cells of T, O and R that the entries of a Cassandra file may touch in
 /// all (a wildcard entry touches one cell per matching row): a bound on
-/// the reader's time, since the sparse tables keep memory proportional to
-/// what is stored.
+/// the reader's time. For a model whose dense T and O have more cells, the
+/// bound scales with them ([`crate::cassandra::ENTRY_UPDATES_PER_CELL`] per
+/// cell, up to [`crate::cassandra::ENTRY_UPDATES_CEILING`]), so every file
+/// whose model fits reads. The entries the sparse rows hold (memory, 16 bytes
+/// each) stay within this cap whatever the model's size.
 pub const MAX_ENTRY_UPDATES: Cap = Cap {
     name: "MAX_ENTRY_UPDATES",
     default: 20_000_000,
