@@ -14,6 +14,7 @@ use clap::Parser;
 
 fn main() {
     interrupt::catch();
+    carrot_lab::memory::set_core_budget();
     let cli = app::Cli::parse();
     let code = match cmd::run(cli) {
         Ok(()) => error::EXIT_OK,

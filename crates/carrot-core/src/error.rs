@@ -35,6 +35,22 @@ pub enum ModelError {
         /// The cap in force.
         cap: usize,
     },
+    /// A model whose size cannot fit in the memory the process may use
+    /// ([`crate::limits::set_memory_budget`]).
+    #[error(
+        "{what} needs at least {} of memory, and the process may use {} (what the system, the \
+         address-space limit and the cgroup leave)",
+        crate::limits::mib(*need),
+        crate::limits::mib(*have)
+    )]
+    OutOfMemory {
+        /// What is sized (`3 states x 2 actions`).
+        what: String,
+        /// Bytes needed at least.
+        need: u128,
+        /// Bytes the process may use.
+        have: u128,
+    },
     /// A state index past the end.
     #[error("{what} is state {state}, but the model has states 0..{states}")]
     StateOutOfRange {

@@ -823,6 +823,8 @@ pub fn check_size(num_states: usize, num_actions: usize) -> Result<usize, ModelE
     if pairs > cap {
         return Err(ModelError::TooManyPairs { states: num_states, actions: num_actions, cap });
     }
+    let what = format!("a model of {num_states} states x {num_actions} actions");
+    crate::limits::check_memory(pairs as u128 * crate::limits::MIN_BYTES_PER_PAIR, &what)?;
     Ok(pairs)
 }
 

@@ -26,13 +26,16 @@ pub const RANDOM_DISCOUNT: f64 = 0.95;
 /// No state is terminal, the start is state 0, the discount is
 /// [`RANDOM_DISCOUNT`]; states are named "0".."N-1" and actions "0".."A-1".
 pub fn random(states: usize, actions: usize, successors: usize, seed: u64) -> Result<Mdp, ModelError> {
+    let pairs = carrot_core::mdp::check_size(states, actions)?;
     if successors == 0 || successors > states {
         return Err(ModelError::Shape(format!(
             "a random model needs between 1 and {states} successors per pair (the number of states), found {successors}"
         )));
     }
-    let pairs = carrot_core::mdp::check_size(states, actions)?;
     let transitions = pairs.checked_mul(successors).ok_or(ModelError::TooLarge { states, actions })?;
+    // the model: 16 bytes a pair, 12 a transition
+    let what = format!("a random model of {pairs} pairs x {successors} successors");
+    carrot_core::limits::check_memory(pairs as u128 * 16 + transitions as u128 * 12, &what)?;
     let mut rng = seeded(seed);
     let mut offsets = Vec::with_capacity(pairs + 1);
     let mut next: Vec<u32> = Vec::with_capacity(transitions);
@@ -104,6 +107,8 @@ pub fn forest(states: usize, r1: f64, r2: f64, p: f64) -> Result<Mdp, ModelError
     if !(0.0..=1.0).contains(&p) {
         return Err(ModelError::BadProbability { state: 0, action: 0, prob: p });
     }
+    // the shape, against the caps and the memory, before the names are made
+    carrot_core::mdp::check_size(states, 2)?;
     let last = states - 1;
     let mut b = MdpBuilder::new(states, 2);
     b.name(format!("forest-{states}"))

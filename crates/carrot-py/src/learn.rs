@@ -117,7 +117,7 @@ pub fn _learn_env<'py>(
     seed: u64,
 ) -> Result<Bound<'py, PyDict>> {
     let opts = options(options_json)?;
-    let mut env = PyEnv::new(env, states, actions, 1.0, time_limit, seed);
+    let mut env = PyEnv::new(env, states, actions, 1.0, time_limit, seed)?;
     let spec = carrot_core::Env::spec(&env).clone();
     let plan = carrot_lab::training::Plan::new(&opts, name, None, &spec)?;
     let files = carrot_lab::training::Outputs { record: true, ..Default::default() };

@@ -25,6 +25,8 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // models too large for the process's memory are refused before they are sized
+    carrot_lab::memory::set_core_budget();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyMdp>()?;
     m.add_class::<sim::Simulator>()?;

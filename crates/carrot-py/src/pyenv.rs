@@ -29,7 +29,9 @@ pub struct PyEnv<'py> {
 
 impl<'py> PyEnv<'py> {
     /// Wrap `env`, which has `states` observations and `actions` actions;
-    /// its first reset is seeded with `seed`.
+    /// its first reset is seeded with `seed`. The sizes are checked against
+    /// the caps on a model's pairs and against the memory before any name
+    /// is made (a `Discrete(2**40)` space is an error, not an abort).
     pub fn new(
         env: Bound<'py, PyAny>,
         states: usize,
@@ -37,7 +39,8 @@ impl<'py> PyEnv<'py> {
         discount: f64,
         time_limit: Option<u32>,
         seed: u64,
-    ) -> PyEnv<'py> {
+    ) -> Result<PyEnv<'py>, carrot_core::ModelError> {
+        carrot_core::mdp::check_size(states, actions)?;
         let spec = EnvSpec {
             states: Some(states),
             actions,
@@ -48,7 +51,7 @@ impl<'py> PyEnv<'py> {
             discount,
             max_steps: time_limit,
         };
-        PyEnv { env, spec, seed: Some(seed), error: None }
+        Ok(PyEnv { env, spec, seed: Some(seed), error: None })
     }
 
     /// The exception that stopped the run, if one did.

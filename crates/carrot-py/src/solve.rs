@@ -50,6 +50,8 @@ pub fn _solve<'py>(
         return Err(Error::Argument("the horizon must be at least 1 step (None: infinite)".into()));
     }
     let m = Arc::clone(&model.mdp);
+    // the horizon's policy (an action per state and step) must fit in memory, as the CLI checks
+    carrot_lab::grading::check_horizon(&m, horizon).map_err(carrot_lab::LabError::from)?;
     let settings = PlanSettings { tolerance, max_iterations, sweeps, discount };
     let mut chosen = None;
     let (title, sol) = match horizon {
