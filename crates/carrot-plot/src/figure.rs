@@ -156,6 +156,11 @@ fn rgb(c: Rgb) -> RGBColor {
 }
 
 fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    // The axis's span must stay finite (1e308 - -1e308 is inf, and an
+    // infinite axis never finishes its ticks): values past a quarter of
+    // f64::MAX are drawn at the edge.
+    const EDGE: f64 = f64::MAX / 4.0;
+    let (lo, hi) = (lo.clamp(-EDGE, EDGE), hi.clamp(-EDGE, EDGE));
     if hi > lo {
         let pad = (hi - lo) * 0.05;
         (lo - pad, hi + pad)
