@@ -478,12 +478,13 @@ impl Resolver {
                 line,
                 col,
                 format!(
-                    "expected a {} index in 0..{} ({} {} declared on line {}), found {text}",
+                    "expected a {} index in 0..{} ({} {} declared on line {}), found {}",
                     k.word(),
                     self.counts[k as usize],
                     self.counts[k as usize],
                     k.key(),
                     self.decl_lines[k as usize],
+                    crate::error::shown(&text),
                 ),
             ),
             Unresolved::Unknown => FormatError::invalid(
@@ -959,11 +960,17 @@ impl<'a> Staging<'a> {
 
         let (ns, na) = (counts[0], counts[1]);
         // Terminal states.
-        let mut terminal_line: HashMap<usize, usize> = HashMap::new();
+        // where each terminal state is declared: `line L`, or `by --terminal`
+        let mut terminal_line: HashMap<usize, String> = HashMap::new();
         if let Some(d) = &self.terminal {
             for r in &d.value {
                 let s = res.resolve(r, Kind::State, &files)?;
-                terminal_line.insert(s, r.loc.line);
+                let at = if files[r.loc.file] == TERMINAL_OPTION {
+                    format!("by {TERMINAL_OPTION}")
+                } else {
+                    format!("line {}", r.loc.line)
+                };
+                terminal_line.insert(s, at);
             }
         }
         // Reset states.
@@ -977,7 +984,7 @@ impl<'a> Staging<'a> {
                         r.loc.line,
                         r.loc.col,
                         format!(
-                            "state {} is declared terminal (line {l}); a reset state sends the agent back to the \
+                            "state {} is declared terminal ({l}); a reset state sends the agent back to the \
                              start and the episode goes on, so it cannot be terminal",
                             r.text
                         ),
@@ -1002,7 +1009,7 @@ impl<'a> Staging<'a> {
                     line,
                     col,
                     format!(
-                        "state {text} is declared terminal (line {l}), so no action is taken there; \
+                        "state {text} is declared terminal ({l}), so no action is taken there; \
                          expected no transition row from it"
                     ),
                 ));
@@ -1711,6 +1718,17 @@ mod tests {
             let got = parse_course(&text, "r.course").map_err(|e| format!("{e}\n{text}"));
             proptest::prop_assert_eq!(got, Ok(want), "{}", text);
         }
+    }
+
+    #[test]
+    fn a_terminal_state_given_by_the_option_is_said_to_be_so() {
+        let opts = ReadOptions { terminal: vec!["1".into()], ..ReadOptions::default() };
+        let e = parse_course_with("0 0 1 0 1\n1 0 1 0 1\n", "m.course", &opts).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "m.course:2:1: state 1 is declared terminal (by --terminal), so no action is taken there; \
+             expected no transition row from it"
+        );
     }
 
     #[test]

@@ -186,9 +186,25 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// Most characters of the input a message quotes.
+pub(crate) const QUOTED_CHARS: usize = 40;
+
+/// A found value for a message, unquoted (a JSON value, a number as
+/// written), shortened to [`QUOTED_CHARS`] characters and `...` when longer:
+/// an error never echoes more than a line's worth of the input.
+pub(crate) fn shown(v: &dyn fmt::Display) -> String {
+    let s = v.to_string();
+    if s.chars().count() > QUOTED_CHARS {
+        let short: String = s.chars().take(QUOTED_CHARS).collect();
+        format!("{short}...")
+    } else {
+        s
+    }
+}
+
 /// Quotes a found token for a message: `"text"`, shortened when long.
 pub(crate) fn quoted(s: &str) -> String {
-    const MAX: usize = 40;
+    const MAX: usize = QUOTED_CHARS;
     if s.chars().count() > MAX {
         let short: String = s.chars().take(MAX).collect();
         format!("{short:?}...")

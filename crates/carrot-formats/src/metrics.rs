@@ -300,10 +300,16 @@ pub fn read_metrics_from<R: Read>(
     limits: &MetricsLimits,
 ) -> Result<MetricsFile, FormatError> {
     let mut lim = Limited { inner: r, left: limits.bytes as u64, hit: false };
+    // a leading UTF-8 byte-order mark (as Excel writes) is not part of the header
+    let mut buf = std::io::BufReader::new(&mut lim);
+    if std::io::BufRead::fill_buf(&mut buf).is_ok_and(|b| b.starts_with(b"\xef\xbb\xbf")) {
+        std::io::BufRead::consume(&mut buf, 3);
+    }
     let out = match format {
-        TransitionFormat::Csv => read_csv(&mut lim, name, limits),
-        TransitionFormat::Jsonl => read_jsonl(&mut lim, name, limits).map(MetricsFile::Run),
+        TransitionFormat::Csv => read_csv(&mut buf, name, limits),
+        TransitionFormat::Jsonl => read_jsonl(&mut buf, name, limits).map(MetricsFile::Run),
     };
+    drop(buf);
     if lim.hit {
         let cap = MAX_METRICS_BYTES;
         let found = limits.bytes.saturating_add(1);
@@ -531,6 +537,27 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&j).unwrap();
         assert_eq!(v["greedy_value"], 2.0);
         assert_eq!(v.as_object().unwrap().len(), METRICS_COLUMNS.len());
+    }
+
+    #[test]
+    fn a_byte_order_mark_before_the_header_is_ignored() {
+        let m = EpisodeMetrics {
+            episode: 0,
+            return_: 1.0,
+            length: 1,
+            epsilon: 0.1,
+            alpha: 0.1,
+            mean_abs_td: 0.0,
+            terminated: true,
+            truncated: false,
+            greedy_value: None,
+        };
+        let csv = format!("\u{feff}{}\n{}", METRICS_COLUMNS.join(","), metrics_row(&m, TransitionFormat::Csv));
+        let jsonl = format!("\u{feff}{}", metrics_row(&m, TransitionFormat::Jsonl));
+        for (text, format) in [(csv, TransitionFormat::Csv), (jsonl, TransitionFormat::Jsonl)] {
+            let back = read_metrics_from(text.as_bytes(), "m", format, &MetricsLimits::default()).unwrap();
+            assert_eq!(back, MetricsFile::Run(vec![m]), "{format:?}");
+        }
     }
 
     #[test]

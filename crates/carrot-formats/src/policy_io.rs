@@ -155,8 +155,10 @@ fn place<'a, T, U>(
 ) -> (Vec<Option<U>>, Vec<String>) {
     let mut placed: Vec<Option<U>> = (0..m.num_states()).map(|_| None).collect();
     let mut problems = Vec::new();
+    // one lookup per entry, not a scan of the states
+    let index: HashMap<&str, usize> = m.state_names().iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect();
     for (at, state, written) in entries {
-        let Some(s) = m.state_names().iter().position(|n| n == state) else {
+        let Some(&s) = index.get(state) else {
             problems.push(format!("{at}: no state is named '{state}'"));
             continue;
         };
@@ -249,7 +251,9 @@ fn read_timed(m: &Mdp, text: &str, csv: bool, file: &str) -> Result<TimedPolicy,
 struct Written {
     at: String,
     state: String,
-    probs: Vec<(String, f64)>,
+    /// Each action's probability, with where it is written (a row per pair
+    /// puts each on its own line).
+    probs: Vec<(String, f64, String)>,
 }
 
 /// An error of `kind` on line `line` of `file` (the whole line: no column).
@@ -288,7 +292,7 @@ fn read_stochastic_json(text: &str, file: &str) -> Result<Vec<Written>, FormatEr
         let mut probs = Vec::with_capacity(d.len());
         for (a, p) in d {
             let p = p.as_f64().map_or_else(|| p.to_string(), |x| x.to_string());
-            probs.push((a.clone(), probability(file, None, &format!("{at}, action '{a}'"), &p)?));
+            probs.push((a.clone(), probability(file, None, &format!("{at}, action '{a}'"), &p)?, at.clone()));
         }
         written.push(Written { at, state: s, probs });
     }
@@ -321,17 +325,18 @@ fn read_stochastic_csv(text: &str, long: bool, file: &str) -> Result<Vec<Written
         if long {
             let p = probability(file, Some(line_no), &at, fields[2])?;
             match first.get(fields[0]) {
-                Some(&w) => written[w].probs.push((fields[1].to_string(), p)),
+                Some(&w) => written[w].probs.push((fields[1].to_string(), p, at)),
                 None => {
                     first.insert(fields[0].to_string(), written.len());
-                    written.push(Written { at, state: fields[0].to_string(), probs: vec![(fields[1].to_string(), p)] });
+                    let probs = vec![(fields[1].to_string(), p, at.clone())];
+                    written.push(Written { at, state: fields[0].to_string(), probs });
                 }
             }
         } else {
             let mut probs = Vec::with_capacity(header.len() - 1);
             for (h, f) in header[1..].iter().zip(&fields[1..]) {
                 let a = probability_column(h).unwrap_or(h);
-                probs.push((a.to_string(), probability(file, Some(line_no), &at, f)?));
+                probs.push((a.to_string(), probability(file, Some(line_no), &at, f)?, at.clone()));
             }
             written.push(Written { at, state: fields[0].to_string(), probs });
         }
@@ -344,10 +349,10 @@ fn read_stochastic(m: &Mdp, written: Vec<Written>, file: &str) -> Result<PolicyF
     let entries = written.iter().map(|w| (w.at.clone(), w.state.as_str(), &w.probs));
     let (rows, problems) = place(m, entries, "distribution", |at, s, probs, problems| {
         let mut row: Vec<(usize, f64)> = Vec::with_capacity(probs.len());
-        for (a, p) in probs {
+        for (a, p, written_at) in probs {
             match action_index(m, a) {
                 Some(ai) if row.iter().any(|&(x, _)| x == ai) => {
-                    problems.push(format!("{at}: state '{s}': action '{a}' is given twice"))
+                    problems.push(format!("{written_at}: state '{s}': action '{a}' is given twice"))
                 }
                 Some(ai) => row.push((ai, *p)),
                 None => problems.push(no_action(m, at, s, a)),
@@ -511,6 +516,9 @@ mod tests {
                 "line 4: state 'b' is given twice".into(),
             ])
         );
+        // a row per pair: a pair given twice is reported on the line that gives it again
+        let e = error("l.csv", "state,action,probability\na,up,1\nb,up,0.5\nb,down,0.5\nb,up,0.5\n");
+        assert_eq!(e.kind, ErrorKind::DoesNotFit(vec!["line 5: state 'b': action 'up' is given twice".into()]));
         let e = error("s.json", "{\"a\": {\"up\": 1}}");
         assert_eq!(e.kind, ErrorKind::DoesNotFit(vec!["state 'b' has no distribution (it is not terminal)".into()]));
     }

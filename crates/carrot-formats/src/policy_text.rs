@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use crate::error::{quoted, ErrorKind, FormatError};
+use crate::error::{quoted, shown, ErrorKind, FormatError};
 use crate::qtable_csv::csv_field;
 use crate::qtable_json::{json_error, json_str};
 
@@ -98,7 +98,7 @@ pub(crate) fn parse_policy_json(text: &str, file: &str) -> Result<Vec<(String, S
             other => Err(FormatError::whole_file(
                 ErrorKind::Invalid,
                 file,
-                format!("state {}: expected an action name, found {other}", quoted(&k)),
+                format!("state {}: expected an action name, found {}", quoted(&k), shown(&other)),
             )),
         })
         .collect()

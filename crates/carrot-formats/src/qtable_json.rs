@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use carrot_core::QTable;
 use serde_json::{json, Map, Value};
 
-use crate::error::{ErrorKind, FormatError};
+use crate::error::{shown, ErrorKind, FormatError};
 
 /// A number for JSON: finite values as numbers, others as the strings
 /// `"inf"`, `"-inf"` and `"NaN"` (JSON has no such numbers). Every JSON
@@ -86,10 +86,10 @@ fn json_names(doc: &Map<String, Value>, key: &str, file: &str) -> Result<Vec<Str
             .enumerate()
             .map(|(i, x)| match x {
                 Value::String(s) => Ok(s.clone()),
-                other => Err(bad(format!("{other} at index {i}"))),
+                other => Err(bad(format!("{} at index {i}", shown(other)))),
             })
             .collect(),
-        Some(other) => Err(bad(other.to_string())),
+        Some(other) => Err(bad(shown(other))),
         None => Err(bad("no such key".into())),
     }
 }
@@ -117,7 +117,7 @@ pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> 
     let mut values = Vec::with_capacity(states.len() * actions.len());
     for (s, row) in rows.iter().enumerate() {
         let Value::Array(row) = row else {
-            return Err(invalid(format!("q[{s}]: expected a list of {} numbers, found {row}", actions.len())));
+            return Err(invalid(format!("q[{s}]: expected a list of {} numbers, found {}", actions.len(), shown(row))));
         };
         if row.len() != actions.len() {
             return Err(invalid(format!(
@@ -137,7 +137,7 @@ pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> 
                 },
                 _ => None,
             };
-            values.push(x.ok_or_else(|| invalid(format!("q[{s}][{a}]: expected a number, found {v}")))?);
+            values.push(x.ok_or_else(|| invalid(format!("q[{s}][{a}]: expected a number, found {}", shown(v))))?);
         }
     }
     QTable::from_values(states.len(), actions.len(), values, states, actions).map_err(|e| FormatError::table(file, e))

@@ -297,7 +297,11 @@ pub fn parse_toml(text: &str, file: &str) -> Result<Mdp, FormatError> {
                         other => {
                             return Err(ctx.at(
                                 st.span(),
-                                format!("expected a probability for start state {}, found {other}", quoted(k)),
+                                format!(
+                                    "expected a probability for start state {}, found {}",
+                                    quoted(k),
+                                    crate::error::shown(other)
+                                ),
                             ))
                         }
                     };

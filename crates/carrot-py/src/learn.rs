@@ -24,7 +24,30 @@ use crate::signals::{watched, StopFlag};
 
 /// `LearnOptions` from the JSON object the Python layer built from keywords.
 fn options(json: &str) -> Result<LearnOptions> {
-    serde_json::from_str(json).map_err(|e| Error::Argument(format!("learn options: {e}")))
+    serde_json::from_str(json).map_err(|e| Error::Argument(format!("learn options: {}", options_error(json, &e))))
+}
+
+/// What is wrong with the options' JSON: a non-finite number (Python's
+/// `json.dumps` writes `NaN` and `Infinity`, which JSON has not) is named
+/// with its option, other errors are serde_json's.
+fn options_error(json: &str, e: &serde_json::Error) -> String {
+    let line = json.lines().nth(e.line().saturating_sub(1)).unwrap_or("");
+    let at = line.char_indices().nth(e.column().saturating_sub(1)).map_or("", |(i, _)| &line[i..]);
+    let found = ["NaN", "-Infinity", "Infinity"].into_iter().find(|t| at.starts_with(t));
+    match found {
+        Some(t) => {
+            let before = &line[..line.len() - at.len()];
+            let negative = before.ends_with('-');
+            let key = before.rsplit_once("\":").and_then(|(k, _)| k.rsplit_once('"')).map_or("an option", |(_, k)| k);
+            let value = match t {
+                "NaN" => "nan",
+                "Infinity" if !negative => "inf",
+                _ => "-inf",
+            };
+            format!("{key} must be a finite number, found {value}")
+        }
+        None => e.to_string(),
+    }
 }
 
 /// The model behind a Python `Mdp`, under the name that picks its recipe.
@@ -241,5 +264,20 @@ impl PyExperiment {
         runs.into_iter()
             .nth(index)
             .ok_or_else(|| Error::Argument(format!("run {index} is out of range: the grid has {n} runs")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_non_finite_option_is_named_with_its_option() {
+        let text = "{\"alpha\": NaN, \"episodes\": 3}";
+        let e = serde_json::from_str::<LearnOptions>(text).unwrap_err();
+        assert_eq!(options_error(text, &e), "alpha must be a finite number, found nan");
+        let text = "{\"episodes\": 3, \"epsilon\": -Infinity}";
+        let e = serde_json::from_str::<LearnOptions>(text).unwrap_err();
+        assert_eq!(options_error(text, &e), "epsilon must be a finite number, found -inf");
     }
 }
