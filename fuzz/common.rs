@@ -53,3 +53,52 @@ pub fn transitions(data: &[u8]) {
     let _ = carrot_formats::transitions::parse_csv("fuzz.csv", text);
     let _ = carrot_formats::transitions::parse_jsonl("fuzz.jsonl", text);
 }
+
+/// The policy reader for a model (every kind: deterministic, time-dependent,
+/// stochastic), by extension, for a small model whose states and actions are
+/// named and numbered.
+pub fn policy(ext: &str, data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let m = policy_model();
+    let _ = carrot_formats::policy_io::parse_policy_file(&m, ext, text, "fuzz");
+}
+
+fn policy_model() -> carrot_core::Mdp {
+    static MODEL: std::sync::OnceLock<carrot_core::Mdp> = std::sync::OnceLock::new();
+    MODEL.get_or_init(three_states).clone()
+}
+
+/// Three states (a, b, c; c terminal) and two actions (up, down).
+fn three_states() -> carrot_core::Mdp {
+    let mut b = carrot_core::MdpBuilder::new(3, 2);
+    b.state_names(vec!["a".into(), "b".into(), "c".into()]).action_names(vec!["up".into(), "down".into()]);
+    for s in 0..2 {
+        for a in 0..2 {
+            b.outcome(s, a, carrot_core::OutcomeSpec::new(2, 1.0, 1.0));
+        }
+    }
+    b.terminal(2);
+    b.build().expect("the policy model builds")
+}
+
+/// The metrics and curves readers, in both encodings.
+pub fn metrics(data: &[u8]) {
+    use carrot_formats::metrics::{read_metrics_from, MetricsLimits};
+    use carrot_formats::transitions::TransitionFormat;
+    let limits = MetricsLimits::from_env();
+    let _ = read_metrics_from(data, "fuzz.csv", TransitionFormat::Csv, &limits);
+    let _ = read_metrics_from(data, "fuzz.jsonl", TransitionFormat::Jsonl, &limits);
+}
+
+/// The experiment reader (`carrot compare`'s TOML), its models resolved in
+/// an empty directory (so only built-ins resolve).
+pub fn experiment(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    let dir = DIR.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("carrot-fuzz-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&d);
+        d
+    });
+    let _ = carrot_lab::experiment::Experiment::from_toml_named(text, "fuzz.toml", dir);
+}

@@ -20,6 +20,8 @@ rss=${CARROT_FUZZ_RSS_MB:-1024}
 export CARROT_MAX_OUTCOMES=${CARROT_MAX_OUTCOMES:-200000}
 export CARROT_MAX_ENTRY_UPDATES=${CARROT_MAX_ENTRY_UPDATES:-2000000}
 export CARROT_MAX_TABLE_CELLS=${CARROT_MAX_TABLE_CELLS:-4000000}
+export CARROT_MAX_MODEL_PAIRS=${CARROT_MAX_MODEL_PAIRS:-1000000}
+export CARROT_MAX_METRICS_ROWS=${CARROT_MAX_METRICS_ROWS:-100000}
 if ! cargo +nightly --version >/dev/null 2>&1; then
     echo "fuzz: no nightly toolchain (rustup toolchain install nightly)" >&2
     exit 2

@@ -119,16 +119,30 @@ pub fn read_policy_file(m: &Mdp, path: &Path) -> Result<PolicyFile, FormatError>
     }
     let cap = crate::limits::MAX_FILE_BYTES;
     let (text, _) = crate::text::read_text(path, &cap, cap.value())?;
-    match kind_of(&ext, &text) {
+    parse_policy_file(m, &ext, &text, &file)
+}
+
+/// [`read_policy_file`] on the text of a file with extension `ext` (lower
+/// case, without the dot); `file` names it in errors.
+pub fn parse_policy_file(m: &Mdp, ext: &str, text: &str, file: &str) -> Result<PolicyFile, FormatError> {
+    if ext == "npy" {
+        return Ok(PolicyFile::QTable);
+    }
+    match kind_of(ext, text) {
         FileKind::QTable => Ok(PolicyFile::QTable),
         FileKind::Policy => {
-            let pairs = crate::qtable_io::parse_policy(&text, &file, crate::qtable_io::table_format(path)?)?;
-            Ok(PolicyFile::Deterministic(TabularPolicy(map_pairs(m, &pairs, &file, None)?)))
+            let format = match ext {
+                "json" => crate::qtable_io::TableFormat::Json,
+                "csv" => crate::qtable_io::TableFormat::Csv,
+                _ => crate::qtable_io::table_format(Path::new(file))?,
+            };
+            let pairs = crate::qtable_io::parse_policy(text, file, format)?;
+            Ok(PolicyFile::Deterministic(TabularPolicy(map_pairs(m, &pairs, file, None)?)))
         }
-        FileKind::Timed => read_timed(m, &text, ext == "csv", &file).map(PolicyFile::Timed),
-        FileKind::StochasticJson => read_stochastic(m, read_stochastic_json(&text, &file)?, &file),
-        FileKind::StochasticWide => read_stochastic(m, read_stochastic_csv(&text, false, &file)?, &file),
-        FileKind::StochasticLong => read_stochastic(m, read_stochastic_csv(&text, true, &file)?, &file),
+        FileKind::Timed => read_timed(m, text, ext == "csv", file).map(PolicyFile::Timed),
+        FileKind::StochasticJson => read_stochastic(m, read_stochastic_json(text, file)?, file),
+        FileKind::StochasticWide => read_stochastic(m, read_stochastic_csv(text, false, file)?, file),
+        FileKind::StochasticLong => read_stochastic(m, read_stochastic_csv(text, true, file)?, file),
     }
 }
 
