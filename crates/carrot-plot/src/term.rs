@@ -97,39 +97,13 @@ const GREEDY: Rgb = Rgb(40, 200, 60);
 /// per state; each greedy value (every tied maximum) is followed by `*` and,
 /// with colour, bold green.
 pub fn qtable(q: &QTable, precision: usize, paint: Paint) -> String {
-    let cells: Vec<Vec<(String, bool)>> = (0..q.rows())
-        .map(|s| {
-            let max = q.max(s);
-            q.row(s).iter().map(|v| (format!("{v:.precision$}"), *v == max)).collect()
-        })
-        .collect();
-    let name_w = q.row_names().iter().map(|n| n.chars().count()).max().unwrap_or(0).max("state".len());
-    let widths: Vec<usize> = (0..q.actions())
-        .map(|a| {
-            let data = cells.iter().map(|r| r[a].0.len() + 1).max().unwrap_or(0);
-            data.max(q.action_names()[a].chars().count())
-        })
-        .collect();
-    let mut out = String::new();
-    let _ = write!(out, "{:<name_w$}", "state");
-    for (a, w) in widths.iter().enumerate() {
-        let _ = write!(out, "  {:>w$}", q.action_names()[a]);
-    }
-    out.push('\n');
-    for (s, row) in cells.iter().enumerate() {
-        let _ = write!(out, "{:<name_w$}", q.row_names()[s]);
-        for ((text, greedy), w) in row.iter().zip(&widths) {
-            let pad = " ".repeat(w.saturating_sub(text.len() + 1));
-            if *greedy {
-                let _ = write!(out, "  {pad}{}", paint.strong(&format!("{text}*"), GREEDY));
-            } else {
-                let _ = write!(out, "  {pad}{text} ");
-            }
+    carrot_report::qtable_marked(q, precision, &|text, greedy| {
+        if greedy {
+            paint.strong(&format!("{text}*"), GREEDY)
+        } else {
+            format!("{text} ")
         }
-        out.truncate(out.trim_end_matches(' ').len());
-        out.push('\n');
-    }
-    out
+    })
 }
 
 fn kind_colour(kind: Kind) -> Option<Rgb> {

@@ -12,12 +12,35 @@ use carrot_core::{GridLayout, Mdp, Observe, QTable, ReturnCurve};
 /// A Q-table as an aligned text table, shaped like the refresher's slide:
 /// a header of action names, one named row per state.
 pub fn qtable(q: &QTable, precision: usize) -> String {
-    let cells: Vec<Vec<String>> =
-        (0..q.rows()).map(|s| q.row(s).iter().map(|v| format!("{v:.precision$}")).collect()).collect();
+    aligned(q, precision, None)
+}
+
+/// [`qtable`] with a mark after each value: every column keeps one
+/// character after its values, and `mark(text, greedy)` writes a value
+/// with its mark (`greedy` for each tied maximum of its row), as the text
+/// followed by one character (`*`, or a space). Trailing spaces of a row
+/// are dropped. The terminal's table (`carrot_plot::term::qtable`) is this
+/// layout with the greedy values starred and painted.
+pub fn qtable_marked(q: &QTable, precision: usize, mark: Mark<'_>) -> String {
+    aligned(q, precision, Some(mark))
+}
+
+/// How a value is written with its mark: `(text, greedy)` to the text and one character.
+pub type Mark<'a> = &'a dyn Fn(&str, bool) -> String;
+
+/// The one aligned layout of a Q-table ([`qtable`], [`qtable_marked`]).
+fn aligned(q: &QTable, precision: usize, mark: Option<Mark<'_>>) -> String {
+    let cells: Vec<Vec<(String, bool)>> = (0..q.rows())
+        .map(|s| {
+            let max = q.max(s);
+            q.row(s).iter().map(|v| (format!("{v:.precision$}"), *v == max)).collect()
+        })
+        .collect();
+    let extra = usize::from(mark.is_some());
     let name_w = q.row_names().iter().map(|n| n.chars().count()).max().unwrap_or(0).max("state".len());
     let widths: Vec<usize> = (0..q.actions())
         .map(|a| {
-            let data = cells.iter().map(|r| r[a].len()).max().unwrap_or(0);
+            let data = cells.iter().map(|r| r[a].0.len() + extra).max().unwrap_or(0);
             data.max(q.action_names()[a].chars().count())
         })
         .collect();
@@ -29,8 +52,19 @@ pub fn qtable(q: &QTable, precision: usize) -> String {
     out.push('\n');
     for (s, row) in cells.iter().enumerate() {
         let _ = write!(out, "{:<name_w$}", q.row_names()[s]);
-        for (a, w) in widths.iter().enumerate() {
-            let _ = write!(out, "  {:>w$}", row[a]);
+        for ((text, greedy), w) in row.iter().zip(&widths) {
+            match mark {
+                None => {
+                    let _ = write!(out, "  {text:>w$}");
+                }
+                Some(mark) => {
+                    let pad = " ".repeat(w.saturating_sub(text.len() + 1));
+                    let _ = write!(out, "  {pad}{}", mark(text, *greedy));
+                }
+            }
+        }
+        if mark.is_some() {
+            out.truncate(out.trim_end_matches(' ').len());
         }
         out.push('\n');
     }
