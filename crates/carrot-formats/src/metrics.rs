@@ -594,6 +594,7 @@ mod tests {
             terminated: true,
             truncated: false,
             greedy_value: None,
+            first_action: Some(2),
         };
         let csv = format!("\u{feff}{}\n{}", METRICS_COLUMNS.join(","), metrics_row(&m, TransitionFormat::Csv));
         let jsonl = format!("\u{feff}{}", metrics_row(&m, TransitionFormat::Jsonl));

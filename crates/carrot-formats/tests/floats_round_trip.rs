@@ -73,7 +73,7 @@ proptest! {
     ) {
         let m = EpisodeMetrics {
             episode: 0, return_: r, length: 3, epsilon: e, alpha: a, mean_abs_td: td,
-            terminated: true, truncated: false, greedy_value: Some(g),
+            terminated: true, truncated: false, greedy_value: Some(g), first_action: None,
         };
         for (format, header) in [
             (TransitionFormat::Csv, "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value\n"),
