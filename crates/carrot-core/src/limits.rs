@@ -40,15 +40,6 @@ pub fn memory_budget() -> u64 {
     MEMORY_BUDGET.load(std::sync::atomic::Ordering::Relaxed)
 }
 
-/// `need` bytes if they fit the budget, else [`crate::ModelError::OutOfMemory`].
-pub fn check_memory(need: u128, what: &str) -> Result<(), crate::ModelError> {
-    let have = memory_budget() as u128;
-    if need > have {
-        return Err(crate::ModelError::OutOfMemory { what: what.to_string(), need, have });
-    }
-    Ok(())
-}
-
 /// A byte count in MiB or GiB, for messages: `512 MiB`, `1.5 GiB`.
 pub fn mib(b: u128) -> String {
     if b >= 1 << 30 {

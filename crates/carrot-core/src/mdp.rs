@@ -812,6 +812,15 @@ fn cumulative(start: &[(u32, f64)]) -> Vec<f64> {
         .collect()
 }
 
+/// `need` bytes if they fit the budget, else [`ModelError::OutOfMemory`].
+pub fn check_memory(need: u128, what: &str) -> Result<(), ModelError> {
+    let have = crate::limits::memory_budget() as u128;
+    if need > have {
+        return Err(ModelError::OutOfMemory { what: what.to_string(), need, have });
+    }
+    Ok(())
+}
+
 /// Check a model's shape before anything is allocated for it: at least one
 /// state and one action, at most [`MAX_STATES`] states, and at most
 /// [`max_pairs`] pairs. Returns the number of pairs.
@@ -829,7 +838,7 @@ pub fn check_size(num_states: usize, num_actions: usize) -> Result<usize, ModelE
         return Err(ModelError::TooManyPairs { states: num_states, actions: num_actions, cap });
     }
     let what = format!("a model of {num_states} states x {num_actions} actions");
-    crate::limits::check_memory(pairs as u128 * crate::limits::MIN_BYTES_PER_PAIR, &what)?;
+    check_memory(pairs as u128 * crate::limits::MIN_BYTES_PER_PAIR, &what)?;
     Ok(pairs)
 }
 

@@ -55,7 +55,7 @@ pub fn random(states: usize, actions: usize, successors: usize, seed: u64) -> Re
     let transitions = pairs.checked_mul(successors).ok_or(ModelError::TooLarge { states, actions })?;
     // the model: 16 bytes a pair, 12 a transition
     let what = format!("a random model of {pairs} pairs x {successors} successors");
-    carrot_core::limits::check_memory(pairs as u128 * 16 + transitions as u128 * 12, &what)?;
+    carrot_core::mdp::check_memory(pairs as u128 * 16 + transitions as u128 * 12, &what)?;
     let mut rng = seeded(seed);
     let mut offsets = Vec::with_capacity(pairs + 1);
     let mut next: Vec<u32> = Vec::with_capacity(transitions);

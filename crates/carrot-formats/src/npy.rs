@@ -9,7 +9,6 @@ use carrot_core::QTable;
 
 use crate::atomic::write_atomic;
 use crate::error::{quoted, ErrorKind, FormatError};
-use crate::npz_writer::emit_values;
 
 /// An array for an `.npy` file or an `.npz` member: a shape and data in C order.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,6 +78,26 @@ impl NpyArray {
             NpyArray::U32 { data, .. } => data.len(),
             NpyArray::Bool { data, .. } => data.len(),
         }
+    }
+}
+
+/// Hand `values`, little-endian, to `emit` in chunks of about 64 KiB.
+pub fn emit_values<T, const N: usize>(
+    emit: &mut dyn FnMut(&[u8]),
+    values: impl Iterator<Item = T>,
+    to_le: impl Fn(T) -> [u8; N],
+) {
+    const CHUNK: usize = 1 << 16;
+    let mut chunk = Vec::with_capacity(CHUNK);
+    for v in values {
+        chunk.extend_from_slice(&to_le(v));
+        if chunk.len() + N > CHUNK {
+            emit(&chunk);
+            chunk.clear();
+        }
+    }
+    if !chunk.is_empty() {
+        emit(&chunk);
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::atomic::write_atomic;
 use crate::error::FormatError;
-use crate::npy::{npy_header, ArrayError, NpyArray};
+use crate::npy::{emit_values, npy_header, ArrayError, NpyArray};
 
 /// CRC-32 (IEEE, as zip uses), fed in pieces.
 struct Crc32(u32);
@@ -172,26 +172,6 @@ impl<W: std::io::Write> NpzWriter<W> {
         self.put(&central)?;
         self.put(&end)?;
         Ok(self.out)
-    }
-}
-
-/// Hand `values`, little-endian, to `emit` in chunks of about 64 KiB.
-pub fn emit_values<T, const N: usize>(
-    emit: &mut dyn FnMut(&[u8]),
-    values: impl Iterator<Item = T>,
-    to_le: impl Fn(T) -> [u8; N],
-) {
-    const CHUNK: usize = 1 << 16;
-    let mut chunk = Vec::with_capacity(CHUNK);
-    for v in values {
-        chunk.extend_from_slice(&to_le(v));
-        if chunk.len() + N > CHUNK {
-            emit(&chunk);
-            chunk.clear();
-        }
-    }
-    if !chunk.is_empty() {
-        emit(&chunk);
     }
 }
 

@@ -36,9 +36,9 @@ use crate::error::{line_col, FormatError};
 use crate::policy_text::{parse_policy_csv, parse_policy_json, policy_to_csv, policy_to_json};
 
 pub use crate::npy::{
-    npy_bytes, npy_header, parse_npy, parse_qtable_npy, write_npy_f64, write_npy_u32, ArrayError, NpyArray,
+    emit_values, npy_bytes, npy_header, parse_npy, parse_qtable_npy, write_npy_f64, write_npy_u32, ArrayError, NpyArray,
 };
-pub use crate::npz_writer::{emit_values, npz_bytes, write_npz, NpzError, NpzWriter};
+pub use crate::npz_writer::{npz_bytes, write_npz, NpzError, NpzWriter};
 pub use crate::qtable_csv::{parse_qtable_csv, qtable_to_csv};
 pub use crate::qtable_json::{json_number, parse_json, parse_qtable_json, qtable_to_json};
 

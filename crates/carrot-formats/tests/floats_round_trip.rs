@@ -76,7 +76,7 @@ proptest! {
             terminated: true, truncated: false, greedy_value: Some(g), first_action: None,
         };
         for (format, header) in [
-            (TransitionFormat::Csv, "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value\n"),
+            (TransitionFormat::Csv, "episode,return,length,epsilon,alpha,mean_abs_td,terminated,truncated,greedy_value,first_action\n"),
             (TransitionFormat::Jsonl, ""),
         ] {
             let text = format!("{header}{}", metrics_row(&m, format));
