@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::atomic::write_atomic;
 use crate::error::FormatError;
-use crate::npy::{emit_values, npy_header, ArrayError, NpyArray};
+use crate::npy::{npy_header, ArrayError, NpyArray};
 
 /// CRC-32 (IEEE, as zip uses), fed in pieces.
 struct Crc32(u32);
