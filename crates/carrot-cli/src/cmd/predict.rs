@@ -96,7 +96,7 @@ pub struct PredictArgs {
     /// Keep the estimate every K episodes (one combination only; with --snapshots).
     #[arg(long, value_name = "K", requires = "snapshots")]
     pub snapshot_every: Option<u64>,
-    /// Write the snapshots here (.npz: `v` float64 [k, states], `episodes` int64 [k]).
+    /// Write the snapshots here (.npz: `v` float64 of shape (k, states), `episodes` int64 of shape (k,)).
     #[arg(long, value_name = "FILE.npz", requires = "snapshot_every")]
     pub snapshots: Option<PathBuf>,
     /// Write the final estimate here (.csv, .json or .npy; one combination only).
