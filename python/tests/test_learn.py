@@ -159,7 +159,10 @@ LONG_RUNS = {
 
 @pytest.mark.parametrize("kind", sorted(LONG_RUNS))
 def test_ctrl_c_stops_a_long_run_within_a_second(kind):
-    code = "import sys, gymnasium, carrot\nprint('started', flush=True)\n" + LONG_RUNS[kind]
+    # Ctrl-C's handler is Python's default whatever the test runner inherited (a shell's
+    # background job ignores SIGINT, and its children would inherit that).
+    code = ("import signal, sys, gymnasium, carrot\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            "print('started', flush=True)\n" + LONG_RUNS[kind])
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "started"
     time.sleep(1.0)  # well into the run

@@ -25,7 +25,10 @@ LONG_CALLS = {
 
 
 def started(code):
-    body = "import sys, numpy as np, carrot\nprint('started', flush=True)\n" + code
+    # Ctrl-C's handler is Python's default whatever the test runner inherited (a shell's
+    # background job ignores SIGINT, and its children would inherit that).
+    body = ("import signal, sys, numpy as np, carrot\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            "print('started', flush=True)\n" + code)
     p = subprocess.Popen([sys.executable, "-c", body], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "started"
     return p
