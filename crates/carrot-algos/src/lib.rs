@@ -72,3 +72,4 @@ pub mod learners;
 pub mod planners;
 pub mod pomdp;
 pub mod prediction;
+pub mod step_size;

@@ -2,12 +2,13 @@
 //! learning-rate schedule with its visit counts, the exploration strategy,
 //! and the episode's TD-error statistics.
 
-use carrot_core::{EnvSpec, EpisodeStats, EpisodeValue, Experience, Observe, Per, QTable, Schedule};
+use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};
 use rand::Rng;
 
 use super::explore::{Exploration, Explorer};
 use super::{LearnError, SettingError, Settings, Traces};
 use crate::driver::Clock;
+use crate::step_size::{StepSize, TdErrors};
 
 /// The table and the settings every update rule shares.
 #[derive(Debug, Clone)]
@@ -20,15 +21,9 @@ pub struct Tabular {
     pub actions: usize,
     /// How actions are chosen.
     pub explorer: Explorer,
-    alpha: Schedule,
-    visits: Vec<u64>,
+    alpha: StepSize,
     initial: f64,
-    last_alpha: f64,
-    /// A rate counted per episode, at the episode in hand (once per
-    /// episode, not once per update).
-    alpha_episode: EpisodeValue,
-    td_sum: f64,
-    td_count: u64,
+    td: TdErrors,
 }
 
 impl Tabular {
@@ -71,18 +66,13 @@ impl Tabular {
                 spec.action_names.clone(),
             ),
         };
-        let visits = if settings.alpha.counts_visits() { vec![0; q.values().len()] } else { Vec::new() };
         Ok(Tabular {
             gamma,
             actions: na,
             explorer: Explorer::new(settings.exploration, na),
-            alpha: settings.alpha,
-            last_alpha: settings.alpha.value(1),
-            alpha_episode: EpisodeValue::new(&settings.alpha),
-            visits,
+            alpha: StepSize::new(settings.alpha, q.values().len()),
             initial: settings.initial_q,
-            td_sum: 0.0,
-            td_count: 0,
+            td: TdErrors::default(),
             q,
         })
     }
@@ -116,20 +106,7 @@ impl Tabular {
     /// α for an update of the pair `sa` (`s * actions + a`), counting the visit when α is counted per visit.
     #[inline(always)]
     pub fn alpha(&mut self, clock: &Clock, sa: usize) -> f64 {
-        if self.alpha.per == Per::Episode {
-            self.last_alpha = self.alpha_episode.at(&self.alpha, clock.episode);
-            return self.last_alpha;
-        }
-        let n = match self.visits.get_mut(sa) {
-            Some(n) => {
-                *n += 1;
-                *n
-            }
-            None => 0,
-        };
-        let a = self.alpha.at(clock.episode, clock.total_steps, n);
-        self.last_alpha = a;
-        a
+        self.alpha.next(clock, sa)
     }
 
     /// One TD error `delta` spread over the pairs with a trace, the visited
@@ -141,9 +118,8 @@ impl Tabular {
     pub fn apply_traces(&mut self, clock: &Clock, traces: &mut Eligibility, sa: usize, delta: f64, decay: f64) {
         self.alpha(clock, sa);
         traces.visit(sa);
-        let (alpha, visits) = (&self.alpha, &self.visits);
-        let at = |p: usize| alpha.at(clock.episode, clock.total_steps, visits.get(p).copied().unwrap_or(0));
-        traces.apply(self.q.values_mut(), |p| at(p) * delta, decay);
+        let alpha = &self.alpha;
+        traces.apply(self.q.values_mut(), |p| alpha.at(clock, p) * delta, decay);
         self.td(delta);
     }
 
@@ -158,8 +134,7 @@ impl Tabular {
     /// Record one TD error.
     #[inline(always)]
     pub fn td(&mut self, delta: f64) {
-        self.td_sum += delta.abs();
-        self.td_count += 1;
+        self.td.record(delta);
     }
 
     /// `max_a Q(s, a)`.
@@ -171,10 +146,8 @@ impl Tabular {
     /// Fill in the episode's ε, α and mean |TD error|, and start counting afresh.
     pub fn finish(&mut self, stats: &mut EpisodeStats) {
         stats.epsilon = self.explorer.last();
-        stats.alpha = self.last_alpha;
-        stats.mean_abs_td = if self.td_count == 0 { 0.0 } else { self.td_sum / self.td_count as f64 };
-        self.td_sum = 0.0;
-        self.td_count = 0;
+        stats.alpha = self.alpha.last();
+        stats.mean_abs_td = self.td.take_mean();
     }
 
     /// Rows of the table.
@@ -185,9 +158,7 @@ impl Tabular {
     /// Add a row for a new observation.
     pub fn add_row(&mut self, name: String) {
         self.q.push_row(name, self.initial);
-        if !self.visits.is_empty() || self.alpha.counts_visits() {
-            self.visits.resize(self.q.values().len(), 0);
-        }
+        self.alpha.grow(self.q.values().len());
     }
 }
 
@@ -429,6 +400,7 @@ pub(crate) use tabular_table;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use carrot_core::Schedule;
 
     fn spec() -> EnvSpec {
         EnvSpec {

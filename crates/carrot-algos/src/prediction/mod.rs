@@ -48,13 +48,14 @@ pub mod td0;
 pub mod td_lambda;
 
 use carrot_core::{
-    Env, EnvError, EnvSpec, EpisodeStats, EpisodeValue, Experience, Names, Observer, Per, Policy, QTable, Schedule,
-    ScheduleError, TimeLimit,
+    Env, EnvError, EnvSpec, EpisodeStats, Experience, Names, Observer, Policy, QTable, Schedule, ScheduleError,
+    TimeLimit,
 };
 use rand::Rng;
 
 use crate::driver::{Agent, Clock, Run, RunError, RunSummary};
 use crate::learners::{SettingError, Traces, Visits, MAX_N};
+use crate::step_size::{StepSize, TdErrors};
 
 pub use mc::ConstantAlphaMc;
 pub use nstep_td::NStepTd;
@@ -153,12 +154,8 @@ pub struct Values {
     pub v: Vec<f64>,
     /// γ in force.
     pub gamma: f64,
-    alpha: Schedule,
-    visits: Vec<u64>,
-    alpha_episode: EpisodeValue,
-    last_alpha: f64,
-    td_sum: f64,
-    td_count: u64,
+    alpha: StepSize,
+    td: TdErrors,
 }
 
 impl Values {
@@ -184,41 +181,24 @@ impl Values {
         }
         // The states of a built model: its arrays are already this large.
         let states = spec.states.ok_or(PredictError::Uncounted)?;
-        let visits = if s.alpha.counts_visits() { vec![0; states] } else { Vec::new() };
         Ok(Values {
             v: vec![s.initial_v; states],
             gamma,
-            alpha: s.alpha,
-            visits,
-            alpha_episode: EpisodeValue::new(&s.alpha),
-            last_alpha: s.alpha.value(1),
-            td_sum: 0.0,
-            td_count: 0,
+            alpha: StepSize::new(s.alpha, states),
+            td: TdErrors::default(),
         })
     }
 
     /// α for an update of state `s`, counting the visit when α is counted per visit.
     #[inline(always)]
     pub fn alpha(&mut self, clock: &Clock, s: usize) -> f64 {
-        if self.alpha.per == Per::Episode {
-            self.last_alpha = self.alpha_episode.at(&self.alpha, clock.episode);
-            return self.last_alpha;
-        }
-        let n = match self.visits.get_mut(s) {
-            Some(n) => {
-                *n += 1;
-                *n
-            }
-            None => 0,
-        };
-        self.last_alpha = self.alpha.at(clock.episode, clock.total_steps, n);
-        self.last_alpha
+        self.alpha.next(clock, s)
     }
 
     /// α for state `p` at its visits so far (no visit counted).
     #[inline(always)]
     fn alpha_of(&self, clock: &Clock, p: usize) -> f64 {
-        self.alpha.at(clock.episode, clock.total_steps, self.visits.get(p).copied().unwrap_or(0))
+        self.alpha.at(clock, p)
     }
 
     /// `V(s) += α(s) * delta`, recording |delta| for the episode's statistics.
@@ -232,8 +212,7 @@ impl Values {
     /// Record one TD error.
     #[inline(always)]
     pub fn td(&mut self, delta: f64) {
-        self.td_sum += delta.abs();
-        self.td_count += 1;
+        self.td.record(delta);
     }
 
     /// The bootstrap value after `e`: `V(S')`, or 0 when the step terminated.
@@ -249,10 +228,8 @@ impl Values {
     /// Fill in the episode's α and mean |TD error|, and start counting afresh.
     pub fn finish(&mut self, stats: &mut EpisodeStats) {
         stats.epsilon = 0.0;
-        stats.alpha = self.last_alpha;
-        stats.mean_abs_td = if self.td_count == 0 { 0.0 } else { self.td_sum / self.td_count as f64 };
-        self.td_sum = 0.0;
-        self.td_count = 0;
+        stats.alpha = self.alpha.last();
+        stats.mean_abs_td = self.td.take_mean();
     }
 }
 
