@@ -302,3 +302,58 @@ fn compare_on_sigterm_never_empties_curves_and_summary() {
     assert!(err.contains("stopped or not started (their files are as they were)"), "{err}");
     assert_eq!((read("curves.csv"), read("summary.csv")), before, "rewritten from the complete runs: the same bytes");
 }
+
+#[test]
+fn every_command_that_writes_checks_its_output_before_its_work() {
+    // A directory that does not exist is found before the model is built,
+    // solved or graded, whatever the command.
+    let dir = tmp();
+    let q = path(&dir, "q.csv");
+    ok(&["learn", "--quiet", "--episodes", "5", "--out", &q]);
+    let metrics = path(&dir, "m.csv");
+    ok(&["learn", "--quiet", "--episodes", "5", "--metrics", &metrics]);
+    let gone = |name: &str| path(&dir, &format!("no-such-dir/{name}"));
+    let cases: Vec<Vec<String>> = vec![
+        vec!["export".into(), "delivery-grid".into(), "--format".into(), "toml".into(), "--out".into(), gone("m.toml")],
+        vec!["generate".into(), "random".into(), "--states".into(), "10".into(), "--out".into(), gone("r.npz")],
+        vec!["generate".into(), "forest".into(), "--states".into(), "3".into(), "--out".into(), gone("f.json")],
+        vec!["grade".into(), "delivery-grid".into(), q.clone(), "--out".into(), gone("g.txt")],
+        vec!["evaluate-policy".into(), "delivery-grid".into(), q.clone(), "--out".into(), gone("v.csv")],
+        vec!["plot".into(), metrics.clone(), "--out".into(), gone("p.svg")],
+        vec!["report".into(), "delivery-grid".into(), q.clone(), "--out".into(), gone("r.html")],
+    ];
+    for args in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = carrot(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("checked before the run: there is no directory"), "{args:?}: {err}");
+    }
+    assert!(!dir.path().join("no-such-dir").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_q_table_given_as_a_policy_through_a_fifo_is_read_once() {
+    // evaluate-policy tells a Q-table from a policy by its content, and
+    // then parses it from the same bytes: a FIFO gives its bytes only once.
+    let dir = tmp();
+    let q = path(&dir, "q.csv");
+    ok(&["learn", "--quiet", "--episodes", "50", "--out", &q]);
+    let from_file = ok(&["evaluate-policy", "delivery-grid", &q]);
+    let fifo = dir.path().join("fifo.csv");
+    assert!(mknod(&fifo, libc::S_IFIFO, 0));
+    let bytes = std::fs::read(&q).unwrap();
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new().write(true).open(fifo).unwrap();
+            f.write_all(&bytes).unwrap();
+        })
+    };
+    let from_fifo = ok(&["evaluate-policy", "delivery-grid", fifo.to_str().unwrap()]);
+    writer.join().unwrap();
+    // the same values; only the file's name differs
+    assert_eq!(from_fifo.replace("fifo.csv", "q.csv"), from_file);
+}

@@ -20,8 +20,8 @@
 //!
 //!   a state's probabilities are in [0, 1] and sum to 1 (within 1e-9);
 //! * a Q-table (`.npy`, a `.csv` with any other header, a `.json` with a `q`
-//!   key), which this module only recognises: its reader is
-//!   [`crate::qtable_io::read_qtable`].
+//!   key), parsed from the same bytes by [`crate::qtable_io::parse_qtable`]
+//!   (the file is read once, so a FIFO or a pipe works too).
 //!
 //! The kinds are told apart by header or structure, never by their numbers,
 //! so a Q-table is never mistaken for a stochastic policy. Actions are named,
@@ -50,8 +50,8 @@ pub enum PolicyFile {
     Stochastic(Vec<Vec<(usize, f64)>>),
     /// `actions[t][s]`.
     Timed(TimedPolicy),
-    /// A Q-table, left to the Q-table reader.
-    QTable,
+    /// A Q-table, as [`crate::qtable_io::read_qtable`] reads it (its shape is not checked against the model).
+    QTable(carrot_core::QTable),
 }
 
 enum FileKind {
@@ -110,26 +110,34 @@ fn kind_of(ext: &str, text: &str) -> FileKind {
     }
 }
 
-/// Reads the policy file at `path` for model `m` (see the module documentation).
+/// Reads the policy file at `path` for model `m` (see the module
+/// documentation), once, at most [`crate::limits::MAX_FILE_BYTES`].
 pub fn read_policy_file(m: &Mdp, path: &Path) -> Result<PolicyFile, FormatError> {
     let file = path.display().to_string();
     let ext = extension(path);
-    if ext == "npy" {
-        return Ok(PolicyFile::QTable);
-    }
     let cap = crate::limits::MAX_FILE_BYTES;
-    let (text, _) = crate::text::read_text(path, &cap, cap.value())?;
-    parse_policy_file(m, &ext, &text, &file)
+    let bytes = crate::read::read_capped(path, &cap, cap.value())?;
+    if ext == "npy" {
+        return crate::qtable_io::parse_qtable(crate::qtable_io::TableFormat::Npy, &bytes, &file)
+            .map(PolicyFile::QTable);
+    }
+    parse_policy_file(m, &ext, crate::text::text_of(&bytes, &file)?, &file)
 }
 
 /// [`read_policy_file`] on the text of a file with extension `ext` (lower
 /// case, without the dot); `file` names it in errors.
 pub fn parse_policy_file(m: &Mdp, ext: &str, text: &str, file: &str) -> Result<PolicyFile, FormatError> {
     if ext == "npy" {
-        return Ok(PolicyFile::QTable);
+        let npy = crate::qtable_io::TableFormat::Npy;
+        return crate::qtable_io::parse_qtable(npy, text.as_bytes(), file).map(PolicyFile::QTable);
     }
     match kind_of(ext, text) {
-        FileKind::QTable => Ok(PolicyFile::QTable),
+        FileKind::QTable => {
+            // kind_of finds Q-tables in .csv and .json files only
+            let format =
+                if ext == "json" { crate::qtable_io::TableFormat::Json } else { crate::qtable_io::TableFormat::Csv };
+            crate::qtable_io::parse_qtable(format, text.as_bytes(), file).map(PolicyFile::QTable)
+        }
         FileKind::Policy => {
             let format = match ext {
                 "json" => crate::qtable_io::TableFormat::Json,
@@ -436,9 +444,6 @@ mod tests {
                 PolicyFile::Stochastic(half.clone()),
             ),
             ("s.json", "{\"a\": {\"0\": 0.5, \"down\": 0.5}, \"b\": {\"1\": 1}}", PolicyFile::Stochastic(half)),
-            ("q.csv", "state,up,down\na,0.5,0.5\n", PolicyFile::QTable),
-            ("q.json", "{\"q\": []}", PolicyFile::QTable),
-            ("q.npy", "not read", PolicyFile::QTable),
         ];
         for (name, text, want) in cases {
             assert_eq!(&read(name, text).unwrap(), want, "{name}");

@@ -177,11 +177,16 @@ pub fn write_qtable(path: &Path, q: &QTable, metadata: &Map<String, Value>) -> R
 
 /// Reads a Q-table in the format of the path's extension.
 pub fn read_qtable(path: &Path) -> Result<QTable, FormatError> {
-    let name = display(path);
-    let r = row(table_format(path)?);
+    let format = table_format(path)?;
     let cap = crate::limits::MAX_FILE_BYTES;
     let bytes = crate::read::read_capped(path, &cap, cap.value())?;
-    (r.read_qtable)(&bytes, &name)
+    parse_qtable(format, &bytes, &display(path))
+}
+
+/// Parses a Q-table's bytes, already read, in `format`; `file` names it in
+/// errors. A file is read once: a pipe or a FIFO gives its bytes only once.
+pub fn parse_qtable(format: TableFormat, bytes: &[u8], file: &str) -> Result<QTable, FormatError> {
+    (row(format).read_qtable)(bytes, file)
 }
 
 // ---------------------------------------------------------------- policies

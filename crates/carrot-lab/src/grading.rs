@@ -280,12 +280,16 @@ pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> R
 /// it, so rollouts and exact grading would disagree on what the policy is.
 /// Infinities are allowed (`-inf` marks an action never to take).
 pub fn read_policy_table(path: &std::path::Path) -> Result<QTable, LabError> {
-    let q = carrot_formats::qtable_io::read_qtable(path)?;
+    no_nan(carrot_formats::qtable_io::read_qtable(path)?, &path.display().to_string())
+}
+
+/// `q`, unless one of its values is NaN (a table that cannot say which action is greedy).
+pub fn no_nan(q: QTable, file: &str) -> Result<QTable, LabError> {
     let a = q.actions().max(1);
     if let Some(k) = q.values().iter().position(|v| v.is_nan()) {
         let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
         return Err(LabError::NanInTable {
-            file: path.display().to_string(),
+            file: file.to_string(),
             state: name(q.row_names(), k / a),
             action: name(q.action_names(), k % a),
         });

@@ -76,8 +76,8 @@ impl Policy for LoadedPolicy {
 pub fn load_policy(m: &Mdp, path: &Path) -> Result<LoadedPolicy, LabError> {
     let file = path.display().to_string();
     Ok(match read_policy_file(m, path)? {
-        PolicyFile::QTable => {
-            let q = crate::grading::read_policy_table(path)?;
+        PolicyFile::QTable(q) => {
+            let q = crate::grading::no_nan(q, &file)?;
             crate::grading::check_fit(&q, &EnvSpec::of(m), Observe::State, &file)?;
             LoadedPolicy::Greedy(StochasticPolicy::uniform_greedy(&q, 0.0))
         }

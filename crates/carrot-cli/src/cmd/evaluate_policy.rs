@@ -78,6 +78,9 @@ pub struct EvaluatePolicyArgs {
 }
 
 pub fn run(args: EvaluatePolicyArgs) -> Result<()> {
+    if let Some(path) = &args.out {
+        carrot_formats::atomic::check_outputs(&[("--out", path)])?;
+    }
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let policy = load_policy(&m, &args.file)?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);

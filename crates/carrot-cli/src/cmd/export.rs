@@ -27,6 +27,10 @@ fn field_values() -> clap::builder::PossibleValuesParser {
 }
 
 pub fn run(args: ExportArgs) -> Result<()> {
+    if let Some(path) = &args.out {
+        // before the model is built: a refused output costs nothing
+        carrot_formats::atomic::check_outputs(&[("--out", path)])?;
+    }
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let format = carrot_formats::registry::by_name(&args.format)
         .ok_or_else(|| CliError::usage(format!("--format {}: no such format", args.format)))?;

@@ -169,6 +169,7 @@ pub fn run(args: GenerateArgs) -> Result<()> {
     let (mut m, out, discount) = match args.model {
         GenerateModel::Random(a) => {
             let format = out_format(&a.out)?;
+            carrot_formats::atomic::check_outputs(&[("--out", &a.out)])?;
             check_size(a.states, a.actions, a.successors, format)?;
             let m = carrot_envs::generate::random(a.states, a.actions, a.successors, a.seed)
                 .map_err(|source| CliError::Generate { what: "random", source })?;
@@ -176,6 +177,7 @@ pub fn run(args: GenerateArgs) -> Result<()> {
         }
         GenerateModel::Forest(a) => {
             let format = out_format(&a.out)?;
+            carrot_formats::atomic::check_outputs(&[("--out", &a.out)])?;
             check_size(a.states, 2, 2.min(a.states), format)?;
             let m = carrot_envs::generate::forest(a.states, a.r1, a.r2, a.p)
                 .map_err(|source| CliError::Generate { what: "forest", source })?;

@@ -106,6 +106,10 @@ struct Row {
 }
 
 pub fn run(args: GradeArgs) -> Result<()> {
+    if let Some(path) = &args.out {
+        // before the optimum is computed: a refused output costs nothing
+        carrot_formats::atomic::check_outputs(&[("--out", path)])?;
+    }
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
     carrot_lab::grading::check_horizon(&m, horizon).map_err(carrot_lab::LabError::from)?;

@@ -43,6 +43,7 @@ pub struct PlotArgs {
 
 pub fn run(args: PlotArgs) -> Result<()> {
     let format = CliError::image_format("--out", &args.out)?;
+    carrot_formats::atomic::check_outputs(&[("--out", &args.out)])?;
     let max = PlotLimits::default().max_side;
     if !(1..=max).contains(&args.width) || !(1..=max).contains(&args.height) {
         return Err(CliError::usage(format!("--width and --height must be between 1 and {max} pixels")));

@@ -93,7 +93,8 @@ fn check(args: &ReportArgs) -> Result<()> {
     if args.eval_episodes == 0 {
         return Err(CliError::usage("--eval-episodes must be at least 1"));
     }
-    Ok(())
+    // before any table is evaluated: a refused page costs nothing
+    Ok(carrot_formats::atomic::check_outputs(&[("--out", &args.out)])?)
 }
 
 /// The runs of `--metrics` and the aggregated curves of both flags, in the
