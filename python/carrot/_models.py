@@ -17,7 +17,6 @@ and normalised on copies, before anything reaches scipy's arithmetic or
 the native module.
 """
 
-import json
 
 import numpy as np
 
@@ -252,12 +251,14 @@ def _start(start, S, term):
 def from_arrays(P, R, discount, start=None, terminal=None, name="arrays", time_limit=None):
     mats, S = _transition_matrices(P)
     A = len(mats)
+    _carrot.Mdp._check_size(S, A, 0)
     term = _terminal_mask(terminal, S)
     start = _start(start, S, term)
     kind, R = _reward_matrices(R, S, A)
     csrs = [_csr_of(p, S) for p in mats]
     _check_stochastic(csrs, S, term)
     counts = np.stack([np.diff(c[0]) for c in csrs], axis=1)  # S x A
+    _carrot.Mdp._check_size(S, A, int(counts.sum()))
     indptr = np.zeros(S * A + 1, dtype=np.uint64)
     np.cumsum(counts.ravel(), out=indptr[1:])
     total = int(indptr[-1])
@@ -292,7 +293,7 @@ def from_gymnasium(env, discount=None, start=None):
         )
     S = int(env.observation_space.n)
     A = int(env.action_space.n)
-    P = [[[[float(p), int(n), float(r), bool(d)] for (p, n, r, d) in u.P[s][a]] for a in range(A)] for s in range(S)]
+    P = [[[(float(p), int(n), float(r), bool(d)) for (p, n, r, d) in u.P[s][a]] for a in range(A)] for s in range(S)]
     if start is None:
         start = getattr(u, "initial_state_distrib", None)
     if start is None:
@@ -300,6 +301,6 @@ def from_gymnasium(env, discount=None, start=None):
     spec = getattr(env, "spec", None)
     name = spec.id if spec is not None else type(u).__name__
     limit = spec.max_episode_steps if spec is not None else None
-    text = json.dumps({"states": S, "actions": A, "P": P, "initial": [float(x) for x in np.asarray(start)]})
-    model = _carrot.Mdp._from_gymnasium_json(text, name, limit)
+    initial = [float(x) for x in np.asarray(start)]
+    model = _carrot.Mdp._from_gymnasium_table(S, A, P, initial, name, limit)
     return model.with_discount(discount) if discount is not None else model

@@ -244,3 +244,12 @@ def test_a_model_past_the_pair_cap_is_refused_before_anything_is_staged():
             carrot.Mdp.from_arrays([np.eye(6)] * 2, np.zeros(6), 0.9)
     finally:
         del os.environ["CARROT_MAX_MODEL_PAIRS"]
+
+
+def test_a_model_past_the_pair_cap_is_refused_before_its_arrays_are_sized(monkeypatch):
+    P, R = mdptoolbox.example.forest(S=10)
+    monkeypatch.setenv("CARROT_MAX_MODEL_PAIRS", "19")
+    with pytest.raises(carrot.ModelError, match="19"):
+        carrot.Mdp.from_arrays(P, R, 0.9)
+    monkeypatch.setenv("CARROT_MAX_MODEL_PAIRS", "20")
+    assert carrot.Mdp.from_arrays(P, R, 0.9).states == 10

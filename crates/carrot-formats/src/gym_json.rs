@@ -127,17 +127,25 @@ fn number(out: &mut String, x: f64) {
     out.push_str(&serde_json::to_string(&x).unwrap_or_else(|_| "null".to_string()));
 }
 
-/// `[probability, next_state, reward, terminated]`.
-type Entry = (f64, u64, f64, bool);
+/// `[probability, next_state, reward, terminated]`: one outcome of Gymnasium's `P[s][a]`.
+pub type Entry = (f64, u64, f64, bool);
 
-#[derive(Deserialize)]
+/// A model as Gymnasium's toy-text environments hold it: `P[s][a]` lists
+/// the outcomes of taking `a` in `s`, and `initial` the start distribution
+/// (`initial_state_distrib`). What a `gymnasium-json` file holds, and what
+/// the Python package reads from an environment's `unwrapped.P` directly.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Document {
-    states: u64,
-    actions: u64,
+pub struct Table {
+    /// The number of states.
+    pub states: u64,
+    /// The number of actions.
+    pub actions: u64,
+    /// `P[s][a]`, one entry per state and action.
     #[serde(rename = "P")]
-    p: Vec<Vec<Vec<Entry>>>,
-    initial: Vec<f64>,
+    pub p: Vec<Vec<Vec<Entry>>>,
+    /// The start distribution, one probability per state.
+    pub initial: Vec<f64>,
 }
 
 /// Read a `gymnasium-json` object; `file` names it in errors.
@@ -147,12 +155,20 @@ struct Document {
 /// validated like every model (each pair's probabilities sum to 1 within
 /// 1e-9, the start distribution sums to 1).
 pub fn parse(text: &str, file: &str) -> Result<Mdp, FormatError> {
-    let doc: Document = serde_json::from_str(text).map_err(|e| {
+    let doc: Table = serde_json::from_str(text).map_err(|e| {
         let msg = e.to_string();
         // serde_json appends " at line L column C"; the location goes in front instead.
         let msg = msg.rsplit_once(" at line ").map_or(msg.as_str(), |(m, _)| m).to_string();
         FormatError::syntax(file, e.line().max(1), e.column().max(1), msg)
     })?;
+    from_table(&doc, file)
+}
+
+/// The model of a [`Table`], with the checks and the terminal states of
+/// [`parse`] (a state entered only by terminating outcomes, where no episode
+/// starts, is terminal); `file` names it in errors. Discount 1, as
+/// Gymnasium's environments are undiscounted.
+pub fn from_table(doc: &Table, file: &str) -> Result<Mdp, FormatError> {
     let invalid = |msg: String| FormatError::whole_file(ErrorKind::Invalid, file, msg);
     let limit = carrot_core::MAX_STATES as u64;
     if doc.states == 0 || doc.states > limit || doc.actions == 0 || doc.actions > u32::MAX as u64 {

@@ -162,11 +162,36 @@ impl PyMdp {
         py.import("carrot._models")?.getattr("from_gymnasium")?.call1((env, discount, start))
     }
 
-    /// Read a model in the shape of Gymnasium's ``P[s][a]`` (the gymnasium-json
-    /// format's text; used by ``Mdp.from_gymnasium``).
+    /// Refuse, before numpy sizes anything, a model of ``states`` x ``actions``
+    /// pairs and ``transitions`` outcomes past the caps or the memory budget
+    /// (used by ``Mdp.from_arrays``).
     #[staticmethod]
-    fn _from_gymnasium_json(text: &str, name: &str, time_limit: Option<u32>) -> Result<PyMdp> {
-        let mut m = carrot_formats::gym_json::parse(text, name)?;
+    fn _check_size(states: usize, actions: usize, transitions: u64) -> Result<()> {
+        let pairs = carrot_core::mdp::check_size(states, actions)?;
+        // each outcome: its next state (4 bytes), probability and reward (8 each), beyond the pairs' own
+        let need = pairs as u128 * carrot_core::limits::MIN_BYTES_PER_PAIR + u128::from(transitions) * 20;
+        carrot_core::mdp::check_memory(
+            need,
+            &format!("a model of {states} states, {actions} actions and {transitions} outcomes"),
+        )?;
+        Ok(())
+    }
+
+    /// A model from Gymnasium's ``P[s][a]`` lists of ``(probability, next
+    /// state, reward, terminated)`` and the start distribution, read from the
+    /// Python objects (used by ``Mdp.from_gymnasium``).
+    #[staticmethod]
+    fn _from_gymnasium_table(
+        py: Python<'_>,
+        states: u64,
+        actions: u64,
+        p: Vec<Vec<Vec<carrot_formats::gym_json::Entry>>>,
+        initial: Vec<f64>,
+        name: &str,
+        time_limit: Option<u32>,
+    ) -> Result<PyMdp> {
+        let table = carrot_formats::gym_json::Table { states, actions, p, initial };
+        let mut m = py.detach(|| carrot_formats::gym_json::from_table(&table, name))?;
         m.set_name(name);
         m.set_max_steps(time_limit);
         Ok(PyMdp::new(m, name))
