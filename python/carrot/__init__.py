@@ -46,6 +46,8 @@ __all__ = [
     "learn",
     "evaluate",
     "evaluate_policy",
+    "predict",
+    "PREDICTORS",
     "Learned",
     "experiments",
     "builtins",
@@ -67,6 +69,10 @@ METHODS = tuple(_carrot.METHODS)
 
 #: The learners ``learn(algorithm=...)`` takes: name -> one-line summary.
 ALGORITHMS = dict(_carrot.ALGORITHMS)
+
+#: The prediction rules ``predict(algorithm=...)`` takes: name -> one-line summary.
+PREDICTORS = {name: summary for name, summary, _ in _carrot.PREDICTORS}
+_PREDICTOR_READS = {name: set(reads) for name, _, reads in _carrot.PREDICTORS}
 
 
 def make(spec, time_limit=None, rewards=None, terminal=None):
@@ -441,6 +447,107 @@ def evaluate_policy(model, policy, horizon="limit", discount=None):
     raise ValueError(
         "policy must be S integers (an action per state), an S x A array of floats (probabilities) or an "
         "H x S array of integers (an action per step), found %s of shape %s" % (p.dtype, p.shape)
+    )
+
+
+def _listed(x):
+    """A number or a list of numbers as a list."""
+    if isinstance(x, (list, tuple)):
+        return list(x)
+    if hasattr(x, "tolist") and getattr(x, "ndim", 0) > 0:
+        return list(x.tolist())
+    return [x]
+
+
+def predict(
+    model,
+    policy="uniform",
+    algorithm="td0",
+    alpha=0.1,
+    n=None,
+    lam=None,
+    episodes=100,
+    runs=1,
+    seed=0,
+    rng="carrot",
+    first_visit=False,
+    replacing_traces=False,
+    initial_v=0.0,
+    discount=None,
+    metrics_every=0,
+    snapshot_every=0,
+    time_limit=None,
+):
+    """Estimate a policy's values from experience (``carrot predict``), beside the exact V^pi.
+
+    * ``model``: a ``carrot.Mdp``, or anything ``carrot.make`` takes.
+    * ``policy``: ``"uniform"`` (the uniform random policy, the default), S
+      integers (an action per state) or an S x A array of probabilities.
+    * ``algorithm``: a name of ``carrot.PREDICTORS`` (``td0``, ``nstep-td``,
+      ``mc``, ``td-lambda``).
+    * ``alpha``, ``n``, ``lam``: a value or a list each; a list sweeps every
+      combination (alpha, then n, then lambda). ``alpha`` is a number or a
+      schedule as text (``"visits:1"``); an alpha of 0 is skipped.
+      ``n`` is read by ``nstep-td`` only, ``lam`` by ``td-lambda`` only.
+    * ``episodes`` per run, ``runs`` per combination (run r has seed
+      ``seed + r``, the same for every combination), averaged.
+    * ``metrics_every``: the RMS error every K episodes (0: at the end only).
+    * ``snapshot_every``: the estimate every K episodes (one combination only).
+    * ``time_limit``: steps per episode (0: none) [default: the model's, else its recipe's].
+
+    Returns a dict: ``exact`` (V^pi, S values; None for a time-dependent
+    policy), ``configs`` (one dict per combination: ``alpha``, ``n``,
+    ``lambda``, ``values`` (the estimate at the end, averaged over the runs),
+    ``episodes`` and ``rms`` (the RMS error over the non-terminal states
+    after that many episodes, from 0 on), ``mean_rms`` (the mean after the
+    first episode, Figure 7.2's measure)), and with ``snapshot_every``
+    ``snapshots`` (K x S) and ``snapshot_episodes``. The same numbers as
+    ``carrot predict --json`` for the same arguments.
+
+    Example (Sutton & Barto's Example 6.2: the true values are 1/6 .. 5/6)::
+
+        >>> r = carrot.predict("random-walk", episodes=100, runs=10)
+        >>> r["exact"][1:6].round(4).tolist()
+        [0.1667, 0.3333, 0.5, 0.6667, 0.8333]
+    """
+    import numpy as np
+
+    if not isinstance(model, Mdp):
+        model = make(model)
+    if algorithm not in PREDICTORS:
+        raise ValueError("algorithm=%r: expected one of %s" % (algorithm, ", ".join(PREDICTORS)))
+    reads = (
+        ("n", n, "n"),
+        ("lam", lam, "lambda"),
+        ("first_visit", first_visit, "visits"),
+        ("replacing_traces", replacing_traces, "traces"),
+    )
+    for keyword, given, setting in reads:
+        if given not in (None, False) and setting not in _PREDICTOR_READS[algorithm]:
+            readers = [p for p, reads in _PREDICTOR_READS.items() if setting in reads]
+            raise ValueError("%s= does not apply to algorithm=%r (read by %s)" % (keyword, algorithm, ", ".join(readers)))
+    kw = {}
+    if isinstance(policy, str):
+        if policy != "uniform":
+            raise ValueError("policy=%r: expected 'uniform', S actions or an S x A array of probabilities" % policy)
+    else:
+        p = np.asarray(policy)
+        if p.ndim == 1 and (np.issubdtype(p.dtype, np.integer) or p.size == 0):
+            kw["actions"] = np.ascontiguousarray(p, dtype=np.int64)
+        elif p.ndim == 2 and np.issubdtype(p.dtype, np.floating):
+            kw["probabilities"] = np.ascontiguousarray(p, dtype=np.float64)
+        else:
+            raise ValueError(
+                "policy must be 'uniform', S integers (an action per state) or an S x A array of floats, "
+                "found %s of shape %s" % (p.dtype, p.shape)
+            )
+    alphas = [str(a) for a in _listed(alpha)]
+    ns = [int(k) for k in _listed(n)] if n is not None else []
+    lams = [float(x) for x in _listed(lam)] if lam is not None else []
+    return _carrot._predict(
+        model, algorithm, alphas, ns, lams, int(episodes), int(runs), int(seed), str(rng), bool(first_visit),
+        bool(replacing_traces), float(initial_v), discount, int(metrics_every), int(snapshot_every), time_limit,
+        **kw,
     )
 
 

@@ -23,6 +23,7 @@ from .protocol import ProtocolError as ProtocolError
 
 METHODS: tuple[str, ...]
 ALGORITHMS: dict[str, str]
+PREDICTORS: dict[str, str]
 
 ModelLike = Union[Mdp, str, PathLike[str]]
 
@@ -84,4 +85,23 @@ def evaluate_policy(
     policy: npt.ArrayLike,
     horizon: Union[int, Literal["limit", "none"], None] = "limit",
     discount: Optional[float] = None,
+) -> dict[str, Any]: ...
+def predict(
+    model: ModelLike,
+    policy: Union[str, npt.ArrayLike] = "uniform",
+    algorithm: str = "td0",
+    alpha: Union[float, str, Sequence[Union[float, str]]] = 0.1,
+    n: Union[int, Sequence[int], None] = None,
+    lam: Union[float, Sequence[float], None] = None,
+    episodes: int = 100,
+    runs: int = 1,
+    seed: int = 0,
+    rng: str = "carrot",
+    first_visit: bool = False,
+    replacing_traces: bool = False,
+    initial_v: float = 0.0,
+    discount: Optional[float] = None,
+    metrics_every: int = 0,
+    snapshot_every: int = 0,
+    time_limit: Optional[int] = None,
 ) -> dict[str, Any]: ...

@@ -9,6 +9,7 @@ import numpy.typing as npt
 __version__: str
 METHODS: list[str]
 ALGORITHMS: list[tuple[str, str]]
+PREDICTORS: list[tuple[str, str, list[str]]]
 EVAL_EPISODES: int
 
 class CarrotError(Exception): ...
@@ -129,6 +130,26 @@ def _evaluate_policy(
     actions: Optional[npt.NDArray[np.int64]] = None,
     probabilities: Optional[npt.NDArray[np.float64]] = None,
     timed: Optional[npt.NDArray[np.int64]] = None,
+) -> dict[str, Any]: ...
+def _predict(
+    model: Mdp,
+    algorithm: str,
+    alpha: list[str],
+    n: list[int],
+    lam: list[float],
+    episodes: int,
+    runs: int,
+    seed: int,
+    rng: str,
+    first_visit: bool,
+    replacing_traces: bool,
+    initial_v: float,
+    discount: Optional[float],
+    metrics_every: int,
+    snapshot_every: int,
+    time_limit: Optional[int],
+    actions: Optional[npt.NDArray[np.int64]] = None,
+    probabilities: Optional[npt.NDArray[np.float64]] = None,
 ) -> dict[str, Any]: ...
 def _svg_grid(model: Mdp, values: npt.NDArray[np.float64], policy: npt.NDArray[np.int64]) -> Optional[str]: ...
 def _svg_curve(title: str, returns: npt.NDArray[np.float64], lengths: npt.NDArray[np.uint64]) -> str: ...

@@ -15,6 +15,7 @@ pub mod error;
 pub mod learn;
 pub mod model;
 pub mod policy;
+pub mod predict;
 pub mod pyenv;
 pub mod show;
 pub mod signals;
@@ -39,9 +40,17 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_identify, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
     m.add_function(wrap_pyfunction!(policy::_evaluate_policy, m)?)?;
+    m.add_function(wrap_pyfunction!(predict::_predict, m)?)?;
     m.add_function(wrap_pyfunction!(show::_svg_grid, m)?)?;
     m.add_function(wrap_pyfunction!(show::_svg_curve, m)?)?;
     m.add("METHODS", solve::method_names())?;
+    m.add(
+        "PREDICTORS",
+        carrot_algos::prediction::PREDICTORS
+            .iter()
+            .map(|p| (p.name, p.summary, p.settings.to_vec()))
+            .collect::<Vec<_>>(),
+    )?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
     m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;
     m.add_class::<learn::PyExperiment>()?;
