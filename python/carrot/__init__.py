@@ -68,6 +68,10 @@ METHODS = tuple(_carrot.METHODS)
 #: The learners ``learn(algorithm=...)`` takes: name -> one-line summary.
 ALGORITHMS = dict(_carrot.ALGORITHMS)
 
+#: The hyperparameters ``learn`` takes as keywords (the CLI's learner flags):
+#: name -> (value, default, range, who reads it, help).
+HYPERPARAMETERS = {h[0]: tuple(h[1:]) for h in _carrot.HYPERPARAMETERS}
+
 
 def make(spec, time_limit=None, rewards=None, terminal=None):
     """The model named by ``spec``, exactly as the CLI reads its ENV argument.
@@ -306,24 +310,22 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
       each the run of that seed alone.
 
     Every other option is a flag of ``carrot learn``, with ``_`` for ``-``,
-    and the same default (the environment's recipe, else the learner's):
-    ``alpha`` (a number, a constant in [0, 1], or a schedule: ``0.1``,
-    ``"visits:1"``, ``"exp:0.5:0.999:0.01"``), ``gamma``, ``epsilon`` (a
-    number is a constant ε; a schedule such as ``"exp:1:0.99:0.01"``, the
-    textbook decay; with ``epsilon_decay`` or ``epsilon_min``, a number is
-    that decay's ε₀), ``epsilon_min``, ``epsilon_decay``, ``decay_per``
-    (``"episode"`` or ``"step"``), ``exploration`` (``"epsilon-greedy"``,
-    ``"softmax"``, ``"ucb"``), ``temperature`` (a number is a constant),
-    ``ucb_c``, ``initial_q``,
-    ``n``, ``lambda_`` (or ``**{"lambda": 0.9}``), ``traces``,
-    ``planning_steps``, ``visits``, ``steps`` (a step budget instead of
-    episodes), ``time_limit`` (0: none), ``start`` (``"model"``,
-    ``"uniform"``, ``"exploring"``), ``cover_visits`` (with the default
-    start and budget on a model with terminal states, go on from exploring
-    starts until every reachable pair was tried this often; 30, 0 never),
-    ``observe``, ``first_actions``, ``rng``
-    (``"numpy"``: Gymnasium's stream), ``metrics_every`` (the greedy
-    policy's exact value every K episodes), ``eval_episodes``, ``no_grade``.
+    and the same default. The hyperparameters (``carrot.HYPERPARAMETERS``,
+    the table the CLI's flags are made from; ``lambda_`` or
+    ``**{"lambda": 0.9}`` for ``lambda``):
+
+{hyperparameters}
+
+    A hyperparameter the run does not read (``lambda`` with
+    ``q-learning``, ``epsilon_decay`` with a whole ``epsilon`` schedule) is
+    a ``ValueError`` that says why. The run's own options: ``steps`` (a
+    step budget instead of episodes), ``time_limit`` (0: none), ``start``
+    (``"model"``, ``"uniform"``, ``"exploring"``), ``cover_visits`` (with
+    the default start and budget on a model with terminal states, go on
+    from exploring starts until every reachable pair was tried this often;
+    30, 0 never), ``observe``, ``first_actions``, ``rng`` (``"numpy"``:
+    Gymnasium's stream), ``metrics_every`` (the greedy policy's exact value
+    every K episodes), ``eval_episodes``, ``no_grade``.
     An unknown option is a ``ValueError`` that lists the known ones.
 
     Returns a ``carrot.Learned`` (``q``, ``metrics``, ``summary``), or a
@@ -366,6 +368,21 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
         ]
     results = [Learned(r, target if isinstance(target, Mdp) else None) for r in raws]
     return results if many else results[0]
+
+
+def _hyperparameter_doc():
+    """The hyperparameters as docstring bullets, from the native module's table."""
+    import textwrap
+
+    lines = []
+    for name, value, default, range_, readers, help_ in _carrot.HYPERPARAMETERS:
+        text = "``%s`` (%s; %s; read by %s): %s [default: %s]." % (name, value, range_, readers, help_, default)
+        lines.append(textwrap.fill(text, 76, initial_indent="    * ", subsequent_indent="      "))
+    return "\n".join(lines)
+
+
+if learn.__doc__:  # None under python -OO
+    learn.__doc__ = learn.__doc__.replace("{hyperparameters}", _hyperparameter_doc())
 
 
 def evaluate(model, q, episodes=None, seed=0):

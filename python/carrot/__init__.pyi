@@ -23,6 +23,7 @@ from .protocol import ProtocolError as ProtocolError
 
 METHODS: tuple[str, ...]
 ALGORITHMS: dict[str, str]
+HYPERPARAMETERS: dict[str, tuple[str, str, str, str, str]]
 
 ModelLike = Union[Mdp, str, PathLike[str]]
 

@@ -9,6 +9,7 @@ import numpy.typing as npt
 __version__: str
 METHODS: list[str]
 ALGORITHMS: list[tuple[str, str]]
+HYPERPARAMETERS: list[tuple[str, str, str, str, str, str]]
 EVAL_EPISODES: int
 
 class CarrotError(Exception): ...

@@ -40,3 +40,24 @@ fn a_cap_no_flag_raises_is_named_by_the_environment_variable_that_raises_it() {
         .unwrap();
     assert!(!stderr(&o).contains("CARROT_ENV_MAX_ACTIONS"), "raised by the variable: {}", stderr(&o));
 }
+
+#[test]
+fn a_learner_flag_the_run_does_not_read_is_refused_with_the_reason() {
+    for (args, says) in [
+        (vec!["--lambda", "0.8"], "--lambda is read only by sarsa-lambda, q-lambda, not by q-learning"),
+        (vec!["--epsilon", "exp:1:0.9:0.1", "--epsilon-decay", "0.5"], "epsilon exp:1:0.9:0.1 is a whole schedule"),
+        (vec!["--exploration", "ucb", "--temperature", "0.5"], "--temperature is read only when exploring by softmax"),
+        (
+            vec!["--algorithm", "sarsa", "--planning-steps", "3"],
+            "--planning-steps is read only by dyna-q, not by sarsa",
+        ),
+    ] {
+        let o = carrot(&[&["learn", "delivery-grid", "--episodes", "1"][..], &args].concat());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    // a bare number with a decay is the decay's eps0, as before
+    let o = carrot(&["learn", "delivery-grid", "--episodes", "1", "--epsilon", "0.5", "--epsilon-decay", "0.9"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

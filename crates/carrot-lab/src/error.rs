@@ -368,6 +368,28 @@ pub enum LabError {
     /// A prediction run that could not be built or run.
     #[error(transparent)]
     Predict(PredictError),
+    /// A hyperparameter given to a run that does not read it.
+    #[error("--{} {why}", .name.replace('_', "-"))]
+    Unread {
+        /// The hyperparameter (`crate::options::HYPERPARAMETERS`).
+        name: &'static str,
+        /// Why the run does not read it.
+        why: Unread,
+    },
+    /// A hyperparameter's value that does not parse as its kind.
+    #[error("--{}: cannot read '{given}' as its value", .name.replace('_', "-"))]
+    HyperparameterValue {
+        /// The hyperparameter.
+        name: &'static str,
+        /// The text given.
+        given: String,
+    },
+    /// A name that is no hyperparameter.
+    #[error("'{name}' is no hyperparameter")]
+    UnknownHyperparameter {
+        /// The name given.
+        name: String,
+    },
     /// A prediction option that the algorithm does not read.
     #[error("--{flag} does not apply to --algorithm {algorithm}")]
     NotRead {
@@ -447,6 +469,9 @@ impl LabError {
             E::Predict(PredictError::Run(RunError::Env { .. })) => ErrorKind::Environment,
             E::Predict(_)
             | E::NotRead { .. }
+            | E::Unread { .. }
+            | E::HyperparameterValue { .. }
+            | E::UnknownHyperparameter { .. }
             | E::SweepTooLarge { .. }
             | E::SnapshotsOfASweep { .. }
             | E::TooManyRuns { .. }
@@ -527,4 +552,34 @@ pub struct HorizonTooLong {
     pub need: u128,
     /// Bytes available.
     pub have: u128,
+}
+
+/// Why a hyperparameter given is not read by the run ([`LabError::Unread`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Unread {
+    /// Read only by other learners.
+    #[error("is read only by {readers}, not by {algorithm}")]
+    Learner {
+        /// The run's learner.
+        algorithm: &'static str,
+        /// The learners that read it.
+        readers: String,
+    },
+    /// Read only when exploring by another strategy.
+    #[error("is read only when exploring by {needs}, and this run explores by {explores}")]
+    Exploration {
+        /// The strategy that reads it.
+        needs: &'static str,
+        /// The run's strategy.
+        explores: &'static str,
+    },
+    /// A decay's parameter given with a whole ε schedule.
+    #[error(
+        "shapes the exponential schedule that a number epsilon starts, and epsilon {schedule} is a whole schedule \
+         of its own (write its decay into it, or give epsilon as a number)"
+    )]
+    WholeSchedule {
+        /// The schedule given.
+        schedule: String,
+    },
 }

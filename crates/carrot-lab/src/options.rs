@@ -17,7 +17,7 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::error::LabError;
-pub use crate::error::UnknownChoice;
+pub use crate::error::{UnknownChoice, Unread};
 use crate::recipes::Recipe;
 
 /// Episodes of greedy evaluation after learning, unless told otherwise.
@@ -53,6 +53,8 @@ macro_rules! choices {
             pub const ALL: &'static [Choice<$name>] =
                 &[$(Choice { value: $name::$variant, name: $text, help: $help }),*];
             const NAMES: &'static [&'static str] = &[$($text),*];
+            /// Every name, with its help.
+            pub const NAMED: &'static [Named] = &[$(Named { name: $text, help: $help }),*];
 
             /// The name it is written as.
             pub fn name(self) -> &'static str {
@@ -214,19 +216,162 @@ fn text<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Err
     }))
 }
 
-/// Declares the learner's options once, as the fields of both
-/// [`LearnerOptions`] (an experiment's `[[config]]`) and [`LearnOptions`]
-/// (a whole run), with the conversions between them.
+/// The kind of value a hyperparameter takes, which says how it is parsed
+/// (a flag's value, an experiment file's value, a Python keyword).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A learner's name, one of `carrot_algos::learners::LEARNERS`.
+    Algorithm,
+    /// A real number.
+    Number,
+    /// A count (a non-negative integer).
+    Count,
+    /// A number or a written schedule ([`Schedule`]'s syntax).
+    Schedule,
+    /// One of a closed set of names.
+    Choice(&'static [Named]),
+}
+
+/// A choice's name and help line, whatever its type ([`Choice`] without the value).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Named {
+    /// The name.
+    pub name: &'static str,
+    /// What it means, in one line.
+    pub help: &'static str,
+}
+
+/// Which runs read a hyperparameter; given to a run that does not, it is
+/// an error that says why ([`LabError::Unread`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReadBy {
+    /// Every learner.
+    Every,
+    /// Every learner exploring by this strategy.
+    Exploring(ExplorationKind),
+    /// The exponential ε schedule a bare ε₀ (or the recipe) starts, while
+    /// exploring ε-greedily; a whole schedule given as `epsilon` has its own.
+    ExponentialEpsilon,
+    /// The learners whose registry line names it
+    /// (`carrot_algos::learners::LearnerInfo::settings`).
+    Listed,
+}
+
+/// One hyperparameter, declared once: its name (the experiment file's key,
+/// the Python keyword and, with `-` for `_`, the flag), the kind of value,
+/// the value's name in help, its default and range in words, its help line
+/// and which runs read it. [`HYPERPARAMETERS`] holds them all; the fields
+/// of [`LearnerOptions`] are made from the same declaration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Hyperparameter {
+    /// The name, with `_` (`planning_steps`).
+    pub name: &'static str,
+    /// The kind of value.
+    pub kind: Kind,
+    /// The value's name in help (`N`, `SCHEDULE`).
+    pub value_name: &'static str,
+    /// Other names of the flag (`--learning-rate` for `--alpha`).
+    pub aliases: &'static [&'static str],
+    /// What is used when it is not given, in words.
+    pub default: &'static str,
+    /// The values it takes, in words.
+    pub range: &'static str,
+    /// One line of help (no final period).
+    pub help: &'static str,
+    /// Which runs read it.
+    pub read: ReadBy,
+}
+
+impl Hyperparameter {
+    /// The flag's name, `-` for `_` (`planning-steps`).
+    pub fn flag(&self) -> String {
+        self.name.replace('_', "-")
+    }
+
+    /// The help line with its default (after the learners that read it,
+    /// when only some do): what `--help` shows.
+    pub fn help_line(&self) -> String {
+        match self.read {
+            ReadBy::Listed => format!("{}: {} [default: {}]", self.readers(), self.help, self.default),
+            _ => format!("{} [default: {}]", self.help, self.default),
+        }
+    }
+
+    /// Who reads it, in words (the docs' column).
+    pub fn readers(&self) -> String {
+        match self.read {
+            ReadBy::Every => "every learner".into(),
+            ReadBy::Exploring(k) => format!("exploration {}", k.name()),
+            ReadBy::ExponentialEpsilon => "exploration epsilon-greedy, unless epsilon is a whole schedule".into(),
+            ReadBy::Listed => listed_readers(self.name).join(", "),
+        }
+    }
+}
+
+/// The learners whose registry line names the setting `name`.
+fn listed_readers(name: &str) -> Vec<&'static str> {
+    LEARNERS.iter().filter(|l| l.settings.contains(&name)).map(|l| l.name).collect()
+}
+
+/// The hyperparameters as a Markdown table, the one `docs/algorithms.md`
+/// holds (a test keeps the two equal).
+pub fn hyperparameters_markdown() -> String {
+    let mut t =
+        String::from("| Key (flag) | Value | Default | Range | Read by | Meaning |\n|---|---|---|---|---|---|\n");
+    for h in HYPERPARAMETERS {
+        let value = match h.kind {
+            Kind::Choice(c) => c.iter().map(|n| format!("`{}`", n.name)).collect::<Vec<_>>().join(", "),
+            _ => format!("`{}`", h.value_name.replace('|', "\\|")),
+        };
+        t.push_str(&format!(
+            "| `{}` (`--{}`) | {} | {} | {} | {} | {} |\n",
+            h.name,
+            h.flag(),
+            value,
+            h.default,
+            h.range,
+            h.readers(),
+            h.help.replace('|', "\\|")
+        ));
+    }
+    t
+}
+
+/// Declares the hyperparameters once, as the rows of [`HYPERPARAMETERS`]
+/// and the fields of [`LearnerOptions`] (an experiment's `[[config]]`) and
+/// [`LearnOptions`] (a whole run), with the conversions between them.
 macro_rules! learner_options {
-    ($($(#[$fmeta:meta])* $field:ident: $ty:ty,)*) => {
-        /// The learner and its hyperparameters: the keys of an experiment
+    ($($(#[$fmeta:meta])* $field:ident: $ty:ty { help: $help:literal, $($row:tt)* },)*) => {
+        /// Every hyperparameter, in the order `--help` lists them.
+        pub const HYPERPARAMETERS: &[Hyperparameter] = &[
+            $(Hyperparameter { name: stringify!($field), help: $help, $($row)* },)*
+        ];
+
+        /// The learner and its hyperparameters ([`HYPERPARAMETERS`]): the keys of an experiment
         /// file's `[[config]]` and `carrot learn`'s learner flags (with `_`
         /// for `-`). Unset values come from the environment's recipe, then
         /// from the learner's defaults.
         #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
         #[serde(deny_unknown_fields)]
         pub struct LearnerOptions {
-            $($(#[$fmeta])* pub $field: $ty,)*
+            $(#[doc = $help] $(#[$fmeta])* pub $field: Option<$ty>,)*
+        }
+
+        impl LearnerOptions {
+            /// Set the hyperparameter `name` from its text (a flag's value).
+            pub fn set(&mut self, name: &str, text: &str) -> Result<(), LabError> {
+                match name {
+                    $(stringify!($field) => self.$field = Some(parse_value(stringify!($field), text)?),)*
+                    _ => return Err(LabError::UnknownHyperparameter { name: name.to_string() }),
+                }
+                Ok(())
+            }
+
+            /// The hyperparameters given (set), in the table's order.
+            pub fn given(&self) -> impl Iterator<Item = &'static Hyperparameter> {
+                let set = [$(self.$field.is_some()),*];
+                HYPERPARAMETERS.iter().zip(set).filter_map(|(h, s)| s.then_some(h))
+            }
         }
 
         /// Everything `carrot learn` takes that shapes the run (not where
@@ -237,7 +382,7 @@ macro_rules! learner_options {
         #[derive(Debug, Clone, PartialEq, Deserialize)]
         #[serde(deny_unknown_fields, default)]
         pub struct LearnOptions {
-            $($(#[$fmeta])* pub $field: $ty,)*
+            $(#[doc = $help] $(#[$fmeta])* pub $field: Option<$ty>,)*
             /// Episodes to learn for [default: the recipe's].
             pub episodes: Option<u64>,
             /// Steps to learn for, instead of episodes.
@@ -300,44 +445,97 @@ macro_rules! learner_options {
     };
 }
 
+/// A hyperparameter's value from its text.
+fn parse_value<T: FromStr>(name: &'static str, text: &str) -> Result<T, LabError> {
+    text.trim().parse().map_err(|_| LabError::HyperparameterValue { name, given: text.to_string() })
+}
+
 learner_options! {
-    /// The learning algorithm, a name of `carrot_algos::learners::LEARNERS` [default: q-learning].
-    algorithm: Option<String>,
-    /// Learning rate α: a number or a schedule (0.1, visits:1, exp:0.5:0.999:0.01).
+    algorithm: String {
+        help: "The learning algorithm; see the list below",
+        kind: Kind::Algorithm, value_name: "NAME", aliases: &[], default: DEFAULT_ALGORITHM,
+        range: "a learner's name", read: ReadBy::Every,
+    },
     #[serde(default, deserialize_with = "text")]
-    alpha: Option<String>,
-    /// Discount γ [default: the environment's, unless its recipe says otherwise].
-    gamma: Option<f64>,
-    /// Exploration ε: a number (a constant ε; with `epsilon_decay` or
-    /// `epsilon_min`, the exponential schedule's ε₀) or a whole schedule
-    /// (`exp:1:0.99:0.01`, the textbook decay).
+    alpha: String {
+        help: "Learning rate alpha: a number or a schedule (e.g. 0.1, visits:1 for 1/n per pair, exp:0.5:0.999:0.01)",
+        kind: Kind::Schedule, value_name: "SCHEDULE", aliases: &["learning-rate"], default: "the recipe's",
+        range: "[0, 1]", read: ReadBy::Every,
+    },
+    gamma: f64 {
+        help: "Discount gamma",
+        kind: Kind::Number, value_name: "GAMMA", aliases: &["discount"],
+        default: "the environment's, unless its recipe says otherwise", range: "[0, 1]", read: ReadBy::Every,
+    },
     #[serde(default, deserialize_with = "text")]
-    epsilon: Option<String>,
-    /// Floor of the exponential ε schedule.
-    epsilon_min: Option<f64>,
-    /// Decay factor of the exponential ε schedule, per episode (or per step).
-    epsilon_decay: Option<f64>,
-    /// What t in ε_t counts.
-    decay_per: Option<DecayPerKind>,
-    /// How actions are chosen while learning.
-    exploration: Option<ExplorationKind>,
-    /// Softmax temperature: a number or a schedule [default: exp:1:0.999:0.01].
+    epsilon: String {
+        help: "Exploration epsilon: a number is a constant epsilon (with --epsilon-decay or --epsilon-min, the \
+               exponential schedule's eps0); or a whole schedule (exp:1:0.99:0.01, the textbook decay; \
+               linear:1:0.05:500, ...)",
+        kind: Kind::Schedule, value_name: "EPS|SCHEDULE", aliases: &[], default: "the recipe's decay",
+        range: "[0, 1]", read: ReadBy::Exploring(ExplorationKind::EpsilonGreedy),
+    },
+    epsilon_min: f64 {
+        help: "Floor eps_min of the exponential epsilon schedule",
+        kind: Kind::Number, value_name: "EPS_MIN", aliases: &[], default: "the recipe's",
+        range: "[0, 1]", read: ReadBy::ExponentialEpsilon,
+    },
+    epsilon_decay: f64 {
+        help: "Decay factor of the exponential epsilon schedule, per episode (or per step)",
+        kind: Kind::Number, value_name: "DECAY", aliases: &[], default: "the recipe's",
+        range: "[0, 1]", read: ReadBy::ExponentialEpsilon,
+    },
+    decay_per: DecayPerKind {
+        help: "What t in eps_t counts",
+        kind: Kind::Choice(DecayPerKind::NAMED), value_name: "UNIT", aliases: &[], default: "episode",
+        range: "a name", read: ReadBy::Exploring(ExplorationKind::EpsilonGreedy),
+    },
+    exploration: ExplorationKind {
+        help: "How actions are chosen while learning",
+        kind: Kind::Choice(ExplorationKind::NAMED), value_name: "STRATEGY", aliases: &[], default: "epsilon-greedy",
+        range: "a name", read: ReadBy::Every,
+    },
     #[serde(default, deserialize_with = "text")]
-    temperature: Option<String>,
-    /// UCB's bonus weight c [default: 1].
-    ucb_c: Option<f64>,
-    /// Initial value of every Q(s,a) [default: 0].
-    initial_q: Option<f64>,
-    /// nstep-sarsa, tree-backup: the number of rewards n in each return [default: 4].
-    n: Option<usize>,
-    /// sarsa-lambda, q-lambda: the trace decay λ [default: 0.9].
-    lambda: Option<f64>,
-    /// sarsa-lambda, q-lambda: how traces grow on a visit [default: replacing].
-    traces: Option<TracesKind>,
-    /// dyna-q: planning updates from the learned model per real step [default: 5].
-    planning_steps: Option<usize>,
-    /// mc: average the first visit of a pair in each episode, or every visit [default: every].
-    visits: Option<VisitsKind>,
+    temperature: String {
+        help: "Softmax temperature: a number or a schedule",
+        kind: Kind::Schedule, value_name: "SCHEDULE", aliases: &[], default: "exp:1:0.999:0.01",
+        range: "[0, inf)", read: ReadBy::Exploring(ExplorationKind::Softmax),
+    },
+    ucb_c: f64 {
+        help: "UCB's bonus weight c",
+        kind: Kind::Number, value_name: "C", aliases: &[], default: "1",
+        range: "[0, inf)", read: ReadBy::Exploring(ExplorationKind::Ucb),
+    },
+    initial_q: f64 {
+        help: "Initial value of every Q(s,a) (set it high for optimistic initial values)",
+        kind: Kind::Number, value_name: "Q0", aliases: &[], default: "0",
+        range: "finite", read: ReadBy::Every,
+    },
+    n: usize {
+        help: "the number of rewards n in each return",
+        kind: Kind::Count, value_name: "N", aliases: &[], default: "4",
+        range: "1..=65536", read: ReadBy::Listed,
+    },
+    lambda: f64 {
+        help: "the trace decay lambda",
+        kind: Kind::Number, value_name: "LAMBDA", aliases: &[], default: "0.9",
+        range: "[0, 1]", read: ReadBy::Listed,
+    },
+    traces: TracesKind {
+        help: "how traces grow on a visit",
+        kind: Kind::Choice(TracesKind::NAMED), value_name: "KIND", aliases: &[], default: "replacing",
+        range: "a name", read: ReadBy::Listed,
+    },
+    planning_steps: usize {
+        help: "planning updates from the learned model per real step",
+        kind: Kind::Count, value_name: "N", aliases: &[], default: "5",
+        range: "0..=10000", read: ReadBy::Listed,
+    },
+    visits: VisitsKind {
+        help: "average the first visit of a pair in each episode, or every visit",
+        kind: Kind::Choice(VisitsKind::NAMED), value_name: "WHICH", aliases: &[], default: "every",
+        range: "a name", read: ReadBy::Listed,
+    },
 }
 
 fn schedule(flag: &'static str, text: &str) -> Result<Schedule, LabError> {
@@ -360,8 +558,44 @@ impl LearnerOptions {
         algorithm(self.algorithm.as_deref())
     }
 
-    /// The settings, with the recipe filling what is not given.
+    /// Check that the run reads every hyperparameter given ([`ReadBy`]):
+    /// one it would ignore is [`LabError::Unread`], which says why.
+    pub fn check_read(&self) -> Result<(), LabError> {
+        let algorithm = self.algorithm()?;
+        let explores = self.exploration.unwrap_or(ExplorationKind::EpsilonGreedy);
+        for h in self.given() {
+            let needs = match h.read {
+                ReadBy::Exploring(k) => Some(k),
+                ReadBy::ExponentialEpsilon => Some(ExplorationKind::EpsilonGreedy),
+                ReadBy::Every | ReadBy::Listed => None,
+            };
+            let why = match (h.read, needs) {
+                (_, Some(k)) if k != explores => {
+                    Some(Unread::Exploration { needs: k.name(), explores: explores.name() })
+                }
+                (ReadBy::ExponentialEpsilon, _) => match self.epsilon.as_deref() {
+                    Some(t) if t.trim().parse::<f64>().is_err() => {
+                        Some(Unread::WholeSchedule { schedule: t.to_string() })
+                    }
+                    _ => None,
+                },
+                (ReadBy::Listed, _) => {
+                    let readers = listed_readers(h.name);
+                    (!readers.contains(&algorithm)).then(|| Unread::Learner { algorithm, readers: readers.join(", ") })
+                }
+                _ => None,
+            };
+            if let Some(why) = why {
+                return Err(LabError::Unread { name: h.name, why });
+            }
+        }
+        Ok(())
+    }
+
+    /// The settings, with the recipe filling what is not given; a
+    /// hyperparameter the run would not read is an error ([`Self::check_read`]).
     pub fn settings(&self, recipe: &Recipe) -> Result<Settings, LabError> {
+        self.check_read()?;
         let d = Settings::default();
         let alpha = match &self.alpha {
             Some(t) => schedule("alpha", t)?,
@@ -536,5 +770,167 @@ mod tests {
         assert!(e.contains("unknown field `alpah`"), "{e}");
         let e = serde_json::from_value::<LearnerOptions>(json!({"episodes": 5})).unwrap_err().to_string();
         assert!(e.contains("unknown field `episodes`"), "{e}");
+    }
+
+    #[test]
+    fn the_docs_hyperparameter_table_is_the_generated_one() {
+        let docs = include_str!("../../../docs/algorithms.md");
+        let begin = "<!-- the table of carrot_lab::options::HYPERPARAMETERS -->\n";
+        let start = docs.find(begin).map(|i| i + begin.len()).expect("the docs hold the table");
+        let end = docs[start..].find("\n\n").map(|i| start + i + 1).expect("the table ends");
+        assert_eq!(
+            &docs[start..end],
+            hyperparameters_markdown(),
+            "docs/algorithms.md's table:\n{}",
+            hyperparameters_markdown()
+        );
+    }
+
+    #[test]
+    fn the_experiment_keys_are_the_table_rows() {
+        // serde lists the struct's keys when refusing an unknown one
+        let e = serde_json::from_value::<LearnerOptions>(json!({"no_such_key": 1})).unwrap_err().to_string();
+        let list = e.split("expected one of ").nth(1).expect("serde lists the keys");
+        let keys: Vec<&str> = list
+            .split(", ")
+            .map(|k| {
+                k.trim_matches(|c: char| c == '`' || !c.is_ascii() || c.is_whitespace() || c == ',')
+                    .split('`')
+                    .next()
+                    .unwrap_or("")
+            })
+            .collect();
+        let names: Vec<&str> = HYPERPARAMETERS.iter().map(|h| h.name).collect();
+        assert_eq!(keys, names, "{e}");
+        for h in HYPERPARAMETERS {
+            let sample = match h.kind {
+                Kind::Algorithm => "sarsa",
+                Kind::Number | Kind::Schedule => "0.5",
+                Kind::Count => "3",
+                Kind::Choice(c) => c[c.len() - 1].name,
+            };
+            let mut o = LearnerOptions::default();
+            o.set(h.name, sample).unwrap();
+            assert_eq!(o.given().map(|g| g.name).collect::<Vec<_>>(), [h.name]);
+            let value = match h.kind {
+                Kind::Number => json!(0.5),
+                Kind::Count => json!(3),
+                _ => json!(sample),
+            };
+            let from_file_typed: LearnerOptions = serde_json::from_value(json!({ h.name: value })).unwrap();
+            assert_eq!(from_file_typed, o, "{}", h.name);
+        }
+        assert!(matches!(
+            LearnerOptions::default().set("gamma", "x"),
+            Err(LabError::HyperparameterValue { name: "gamma", .. })
+        ));
+        assert!(matches!(LearnerOptions::default().set("nope", "1"), Err(LabError::UnknownHyperparameter { .. })));
+    }
+
+    fn unread(o: LearnerOptions) -> Option<(&'static str, String)> {
+        match o.settings(&crate::recipes::recipe_for("delivery-grid", None)) {
+            Err(LabError::Unread { name, why }) => Some((name, why.to_string())),
+            Err(e) => panic!("{e}"),
+            Ok(_) => None,
+        }
+    }
+
+    #[test]
+    fn a_hyperparameter_the_run_does_not_read_is_an_error_that_says_why() {
+        let o = |f: fn(&mut LearnerOptions)| {
+            let mut o = LearnerOptions::default();
+            f(&mut o);
+            o
+        };
+        let (name, why) = unread(o(|o| o.lambda = Some(0.8))).unwrap();
+        assert_eq!((name, why.as_str()), ("lambda", "is read only by sarsa-lambda, q-lambda, not by q-learning"));
+        let (name, why) = unread(o(|o| {
+            o.epsilon = Some("exp:1:0.9:0.1".into());
+            o.epsilon_decay = Some(0.5)
+        }))
+        .unwrap();
+        assert_eq!(name, "epsilon_decay");
+        assert!(why.contains("epsilon exp:1:0.9:0.1 is a whole schedule"), "{why}");
+        let (name, why) = unread(o(|o| o.temperature = Some("0.5".into()))).unwrap();
+        assert_eq!(
+            (name, why.as_str()),
+            ("temperature", "is read only when exploring by softmax, and this run explores by epsilon-greedy")
+        );
+        let (name, _) = unread(o(|o| {
+            o.exploration = Some(ExplorationKind::Ucb);
+            o.epsilon = Some("0.1".into())
+        }))
+        .unwrap();
+        assert_eq!(name, "epsilon");
+        let e = LabError::Unread {
+            name: "planning_steps",
+            why: Unread::Learner { algorithm: "sarsa", readers: "dyna-q".into() },
+        };
+        assert_eq!(e.to_string(), "--planning-steps is read only by dyna-q, not by sarsa");
+        // what is read stays accepted
+        assert_eq!(
+            unread(o(|o| {
+                o.epsilon = Some("0.3".into());
+                o.epsilon_decay = Some(0.9)
+            })),
+            None
+        );
+        assert_eq!(
+            unread(o(|o| {
+                o.algorithm = Some("q-lambda".into());
+                o.lambda = Some(0.8);
+                o.traces = Some(TracesKind::Accumulating)
+            })),
+            None
+        );
+        assert_eq!(
+            unread(o(|o| {
+                o.exploration = Some(ExplorationKind::Softmax);
+                o.temperature = Some("0.5".into())
+            })),
+            None
+        );
+        assert_eq!(
+            unread(o(|o| {
+                o.epsilon = Some("linear:1:0.1:50".into());
+                o.decay_per = Some(DecayPerKind::Step)
+            })),
+            None
+        );
+    }
+
+    #[test]
+    fn the_defaults_the_table_shows_are_the_ones_applied() {
+        let recipe = crate::recipes::recipe_for("delivery-grid", None);
+        for info in LEARNERS {
+            for explore in ExplorationKind::ALL {
+                let o = LearnerOptions {
+                    algorithm: Some(info.name.into()),
+                    exploration: Some(explore.value),
+                    ..Default::default()
+                };
+                let s = o.settings(&recipe).unwrap();
+                let h = settings_json(info.name, &s, 0.9);
+                for row in HYPERPARAMETERS.iter().filter(|r| !matches!(r.name, "algorithm" | "exploration")) {
+                    let shown = match &h[row.name] {
+                        Value::String(t) => t.clone(),
+                        Value::Null => continue,
+                        v => v.to_string(),
+                    };
+                    let fixed = !row.default.starts_with("the ");
+                    if fixed && !matches!(row.name, "epsilon" | "epsilon_min" | "epsilon_decay" | "alpha" | "gamma") {
+                        let same = match (shown.parse::<f64>(), row.default.parse::<f64>()) {
+                            (Ok(a), Ok(b)) => a == b,
+                            _ => shown == row.default,
+                        };
+                        assert!(
+                            same,
+                            "{} of {} exploring by {}: {shown} applied, {} shown",
+                            row.name, info.name, explore.name, row.default
+                        );
+                    }
+                }
+            }
+        }
     }
 }

@@ -64,6 +64,7 @@ fn in_python_words(e: carrot_lab::LabError) -> Error {
             Error::Argument("start='uniform' or 'exploring' needs an explicit model (a carrot.Mdp or a file)".into())
         }
         E::EmptyBudget => Error::Argument("steps= must be at least 1".into()),
+        E::Unread { name, why } => Error::Argument(format!("{name}= {why}")),
         e => Error::Lab(e),
     }
 }

@@ -43,6 +43,15 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(show::_svg_curve, m)?)?;
     m.add("METHODS", solve::method_names())?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
+    // One tuple per hyperparameter (the keyword's name, its value's name, default, range, who reads it,
+    // help): the Python layer validates nothing of its own and writes `carrot.learn`'s docstring from it.
+    m.add(
+        "HYPERPARAMETERS",
+        carrot_lab::options::HYPERPARAMETERS
+            .iter()
+            .map(|h| (h.name, h.value_name, h.default, h.range, h.readers(), h.help))
+            .collect::<Vec<_>>(),
+    )?;
     m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;
     m.add_class::<learn::PyExperiment>()?;
     m.add_function(wrap_pyfunction!(learn::_learn_model, m)?)?;
