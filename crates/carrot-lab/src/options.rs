@@ -501,6 +501,11 @@ learner_options! {
         kind: Kind::Schedule, value_name: "SCHEDULE", aliases: &[], default: "exp:1:0.999:0.01",
         range: "[0, inf)", read: ReadBy::Exploring(ExplorationKind::Softmax),
     },
+    epsilon_floor: f64 {
+        help: "Softmax's floor: this probability of a uniform action, the rest by softmax",
+        kind: Kind::Number, value_name: "EPS", aliases: &[], default: "0",
+        range: "[0, 1]", read: ReadBy::Exploring(ExplorationKind::Softmax),
+    },
     ucb_c: f64 {
         help: "UCB's bonus weight c",
         kind: Kind::Number, value_name: "C", aliases: &[], default: "1",
@@ -625,10 +630,13 @@ impl LearnerOptions {
         }
         let exploration = match self.exploration.unwrap_or(ExplorationKind::EpsilonGreedy) {
             ExplorationKind::EpsilonGreedy => Exploration::EpsilonGreedy(epsilon),
-            ExplorationKind::Softmax => Exploration::Softmax(match &self.temperature {
-                Some(t) => schedule("temperature", t)?,
-                None => Schedule::exponential(1.0, 0.999, 0.01),
-            }),
+            ExplorationKind::Softmax => Exploration::Softmax {
+                temperature: match &self.temperature {
+                    Some(t) => schedule("temperature", t)?,
+                    None => Schedule::exponential(1.0, 0.999, 0.01),
+                },
+                floor: self.epsilon_floor.unwrap_or(0.0),
+            },
             ExplorationKind::Ucb => Exploration::Ucb(self.ucb_c.unwrap_or(1.0)),
         };
         Ok(Settings {
@@ -672,9 +680,13 @@ pub fn settings_json(algorithm: &str, s: &Settings, gamma: f64) -> Value {
             }
             h["decay_per"] = json!(e.per.name());
         }
-        Exploration::Softmax(t) => {
+        Exploration::Softmax { temperature, floor } => {
             h["exploration"] = json!("softmax");
-            h["temperature"] = json!(t.to_string());
+            h["temperature"] = json!(temperature.to_string());
+            // written when set, so that the runs of before keep their bytes
+            if floor > 0.0 {
+                h["epsilon_floor"] = json!(floor);
+            }
         }
         Exploration::Ucb(c) => {
             h["exploration"] = json!("ucb");
@@ -705,7 +717,10 @@ pub fn settings_line(algorithm: &str, s: &Settings, gamma: f64) -> String {
             }
             _ => format!("epsilon {e}"),
         },
-        Exploration::Softmax(t) => format!("softmax, temperature {t}"),
+        Exploration::Softmax { temperature, floor } if floor > 0.0 => {
+            format!("softmax, temperature {temperature}, floor {floor}")
+        }
+        Exploration::Softmax { temperature, .. } => format!("softmax, temperature {temperature}"),
         Exploration::Ucb(c) => format!("UCB, c {c}"),
     };
     let alpha = match s.alpha.curve {

@@ -17,8 +17,14 @@ pub enum Exploration {
     /// With probability ε a uniform action, else a greedy one. One uniform
     /// draw per decision, then one more for the random action or a tie.
     EpsilonGreedy(Schedule),
-    /// `P(a) ∝ exp(Q(s, a) / τ)` with the temperature τ from the schedule.
-    Softmax(Schedule),
+    /// `P(a) ∝ exp(Q(s, a) / τ)` with the temperature τ from the schedule,
+    /// mixed with a uniform floor: `(1 − floor) P(a) + floor / |A|` (0: none).
+    Softmax {
+        /// The temperature τ.
+        temperature: Schedule,
+        /// The probability of a uniform action, an ε under softmax.
+        floor: f64,
+    },
     /// `argmax_a Q(s, a) + c sqrt(ln N(s) / N(s, a))`, every untried action first.
     Ucb(f64),
 }
@@ -28,7 +34,7 @@ impl Exploration {
     pub fn name(&self) -> &'static str {
         match self {
             Exploration::EpsilonGreedy(_) => "epsilon-greedy",
-            Exploration::Softmax(_) => "softmax",
+            Exploration::Softmax { .. } => "softmax",
             Exploration::Ucb(_) => "ucb",
         }
     }
@@ -52,7 +58,7 @@ impl Explorer {
     /// The strategy over `actions` actions.
     pub fn new(kind: Exploration, actions: usize) -> Explorer {
         let (last, schedule) = match kind {
-            Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => (s.value(0), s),
+            Exploration::EpsilonGreedy(s) | Exploration::Softmax { temperature: s, .. } => (s.value(0), s),
             Exploration::Ucb(c) => (c, Schedule::constant(c)),
         };
         let per_episode = EpisodeValue::new(&schedule);
@@ -71,7 +77,7 @@ impl Explorer {
 
     fn per_visit(&self) -> bool {
         match self.kind {
-            Exploration::EpsilonGreedy(s) | Exploration::Softmax(s) => s.counts_visits(),
+            Exploration::EpsilonGreedy(s) | Exploration::Softmax { temperature: s, .. } => s.counts_visits(),
             Exploration::Ucb(_) => true,
         }
     }
@@ -119,16 +125,17 @@ impl Explorer {
                     argmax_random_ties(row, rng)
                 }
             }
-            Exploration::Softmax(schedule) => self.softmax(schedule, row, s, clock, rng),
+            Exploration::Softmax { temperature, floor } => self.softmax(temperature, floor, row, s, clock, rng),
             Exploration::Ucb(c) => self.ucb(c, row, s, rng),
         }
     }
 
-    /// Softmax's choice: `P(a) ∝ exp(Q(s, a) / τ)`, one uniform draw.
+    /// Softmax's choice: `P(a) ∝ exp(Q(s, a) / τ)` (with its floor), one uniform draw.
     #[inline(never)]
     fn softmax<R: Rng + ?Sized>(
         &mut self,
         schedule: Schedule,
+        floor: f64,
         row: &[f64],
         s: usize,
         clock: &Clock,
@@ -136,6 +143,7 @@ impl Explorer {
     ) -> usize {
         let tau = self.param(schedule, clock, s);
         softmax_into(row, tau, &mut self.buf);
+        with_floor(&mut self.buf, floor);
         let u: f64 = rng.random();
         sample(&self.buf, u)
     }
@@ -170,9 +178,10 @@ impl Explorer {
                 let mean = row.iter().sum::<f64>() / n;
                 eps * mean + (1.0 - eps) * greedy(row)
             }
-            Exploration::Softmax(schedule) => {
-                let tau = schedule.at(clock.episode, clock.total_steps, 1);
+            Exploration::Softmax { temperature, floor } => {
+                let tau = temperature.at(clock.episode, clock.total_steps, 1);
                 softmax_into(row, tau, &mut self.buf);
+                with_floor(&mut self.buf, floor);
                 self.buf.iter().zip(row).map(|(p, q)| p * q).sum()
             }
             Exploration::Ucb(_) => greedy(row),
@@ -183,6 +192,18 @@ impl Explorer {
     #[inline]
     pub fn is_greedy(row: &[f64], a: usize) -> bool {
         row[a] >= row.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Mix the distribution `p` with the uniform one: `(1 − floor) p + floor / |A|`
+/// (a floor of 0 leaves it as it is, bit for bit).
+#[inline]
+fn with_floor(p: &mut [f64], floor: f64) {
+    if floor > 0.0 {
+        let uniform = floor / p.len() as f64;
+        for x in p.iter_mut() {
+            *x = (1.0 - floor) * *x + uniform;
+        }
     }
 }
 
@@ -250,5 +271,24 @@ mod tests {
     fn the_expected_value_of_epsilon_greedy_mixes_mean_and_max() {
         let mut e = Explorer::new(Exploration::EpsilonGreedy(Schedule::constant(0.5)), 2);
         assert_eq!(e.expected(&[0.0, 2.0], &Clock::default()), 0.5 * 1.0 + 0.5 * 2.0);
+    }
+
+    #[test]
+    fn the_softmax_floor_mixes_in_the_uniform_policy() {
+        // τ = 0 is greedy; a floor of 0.5 makes it ε-greedy with ε = 0.5: 0.5·2 + 0.5·mean
+        let greedy = Schedule::constant(0.0);
+        let mut e = Explorer::new(Exploration::Softmax { temperature: greedy, floor: 0.5 }, 2);
+        assert_eq!(e.expected(&[0.0, 2.0], &Clock::default()), 0.5 * 2.0 + 0.5 * 1.0);
+        // a floor of 1 is uniform: both actions come up although one is far better
+        let mut e = Explorer::new(Exploration::Softmax { temperature: greedy, floor: 1.0 }, 2);
+        let mut rng = seeded(5);
+        let mut seen = [0u32; 2];
+        for _ in 0..200 {
+            seen[e.choose(&[0.0, 100.0], 0, &Clock::default(), &mut rng)] += 1;
+        }
+        assert!(seen[0] > 50 && seen[1] > 50, "{seen:?}");
+        // no floor: greedy
+        let mut e = Explorer::new(Exploration::Softmax { temperature: greedy, floor: 0.0 }, 2);
+        assert!((0..50).all(|_| e.choose(&[0.0, 100.0], 0, &Clock::default(), &mut rng) == 1));
     }
 }

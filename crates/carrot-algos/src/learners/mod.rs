@@ -232,6 +232,9 @@ pub enum SettingError {
         /// The cap.
         max: usize,
     },
+    /// Softmax's uniform floor outside [0, 1].
+    #[error("the softmax floor epsilon_floor (--epsilon-floor) must be in [0, 1], found {0}")]
+    EpsilonFloor(f64),
     /// λ outside [0, 1].
     #[error("lambda must be in [0, 1], found {0}")]
     Lambda(f64),

@@ -194,7 +194,12 @@ pub(crate) fn check(s: &Settings) -> Result<(), LearnError> {
     s.alpha.check("the learning rate alpha", 0.0, 1.0)?;
     match s.exploration {
         Exploration::EpsilonGreedy(e) => e.check("epsilon", 0.0, 1.0)?,
-        Exploration::Softmax(t) => t.check("the temperature", 0.0, f64::MAX)?,
+        Exploration::Softmax { temperature, floor } => {
+            temperature.check("the temperature", 0.0, f64::MAX)?;
+            if !(0.0..=1.0).contains(&floor) {
+                return Err(SettingError::EpsilonFloor(floor).into());
+            }
+        }
         Exploration::Ucb(c) => {
             if !(c.is_finite() && c >= 0.0) {
                 return Err(SettingError::UcbC(c).into());
