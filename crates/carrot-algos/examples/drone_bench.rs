@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 
-use carrot_algos::learners::{learn, Budget, Exploration, QLearning, Run, Settings};
+use carrot_algos::learners::{Exploration, QLearning, Settings, Simulation};
 use carrot_algos::planners::{jacobi_sweep, start_value, IterativeEvaluation, ValueIteration};
 use carrot_core::{seeded, Env, Schedule, TabularPolicy, TimeLimit};
 use carrot_envs::drone::{self, Drone};
@@ -122,18 +122,9 @@ fn main() {
         exploration: Exploration::EpsilonGreedy(Schedule::exponential(1.0, 0.9999, 0.02)),
         ..Settings::default()
     };
-    let mut env = TimeLimit::new(d.clone().simulator());
+    let mut sim = Simulation::new(d.clone().simulator()).streams(seeded(3), seeded(4)).steps(budget);
     let t = Instant::now();
-    let outcome = learn::<QLearning, _, _, _, _>(
-        &settings,
-        &mut env,
-        &Run::new(Budget::Steps(budget)),
-        None,
-        &mut seeded(3),
-        &mut seeded(4),
-        &mut (),
-    )
-    .expect("learning");
+    let outcome = sim.learn::<QLearning>(&settings).expect("learning");
     let secs = t.elapsed().as_secs_f64();
     println!(
         "{} episodes, {} steps in {secs:.1} s ({:.1} M steps/s), Q-table {:.0} MiB, peak resident {:.0} MiB",

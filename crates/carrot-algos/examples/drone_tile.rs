@@ -14,7 +14,7 @@
 use std::time::Instant;
 
 use carrot_algos::driver::{run_episodes, Acting, Agent, Budget, Run};
-use carrot_algos::learners::{learn, Exploration, QLearning, Settings, TileCoded};
+use carrot_algos::learners::{Exploration, QLearning, Settings, Simulation, TileCoded};
 use carrot_algos::planners::{value_iteration, ValueIteration};
 use carrot_core::{seeded, Env, Event, Experience, MdpEnv, Observer, Schedule, TimeLimit};
 use carrot_envs::drone::continuous;
@@ -94,20 +94,12 @@ fn main() {
 
     // Tabular Q-learning on the discretized index of the same continuous simulator.
     let s = settings();
-    let mut env = TimeLimit::new(continuous::simulator(&options).unwrap());
+    let mut sim =
+        Simulation::new(continuous::simulator(&options).unwrap()).streams(seeded(0), seeded(1)).episodes(episodes);
     let t0 = Instant::now();
-    let out = learn::<QLearning, _, _, _, _>(
-        &s,
-        &mut env,
-        &Run::new(Budget::Episodes(episodes)),
-        None,
-        &mut seeded(0),
-        &mut seeded(1),
-        &mut (),
-    )
-    .unwrap();
+    let out = sim.learn::<QLearning>(&s).unwrap();
     let wall = t0.elapsed().as_secs_f64();
-    let (rate, ret) = evaluate(&mut env, &mut Acting(&out.q), eval);
+    let (rate, ret) = evaluate(sim.env_mut(), &mut Acting(&out.q), eval);
     println!(
         "{:<38} delivered {:>5.1}%  mean return {ret:>7.2}  train {wall:>6.2} s  cells {}",
         "q-learning, continuous, discretized",
@@ -118,16 +110,11 @@ fn main() {
     // Tabular Q-learning on the discrete drone (its explicit model).
     let m = carrot_envs::make(&format!("drone:{options}")).unwrap();
     let t0 = Instant::now();
-    let out = learn::<QLearning, _, _, _, _>(
-        &s,
-        &mut MdpEnv::timed(&m),
-        &Run::new(Budget::Episodes(episodes)),
-        None,
-        &mut seeded(0),
-        &mut seeded(1),
-        &mut (),
-    )
-    .unwrap();
+    let out = Simulation::new(MdpEnv::new(&m))
+        .streams(seeded(0), seeded(1))
+        .episodes(episodes)
+        .learn::<QLearning>(&s)
+        .unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let (rate, ret) = evaluate(&mut MdpEnv::timed(&m), &mut Acting(&out.q), eval);
     println!(

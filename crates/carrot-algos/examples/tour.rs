@@ -4,7 +4,7 @@
 //! `cargo run -p carrot-algos --example tour`
 
 use carrot_algos::evaluation::grade::Optimum;
-use carrot_algos::learners::{learn, Budget, Exploration, QLearning, Run, Sarsa, Settings};
+use carrot_algos::learners::{Budget, Exploration, QLearning, Run, Sarsa, Settings, Simulation};
 use carrot_algos::planners::{value_iteration, ValueIteration};
 use carrot_core::{seeded, MdpBuilder, MdpEnv, OutcomeSpec, Schedule};
 
@@ -37,29 +37,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (name, q) in [
         (
             "q-learning",
-            learn::<QLearning, _, _, _, _>(
-                &settings,
-                &mut MdpEnv::timed(&m),
-                &run,
-                None,
-                &mut seeded(1),
-                &mut seeded(2),
-                &mut (),
-            )?
-            .q,
+            Simulation::new(MdpEnv::new(&m))
+                .streams(seeded(1), seeded(2))
+                .run(run.clone())
+                .learn::<QLearning>(&settings)?
+                .q,
         ),
         (
             "sarsa",
-            learn::<Sarsa, _, _, _, _>(
-                &settings,
-                &mut MdpEnv::timed(&m),
-                &run,
-                None,
-                &mut seeded(1),
-                &mut seeded(2),
-                &mut (),
-            )?
-            .q,
+            Simulation::new(MdpEnv::new(&m))
+                .streams(seeded(1), seeded(2))
+                .run(run.clone())
+                .learn::<Sarsa>(&settings)?
+                .q,
         ),
     ] {
         let grade = optimum.grade_q_table(&m, &q)?;

@@ -11,14 +11,15 @@
 //! (made with [`carrot_core::EnvSpec::new`]), `reset` and `step`, each
 //! drawing only from the RNG it is given. Here a corridor of five cells,
 //! start at 0, "right" moves on, "left" moves back, reaching cell 4 pays
-//! +1 and ends the episode; [`learners::learn`] runs Q-learning in it under
-//! a 20-step time limit ([`carrot_core::TimeLimit`]), with the agent's and
-//! the environment's random draws from two seeds:
+//! +1 and ends the episode; a [`learners::Simulation`] runs Q-learning in
+//! it for 300 episodes under the 20-step time limit its spec declares, every
+//! random draw from the seed 7 (split inside into the agent's and the
+//! environment's streams):
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
+//! use carrot_algos::learners::{QLearning, Settings, Simulation};
 //! use carrot_core::rand::Rng;
-//! use carrot_core::{seeded, Env, EnvError, EnvSpec, Reset, Step, TimeLimit};
+//! use carrot_core::{Env, EnvError, EnvSpec, Reset, Step};
 //!
 //! struct Corridor { spec: EnvSpec, cell: usize }
 //!
@@ -37,18 +38,17 @@
 //! }
 //!
 //! let spec = EnvSpec::new(2).states(5).discount(0.9).action_names(["left", "right"]).max_steps(20);
-//! let mut env = TimeLimit::new(Corridor { spec, cell: 0 });
-//! let run = Run::new(Budget::Episodes(300));
-//! let out = learn::<QLearning, _, _, _, _>(
-//!     &Settings::default(), &mut env, &run, None, &mut seeded(1), &mut seeded(2), &mut ())?;
+//! let corridor = Corridor { spec, cell: 0 };
+//! let out = Simulation::new(corridor).seed(7).episodes(300).learn::<QLearning>(&Settings::default())?;
 //! assert_eq!(out.episodes, 300);
 //! assert!((0..4).all(|cell| out.q.greedy_first(cell) == 1), "right, everywhere");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Any registered learner runs the same way (`learn::<Sarsa, ..>`, or by
-//! its `--algorithm` name through [`learners::with_learner`]); an explicit
-//! model is an environment too ([`carrot_core::MdpEnv::timed`]), and is also
+//! Any registered learner runs the same way (`.learn::<Sarsa>(..)`, or by
+//! its `--algorithm` name, `.learn_named("sarsa", ..)`); an observer is
+//! added by `.observer(..)`; an explicit model is an environment too
+//! ([`carrot_core::MdpEnv`]), and is also
 //! solved exactly ([`planners`]) and graded against its optimum
 //! ([`evaluation::grade`]).
 //!

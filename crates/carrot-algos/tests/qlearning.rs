@@ -1,6 +1,8 @@
 //! Q-learning against the refresher's worked example and closed forms.
 
-use carrot_algos::learners::{learn as learn_with, Budget, Exploration, LearnOutcome, QLearning, Run, Settings};
+use carrot_algos::learners::{
+    run_learner, Budget, Exploration, LearnOutcome, Learner, QLearning, Run, Settings, Simulation,
+};
 use carrot_core::{
     seeded, Env, EnvError, EnvSpec, Mdp, MdpBuilder, MdpEnv, Observe, OutcomeSpec, QTable, Reset, Schedule, Step,
     TimeLimit,
@@ -42,7 +44,8 @@ impl QL {
         // The environment's own time limit, else 1000 steps (Q-learning's old default cap).
         let limit = env.spec().max_steps.or(Some(1000));
         let mut env = TimeLimit::with_limit(env, limit);
-        learn_with::<QLearning, _, _, _, _>(&self.settings, &mut env, &self.run, initial, a, e, &mut ())
+        let learner = QLearning::build(&self.settings, env.spec(), self.run.observe, initial)?;
+        run_learner(learner, &mut env, &self.run, a, e, &mut ())
     }
 }
 
@@ -140,17 +143,13 @@ fn a_long_runs_statistics_stay_within_their_bound_and_count_every_episode() {
         }
     };
     let l = QL::default().budget(Budget::Episodes(episodes));
-    let mut env = TimeLimit::with_limit(MdpEnv::new(&m), m.max_steps().or(Some(1000)));
-    let again = learn_with::<QLearning, _, _, _, _>(
-        &l.settings,
-        &mut env,
-        &l.run,
-        None,
-        &mut seeded(1),
-        &mut seeded(1001),
-        &mut rec,
-    )
-    .unwrap();
+    let again = Simulation::new(MdpEnv::new(&m))
+        .time_limit(m.max_steps().or(Some(1000)))
+        .streams(seeded(1), seeded(1001))
+        .run(l.run.clone())
+        .observer(&mut rec)
+        .learn::<QLearning>(&l.settings)
+        .unwrap();
     assert_eq!(again.returns, out.returns);
     let tail = &all[all.len() - LAST..];
     assert_eq!(all.len() as u64, episodes);

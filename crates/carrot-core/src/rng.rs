@@ -54,6 +54,39 @@ pub fn numpy_seeded(seed: u64) -> CarrotRng {
     CarrotRng::new(initstate, stream)
 }
 
+/// The stream an environment draws from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnvStream {
+    /// carrot's own: PCG64 seeded from the seed with its bits mixed, apart from the agent's.
+    #[default]
+    Carrot,
+    /// numpy's `Generator(PCG64(SeedSequence(seed)))`, as Gymnasium's `reset(seed=...)` makes it.
+    Numpy,
+}
+
+/// The agent's and the environment's random streams for one seed: the one
+/// split of a seed into the two streams every run draws from.
+///
+/// The agent's stream drives exploration and tie-breaking; the
+/// environment's drives resets and transitions. Keeping them apart means a
+/// remote program (which draws nothing here) sees the same agent choices,
+/// and [`EnvStream::Numpy`] can reproduce Gymnasium's environment stream exactly.
+///
+/// ```
+/// use carrot_core::rng::{streams, EnvStream};
+/// use rand::Rng;
+/// let (mut agent, mut env) = streams(7, EnvStream::Carrot);
+/// assert_ne!(agent.random::<u64>(), env.random::<u64>());
+/// ```
+pub fn streams(seed: u64, env: EnvStream) -> (CarrotRng, CarrotRng) {
+    let agent = seeded(seed);
+    let env = match env {
+        EnvStream::Carrot => seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
+        EnvStream::Numpy => numpy_seeded(seed),
+    };
+    (agent, env)
+}
+
 const POOL_SIZE: usize = 4;
 const INIT_A: u32 = 0x43b0_d7e5;
 const MULT_A: u32 = 0x931e_8875;

@@ -563,6 +563,28 @@ impl LearnerOptions {
         algorithm(self.algorithm.as_deref())
     }
 
+    /// The settings `carrot learn` uses on `model` with these options: its
+    /// recipe (chosen by the model's dynamics, [`crate::recipes::recipe_for`])
+    /// filling what is not given. A library user gets the CLI's defaults so,
+    /// rather than [`Settings::default`]'s.
+    ///
+    /// ```
+    /// use carrot_algos::learners::Simulation;
+    /// use carrot_core::MdpEnv;
+    /// use carrot_lab::LearnerOptions;
+    ///
+    /// let model = carrot_lab::model::resolve("FrozenLake-v1", &Default::default())?;
+    /// let options = LearnerOptions { algorithm: Some("double-q".into()), ..Default::default() };
+    /// let settings = options.settings_for(&model)?;
+    /// assert_eq!(settings.alpha.to_string(), "visits:1:0.6"); // the recipe's, not Settings::default()'s 0.1
+    /// let out = Simulation::new(MdpEnv::new(&model.mdp)).seed(1).episodes(50).learn_named("double-q", &settings)?;
+    /// assert_eq!(out.episodes, 50);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn settings_for(&self, model: &crate::Model) -> Result<Settings, LabError> {
+        self.settings(&crate::recipes::recipe_for(&model.name, Some(&model.mdp)))
+    }
+
     /// Check that the run reads every hyperparameter given ([`ReadBy`]):
     /// one it would ignore is [`LabError::Unread`], which says why.
     pub fn check_read(&self) -> Result<(), LabError> {
@@ -737,19 +759,20 @@ pub fn settings_line(algorithm: &str, s: &Settings, gamma: f64) -> String {
     line
 }
 
-/// The agent's and the environment's random streams for `seed`.
-///
-/// The agent's stream drives exploration and tie-breaking; the
-/// environment's drives resets and transitions. Keeping them apart means a
-/// remote program (which draws nothing here) sees the same agent choices,
-/// and [`RngKind::Numpy`] can reproduce Gymnasium's environment stream exactly.
+/// The agent's and the environment's random streams for `seed`
+/// ([`carrot_core::rng::streams`], the one split of a seed).
 pub fn rngs(seed: u64, kind: RngKind) -> (CarrotRng, CarrotRng) {
-    let agent = carrot_core::seeded(seed);
-    let env = match kind {
-        RngKind::Carrot => carrot_core::seeded(seed ^ 0x9e37_79b9_7f4a_7c15),
-        RngKind::Numpy => carrot_core::rng::numpy_seeded(seed),
-    };
-    (agent, env)
+    carrot_core::rng::streams(seed, kind.stream())
+}
+
+impl RngKind {
+    /// The core's [`EnvStream`](carrot_core::rng::EnvStream).
+    pub fn stream(self) -> carrot_core::rng::EnvStream {
+        match self {
+            RngKind::Carrot => carrot_core::rng::EnvStream::Carrot,
+            RngKind::Numpy => carrot_core::rng::EnvStream::Numpy,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use carrot_algos::evaluation::grade::{default_horizon, grade_q_table};
-use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
+use carrot_algos::learners::{QLearning, Settings, Simulation};
 use carrot_core::{seeded, MdpEnv, Schedule};
 use carrot_formats::transitions::TransitionFormat;
 use carrot_plot::compose::{self, SectionInput};
@@ -47,15 +47,11 @@ fn main() -> Result<(), Error> {
         let mut visits = VisitCounter::new(mdp.num_states(), mdp.num_actions());
         for seed in 0..3u64 {
             let mut obs = (MetricsRecorder::default(), std::mem::replace(&mut visits, VisitCounter::new(0, 0)));
-            let outcome = learn::<QLearning, _, _, _, _>(
-                &settings,
-                &mut MdpEnv::timed(&mdp),
-                &Run::new(Budget::Episodes(episodes)),
-                None,
-                &mut seeded(seed),
-                &mut seeded(seed + 1000),
-                &mut obs,
-            )?;
+            let outcome = Simulation::new(MdpEnv::new(&mdp))
+                .streams(seeded(seed), seeded(seed + 1000))
+                .episodes(episodes)
+                .observer(carrot_core::Also(&mut obs))
+                .learn::<QLearning>(&settings)?;
             let (rec, v) = obs;
             visits = v;
             let file = std::fs::File::create(out.join(format!("metrics-{alpha}-seed{seed}.csv")))?;

@@ -28,21 +28,16 @@
 //! table.
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, DoubleQ, Run, Settings};
-//! use carrot_core::{seeded, MdpEnv};
+//! use carrot_algos::learners::{DoubleQ, Settings, Simulation};
+//! use carrot_core::MdpEnv;
 //!
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<DoubleQ, _, _, _, _>(
-//!     &Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(500)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(500)
+//!     .learn::<DoubleQ>(&Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() })?;
 //! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{argmax_random_ties, EnvSpec, EpisodeStats, Experience, Observe, QTable};

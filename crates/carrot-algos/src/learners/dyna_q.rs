@@ -28,22 +28,17 @@
 //! pair of the table.
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, DynaQ, Run, Settings};
-//! use carrot_core::{seeded, MdpEnv};
+//! use carrot_algos::learners::{DynaQ, Settings, Simulation};
+//! use carrot_core::MdpEnv;
 //!
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<DynaQ, _, _, _, _>(
-//!     &Settings { planning_steps: 5, alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(100)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(100)
+//!     .learn::<DynaQ>(&Settings { planning_steps: 5, alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() })?;
 //! let grade = carrot_algos::evaluation::grade::grade_q_table(&m, &out.q, None).unwrap();
 //! assert!(grade.ratio.unwrap() > 0.99); // its greedy policy is optimal
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};

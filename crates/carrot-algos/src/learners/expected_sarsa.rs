@@ -19,21 +19,16 @@
 //! beyond the behaviour's own draws.
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, ExpectedSarsa, Run, Settings};
-//! use carrot_core::{seeded, MdpEnv};
+//! use carrot_algos::learners::{ExpectedSarsa, Settings, Simulation};
+//! use carrot_core::MdpEnv;
 //!
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<ExpectedSarsa, _, _, _, _>(
-//!     &Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(500)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(500)
+//!     .learn::<ExpectedSarsa>(&Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() })?;
 //! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};

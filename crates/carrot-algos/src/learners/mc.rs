@@ -28,21 +28,16 @@
 //! longest episode, nothing is allocated.
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, MonteCarlo, Run, Settings, Visits};
-//! use carrot_core::{seeded, MdpEnv};
+//! use carrot_algos::learners::{MonteCarlo, Settings, Simulation, Visits};
+//! use carrot_core::MdpEnv;
 //!
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<MonteCarlo, _, _, _, _>(
-//!     &Settings { visits: Visits::First, ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(1000)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(1000)
+//!     .learn::<MonteCarlo>(&Settings { visits: Visits::First, ..Settings::default() })?;
 //! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};

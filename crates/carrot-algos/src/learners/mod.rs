@@ -4,7 +4,9 @@
 //! episode loop ([`crate::driver::run_episodes`]) drives, plus one line in
 //! [`registry`]. They share [`Settings`] (each reads the fields it needs)
 //! and [`Tabular`], the table with its learning rate, discount and
-//! exploration. [`learn`] runs any of them.
+//! exploration. A [`Simulation`] (the run object: an environment under its
+//! time limit, a budget, one seed, observers) runs any of them, by type
+//! ([`Simulation::learn`]) or by name ([`Simulation::learn_named`]).
 //!
 //! * [`q_learning`]: Q-learning, exactly the refresher's algorithm.
 //! * [`sarsa`], [`expected_sarsa`]: on-policy TD control, sampled and expected.
@@ -39,6 +41,7 @@ pub mod q_learning;
 pub mod registry;
 pub mod sarsa;
 pub mod sarsa_lambda;
+pub mod simulation;
 pub mod tabular;
 pub mod tile;
 pub mod tree_backup;
@@ -60,6 +63,7 @@ pub use q_learning::QLearning;
 pub use registry::{with_learner, LearnerInfo, WithLearner, LEARNERS};
 pub use sarsa::Sarsa;
 pub use sarsa_lambda::SarsaLambda;
+pub use simulation::{Simulation, DEFAULT_EPISODES};
 pub use tabular::Tabular;
 pub use tile::{TileCoded, TileQ, TileSarsa};
 pub use tree_backup::TreeBackup;
@@ -367,8 +371,9 @@ impl<L: Learner> Agent for Learning<L> {
 }
 
 /// Drive `learner` through `run` in `env` (under its time limit) and
-/// collect the outcome. On an environment failure the error carries the
-/// table as it was.
+/// collect the outcome: one stretch of a [`Session`], what
+/// [`Simulation::learn`] runs. On an environment failure the error carries
+/// the table as it was.
 pub fn run_learner<L, E, RA, RE, O>(
     learner: L,
     env: &mut TimeLimit<E>,
@@ -474,45 +479,4 @@ impl<L: Learner> Session<L> {
             stop: s.stop,
         }
     }
-}
-
-/// Build the learner `L` from `settings` and run it: the whole of a
-/// learning run in one call.
-///
-/// ```
-/// use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
-/// use carrot_core::{seeded, MdpEnv};
-///
-/// let m = carrot_envs::delivery::delivery_grid();
-/// let out = learn::<QLearning, _, _, _, _>(
-///     &Settings::default(),
-///     &mut MdpEnv::timed(&m),
-///     &Run::new(Budget::Episodes(500)),
-///     None,
-///     &mut seeded(0),
-///     &mut seeded(1),
-///     &mut (),
-/// )
-/// .unwrap();
-/// assert_eq!(out.episodes, 500);
-/// assert_eq!(out.q.greedy_first(0), 3); // right, from s1
-/// ```
-pub fn learn<L, E, RA, RE, O>(
-    settings: &Settings,
-    env: &mut TimeLimit<E>,
-    run: &Run,
-    initial: Option<QTable>,
-    agent_rng: &mut RA,
-    env_rng: &mut RE,
-    observer: &mut O,
-) -> Result<LearnOutcome, LearnError>
-where
-    L: Learner,
-    E: Env,
-    RA: Rng + ?Sized,
-    RE: Rng + ?Sized,
-    O: Observer + ?Sized,
-{
-    let learner = L::build(settings, env.spec(), run.observe, initial)?;
-    run_learner(learner, env, run, agent_rng, env_rng, observer)
 }

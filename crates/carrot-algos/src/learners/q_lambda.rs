@@ -32,21 +32,16 @@
 //! [`Agent::act`]. λ = 0 is Q-learning (with the draws of SARSA's order).
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, QLambda, Run, Settings};
-//! use carrot_core::{seeded, MdpEnv};
+//! use carrot_algos::learners::{QLambda, Settings, Simulation};
+//! use carrot_core::MdpEnv;
 //!
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<QLambda, _, _, _, _>(
-//!     &Settings { lambda: 0.8, alpha: carrot_core::Schedule::constant(0.3), ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(500)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(500)
+//!     .learn::<QLambda>(&Settings { lambda: 0.8, alpha: carrot_core::Schedule::constant(0.3), ..Settings::default() })?;
 //! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};

@@ -16,16 +16,17 @@
 //! default (steps with a schedule counted `@step`).
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, QLearning, Run, Settings};
-//! use carrot_core::{seeded, MdpEnv, QTable, Schedule};
+//! use carrot_algos::learners::{Budget, QLearning, Run, Settings, Simulation};
+//! use carrot_core::MdpEnv;
 //!
 //! // The refresher's first update: from s1, right, into s2 paying -1.
 //! let m = carrot_envs::delivery::delivery_grid();
 //! let run = Run { script: vec![3], ..Run::new(Budget::Steps(1)) };
-//! let out = learn::<QLearning, _, _, _, _>(
-//!     &Settings::default(), &mut MdpEnv::timed(&m), &run, None, &mut seeded(0), &mut seeded(1), &mut (),
-//! ).unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .run(run)
+//!     .learn::<QLearning>(&Settings::default())?;
 //! assert!((out.q.get(0, 3) - -0.1).abs() < 1e-15);
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};

@@ -21,21 +21,16 @@
 //! taken.
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, Run, Sarsa, Settings};
-//! use carrot_core::{seeded, MdpEnv};
+//! use carrot_algos::learners::{Sarsa, Settings, Simulation};
+//! use carrot_core::MdpEnv;
 //!
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<Sarsa, _, _, _, _>(
-//!     &Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(500)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(500)
+//!     .learn::<Sarsa>(&Settings { alpha: carrot_core::Schedule::constant(0.5), ..Settings::default() })?;
 //! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{EnvSpec, EpisodeStats, Experience, Observe, QTable};

@@ -59,22 +59,17 @@
 //! itself, run [`TileCoded::greedy`] through the episode loop.
 //!
 //! ```
-//! use carrot_algos::learners::{learn, Budget, Run, Settings, TileSarsa};
-//! use carrot_core::{seeded, MdpEnv, Schedule};
+//! use carrot_algos::learners::{Settings, Simulation, TileSarsa};
+//! use carrot_core::{MdpEnv, Schedule};
 //!
 //! // Without features tile-sarsa is SARSA: it learns the delivery grid's first move.
 //! let m = carrot_envs::delivery::delivery_grid();
-//! let out = learn::<TileSarsa, _, _, _, _>(
-//!     &Settings { alpha: Schedule::constant(0.5), ..Settings::default() },
-//!     &mut MdpEnv::timed(&m),
-//!     &Run::new(Budget::Episodes(500)),
-//!     None,
-//!     &mut seeded(0),
-//!     &mut seeded(1),
-//!     &mut (),
-//! )
-//! .unwrap();
+//! let out = Simulation::new(MdpEnv::new(&m))
+//!     .seed(0)
+//!     .episodes(500)
+//!     .learn::<TileSarsa>(&Settings { alpha: Schedule::constant(0.5), ..Settings::default() })?;
 //! assert_eq!(out.q.greedy_first(0), 3); // right, from s1
+//! # Ok::<(), carrot_algos::learners::LearnError>(())
 //! ```
 
 use carrot_core::{
