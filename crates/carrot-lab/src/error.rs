@@ -376,6 +376,20 @@ pub enum LabError {
         /// Why the run does not read it.
         why: Unread,
     },
+    /// An experiment's configuration with a key one of its runs does not read.
+    #[error("{file}: [[config]] {index} ({label}): {name} {why}")]
+    ExperimentUnread {
+        /// The file.
+        file: String,
+        /// The configuration, from 1.
+        index: usize,
+        /// The run's label.
+        label: String,
+        /// The key.
+        name: &'static str,
+        /// Why the run does not read it.
+        why: Unread,
+    },
     /// A hyperparameter's value that does not parse as its kind.
     #[error("--{}: cannot read '{given}' as its value", .name.replace('_', "-"))]
     HyperparameterValue {
@@ -489,7 +503,8 @@ impl LabError {
             | E::ExperimentBadSeeds { .. }
             | E::ExperimentDuplicateSeed { .. }
             | E::ExperimentSameDirectory { .. }
-            | E::ExperimentConfig { .. } => ErrorKind::Input,
+            | E::ExperimentConfig { .. }
+            | E::ExperimentUnread { .. } => ErrorKind::Input,
             E::TerminalNotSupported(_)
             | E::Env(_)
             | E::UnknownEnvironment { .. }

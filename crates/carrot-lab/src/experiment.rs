@@ -248,7 +248,17 @@ fn expand(table: &toml::Table, file: &str, index: usize) -> Result<Vec<Config>, 
                 (None, false) => options.algorithm.clone().unwrap_or_else(|| DEFAULT_ALGORITHM.into()),
             };
             let label = [base, parts.join(" ")].into_iter().filter(|s| !s.is_empty()).collect::<Vec<_>>().join(" ");
-            options.algorithm()?;
+            // a key no run of this configuration reads fails the file before any run starts
+            options.check_read().map_err(|e| match e {
+                LabError::Unread { name, why } => LabError::ExperimentUnread {
+                    file: file.to_string(),
+                    index: index + 1,
+                    label: label.clone(),
+                    name,
+                    why,
+                },
+                e => e,
+            })?;
             Ok(Config { label, options })
         })
         .collect()
@@ -646,6 +656,19 @@ mod tests {
             let d = dir_name(label);
             assert!(!d.contains('/') && d != "." && d != ".." && !d.is_empty(), "{label:?} -> {d:?}");
         }
+    }
+
+    #[test]
+    fn a_key_one_of_a_configurations_runs_does_not_read_fails_the_file() {
+        let text =
+            "envs = [\"delivery-grid\"]\n[[config]]\nalgorithm = [\"sarsa-lambda\", \"q-learning\"]\nlambda = 0.8\n";
+        let e = experiment(text).unwrap_err();
+        assert!(matches!(e, LabError::ExperimentUnread { index: 1, name: "lambda", .. }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "experiment: [[config]] 1 (q-learning): lambda is read only by sarsa-lambda, q-lambda, not by q-learning"
+        );
+        assert!(experiment(&text.replace("\"q-learning\"", "\"q-lambda\"")).is_ok());
     }
 
     #[test]

@@ -938,6 +938,25 @@ mod tests {
     }
 
     #[test]
+    fn the_metadata_keys_of_the_settings_are_table_rows() {
+        let recipe = crate::recipes::recipe_for("delivery-grid", None);
+        for info in LEARNERS {
+            for explore in ExplorationKind::ALL {
+                let o = LearnerOptions {
+                    algorithm: Some(info.name.into()),
+                    exploration: Some(explore.value),
+                    epsilon_floor: (explore.value == ExplorationKind::Softmax).then_some(0.1),
+                    ..Default::default()
+                };
+                let h = settings_json(info.name, &o.settings(&recipe).unwrap(), 0.9);
+                for key in h.as_object().unwrap().keys() {
+                    assert!(HYPERPARAMETERS.iter().any(|r| r.name == key), "{key} of {} is no row", info.name);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_defaults_the_table_shows_are_the_ones_applied() {
         let recipe = crate::recipes::recipe_for("delivery-grid", None);
         for info in LEARNERS {
