@@ -68,6 +68,24 @@ def test_an_unknown_option_is_a_value_error_naming_it():
         carrot.learn("delivery-grid", alfa=0.1)
 
 
+def test_a_hyperparameter_the_run_does_not_read_is_a_value_error_that_says_why():
+    with pytest.raises(ValueError, match=r"lambda= is read only by sarsa-lambda, q-lambda, not by q-learning"):
+        carrot.learn("delivery-grid", lambda_=0.8, episodes=1)
+    with pytest.raises(ValueError, match=r"epsilon_floor= is read only when exploring by softmax"):
+        carrot.learn("delivery-grid", epsilon_floor=0.1, episodes=1)
+
+
+def test_every_hyperparameter_is_a_keyword_listed_with_its_default(carrot_bin, tmp_path):
+    for name, (_value, default, _range, _readers, _help) in carrot.HYPERPARAMETERS.items():
+        assert "``%s``" % name in carrot.learn.__doc__, name
+        assert default in " ".join(carrot.learn.__doc__.split()), (name, default)
+    # the softmax floor, a keyword as every row is, gives the CLI's table
+    kw = {"exploration": "softmax", "temperature": 0.5, "epsilon_floor": 0.2, "episodes": 200, "seed": 4}
+    theirs = cli_q(carrot_bin, tmp_path, ["FrozenLake-v1", "--exploration", "softmax", "--temperature", "0.5",
+                                          "--epsilon-floor", "0.2", "--episodes", "200", "--seed", "4"])
+    assert carrot.learn("FrozenLake-v1", eval_episodes=0, **kw).q.tobytes() == theirs.tobytes()
+
+
 def test_evaluate_gives_the_keys_and_values_of_carrot_eval_json(carrot_bin, tmp_path):
     q = carrot.learn("FrozenLake-v1", episodes=2000, seed=4).q
     np.save(tmp_path / "q.npy", q)
