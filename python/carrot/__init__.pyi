@@ -24,6 +24,7 @@ from .protocol import ProtocolError as ProtocolError
 METHODS: tuple[str, ...]
 ALGORITHMS: dict[str, str]
 PREDICTORS: dict[str, str]
+HYPERPARAMETERS: dict[str, tuple[str, str, str, str, str]]
 
 ModelLike = Union[Mdp, str, PathLike[str]]
 

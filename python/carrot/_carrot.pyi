@@ -10,6 +10,7 @@ __version__: str
 METHODS: list[str]
 ALGORITHMS: list[tuple[str, str]]
 PREDICTORS: list[tuple[str, str, list[str]]]
+HYPERPARAMETERS: list[tuple[str, str, str, str, str, str]]
 EVAL_EPISODES: int
 
 class CarrotError(Exception): ...
