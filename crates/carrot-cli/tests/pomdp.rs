@@ -84,3 +84,48 @@ fn flags_of_the_fully_observed_answer_are_refused_on_a_model_with_percepts() {
     fails(&["solve", &tiger(), "--out", "q.csv"], 2, "--out writes the fully observed answer");
     fails(&["solve", &tiger(), "--method", "pi"], 2, "--method chooses an MDP planner");
 }
+
+#[test]
+fn eval_of_an_alpha_policy_tracks_beliefs_and_sets_its_exact_value_beside_the_optimum() {
+    let dir = tmp();
+    let f = path(&dir, "tiger.alpha");
+    ok(&["solve", &tiger(), "--alpha", &f, "--gap", "1e-4"]);
+    let v = json(&["eval", &tiger(), &f, "--episodes", "3000", "--time-limit", "300", "--json"]);
+    assert_eq!(v["observed"], "belief");
+    assert_eq!(v["policy_closed"], true, "{v}");
+    assert_eq!(v["policy_nodes"], 5, "{v}");
+    let (lo, hi) = (num(&v["policy_value_lower"]), num(&v["policy_value_upper"]));
+    assert!((lo - TIGER_VALUE).abs() < 0.01 && hi - lo < 1e-6, "{v}");
+    assert!(num(&v["optimal_lower"]) <= hi + 1e-9 && lo <= num(&v["optimal_upper"]) + 1e-9, "{v}");
+    // The rollouts agree with the exact value (4 half-widths: a 1-in-10^7 failure).
+    let (mean, ci) = (num(&v["mean_discounted_return"]), num(&v["discounted_ci95"]));
+    assert!((mean - lo).abs() < 2.0 * ci, "{v}");
+    let out = ok(&["eval", &tiger(), &f, "--episodes", "100"]);
+    assert!(out.contains("Belief-tracking evaluation"), "{out}");
+    assert!(out.contains("finite-state controller"), "{out}");
+}
+
+#[test]
+fn eval_of_a_state_table_on_a_model_with_percepts_says_the_state_was_seen() {
+    let dir = tmp();
+    let q = path(&dir, "q.csv");
+    ok(&["learn", &tiger(), "--episodes", "20", "--out", &q]);
+    let out = ok(&["eval", &tiger(), &q, "--episodes", "10"]);
+    assert!(out.contains("the table acted on the state"), "{out}");
+    let v = json(&["eval", &tiger(), &q, "--episodes", "10", "--json"]);
+    assert_eq!(v["observed"], "state");
+    assert!(v["note"].as_str().unwrap().contains("fully observed optimum"), "{v}");
+    let p = path(&dir, "qp.csv");
+    ok(&["learn", &tiger(), "--episodes", "20", "--observe", "percept", "--out", &p]);
+    let v = json(&["eval", &tiger(), &p, "--episodes", "10", "--observe", "percept", "--json"]);
+    assert_eq!(v["observed"], "percept");
+    assert!(v["note"].is_null(), "{v}");
+}
+
+#[test]
+fn eval_of_an_alpha_policy_on_a_fully_observed_model_is_refused() {
+    let dir = tmp();
+    let f = path(&dir, "x.alpha");
+    std::fs::write(&f, "0\n1 2\n").unwrap();
+    fails(&["eval", "grid4x4", &f], 2, "the model has no percepts");
+}

@@ -307,3 +307,194 @@ pub fn solve(mdp: &Mdp, settings: &BeliefSettings) -> Result<BeliefReport, LabEr
         percepts: pomdp.percept_names().to_vec(),
     })
 }
+
+/// The time budget, in seconds, of the belief solve that gives the optimum's
+/// bounds beside an α-vector policy's grade (`carrot eval`, `carrot grade`).
+pub const GRADE_SOLVE_SECONDS: f64 = 10.0;
+
+/// Streaming mean and variance of the discounted return (Welford), the
+/// number the exact value of a policy is compared with.
+#[derive(Debug, Clone, Copy, Default)]
+struct Discounted {
+    n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl carrot_core::Observer for Discounted {
+    fn observe(&mut self, event: &carrot_core::Event) {
+        if let carrot_core::Event::Episode(st) = event {
+            self.n += 1;
+            let d = st.discounted_return - self.mean;
+            self.mean += d / self.n as f64;
+            self.m2 += d * (st.discounted_return - self.mean);
+        }
+    }
+}
+
+impl Discounted {
+    fn ci95(&self) -> f64 {
+        if self.n < 2 {
+            return 0.0;
+        }
+        let n = self.n as f64;
+        1.96 * (self.m2 / (n - 1.0)).sqrt() / n.sqrt()
+    }
+}
+
+/// An α-vector policy run by a belief-tracking agent and valued exactly,
+/// beside the bounds on the optimum.
+#[derive(Debug, Clone)]
+pub struct AlphaEvaluation {
+    /// The rollouts' statistics.
+    pub report: carrot_algos::evaluation::EvalReport,
+    /// Half-width of the 95% confidence interval of the mean discounted return.
+    pub discounted_ci95: f64,
+    /// The rollouts' time limit.
+    pub limit: Option<u32>,
+    /// Where it came from.
+    pub limit_source: crate::recipes::LimitSource,
+    /// Whether the model has a goal.
+    pub has_goal: bool,
+    /// Percepts the tracked belief gave no probability (0 on the model's own percepts).
+    pub surprises: u64,
+    /// Vectors of the policy.
+    pub vectors: usize,
+    /// The policy's exact value at the start belief (infinite horizon), as an interval.
+    pub value: carrot_algos::pomdp::PolicyValue,
+    /// The belief solver's bounds on the optimum at the start belief.
+    pub optimum: BeliefReport,
+}
+
+impl AlphaEvaluation {
+    /// An upper bound on the policy's regret at the start belief.
+    pub fn regret_at_most(&self) -> f64 {
+        (self.optimum.upper - self.value.lower).max(0.0)
+    }
+    /// The evaluation as JSON: the rollouts' keys of `carrot eval` (`mean_return`, ...),
+    /// `discounted_ci95`, `time_limit`, `observed` ("belief"), `alpha_vectors`, `surprises`,
+    /// `policy_value_lower`/`policy_value_upper` (the exact value's interval, infinite
+    /// horizon), `policy_nodes`, `policy_closed`, `optimal_lower`/`optimal_upper` (the
+    /// solver's bounds), `optimal_method`, `optimal_termination`, `regret_at_most`.
+    pub fn json(&self) -> Value {
+        let mut v = crate::grading::eval_json(&self.report, self.has_goal);
+        v["discounted_ci95"] = json!(self.discounted_ci95);
+        v["time_limit"] = json!(self.limit);
+        v["observed"] = json!("belief");
+        v["alpha_vectors"] = json!(self.vectors);
+        v["surprises"] = json!(self.surprises);
+        v["policy_value_lower"] = json!(self.value.lower);
+        v["policy_value_upper"] = json!(self.value.upper);
+        v["policy_nodes"] = json!(self.value.nodes);
+        v["policy_closed"] = json!(self.value.closed);
+        v["optimal_lower"] = json!(self.optimum.lower);
+        v["optimal_upper"] = json!(self.optimum.upper);
+        v["optimal_method"] = json!(self.optimum.method.name());
+        v["optimal_termination"] = json!(self.optimum.stop.name());
+        v["regret_at_most"] = json!(self.regret_at_most());
+        v
+    }
+    /// The exact value and the optimum's bounds, as the text report's closing lines.
+    pub fn grade_text(&self) -> String {
+        let mut out = String::new();
+        let pv = &self.value;
+        let how = if pv.closed {
+            format!("the {} beliefs it reaches: its finite-state controller", pv.nodes)
+        } else {
+            format!("{} of the beliefs it reaches, the others bounded", pv.nodes)
+        };
+        let _ =
+            writeln!(out, "\nExact value of the policy (infinite horizon, discount {}; {how})", self.optimum.discount);
+        if pv.width() <= 1e-9 * pv.lower.abs().max(1.0) {
+            let _ = writeln!(out, "  policy_value            {:.6}", pv.lower);
+        } else {
+            let _ = writeln!(out, "  policy_value            between {:.6} and {:.6}", pv.lower, pv.upper);
+        }
+        let _ = writeln!(
+            out,
+            "  optimal_value           between {:.6} and {:.6} ({}, {})",
+            self.optimum.lower,
+            self.optimum.upper,
+            self.optimum.method.name(),
+            self.optimum.stop.name()
+        );
+        let _ = writeln!(out, "  regret                  at most {:.6}", self.regret_at_most());
+        if self.surprises > 0 {
+            let _ = writeln!(
+                out,
+                "  {} percepts had no probability under the tracked belief (it was kept as it was)",
+                self.surprises
+            );
+        }
+        out
+    }
+}
+
+/// Evaluate the α-vector policy `alphas` on `model`: rollouts of a
+/// belief-tracking agent through the one episode loop (observing percepts,
+/// under the time limit `carrot eval` uses), its exact value at the start
+/// belief ([`carrot_algos::pomdp::alpha_policy_value`]), and a belief
+/// solve's bounds on the optimum (`solve`'s settings). `observer` can stop
+/// the rollouts (an interrupt: [`LabError::Interrupted`]).
+pub fn evaluate_alphas<O: carrot_core::Observer>(
+    model: &crate::Model,
+    alphas: &AlphaVectors,
+    opts: &crate::grading::EvalOptions,
+    settings: &BeliefSettings,
+    observer: &mut O,
+) -> Result<AlphaEvaluation, LabError> {
+    use carrot_algos::driver::{Budget as Episodes, Run};
+    if opts.episodes == 0 {
+        return Err(LabError::NoEvaluationEpisodes);
+    }
+    let mdp = &*model.mdp;
+    let pomdp = Pomdp::new(mdp, settings.discount)?;
+    let set = AlphaSet::from_flat(alphas.states, alphas.values.clone(), alphas.actions.clone())?;
+    let mut agent = carrot_algos::pomdp::BeliefAgent::new(&pomdp, &set)?;
+    let env = carrot_core::MdpEnv::new(mdp);
+    let recipe = crate::recipes::recipe_for(&model.name, Some(mdp));
+    let (limit, limit_source) = crate::recipes::time_limit(opts.time_limit, carrot_core::Env::spec(&env), &recipe);
+    let goal = crate::grading::has_goal(Some(mdp));
+    if limit.is_none() && !goal {
+        return Err(LabError::NoTimeLimit);
+    }
+    let mut env = carrot_core::TimeLimit::with_limit(env, limit);
+    let (mut a, mut e) = crate::options::rngs(opts.seed, opts.rng);
+    let run = Run::new(Episodes::Episodes(opts.episodes))
+        .observing(carrot_core::Observe::Percept)
+        .discounted(pomdp.discount());
+    let mut disc = Discounted::default();
+    let mut both = (carrot_core::Also(&mut disc), carrot_core::Also(observer));
+    let (report, done) = carrot_algos::evaluation::evaluate_agent(
+        &mut env,
+        &mut agent,
+        &run,
+        &mut a,
+        &mut e,
+        crate::grading::goal_rule(Some(mdp)),
+        &mut both,
+    )?;
+    if done.stop == carrot_algos::driver::Stop::Observer {
+        return Err(LabError::Interrupted { episodes: done.episodes, steps: done.steps, asked: vec![], kept: vec![] });
+    }
+    let surprises = agent.surprises();
+    let value = carrot_algos::pomdp::alpha_policy_value(
+        &pomdp,
+        &set,
+        carrot_algos::pomdp::DEFAULT_MAX_POLICY_ENTRIES,
+        settings.tolerance,
+        &mut || false,
+    )?;
+    let optimum = solve(mdp, settings)?;
+    Ok(AlphaEvaluation {
+        report,
+        discounted_ci95: disc.ci95(),
+        limit,
+        limit_source,
+        has_goal: goal,
+        surprises,
+        vectors: set.len(),
+        value,
+        optimum,
+    })
+}

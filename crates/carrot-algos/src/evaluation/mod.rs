@@ -4,4 +4,4 @@
 pub mod grade;
 pub mod rollout;
 
-pub use rollout::{evaluate, evaluate_observed, replay_actions, EvalReport, Replay, ReturnStats};
+pub use rollout::{evaluate, evaluate_agent, evaluate_observed, replay_actions, EvalReport, Replay, ReturnStats};

@@ -7,7 +7,7 @@
 use carrot_core::{Env, EpisodeStats, Event, Experience, Observer, Policy, TimeLimit};
 use rand::Rng;
 
-use crate::driver::{run_episodes, Acting, Budget, Run, RunError};
+use crate::driver::{run_episodes, Acting, Agent, Budget, Run, RunError};
 
 /// Statistics of an evaluation run. Field names are the JSON keys.
 #[derive(Debug, Clone, PartialEq)]
@@ -127,9 +127,31 @@ where
     G: Fn(usize, f64) -> bool,
     O: Observer,
 {
+    evaluate_agent(env, &mut Acting(policy), run, agent_rng, env_rng, is_goal, observer)
+}
+
+/// [`evaluate_observed`] for any agent that acts and learns nothing (one
+/// that keeps its own state between steps, as a belief-tracking agent does).
+pub fn evaluate_agent<E, A, RA, RE, G, O>(
+    env: &mut TimeLimit<E>,
+    agent: &mut A,
+    run: &Run,
+    agent_rng: &mut RA,
+    env_rng: &mut RE,
+    is_goal: G,
+    observer: &mut O,
+) -> Result<(EvalReport, crate::driver::RunSummary), RunError>
+where
+    E: Env,
+    A: Agent,
+    RA: Rng + ?Sized,
+    RE: Rng + ?Sized,
+    G: Fn(usize, f64) -> bool,
+    O: Observer,
+{
     let mut graded = Graded { stats: ReturnStats::default(), is_goal };
     let mut both = (carrot_core::Also(&mut graded), carrot_core::Also(observer));
-    let summary = run_episodes(env, &mut Acting(policy), run, agent_rng, env_rng, &mut both)?;
+    let summary = run_episodes(env, agent, run, agent_rng, env_rng, &mut both)?;
     Ok((graded.stats.report(), summary))
 }
 

@@ -38,6 +38,9 @@
 //! * [`bounds`]: QMDP and the fast informed bound (upper bounds), the blind
 //!   policies (a lower bound).
 //! * [`backup`]: the point-based backup of a set of α-vectors at a belief.
+//! * [`agent`]: the belief-tracking agent that acts by a set of α-vectors
+//!   in the one episode loop; [`policy_value`]: that policy's exact value
+//!   on the beliefs it reaches.
 //! * [`pbvi`]: point-based value iteration over beliefs reached from `b0`
 //!   (a lower bound), [`hsvi`]: heuristic search value iteration with a
 //!   sawtooth upper bound (both bounds, refined until their gap at `b0` is
@@ -48,22 +51,26 @@
 //! the gap, and why the run stopped ([`PomdpStop`]). Values are in the
 //! rewards as received (`V`), whatever the model's reward convention.
 
+pub mod agent;
 pub mod backup;
 pub mod bounds;
 pub mod exact;
 pub mod hsvi;
 pub mod pbvi;
+pub mod policy_value;
 
 use std::time::Instant;
 
 use carrot_core::{Mdp, Names};
 use thiserror::Error;
 
+pub use agent::BeliefAgent;
 pub use backup::{AlphaSet, Backup};
 pub use bounds::{blind_lower_bound, fast_informed_bound, qmdp, StateActionBound};
 pub use exact::{ExactSolution, IncrementalPruning};
 pub use hsvi::{Hsvi, HsviSolution};
 pub use pbvi::{Pbvi, PbviSolution};
+pub use policy_value::{alpha_policy_value, PolicyValue, DEFAULT_MAX_POLICY_ENTRIES};
 
 /// Largest `percepts x states` of a model the belief solvers accept: the
 /// successors of a belief are computed into one dense buffer of this many
@@ -112,6 +119,17 @@ pub enum PomdpError {
         states: usize,
         /// What is wrong.
         why: &'static str,
+    },
+    /// A policy of α-vectors holds none.
+    #[error("the set of α-vectors is empty: it is no policy")]
+    NoAlphas,
+    /// An α-vector's action is not one of the model's.
+    #[error("an α-vector has action {action}, and the model has actions 0..{actions}")]
+    AlphaAction {
+        /// The action.
+        action: usize,
+        /// Number of actions.
+        actions: usize,
     },
     /// A set of α-vectors does not fit the model.
     #[error("α-vectors of {found} entries do not fit a model of {states} states")]

@@ -30,9 +30,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     if args.episodes == 0 {
         return Err(carrot_lab::LabError::NoEvaluationEpisodes.into());
     }
-    let q = carrot_lab::grading::read_policy_table(Path::new(&qfile))?;
     let name = envarg::display_name(env_spec.as_deref(), "", &args.env_opts);
-    let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
     let opts = EvalOptions {
         episodes: args.episodes,
         seed: args.seeding.seed,
@@ -40,16 +38,73 @@ pub fn run(args: EvalArgs) -> Result<()> {
         observe: args.observe,
         time_limit: args.env_opts.time_limit,
     };
-    let ev = match loaded {
-        Loaded::Model(m) => evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?,
-        Loaded::Remote(mut r) => evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?,
+    if Path::new(&qfile).extension().is_some_and(|e| e.eq_ignore_ascii_case("alpha")) {
+        return eval_alphas(env_spec.as_deref(), name, &qfile, &opts, &args);
+    }
+    let q = carrot_lab::grading::read_policy_table(Path::new(&qfile))?;
+    let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
+    let (ev, percepts) = match loaded {
+        Loaded::Model(m) => {
+            let percepts = m.num_percepts().is_some();
+            (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, percepts)
+        }
+        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, false),
     };
-    report(&ev, &qfile, &args)
+    report(&ev, &qfile, &args, percepts && args.observe == ObserveKind::State)
 }
 
-fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs) -> Result<()> {
+/// An α-vector policy (`.alpha`) on a model with percepts: a belief-tracking agent.
+fn eval_alphas(env: Option<&str>, name: String, file: &str, opts: &EvalOptions, args: &EvalArgs) -> Result<()> {
+    let Some(env) = env else {
+        return Err(CliError::usage("an .alpha policy tracks its belief in a model: give the model, not --env-cmd"));
+    };
+    let m = envarg::load_model(env, &args.env_opts)?;
+    if m.num_percepts().is_none() {
+        return Err(CliError::usage(format!(
+            "{env}: an .alpha policy acts on beliefs, and the model has no percepts (it is fully observed)"
+        )));
+    }
+    let vectors = carrot_formats::alpha::read_alpha(Path::new(file), m.num_states(), m.num_actions())?;
+    let model = Model { mdp: m.into(), name };
+    let settings = carrot_lab::pomdp::BeliefSettings {
+        seconds: carrot_lab::pomdp::GRADE_SOLVE_SECONDS,
+        ..carrot_lab::pomdp::BeliefSettings::default()
+    };
+    let ev = carrot_lab::pomdp::evaluate_alphas(&model, &vectors, opts, &settings, &mut ())?;
     if args.json {
         return output::print(&format!("{}\n", serde_json::to_string_pretty(&ev.json()).unwrap_or_default()));
+    }
+    let whose = match ev.limit_source {
+        LimitSource::Flag => "--time-limit",
+        LimitSource::Environment => "the environment's time limit",
+        LimitSource::Recipe => "the recipe's time limit; the environment has none",
+    };
+    let steps = ev.limit.map_or("no step limit".to_string(), |n| format!("at most {n} steps ({whose})"));
+    let mut out = format!(
+        "Belief-tracking evaluation of {file} ({} α-vectors: after each percept the belief is updated, the action is \
+         the best vector's), {} episodes, {steps}\n{}",
+        ev.vectors,
+        ev.report.episodes,
+        eval_text(&ev.report, ev.has_goal)
+    );
+    out.push_str(&format!("  discounted 95% interval ± {:.4}\n", ev.discounted_ci95));
+    out.push_str(&ev.grade_text());
+    output::print(&out)
+}
+
+/// What an agent that saw the state is graded as, on a model with percepts.
+const SAW_THE_STATE: &str = "the table acted on the state, which an agent of this model senses only through its \
+     percepts: it is graded as a fully observed policy, against the fully observed optimum (an upper bound on \
+     what an agent sensing percepts can do; `carrot solve` plans over beliefs)";
+
+fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs, saw_state: bool) -> Result<()> {
+    if args.json {
+        let mut v = ev.json();
+        v["observed"] = serde_json::json!(if args.observe == ObserveKind::State { "state" } else { "percept" });
+        if saw_state {
+            v["note"] = serde_json::json!(SAW_THE_STATE);
+        }
+        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
     let whose = match ev.limit_source {
         LimitSource::Flag => "--time-limit",
@@ -65,6 +120,9 @@ fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs) -> Result<()> {
     if let Some(g) = &ev.grade {
         out.push_str(&grade_text(g));
     }
+    if saw_state {
+        out.push_str(&format!("  note: {SAW_THE_STATE}\n"));
+    }
     output::print(&out)
 }
 
@@ -73,10 +131,18 @@ Examples:
   carrot eval delivery-grid q.csv
   carrot eval personality q.csv --episodes 10000 --seed 7 --json
   carrot eval --env-cmd \"python3 my_env.py\" q.csv
+  carrot eval examples/tiger.POMDP tiger.alpha   (α-vectors of `carrot solve --alpha`)
 
 The JSON object has the keys mean_return (undiscounted, \"the reward given\"), std_return, ci95
 (half-width), mean_discounted_return, mean_length, goal_rate and episodes.
-The Q-table's state and action names must match the environment's.";
+The Q-table's state and action names must match the environment's. On a model with percepts, a
+table over states is graded as the fully observed policy it is (the output says the state was
+seen). A policy file ending in .alpha (pomdp-solve's α-vectors) is run by a belief-tracking agent:
+the belief is updated after each percept and the action is the best vector's; beside the
+rollouts (with discounted_ci95, the 95% half-width of the discounted return) come the policy's
+exact value at the start belief (policy_value_lower/upper: the beliefs it reaches, evaluated
+exactly when they are finitely many; see docs/pomdp.md) and a 10-second HSVI solve's bounds on
+the optimum (optimal_lower/upper) with regret_at_most.";
 
 /// `carrot eval`.
 #[derive(Debug, Args)]
