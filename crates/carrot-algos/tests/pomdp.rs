@@ -97,7 +97,7 @@ fn tiger_hsvi_brackets_the_exact_value_within_the_target() {
 fn tiger_pbvi_is_a_lower_bound_close_to_the_optimum() {
     let p = tiger();
     let v = exact_tiger().value;
-    let budget = Budget { deadline: None, max_iterations: Some(12) };
+    let budget = Budget { max_iterations: Some(12), ..Budget::default() };
     let s = Pbvi { max_beliefs: 64, budget, ..Pbvi::default() }.solve(&p);
     assert!(s.bounds.lower <= v + 1e-9, "{:?}", s.bounds);
     // twelve rounds over at most 64 beliefs come within 0.5 of the optimum (19.02 against 19.37)
@@ -110,7 +110,7 @@ fn pbvi_gives_the_same_bits_on_any_thread_count() {
     let p = tiger();
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        let budget = Budget { deadline: None, max_iterations: Some(6) };
+        let budget = Budget { max_iterations: Some(6), ..Budget::default() };
         pool.install(|| Pbvi { max_beliefs: 32, budget, ..Pbvi::default() }.solve(&p))
     };
     let (a, b) = (run(1), run(2));
@@ -149,8 +149,9 @@ fn backups_of_lower_bounds_stay_below_the_optimum() {
 #[test]
 fn iteration_budget_is_reported_as_the_reason() {
     let p = tiger();
-    let s = Hsvi { target_gap: 1e-9, budget: Budget { deadline: None, max_iterations: Some(3) }, tolerance: 1e-10 }
-        .solve(&p);
+    let s =
+        Hsvi { target_gap: 1e-9, budget: Budget { max_iterations: Some(3), ..Budget::default() }, tolerance: 1e-10 }
+            .solve(&p);
     assert_eq!(s.bounds.stop, PomdpStop::IterationBudget);
     assert_eq!(s.bounds.iterations, 3);
     assert!(s.bounds.lower <= s.bounds.upper);
@@ -208,4 +209,19 @@ fn tigers_hsvi_policy_is_its_five_classic_vectors() {
     let mut actions = s.lower.actions().to_vec();
     actions.sort();
     assert_eq!(actions, vec![0, 0, 0, 1, 2], "{:?}", s.lower);
+}
+
+#[test]
+fn a_raised_interrupt_stops_every_solver_at_once_with_bounds_that_hold() {
+    let p = tiger();
+    let flag = std::sync::atomic::AtomicBool::new(true);
+    let budget = Budget { interrupt: Some(&flag), ..Budget::default() };
+    let h = Hsvi { target_gap: 1e-9, budget, tolerance: 1e-10 }.solve(&p).bounds;
+    let b = Pbvi { target_gap: 1e-9, budget, ..Pbvi::default() }.solve(&p).bounds;
+    let e = IncrementalPruning { target_gap: 1e-9, budget, tolerance: 1e-10, initial: None }.solve(&p).unwrap().bounds;
+    for (name, r) in [("hsvi", h), ("pbvi", b), ("exact", e)] {
+        assert_eq!(r.stop, PomdpStop::Interrupted, "{name}");
+        assert_eq!(r.iterations, 0, "{name}");
+        assert!(r.lower <= TIGER_VALUE && TIGER_VALUE <= r.upper, "{name}: {r:?}");
+    }
 }

@@ -4,7 +4,8 @@
 //! interrupt kills the environment programs the command runs (their whole
 //! process groups), removes the files being written (`.carrot-partial-*`,
 //! see `carrot_formats::atomic`) and exits at once with code 130. Long runs
-//! ([`install`]: `learn`, `compare`, `sample`) instead ask the run to stop
+//! ([`install`]: `learn`, `compare`, `sample`, `solve` on a model with
+//! percepts) instead ask the run to stop
 //! within a second, whatever it is doing: the episode loop asks its
 //! observer between episodes and every 1,024 steps inside one, and a
 //! request waiting on a silent environment program gives up within 50 ms
@@ -55,6 +56,12 @@ pub fn install() {
 pub fn on_interrupt(stop: impl Fn() + Send + Sync + 'static) {
     let _ = ON_INTERRUPT.set(Box::new(stop));
     GRACEFUL.store(true, Ordering::SeqCst);
+}
+
+/// The flag an interrupt raises, for a run that asks it inside its loops
+/// (the belief solvers: `carrot_algos::pomdp::Budget::interrupt`).
+pub fn flag() -> &'static AtomicBool {
+    &REQUESTED
 }
 
 /// Whether an interrupt asked the run to stop.

@@ -93,3 +93,33 @@ fn a_second_interrupt_during_learning_exits_130_and_leaves_no_partial_file() {
     assert_eq!(partials(dir.path()), Vec::<String>::new());
     assert!(!out.exists() && !metrics.exists(), "an interrupted run writes neither file");
 }
+
+/// Every belief solver asks the interrupt at each step of its loops: the
+/// first Ctrl-C stops it with the bounds it holds (printed, exit 130), and
+/// the α-vectors it was asked for are not written.
+#[test]
+fn ctrl_c_stops_every_belief_solver_with_the_bounds_so_far() {
+    let hallway = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/pomdp/hallway.POMDP");
+    for method in ["hsvi", "pbvi", "exact"] {
+        let dir = tempfile::tempdir().unwrap();
+        let alpha = dir.path().join("h.alpha");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_carrot"))
+            .args(["solve", hallway, "--belief-method", method, "--gap", "1e-12"])
+            .args(["--time-budget", "1000", "--max-iterations", "1000000000", "--alpha", alpha.to_str().unwrap()])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run carrot");
+        // Long enough for the interrupt handler to be in place (set before the model is read).
+        std::thread::sleep(Duration::from_millis(1500));
+        assert!(child.try_wait().unwrap().is_none(), "{method}: carrot ended before the interrupt");
+        signal(&child, "INT");
+        assert_eq!(exit_code(&mut child), Some(130), "{method}");
+        let out = child.wait_with_output().unwrap();
+        let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(stdout.contains("value at the start belief: between"), "{method}: {stdout}{stderr}");
+        assert!(stderr.contains("interrupted after") && !stderr.contains("exiting now"), "{method}: {stderr}");
+        assert!(!alpha.exists(), "{method}: an interrupted solve writes no α-vectors");
+        assert_eq!(partials(dir.path()), Vec::<String>::new());
+    }
+}

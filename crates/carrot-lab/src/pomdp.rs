@@ -7,10 +7,12 @@
 //! the largest `b · α`).
 
 use std::fmt::Write as _;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use carrot_algos::pomdp::{
-    blind_lower_bound, fast_informed_bound, qmdp, AlphaSet, Budget, Hsvi, IncrementalPruning, Pbvi, Pomdp, PomdpStop,
+    blind_lower_bound_within, fast_informed_bound_within, qmdp_within, AlphaSet, Budget, Hsvi, IncrementalPruning,
+    Pbvi, Pomdp, PomdpStop,
 };
 use carrot_core::Mdp;
 use carrot_formats::alpha::AlphaVectors;
@@ -115,7 +117,11 @@ impl BeliefReport {
     pub fn unconverged(&self) -> bool {
         matches!(
             self.stop,
-            PomdpStop::TimeBudget | PomdpStop::IterationBudget | PomdpStop::NoProgress | PomdpStop::SizeLimit
+            PomdpStop::TimeBudget
+                | PomdpStop::IterationBudget
+                | PomdpStop::NoProgress
+                | PomdpStop::SizeLimit
+                | PomdpStop::Interrupted
         ) && self.gap() > self.target_gap
     }
     /// The α-vectors as a file holds them.
@@ -131,7 +137,8 @@ impl BeliefReport {
         let what = match self.method {
             BeliefMethod::Pbvi => "rounds",
             BeliefMethod::Exact => "epochs",
-            _ => "trials",
+            BeliefMethod::Fib | BeliefMethod::Qmdp => "sweeps",
+            BeliefMethod::Auto | BeliefMethod::Hsvi => "trials",
         };
         match self.stop {
             PomdpStop::Converged => {
@@ -155,6 +162,12 @@ impl BeliefReport {
                 self.gap()
             ),
             PomdpStop::Done => format!("one pass; gap {:.3e}", self.gap()),
+            PomdpStop::Interrupted => format!(
+                "interrupted after {} {what}, gap {:.3e} (target {:.1e}); the bounds so far hold",
+                self.iterations,
+                self.gap(),
+                self.target_gap
+            ),
             PomdpStop::SizeLimit => format!(
                 "stopped after {} {what}: the bounds reached their size cap (MAX_BOUND_ENTRIES); gap {:.3e}",
                 self.iterations,
@@ -257,10 +270,21 @@ fn short_list(names: &[String]) -> String {
 
 /// Solve `mdp`, a model with percepts, over beliefs.
 pub fn solve(mdp: &Mdp, settings: &BeliefSettings) -> Result<BeliefReport, LabError> {
+    solve_interruptible(mdp, settings, None)
+}
+
+/// [`solve`], stopped within a step of the solver once `interrupt` is
+/// raised (a Ctrl-C handler's flag): the report then has the bounds found
+/// so far and [`PomdpStop::Interrupted`].
+pub fn solve_interruptible(
+    mdp: &Mdp,
+    settings: &BeliefSettings,
+    interrupt: Option<&AtomicBool>,
+) -> Result<BeliefReport, LabError> {
     let started = Instant::now();
     let pomdp = Pomdp::new(mdp, settings.discount)?;
     let deadline = Duration::try_from_secs_f64(settings.seconds).ok().and_then(|d| started.checked_add(d));
-    let budget = Budget { deadline, max_iterations: settings.max_iterations };
+    let budget = Budget { deadline, max_iterations: settings.max_iterations, interrupt };
     let tol = settings.tolerance;
     let b0 = pomdp.start();
     let method = match settings.method {
@@ -284,9 +308,14 @@ pub fn solve(mdp: &Mdp, settings: &BeliefSettings) -> Result<BeliefReport, LabEr
             (s.bounds.lower, s.bounds.upper, s.bounds.stop, s.bounds.iterations, s.alphas, None, None)
         }
         BeliefMethod::Fib | BeliefMethod::Qmdp => {
-            let up = if method == BeliefMethod::Fib { fast_informed_bound(&pomdp, tol) } else { qmdp(&pomdp, tol) };
-            let blind = blind_lower_bound(&pomdp, tol);
-            (blind.value(b0).0, up.value(b0), PomdpStop::Done, up.sweeps, blind, None, None)
+            let up = if method == BeliefMethod::Fib {
+                fast_informed_bound_within(&pomdp, tol, &budget)
+            } else {
+                qmdp_within(&pomdp, tol, &budget)
+            };
+            let blind = blind_lower_bound_within(&pomdp, tol, &budget);
+            let stop = budget.now().unwrap_or(PomdpStop::Done);
+            (blind.value(b0).0, up.value(b0), stop, up.sweeps, blind, None, None)
         }
     };
     Ok(BeliefReport {
@@ -483,7 +512,7 @@ pub fn evaluate_alphas<O: carrot_core::Observer>(
         &set,
         carrot_algos::pomdp::DEFAULT_MAX_POLICY_ENTRIES,
         settings.tolerance,
-        &mut || false,
+        &mut || observer.should_stop(),
     )?;
     let optimum = solve(mdp, settings)?;
     Ok(AlphaEvaluation {

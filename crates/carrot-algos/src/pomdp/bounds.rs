@@ -22,7 +22,7 @@
 
 use rayon::prelude::*;
 
-use super::{AlphaSet, Belief, Pomdp};
+use super::{AlphaSet, Belief, Budget, Pomdp};
 
 /// Most sweeps any of the quick bounds makes.
 pub const MAX_SWEEPS: u64 = 100_000;
@@ -65,9 +65,10 @@ impl StateActionBound {
     }
 }
 
-/// Iterate `sweep` (new Q of one state from the old Q) to `tolerance`, then
-/// shift by `sign * γ r / (1 - γ)`.
-fn iterate<F>(pomdp: &Pomdp, tolerance: f64, sign: f64, sweep: F) -> StateActionBound
+/// Iterate `sweep` (new Q of one state from the old Q) to `tolerance`, or
+/// until `budget` says stop (a deadline, an interrupt: asked after each
+/// sweep but the first), then shift by `sign * γ r / (1 - γ)`.
+fn iterate<F>(pomdp: &Pomdp, tolerance: f64, sign: f64, budget: &Budget<'_>, sweep: F) -> StateActionBound
 where
     F: Fn(&[f64], usize, &mut [f64], &mut Vec<f64>) + Sync,
 {
@@ -82,7 +83,7 @@ where
         residual = q.iter().zip(&new).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         std::mem::swap(&mut q, &mut new);
         sweeps += 1;
-        if residual <= tolerance || g == 0.0 {
+        if residual <= tolerance || g == 0.0 || budget.now().is_some() {
             break;
         }
     }
@@ -95,8 +96,13 @@ where
 
 /// QMDP's `Q(s, a)`, an upper bound.
 pub fn qmdp(pomdp: &Pomdp, tolerance: f64) -> StateActionBound {
+    qmdp_within(pomdp, tolerance, &Budget::default())
+}
+
+/// [`qmdp`], its sweeps stopped early by `budget` (still an upper bound).
+pub fn qmdp_within(pomdp: &Pomdp, tolerance: f64, budget: &Budget<'_>) -> StateActionBound {
     let (na, g) = (pomdp.num_actions(), pomdp.discount());
-    iterate(pomdp, tolerance, 1.0, |q, s, row, _| {
+    iterate(pomdp, tolerance, 1.0, budget, |q, s, row, _| {
         for (a, out) in row.iter_mut().enumerate() {
             let mut v = 0.0;
             for (n, _, p) in pomdp.outcomes(s, a) {
@@ -109,8 +115,13 @@ pub fn qmdp(pomdp: &Pomdp, tolerance: f64) -> StateActionBound {
 
 /// The fast informed bound's `Q(s, a)`, an upper bound no larger than QMDP's.
 pub fn fast_informed_bound(pomdp: &Pomdp, tolerance: f64) -> StateActionBound {
+    fast_informed_bound_within(pomdp, tolerance, &Budget::default())
+}
+
+/// [`fast_informed_bound`], its sweeps stopped early by `budget` (still an upper bound).
+pub fn fast_informed_bound_within(pomdp: &Pomdp, tolerance: f64, budget: &Budget<'_>) -> StateActionBound {
     let (na, no, g) = (pomdp.num_actions(), pomdp.num_percepts(), pomdp.discount());
-    iterate(pomdp, tolerance, 1.0, |q, s, row, buf| {
+    iterate(pomdp, tolerance, 1.0, budget, |q, s, row, buf| {
         buf.resize(no * na, 0.0);
         for (a, out) in row.iter_mut().enumerate() {
             buf.fill(0.0);
@@ -134,8 +145,13 @@ pub fn fast_informed_bound(pomdp: &Pomdp, tolerance: f64) -> StateActionBound {
 
 /// The blind policies' values, one α-vector per action: a lower bound.
 pub fn blind_lower_bound(pomdp: &Pomdp, tolerance: f64) -> AlphaSet {
+    blind_lower_bound_within(pomdp, tolerance, &Budget::default())
+}
+
+/// [`blind_lower_bound`], its sweeps stopped early by `budget` (still a lower bound).
+pub fn blind_lower_bound_within(pomdp: &Pomdp, tolerance: f64, budget: &Budget<'_>) -> AlphaSet {
     let (ns, na, g) = (pomdp.num_states(), pomdp.num_actions(), pomdp.discount());
-    let b = iterate(pomdp, tolerance, -1.0, |q, s, row, _| {
+    let b = iterate(pomdp, tolerance, -1.0, budget, |q, s, row, _| {
         for (a, out) in row.iter_mut().enumerate() {
             let mut v = 0.0;
             for (n, _, p) in pomdp.outcomes(s, a) {

@@ -25,14 +25,12 @@
 //! `sup_b (V_n - V_{n-1})(b) <= max_{α ∈ V_n} min_{β ∈ V_{n-1}} max_s (α - β)(s)`
 //! (and the other way round). The value at `b0` is reported with that bound
 //! on both sides; the run stops when the bracket is narrower than the
-//! target, or at its budget (the deadline is checked between linear
+//! target, or at its budget (the deadline and the interrupt are checked between linear
 //! programs, and the last finished epoch is reported).
-
-use std::time::Instant;
 
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 
-use super::bounds::{blind_lower_bound, fast_informed_bound};
+use super::bounds::{blind_lower_bound, blind_lower_bound_within, fast_informed_bound_within};
 use super::{AlphaSet, Bounds, Budget, Pomdp, PomdpError, PomdpStop};
 
 /// A candidate is dropped when no belief makes it better than the kept
@@ -41,11 +39,11 @@ pub const LP_EPSILON: f64 = 1e-9;
 
 /// Incremental pruning's settings.
 #[derive(Debug, Clone)]
-pub struct IncrementalPruning {
+pub struct IncrementalPruning<'a> {
     /// Stop when `2 γ/(1-γ) ||V_n - V_{n-1}||` (the width of the bracket) is at most this.
     pub target_gap: f64,
-    /// Epochs at most, and the deadline.
-    pub budget: Budget,
+    /// Epochs at most, the deadline and the interrupt (asked between linear programs).
+    pub budget: Budget<'a>,
     /// Tolerance of the initial bounds' sweeps.
     pub tolerance: f64,
     /// The α-set to start from (the blind policies' when `None`); any set
@@ -68,8 +66,8 @@ pub struct ExactSolution {
     pub bounds: Bounds,
 }
 
-/// The deadline passed inside an epoch.
-struct OutOfTime;
+/// The deadline passed or the interrupt was raised inside an epoch: why.
+struct OutOfTime(PomdpStop);
 
 enum Failure {
     Time(OutOfTime),
@@ -82,25 +80,25 @@ impl From<OutOfTime> for Failure {
     }
 }
 
-impl IncrementalPruning {
+impl IncrementalPruning<'_> {
     /// Run incremental pruning from [`IncrementalPruning::initial`].
     pub fn solve(&self, pomdp: &Pomdp) -> Result<ExactSolution, PomdpError> {
         let g = pomdp.discount();
         let b0 = pomdp.start();
-        let fib = fast_informed_bound(pomdp, self.tolerance).value(b0);
-        let blind_set = blind_lower_bound(pomdp, self.tolerance);
+        let fib = fast_informed_bound_within(pomdp, self.tolerance, &self.budget).value(b0);
+        let blind_set = blind_lower_bound_within(pomdp, self.tolerance, &self.budget);
         let blind = blind_set.value(b0).0;
         let mut v = self.initial.clone().unwrap_or(blind_set);
-        let deadline = self.budget.deadline;
+        let deadline = &self.budget;
         v = match prune(v, deadline) {
             Ok(v) => v,
             Err(Failure::Lp(e)) => return Err(PomdpError::Lp(e)),
-            Err(Failure::Time(_)) => {
+            Err(Failure::Time(OutOfTime(stop))) => {
                 return Ok(ExactSolution {
                     value: blind,
                     error_bound: f64::INFINITY,
                     alphas: self.initial.clone().unwrap_or_else(|| blind_lower_bound(pomdp, self.tolerance)),
-                    bounds: Bounds { lower: blind, upper: fib, stop: PomdpStop::TimeBudget, iterations: 0 },
+                    bounds: Bounds { lower: blind, upper: fib, stop, iterations: 0 },
                 })
             }
         };
@@ -116,7 +114,7 @@ impl IncrementalPruning {
             let next = match epoch(pomdp, &v, deadline) {
                 Ok(n) => n,
                 Err(Failure::Lp(e)) => return Err(PomdpError::Lp(e)),
-                Err(Failure::Time(_)) => break PomdpStop::TimeBudget,
+                Err(Failure::Time(OutOfTime(stop))) => break stop,
             };
             let r = distance(&next, &v);
             error_bound = if g == 0.0 { 0.0 } else { g * r / (1.0 - g) };
@@ -149,7 +147,7 @@ pub fn distance(v: &AlphaSet, w: &AlphaSet) -> f64 {
 }
 
 /// One exact backup of `v`.
-fn epoch(pomdp: &Pomdp, v: &AlphaSet, deadline: Option<Instant>) -> Result<AlphaSet, Failure> {
+fn epoch(pomdp: &Pomdp, v: &AlphaSet, deadline: &Budget<'_>) -> Result<AlphaSet, Failure> {
     let (ns, na, no, g) = (pomdp.num_states(), pomdp.num_actions(), pomdp.num_percepts(), pomdp.discount());
     let mut all = AlphaSet::new(ns);
     let mut proj = vec![0.0; no * ns];
@@ -212,7 +210,7 @@ fn lex_greater(x: &[f64], y: &[f64]) -> bool {
 }
 
 /// Lark's filter: the vectors of `w` that are the best at some belief.
-fn prune(mut w: AlphaSet, deadline: Option<Instant>) -> Result<AlphaSet, Failure> {
+fn prune(mut w: AlphaSet, budget: &Budget<'_>) -> Result<AlphaSet, Failure> {
     w.prune_dominated();
     if w.len() <= 1 {
         return Ok(w);
@@ -222,8 +220,8 @@ fn prune(mut w: AlphaSet, deadline: Option<Instant>) -> Result<AlphaSet, Failure
     let mut remaining: Vec<usize> = (0..w.len()).collect();
     let mut belief = vec![0.0; ns];
     while let Some(&cand) = remaining.first() {
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            return Err(OutOfTime.into());
+        if let Some(why) = budget.now() {
+            return Err(OutOfTime(why).into());
         }
         if kept.is_empty() {
             belief.fill(0.0);

@@ -31,7 +31,7 @@
 //! subset of lower-bound vectors is a lower bound, so this loses no proof.
 //! The search is sequential: the same bits whatever the thread count.
 
-use super::bounds::{blind_lower_bound, fast_informed_bound, StateActionBound};
+use super::bounds::{blind_lower_bound_within, fast_informed_bound_within, StateActionBound};
 use super::{AlphaSet, Backup, Belief, Bounds, Budget, Pomdp, PomdpStop, Successors};
 
 /// Most numbers the two bounds may hold together (α-vector entries and
@@ -41,11 +41,11 @@ pub const MAX_BOUND_ENTRIES: usize = 1 << 27;
 
 /// HSVI's settings.
 #[derive(Debug, Clone, Copy)]
-pub struct Hsvi {
+pub struct Hsvi<'a> {
     /// Stop when `U(b0) - L(b0)` is at most this (absolute).
     pub target_gap: f64,
-    /// Trials at most, and the deadline.
-    pub budget: Budget,
+    /// Trials at most, the deadline and the interrupt (asked at every step of a trial).
+    pub budget: Budget<'a>,
     /// Tolerance of the initial bounds' sweeps.
     pub tolerance: f64,
 }
@@ -176,14 +176,14 @@ impl Search<'_> {
     }
 }
 
-impl Hsvi {
+impl Hsvi<'_> {
     /// Run HSVI from the model's start belief.
     pub fn solve(&self, pomdp: &Pomdp) -> HsviSolution {
-        let fib = fast_informed_bound(pomdp, self.tolerance);
+        let fib = fast_informed_bound_within(pomdp, self.tolerance, &self.budget);
         let corners = fib.corners();
         let mut s = Search {
             pomdp,
-            lower: blind_lower_bound(pomdp, self.tolerance),
+            lower: blind_lower_bound_within(pomdp, self.tolerance, &self.budget),
             upper: Upper { fib, corners, points: Vec::new(), dense: vec![0.0; pomdp.num_states()] },
             succ: Successors::new(pomdp),
             backup: Backup::new(pomdp),
@@ -218,7 +218,14 @@ impl Hsvi {
             // The walk down.
             let mut depth = 0;
             let mut b = b0.clone();
+            let mut cut = None;
             loop {
+                // A deadline or an interrupt inside a trial: drop the walk, keep the bounds.
+                if let Some(why) = self.budget.now() {
+                    cut = Some(why);
+                    path.clear();
+                    break;
+                }
                 let thresh = eps * g.powi(-(depth as i32));
                 if depth >= max_depth || s.upper.value(&b) - s.lower(&b) <= thresh {
                     break;
@@ -248,7 +255,15 @@ impl Hsvi {
             }
             // The backups on the way back.
             while let Some(b) = path.pop() {
+                if let Some(why) = self.budget.now() {
+                    cut = Some(why);
+                    path.clear();
+                    break;
+                }
                 s.update(&b);
+            }
+            if let Some(why) = cut {
+                break why;
             }
             if s.lower.len() >= 2 * pruned_at {
                 prune(&mut s.lower, &b0, &s.upper.points);

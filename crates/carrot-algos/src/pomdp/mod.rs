@@ -59,6 +59,7 @@ pub mod hsvi;
 pub mod pbvi;
 pub mod policy_value;
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use carrot_core::{Mdp, Names};
@@ -66,7 +67,10 @@ use thiserror::Error;
 
 pub use agent::BeliefAgent;
 pub use backup::{AlphaSet, Backup};
-pub use bounds::{blind_lower_bound, fast_informed_bound, qmdp, StateActionBound};
+pub use bounds::{
+    blind_lower_bound, blind_lower_bound_within, fast_informed_bound, fast_informed_bound_within, qmdp, qmdp_within,
+    StateActionBound,
+};
 pub use exact::{ExactSolution, IncrementalPruning};
 pub use hsvi::{Hsvi, HsviSolution};
 pub use pbvi::{Pbvi, PbviSolution};
@@ -156,6 +160,8 @@ pub enum PomdpStop {
     NoProgress,
     /// The bounds reached their size cap (HSVI's `MAX_BOUND_ENTRIES`).
     SizeLimit,
+    /// The caller's interrupt flag was raised (Ctrl-C).
+    Interrupted,
 }
 
 impl PomdpStop {
@@ -168,6 +174,7 @@ impl PomdpStop {
             PomdpStop::Done => "done",
             PomdpStop::NoProgress => "no-progress",
             PomdpStop::SizeLimit => "size-limit",
+            PomdpStop::Interrupted => "interrupted",
         }
     }
 }
@@ -192,20 +199,37 @@ impl Bounds {
     }
 }
 
-/// A budget: at most `max_iterations` iterations, and no work started after `deadline`.
+/// A budget: at most `max_iterations` iterations, no work started after
+/// `deadline`, and none once `interrupt` is raised.
+///
+/// The solvers ask [`Budget::spent`] between iterations and [`Budget::now`]
+/// inside them (at each step of an HSVI trial, between PBVI's sweeps,
+/// between the linear programs of incremental pruning), so a deadline or
+/// an interrupt stops them within a step, with the bounds they hold (every
+/// bound holds at every step).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Budget {
+pub struct Budget<'a> {
     /// The instant after which no new iteration starts.
     pub deadline: Option<Instant>,
     /// Iterations (trials, rounds, epochs) at most.
     pub max_iterations: Option<u64>,
+    /// Raised by the caller (a Ctrl-C handler) to stop the run.
+    pub interrupt: Option<&'a AtomicBool>,
 }
 
-impl Budget {
+impl Budget<'_> {
     /// Why to stop before iteration `done + 1`, if the budget is spent.
     pub fn spent(&self, done: u64) -> Option<PomdpStop> {
         if self.max_iterations.is_some_and(|m| done >= m) {
             return Some(PomdpStop::IterationBudget);
+        }
+        self.now()
+    }
+    /// Why to stop now, inside an iteration: the interrupt or the deadline.
+    #[inline]
+    pub fn now(&self) -> Option<PomdpStop> {
+        if self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            return Some(PomdpStop::Interrupted);
         }
         if self.deadline.is_some_and(|d| Instant::now() >= d) {
             return Some(PomdpStop::TimeBudget);

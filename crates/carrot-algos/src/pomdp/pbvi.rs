@@ -15,16 +15,16 @@
 
 use rayon::prelude::*;
 
-use super::bounds::{blind_lower_bound, fast_informed_bound};
+use super::bounds::{blind_lower_bound_within, fast_informed_bound_within};
 use super::{AlphaSet, Backup, Belief, Bounds, Budget, Pomdp, PomdpStop, Successors};
 
 /// PBVI's settings.
 #[derive(Debug, Clone, Copy)]
-pub struct Pbvi {
+pub struct Pbvi<'a> {
     /// Stop when the fast informed bound minus the lower bound at `b0` is at most this.
     pub target_gap: f64,
     /// Rounds at most, and the deadline.
-    pub budget: Budget,
+    pub budget: Budget<'a>,
     /// Tolerance of the initial bounds' sweeps.
     pub tolerance: f64,
     /// Backup sweeps per round.
@@ -33,8 +33,8 @@ pub struct Pbvi {
     pub max_beliefs: usize,
 }
 
-impl Default for Pbvi {
-    fn default() -> Pbvi {
+impl Default for Pbvi<'_> {
+    fn default() -> Self {
         Pbvi { target_gap: 1e-3, budget: Budget::default(), tolerance: 1e-9, sweeps: 10, max_beliefs: 2000 }
     }
 }
@@ -50,12 +50,12 @@ pub struct PbviSolution {
     pub bounds: Bounds,
 }
 
-impl Pbvi {
+impl Pbvi<'_> {
     /// Run PBVI from the model's start belief.
     pub fn solve(&self, pomdp: &Pomdp) -> PbviSolution {
         let ns = pomdp.num_states();
-        let upper = fast_informed_bound(pomdp, self.tolerance).value(pomdp.start());
-        let mut gamma = blind_lower_bound(pomdp, self.tolerance);
+        let upper = fast_informed_bound_within(pomdp, self.tolerance, &self.budget).value(pomdp.start());
+        let mut gamma = blind_lower_bound_within(pomdp, self.tolerance, &self.budget);
         let mut beliefs = vec![pomdp.start().clone()];
         let mut succ = Successors::new(pomdp);
         let mut rounds = 0;
@@ -74,7 +74,13 @@ impl Pbvi {
             }
             last = lower;
             rounds += 1;
+            let mut cut = None;
             for _ in 0..self.sweeps.max(1) {
+                // Between sweeps: every sweep's set is a lower bound.
+                if let Some(why) = self.budget.now() {
+                    cut = Some(why);
+                    break;
+                }
                 let backed: Vec<(usize, Option<Vec<f64>>, usize)> = beliefs
                     .par_iter()
                     .map_init(
@@ -103,6 +109,9 @@ impl Pbvi {
                     }
                 }
                 gamma = next;
+            }
+            if let Some(why) = cut {
+                break why;
             }
             // Grow the belief set.
             let n = beliefs.len();

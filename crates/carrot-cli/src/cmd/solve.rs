@@ -621,8 +621,11 @@ fn solve_beliefs(args: &SolveArgs, m: &Mdp) -> Result<()> {
         discount: args.discount,
         tolerance: args.tolerance,
     };
-    let r = carrot_lab::pomdp::solve(m, &settings)?;
-    if let Some(p) = &args.alpha {
+    // The first Ctrl-C stops the solver within a step, with the bounds it holds.
+    crate::interrupt::install();
+    let r = carrot_lab::pomdp::solve_interruptible(m, &settings, Some(crate::interrupt::flag()))?;
+    let interrupted = r.stop == carrot_algos::pomdp::PomdpStop::Interrupted;
+    if let (Some(p), false) = (&args.alpha, interrupted) {
         crate::error::written(carrot_formats::alpha::write_alpha(p, &r.alpha_vectors()))?;
     }
     if args.json {
@@ -632,10 +635,14 @@ fn solve_beliefs(args: &SolveArgs, m: &Mdp) -> Result<()> {
         output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()))?;
     } else {
         let mut text = r.text(&args.env, args.precision);
-        if let Some(p) = &args.alpha {
+        if let (Some(p), false) = (&args.alpha, interrupted) {
             let _ = writeln!(text, "wrote α-vectors to {}", p.display());
         }
         output::print(&text)?;
+    }
+    if interrupted {
+        let kept = args.alpha.as_ref().map_or(String::new(), |p| format!("; {} was not written", p.display()));
+        return Err(CliError::interrupted(format!("{}: {}{kept}", args.env, r.stop_text())));
     }
     if r.unconverged() && !args.allow_unconverged {
         return Err(CliError::unconverged(format!(
