@@ -38,6 +38,9 @@
 //! * [`bounds`]: QMDP and the fast informed bound (upper bounds), the blind
 //!   policies (a lower bound).
 //! * [`backup`]: the point-based backup of a set of α-vectors at a belief.
+//! * [`agent`]: the belief-tracking agent that acts by a set of α-vectors
+//!   in the one episode loop; [`policy_value`]: that policy's exact value
+//!   on the beliefs it reaches.
 //! * [`pbvi`]: point-based value iteration over beliefs reached from `b0`
 //!   (a lower bound), [`hsvi`]: heuristic search value iteration with a
 //!   sawtooth upper bound (both bounds, refined until their gap at `b0` is
@@ -48,22 +51,30 @@
 //! the gap, and why the run stopped ([`PomdpStop`]). Values are in the
 //! rewards as received (`V`), whatever the model's reward convention.
 
+pub mod agent;
 pub mod backup;
 pub mod bounds;
 pub mod exact;
 pub mod hsvi;
 pub mod pbvi;
+pub mod policy_value;
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use carrot_core::{Mdp, Names};
 use thiserror::Error;
 
+pub use agent::BeliefAgent;
 pub use backup::{AlphaSet, Backup};
-pub use bounds::{blind_lower_bound, fast_informed_bound, qmdp, StateActionBound};
+pub use bounds::{
+    blind_lower_bound, blind_lower_bound_within, fast_informed_bound, fast_informed_bound_within, qmdp, qmdp_within,
+    StateActionBound,
+};
 pub use exact::{ExactSolution, IncrementalPruning};
 pub use hsvi::{Hsvi, HsviSolution};
 pub use pbvi::{Pbvi, PbviSolution};
+pub use policy_value::{alpha_policy_value, PolicyValue, DEFAULT_MAX_POLICY_ENTRIES};
 
 /// Largest `percepts x states` of a model the belief solvers accept: the
 /// successors of a belief are computed into one dense buffer of this many
@@ -113,6 +124,17 @@ pub enum PomdpError {
         /// What is wrong.
         why: &'static str,
     },
+    /// A policy of α-vectors holds none.
+    #[error("the set of α-vectors is empty: it is no policy")]
+    NoAlphas,
+    /// An α-vector's action is not one of the model's.
+    #[error("an α-vector has action {action}, and the model has actions 0..{actions}")]
+    AlphaAction {
+        /// The action.
+        action: usize,
+        /// Number of actions.
+        actions: usize,
+    },
     /// A set of α-vectors does not fit the model.
     #[error("α-vectors of {found} entries do not fit a model of {states} states")]
     AlphaShape {
@@ -138,6 +160,8 @@ pub enum PomdpStop {
     NoProgress,
     /// The bounds reached their size cap (HSVI's `MAX_BOUND_ENTRIES`).
     SizeLimit,
+    /// The caller's interrupt flag was raised (Ctrl-C).
+    Interrupted,
 }
 
 impl PomdpStop {
@@ -150,6 +174,7 @@ impl PomdpStop {
             PomdpStop::Done => "done",
             PomdpStop::NoProgress => "no-progress",
             PomdpStop::SizeLimit => "size-limit",
+            PomdpStop::Interrupted => "interrupted",
         }
     }
 }
@@ -174,20 +199,37 @@ impl Bounds {
     }
 }
 
-/// A budget: at most `max_iterations` iterations, and no work started after `deadline`.
+/// A budget: at most `max_iterations` iterations, no work started after
+/// `deadline`, and none once `interrupt` is raised.
+///
+/// The solvers ask [`Budget::spent`] between iterations and [`Budget::now`]
+/// inside them (at each step of an HSVI trial, between PBVI's sweeps,
+/// between the linear programs of incremental pruning), so a deadline or
+/// an interrupt stops them within a step, with the bounds they hold (every
+/// bound holds at every step).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Budget {
+pub struct Budget<'a> {
     /// The instant after which no new iteration starts.
     pub deadline: Option<Instant>,
     /// Iterations (trials, rounds, epochs) at most.
     pub max_iterations: Option<u64>,
+    /// Raised by the caller (a Ctrl-C handler) to stop the run.
+    pub interrupt: Option<&'a AtomicBool>,
 }
 
-impl Budget {
+impl Budget<'_> {
     /// Why to stop before iteration `done + 1`, if the budget is spent.
     pub fn spent(&self, done: u64) -> Option<PomdpStop> {
         if self.max_iterations.is_some_and(|m| done >= m) {
             return Some(PomdpStop::IterationBudget);
+        }
+        self.now()
+    }
+    /// Why to stop now, inside an iteration: the interrupt or the deadline.
+    #[inline]
+    pub fn now(&self) -> Option<PomdpStop> {
+        if self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            return Some(PomdpStop::Interrupted);
         }
         if self.deadline.is_some_and(|d| Instant::now() >= d) {
             return Some(PomdpStop::TimeBudget);
