@@ -92,7 +92,7 @@ impl RelativeValueIteration {
         let mut gain = f64::NAN;
         while iterations < self.max_iterations {
             iterations += 1;
-            sweep_jacobi(&h, &mut w, |s| (1.0 - tau) * h[s] + tau * raw.backup(s, 1.0, &h).0);
+            sweep_jacobi(&h, &mut w, Some(&raw), |s| (1.0 - tau) * h[s] + tau * raw.backup(s, 1.0, &h).0);
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for (a, b) in w.iter().zip(&h) {
                 lo = lo.min(a - b);
@@ -270,7 +270,7 @@ fn evaluate_average(
     let mut h = warm.to_vec();
     let mut w = vec![0.0; n];
     for _ in 0..RelativeValueIteration::default().max_iterations {
-        sweep_jacobi(&h, &mut w, |s| {
+        sweep_jacobi(&h, &mut w, None, |s| {
             (1.0 - tau) * h[s] + tau * (reward(s) + raw.expected_next(s * na + policy[s], &h).unwrap_or(0.0))
         });
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);

@@ -406,7 +406,7 @@ impl IterativeEvaluation {
 /// One Jacobi sweep of `T_π`, parallel over chunks; returns the residual.
 pub(crate) fn policy_sweep_jacobi(mdp: &Mdp, gamma: f64, policy: &PolicyRef<'_>, v: &[f64], out: &mut [f64]) -> f64 {
     let raw = Raw::new(mdp);
-    sweep_jacobi(v, out, |s| raw.policy_backup(s, gamma, v, policy))
+    sweep_jacobi(v, out, None, |s| raw.policy_backup(s, gamma, v, policy))
 }
 
 /// One in-place sweep of `T_π`; returns the residual.

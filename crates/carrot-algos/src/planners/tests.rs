@@ -336,6 +336,27 @@ fn jacobi_sweeps_and_the_extracted_q_and_policy_are_bit_identical_across_thread_
 }
 
 #[test]
+fn the_prefetching_jacobi_sweep_gives_the_bits_of_one_backup_per_state() {
+    // several chunks of states, a last chunk cut short, terminal states and terminating outcomes
+    for m in [random(3 * CHUNK + 123, 4, 6, 3).unwrap(), bellman_exercise(), delivery_grid(0.9)] {
+        let raw = Raw::new(&m);
+        let gamma = m.discount();
+        let mut v: Vec<f64> =
+            (0..m.num_states()).map(|s| if m.is_terminal(s) { 0.0 } else { (s % 7) as f64 - 2.5 }).collect();
+        let mut out = vec![0.0; v.len()];
+        for _ in 0..3 {
+            let residual = value_iteration::jacobi_sweep(&m, gamma, &v, &mut out);
+            let plain: Vec<f64> = (0..v.len()).map(|s| raw.backup(s, gamma, &v).0).collect();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&out), bits(&plain));
+            let r = plain.iter().zip(&v).fold(0.0f64, |r, (a, b)| r.max((a - b).abs()));
+            assert_eq!(residual.to_bits(), r.to_bits());
+            std::mem::swap(&mut v, &mut out);
+        }
+    }
+}
+
+#[test]
 fn large_exact_evaluation_uses_the_iterative_solver() {
     let m = random(3000, 3, 4, 5).unwrap();
     let pol = TabularPolicy((0..3000).map(|s| s % 3).collect());

@@ -262,7 +262,7 @@ pub(crate) fn finish(mdp: &Mdp, gamma: f64, values: Vec<f64>, iterations: u64, r
 /// `v` and `out` must both have one entry per state.
 pub fn jacobi_sweep(mdp: &Mdp, gamma: f64, v: &[f64], out: &mut [f64]) -> f64 {
     let raw = Raw::new(mdp);
-    sweep_jacobi(v, out, |s| raw.backup(s, gamma, v).0)
+    sweep_jacobi(v, out, Some(&raw), |s| raw.backup(s, gamma, v).0)
 }
 
 /// One Gauss-Seidel sweep in place, in state order. Returns the residual
