@@ -311,3 +311,41 @@ fn a_seed_generates_the_city_and_the_same_seed_the_same_city() {
     assert_eq!(medium.city().patrols.len(), 2);
     assert_eq!(medium.city().addresses.len(), 2);
 }
+
+/// The model as the builder makes it from the outcomes given one by one
+/// (what `Drone::model` did before it handed the builder columns).
+fn model_staged_one_by_one(d: &Drone) -> Mdp {
+    let (ns, na) = (d.num_states(), drone::ACTIONS.len());
+    let mut b = carrot_core::MdpBuilder::new(ns, na);
+    let mut out = Outcomes::default();
+    for s in 0..ns {
+        if d.is_terminal(s) {
+            b.terminal(s);
+            continue;
+        }
+        for a in 0..na {
+            d.outcomes(s, a, &mut out);
+            for o in out.as_slice() {
+                let spec = carrot_core::OutcomeSpec::new(o.next, o.prob, o.reward);
+                b.outcome(s, a, spec.terminates(o.terminates).text(o.event.text()));
+            }
+        }
+    }
+    b.name(drone::NAME)
+        .action_names(drone::ACTIONS.iter().map(|a| a.to_string()).collect())
+        .start(d.start())
+        .discount(d.config().discount)
+        .max_steps(d.config().max_steps);
+    if ns <= 100_000 {
+        b.state_names((0..ns).map(|s| d.state_name(s)).collect());
+    }
+    b.build().unwrap()
+}
+
+#[test]
+fn the_model_built_from_columns_is_the_model_staged_outcome_by_outcome() {
+    for options in ["preset=small", BUSY, "preset=small,weather=calm"] {
+        let d = drone_of(options);
+        assert_eq!(d.model().unwrap(), model_staged_one_by_one(&d), "{options}");
+    }
+}

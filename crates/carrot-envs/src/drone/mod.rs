@@ -89,7 +89,7 @@ pub mod city;
 pub mod continuous;
 pub mod sim;
 
-use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, MAX_STATES};
+use carrot_core::{Mdp, MdpBuilder, OutcomeColumns, MAX_STATES};
 
 pub use crate::error::DroneError;
 pub use city::City;
@@ -347,6 +347,10 @@ pub enum Event {
     /// The drone hit something and the battery ran out.
     CollisionExhausted,
 }
+
+/// Every [`Event`], in the order of their numbers (`EVENTS[e as usize] == e`).
+const EVENTS: [Event; 5] =
+    [Event::None, Event::Delivered, Event::Collision, Event::Exhausted, Event::CollisionExhausted];
 
 impl Event {
     /// The output text of an outcome ("" for nothing special).
@@ -799,24 +803,7 @@ impl Drone {
         }
         let (ns, na) = (self.num_states, ACTIONS.len());
         let mut b = MdpBuilder::new(ns, na);
-        b.reserve_outcomes(transitions as usize);
-        let mut out = Outcomes::default();
-        for s in 0..ns {
-            if self.is_terminal(s) {
-                b.terminal(s);
-                continue;
-            }
-            for a in 0..na {
-                self.outcomes(s, a, &mut out);
-                for o in out.as_slice() {
-                    b.outcome(
-                        s,
-                        a,
-                        OutcomeSpec::new(o.next, o.prob, o.reward).terminates(o.terminates).text(o.event.text()),
-                    );
-                }
-            }
-        }
+        let columns = self.columns(transitions as usize, &mut b);
         b.name(NAME)
             .action_names(ACTIONS.iter().map(|a| a.to_string()).collect())
             .start(self.start())
@@ -825,7 +812,57 @@ impl Drone {
         if ns <= 100_000 {
             b.state_names((0..ns).map(|s| self.state_name(s)).collect());
         }
-        b.build().map_err(DroneError::Model)
+        b.build_from_columns(columns).map_err(DroneError::Model)
+    }
+
+    /// The model's outcomes as columns in pair order, each column allocated
+    /// once at the `transitions` counted before (no staging of one record
+    /// per outcome, no doubling growth: building the model peaks near the
+    /// model's own size), and the terminal states marked on `b`.
+    fn columns(&self, transitions: usize, b: &mut MdpBuilder) -> OutcomeColumns {
+        let (ns, na) = (self.num_states, ACTIONS.len());
+        let mut c = OutcomeColumns {
+            offsets: Vec::with_capacity(ns * na + 1),
+            next: Vec::with_capacity(transitions),
+            prob: Vec::with_capacity(transitions),
+            reward: Some(Vec::with_capacity(transitions)),
+            percept: None,
+            text: Some(Vec::with_capacity(transitions)),
+            texts: EVENTS.iter().map(|e| e.text().to_string()).collect(),
+            terminates: Some(Vec::with_capacity(transitions)),
+        };
+        let (reward, text, terminates) =
+            (c.reward.get_or_insert_default(), c.text.get_or_insert_default(), c.terminates.get_or_insert_default());
+        let mut out = Outcomes::default();
+        c.offsets.push(0);
+        for s in 0..ns {
+            let terminal = self.is_terminal(s);
+            if terminal {
+                b.terminal(s);
+            }
+            for a in 0..na {
+                if !terminal {
+                    self.outcomes(s, a, &mut out);
+                    for o in out.as_slice() {
+                        c.next.push(o.next as u32);
+                        c.prob.push(o.prob);
+                        reward.push(o.reward);
+                        text.push(o.event as u32);
+                        terminates.push(o.terminates);
+                    }
+                }
+                c.offsets.push(c.next.len() as u64);
+            }
+        }
+        // As the builder stages them: no text column when no outcome has a text, no
+        // terminating column when none terminates.
+        if text.iter().all(|&t| t == 0) {
+            c.text = None;
+        }
+        if !terminates.contains(&true) {
+            c.terminates = None;
+        }
+        c
     }
 
     /// The generative simulator of this environment.
