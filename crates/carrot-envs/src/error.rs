@@ -75,6 +75,16 @@ pub enum EnvsError {
         #[source]
         error: DroneError,
     },
+    /// The spec names a simulator only: there is no explicit model to
+    /// plan in or to grade against ([`crate::registry::make_env`] returns
+    /// the simulator).
+    #[error("{env} has no explicit model: {why}")]
+    NoModel {
+        /// The environment as named.
+        env: String,
+        /// Why, and how to get a model where one can be built.
+        why: crate::simulator::NoModel,
+    },
     /// The options were fine but the model they describe is not.
     #[error("{env}: {error}")]
     Model {

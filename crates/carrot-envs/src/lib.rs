@@ -53,8 +53,9 @@ pub mod personality;
 pub mod random_walk;
 pub mod registry;
 pub mod robot_nav;
+pub mod simulator;
 
-pub use registry::{builtins, make, Builtin, EnvInfo, EnvsError, Options};
+pub use registry::{builtins, make, make_env, Builtin, EnvInfo, EnvsError, Made, Options, Sim};
 
 #[cfg(test)]
 pub(crate) mod testutil {

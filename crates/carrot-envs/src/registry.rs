@@ -31,8 +31,10 @@ use std::sync::OnceLock;
 
 use crate::gym;
 
+use crate::drone::DroneError;
 pub use crate::error::EnvsError;
 pub use crate::options::{split_spec, Options};
+pub use crate::simulator::{Forms, Made, NoModel, Sim, SimEnv};
 use crate::{delivery, grid4x4, personality, random_walk, robot_nav};
 
 /// One line of `carrot envs`.
@@ -44,6 +46,8 @@ pub struct EnvInfo {
     pub summary: &'static str,
     /// The accepted options with their defaults (empty when none).
     pub options: &'static str,
+    /// Whether it builds an explicit model, a simulator, or either.
+    pub forms: Forms,
 }
 
 /// A registry entry: what to list, which keys to accept, how to build.
@@ -53,8 +57,17 @@ pub struct Builtin {
     pub info: EnvInfo,
     /// The option keys accepted; any other key is an error.
     pub keys: &'static [&'static str],
-    /// Build the model from checked options.
-    pub build: fn(&Options) -> Result<Mdp, EnvsError>,
+    /// Build it from checked options.
+    pub build: Build,
+}
+
+/// How a [`Builtin`] is built.
+#[derive(Debug, Clone, Copy)]
+pub enum Build {
+    /// Always an explicit model.
+    Model(fn(&Options) -> Result<Mdp, EnvsError>),
+    /// A model or a simulator, as the options decide ([`Made`]).
+    Made(fn(&Options) -> Result<Made, EnvsError>),
 }
 
 const GRID_KEYS: &[&str] = &["slip", "discount"];
@@ -66,9 +79,10 @@ static BUILTINS: &[Builtin] = &[
             name: delivery::NAME,
             summary: "the refresher's 3x3 delivery gridworld: -1 a move, hazard s5 (-10, back to s1), goal s9 (+10)",
             options: "slip=P (0), discount=G (0.9)",
+            forms: Forms::Model,
         },
         keys: GRID_KEYS,
-        build: build_delivery,
+        build: Build::Model(build_delivery),
     },
     Builtin {
         info: EnvInfo {
@@ -76,45 +90,50 @@ static BUILTINS: &[Builtin] = &[
             summary:
                 "4x4 gridworld of the slide's 16 x 4 Q-table: -1 a move, hazards s6 s11 (-10, back to s1), goal s16",
             options: "slip=P (0), discount=G (0.9)",
+            forms: Forms::Model,
         },
         keys: GRID_KEYS,
-        build: build_grid4x4,
+        build: Build::Model(build_grid4x4),
     },
     Builtin {
         info: EnvInfo {
             name: robot_nav::NAME,
             summary: "robot navigation on Russell & Norvig's 4x3 world: +1 at (4,3), -1 at (4,2), wall (2,2)",
             options: "slip=P (0.2), discount=G (1), step_reward=R (-0.04)",
+            forms: Forms::Model,
         },
         keys: &["slip", "discount", "step_reward"],
-        build: build_robot_nav,
+        build: Build::Model(build_robot_nav),
     },
     Builtin {
         info: EnvInfo {
             name: personality::NAME,
             summary: "Agent_with_Personality: moods happy/sad/mad/bored, sensed as smile/cry/glare/snore",
             options: "discount=G (0.9)",
+            forms: Forms::Model,
         },
         keys: &["discount"],
-        build: build_personality,
+        build: Build::Model(build_personality),
     },
     Builtin {
         info: EnvInfo {
             name: "random",
             summary: "a seeded random sparse MDP (carrot generate random): no terminals, start 0, discount 0.95",
             options: "states=N (100), actions=A (4), successors=K (6), seed=S (0), discount=G (0.95)",
+            forms: Forms::Model,
         },
         keys: &["states", "actions", "successors", "seed", "discount"],
-        build: build_random,
+        build: Build::Model(build_random),
     },
     Builtin {
         info: EnvInfo {
             name: "forest",
             summary: "pymdptoolbox's forest management: actions wait/cut, fire resets the age, discount 0.9",
             options: "states=S (3), r1=R (4), r2=R (2), p=P (0.1), discount=G (0.9)",
+            forms: Forms::Model,
         },
         keys: &["states", "r1", "r2", "p", "discount"],
-        build: build_forest,
+        build: Build::Model(build_forest),
     },
     Builtin {
         info: EnvInfo {
@@ -124,18 +143,30 @@ static BUILTINS: &[Builtin] = &[
                       battery=B, weather=markov|calm|windy|rain, gust=P (0.2), drones=N, crash=end|bounce (end), \
                       reward_delivery=R (100), reward_step=R (-1), reward_collision=R (-10), reward_battery=R (-0.1), \
                       discount=G (0.99), max_steps=N, max_transitions=N (25000000)",
+            forms: Forms::ModelOrSimulator,
         },
         keys: crate::drone::OPTION_KEYS,
-        build: build_drone,
+        build: Build::Made(build_drone),
+    },
+    Builtin {
+        info: EnvInfo {
+            name: crate::drone::continuous::NAME,
+            summary: "the drone with real-valued position, speed, battery and wind (features for tile-q, tile-sarsa)",
+            options: "the drone's options (preset=small|medium|large, seed=S, map=ROWS/ROWS, weather=..., ...)",
+            forms: Forms::Simulator,
+        },
+        keys: crate::drone::OPTION_KEYS,
+        build: Build::Made(build_drone_continuous),
     },
     Builtin {
         info: EnvInfo {
             name: random_walk::NAME,
             summary: "Sutton & Barto's random walk (Example 6.2; Figure 7.2: states=19,left=-1): +1 at the right end",
             options: "states=N (5), left=R (0), right=R (1)",
+            forms: Forms::Model,
         },
         keys: &["states", "left", "right"],
-        build: build_random_walk,
+        build: Build::Model(build_random_walk),
     },
     // ---- plug-in point: more environments go here, one `Builtin` each ----
     // The generators (crate::generate: random MDPs, forest management) add
@@ -187,8 +218,31 @@ fn build_random_walk(o: &Options) -> Result<Mdp, EnvsError> {
     w.build().map_err(|e| EnvsError::model(o.env(), e))
 }
 
-fn build_drone(o: &Options) -> Result<Mdp, EnvsError> {
-    crate::drone::from_options(o)?.model().map_err(|error| EnvsError::Drone { env: o.env().to_string(), error })
+/// The drone: its explicit model when the transitions fit
+/// `max_transitions`, else its simulator. The cheap lower bound
+/// ([`crate::drone::Drone::transitions_at_least`]) decides first, so a city
+/// far over the cap (`preset=large`) is never enumerated.
+fn build_drone(o: &Options) -> Result<Made, EnvsError> {
+    let drone = crate::drone::from_options(o)?;
+    let cap = drone.config().max_transitions;
+    let at_least = drone.transitions_at_least();
+    let over = |transitions: u64, exact: bool| NoModel::OverCap { transitions, exact, cap };
+    let why = if at_least > cap {
+        over(at_least, false)
+    } else {
+        match drone.model() {
+            Ok(m) => return Ok(Made::Model(Box::new(m))),
+            Err(DroneError::TooManyTransitions { transitions, .. }) => over(transitions, true),
+            Err(error) => return Err(EnvsError::Drone { env: o.env().to_string(), error }),
+        }
+    };
+    Ok(Made::Simulator(Sim::new(o.spec(), why, SimEnv::Drone(Box::new(drone.simulator())))))
+}
+
+fn build_drone_continuous(o: &Options) -> Result<Made, EnvsError> {
+    let drone = crate::drone::from_options(o)?;
+    let env = SimEnv::ContinuousDrone(Box::new(crate::drone::ContinuousDrone::new(drone)));
+    Ok(Made::Simulator(Sim::new(o.spec(), NoModel::Continuous, env)))
 }
 
 /// The registry table itself, for callers that want the keys or the builders.
@@ -210,12 +264,17 @@ fn gym_infos() -> &'static [EnvInfo] {
     });
     let keys_of = |name: &str| keys.iter().find(|(n, _)| *n == name).map_or("", |(_, k)| k.as_str());
     INFOS.get_or_init(|| {
-        let names =
-            gym::env_names().iter().map(|n| EnvInfo { name: n.name, summary: n.summary, options: keys_of(n.name) });
+        let names = gym::env_names().iter().map(|n| EnvInfo {
+            name: n.name,
+            summary: n.summary,
+            options: keys_of(n.name),
+            forms: Forms::Model,
+        });
         let ids = gym::gym_ids().iter().map(|g| EnvInfo {
             name: g.id,
             summary: g.summary,
             options: keys_of(split_spec(g.carrot).0),
+            forms: Forms::Model,
         });
         names.chain(ids).collect()
     })
@@ -227,10 +286,57 @@ pub fn builtins() -> Vec<EnvInfo> {
     BUILTINS.iter().map(|b| b.info).chain(gym_infos().iter().copied()).collect()
 }
 
-/// Build the environment a spec names: `name` or `name:key=value,...`.
+/// Build the environment a spec names, as an explicit model or, where
+/// there is none, a simulator: `name` or `name:key=value,...`.
+///
+/// * `Ok(Made::Model(mdp))`: an explicit model; its name is the spec.
+/// * `Ok(Made::Simulator(sim))`: a simulator, where the model is over its
+///   cap (`drone:preset=medium`; the model wins whenever it fits, so
+///   `drone:preset=medium,max_transitions=40000000` is a model) or does not
+///   exist (`drone-continuous`); [`Sim::why`] says which.
+/// * `Err(EnvsError::UnknownEnv { .. })`: the name is not a built-in (the
+///   error names the closest one); a caller that also takes file paths
+///   tries the spec as a path.
+/// * `Err(_)`: a built-in with options that do not fit.
+///
+/// ```
+/// use carrot_envs::registry::{make_env, Made};
+///
+/// assert!(matches!(make_env("drone").unwrap(), Made::Model(_)));
+/// let Made::Simulator(sim) = make_env("drone:preset=large").unwrap() else { panic!() };
+/// assert_eq!(sim.spec().states, Some(39_813_120));
+/// ```
+pub fn make_env(spec: &str) -> Result<Made, EnvsError> {
+    let (name, options) = split_spec(spec);
+    if let Some(b) = BUILTINS.iter().find(|b| b.info.name == name) {
+        let options = Options::parse(name, options)?;
+        options.check_keys(b.keys)?;
+        let made = match b.build {
+            Build::Model(build) => Made::Model(Box::new(build(&options)?)),
+            Build::Made(build) => build(&options)?,
+        };
+        return Ok(match made {
+            Made::Model(mut mdp) => {
+                mdp.set_name(options.spec());
+                Made::Model(mdp)
+            }
+            sim => sim,
+        });
+    }
+    // ---- plug-in point: environments that parse their own options ----
+    if let Some(result) = gym::make(spec) {
+        return result.map(|m| Made::Model(Box::new(m)));
+    }
+    Err(unknown(name))
+}
+
+/// Build the explicit model a spec names: `name` or `name:key=value,...`.
 ///
 /// * `Ok(mdp)`: a built-in, built with the options given; its name is the
 ///   spec (`delivery-grid`, `robot-nav:slip=0`).
+/// * `Err(EnvsError::NoModel { .. })`: the spec names a simulator only
+///   ([`make_env`] returns it); the error says why and how to get a model
+///   where one can be built (`max_transitions=N`).
 /// * `Err(EnvsError::UnknownEnv { .. })`: the name is not a built-in (the
 ///   error names the closest one); a caller that also takes file paths
 ///   tries the spec as a path.
@@ -245,21 +351,13 @@ pub fn builtins() -> Vec<EnvInfo> {
 /// assert!(matches!(e, EnvsError::UnknownEnv { hint: Some("FrozenLake-v1"), .. }));
 /// assert_eq!(e.to_string(), "unknown environment `FrozenLake-v2` (did you mean `FrozenLake-v1`?)");
 /// assert!(carrot_envs::make("delivery-grid:slipp=0.1").is_err());
+/// assert!(matches!(carrot_envs::make("drone:preset=large"), Err(EnvsError::NoModel { .. })));
 /// ```
 pub fn make(spec: &str) -> Result<Mdp, EnvsError> {
-    let (name, options) = split_spec(spec);
-    if let Some(b) = BUILTINS.iter().find(|b| b.info.name == name) {
-        let options = Options::parse(name, options)?;
-        options.check_keys(b.keys)?;
-        let mut mdp = (b.build)(&options)?;
-        mdp.set_name(options.spec());
-        return Ok(mdp);
+    match make_env(spec)? {
+        Made::Model(mdp) => Ok(*mdp),
+        Made::Simulator(sim) => Err(EnvsError::NoModel { env: sim.name().to_string(), why: sim.why().clone() }),
     }
-    // ---- plug-in point: environments that parse their own options ----
-    if let Some(result) = gym::make(spec) {
-        return result;
-    }
-    Err(unknown(name))
 }
 
 /// The error for a name that is no built-in, with the closest one.
@@ -318,9 +416,15 @@ mod tests {
         unique.sort_unstable();
         unique.dedup();
         assert_eq!(unique.len(), names.len(), "a name is listed twice");
-        for name in names {
-            let m = make(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!(m.name(), name);
+        for info in builtins() {
+            let name = info.name;
+            match make_env(name).unwrap_or_else(|e| panic!("{name}: {e}")) {
+                Made::Model(m) => assert_eq!(m.name(), name),
+                Made::Simulator(s) => {
+                    assert_eq!(info.forms, Forms::Simulator, "{name}");
+                    assert_eq!(s.name(), name);
+                }
+            }
         }
         let m = make("robot-nav:slip=0, step_reward=-0.1").unwrap();
         assert_eq!(m.name(), "robot-nav:slip=0,step_reward=-0.1");
@@ -459,7 +563,7 @@ mod tests {
     /// (state, action) pair sum to 1.
     #[test]
     fn every_builtin_is_valid_and_rows_sum_to_one() {
-        for info in builtins() {
+        for info in builtins().into_iter().filter(|i| i.forms != Forms::Simulator) {
             let m = make(info.name).unwrap();
             m.validate().unwrap();
             assert!(!info.summary.is_empty());

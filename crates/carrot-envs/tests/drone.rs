@@ -4,7 +4,8 @@
 use std::collections::HashMap;
 
 use carrot_core::{seeded, Env, Mdp, MdpEnv};
-use carrot_envs::drone::{self, action, Drone, DroneError, DroneState, Event, Outcomes};
+use carrot_envs::drone::{self, action, Drone, DroneState, Event, Outcomes};
+use carrot_envs::registry::{make_env, Made, NoModel, SimEnv};
 use carrot_envs::{make, EnvsError, Options};
 use rand::Rng;
 
@@ -269,16 +270,59 @@ fn other_drones_on_their_loops_are_obstacles_at_their_phase() {
 }
 
 #[test]
-fn a_model_over_the_cap_is_a_typed_error_that_points_to_the_simulator() {
-    let e = make("drone:max_transitions=1000").unwrap_err();
+fn a_model_over_the_cap_is_a_simulator_and_make_says_how_to_get_the_model() {
+    // over the lower bound (99,288), under the count: the count decides
+    let e = make("drone:max_transitions=500000").unwrap_err();
     match &e {
-        EnvsError::Drone { env, error: DroneError::TooManyTransitions { transitions, cap: 1000 } } => {
-            assert_eq!(env, "drone");
-            assert!(*transitions > 100_000, "{transitions}");
+        EnvsError::NoModel { env, why: NoModel::OverCap { transitions, exact: true, cap: 500_000 } } => {
+            assert_eq!(env, "drone:max_transitions=500000");
+            assert_eq!(*transitions, 945_984);
         }
         other => panic!("{other:?}"),
     }
-    assert!(e.to_string().contains("Drone::simulator"), "{e}");
+    // under the lower bound: no count
+    let e = make("drone:max_transitions=1000").unwrap_err();
+    assert!(matches!(e, EnvsError::NoModel { why: NoModel::OverCap { transitions: 99_288, exact: false, .. }, .. }));
+    assert!(e.to_string().contains("max_transitions=N raises it"), "{e}");
+    match make_env("drone:max_transitions=1000").unwrap() {
+        Made::Simulator(sim) => {
+            assert_eq!(sim.spec().states, Some(23_328));
+            assert!(matches!(sim.env, SimEnv::Drone(_)));
+        }
+        Made::Model(_) => panic!("a model over its cap"),
+    }
+    // when both exist, the model wins
+    assert!(matches!(make_env("drone:max_transitions=945984").unwrap(), Made::Model(_)));
+}
+
+#[test]
+fn the_large_city_is_a_simulator_decided_from_the_lower_bound_without_enumerating_it() {
+    let started = std::time::Instant::now();
+    let Made::Simulator(sim) = make_env("drone:preset=large").unwrap() else { panic!("large is a model") };
+    match sim.why() {
+        NoModel::OverCap { transitions, exact: false, cap } => {
+            assert!(*transitions > *cap, "{transitions} <= {cap}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(sim.spec().states, Some(39_813_120));
+    // the bound is a bound: on the small city, the live states times the
+    // actions are at most the transitions, which are at most 18 times as many
+    let d = carrot_envs::drone::from_spec("drone").unwrap().unwrap();
+    let live = (0..d.num_states()).filter(|&s| !d.is_terminal(s)).count() as u64;
+    assert_eq!(d.count_live_states(), live);
+    assert!(d.transitions_at_least() <= d.count_transitions());
+    assert!(started.elapsed().as_secs() < 60);
+}
+
+#[test]
+fn the_continuous_drone_is_a_simulator_only() {
+    let Made::Simulator(sim) = make_env("drone-continuous:weather=calm").unwrap() else { panic!() };
+    assert_eq!(sim.why(), &NoModel::Continuous);
+    assert!(matches!(sim.env, SimEnv::ContinuousDrone(_)));
+    let e = make("drone-continuous").unwrap_err();
+    assert!(e.to_string().starts_with("drone-continuous has no explicit model: its state is real-valued"), "{e}");
+    assert!(make_env("drone-continuous:presett=small").unwrap_err().to_string().contains("did you mean `preset`"));
 }
 
 #[test]

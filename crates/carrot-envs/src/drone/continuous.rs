@@ -55,6 +55,9 @@ use rand::Rng;
 
 use super::{action, Crash, Drone, DroneConfig, DroneState, Event, WeatherMode, ACTIONS};
 
+/// The registry name of the continuous variant.
+pub const NAME: &str = "drone-continuous";
+
 /// The change of speed of one `forward` or `backward`, in cells per step.
 pub const ACCEL: f64 = 0.5;
 /// The longest piece of a move checked for collisions, in cells.

@@ -789,6 +789,35 @@ impl Drone {
         n
     }
 
+    /// The number of non-terminal states, counted from the city in
+    /// `O(W H Z D)` without enumerating the states (see
+    /// [`Drone::is_terminal`]).
+    pub fn count_live_states(&self) -> u64 {
+        let [_, _, _, hd, v, b, wn, p, d] = self.radix.map(|n| n as u64);
+        let c = self.city();
+        let mut live = 0u64;
+        for y in 0..c.height {
+            for x in 0..c.width {
+                // landed (z = 0): speed 0 only, and not at the destination
+                if !c.blocked(x, y, 0) {
+                    let here = c.addresses.iter().filter(|&&a| a == (x, y)).count() as u64;
+                    live += hd * (b - 1) * wn * p * (d - here);
+                }
+                // airborne: every heading and speed
+                live += (1..c.levels).filter(|&l| !c.blocked(x, y, l)).count() as u64 * hd * v * (b - 1) * wn * p * d;
+            }
+        }
+        live
+    }
+
+    /// A lower bound on the transitions of the explicit model, computed in
+    /// `O(W H Z D)`: every action of a non-terminal state has at least one
+    /// outcome. When it is over [`DroneConfig::max_transitions`], no model
+    /// is built and none needs counting.
+    pub fn transitions_at_least(&self) -> u64 {
+        self.count_live_states().saturating_mul(ACTIONS.len() as u64)
+    }
+
     /// The explicit model, when it has at most
     /// [`DroneConfig::max_transitions`] transitions. States are named (see
     /// [`Drone::state_name`]) up to 100,000 states, numbered beyond.
