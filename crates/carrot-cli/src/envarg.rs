@@ -4,6 +4,8 @@
 use std::time::Duration;
 
 use carrot_core::Mdp;
+use carrot_envs::registry::NoModel;
+use carrot_lab::model::Resolved;
 use carrot_remote::{Limits, RemoteEnv};
 
 use crate::error::{CliError, Result};
@@ -15,6 +17,9 @@ pub enum Loaded {
     Model(Box<Mdp>),
     /// A program or server speaking the protocol.
     Remote(Box<RemoteEnv>),
+    /// A built-in simulator, where the registry has no model
+    /// (`drone:preset=large`, `drone-continuous`).
+    Simulator(Box<carrot_envs::Sim>),
 }
 
 /// Load an explicit model: a built-in name or a file.
@@ -67,7 +72,27 @@ pub fn load(spec: Option<&str>, default: Option<&str>, opts: &EnvOpts) -> Result
         return Ok(Loaded::Remote(Box::new(env)));
     }
     let spec = spec.or(default).ok_or_else(|| CliError::usage("no environment given: name one, or use --env-cmd"))?;
-    Ok(Loaded::Model(Box::new(load_model(spec, opts)?)))
+    match carrot_lab::model::resolve_env(spec, &model_options(opts))? {
+        Resolved::Model(m) => {
+            // Just resolved, so held only here: unwrapped without a copy.
+            Ok(Loaded::Model(Box::new(std::sync::Arc::try_unwrap(m.mdp).unwrap_or_else(|m| (*m).clone()))))
+        }
+        Resolved::Simulator(sim) => {
+            if !opts.terminal.is_empty() {
+                return Err(CliError::usage(format!("--terminal needs an explicit model; {} is a simulator", sim.name())));
+            }
+            say_simulator(&sim);
+            Ok(Loaded::Simulator(sim))
+        }
+    }
+}
+
+/// The one line on stderr that says a spec past its model's cap runs on its
+/// simulator (a simulator-only built-in, `drone-continuous`, says nothing).
+pub fn say_simulator(sim: &carrot_envs::Sim) {
+    if let NoModel::OverCap { .. } = sim.why() {
+        crate::output::eprint_line(&format!("carrot: {}: running the simulator; {}", sim.name(), sim.why()));
+    }
 }
 
 /// A display name for the environment.

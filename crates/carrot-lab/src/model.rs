@@ -50,6 +50,35 @@ pub struct ModelOptions {
 /// assert!(carrot_lab::model::resolve("no-such-env", &Default::default()).is_err());
 /// ```
 pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
+    match resolve_env(spec, opts)? {
+        Resolved::Model(m) => Ok(m),
+        Resolved::Simulator(sim) => {
+            Err(carrot_envs::EnvsError::NoModel { env: sim.name().to_string(), why: sim.why().clone() }.into())
+        }
+    }
+}
+
+/// What [`resolve_env`] finds: an explicit model, or a simulator where the
+/// registry has no model ([`carrot_envs::registry::make_env`]).
+#[derive(Debug)]
+pub enum Resolved {
+    /// An explicit model.
+    Model(Model),
+    /// A simulator (`drone:preset=large`, `drone-continuous`).
+    Simulator(Box<carrot_envs::Sim>),
+}
+
+/// Resolve `spec` as [`resolve`] does, and where the registry builds a
+/// simulator rather than a model, return the simulator. (`time_limit` is
+/// the run's business there: the simulator keeps its own, which a run's
+/// `--time-limit` overrides.)
+///
+/// ```
+/// use carrot_lab::model::{resolve_env, Resolved};
+/// let r = resolve_env("drone:preset=large", &Default::default()).unwrap();
+/// assert!(matches!(r, Resolved::Simulator(_)));
+/// ```
+pub fn resolve_env(spec: &str, opts: &ModelOptions) -> Result<Resolved, LabError> {
     let read = carrot_formats::ReadOptions { terminal: opts.terminal.clone(), ..Default::default() };
     let path = match &opts.base_dir {
         Some(dir) => dir.join(spec),
@@ -62,8 +91,9 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
         };
         carrot_formats::load_model_pair_with(&path, &rewards, &read)?
     } else {
-        match carrot_envs::registry::make(spec) {
-            Ok(m) => m,
+        match carrot_envs::registry::make_env(spec) {
+            Ok(carrot_envs::Made::Model(m)) => *m,
+            Ok(carrot_envs::Made::Simulator(sim)) => return Ok(Resolved::Simulator(Box::new(sim))),
             Err(carrot_envs::EnvsError::UnknownEnv { .. }) => load_file(spec, &path, opts.base_dir.as_deref(), &read)?,
             Err(e) => return Err(e.into()),
         }
@@ -71,7 +101,7 @@ pub fn resolve(spec: &str, opts: &ModelOptions) -> Result<Model, LabError> {
     if let Some(limit) = opts.time_limit {
         mdp.set_max_steps(if limit == 0 { None } else { Some(limit) });
     }
-    Ok(Model { mdp: mdp.into(), name: spec.to_string() })
+    Ok(Resolved::Model(Model { mdp: mdp.into(), name: spec.to_string() }))
 }
 
 fn load_file(

@@ -43,6 +43,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let ev = match loaded {
         Loaded::Model(m) => evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?,
         Loaded::Remote(mut r) => evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?,
+        Loaded::Simulator(mut s) => {
+            carrot_envs::with_sim!(s, env => evaluate_in(env, None, &name, &q, &qfile, &opts))?
+        }
     };
     report(&ev, &qfile, &args)
 }

@@ -182,6 +182,7 @@ pub fn run(args: SampleArgs) -> Result<()> {
     match loaded {
         Loaded::Model(m) => run_in(MdpEnv::new(&m), Some(&m), &name, &behaviour, &args),
         Loaded::Remote(mut r) => run_in(r.as_mut(), None, &name, &behaviour, &args),
+        Loaded::Simulator(mut s) => carrot_envs::with_sim!(s, env => run_in(env, None, &name, &behaviour, &args)),
     }
 }
 

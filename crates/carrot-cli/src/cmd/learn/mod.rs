@@ -76,13 +76,27 @@ pub fn run(args: LearnArgs) -> Result<()> {
             if seeds.is_some() {
                 return Err(CliError::usage("--seeds needs an explicit model (a built-in or a file)"));
             }
-            let plan = Plan::new(&opts, &name, None, &r.spec().clone())?;
-            let mut progress = progress_for(&args, plan.run.budget.episodes());
-            let result = run_seed(r.as_mut(), None, &plan, &outputs(&args, None), args.seeding.seed, &mut progress);
-            progress.finish();
-            report_one(&args, &plan, None, result?)
+            run_sampled(&args, &opts, &name, r.as_mut())
+        }
+        Loaded::Simulator(mut s) => {
+            if seeds.is_some() {
+                return Err(CliError::usage(format!(
+                    "--seeds needs an explicit model (a built-in or a file); {} is a simulator",
+                    s.name()
+                )));
+            }
+            carrot_envs::with_sim!(s, env => run_sampled(&args, &opts, &name, env))
         }
     }
+}
+
+/// One seed on an environment with no explicit model: a program or a simulator.
+fn run_sampled<E: Env>(args: &LearnArgs, opts: &carrot_lab::LearnOptions, name: &str, env: E) -> Result<()> {
+    let plan = Plan::new(opts, name, None, &env.spec().clone())?;
+    let mut progress = progress_for(args, plan.run.budget.episodes());
+    let result = run_seed(env, None, &plan, &outputs(args, None), args.seeding.seed, &mut progress);
+    progress.finish();
+    report_one(args, &plan, None, result?)
 }
 
 /// Where a run writes: the flags' files, or seed `seed`'s copies of them in a multi-seed run.

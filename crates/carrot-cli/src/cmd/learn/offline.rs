@@ -76,6 +76,9 @@ pub fn run(args: &LearnArgs) -> Result<()> {
             learn_from(&log, Some(&mut env), Some(&m), args, log_path, Some(&name))
         }
         Loaded::Remote(mut r) => learn_from(&log, Some(r.as_mut()), None, args, log_path, Some(&name)),
+        Loaded::Simulator(mut s) => {
+            carrot_envs::with_sim!(s, env => learn_from(&log, Some(env), None, args, log_path, Some(&name)))
+        }
     }
 }
 
