@@ -79,7 +79,10 @@ pub fn load(spec: Option<&str>, default: Option<&str>, opts: &EnvOpts) -> Result
         }
         Resolved::Simulator(sim) => {
             if !opts.terminal.is_empty() {
-                return Err(CliError::usage(format!("--terminal needs an explicit model; {} is a simulator", sim.name())));
+                return Err(CliError::usage(format!(
+                    "--terminal needs an explicit model; {} is a simulator",
+                    sim.name()
+                )));
             }
             say_simulator(&sim);
             Ok(Loaded::Simulator(sim))

@@ -249,6 +249,10 @@ impl CliError {
                 | LabError::ModelNotFound { .. }
                 | LabError::Env(carrot_envs::EnvsError::UnknownEnv { .. }),
             ) => Some("`carrot envs` lists the built-in environments"),
+            CliError::Lab(LabError::Env(carrot_envs::EnvsError::NoModel { .. })) => Some(
+                "solve, evaluate-policy, grade, export and the exact grade need an explicit model; \
+                 learn, eval, play, sample, serve and compare run on the simulator",
+            ),
             _ => None,
         }
     }

@@ -23,6 +23,7 @@
 
 #![warn(missing_docs)]
 
+pub mod delivery;
 pub mod error;
 pub mod experiment;
 pub mod grading;

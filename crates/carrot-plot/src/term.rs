@@ -230,13 +230,24 @@ pub fn agent_map(
 /// the lists are written as numbers.
 pub fn step_line(state_names: &[String], action_names: &[String], e: &carrot_core::Experience<'_>) -> String {
     let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
+    step_line_named(|s| name(state_names, s), action_names, e)
+}
+
+/// [`step_line`] with the states named by `state_name` (an environment
+/// that names its states without a list of them, such as a simulator).
+pub fn step_line_named(
+    state_name: impl Fn(usize) -> String,
+    action_names: &[String],
+    e: &carrot_core::Experience<'_>,
+) -> String {
+    let name = |names: &[String], i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
     let mut line = format!(
         "episode {} step {}: {} --{}--> {}  reward {}",
         e.episode,
         e.t,
-        name(state_names, e.state),
+        state_name(e.state),
         name(action_names, e.action),
-        name(state_names, e.next_state),
+        state_name(e.next_state),
         e.reward
     );
     if !e.text.is_empty() {

@@ -9,6 +9,7 @@ use crate::flags::{choice, EnvOpts, ObserveKind, Seeding};
 
 use std::path::Path;
 
+use carrot_lab::delivery::{evaluate_drone, DeliveryGrade};
 use carrot_lab::grading::{eval_text, evaluate_in, evaluate_with, grade_text, EvalOptions, Evaluation};
 use carrot_lab::recipes::LimitSource;
 use carrot_lab::Model;
@@ -40,19 +41,25 @@ pub fn run(args: EvalArgs) -> Result<()> {
         observe: args.observe,
         time_limit: args.env_opts.time_limit,
     };
-    let ev = match loaded {
-        Loaded::Model(m) => evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?,
-        Loaded::Remote(mut r) => evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?,
+    let (ev, delivery) = match loaded {
+        Loaded::Model(m) => (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, None),
+        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, None),
         Loaded::Simulator(mut s) => {
-            carrot_envs::with_sim!(s, env => evaluate_in(env, None, &name, &q, &qfile, &opts))?
+            let drone = s.drone().clone();
+            let (ev, grade) = carrot_envs::with_sim!(s, env => evaluate_drone(env, &drone, &name, &q, &qfile, &opts))?;
+            (ev, Some(grade))
         }
     };
-    report(&ev, &qfile, &args)
+    report(&ev, delivery.as_ref(), &qfile, &args)
 }
 
-fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs) -> Result<()> {
+fn report(ev: &Evaluation, delivery: Option<&DeliveryGrade>, qfile: &str, args: &EvalArgs) -> Result<()> {
     if args.json {
-        return output::print(&format!("{}\n", serde_json::to_string_pretty(&ev.json()).unwrap_or_default()));
+        let mut v = ev.json();
+        if let Some(d) = delivery {
+            v["delivery"] = d.json();
+        }
+        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
     let whose = match ev.limit_source {
         LimitSource::Flag => "--time-limit",
@@ -68,6 +75,9 @@ fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs) -> Result<()> {
     if let Some(g) = &ev.grade {
         out.push_str(&grade_text(g));
     }
+    if let Some(d) = delivery {
+        out.push_str(&d.text());
+    }
     output::print(&out)
 }
 
@@ -78,7 +88,10 @@ Examples:
   carrot eval --env-cmd \"python3 my_env.py\" q.csv
 
 The JSON object has the keys mean_return (undiscounted, \"the reward given\"), std_return, ci95
-(half-width), mean_discounted_return, mean_length, goal_rate and episodes.
+(half-width), mean_discounted_return, mean_length, goal_rate and episodes. On a drone simulator
+(no model to grade against) it also reports, under `delivery`, the delivery, crash and battery-exhausted
+rates and the battery used of the greedy policy and of the stated baseline over the same episodes: the
+shortest route at the highest level that reaches the address, flown by a fixed rule (docs/drone.md).
 The Q-table's state and action names must match the environment's.";
 
 /// `carrot eval`.

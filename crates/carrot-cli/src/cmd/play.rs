@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use carrot_algos::driver::{run_episodes, Acting, Budget, Run};
-use carrot_core::{Event, Experience, Mdp, MdpEnv, Observer};
+use carrot_core::{Env, EnvSpec, Event, Experience, MdpEnv, Observer, TimeLimit};
 use carrot_envs::drone::Drone;
 use carrot_plot::drone::{city_text, AltitudeProfile, CityMap, RouteMap, RoutePoint, MAX_ROUTE_POINTS};
 use carrot_plot::figure::MAX_GRID_CELLS;
@@ -15,7 +15,7 @@ use carrot_plot::term::{self, ColorChoice, Paint};
 use carrot_plot::{render, ImageFormat, PlotLimits};
 use clap::Args;
 
-use crate::envarg;
+use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
 use crate::flags::{ModelOpts, RngKind};
 
@@ -106,7 +106,9 @@ impl Flight {
 
 /// Shows each step: a redrawn frame in a terminal, a trace line otherwise.
 struct Player<'a, W: Write> {
-    mdp: &'a Mdp,
+    spec: &'a EnvSpec,
+    /// The model's grid, when it has one: its layout and terminal states.
+    grid: Option<(&'a carrot_core::GridLayout, &'a [bool])>,
     flight: Option<Flight>,
     out: W,
     animate: bool,
@@ -127,7 +129,12 @@ impl<W: Write> Player<'_, W> {
 
 impl<W: Write> Observer for Player<'_, W> {
     fn step(&mut self, e: &Experience<'_>) {
-        let line = term::step_line(self.mdp.state_names(), self.mdp.action_names(), e);
+        let line = match &self.flight {
+            Some(f) if self.spec.state_names.is_empty() => {
+                term::step_line_named(|s| f.drone.state_name(s), &self.spec.action_names, e)
+            }
+            _ => term::step_line(&self.spec.state_names, &self.spec.action_names, e),
+        };
         if let Some(f) = &mut self.flight {
             f.visit(e);
         }
@@ -139,10 +146,8 @@ impl<W: Write> Observer for Player<'_, W> {
         if let Some(f) = &self.flight {
             frame.push_str(&f.text(e.next_state, self.paint));
             frame.push('\n');
-        } else if let Some(layout) = self.mdp.layout() {
-            if let Ok(map) =
-                term::agent_map(layout, self.mdp.terminal_states(), e.next_state, self.paint, MAX_GRID_CELLS)
-            {
+        } else if let Some((layout, terminal)) = self.grid {
+            if let Ok(map) = term::agent_map(layout, terminal, e.next_state, self.paint, MAX_GRID_CELLS) {
                 frame.push_str(&map);
                 frame.push('\n');
             }
@@ -198,52 +203,34 @@ pub fn run(args: PlayArgs) -> Result<()> {
         }
         None => None,
     };
-    let mut mdp = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
-    // Episodes last as long as `carrot learn`'s and `carrot eval`'s: the one time-limit rule.
-    let recipe = carrot_lab::recipes::recipe_for(&args.env, Some(&mdp));
-    let (limit, _) = carrot_lab::recipes::time_limit(None, &carrot_core::EnvSpec::of(&mdp), &recipe);
-    if limit.is_none() && !carrot_lab::grading::has_goal(Some(&mdp)) {
-        return Err(CliError::usage(
-            "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
-        ));
-    }
-    mdp.set_max_steps(limit);
     let q = carrot_lab::grading::read_policy_table(&args.qfile)?;
-    if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
-        return Err(CliError::input(format!(
-            "{}: a {}x{} table does not fit {} ({} states, {} actions)",
-            args.qfile.display(),
-            q.rows(),
-            q.actions(),
-            args.env,
-            mdp.num_states(),
-            mdp.num_actions()
-        )));
-    }
-    let stdout = std::io::stdout();
-    let is_terminal = stdout.is_terminal();
-    let choice = ColorChoice::from_name(&args.color).unwrap_or_default();
-    let paint = Paint::new(term::use_colour(choice, is_terminal, std::env::var_os("NO_COLOR").as_deref()));
-    let mut player = Player {
-        mdp: &mdp,
-        flight,
-        out: stdout.lock(),
-        animate: is_terminal,
-        paint,
-        delay: Duration::from_secs_f64(args.delay),
-        failed: None,
+    let mut player = match envarg::load(Some(&args.env), None, &args.env_opts.to_env_opts())? {
+        Loaded::Model(mut mdp) => {
+            // Episodes last as long as `carrot learn`'s and `carrot eval`'s: the one time-limit rule.
+            let recipe = carrot_lab::recipes::recipe_for(&args.env, Some(&mdp));
+            let (limit, _) = carrot_lab::recipes::time_limit(None, &EnvSpec::of(&mdp), &recipe);
+            if limit.is_none() && !carrot_lab::grading::has_goal(Some(&mdp)) {
+                return Err(CliError::usage(
+                    "this model has no terminal state, so an episode without a time limit never ends: give --time-limit N",
+                ));
+            }
+            mdp.set_max_steps(limit);
+            let spec = EnvSpec::of(&mdp);
+            check_fits(&q, &spec, &args)?;
+            let grid = mdp.layout().map(|l| (l, mdp.terminal_states()));
+            play_in(MdpEnv::timed(&mdp), &spec, grid, flight, &q, &args)?
+        }
+        Loaded::Simulator(mut sim) => {
+            let spec = sim.spec().clone();
+            let recipe = carrot_lab::recipes::recipe_for(&args.env, None);
+            let (limit, _) = carrot_lab::recipes::time_limit(args.env_opts.time_limit, &spec, &recipe);
+            check_fits(&q, &spec, &args)?;
+            carrot_envs::with_sim!(sim, env => {
+                play_in(TimeLimit::with_limit(env, limit), &spec, None, flight, &q, &args)?
+            })
+        }
+        Loaded::Remote(_) => return Err(CliError::usage("carrot play runs a built-in or a model file")),
     };
-    let (mut agent_rng, mut env_rng) = envarg::rngs(args.seed, RngKind::Carrot);
-    let mut env = MdpEnv::timed(&mdp);
-    run_episodes(
-        &mut env,
-        &mut Acting(&q),
-        &Run::new(Budget::Episodes(args.episodes)),
-        &mut agent_rng,
-        &mut env_rng,
-        &mut player,
-    )
-    .map_err(CliError::Rollout)?;
     if let Some(f) = &player.flight {
         let route = f.first.as_deref().unwrap_or_default();
         let title = format!("{}, first episode", args.env);
@@ -261,9 +248,67 @@ pub fn run(args: PlayArgs) -> Result<()> {
             write(out, render(&fig, out.1, None, &limits))?;
         }
     }
-    match player.failed {
+    match player.failed.take() {
         Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         Some(e) => Err(CliError::Trace(e)),
         None => Ok(()),
     }
+}
+
+/// What the run left: the flight's routes and a failed write.
+struct Played {
+    flight: Option<Flight>,
+    failed: Option<std::io::Error>,
+}
+
+fn check_fits(q: &carrot_core::QTable, spec: &EnvSpec, args: &PlayArgs) -> Result<()> {
+    let states = spec.states.unwrap_or(0);
+    if q.rows() != states || q.actions() != spec.actions {
+        return Err(CliError::input(format!(
+            "{}: a {}x{} table does not fit {} ({} states, {} actions)",
+            args.qfile.display(),
+            q.rows(),
+            q.actions(),
+            args.env,
+            states,
+            spec.actions
+        )));
+    }
+    Ok(())
+}
+
+/// Run the greedy policy of `q` in `env` (which keeps the time limit), showing each step.
+fn play_in<E: Env>(
+    mut env: TimeLimit<E>,
+    spec: &EnvSpec,
+    grid: Option<(&carrot_core::GridLayout, &[bool])>,
+    flight: Option<Flight>,
+    q: &carrot_core::QTable,
+    args: &PlayArgs,
+) -> Result<Played> {
+    let stdout = std::io::stdout();
+    let is_terminal = stdout.is_terminal();
+    let choice = ColorChoice::from_name(&args.color).unwrap_or_default();
+    let paint = Paint::new(term::use_colour(choice, is_terminal, std::env::var_os("NO_COLOR").as_deref()));
+    let mut player = Player {
+        spec,
+        grid,
+        flight,
+        out: stdout.lock(),
+        animate: is_terminal,
+        paint,
+        delay: Duration::from_secs_f64(args.delay),
+        failed: None,
+    };
+    let (mut agent_rng, mut env_rng) = envarg::rngs(args.seed, RngKind::Carrot);
+    run_episodes(
+        &mut env,
+        &mut Acting(q),
+        &Run::new(Budget::Episodes(args.episodes)),
+        &mut agent_rng,
+        &mut env_rng,
+        &mut player,
+    )
+    .map_err(CliError::Rollout)?;
+    Ok(Played { flight: player.flight, failed: player.failed })
 }

@@ -85,6 +85,7 @@
 //!
 //! See `docs/drone.md` for sizes of the explicit models.
 
+pub mod baseline;
 pub mod city;
 pub mod continuous;
 pub mod sim;
@@ -92,6 +93,7 @@ pub mod sim;
 use carrot_core::{Mdp, MdpBuilder, OutcomeSpec, MAX_STATES};
 
 pub use crate::error::DroneError;
+pub use baseline::Baseline;
 pub use city::City;
 pub use continuous::ContinuousDrone;
 pub use sim::DroneSim;
@@ -352,6 +354,18 @@ impl Event {
     /// The output text of an outcome ("" for nothing special).
     pub fn text(self) -> &'static str {
         ["", "delivered", "collision", "battery exhausted", "collision, battery exhausted"][self as usize]
+    }
+    /// The event whose [`Event::text`] is `text` (`None` for a text that is
+    /// none of them): how an observer that sees a step's output text knows
+    /// what the drone did.
+    pub fn from_text(text: &str) -> Option<Event> {
+        [Event::None, Event::Delivered, Event::Collision, Event::Exhausted, Event::CollisionExhausted]
+            .into_iter()
+            .find(|e| e.text() == text)
+    }
+    /// Whether the battery ran out.
+    pub fn exhausted(self) -> bool {
+        matches!(self, Event::Exhausted | Event::CollisionExhausted)
     }
     /// Whether the drone hit something.
     pub fn collided(self) -> bool {
@@ -808,6 +822,12 @@ impl Drone {
             }
         }
         live
+    }
+
+    /// The battery left in state `s`, in percent of a full battery (its
+    /// level times the percent a level holds).
+    pub fn battery_percent(&self, s: usize) -> f64 {
+        self.decode(s).battery as f64 * self.level_percent
     }
 
     /// A lower bound on the transitions of the explicit model, computed in
