@@ -9,6 +9,7 @@ use crate::flags::{choice, EnvOpts, ObserveKind, Seeding};
 
 use std::path::Path;
 
+use carrot_lab::delivery::{evaluate_drone, DeliveryGrade};
 use carrot_lab::grading::{eval_text, evaluate_in, evaluate_with, grade_text, EvalOptions, Evaluation};
 use carrot_lab::recipes::LimitSource;
 use carrot_lab::Model;
@@ -43,14 +44,19 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     let q = carrot_lab::grading::read_policy_table(Path::new(&qfile))?;
     let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
-    let (ev, percepts) = match loaded {
+    let (ev, percepts, delivery) = match loaded {
         Loaded::Model(m) => {
             let percepts = m.num_percepts().is_some();
-            (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, percepts)
+            (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, percepts, None)
         }
-        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, false),
+        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, false, None),
+        Loaded::Simulator(mut s) => {
+            let drone = s.drone().clone();
+            let (ev, grade) = carrot_envs::with_sim!(s, env => evaluate_drone(env, &drone, &name, &q, &qfile, &opts))?;
+            (ev, false, Some(grade))
+        }
     };
-    report(&ev, &qfile, &args, percepts && args.observe == ObserveKind::State)
+    report(&ev, delivery.as_ref(), &qfile, &args, percepts && args.observe == ObserveKind::State)
 }
 
 /// An α-vector policy (`.alpha`) on a model with percepts: a belief-tracking agent.
@@ -97,9 +103,18 @@ const SAW_THE_STATE: &str = "the table acted on the state, which an agent of thi
      percepts: it is graded as a fully observed policy, against the fully observed optimum (an upper bound on \
      what an agent sensing percepts can do; `carrot solve` plans over beliefs)";
 
-fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs, saw_state: bool) -> Result<()> {
+fn report(
+    ev: &Evaluation,
+    delivery: Option<&DeliveryGrade>,
+    qfile: &str,
+    args: &EvalArgs,
+    saw_state: bool,
+) -> Result<()> {
     if args.json {
         let mut v = ev.json();
+        if let Some(d) = delivery {
+            v["delivery"] = d.json();
+        }
         v["observed"] = serde_json::json!(if args.observe == ObserveKind::State { "state" } else { "percept" });
         if saw_state {
             v["note"] = serde_json::json!(SAW_THE_STATE);
@@ -120,6 +135,9 @@ fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs, saw_state: bool) -> Res
     if let Some(g) = &ev.grade {
         out.push_str(&grade_text(g));
     }
+    if let Some(d) = delivery {
+        out.push_str(&d.text());
+    }
     if saw_state {
         out.push_str(&format!("  note: {SAW_THE_STATE}\n"));
     }
@@ -134,7 +152,10 @@ Examples:
   carrot eval examples/tiger.POMDP tiger.alpha   (α-vectors of `carrot solve --alpha`)
 
 The JSON object has the keys mean_return (undiscounted, \"the reward given\"), std_return, ci95
-(half-width), mean_discounted_return, mean_length, goal_rate and episodes.
+(half-width), mean_discounted_return, mean_length, goal_rate and episodes. On a drone simulator
+(no model to grade against) it also reports, under `delivery`, the delivery, crash and battery-exhausted
+rates and the battery used of the greedy policy and of the stated baseline over the same episodes: the
+shortest route at the highest level that reaches the address, flown by a fixed rule (docs/drone.md).
 The Q-table's state and action names must match the environment's. On a model with percepts, a
 table over states is graded as the fully observed policy it is (the output says the state was
 seen). A policy file ending in .alpha (pomdp-solve's α-vectors) is run by a belief-tracking agent:

@@ -85,6 +85,7 @@
 //!
 //! See `docs/drone.md` for sizes of the explicit models.
 
+pub mod baseline;
 pub mod city;
 pub mod continuous;
 pub mod sim;
@@ -92,6 +93,7 @@ pub mod sim;
 use carrot_core::{Mdp, MdpBuilder, OutcomeColumns, MAX_STATES};
 
 pub use crate::error::DroneError;
+pub use baseline::Baseline;
 pub use city::City;
 pub use continuous::ContinuousDrone;
 pub use sim::DroneSim;
@@ -356,6 +358,18 @@ impl Event {
     /// The output text of an outcome ("" for nothing special).
     pub fn text(self) -> &'static str {
         ["", "delivered", "collision", "battery exhausted", "collision, battery exhausted"][self as usize]
+    }
+    /// The event whose [`Event::text`] is `text` (`None` for a text that is
+    /// none of them): how an observer that sees a step's output text knows
+    /// what the drone did.
+    pub fn from_text(text: &str) -> Option<Event> {
+        [Event::None, Event::Delivered, Event::Collision, Event::Exhausted, Event::CollisionExhausted]
+            .into_iter()
+            .find(|e| e.text() == text)
+    }
+    /// Whether the battery ran out.
+    pub fn exhausted(self) -> bool {
+        matches!(self, Event::Exhausted | Event::CollisionExhausted)
     }
     /// Whether the drone hit something.
     pub fn collided(self) -> bool {
@@ -791,6 +805,41 @@ impl Drone {
             }
         }
         n
+    }
+
+    /// The number of non-terminal states, counted from the city in
+    /// `O(W H Z D)` without enumerating the states (see
+    /// [`Drone::is_terminal`]).
+    pub fn count_live_states(&self) -> u64 {
+        let [_, _, _, hd, v, b, wn, p, d] = self.radix.map(|n| n as u64);
+        let c = self.city();
+        let mut live = 0u64;
+        for y in 0..c.height {
+            for x in 0..c.width {
+                // landed (z = 0): speed 0 only, and not at the destination
+                if !c.blocked(x, y, 0) {
+                    let here = c.addresses.iter().filter(|&&a| a == (x, y)).count() as u64;
+                    live += hd * (b - 1) * wn * p * (d - here);
+                }
+                // airborne: every heading and speed
+                live += (1..c.levels).filter(|&l| !c.blocked(x, y, l)).count() as u64 * hd * v * (b - 1) * wn * p * d;
+            }
+        }
+        live
+    }
+
+    /// The battery left in state `s`, in percent of a full battery (its
+    /// level times the percent a level holds).
+    pub fn battery_percent(&self, s: usize) -> f64 {
+        self.decode(s).battery as f64 * self.level_percent
+    }
+
+    /// A lower bound on the transitions of the explicit model, computed in
+    /// `O(W H Z D)`: every action of a non-terminal state has at least one
+    /// outcome. When it is over [`DroneConfig::max_transitions`], no model
+    /// is built and none needs counting.
+    pub fn transitions_at_least(&self) -> u64 {
+        self.count_live_states().saturating_mul(ACTIONS.len() as u64)
     }
 
     /// The explicit model, when it has at most
