@@ -111,6 +111,110 @@ pub fn chain(e: &dyn std::error::Error) -> String {
     s
 }
 
+/// The exact grade runs by default (`carrot learn`, `compare`, the Python
+/// package) while its estimated work, [`GradeCost::work`] transition
+/// updates, is at most this: about 30 s of one core at the 3·10^8 updates
+/// a second backward induction does on the medium drone city (32.9 M
+/// transitions, a 100-step horizon: 6.6·10^9, graded in about 25 s).
+/// `carrot eval` grades whatever the size.
+pub const GRADE_MAX_WORK: u128 = 10_000_000_000;
+
+/// The sweeps the exact grade's value iteration is assumed to need on an
+/// infinite horizon when γ = 1 (its own cap of iterations).
+pub const GRADE_SWEEPS_UNDISCOUNTED: u64 = 100_000;
+
+/// The estimated cost of the exact grade of a table on a model: the optimum
+/// and the greedy policy's value, each `sweeps` passes over the model's
+/// transitions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GradeCost {
+    /// The model's stored transitions.
+    pub transitions: usize,
+    /// The sweeps of each of the two computations: the horizon (backward
+    /// induction) under a time limit; else the sweeps for value iteration to
+    /// contract to its tolerance of 10^-9, ln(10^-9 (1 − γ)) / ln γ, or
+    /// [`GRADE_SWEEPS_UNDISCOUNTED`] when γ = 1.
+    pub sweeps: u64,
+    /// `2 × transitions × sweeps`.
+    pub work: u128,
+}
+
+impl GradeCost {
+    /// The estimate for `m` under its default horizon.
+    pub fn of(m: &Mdp) -> GradeCost {
+        let g = m.discount();
+        let sweeps = match default_horizon(m) {
+            Some(h) => u64::from(h),
+            None if g < 1.0 && g > 0.0 => {
+                ((1e-9 * (1.0 - g)).ln() / g.ln()).ceil().clamp(1.0, GRADE_SWEEPS_UNDISCOUNTED as f64) as u64
+            }
+            None if g <= 0.0 => 1,
+            None => GRADE_SWEEPS_UNDISCOUNTED,
+        };
+        let transitions = m.num_transitions();
+        GradeCost { transitions, sweeps, work: 2 * transitions as u128 * sweeps as u128 }
+    }
+}
+
+/// Whether a run grades its table exactly, and why.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GradeRule {
+    /// It does: the estimated work is within [`GRADE_MAX_WORK`].
+    Runs(GradeCost),
+    /// `--no-grade`.
+    NotAsked,
+    /// Learning over percepts: the table is not keyed on the model's states.
+    Percepts,
+    /// No explicit model (an environment program).
+    NoModel,
+    /// The estimated work is over [`GRADE_MAX_WORK`].
+    TooCostly(GradeCost),
+}
+
+impl GradeRule {
+    /// The rule for a run on `model` (`None`: no explicit model).
+    pub fn of(model: Option<&Mdp>, observe: Observe, no_grade: bool) -> GradeRule {
+        match model {
+            None => GradeRule::NoModel,
+            Some(_) if no_grade => GradeRule::NotAsked,
+            Some(_) if observe != Observe::State => GradeRule::Percepts,
+            Some(m) => {
+                let cost = GradeCost::of(m);
+                if cost.work <= GRADE_MAX_WORK {
+                    GradeRule::Runs(cost)
+                } else {
+                    GradeRule::TooCostly(cost)
+                }
+            }
+        }
+    }
+
+    /// Whether the grade runs.
+    pub fn runs(&self) -> bool {
+        matches!(self, GradeRule::Runs(_))
+    }
+
+    /// The rule in words: what the report says when the grade is skipped,
+    /// and `carrot learn --explain` in every case.
+    pub fn sentence(&self) -> String {
+        let cost = |c: &GradeCost| {
+            format!(
+                "an estimated {} transition updates (2 x {} transitions x {} sweeps)",
+                c.work, c.transitions, c.sweeps
+            )
+        };
+        match self {
+            GradeRule::Runs(c) => {
+                format!("exact, against the optimum: {}, within the bound of {GRADE_MAX_WORK}", cost(c))
+            }
+            GradeRule::NotAsked => "skipped (--no-grade)".to_string(),
+            GradeRule::Percepts => "skipped (learned over percepts: the table is not keyed on states)".to_string(),
+            GradeRule::NoModel => "none (no explicit model to compute the optimum from)".to_string(),
+            GradeRule::TooCostly(c) => format!("skipped ({}, over the bound of {GRADE_MAX_WORK})", cost(c)),
+        }
+    }
+}
+
 /// The exact grade of a table, under the horizon and discount it was computed with.
 #[derive(Debug, Clone)]
 pub struct ExactGrade {

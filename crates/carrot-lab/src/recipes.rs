@@ -21,8 +21,12 @@ use carrot_core::{EnvSpec, Mdp, Schedule};
 /// One recipe.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Recipe {
+    /// What the recipe is for, as `carrot learn --explain` names it.
+    pub name: &'static str,
     /// Episodes.
     pub episodes: u64,
+    /// Where the episodes came from.
+    pub budget: BudgetRule,
     /// α's schedule.
     pub alpha: Schedule,
     /// γ (`None`: the environment's).
@@ -36,8 +40,37 @@ pub struct Recipe {
 /// The steps an episode may last when neither the environment nor its recipe says otherwise.
 pub const DEFAULT_TIME_LIMIT: u32 = 1000;
 
+/// Where a recipe's episodes came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BudgetRule {
+    /// A number of the recipe's own, measured on its environment.
+    Recipe,
+    /// One episode per pair that matters ([`pairs_that_matter`]), rounded
+    /// up to a multiple of [`PER_PAIR_ROUND`] and at most [`PER_PAIR_CAP`]:
+    /// the rule of a model with no recipe of its own and more than
+    /// [`PER_PAIR_MIN_PAIRS`] pairs that matter.
+    PerPair {
+        /// The model's pairs that matter.
+        pairs: usize,
+    },
+}
+
+/// A model with no recipe of its own gets a budget from its size when it
+/// has more pairs that matter than this (ten times the generic recipe's
+/// 2,000 episodes); below, the generic recipe's 2,000 episodes.
+pub const PER_PAIR_MIN_PAIRS: usize = 20_000;
+
+/// The per-pair budget is rounded up to a multiple of this many episodes.
+pub const PER_PAIR_ROUND: u64 = 10_000;
+
+/// The most episodes the per-pair rule gives (a model with more pairs than
+/// this gets this many: at the drone's 45 steps an episode, 90 M steps).
+pub const PER_PAIR_CAP: u64 = 2_000_000;
+
 const GENERIC: Recipe = Recipe {
+    name: "generic",
     episodes: 2000,
+    budget: BudgetRule::Recipe,
     alpha: Schedule::constant(0.1),
     gamma: None,
     epsilon: Schedule::exponential(1.0, 0.995, 0.05),
@@ -50,7 +83,9 @@ const GENERIC: Recipe = Recipe {
 /// A small constant α with many cheap episodes (about 25M steps, a couple of
 /// seconds in a release build) gets there in every seed tried.
 const FROZEN_LAKE_8X8: Recipe = Recipe {
+    name: "FrozenLake 8x8, slippery",
     episodes: 300_000,
+    budget: BudgetRule::Recipe,
     alpha: Schedule::constant(0.01),
     gamma: Some(0.999),
     epsilon: Schedule::exponential(1.0, 0.99999, 0.05),
@@ -66,7 +101,9 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
 /// cell in 9 of the seeds 0..10 (10 M steps each, about 2 s). On-policy learners (SARSA and kin) learn the
 /// random policy's values from this behaviour: give them an `--epsilon`.
 const CONTINUING: Recipe = Recipe {
+    name: "continuing (no terminal state)",
     episodes: 10_000,
+    budget: BudgetRule::Recipe,
     alpha: Schedule { curve: carrot_core::Curve::Visits { scale: 1.0, power: 0.6 }, per: carrot_core::Per::Visit },
     gamma: None,
     epsilon: Schedule::exponential(1.0, 1.0, 1.0),
@@ -87,6 +124,17 @@ pub enum LimitSource {
     Environment,
     /// The recipe's, because the environment has none.
     Recipe,
+}
+
+impl LimitSource {
+    /// Whose limit it is, as the reports say it.
+    pub fn whose(&self) -> &'static str {
+        match self {
+            LimitSource::Flag => "--time-limit",
+            LimitSource::Environment => "the environment's",
+            LimitSource::Recipe => "the recipe's; the environment has none",
+        }
+    }
 }
 
 /// The time limit that training, evaluation and logging share:
@@ -114,13 +162,35 @@ fn slips(m: &Mdp) -> bool {
 /// least 0.867 (optimum 0.913) in every seed; Taxi-v3/v4 and
 /// CliffWalking-v1 reach the optimum.
 pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
+    choose(spec, model).0
+}
+
+/// Why [`recipe_for`] chose a recipe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chosen {
+    /// The environment's name has a recipe.
+    Name(&'static str),
+    /// The model has the dynamics of this built-in, which has a recipe ([`identify`]).
+    Twin(&'static str),
+    /// Neither: the recipe follows what the model is (continuing, large, or else generic).
+    Model,
+}
+
+/// [`recipe_for`] and why it chose that recipe.
+pub fn choose(spec: &str, model: Option<&Mdp>) -> (Recipe, Chosen) {
     let spec = spec.trim().strip_prefix(NAMESPACE).unwrap_or(spec.trim());
     let name = carrot_envs::registry::split_spec(spec).0;
-    if !has_recipe(name) {
-        if let Some(twin) = model.and_then(identify) {
-            return recipe_for(twin, model);
-        }
+    match RECIPE_NAMES.iter().find(|&&n| n == name) {
+        Some(&known) => (by_name(spec, name, model), Chosen::Name(known)),
+        None => match model.and_then(identify) {
+            Some(twin) => (recipe_for(twin, model), Chosen::Twin(twin)),
+            None => (by_name(spec, name, model), Chosen::Model),
+        },
     }
+}
+
+/// The recipe of the name `name` (of `spec`) for `model`, or what the model is when the name has none.
+fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
     // A name without a model is read through the built-in it names.
     let built = match model {
         None if has_recipe(name) => carrot_envs::registry::make(spec).ok(),
@@ -129,24 +199,31 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
     let model = model.or(built.as_ref());
     let slippery = model.is_some_and(slips);
     match name {
-        "delivery-grid" => Recipe { episodes: 500, epsilon: Schedule::exponential(1.0, 0.99, 0.05), ..GENERIC },
-        "grid4x4" => Recipe { episodes: 1000, ..GENERIC },
+        "delivery-grid" => {
+            Recipe { name: "delivery-grid", episodes: 500, epsilon: Schedule::exponential(1.0, 0.99, 0.05), ..GENERIC }
+        }
+        "grid4x4" => Recipe { name: "grid4x4", episodes: 1000, ..GENERIC },
         // A slow ε decay over many short episodes: 10 of 10 seeds reach 0.98 of the optimum.
         "robot-nav" => Recipe {
+            name: "robot-nav",
             episodes: 20_000,
             alpha: Schedule::constant(0.05),
             epsilon: Schedule::exponential(1.0, 0.9995, 0.05),
             ..GENERIC
         },
         // Noisy rewards: the sample average (α = 1/n per pair) settles where a constant α keeps moving.
-        "personality" => Recipe { episodes: 1000, alpha: Schedule::visits(1.0), time_limit: 50, ..GENERIC },
+        "personality" => {
+            Recipe { name: "personality", episodes: 1000, alpha: Schedule::visits(1.0), time_limit: 50, ..GENERIC }
+        }
         "FrozenLake-v1" | "frozen-lake" | "FrozenLake8x8-v1" => {
             let big = model.map_or(name == "FrozenLake8x8-v1", |m| m.num_states() > 16);
             if big && (slippery || model.is_none()) {
                 FROZEN_LAKE_8X8
             } else if big || !slippery {
                 Recipe {
+                    name: if big { "FrozenLake 8x8, not slippery" } else { "FrozenLake 4x4, not slippery" },
                     episodes: 20_000,
+                    budget: BudgetRule::Recipe,
                     alpha: Schedule::constant(0.1),
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9995, 0.01),
@@ -158,7 +235,9 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
                 // Dyna-Q (whose model keeps only the last outcome of a pair) reaches 0.95 of the
                 // optimum in at least 9 of 10 seeds.
                 Recipe {
+                    name: "FrozenLake 4x4, slippery",
                     episodes: 40_000,
+                    budget: BudgetRule::Recipe,
                     alpha: Schedule {
                         curve: carrot_core::Curve::Visits { scale: 1.0, power: 0.6 },
                         per: carrot_core::Per::Visit,
@@ -173,7 +252,9 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
             if slippery {
                 // Slippery: noisy returns (the cliff costs -100), so a small α and many episodes.
                 Recipe {
+                    name: "CliffWalking, slippery",
                     episodes: 200_000,
+                    budget: BudgetRule::Recipe,
                     alpha: Schedule::constant(0.02),
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.99998, 0.1),
@@ -181,7 +262,9 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
                 }
             } else {
                 Recipe {
+                    name: "CliffWalking",
                     episodes: 3000,
+                    budget: BudgetRule::Recipe,
                     alpha: Schedule::constant(0.5),
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.995, 0.01),
@@ -192,7 +275,9 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
         "Taxi-v3" | "Taxi-v4" | "taxi" => {
             if slippery {
                 Recipe {
+                    name: "Taxi, rainy",
                     episodes: 100_000,
+                    budget: BudgetRule::Recipe,
                     alpha: Schedule::constant(0.1),
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9999, 0.1),
@@ -202,7 +287,9 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
                 // Dry Taxi is deterministic: α = 1 makes each update exact, and ε stays at 0.1
                 // so that every start state's actions are tried.
                 Recipe {
+                    name: "Taxi",
                     episodes: 20_000,
+                    budget: BudgetRule::Recipe,
                     alpha: Schedule::constant(1.0),
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9995, 0.1),
@@ -211,7 +298,49 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
             }
         }
         _ if model.is_some_and(continuing) => CONTINUING,
-        _ => GENERIC,
+        _ => match model.map(|m| pairs_that_matter(m, &m.reachable())) {
+            Some(pairs) if pairs > PER_PAIR_MIN_PAIRS => large(pairs),
+            _ => GENERIC,
+        },
+    }
+}
+
+/// The pairs that matter of `m` (`reachable` is [`Mdp::reachable`]): the
+/// pairs with outcomes of the reachable non-terminal states, the pairs an
+/// agent can be asked to act in.
+pub fn pairs_that_matter(m: &Mdp, reachable: &[bool]) -> usize {
+    (0..m.num_states())
+        .filter(|&s| reachable[s] && !m.is_terminal(s))
+        .map(|s| (0..m.num_actions()).filter(|&a| m.has_outcomes(s, a)).count())
+        .sum()
+}
+
+/// The episodes of the per-pair rule for a model with `pairs` pairs that
+/// matter ([`BudgetRule::PerPair`]).
+pub fn per_pair_episodes(pairs: usize) -> u64 {
+    (pairs as u64).div_ceil(PER_PAIR_ROUND).saturating_mul(PER_PAIR_ROUND).clamp(PER_PAIR_ROUND, PER_PAIR_CAP)
+}
+
+/// The recipe of a model with no recipe of its own and many pairs (the
+/// drone's cities): one episode per pair that matters ([`per_pair_episodes`]);
+/// α = 1/n^0.6 per pair, which averages the outcomes' noise away where a
+/// constant α keeps moving; ε decays as 1 − 10/E per episode over a budget
+/// of E episodes, reaching its floor of 0.05 after about 30% of them, so
+/// that the first third explores the whole city. Measured on the small
+/// drone city (94,752 pairs that matter, so 100,000 episodes), seeds 0..9:
+/// at least 0.955 of the optimum in every seed, where the generic recipe
+/// with 100,000 episodes reaches 0.913-0.95 (α = 0.1 keeps moving) and
+/// with its own 2,000 episodes −0.55.
+fn large(pairs: usize) -> Recipe {
+    let episodes = per_pair_episodes(pairs);
+    Recipe {
+        name: "large model (no recipe of its own)",
+        episodes,
+        budget: BudgetRule::PerPair { pairs },
+        alpha: Schedule { curve: carrot_core::Curve::Visits { scale: 1.0, power: 0.6 }, per: carrot_core::Per::Visit },
+        gamma: None,
+        epsilon: Schedule::exponential(1.0, 1.0 - 10.0 / episodes as f64, 0.05),
+        time_limit: DEFAULT_TIME_LIMIT,
     }
 }
 
@@ -319,6 +448,24 @@ mod tests {
         assert_eq!(recipe("taxi:rainy=true").alpha, Schedule::constant(0.1));
         assert_eq!(recipe("cliff-walking:slippery=true"), recipe("CliffWalkingSlippery-v1"));
         assert_eq!(recipe_for("no-such-env", None), GENERIC);
+    }
+
+    #[test]
+    fn the_small_drone_city_gets_one_episode_per_pair_that_matters() {
+        let r = recipe("drone");
+        assert_eq!(r.budget, BudgetRule::PerPair { pairs: 94_752 });
+        assert_eq!(r.episodes, 100_000);
+        assert_eq!(r.epsilon, Schedule::exponential(1.0, 0.9999, 0.05));
+        assert_eq!(r.alpha.curve, carrot_core::Curve::Visits { scale: 1.0, power: 0.6 });
+        assert_eq!(choose("drone", carrot_envs::registry::make("drone").ok().as_ref()).1, Chosen::Model);
+        // the rule's rounding, floor and cap
+        assert_eq!(per_pair_episodes(PER_PAIR_MIN_PAIRS + 1), 30_000);
+        assert_eq!(per_pair_episodes(100_000), 100_000);
+        assert_eq!(per_pair_episodes(usize::MAX), PER_PAIR_CAP);
+        // a small model with episodes that end keeps the generic recipe, and a recipe by name keeps its own
+        assert_eq!(recipe("drone:map=D..9/...9/..a.,levels=3"), GENERIC);
+        assert_eq!(recipe("Taxi-v3").budget, BudgetRule::Recipe);
+        assert_eq!(choose("Taxi-v3", None).1, Chosen::Name("Taxi-v3"));
     }
 
     #[test]

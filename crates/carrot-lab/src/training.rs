@@ -19,14 +19,10 @@ use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
 use serde_json::{json, Map, Value};
 
 use crate::error::{written, LabError};
-use crate::grading::{self, has_goal, ExactGrade};
+use crate::grading::{self, has_goal, ExactGrade, GradeRule};
 pub use crate::options::rngs;
 use crate::options::{settings_json, LearnOptions, RngKind, StartKind};
-use crate::recipes::{recipe_for, time_limit, LimitSource};
-
-/// Above this many states the exact grade is skipped unless asked for (it
-/// solves the model, which takes minutes there); `no_grade` skips it anywhere.
-pub const AUTO_GRADE_MAX_STATES: usize = 200_000;
+use crate::recipes::{recipe_for, time_limit, BudgetRule, LimitSource, Recipe};
 
 /// A pair tried fewer times than this after a run from the model's start
 /// (the default on a model with terminal states) is poorly visited: the
@@ -58,6 +54,10 @@ pub fn parse_actions(list: &[String], names: &[String], actions: usize) -> Resul
 pub struct Plan {
     /// The environment's name as given (it chose the recipe).
     pub name: String,
+    /// The recipe the defaults came from.
+    pub recipe: Recipe,
+    /// Whether the budget was given (`--episodes` or `--steps`) rather than the recipe's.
+    pub budget_given: bool,
     /// The learner.
     pub algorithm: &'static str,
     /// Its settings.
@@ -136,6 +136,8 @@ impl Plan {
             Run { budget, observe, script, discount: Some(gamma), exploring_starts: start == StartKind::Exploring };
         Ok(Plan {
             name: name.to_string(),
+            recipe,
+            budget_given: opts.steps.is_some() || opts.episodes.is_some(),
             algorithm,
             settings,
             gamma,
@@ -168,6 +170,9 @@ impl Plan {
             Budget::Episodes(n) => json!({"episodes": n}),
             Budget::Steps(n) => json!({"steps": n}),
         };
+        if let (false, BudgetRule::PerPair { pairs }) = (self.budget_given, self.recipe.budget) {
+            h["budget_rule"] = json!({"rule": "per-pair", "pairs_that_matter": pairs});
+        }
         h["time_limit"] = json!(self.limit);
         h["start"] = json!(self.start_name());
         if let Some(k) = self.cover_visits {
@@ -189,11 +194,93 @@ impl Plan {
         m
     }
 
+    /// Whether the run grades its table exactly on `model`, and why ([`GradeRule`]).
+    pub fn grade_rule(&self, model: Option<&Mdp>) -> GradeRule {
+        GradeRule::of(model, self.run.observe, self.no_grade)
+    }
+
     /// The environment a run of this plan learns in: `m`, starting where the plan says.
     pub fn model_env<'m>(&self, m: &'m Mdp) -> MdpEnv<'m> {
         let start = if self.start == StartKind::Model { Start::Model } else { Start::Uniform };
         MdpEnv::new(m).starting(start)
     }
+}
+
+/// The report's line on the budget when it follows the model rather than a
+/// number ([`BudgetRule::PerPair`]); `None` for a budget given or the recipe's own.
+pub fn budget_line(plan: &Plan) -> Option<String> {
+    match (plan.budget_given, plan.recipe.budget) {
+        (false, BudgetRule::PerPair { pairs }) => Some(format!(
+            "budget: {} episodes, one per pair that matters ({pairs} pairs, rounded up to a multiple of {}, at most {})",
+            plan.recipe.episodes,
+            crate::recipes::PER_PAIR_ROUND,
+            crate::recipes::PER_PAIR_CAP
+        )),
+        _ => None,
+    }
+}
+
+/// What `carrot learn --explain` prints: the recipe a run of `plan` uses and
+/// why, its budget rule, its time limit, where its episodes start and its
+/// grade rule, all read from the plan the run would use.
+pub fn explain(plan: &Plan, model: Option<&Mdp>) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let (_, chosen) = crate::recipes::choose(&plan.name, model);
+    let r = &plan.recipe;
+    let why = match chosen {
+        crate::recipes::Chosen::Name(n) => format!("the environment's name, {n}, has it"),
+        crate::recipes::Chosen::Twin(t) => {
+            format!("the model has the dynamics of the built-in {t}, outcome for outcome")
+        }
+        crate::recipes::Chosen::Model => match (model, r.budget) {
+            (None, _) => "no explicit model and no recipe by name".to_string(),
+            (Some(_), BudgetRule::PerPair { pairs }) => format!(
+                "no recipe by name or twin; the model's episodes end and it has {pairs} pairs that matter, more than {}",
+                crate::recipes::PER_PAIR_MIN_PAIRS
+            ),
+            (Some(m), _) if crate::recipes::continuing(m) => {
+                "no recipe by name or twin; the model has no terminal state".to_string()
+            }
+            (Some(m), _) => format!(
+                "no recipe by name or twin; the model has {} pairs that matter, at most {}",
+                crate::recipes::pairs_that_matter(m, &m.reachable()),
+                crate::recipes::PER_PAIR_MIN_PAIRS
+            ),
+        },
+    };
+    let _ = writeln!(out, "carrot learn {} --explain (nothing is learned)", plan.name);
+    let _ = writeln!(out, "recipe: {} ({why})", r.name);
+    let _ = writeln!(
+        out,
+        "  {}: {}",
+        plan.algorithm,
+        crate::options::settings_line(plan.algorithm, &plan.settings, plan.gamma)
+    );
+    let budget = match (plan.budget_given, plan.run.budget, r.budget) {
+        (true, Budget::Episodes(n), _) => format!("{n} episodes, exactly (--episodes)"),
+        (true, Budget::Steps(n), _) => format!("{n} steps, exactly (--steps)"),
+        (false, _, BudgetRule::Recipe) => format!("{} episodes (the recipe's own)", r.episodes),
+        (false, _, BudgetRule::PerPair { .. }) => {
+            budget_line(plan).unwrap_or_default().trim_start_matches("budget: ").to_string()
+        }
+    };
+    let _ = writeln!(out, "budget: {budget}");
+    if let Some(k) = plan.cover_visits {
+        let _ = writeln!(
+            out,
+            "  then a covering pass: episodes from exploring starts until every reachable pair was tried {k} times \
+             (at most as many episodes again)"
+        );
+    }
+    let limit = match plan.limit {
+        Some(n) => format!("at most {n} steps an episode ({})", plan.limit_source.whose()),
+        None => "none (--time-limit 0)".to_string(),
+    };
+    let _ = writeln!(out, "time limit: {limit}");
+    let _ = writeln!(out, "start: {}", plan.start_name());
+    let _ = writeln!(out, "grade: {}", plan.grade_rule(model).sentence());
+    out
 }
 
 /// The path of seed `seed`'s copy of `path` in a multi-seed run: `q.csv` -> `q.seed3.csv`.
@@ -713,12 +800,12 @@ fn add_cover(meta: &mut Map<String, Value>, outcome: &LearnOutcome, covered: Opt
 }
 
 /// The exact grade a run of `plan` reports for its table `q` on `m`: none
-/// when learning over percepts, with `no_grade`, or past
-/// [`AUTO_GRADE_MAX_STATES`]. A grade that cannot be computed is reported
-/// as data ([`ExactGrade::grade`]), as `carrot eval` does.
+/// when learning over percepts, with `no_grade`, or when its estimated work
+/// is over [`grading::GRADE_MAX_WORK`] ([`Plan::grade_rule`]). A grade that
+/// cannot be computed is reported as data ([`ExactGrade::grade`]), as
+/// `carrot eval` does.
 pub fn due_grade(m: &Mdp, plan: &Plan, q: &QTable) -> Option<ExactGrade> {
-    (plan.run.observe == Observe::State && !plan.no_grade && m.num_states() <= AUTO_GRADE_MAX_STATES)
-        .then(|| grading::exact_grade(m, q))
+    plan.grade_rule(Some(m)).runs().then(|| grading::exact_grade(m, q))
 }
 
 /// The mean and the half-width of the normal 95% interval of `xs`.

@@ -19,10 +19,7 @@ use std::path::Path;
 
 use carrot_lab::grading::{eval_text, grade_text, has_goal};
 use carrot_lab::options::settings_line;
-use carrot_lab::recipes::LimitSource;
-use carrot_lab::training::{
-    aggregate, mean_ci, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
-};
+use carrot_lab::training::{aggregate, explain, mean_ci, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun};
 
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
@@ -61,6 +58,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
     match envarg::load(args.env.as_deref(), Some(DEFAULT_ENV), &args.env_opts)? {
         Loaded::Model(m) => {
             let plan = Plan::new(&opts, &name, Some(&m), &EnvSpec::of(&m))?;
+            if args.explain {
+                return output::print(&explain(&plan, Some(&m)));
+            }
             match seeds {
                 Some(seeds) => run_seeds(&args, &plan, &m, &seeds),
                 None => {
@@ -77,6 +77,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 return Err(CliError::usage("--seeds needs an explicit model (a built-in or a file)"));
             }
             let plan = Plan::new(&opts, &name, None, &r.spec().clone())?;
+            if args.explain {
+                return output::print(&explain(&plan, None));
+            }
             let mut progress = progress_for(&args, plan.run.budget.episodes());
             let result = run_seed(r.as_mut(), None, &plan, &outputs(&args, None), args.seeding.seed, &mut progress);
             progress.finish();
@@ -150,11 +153,7 @@ fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
 }
 
 fn limit_text(plan: &Plan, covered: Option<&carrot_lab::training::Covered>) -> String {
-    let whose = match plan.limit_source {
-        LimitSource::Flag => "--time-limit",
-        LimitSource::Environment => "the environment's",
-        LimitSource::Recipe => "the recipe's; the environment has none",
-    };
+    let whose = plan.limit_source.whose();
     let start = match (plan.start, plan.start_is_default) {
         (StartKind::Uniform, true) => "uniform (the default for a model with no terminal state)".to_string(),
         (StartKind::Model, true) if plan.cover_visits.is_some() => match covered {
@@ -222,6 +221,9 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
         settings_line(plan.algorithm, &plan.settings, plan.gamma),
         args.seeding.seed
     );
+    if let Some(rule) = carrot_lab::training::budget_line(plan) {
+        let _ = writeln!(out, "{rule}");
+    }
     let _ = writeln!(out, "{}", limit_text(plan, r.covered.as_ref()));
     let _ = writeln!(out, "{}", coverage_text(&r, model));
     let rows = outcome.q.rows();
@@ -253,13 +255,9 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     }
     match (&r.grade, model) {
         (Some(g), _) => out.push_str(&grade_text(g)),
-        (None, Some(m)) if plan.run.observe == Observe::State => {
-            let why = if args.no_grade {
-                "--no-grade".to_string()
-            } else {
-                format!("the model has {} states, over {AUTO_GRADE_MAX_STATES}", m.num_states())
-            };
-            let _ = writeln!(out, "\nExact grade: skipped ({why}); `carrot eval` grades a saved table");
+        (None, Some(_)) if plan.run.observe == Observe::State => {
+            let why = plan.grade_rule(model).sentence();
+            let _ = writeln!(out, "\nExact grade: {why}; `carrot eval` grades a saved table");
         }
         _ => {}
     }
@@ -383,6 +381,9 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun], wall: Wall) -> 
         runs.len(),
         settings_line(plan.algorithm, &plan.settings, plan.gamma)
     );
+    if let Some(rule) = carrot_lab::training::budget_line(plan) {
+        let _ = writeln!(out, "{rule}");
+    }
     let passes: Vec<_> = runs.iter().filter_map(|r| r.covered).collect();
     let limits = limit_text(plan, None);
     let _ = match limits.split_once(" (every reachable pair") {
@@ -496,7 +497,8 @@ pub struct LearnArgs {
     pub env_opts: EnvOpts,
     #[command(flatten)]
     pub learner: crate::learner_opts::LearnerArgs,
-    /// Number of episodes to learn for [default: the recipe's].
+    /// Number of episodes to learn for, exactly [default: the recipe's; a model with no recipe of
+    /// its own and more than 20,000 pairs that matter: one episode per pair, see --explain].
     #[arg(long, value_name = "N", conflicts_with = "steps")]
     pub episodes: Option<u64>,
     /// Number of steps to learn for (instead of episodes).
@@ -545,9 +547,15 @@ pub struct LearnArgs {
     /// Episodes of greedy evaluation after learning (0 to skip).
     #[arg(long, value_name = "N", default_value_t = carrot_lab::options::DEFAULT_EVAL_EPISODES)]
     pub eval_episodes: u64,
-    /// Skip the exact grade against the optimum (it is skipped anyway above 200,000 states).
+    /// Skip the exact grade against the optimum. It runs by default while its estimated work
+    /// (2 x transitions x sweeps: the time limit, else what value iteration needs) is at most
+    /// 10^10 transition updates, about 30 s; past that the report says it was skipped and why.
     #[arg(long)]
     pub no_grade: bool,
+    /// Print which recipe, budget rule, time limit and grade rule this run would use, and why, then
+    /// exit without learning.
+    #[arg(long, conflicts_with = "from")]
+    pub explain: bool,
     /// Print one JSON object instead of the report (with --seeds: one entry per seed, with its
     /// steps and seconds, and the `steps`, `seconds` and `threads` of all of them together).
     #[arg(long)]

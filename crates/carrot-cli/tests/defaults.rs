@@ -1,0 +1,69 @@
+//! The defaults of `carrot learn` as `--explain` states them: the recipe,
+//! the budget rule, the time limit and the grade rule, read from the same
+//! table and rules a run uses.
+
+mod util;
+
+use util::{carrot, json, ok, path, stdout, tmp};
+
+#[test]
+fn explain_names_the_rules_a_run_uses_and_learns_nothing() {
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    let text = ok(&["learn", "drone", "--explain", "--out", &q]);
+    for says in [
+        "recipe: large model (no recipe of its own) (no recipe by name or twin; the model's episodes end and it has 94752 pairs that matter, more than 20000)",
+        "budget: 100000 episodes, one per pair that matters (94752 pairs, rounded up to a multiple of 10000, at most 2000000)",
+        "then a covering pass",
+        "time limit: at most 100 steps an episode (the environment's)",
+        "grade: exact, against the optimum: an estimated 189196800 transition updates",
+    ] {
+        assert!(text.contains(says), "missing {says:?} in:\n{text}");
+    }
+    assert!(!std::path::Path::new(&q).exists(), "--explain wrote the table");
+
+    let lake = ok(&["learn", "FrozenLake8x8-v1", "--explain"]);
+    assert!(
+        lake.contains("recipe: FrozenLake 8x8, slippery (the environment's name, FrozenLake8x8-v1, has it)"),
+        "{lake}"
+    );
+    assert!(lake.contains("budget: 300000 episodes (the recipe's own)"), "{lake}");
+    let given = ok(&["learn", "FrozenLake8x8-v1", "--explain", "--episodes", "7"]);
+    assert!(given.contains("budget: 7 episodes, exactly (--episodes)"), "{given}");
+    assert!(!given.contains("covering pass"), "an explicit budget runs exactly what it asks for: {given}");
+    let lake_file = path(&d, "lake.toml");
+    ok(&["export", "FrozenLake-v1", "--format", "toml", "--out", &lake_file]);
+    let file = ok(&["learn", &lake_file, "--explain"]);
+    assert!(file.contains("the model has the dynamics of the built-in FrozenLake-v1"), "{file}");
+}
+
+#[test]
+fn explain_gives_the_budget_and_limit_a_run_records() {
+    // the run's metadata and the explanation come from one plan
+    let text = ok(&["learn", "robot-nav", "--explain", "--time-limit", "40"]);
+    let run =
+        json(&["learn", "robot-nav", "--episodes", "20000", "--time-limit", "40", "--json", "--eval-episodes", "0"]);
+    assert_eq!(run["hyperparameters"]["budget"]["episodes"], 20000);
+    assert!(text.contains("budget: 20000 episodes (the recipe's own)"), "{text}");
+    assert_eq!(run["hyperparameters"]["time_limit"], 40);
+    assert!(text.contains("time limit: at most 40 steps an episode (--time-limit)"), "{text}");
+    // a recipe's own budget adds no key to the metadata (its outputs stay as they were)
+    assert!(run["hyperparameters"].get("budget_rule").is_none());
+}
+
+#[test]
+fn a_grade_past_its_bound_is_skipped_and_the_report_says_why() {
+    // γ = 1 with no time limit: value iteration's cap of sweeps over 240,000 transitions
+    let env = "random:states=10000,discount=1";
+    let o = carrot(&["learn", env, "--episodes", "1", "-q", "--eval-episodes", "1"]);
+    let text = stdout(&o);
+    assert!(o.status.success(), "{text}");
+    assert!(
+        text.contains("Exact grade: skipped (an estimated 48000000000 transition updates (2 x 240000 transitions x 100000 sweeps), over the bound of 10000000000)"),
+        "{text}"
+    );
+    let explained = ok(&["learn", env, "--explain"]);
+    assert!(explained.contains("grade: skipped (an estimated 48000000000"), "{explained}");
+    let asked = ok(&["learn", "delivery-grid", "--explain", "--no-grade"]);
+    assert!(asked.contains("grade: skipped (--no-grade)"), "{asked}");
+}
