@@ -59,7 +59,7 @@ fn a_grade_past_its_bound_is_skipped_and_the_report_says_why() {
     let text = stdout(&o);
     assert!(o.status.success(), "{text}");
     assert!(
-        text.contains("Exact grade: skipped (an estimated 48000000000 transition updates (2 x 240000 transitions x 100000 sweeps), over the bound of 10000000000)"),
+        text.contains("Exact grade: skipped (an estimated 48000000000 transition updates (2 x 240000 transitions x 100000 sweeps), over the bound of 20000000000)"),
         "{text}"
     );
     let explained = ok(&["learn", env, "--explain"]);

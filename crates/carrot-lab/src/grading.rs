@@ -113,11 +113,11 @@ pub fn chain(e: &dyn std::error::Error) -> String {
 
 /// The exact grade runs by default (`carrot learn`, `compare`, the Python
 /// package) while its estimated work, [`GradeCost::work`] transition
-/// updates, is at most this: about 30 s of one core at the 3·10^8 updates
+/// updates, is at most this: about 40 s of one core at the 5·10^8 updates
 /// a second backward induction does on the medium drone city (32.9 M
-/// transitions, a 100-step horizon: 6.6·10^9, graded in about 25 s).
+/// transitions, a 200-step horizon: 1.3·10^10, graded in about 28 s of CPU).
 /// `carrot eval` grades whatever the size.
-pub const GRADE_MAX_WORK: u128 = 10_000_000_000;
+pub const GRADE_MAX_WORK: u128 = 20_000_000_000;
 
 /// The sweeps the exact grade's value iteration is assumed to need on an
 /// infinite horizon when γ = 1 (its own cap of iterations).

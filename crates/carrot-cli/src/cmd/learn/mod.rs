@@ -549,7 +549,7 @@ pub struct LearnArgs {
     pub eval_episodes: u64,
     /// Skip the exact grade against the optimum. It runs by default while its estimated work
     /// (2 x transitions x sweeps: the time limit, else what value iteration needs) is at most
-    /// 10^10 transition updates, about 30 s; past that the report says it was skipped and why.
+    /// 2 x 10^10 transition updates, about 40 s; past that the report says it was skipped and why.
     #[arg(long)]
     pub no_grade: bool,
     /// Print which recipe, budget rule, time limit and grade rule this run would use, and why, then
