@@ -459,6 +459,7 @@ Examples:
   carrot learn robot-nav --start exploring --metrics m.csv --metrics-every 50
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
   carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
+  carrot learn drone --explain                      which recipe, budget, time limit and grade apply, and why
 
 Epsilon-greedy: --epsilon 0.1 is a constant epsilon; the recipes decay it, eps_t = max(eps_min,
 eps0 * decay^t), written --epsilon exp:1:0.99:0.01 (t counts episodes, or steps with --decay-per
@@ -478,7 +479,10 @@ steps unless the recipe says otherwise); evaluation and grading use the same lim
 no terminal state learns from uniform starts unless --start says otherwise; a model with terminal
 states learns from its start for the recipe's episodes, then goes on from exploring starts until
 every reachable pair was tried --cover-visits times (30), and says so; --episodes N runs exactly N. Defaults come from the environment's recipe (printed
-with the results); flags override them. The Q-table file format follows the extension: .csv
+with the results); flags override them. A model with no recipe of its own and more than 20,000 pairs that
+matter learns for one episode per pair (rounded up to 10,000, at most 2,000,000) with alpha visits:1:0.6
+and epsilon decaying over the budget. The exact grade runs when its estimated work is within its bound;
+--explain prints every rule the run would follow, and why, without learning. The Q-table file format follows the extension: .csv
 (state,<actions> rows), .json (with metadata), .npy. Ctrl-C or SIGTERM stops the run within a second, inside an
 episode too; the files asked for are written only by a run that completes, so an interrupted or failed run
 leaves --out, --metrics and --plot as they were; with --keep-partial the table and the metrics so
