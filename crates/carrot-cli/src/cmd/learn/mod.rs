@@ -19,10 +19,7 @@ use std::path::Path;
 
 use carrot_lab::grading::{eval_text, grade_text, has_goal};
 use carrot_lab::options::settings_line;
-use carrot_lab::recipes::LimitSource;
-use carrot_lab::training::{
-    aggregate, mean_ci, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun, AUTO_GRADE_MAX_STATES,
-};
+use carrot_lab::training::{aggregate, explain, mean_ci, parse_seeds, run_seed, seed_path, Outputs, Plan, SeedRun};
 
 use crate::envarg::{self, Loaded};
 use crate::error::{CliError, Result};
@@ -61,6 +58,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
     match envarg::load(args.env.as_deref(), Some(DEFAULT_ENV), &args.env_opts)? {
         Loaded::Model(m) => {
             let plan = Plan::new(&opts, &name, Some(&m), &EnvSpec::of(&m))?;
+            if args.explain {
+                return output::print(&explain(&plan, Some(&m)));
+            }
             match seeds {
                 Some(seeds) => run_seeds(&args, &plan, &m, &seeds),
                 None => {
@@ -93,6 +93,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
 /// One seed on an environment with no explicit model: a program or a simulator.
 fn run_sampled<E: Env>(args: &LearnArgs, opts: &carrot_lab::LearnOptions, name: &str, env: E) -> Result<()> {
     let plan = Plan::new(opts, name, None, &env.spec().clone())?;
+    if args.explain {
+        return output::print(&explain(&plan, None));
+    }
     let mut progress = progress_for(args, plan.run.budget.episodes());
     let result = run_seed(env, None, &plan, &outputs(args, None), args.seeding.seed, &mut progress);
     progress.finish();
@@ -164,11 +167,7 @@ fn write_plot(path: &Path, plan: &Plan, runs: &[&SeedRun]) -> Result<()> {
 }
 
 fn limit_text(plan: &Plan, covered: Option<&carrot_lab::training::Covered>) -> String {
-    let whose = match plan.limit_source {
-        LimitSource::Flag => "--time-limit",
-        LimitSource::Environment => "the environment's",
-        LimitSource::Recipe => "the recipe's; the environment has none",
-    };
+    let whose = plan.limit_source.whose();
     let start = match (plan.start, plan.start_is_default) {
         (StartKind::Uniform, true) => "uniform (the default for a model with no terminal state)".to_string(),
         (StartKind::Model, true) if plan.cover_visits.is_some() => match covered {
@@ -236,6 +235,9 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
         settings_line(plan.algorithm, &plan.settings, plan.gamma),
         args.seeding.seed
     );
+    if let Some(rule) = carrot_lab::training::budget_line(plan) {
+        let _ = writeln!(out, "{rule}");
+    }
     let _ = writeln!(out, "{}", limit_text(plan, r.covered.as_ref()));
     let _ = writeln!(out, "{}", coverage_text(&r, model));
     let rows = outcome.q.rows();
@@ -267,13 +269,9 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     }
     match (&r.grade, model) {
         (Some(g), _) => out.push_str(&grade_text(g)),
-        (None, Some(m)) if plan.run.observe == Observe::State => {
-            let why = if args.no_grade {
-                "--no-grade".to_string()
-            } else {
-                format!("the model has {} states, over {AUTO_GRADE_MAX_STATES}", m.num_states())
-            };
-            let _ = writeln!(out, "\nExact grade: skipped ({why}); `carrot eval` grades a saved table");
+        (None, Some(_)) if plan.run.observe == Observe::State => {
+            let why = plan.grade_rule(model).sentence();
+            let _ = writeln!(out, "\nExact grade: {why}; `carrot eval` grades a saved table");
         }
         _ => {}
     }
@@ -397,6 +395,9 @@ fn multi_report(args: &LearnArgs, plan: &Plan, runs: &[SeedRun], wall: Wall) -> 
         runs.len(),
         settings_line(plan.algorithm, &plan.settings, plan.gamma)
     );
+    if let Some(rule) = carrot_lab::training::budget_line(plan) {
+        let _ = writeln!(out, "{rule}");
+    }
     let passes: Vec<_> = runs.iter().filter_map(|r| r.covered).collect();
     let limits = limit_text(plan, None);
     let _ = match limits.split_once(" (every reachable pair") {
@@ -472,6 +473,7 @@ Examples:
   carrot learn robot-nav --start exploring --metrics m.csv --metrics-every 50
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
   carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
+  carrot learn drone --explain                      which recipe, budget, time limit and grade apply, and why
 
 Epsilon-greedy: --epsilon 0.1 is a constant epsilon; the recipes decay it, eps_t = max(eps_min,
 eps0 * decay^t), written --epsilon exp:1:0.99:0.01 (t counts episodes, or steps with --decay-per
@@ -491,7 +493,10 @@ steps unless the recipe says otherwise); evaluation and grading use the same lim
 no terminal state learns from uniform starts unless --start says otherwise; a model with terminal
 states learns from its start for the recipe's episodes, then goes on from exploring starts until
 every reachable pair was tried --cover-visits times (30), and says so; --episodes N runs exactly N. Defaults come from the environment's recipe (printed
-with the results); flags override them. The Q-table file format follows the extension: .csv
+with the results); flags override them. A model with no recipe of its own and more than 20,000 pairs that
+matter learns for one episode per pair (rounded up to 10,000, at most 2,000,000) with alpha visits:1:0.6
+and epsilon decaying over the budget. The exact grade runs when its estimated work is within its bound;
+--explain prints every rule the run would follow, and why, without learning. The Q-table file format follows the extension: .csv
 (state,<actions> rows), .json (with metadata), .npy. Ctrl-C or SIGTERM stops the run within a second, inside an
 episode too; the files asked for are written only by a run that completes, so an interrupted or failed run
 leaves --out, --metrics and --plot as they were; with --keep-partial the table and the metrics so
@@ -510,7 +515,8 @@ pub struct LearnArgs {
     pub env_opts: EnvOpts,
     #[command(flatten)]
     pub learner: crate::learner_opts::LearnerArgs,
-    /// Number of episodes to learn for [default: the recipe's].
+    /// Number of episodes to learn for, exactly [default: the recipe's; a model with no recipe of
+    /// its own and more than 20,000 pairs that matter: one episode per pair, see --explain].
     #[arg(long, value_name = "N", conflicts_with = "steps")]
     pub episodes: Option<u64>,
     /// Number of steps to learn for (instead of episodes).
@@ -559,9 +565,15 @@ pub struct LearnArgs {
     /// Episodes of greedy evaluation after learning (0 to skip).
     #[arg(long, value_name = "N", default_value_t = carrot_lab::options::DEFAULT_EVAL_EPISODES)]
     pub eval_episodes: u64,
-    /// Skip the exact grade against the optimum (it is skipped anyway above 200,000 states).
+    /// Skip the exact grade against the optimum. It runs by default while its estimated work
+    /// (2 x transitions x sweeps: the time limit, else what value iteration needs) is at most
+    /// 2 x 10^10 transition updates, about 40 s; past that the report says it was skipped and why.
     #[arg(long)]
     pub no_grade: bool,
+    /// Print which recipe, budget rule, time limit and grade rule this run would use, and why, then
+    /// exit without learning.
+    #[arg(long, conflicts_with = "from")]
+    pub explain: bool,
     /// Print one JSON object instead of the report (with --seeds: one entry per seed, with its
     /// steps and seconds, and the `steps`, `seconds` and `threads` of all of them together).
     #[arg(long)]
