@@ -62,7 +62,9 @@ pub mod returns;
 pub mod rng;
 pub mod schedule;
 pub mod suggest;
+pub mod time_aware;
 pub mod transition;
+pub use time_aware::{TimeAware, TimeAwareError};
 pub use transition::Transition;
 
 pub use env::{Env, EnvSpec, FeatureError, FeatureSpace, MdpEnv, Observe, Reset, Start, Step, TimeLimit};

@@ -10,11 +10,12 @@ pub trait Policy {
     fn action<R: Rng + ?Sized>(&self, obs: usize, t: usize, rng: &mut R) -> usize;
 }
 
-/// The greedy policy of a Q-table, ties broken at random.
+/// The greedy policy of a Q-table, ties broken at random; a time-aware
+/// table ([`QTable::with_horizon`]) reads the row of step `t`.
 impl Policy for QTable {
     #[inline]
-    fn action<R: Rng + ?Sized>(&self, obs: usize, _t: usize, rng: &mut R) -> usize {
-        self.greedy(obs, rng)
+    fn action<R: Rng + ?Sized>(&self, obs: usize, t: usize, rng: &mut R) -> usize {
+        self.greedy(self.row_at(t, obs), rng)
     }
 }
 

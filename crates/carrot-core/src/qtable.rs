@@ -57,6 +57,14 @@ pub enum TableError {
         /// Values given.
         found: usize,
     },
+    /// A horizon that does not divide the rows into whole layers.
+    #[error("a time-aware table of {rows} rows cannot have a horizon of {horizon} steps (expected a horizon of at least 1 that divides the rows)")]
+    Horizon {
+        /// Rows given.
+        rows: usize,
+        /// The horizon given.
+        horizon: u32,
+    },
     /// A list of names that is neither empty nor one per row (or action).
     #[error("expected {expected} {what} names (or none), found {found}")]
     Names {
@@ -92,6 +100,12 @@ pub fn check_shape(rows: usize, actions: usize) -> Result<usize, TableError> {
 }
 
 /// Q(s, a) for `rows` observations and `actions` actions, row-major.
+///
+/// A *time-aware* table ([`QTable::with_horizon`]) holds one layer of
+/// `rows / H` states per time step of a horizon `H`: row `t * S + s` is
+/// `Q_t(s, ·)`, state `s` after `t` steps were taken (`H - t` steps left),
+/// the layout [`crate::TimeAware`] observes. Its greedy policy
+/// ([`Policy`](crate::Policy)) reads the row of the step it is at.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QTable {
     rows: usize,
@@ -99,6 +113,8 @@ pub struct QTable {
     values: Vec<f64>,
     row_names: Names,
     action_names: Names,
+    /// The horizon of a time-aware table (`None`: one row per state).
+    horizon: Option<u32>,
 }
 
 impl QTable {
@@ -146,7 +162,7 @@ impl QTable {
         let (row_names, action_names) = (row_names.into(), action_names.into());
         let row_names = if row_names.len() == rows { row_names } else { numbered(rows) };
         let action_names = if action_names.len() == actions { action_names } else { numbered(actions) };
-        QTable { rows, actions, values, row_names, action_names }
+        QTable { rows, actions, values, row_names, action_names, horizon: None }
     }
 
     /// A table from row-major values, checked like [`QTable::try_new`]; an
@@ -229,8 +245,57 @@ impl QTable {
     pub fn greedy_first(&self, s: usize) -> usize {
         argmax_first(self.row(s))
     }
+    /// The table as a time-aware one of horizon `horizon`: `rows / horizon`
+    /// states per layer, row `t * S + s` for state `s` after `t` steps
+    /// (see [`QTable`]). An error unless the horizon is at least 1 and
+    /// divides the rows.
+    pub fn with_horizon(mut self, horizon: u32) -> Result<QTable, TableError> {
+        let h = horizon as usize;
+        if h == 0 || !self.rows.is_multiple_of(h) {
+            return Err(TableError::Horizon { rows: self.rows, horizon });
+        }
+        self.horizon = Some(horizon);
+        Ok(self)
+    }
+    /// The horizon of a time-aware table (`None`: one row per state).
+    #[inline]
+    pub fn horizon(&self) -> Option<u32> {
+        self.horizon
+    }
+    /// The states of a layer: the rows of a table with no horizon.
+    #[inline]
+    pub fn states(&self) -> usize {
+        match self.horizon {
+            Some(h) => self.rows / h as usize,
+            None => self.rows,
+        }
+    }
+    /// The row of state `s` after `t` steps (past the horizon, the last
+    /// layer's; with no horizon, `s`).
+    #[inline]
+    pub fn row_at(&self, t: usize, s: usize) -> usize {
+        match self.horizon {
+            Some(h) => t.min(h as usize - 1) * self.states() + s,
+            None => s,
+        }
+    }
+    /// Layer `t` (`Q_t`, state `s` after `t` steps) as a table of its own,
+    /// named by the first layer's row names (the table itself when it has no horizon).
+    pub fn layer(&self, t: usize) -> QTable {
+        let n = self.states();
+        let first = self.row_at(t, 0);
+        let names: Vec<String> = self.row_names[..n].to_vec();
+        QTable::named(
+            n,
+            self.actions,
+            self.values[first * self.actions..(first + n) * self.actions].to_vec(),
+            names,
+            self.action_names.clone(),
+        )
+    }
     /// Append a row (for environments that cannot count their states).
     pub fn push_row(&mut self, name: String, init: f64) -> usize {
+        debug_assert!(self.horizon.is_none(), "a time-aware table has a fixed shape");
         self.values.extend(std::iter::repeat_n(init, self.actions));
         std::sync::Arc::make_mut(&mut self.row_names).push(name);
         self.rows += 1;

@@ -127,6 +127,9 @@ pub enum LabError {
     /// Episodes that could never end: no terminal state and no time limit.
     #[error("this model has no terminal state, so an episode without a time limit never ends: give --time-limit N")]
     NoTimeLimit,
+    /// `--time-aware` where the clock cannot be observed (no time limit, uncounted states, too large a table).
+    #[error("--time-aware: {0}")]
+    TimeAware(#[source] carrot_core::TimeAwareError),
     /// Uniform or exploring starts asked of an environment program.
     #[error("--start uniform|exploring needs an explicit model (a built-in or a file)")]
     StartNeedsModel,
@@ -474,6 +477,7 @@ impl LabError {
             | E::Choice { .. }
             | E::RecipeEpsilonNotExponential
             | E::NoTimeLimit
+            | E::TimeAware(_)
             | E::StartNeedsModel
             | E::EmptyBudget
             | E::TwoBudgets

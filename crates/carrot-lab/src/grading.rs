@@ -248,15 +248,16 @@ pub fn check_fit(q: &QTable, spec: &EnvSpec, observe: Observe, qfile: &str) -> R
         problems.push(format!("it has {} actions, the environment has {}", q.actions(), spec.actions));
     }
     if let Some(n) = observe.count(spec) {
-        if q.rows() != n {
+        if q.states() != n {
             let what = if observe == Observe::Percept { "percepts" } else { "states" };
-            problems.push(format!("it has {} rows, the environment has {n} {what}", q.rows()));
+            let rows = if q.horizon().is_some() { "rows per step" } else { "rows" };
+            problems.push(format!("it has {} {rows}, the environment has {n} {what}", q.states()));
         }
     }
     let numbered = |names: &[String]| names.iter().enumerate().all(|(i, n)| *n == i.to_string());
     let env_rows = observe.names(spec);
-    if problems.is_empty() && !numbered(q.row_names()) && !env_rows.is_empty() {
-        for (i, (a, b)) in q.row_names().iter().zip(env_rows).enumerate() {
+    if problems.is_empty() && !numbered(&q.row_names()[..q.states()]) && !env_rows.is_empty() {
+        for (i, (a, b)) in q.row_names()[..q.states()].iter().zip(env_rows).enumerate() {
             if a != b {
                 problems.push(format!("row {i} is named '{a}', the environment calls it '{b}'"));
             }
@@ -395,7 +396,7 @@ pub fn evaluate_in_observed<E: Env, O: carrot_core::Observer>(
     }
     // Exact grading: only for explicit models, with a table keyed on states.
     let grade = match model {
-        Some(m) if observe == Observe::State && q.rows() == m.num_states() => Some(exact_grade(m, q)),
+        Some(m) if observe == Observe::State && q.states() == m.num_states() => Some(exact_grade(m, q)),
         _ => None,
     };
     Ok(Evaluation { report, limit, limit_source, grade, has_goal: goal })

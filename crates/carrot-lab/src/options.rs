@@ -244,6 +244,10 @@ macro_rules! learner_options {
             pub steps: Option<u64>,
             /// The episodes' time limit (0: none) [default: the environment's, else the recipe's].
             pub time_limit: Option<u32>,
+            /// Learn Q over (state, steps taken) under the time limit, so
+            /// that the greedy policy can depend on the time left
+            /// (`carrot_core::TimeAware`; needs a time limit).
+            pub time_aware: bool,
             /// Where episodes start [default: model; uniform for a model with no terminal state].
             pub start: Option<StartKind>,
             /// With the default start on a model with terminal states: after the
@@ -280,6 +284,7 @@ macro_rules! learner_options {
                     episodes: None,
                     steps: None,
                     time_limit: None,
+                    time_aware: false,
                     start: None,
                     cover_visits: None,
                     observe: ObserveKind::State,

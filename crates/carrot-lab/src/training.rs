@@ -13,7 +13,7 @@ use carrot_algos::learners::{with_learner, LearnError, LearnOutcome, Learner, Se
 use carrot_core::returns::Bin;
 use carrot_core::{
     Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, ReturnCurve, Start,
-    TimeLimit,
+    TimeAware, TimeLimit,
 };
 use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
 use serde_json::{json, Map, Value};
@@ -70,6 +70,9 @@ pub struct Plan {
     pub limit: Option<u32>,
     /// Where the limit came from.
     pub limit_source: LimitSource,
+    /// Learn over (steps taken, state): the table is time-aware, with the
+    /// limit as its horizon ([`carrot_core::TimeAware`]).
+    pub time_aware: bool,
     /// Where episodes start.
     pub start: StartKind,
     /// Whether `start` is the default rather than asked for.
@@ -104,6 +107,9 @@ impl Plan {
             (None, None) => Budget::Episodes(recipe.episodes),
         };
         let (limit, limit_source) = time_limit(opts.time_limit, spec, &recipe);
+        if opts.time_aware && limit.is_none() {
+            return Err(LabError::TimeAware(carrot_core::TimeAwareError::NoTimeLimit));
+        }
         let continuing = model.is_some() && !has_goal(model);
         if continuing && limit.is_none() && matches!(budget, Budget::Episodes(_)) {
             return Err(LabError::NoTimeLimit);
@@ -121,8 +127,10 @@ impl Plan {
         let cover_visits = opts.cover_visits.unwrap_or(DEFAULT_COVER_VISITS);
         // Runs of an exact length (a budget given, of episodes or steps) and
         // replays (first actions) run what they ask for; a covering pass
-        // would add to them. It follows the recipe's own budget only.
+        // would add to them. It follows the recipe's own budget only. A
+        // time-aware run has none: its starts are at the first step.
         let cover_visits = (start_is_default
+            && !opts.time_aware
             && opts.episodes.is_none()
             && start == StartKind::Model
             && model.is_some()
@@ -142,6 +150,7 @@ impl Plan {
             run,
             limit,
             limit_source,
+            time_aware: opts.time_aware,
             start,
             start_is_default,
             cover_visits,
@@ -169,6 +178,9 @@ impl Plan {
             Budget::Steps(n) => json!({"steps": n}),
         };
         h["time_limit"] = json!(self.limit);
+        if self.time_aware {
+            h["time_aware"] = json!(true);
+        }
         h["start"] = json!(self.start_name());
         if let Some(k) = self.cover_visits {
             h["cover_visits"] = json!(k);
@@ -327,8 +339,12 @@ impl Coverage {
         let states = (0..rows).filter(|&s| (0..na).any(|a| count(s * na + a) > 0)).count();
         let pairs = (0..rows * na).filter(|&i| count(i) > 0).count();
         let reachable = model.map(|m| m.reachable());
+        // A time-aware table's rows are the model's states at each step (row t * S + s).
         let matters = |s: usize, a: usize| match (model, &reachable) {
-            (Some(m), Some(r)) => r[s] && !m.is_terminal(s) && m.has_outcomes(s, a),
+            (Some(m), Some(r)) => {
+                let s = s % m.num_states().max(1);
+                r[s] && !m.is_terminal(s) && m.has_outcomes(s, a)
+            }
             _ => true,
         };
         let total = (0..rows).flat_map(|s| (0..na).map(move |a| (s, a))).filter(|&(s, a)| matters(s, a)).count();
@@ -557,6 +573,10 @@ pub fn run_seed<E: Env, P: Observer>(
     seed: u64,
     progress: &mut P,
 ) -> Result<SeedRun, LabError> {
+    let env = match plan.time_aware {
+        true => TimeAware::with_limit(env, plan.limit, plan.run.observe).map_err(LabError::TimeAware)?,
+        false => TimeAware::off(env),
+    };
     let mut env = TimeLimit::with_limit(env, plan.limit);
     let spec = env.spec().clone();
     let out = files.out.clone();
@@ -632,7 +652,10 @@ pub fn run_seed<E: Env, P: Observer>(
         Ok::<_, LabError>(kept)
     };
     let outcome = match result {
-        Ok(o) => o,
+        Ok(mut o) => {
+            o.q = env.inner().table(o.q).map_err(LabError::TimeAware)?;
+            o
+        }
         Err(LearnError::Env { episode, step, source, partial }) => {
             let kept = keep(partial.as_deref(), &plan.metadata(seed, None), metrics.take())?;
             return Err(LabError::EnvFailed { episode, step, source, kept });
@@ -670,14 +693,18 @@ pub fn run_seed<E: Env, P: Observer>(
                     (&mut a, &mut e),
                 )?
             }
-            None => grading::greedy_evaluation(
-                &mut env,
-                model,
-                &outcome.q,
-                plan.run.observe,
-                plan.eval_episodes,
-                (&mut a, &mut e),
-            )?,
+            None => {
+                // The table's policy reads the clock itself.
+                env.inner_mut().set_clock(false);
+                grading::greedy_evaluation(
+                    &mut env,
+                    model,
+                    &outcome.q,
+                    plan.run.observe,
+                    plan.eval_episodes,
+                    (&mut a, &mut e),
+                )?
+            }
         };
         Some(report)
     } else {

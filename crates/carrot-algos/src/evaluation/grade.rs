@@ -35,8 +35,8 @@
 use carrot_core::{Mdp, QTable, RewardTiming};
 
 use crate::planners::{
-    argmax_set, evaluate_exact, evaluate_finite_horizon, start_value, FiniteHorizon, PlanError, Planner,
-    PolicyIteration, PolicyRef, StochasticPolicy, Sweep, ValueIteration,
+    argmax_set, evaluate_exact, evaluate_finite_horizon, evaluate_time_aware, start_value, FiniteHorizon, PlanError,
+    Planner, PolicyIteration, PolicyRef, StochasticPolicy, Sweep, ValueIteration,
 };
 
 /// Relative tolerance within which an action counts as optimal.
@@ -218,19 +218,43 @@ impl Optimum {
         (n > 0).then(|| sum / n as f64)
     }
 
-    /// Grade the greedy policy of `q` (uniform over tied maxima).
+    /// Grade the greedy policy of `q` (uniform over tied maxima). A
+    /// time-aware table ([`QTable::with_horizon`]) is graded as the
+    /// non-stationary policy it is, by backward induction over the
+    /// optimum's horizon ([`evaluate_time_aware`]); its first layer `Q_0`
+    /// is what the optimal-action share and the Q errors compare with `Q*_0`.
     pub fn grade_q_table(&self, mdp: &Mdp, q: &QTable) -> Result<Grade, PlanError> {
-        if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
+        if q.states() != mdp.num_states() || q.actions() != mdp.num_actions() {
             return Err(PlanError::InvalidPolicy(format!(
-                "the Q-table has {} rows x {} actions, the model has {} states x {} actions",
-                q.rows(),
+                "the Q-table has {} {} x {} actions, the model has {} states x {} actions",
+                q.states(),
+                if q.horizon().is_some() { "states per step" } else { "rows" },
                 q.actions(),
                 mdp.num_states(),
                 mdp.num_actions()
             )));
         }
-        let policy = StochasticPolicy::uniform_greedy(q, 0.0);
-        let mut grade = self.grade_policy(mdp, &policy)?;
+        let layered;
+        let first = match q.horizon() {
+            Some(_) => {
+                layered = q.layer(0);
+                &layered
+            }
+            None => q,
+        };
+        let policy = StochasticPolicy::uniform_greedy(first, 0.0);
+        let mut grade = match (q.horizon(), self.horizon) {
+            (None, _) => self.grade_policy(mdp, &policy)?,
+            (Some(_), Some(h)) => {
+                self.check_shape(mdp)?;
+                let values = evaluate_time_aware(mdp, q, h, None)?;
+                self.grade_values(mdp, &values, PolicyRef::Stochastic(&policy))
+            }
+            (Some(h), None) => return Err(PlanError::InvalidPolicy(format!(
+                "the Q-table is time-aware (a horizon of {h} steps) and the model has no time limit to grade it under"
+            ))),
+        };
+        let q = first;
         let (mut all, mut greedy) = (0.0f64, 0.0f64);
         let worst = |e: f64, d: f64| if d.is_nan() { f64::INFINITY } else { e.max(d) };
         for s in 0..mdp.num_states() {
@@ -254,6 +278,16 @@ impl Optimum {
     /// Grade a stationary policy (deterministic or stochastic).
     pub fn grade_policy<'a>(&self, mdp: &Mdp, policy: impl Into<PolicyRef<'a>>) -> Result<Grade, PlanError> {
         let policy = policy.into();
+        self.check_shape(mdp)?;
+        let values = match self.horizon {
+            Some(h) => evaluate_finite_horizon(mdp, policy, h, None)?,
+            None => evaluate_exact(mdp, policy, None)?.values,
+        };
+        Ok(self.grade_values(mdp, &values, policy))
+    }
+
+    /// The optimum was computed for `mdp`'s shape.
+    fn check_shape(&self, mdp: &Mdp) -> Result<(), PlanError> {
         if mdp.num_states() != self.values.len() || mdp.num_actions() != self.q.actions() {
             return Err(PlanError::InvalidSetting(format!(
                 "the optimum was computed for {} states x {} actions, the model has {} x {}",
@@ -263,12 +297,15 @@ impl Optimum {
                 mdp.num_actions()
             )));
         }
-        let values = match self.horizon {
-            Some(h) => evaluate_finite_horizon(mdp, policy, h, None)?,
-            None => evaluate_exact(mdp, policy, None)?.values,
-        };
-        let start = FromValues::new(start_value(mdp, &values), self.value);
-        let all_states = match (self.mean_over_reachable(mdp, &values), self.mean_over_reachable(mdp, &self.values)) {
+        Ok(())
+    }
+
+    /// The grade of a policy whose exact values are `values`; `policy`
+    /// (its first step's, for a time-dependent one) is what the
+    /// optimal-action share counts.
+    fn grade_values(&self, mdp: &Mdp, values: &[f64], policy: PolicyRef<'_>) -> Grade {
+        let start = FromValues::new(start_value(mdp, values), self.value);
+        let all_states = match (self.mean_over_reachable(mdp, values), self.mean_over_reachable(mdp, &self.values)) {
             (Some(p), Some(o)) => FromValues::new(p, o),
             _ => start,
         };
@@ -288,7 +325,7 @@ impl Optimum {
             });
         }
         let optimal_action_share = if counted == 0 { 1.0 } else { optimal / counted as f64 };
-        Ok(Grade {
+        Grade {
             policy_value: start.policy_value,
             optimal_value: start.optimal_value,
             ratio: start.ratio,
@@ -301,7 +338,7 @@ impl Optimum {
             discount: self.discount,
             reachable_states: counted,
             reward_timing: mdp.reward_timing(),
-        })
+        }
     }
 }
 

@@ -18,7 +18,7 @@
 //! observer as an [`Event::Sweep`](carrot_core::Event::Sweep): sweep `k` computes `V_{H-k}`, and its
 //! residual is `||V_{H-k} - V_{H-k+1}||_∞`.
 
-use carrot_core::{Mdp, Observer, TimedPolicy};
+use carrot_core::{Mdp, Observer, QTable, TimedPolicy};
 use rayon::prelude::*;
 
 use super::{resolve_discount, PlanError, Planner, PolicyRef, Raw, Solution, Stop, Timed};
@@ -128,6 +128,51 @@ pub fn evaluate_timed(
         let p = PolicyRef::Deterministic(&policy.0[t.min(policy.0.len() - 1)]);
         std::mem::swap(&mut v, &mut next);
         v.par_iter_mut().enumerate().for_each(|(s, x)| *x = raw.policy_backup(s, gamma, &next, &p));
+    }
+    Ok(v)
+}
+
+/// The exact value `V_0` of a time-aware Q-table's greedy policy over
+/// `horizon` steps, by backward induction: at step `t` the policy is
+/// uniform over the maxima of row `t * S + s` ([`QTable::row_at`]; past the
+/// table's own horizon, its last layer), as rollouts break its ties:
+///
+/// ```text
+/// V_H ≡ 0,   V_t(s) = Σ_{a ∈ argmax Q_t(s, ·)} (1 / |argmax|) (r(s, a) + γ Σ_k p_k V_{t+1}(next_k))
+/// ```
+///
+/// A table with no horizon is the stationary greedy policy.
+pub fn evaluate_time_aware(mdp: &Mdp, q: &QTable, horizon: u32, discount: Option<f64>) -> Result<Vec<f64>, PlanError> {
+    let ns = mdp.num_states();
+    if q.states() != ns || q.actions() != mdp.num_actions() {
+        return Err(PlanError::InvalidPolicy(format!(
+            "the Q-table has {} states x {} actions per step, the model has {} states x {} actions",
+            q.states(),
+            q.actions(),
+            ns,
+            mdp.num_actions()
+        )));
+    }
+    let gamma = resolve_discount(mdp, discount)?;
+    let raw = Raw::new(mdp);
+    let na = mdp.num_actions();
+    let mut v = vec![0.0; ns];
+    let mut next = v.clone();
+    for t in (0..horizon as usize).rev() {
+        std::mem::swap(&mut v, &mut next);
+        v.par_iter_mut().enumerate().for_each(|(s, x)| {
+            *x = 0.0;
+            if mdp.is_terminal(s) {
+                return;
+            }
+            let set = super::argmax_set(q.row(q.row_at(t, s)), 0.0);
+            let w = 1.0 / set.len() as f64;
+            for a in set {
+                if let Some(qa) = raw.q(s * na + a, gamma, &next) {
+                    *x += w * qa;
+                }
+            }
+        });
     }
     Ok(v)
 }

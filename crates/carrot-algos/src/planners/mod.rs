@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 pub use average_reward::{AveragePolicyIteration, RelativeValueIteration};
-pub use finite_horizon::{evaluate_finite_horizon, evaluate_timed, FiniteHorizon};
+pub use finite_horizon::{evaluate_finite_horizon, evaluate_time_aware, evaluate_timed, FiniteHorizon};
 pub use policy_evaluation::{evaluate_exact, IterativeEvaluation, PolicyEvaluation};
 pub use policy_iteration::{ModifiedPolicyIteration, PolicyIteration};
 pub use value_iteration::{gauss_seidel_sweep, jacobi_sweep, SpanValueIteration, ValueIteration};

@@ -502,6 +502,11 @@ pub struct LearnArgs {
     /// Number of steps to learn for (instead of episodes).
     #[arg(long, value_name = "N")]
     pub steps: Option<u64>,
+    /// Learn Q over (steps taken, state) under the time limit, so that the greedy policy can depend on
+    /// the time left (every tabular learner; needs a time limit). The table has one layer per step:
+    /// npy q[t, s, a], CSV with a steps_left column (docs/formats.md). No covering pass.
+    #[arg(long)]
+    pub time_aware: bool,
     /// Where episodes start [default: model, then a covering pass (see --cover-visits); uniform for a
     /// model with no terminal state].
     #[arg(long, value_parser = choice(StartKind::ALL), value_name = "WHERE")]
@@ -577,6 +582,7 @@ impl LearnArgs {
             episodes: self.episodes,
             steps: self.steps,
             time_limit: self.env_opts.time_limit,
+            time_aware: self.time_aware,
             start: self.start,
             cover_visits: Some(self.cover_visits),
             observe: self.observe,
