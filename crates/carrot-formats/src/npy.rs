@@ -308,14 +308,39 @@ pub fn parse_qtable_npy(bytes: &[u8], file: &str) -> Result<QTable, FormatError>
             ))
         }
     };
-    let [rows, cols] = shape[..] else {
-        return Err(FormatError::whole_file(
+    let table = |rows: usize, cols: usize, data: Vec<f64>| {
+        QTable::from_values(rows, cols, data, Vec::new(), Vec::new()).map_err(|e| FormatError::table(file, e))
+    };
+    match shape[..] {
+        [rows, cols] => table(rows, cols, data),
+        // A time-aware table: q[t, s, a], state s after t steps.
+        [steps, states, cols] => {
+            let horizon = u32::try_from(steps).ok().filter(|&h| h > 0).ok_or_else(|| {
+                FormatError::whole_file(
+                    ErrorKind::Invalid,
+                    file,
+                    format!("expected a time-aware table of 1 to {} steps, found shape {shape:?}", u32::MAX),
+                )
+            })?;
+            table(steps * states, cols, data)?.with_horizon(horizon).map_err(|e| FormatError::table(file, e))
+        }
+        _ => Err(FormatError::whole_file(
             ErrorKind::Invalid,
             file,
-            format!("expected a 2-dimensional array (states x actions), found shape {shape:?}"),
-        ));
+            format!(
+                "expected a 2-dimensional array (states x actions) or a 3-dimensional one (steps x states x actions), found shape {shape:?}"
+            ),
+        )),
+    }
+}
+
+/// The array of a Q-table: `S x A`, or `H x S x A` for a time-aware one (`q[t, s, a]`).
+pub fn qtable_array(q: &QTable) -> NpyArray {
+    let shape = match q.horizon() {
+        Some(h) => vec![h as usize, q.states(), q.actions()],
+        None => vec![q.rows(), q.actions()],
     };
-    QTable::from_values(rows, cols, data, Vec::new(), Vec::new()).map_err(|e| FormatError::table(file, e))
+    NpyArray::F64 { shape, data: q.values().to_vec() }
 }
 
 #[cfg(test)]

@@ -18,6 +18,13 @@
 //!   `numpy.load` reads directly. It carries no names: read back, states and
 //!   actions are numbered.
 //!
+//! A time-aware table ([`QTable::with_horizon`], `carrot learn
+//! --time-aware`) has one layer per step `t` of its horizon `H` (state `s`
+//! after `t` steps, `H - t` steps left): in CSV the header is
+//! `steps_left,state,<action names>` and the rows go layer by layer from
+//! `steps_left = H` down to 1; in JSON `horizon` is `H`, `states` names one
+//! layer and `q[t][s]` is a row; in npy the array is `H x S x A`, `q[t, s, a]`.
+//!
 //! Policies are written as CSV (`state,action`) or JSON (`{"state":
 //! "action"}`, in state order). Every writer is atomic: it writes a temporary
 //! file in the same directory and renames it over the target, so a failed run
@@ -36,7 +43,8 @@ use crate::error::{line_col, FormatError};
 use crate::policy_text::{parse_policy_csv, parse_policy_json, policy_to_csv, policy_to_json};
 
 pub use crate::npy::{
-    emit_values, npy_bytes, npy_header, parse_npy, parse_qtable_npy, write_npy_f64, write_npy_u32, ArrayError, NpyArray,
+    emit_values, npy_bytes, npy_header, parse_npy, parse_qtable_npy, qtable_array, write_npy_f64, write_npy_u32,
+    ArrayError, NpyArray,
 };
 pub use crate::npz_writer::{npz_bytes, write_npz, NpzError, NpzWriter};
 pub use crate::qtable_csv::{parse_qtable_csv, qtable_to_csv};
@@ -106,10 +114,7 @@ pub static TABLE_FILES: &[TableFile] = &[
     TableFile {
         format: TableFormat::Npy,
         extension: "npy",
-        write_qtable: |q, _, f| {
-            npy_bytes(&NpyArray::F64 { shape: vec![q.rows(), q.actions()], data: q.values().to_vec() })
-                .map_err(|m| FormatError::unsupported(f, m.to_string()))
-        },
+        write_qtable: |q, _, f| npy_bytes(&qtable_array(q)).map_err(|m| FormatError::unsupported(f, m.to_string())),
         read_qtable: parse_qtable_npy,
         write_policy: None,
         read_policy: None,
@@ -259,6 +264,78 @@ pub(crate) mod tests {
         assert_eq!(e.kind, ErrorKind::Io);
     }
 
+    /// A time-aware table of 3 steps over the 2 states of [`table`].
+    pub(crate) fn timed_table() -> QTable {
+        let names: Vec<String> = (0..3).flat_map(|_| ["s1".to_string(), "s,2".to_string()]).collect();
+        let values: Vec<f64> = (0..18).map(|i| if i == 7 { f64::NEG_INFINITY } else { i as f64 * 0.5 - 1.0 }).collect();
+        let actions = vec!["up".into(), "down".into(), "a\"b".into()];
+        QTable::from_values(6, 3, values, names, actions).unwrap().with_horizon(3).unwrap()
+    }
+
+    #[test]
+    fn time_aware_tables_round_trip_with_their_time_dimension() {
+        let dir = tempfile::tempdir().unwrap();
+        let q = timed_table();
+        for ext in ["csv", "json"] {
+            let p = dir.path().join(format!("q.{ext}"));
+            write_qtable(&p, &q, &Map::new()).unwrap();
+            let back = read_qtable(&p).unwrap();
+            assert_eq!(back, q, "{ext}");
+            assert_eq!((back.horizon(), back.states()), (Some(3), 2));
+        }
+        let csv = std::fs::read_to_string(dir.path().join("q.csv")).unwrap();
+        assert!(
+            csv.starts_with("steps_left,state,up,down,\"a\"\"b\"\n3,s1,-1,-0.5,0\n3,\"s,2\",0.5,1,1.5\n2,s1,2,-inf,"),
+            "{csv}"
+        );
+        assert!(csv.ends_with("\n1,\"s,2\",6.5,7,7.5\n"), "{csv}");
+        let json: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("q.json")).unwrap()).unwrap();
+        assert_eq!(json["horizon"], 3);
+        assert_eq!(json["states"], serde_json::json!(["s1", "s,2"]));
+        assert_eq!(json["q"][1][0][1], "-inf");
+        assert_eq!(json["q"][2][1], serde_json::json!([6.5, 7.0, 7.5]));
+        let p = dir.path().join("q.npy");
+        write_qtable(&p, &q, &Map::new()).unwrap();
+        let back = read_qtable(&p).unwrap();
+        assert_eq!((back.horizon(), back.states(), back.values()), (Some(3), 2, q.values()));
+        match parse_npy(&std::fs::read(&p).unwrap(), "q.npy").unwrap() {
+            NpyArray::F64 { shape, .. } => assert_eq!(shape, [3, 2, 3]),
+            other => panic!("{other:?}"),
+        }
+        // layers out of order, a layer short, a horizon that is no count
+        let cases: &[(&str, &str)] = &[
+            (
+                "steps_left,state,x\n2,a,0\n1,a,0\n2,a,0\n1,a,0\n",
+                "q.csv:3:1: expected steps_left 2 (layers of 2 states from 2 down to 1), found 1",
+            ),
+            (
+                "steps_left,state,x\n2,a,0\n2,b,0\n1,a,0\n",
+                "q.csv: expected 2 layers of equal size (steps_left 2 down to 1), found 3 rows",
+            ),
+            ("steps_left,state,x\n0,a,0\n", "q.csv:2:1: expected steps left (at least 1), found \"0\""),
+        ];
+        for (text, want) in cases {
+            assert_eq!(parse_qtable_csv(text, "q.csv").unwrap_err().to_string(), *want);
+        }
+        let cases: &[(&str, &str)] = &[
+            (
+                "{\"horizon\": 0, \"states\": [], \"actions\": [\"x\"], \"q\": []}",
+                "q.json: expected `horizon` to be a number of steps (at least 1), found 0",
+            ),
+            (
+                "{\"horizon\": 2, \"states\": [\"a\"], \"actions\": [\"x\"], \"q\": [[[1]]]}",
+                "q.json: expected 2 layers in `q` (one per step of the horizon), found 1",
+            ),
+            (
+                "{\"horizon\": 1, \"states\": [\"a\"], \"actions\": [\"x\"], \"q\": [[[1, 2]]]}",
+                "q.json: q[0][0]: expected 1 values (one per action), found 2",
+            ),
+        ];
+        for (text, want) in cases {
+            assert_eq!(parse_qtable_json(text, "q.json").unwrap_err().to_string(), *want);
+        }
+    }
+
     #[test]
     fn policies_round_trip_in_order() {
         let dir = tempfile::tempdir().unwrap();
@@ -325,7 +402,7 @@ pub(crate) mod tests {
         let one = npy_bytes(&NpyArray::F64 { shape: vec![3], data: vec![0.0; 3] }).unwrap();
         assert_eq!(
             parse_qtable_npy(&one, "q.npy").unwrap_err().to_string(),
-            "q.npy: expected a 2-dimensional array (states x actions), found shape [3]"
+            "q.npy: expected a 2-dimensional array (states x actions) or a 3-dimensional one (steps x states x actions), found shape [3]"
         );
         assert_eq!(
             parse_policy("state,action\ns1\n", "p.csv", TableFormat::Csv).unwrap_err().to_string(),

@@ -3,6 +3,11 @@
 //! first, `carrot_version` is added unless given, then `states`, `actions`
 //! and `q` (one array per state). Non-finite values are written as the
 //! strings `"inf"`, `"-inf"` and `"NaN"`.
+//!
+//! A time-aware table (one layer per step of a horizon `H`) has the key
+//! `horizon` (`H`) before `states`; `states` names one layer's states and
+//! `q` holds `H` layers, `q[t][s]` the row of state `s` after `t` steps
+//! (`H - t` steps left), as npy's `q[t, s, a]`.
 
 use std::fmt::Write as _;
 
@@ -41,20 +46,36 @@ pub fn qtable_to_json(q: &QTable, metadata: &Map<String, Value>) -> String {
         let _ = writeln!(o, "  \"carrot_version\": {},", json_str(env!("CARGO_PKG_VERSION")));
     }
     for (k, v) in metadata {
-        if matches!(k.as_str(), "states" | "actions" | "q") {
+        if matches!(k.as_str(), "horizon" | "states" | "actions" | "q") {
             continue;
         }
         let _ = writeln!(o, "  {}: {},", json_str(k), serde_json::to_string(v).unwrap_or_else(|_| "null".into()));
     }
     let list = |names: &[String]| names.iter().map(|n| json_str(n)).collect::<Vec<_>>().join(", ");
-    let _ = writeln!(o, "  \"states\": [{}],", list(q.row_names()));
+    if let Some(h) = q.horizon() {
+        let _ = writeln!(o, "  \"horizon\": {h},");
+    }
+    let _ = writeln!(o, "  \"states\": [{}],", list(&q.row_names()[..q.states()]));
     let _ = writeln!(o, "  \"actions\": [{}],", list(q.action_names()));
     o.push_str("  \"q\": [");
-    for s in 0..q.rows() {
-        let row: Vec<String> = q.row(s).iter().map(|&v| json_text(v)).collect();
-        let _ = write!(o, "{}\n    [{}]", if s == 0 { "" } else { "," }, row.join(", "));
+    let row = |s: usize| q.row(s).iter().map(|&v| json_text(v)).collect::<Vec<String>>().join(", ");
+    match q.horizon() {
+        None => {
+            for s in 0..q.rows() {
+                let _ = write!(o, "{}\n    [{}]", if s == 0 { "" } else { "," }, row(s));
+            }
+        }
+        Some(h) => {
+            for t in 0..h as usize {
+                let _ = write!(o, "{}\n    [", if t == 0 { "" } else { "," });
+                for s in 0..q.states() {
+                    let _ = write!(o, "{}\n      [{}]", if s == 0 { "" } else { "," }, row(q.row_at(t, s)));
+                }
+                o.push_str(if q.states() == 0 { "]" } else { "\n    ]" });
+            }
+        }
     }
-    o.push_str(if q.rows() == 0 { "]\n}\n" } else { "\n  ]\n}\n" });
+    o.push_str(if q.rows() == 0 && q.horizon().is_none() { "]\n}\n" } else { "\n  ]\n}\n" });
     o
 }
 
@@ -110,12 +131,58 @@ pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> 
     let Some(Value::Array(rows)) = doc.get("q") else {
         return Err(invalid("expected `q` to be a list of rows".into()));
     };
-    if rows.len() != states.len() {
+    let horizon = match doc.get("horizon") {
+        None => None,
+        Some(v) => match v.as_u64().and_then(|h| u32::try_from(h).ok()).filter(|&h| h > 0) {
+            Some(h) => Some(h),
+            None => {
+                return Err(invalid(format!(
+                    "expected `horizon` to be a number of steps (at least 1), found {}",
+                    shown(v)
+                )))
+            }
+        },
+    };
+    // A time-aware table's layers, flattened into its rows (row t * S + s).
+    let rows: Vec<&Value> = match horizon {
+        None => rows.iter().collect(),
+        Some(h) => {
+            if rows.len() != h as usize {
+                return Err(invalid(format!(
+                    "expected {h} layers in `q` (one per step of the horizon), found {}",
+                    rows.len()
+                )));
+            }
+            let mut flat = Vec::new();
+            for (t, layer) in rows.iter().enumerate() {
+                match layer {
+                    Value::Array(l) if l.len() == states.len() => flat.extend(l),
+                    Value::Array(l) => {
+                        return Err(invalid(format!(
+                            "q[{t}]: expected {} rows (one per state), found {}",
+                            states.len(),
+                            l.len()
+                        )))
+                    }
+                    other => return Err(invalid(format!("q[{t}]: expected a list of rows, found {}", shown(other)))),
+                }
+            }
+            flat
+        }
+    };
+    let layers = horizon.unwrap_or(1) as usize;
+    if rows.len() != states.len() * layers {
         return Err(invalid(format!("expected {} rows in `q` (one per state), found {}", states.len(), rows.len())));
     }
-    carrot_core::qtable::check_shape(states.len(), actions.len()).map_err(|e| FormatError::table(file, e))?;
-    let mut values = Vec::with_capacity(states.len() * actions.len());
-    for (s, row) in rows.iter().enumerate() {
+    let n = rows.len();
+    carrot_core::qtable::check_shape(n, actions.len()).map_err(|e| FormatError::table(file, e))?;
+    let mut values = Vec::with_capacity(n * actions.len());
+    for (i, row) in rows.iter().enumerate() {
+        let s = match horizon {
+            Some(_) => format!("{}][{}", i / states.len().max(1), i % states.len().max(1)),
+            None => i.to_string(),
+        };
+        let row = *row;
         let Value::Array(row) = row else {
             return Err(invalid(format!("q[{s}]: expected a list of {} numbers, found {}", actions.len(), shown(row))));
         };
@@ -140,7 +207,12 @@ pub fn parse_qtable_json(text: &str, file: &str) -> Result<QTable, FormatError> 
             values.push(x.ok_or_else(|| invalid(format!("q[{s}][{a}]: expected a number, found {}", shown(v))))?);
         }
     }
-    QTable::from_values(states.len(), actions.len(), values, states, actions).map_err(|e| FormatError::table(file, e))
+    let names: Vec<String> = (0..layers).flat_map(|_| states.iter().cloned()).collect();
+    let q = QTable::from_values(n, actions.len(), values, names, actions).map_err(|e| FormatError::table(file, e))?;
+    match horizon {
+        Some(h) => q.with_horizon(h).map_err(|e| FormatError::table(file, e)),
+        None => Ok(q),
+    }
 }
 
 #[cfg(test)]

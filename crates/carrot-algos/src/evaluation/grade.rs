@@ -250,9 +250,11 @@ impl Optimum {
                 let values = evaluate_time_aware(mdp, q, h, None)?;
                 self.grade_values(mdp, &values, PolicyRef::Stochastic(&policy))
             }
-            (Some(h), None) => return Err(PlanError::InvalidPolicy(format!(
+            (Some(h), None) => {
+                return Err(PlanError::InvalidPolicy(format!(
                 "the Q-table is time-aware (a horizon of {h} steps) and the model has no time limit to grade it under"
-            ))),
+            )))
+            }
         };
         let q = first;
         let (mut all, mut greedy) = (0.0f64, 0.0f64);

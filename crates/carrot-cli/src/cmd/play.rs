@@ -209,11 +209,13 @@ pub fn run(args: PlayArgs) -> Result<()> {
     }
     mdp.set_max_steps(limit);
     let q = carrot_lab::grading::read_policy_table(&args.qfile)?;
-    if q.rows() != mdp.num_states() || q.actions() != mdp.num_actions() {
+    // A time-aware table plays the row of each step (`Policy` for `QTable` reads the clock).
+    if q.states() != mdp.num_states() || q.actions() != mdp.num_actions() {
         return Err(CliError::input(format!(
-            "{}: a {}x{} table does not fit {} ({} states, {} actions)",
+            "{}: a {}{}x{} table does not fit {} ({} states, {} actions)",
             args.qfile.display(),
-            q.rows(),
+            q.horizon().map_or(String::new(), |h| format!("{h}x")),
+            q.states(),
             q.actions(),
             args.env,
             mdp.num_states(),
