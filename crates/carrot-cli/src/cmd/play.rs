@@ -263,11 +263,13 @@ struct Played {
 
 fn check_fits(q: &carrot_core::QTable, spec: &EnvSpec, args: &PlayArgs) -> Result<()> {
     let states = spec.states.unwrap_or(0);
-    if q.rows() != states || q.actions() != spec.actions {
+    // A time-aware table plays the row of each step (`Policy` for `QTable` reads the clock).
+    if q.states() != states || q.actions() != spec.actions {
         return Err(CliError::input(format!(
-            "{}: a {}x{} table does not fit {} ({} states, {} actions)",
+            "{}: a {}{}x{} table does not fit {} ({} states, {} actions)",
             args.qfile.display(),
-            q.rows(),
+            q.horizon().map_or(String::new(), |h| format!("{h}x")),
+            q.states(),
             q.actions(),
             args.env,
             states,
