@@ -9,11 +9,12 @@ use std::time::Instant;
 use carrot_algos::driver::{Budget, Run, Stop};
 use carrot_algos::evaluation::grade::{default_horizon, Optimum};
 use carrot_algos::evaluation::EvalReport;
-use carrot_algos::learners::{with_learner, LearnError, LearnOutcome, Learner, Session, Settings, WithLearner};
+use carrot_algos::learners::{
+    with_learner, LearnError, LearnOutcome, Learner, Session, Settings, Simulation, WithLearner,
+};
 use carrot_core::returns::Bin;
 use carrot_core::{
-    Also, CarrotRng, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, ReturnCurve, Start,
-    TimeLimit,
+    Also, Env, EnvSpec, Event, Experience, Mdp, MdpEnv, Observe, Observer, QTable, ReturnCurve, Start, TimeLimit,
 };
 use carrot_formats::metrics::{CurvePoint, EpisodeMetrics, MetricsWriter};
 use serde_json::{json, Map, Value};
@@ -433,16 +434,14 @@ impl Observer for Metrics<'_> {
 
 /// Runs the learner it is handed: the registry's way of giving each learner its own compiled loop.
 struct Go<'a, 'm, E, P> {
-    env: &'a mut TimeLimit<E>,
-    run: &'a Run,
-    agent_rng: &'a mut CarrotRng,
-    env_rng: &'a mut CarrotRng,
+    /// The run object: the environment under the plan's time limit, the
+    /// plan's run and the seed's two streams.
+    sim: &'a mut Simulation<E>,
     progress: &'a mut P,
     coverage: &'a mut Coverage,
     metrics: &'a mut Option<Metrics<'m>>,
     /// The covering pass, when the plan has one.
     cover: Option<(&'m Mdp, u64)>,
-    limit: Option<u32>,
     covered: &'a mut Option<Covered>,
     /// The returns of the run's own episodes, set when a covering pass follows them.
     own_returns: &'a mut Option<ReturnCurve>,
@@ -453,7 +452,7 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
     fn run<L: Learner>(self, learner: L) -> Self::Output {
         let mut session = Session::new(learner);
         let mut observers = (Also(&mut *self.progress), (Also(&mut *self.coverage), Also(&mut *self.metrics)));
-        session.run(self.env, self.run, self.agent_rng, self.env_rng, &mut observers)?;
+        self.sim.stretch(&mut session, &mut observers)?;
         let Some((m, min_visits)) = self.cover else {
             return Ok(session.finish());
         };
@@ -468,7 +467,7 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
         let mut pass = Covered { min_visits, pairs, ..Covered::default() };
         // The run's own returns, before the pass adds its episodes (only a pass that runs needs them).
         let own = (pairs > 0).then(|| session.returns().clone());
-        let mut env = TimeLimit::with_limit(MdpEnv::new(m), self.limit);
+        let mut env = TimeLimit::with_limit(MdpEnv::new(m), self.sim.env().limit());
         while session.done().stop == Stop::Budget && pass.episodes < cap && !states.is_empty() {
             let round = (pairs as u64).min(cap - pass.episodes);
             env.inner_mut().start_among(states.clone());
@@ -476,13 +475,13 @@ impl<E: Env, P: Observer> WithLearner for Go<'_, '_, E, P> {
                 budget: Budget::Episodes(session.done().episodes + round),
                 script: Vec::new(),
                 exploring_starts: true,
-                ..self.run.clone()
+                ..self.sim.loop_run().clone()
             };
             // The pass's episodes start elsewhere: they are counted, not
             // written to the metrics (the learning curve is the run's own).
             let mut observers = (Also(&mut *self.progress), Also(&mut *self.coverage));
             let before = session.done();
-            let after = session.run(&mut env, &run, self.agent_rng, self.env_rng, &mut observers)?;
+            let after = self.sim.stretch_in(&mut env, &mut session, &run, &mut observers)?;
             pass.episodes += after.episodes - before.episodes;
             pass.steps += after.steps - before.steps;
             pass.terminated += after.terminated - before.terminated;
@@ -557,8 +556,10 @@ pub fn run_seed<E: Env, P: Observer>(
     seed: u64,
     progress: &mut P,
 ) -> Result<SeedRun, LabError> {
-    let mut env = TimeLimit::with_limit(env, plan.limit);
-    let spec = env.spec().clone();
+    // the seed and the time limit, resolved once: the run object holds both
+    let mut sim =
+        Simulation::new(env).time_limit(plan.limit).env_stream(plan.rng.stream()).seed(seed).run(plan.run.clone());
+    let spec = sim.env().spec().clone();
     let out = files.out.clone();
     let metrics_path = files.metrics.clone();
     let mut metrics = if metrics_path.is_some() || files.record {
@@ -584,22 +585,17 @@ pub fn run_seed<E: Env, P: Observer>(
     } else {
         None
     };
-    let (mut agent_rng, mut env_rng) = rngs(seed, plan.rng);
     let mut coverage = Coverage { counts: Vec::new(), actions: spec.actions };
     let mut covered = None;
     let mut own_returns = None;
     let started = Instant::now();
     let result = {
         let go = Go {
-            env: &mut env,
-            run: &plan.run,
-            agent_rng: &mut agent_rng,
-            env_rng: &mut env_rng,
+            sim: &mut sim,
             progress: &mut *progress,
             coverage: &mut coverage,
             metrics: &mut metrics,
             cover: model.zip(plan.cover_visits),
-            limit: plan.limit,
             covered: &mut covered,
             own_returns: &mut own_returns,
         };
@@ -671,7 +667,7 @@ pub fn run_seed<E: Env, P: Observer>(
                 )?
             }
             None => grading::greedy_evaluation(
-                &mut env,
+                sim.env_mut(),
                 model,
                 &outcome.q,
                 plan.run.observe,

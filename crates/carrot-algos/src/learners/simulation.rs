@@ -23,7 +23,7 @@ use carrot_core::rng::{streams, EnvStream};
 use carrot_core::{CarrotRng, Env, Observe, Observer, QTable, TimeLimit};
 
 use super::registry::{with_learner, WithLearner};
-use super::{run_learner, Budget, LearnError, LearnOutcome, Learner, Run, Settings};
+use super::{run_learner, Budget, LearnError, LearnOutcome, Learner, Run, RunSummary, Session, Settings};
 
 /// The episodes a [`Simulation`] runs unless told otherwise
 /// ([`Simulation::episodes`], [`Simulation::steps`]).
@@ -139,6 +139,37 @@ impl<E: Env, O: Observer> Simulation<E, O> {
     /// The environment under its time limit, mutable (to act in it after learning).
     pub fn env_mut(&mut self) -> &mut TimeLimit<E> {
         &mut self.env
+    }
+
+    /// The loop's run this simulation goes through.
+    pub fn loop_run(&self) -> &Run {
+        &self.run
+    }
+
+    /// One stretch of `session` in this simulation's environment, through
+    /// its run and from its streams, shown to `observer` (instead of the
+    /// simulation's own): a run in stretches, such as a covering pass after
+    /// the budget, goes on where the last one stopped ([`Session::run`]).
+    pub fn stretch<L: Learner, P: Observer + ?Sized>(
+        &mut self,
+        session: &mut Session<L>,
+        observer: &mut P,
+    ) -> Result<RunSummary, LearnError> {
+        let (agent_rng, env_rng) = &mut self.streams;
+        session.run(&mut self.env, &self.run, agent_rng, env_rng, observer)
+    }
+
+    /// One stretch of `session` in another environment (the same model
+    /// from other starts), through `run`, from this simulation's streams.
+    pub fn stretch_in<L: Learner, F: Env, P: Observer + ?Sized>(
+        &mut self,
+        env: &mut TimeLimit<F>,
+        session: &mut Session<L>,
+        run: &Run,
+        observer: &mut P,
+    ) -> Result<RunSummary, LearnError> {
+        let (agent_rng, env_rng) = &mut self.streams;
+        session.run(env, run, agent_rng, env_rng, observer)
     }
 
     /// The observer (what it gathered).
