@@ -377,18 +377,14 @@ pub enum LabError {
         why: Unread,
     },
     /// An experiment's configuration with a key one of its runs does not read.
-    #[error("{file}: [[config]] {index} ({label}): {name} {why}")]
+    #[error("{file}: [[config]] {index} ({}): {} {}", .key.label, .key.name, .key.why)]
     ExperimentUnread {
         /// The file.
         file: String,
         /// The configuration, from 1.
         index: usize,
-        /// The run's label.
-        label: String,
-        /// The key.
-        name: &'static str,
-        /// Why the run does not read it.
-        why: Unread,
+        /// The run, the key and why it is not read.
+        key: Box<UnreadKey>,
     },
     /// A hyperparameter's value that does not parse as its kind.
     #[error("--{}: cannot read '{given}' as its value", .name.replace('_', "-"))]
@@ -597,4 +593,15 @@ pub enum Unread {
         /// The schedule given.
         schedule: String,
     },
+}
+
+/// A key of an experiment's configuration that one of its runs does not read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnreadKey {
+    /// The run's label.
+    pub label: String,
+    /// The key.
+    pub name: &'static str,
+    /// Why the run does not read it.
+    pub why: Unread,
 }

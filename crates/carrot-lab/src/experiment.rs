@@ -253,9 +253,7 @@ fn expand(table: &toml::Table, file: &str, index: usize) -> Result<Vec<Config>, 
                 LabError::Unread { name, why } => LabError::ExperimentUnread {
                     file: file.to_string(),
                     index: index + 1,
-                    label: label.clone(),
-                    name,
-                    why,
+                    key: Box::new(crate::error::UnreadKey { label: label.clone(), name, why }),
                 },
                 e => e,
             })?;
@@ -663,7 +661,7 @@ mod tests {
         let text =
             "envs = [\"delivery-grid\"]\n[[config]]\nalgorithm = [\"sarsa-lambda\", \"q-learning\"]\nlambda = 0.8\n";
         let e = experiment(text).unwrap_err();
-        assert!(matches!(e, LabError::ExperimentUnread { index: 1, name: "lambda", .. }), "{e}");
+        assert!(matches!(&e, LabError::ExperimentUnread { index: 1, key, .. } if key.name == "lambda"), "{e}");
         assert_eq!(
             e.to_string(),
             "experiment: [[config]] 1 (q-learning): lambda is read only by sarsa-lambda, q-lambda, not by q-learning"
