@@ -21,6 +21,11 @@ fn explain_names_the_rules_a_run_uses_and_learns_nothing() {
         assert!(text.contains(says), "missing {says:?} in:\n{text}");
     }
     assert!(!std::path::Path::new(&q).exists(), "--explain wrote the table");
+    // a budget given keeps the generic recipe, as before the per-pair rule
+    let given = ok(&["learn", "drone", "--explain", "--episodes", "5000"]);
+    assert!(given.contains("recipe: generic (no recipe by name or twin; the model has 94752 pairs"), "{given}");
+    assert!(given.contains("alpha 0.1, gamma 0.99, epsilon max(0.05, 1 * 0.995^t)"), "{given}");
+    assert!(given.contains("budget: 5000 episodes, exactly (--episodes)"), "{given}");
 
     let lake = ok(&["learn", "FrozenLake8x8-v1", "--explain"]);
     assert!(

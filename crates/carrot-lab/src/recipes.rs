@@ -40,6 +40,19 @@ pub struct Recipe {
 /// The steps an episode may last when neither the environment nor its recipe says otherwise.
 pub const DEFAULT_TIME_LIMIT: u32 = 1000;
 
+impl Recipe {
+    /// The recipe a run with a budget of its own (`--episodes`, `--steps`)
+    /// uses: the per-pair recipe's rates are tied to its budget, so a budget
+    /// given gets the generic recipe's, as before the per-pair rule; every
+    /// other recipe is kept.
+    pub fn with_budget_given(self) -> Recipe {
+        match self.budget {
+            BudgetRule::PerPair { .. } => GENERIC,
+            BudgetRule::Recipe => self,
+        }
+    }
+}
+
 /// Where a recipe's episodes came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BudgetRule {
@@ -459,6 +472,9 @@ mod tests {
         assert_eq!(r.alpha.curve, carrot_core::Curve::Visits { scale: 1.0, power: 0.6 });
         assert_eq!(choose("drone", carrot_envs::registry::make("drone").ok().as_ref()).1, Chosen::Model);
         // the rule's rounding, floor and cap
+        // a budget given keeps the generic recipe's rates, and its outputs as they were
+        assert_eq!(r.with_budget_given(), GENERIC);
+        assert_eq!(recipe("Taxi-v3").with_budget_given(), recipe("Taxi-v3"));
         assert_eq!(per_pair_episodes(PER_PAIR_MIN_PAIRS + 1), 30_000);
         assert_eq!(per_pair_episodes(100_000), 100_000);
         assert_eq!(per_pair_episodes(usize::MAX), PER_PAIR_CAP);

@@ -92,7 +92,9 @@ pub struct Plan {
 impl Plan {
     /// The plan for `opts` on the environment `name` (`model` when it is an explicit one, `spec` its shape).
     pub fn new(opts: &LearnOptions, name: &str, model: Option<&Mdp>, spec: &EnvSpec) -> Result<Plan, LabError> {
+        let budget_given = opts.steps.is_some() || opts.episodes.is_some();
         let recipe = recipe_for(name, model);
+        let recipe = if budget_given { recipe.with_budget_given() } else { recipe };
         let learner = opts.learner();
         let algorithm = learner.algorithm()?;
         let settings = learner.settings(&recipe)?;
@@ -137,7 +139,7 @@ impl Plan {
         Ok(Plan {
             name: name.to_string(),
             recipe,
-            budget_given: opts.steps.is_some() || opts.episodes.is_some(),
+            budget_given,
             algorithm,
             settings,
             gamma,
@@ -242,11 +244,17 @@ pub fn explain(plan: &Plan, model: Option<&Mdp>) -> String {
             (Some(m), _) if crate::recipes::continuing(m) => {
                 "no recipe by name or twin; the model has no terminal state".to_string()
             }
-            (Some(m), _) => format!(
-                "no recipe by name or twin; the model has {} pairs that matter, at most {}",
-                crate::recipes::pairs_that_matter(m, &m.reachable()),
-                crate::recipes::PER_PAIR_MIN_PAIRS
-            ),
+            (Some(m), _) => {
+                let (pairs, most) = (crate::recipes::pairs_that_matter(m, &m.reachable()), crate::recipes::PER_PAIR_MIN_PAIRS);
+                if pairs > most {
+                    format!(
+                        "no recipe by name or twin; the model has {pairs} pairs that matter, more than {most}, but the \
+                         budget is given: the per-pair recipe's rates go with its own budget only"
+                    )
+                } else {
+                    format!("no recipe by name or twin; the model has {pairs} pairs that matter, at most {most}")
+                }
+            }
         },
     };
     let _ = writeln!(out, "carrot learn {} --explain (nothing is learned)", plan.name);
