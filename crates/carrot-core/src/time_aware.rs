@@ -10,6 +10,16 @@
 //! model with the clock in its states, running out of time is an end (the
 //! value of no steps left is 0), so a learner does not bootstrap there; its
 //! next observation is the last layer's, never acted in.
+//!
+//! The clock may count only the last `L` steps ([`TimeAware::layered`]):
+//! then the observation is `l * N + o` with `l = max(t - (H - L), 0)`,
+//! layer 0 standing for every step with `L` or more steps left, and layer
+//! `l >= 1` for `L - l` steps left. Layer 0 learns from most steps, as a
+//! table over states alone does, and the last `L - 1` steps, where the time
+//! left changes what is best, each have their own. The table learned is
+//! written out per step all the same ([`TimeAware::table`] copies layer 0
+//! into every step before the last `L - 1`), so its layout does not depend
+//! on `L`.
 
 use rand::Rng;
 
@@ -53,6 +63,8 @@ pub struct TimeAware<E> {
     /// Observations per step (`N`); 0 when off.
     per_step: usize,
     horizon: u32,
+    /// Layers `L` (the last `L - 1` steps have their own; `L = H`: every step).
+    layers: u32,
     /// Rewrite the percept (observing percepts) rather than the state.
     percept: bool,
     t: u32,
@@ -73,11 +85,28 @@ impl<E: Env> TimeAware<E> {
     /// [`TimeAware::new`] under `limit` steps per episode instead of the
     /// spec's (as [`crate::TimeLimit::with_limit`]; `None` is an error).
     pub fn with_limit(env: E, limit: Option<u32>, observe: Observe) -> Result<TimeAware<E>, TimeAwareError> {
+        TimeAware::layered(env, limit, None, observe)
+    }
+
+    /// [`TimeAware::with_limit`] with a clock of `layers` layers (`None`, or
+    /// more than the limit: one per step); see the module documentation.
+    /// The observations are `L * N`; the table written out still has one
+    /// layer per step.
+    pub fn layered(
+        env: E,
+        limit: Option<u32>,
+        layers: Option<u32>,
+        observe: Observe,
+    ) -> Result<TimeAware<E>, TimeAwareError> {
         let inner = env.spec();
         let horizon = limit.filter(|&h| h > 0).ok_or(TimeAwareError::NoTimeLimit)?;
+        let layers = layers.unwrap_or(horizon).clamp(1, horizon);
         let percept = observe == Observe::Percept && inner.percepts.is_some();
         let per_step = observe.count(inner).ok_or(TimeAwareError::Uncounted)?;
-        let rows = (horizon as usize).saturating_mul(per_step);
+        // The table written out has a layer per step: that is the shape to check.
+        check_shape((horizon as usize).saturating_mul(per_step), inner.actions.max(1))
+            .map_err(|source| TimeAwareError::TooLarge { horizon, observations: per_step, source })?;
+        let rows = (layers as usize).saturating_mul(per_step);
         check_shape(rows, inner.actions.max(1)).map_err(|source| TimeAwareError::TooLarge {
             horizon,
             observations: per_step,
@@ -89,7 +118,7 @@ impl<E: Env> TimeAware<E> {
             if names.is_empty() {
                 return Names::default();
             }
-            (0..horizon).flat_map(|_| names.iter().cloned()).collect::<Vec<_>>().into()
+            (0..layers).flat_map(|_| names.iter().cloned()).collect::<Vec<_>>().into()
         };
         if percept {
             spec.percepts = Some(rows);
@@ -98,13 +127,13 @@ impl<E: Env> TimeAware<E> {
             spec.states = Some(rows);
             spec.state_names = names(&inner.state_names);
         }
-        Ok(TimeAware { env, spec, per_step, horizon, percept, t: 0, on: true })
+        Ok(TimeAware { env, spec, per_step, horizon, layers, percept, t: 0, on: true })
     }
 
     /// `env` unchanged: observations, flags and features pass through.
     pub fn off(env: E) -> TimeAware<E> {
         let spec = env.spec().clone();
-        TimeAware { env, spec, per_step: 0, horizon: 0, percept: false, t: 0, on: false }
+        TimeAware { env, spec, per_step: 0, horizon: 0, layers: 0, percept: false, t: 0, on: false }
     }
 
     /// The horizon when on (`None`: off).
@@ -114,17 +143,43 @@ impl<E: Env> TimeAware<E> {
 
     /// `q`, learned over this environment's observations, as the
     /// time-aware table it is ([`QTable::with_horizon`]); unchanged when off.
+    /// With fewer layers than steps, layer 0 is copied into every step
+    /// before the last `L - 1`.
     pub fn table(&self, q: QTable) -> Result<QTable, TimeAwareError> {
-        match self.horizon() {
-            Some(h) => q.with_horizon(h).map_err(TimeAwareError::Table),
-            None => Ok(q),
+        let Some(h) = self.horizon() else {
+            return Ok(q);
+        };
+        let (n, a) = (self.per_step, q.actions());
+        let want = self.layers as usize * n;
+        if q.rows() != want {
+            return Err(TimeAwareError::Table(TableError::Values { rows: want, actions: a, found: q.values().len() }));
         }
+        if self.layers == h {
+            return q.with_horizon(h).map_err(TimeAwareError::Table);
+        }
+        let mut values = Vec::with_capacity(h as usize * n * a);
+        let mut names = Vec::with_capacity(h as usize * n);
+        for t in 0..h {
+            let first = self.layer(t) * n;
+            values.extend_from_slice(&q.values()[first * a..(first + n) * a]);
+            names.extend_from_slice(&q.row_names()[first..first + n]);
+        }
+        QTable::from_values(h as usize * n, a, values, names, q.action_names().to_vec())
+            .and_then(|q| q.with_horizon(h))
+            .map_err(TimeAwareError::Table)
     }
 
-    /// The observation of `o` after `t` steps: `t * N + o`.
+    /// The layer of step `t`: `max(t - (H - L), 0)`, at most `L - 1`.
+    #[inline]
+    fn layer(&self, t: u32) -> usize {
+        t.saturating_sub(self.horizon - self.layers).min(self.layers.saturating_sub(1)) as usize
+    }
+
+    /// The observation of `o` after `t` steps: `l * N + o` for its layer
+    /// `l` (`t` itself with a layer per step).
     #[inline]
     pub fn index(&self, t: u32, o: usize) -> usize {
-        t.min(self.horizon.saturating_sub(1)) as usize * self.per_step + o
+        self.layer(t) * self.per_step + o
     }
 
     /// Pass observations through unchanged from now on (`false`), or add
@@ -250,6 +305,20 @@ mod tests {
         let states: Vec<_> = (0..4).map(|_| off.step(0, &mut rng).unwrap()).collect();
         assert_eq!(states.iter().map(|s| s.state).collect::<Vec<_>>(), [1, 2, 0, 1]);
         assert!(states[3].truncated && !states[3].terminated);
+    }
+
+    #[test]
+    fn a_clock_of_fewer_layers_shares_the_first_and_writes_every_step() {
+        let m = ring();
+        // H = 4, L = 2: steps 0..=2 are layer 0 (2 or more steps left), step 3 layer 1
+        let env = TimeAware::layered(MdpEnv::new(&m), Some(4), Some(2), Observe::State).unwrap();
+        assert_eq!(env.spec().states, Some(6));
+        assert_eq!((0..5).map(|t| env.index(t, 1)).collect::<Vec<_>>(), [1, 1, 1, 4, 4]);
+        let q = QTable::from_values(6, 1, (0..6).map(f64::from).collect(), vec![], vec![]).unwrap();
+        let full = env.table(q).unwrap();
+        assert_eq!((full.horizon(), full.rows()), (Some(4), 12));
+        assert_eq!(full.values(), [0., 1., 2., 0., 1., 2., 0., 1., 2., 3., 4., 5.]);
+        assert_eq!(full.get(full.row_at(3, 2), 0), 5.0);
     }
 
     #[test]

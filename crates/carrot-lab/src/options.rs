@@ -248,6 +248,10 @@ macro_rules! learner_options {
             /// that the greedy policy can depend on the time left
             /// (`carrot_core::TimeAware`; needs a time limit).
             pub time_aware: bool,
+            /// With `time_aware`: the clock's layers `L`, the last `L - 1`
+            /// steps each their own and one for every earlier step
+            /// [default: one per step of the time limit].
+            pub time_layers: Option<u32>,
             /// Where episodes start [default: model; uniform for a model with no terminal state].
             pub start: Option<StartKind>,
             /// With the default start on a model with terminal states: after the
@@ -285,6 +289,7 @@ macro_rules! learner_options {
                     steps: None,
                     time_limit: None,
                     time_aware: false,
+                    time_layers: None,
                     start: None,
                     cover_visits: None,
                     observe: ObserveKind::State,

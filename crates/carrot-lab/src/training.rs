@@ -73,6 +73,8 @@ pub struct Plan {
     /// Learn over (steps taken, state): the table is time-aware, with the
     /// limit as its horizon ([`carrot_core::TimeAware`]).
     pub time_aware: bool,
+    /// The clock's layers, with `time_aware` (`None`: one per step).
+    pub time_layers: Option<u32>,
     /// Where episodes start.
     pub start: StartKind,
     /// Whether `start` is the default rather than asked for.
@@ -151,6 +153,7 @@ impl Plan {
             limit,
             limit_source,
             time_aware: opts.time_aware,
+            time_layers: opts.time_layers,
             start,
             start_is_default,
             cover_visits,
@@ -180,6 +183,9 @@ impl Plan {
         h["time_limit"] = json!(self.limit);
         if self.time_aware {
             h["time_aware"] = json!(true);
+            if let Some(l) = self.time_layers {
+                h["time_layers"] = json!(l);
+            }
         }
         h["start"] = json!(self.start_name());
         if let Some(k) = self.cover_visits {
@@ -574,7 +580,7 @@ pub fn run_seed<E: Env, P: Observer>(
     progress: &mut P,
 ) -> Result<SeedRun, LabError> {
     let env = match plan.time_aware {
-        true => TimeAware::with_limit(env, plan.limit, plan.run.observe).map_err(LabError::TimeAware)?,
+        true => TimeAware::layered(env, plan.limit, plan.time_layers, plan.run.observe).map_err(LabError::TimeAware)?,
         false => TimeAware::off(env),
     };
     let mut env = TimeLimit::with_limit(env, plan.limit);

@@ -507,6 +507,10 @@ pub struct LearnArgs {
     /// npy q[t, s, a], CSV with a steps_left column (docs/formats.md). No covering pass.
     #[arg(long)]
     pub time_aware: bool,
+    /// With --time-aware: the clock's layers L, one for each of the last L-1 steps and one shared by
+    /// every earlier step (where the time left matters little) [default: one per step].
+    #[arg(long, value_name = "L", requires = "time_aware", value_parser = clap::value_parser!(u32).range(1..))]
+    pub time_layers: Option<u32>,
     /// Where episodes start [default: model, then a covering pass (see --cover-visits); uniform for a
     /// model with no terminal state].
     #[arg(long, value_parser = choice(StartKind::ALL), value_name = "WHERE")]
@@ -583,6 +587,7 @@ impl LearnArgs {
             steps: self.steps,
             time_limit: self.env_opts.time_limit,
             time_aware: self.time_aware,
+            time_layers: self.time_layers,
             start: self.start,
             cover_visits: Some(self.cover_visits),
             observe: self.observe,
