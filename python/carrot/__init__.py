@@ -222,7 +222,8 @@ class Learned:
     """What ``carrot.learn`` returns for one seed.
 
     * ``q``: the Q-table, an S x A float64 numpy array (the values ``carrot
-      learn --seed SEED --out q.npy`` writes, bit for bit).
+      learn --seed SEED --out q.npy`` writes, bit for bit); learned with
+      ``time_aware=True``, an H x S x A one, ``q[t, s, a]`` after t steps.
     * ``metrics``: one row per episode, the columns of ``carrot learn
       --metrics`` (``episode``, ``return``, ``length``, ``epsilon``,
       ``alpha``, ``mean_abs_td``, ``terminated``, ``truncated``,
@@ -234,7 +235,8 @@ class Learned:
       settings (``algorithm``, ``hyperparameters``, ``time_limit``...), the
       greedy ``evaluation`` and, on an explicit model, the exact ``grade``.
     * ``seed``.
-    * ``policy``: the greedy policy of ``q`` (ties to the lowest action).
+    * ``policy``: the greedy policy of ``q`` (ties to the lowest action; per
+      step, H x S, for a time-aware ``q``).
     * ``model``: the ``carrot.Mdp`` it was learned on (None for a Gymnasium
       environment).
 
@@ -261,7 +263,7 @@ class Learned:
 
     @property
     def policy(self):
-        return self.q.argmax(axis=1)
+        return self.q.argmax(axis=-1)
 
     def _repr_html_(self):
         """In a notebook: a summary, the learning curve, and on a grid the greedy policy's map."""
@@ -270,8 +272,8 @@ class Learned:
         return _show.learned_html(self, self.model)
 
     def __repr__(self):
-        return "carrot.Learned(seed=%d, q=%dx%d, %d episodes)" % (
-            self.seed, self.q.shape[0], self.q.shape[1], len(self.metrics["episode"]))
+        return "carrot.Learned(seed=%d, q=%s, %d episodes)" % (
+            self.seed, "x".join(str(n) for n in self.q.shape), len(self.metrics["episode"]))
 
 
 def _options(algorithm, episodes, options):
@@ -321,6 +323,9 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
     ``"uniform"``, ``"exploring"``), ``cover_visits`` (with the default
     start and budget on a model with terminal states, go on from exploring
     starts until every reachable pair was tried this often; 30, 0 never),
+    ``time_aware`` (learn Q over (steps taken, state) under the time
+    limit: ``q`` is then ``H x S x A``, ``q[t, s, a]``), ``time_layers``
+    (with it, a clock of L layers: the last L-1 steps each their own),
     ``observe``, ``first_actions``, ``rng``
     (``"numpy"``: Gymnasium's stream), ``metrics_every`` (the greedy
     policy's exact value every K episodes), ``eval_episodes``, ``no_grade``.

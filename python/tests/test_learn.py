@@ -44,6 +44,44 @@ def test_the_same_seed_gives_the_clis_q_table_bit_for_bit(carrot_bin, tmp_path, 
     assert ours.tobytes() == theirs.tobytes()
 
 
+LAST_STEP = """
+name = "last-step"
+discount = 1.0
+states = ["x", "end"]
+actions = ["safe", "risky"]
+terminal = ["end"]
+start = "x"
+max_steps = 2
+
+[[transition]]
+from = "x"
+action = "safe"
+to = "x"
+reward = 0.5
+
+[[transition]]
+from = "x"
+action = "risky"
+to = "end"
+reward = 0.6
+"""
+
+
+def test_time_aware_learns_q_per_step_as_the_cli_does(carrot_bin, tmp_path):
+    # safe then risky is worth 1.1 in two steps; no stationary policy gets more than 1.0
+    path = tmp_path / "last-step.toml"
+    path.write_text(LAST_STEP)
+    args = ["--time-aware", "--episodes", "3000", "--alpha", "0.1", "--seed", "1"]
+    theirs = cli_q(carrot_bin, tmp_path, [str(path), *args])
+    learned = carrot.learn(str(path), time_aware=True, episodes=3000, alpha=0.1, seed=1, eval_episodes=0)
+    assert learned.q.shape == theirs.shape == (2, 2, 2)
+    assert learned.q.tobytes() == theirs.tobytes()
+    assert learned.q[0, 0, 0] == pytest.approx(1.1, abs=1e-3) and learned.q[1, 0, 1] == pytest.approx(0.6, abs=1e-3)
+    assert learned.summary["grade"]["policy_value"] == pytest.approx(1.1)
+    stationary = carrot.learn(str(path), episodes=3000, alpha=0.1, seed=1, eval_episodes=0)
+    assert stationary.q.shape == (2, 2) and stationary.summary["grade"]["policy_value"] <= 1.0 + 1e-9
+
+
 def test_seeds_run_in_parallel_each_as_it_runs_alone():
     many = carrot.learn("FrozenLake-v1", episodes=500, seeds=[0, 1, 2])
     for learned in many:

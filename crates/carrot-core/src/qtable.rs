@@ -104,7 +104,7 @@ pub fn check_shape(rows: usize, actions: usize) -> Result<usize, TableError> {
 /// A *time-aware* table ([`QTable::with_horizon`]) holds one layer of
 /// `rows / H` states per time step of a horizon `H`: row `t * S + s` is
 /// `Q_t(s, ·)`, state `s` after `t` steps were taken (`H - t` steps left),
-/// the layout [`crate::TimeAware`] observes. Its greedy policy
+/// the layout the time-aware environment observes. Its greedy policy
 /// ([`Policy`](crate::Policy)) reads the row of the step it is at.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QTable {

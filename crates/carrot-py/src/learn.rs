@@ -73,9 +73,13 @@ fn lab_model(m: &PyMdp) -> Model {
     Model { mdp: std::sync::Arc::clone(&m.mdp), name: m.spec.clone() }
 }
 
-/// A Q-table as an S x A numpy array.
+/// A Q-table as an S x A numpy array (H x S x A, `q[t, s, a]`, for a time-aware one).
 fn q_array<'py>(py: Python<'py>, q: &QTable) -> PyResult<Bound<'py, PyAny>> {
-    Ok(PyArray1::from_slice(py, q.values()).reshape([q.rows(), q.actions()])?.into_any())
+    let flat = PyArray1::from_slice(py, q.values());
+    Ok(match q.horizon() {
+        Some(h) => flat.reshape([h as usize, q.states(), q.actions()])?.into_any(),
+        None => flat.reshape([q.rows(), q.actions()])?.into_any(),
+    })
 }
 
 /// The metrics, one numpy array per column of `carrot learn --metrics`.
