@@ -673,3 +673,41 @@ fn the_span_rule_refuses_gauss_seidel_and_discounts_outside_zero_one() {
     assert!(refused(&m, ValueIteration { discount: Some(0.0), ..Default::default() }));
     assert!(SpanValueIteration(ValueIteration::default()).solve(&m, &mut ()).is_ok());
 }
+
+/// In `x`, `safe` pays 0.5 and stays, `risky` pays 0.6 and ends; two steps.
+/// Safe then risky is worth 1.1; no stationary policy gets more than 1.0.
+fn last_step() -> Mdp {
+    let mut b = MdpBuilder::new(2, 2);
+    b.outcome(0, 0, OutcomeSpec::new(0, 1.0, 0.5)).outcome(0, 1, OutcomeSpec::new(1, 1.0, 0.6));
+    b.terminal(1).discount(1.0).max_steps(Some(2));
+    b.build().unwrap()
+}
+
+#[test]
+fn a_time_aware_table_is_graded_as_the_non_stationary_policy_it_is() {
+    let m = last_step();
+    let opt = Optimum::compute(&m, Some(2)).unwrap();
+    assert!((opt.value - 1.1).abs() < 1e-12);
+    // Q_0 prefers safe, Q_1 risky: the time-limited optimum
+    let timed = QTable::from_values(4, 2, vec![1.1, 0.6, 0.0, 0.0, 0.5, 0.6, 0.0, 0.0], vec![], vec![])
+        .unwrap()
+        .with_horizon(2)
+        .unwrap();
+    assert_eq!(evaluate_time_aware(&m, &timed, 2, None).unwrap()[0], 1.1);
+    let g = opt.grade_q_table(&m, &timed).unwrap();
+    assert!((g.policy_value - 1.1).abs() < 1e-12 && g.ratio == Some(1.0), "{g:?}");
+    // the same layers swapped: risky at once, 0.6; one layer (stationary safe): 1.0
+    let swapped = QTable::from_values(4, 2, vec![0.5, 0.6, 0.0, 0.0, 1.1, 0.6, 0.0, 0.0], vec![], vec![])
+        .unwrap()
+        .with_horizon(2)
+        .unwrap();
+    assert!((opt.grade_q_table(&m, &swapped).unwrap().policy_value - 0.6).abs() < 1e-12);
+    let stationary = timed.layer(0);
+    assert!((opt.grade_q_table(&m, &stationary).unwrap().policy_value - 1.0).abs() < 1e-12);
+    // a tie is the mean of its actions at that step: (0.5 + 0.6) / 2 + ... at step 0
+    let tied = QTable::from_values(4, 2, vec![1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], vec![], vec![])
+        .unwrap()
+        .with_horizon(2)
+        .unwrap();
+    assert!((evaluate_time_aware(&m, &tied, 2, None).unwrap()[0] - (0.5 * (0.5 + 0.6) + 0.5 * 0.6)).abs() < 1e-12);
+}
