@@ -81,7 +81,7 @@ def carrot_learn(carrot, env_name, episodes, time_limit):
 def qlearning_workload(a, name, env_name, gym_id, episodes, time_limit, cbin):
     log(f"== Q-learning on {env_name}: {episodes} episodes, time limit {time_limit}")
     path = os.path.join(a.out_dir, f"{env_name}.json")
-    run([a.carrot, "export", env_name, "--format", "gymnasium-json", "--drop", "names,time-limit", "--out", path])
+    run([a.carrot, "export", env_name, "--format", "gymnasium-json", "--drop", "names,time-limit,discount", "--out", path])
     with open(path) as f:
         model = qp.Model(json.load(f))
     if gym_id:
@@ -265,6 +265,34 @@ def vi_workload(a):
     return S, K, lines
 
 
+DRONE = "drone:preset=medium,max_transitions=40000000"
+
+
+def drone_vi_workload(a):
+    """Value iteration on the drone's medium city (a model with locality and terminating
+    outcomes), carrot only; and the peak memory of building its model (`carrot check`)."""
+    K = a.drone_sweeps
+    log(f"== value iteration on {DRONE}, {K} sweeps")
+    check = os.path.join(a.out_dir, "drone-check.time")
+    t0 = time.perf_counter()
+    out, _ = run(["/usr/bin/time", "-f", "%M", "-o", check, a.carrot, "check", DRONE])
+    wall = time.perf_counter() - t0
+    with open(check) as f:
+        peak_kb = int(f.read().split()[-1])
+    transitions = int(re.search(r"transitions\s+(\d+)", out).group(1))
+    states = int(re.search(r"states\s+(\d+)", out).group(1))
+    a.notes.append(f"`carrot check {DRONE}` (builds and validates the model: {states:,} states, "
+                   f"{transitions:,} transitions): peak {peak_kb / 1024:.0f} MiB, {wall:.1f} s wall")
+    lines = []
+    for threads in (1, 2):
+        runs = [carrot_solve(a.carrot, DRONE, threads, K) for _ in range(a.vi_repeats)]
+        per = sorted(r[1] / r[0] for r in runs)[len(runs) // 2]
+        lines.append(f"| carrot solve --method vi, drone medium | {threads} | {runs[0][0]} "
+                     f"| {per * 1e3:.2f} | {transitions / per / 1e6:.0f} |")
+        log(f"   carrot, drone medium, {threads} thread(s): {per * 1e3:.2f} ms/sweep")
+    return states, transitions, lines
+
+
 # ------------------------------------------------------------------------------------- main
 
 
@@ -292,6 +320,8 @@ def main():
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--vi-repeats", type=int, default=3)
     p.add_argument("--sweeps", type=int, default=50)
+    p.add_argument("--drone-sweeps", type=int, default=10,
+                   help="value-iteration sweeps on the drone's medium city (0 leaves it out)")
     p.add_argument("--scale-states", type=int, default=1_000_000,
                    help="states of the random model for Q-learning at scale (0 leaves it out)")
     p.add_argument("--scale-episodes", type=int, default=300, help="episodes per seed at scale")
@@ -321,6 +351,7 @@ def main():
         ql += qlearning_workload(a, "Taxi-v3", "Taxi-v3", None, a.taxi_episodes, 200, cbin)
     scale = scale_workload(a) if a.scale_states > 0 else []
     S, K, vi = vi_workload(a)
+    drone = drone_vi_workload(a) if a.drone_sweeps > 0 else None
 
     import numba
     import scipy
@@ -370,6 +401,12 @@ def main():
         "| note |",
         "|---|---|---|---|---|---|---|",
         *vi,
+        *(["", f"**Value iteration on the drone's medium city** (`{DRONE}`: {drone[0]:,} states x 7 "
+           f"actions, {drone[1]:,} transitions), {a.drone_sweeps} Jacobi sweeps from V = 0, per "
+           "sweep (carrot only: its terminating outcomes are not a plain mat-vec); median of "
+           f"{a.vi_repeats} runs.", "",
+           "| system | threads | sweeps | ms/sweep | M transitions/s |", "|---|---|---|---|---|",
+           *drone[2]] if drone else []),
     ]
     a.notes.append(f"the whole harness took {time.perf_counter() - t_start:.0f} s")
     out += ["", "Notes:", *[f"- {n}" for n in a.notes]]

@@ -12,6 +12,7 @@
 #   --scale-episodes N  episodes per seed at scale (default 300)
 #   --repeats N         runs per Q-learning system, the median is reported (default 5)
 #   --sweeps N          value-iteration sweeps per system (default 50)
+#   --drone-sweeps N    value-iteration sweeps on the drone's medium city (default 10; 0 leaves it out)
 # PYTHON picks the interpreter that makes the venv (default python3); gcc compiles the C peer.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
