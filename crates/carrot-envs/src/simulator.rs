@@ -120,6 +120,15 @@ impl Sim {
         }
     }
 
+    /// Whether it shows features ([`carrot_core::Env::feature_space`]).
+    pub fn shows_features(&self) -> bool {
+        use carrot_core::Env;
+        match &self.env {
+            SimEnv::Drone(e) => e.feature_space().is_some(),
+            SimEnv::ContinuousDrone(e) => e.feature_space().is_some(),
+        }
+    }
+
     /// The drone it simulates (every simulator here is a drone).
     pub fn drone(&self) -> &Drone {
         match &self.env {

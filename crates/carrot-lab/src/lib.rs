@@ -35,6 +35,7 @@ pub mod policy;
 pub mod pomdp;
 pub mod prediction;
 pub mod recipes;
+pub mod simulator;
 pub mod training;
 
 use carrot_core::{Observer, QTable};

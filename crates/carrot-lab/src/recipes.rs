@@ -57,6 +57,17 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
     time_limit: 200,
 };
 
+/// A built-in simulator with no explicit model (`drone:preset=medium|large`,
+/// `drone-continuous`; `carrot_lab::simulator` says which learner): many
+/// short episodes with a slow ε decay. Measured in docs/drone.md.
+pub const SIMULATOR: Recipe = Recipe {
+    episodes: 200_000,
+    alpha: Schedule::constant(0.1),
+    gamma: None,
+    epsilon: Schedule::exponential(1.0, 0.99997, 0.05),
+    time_limit: DEFAULT_TIME_LIMIT,
+};
+
 /// A model with no terminal state and no recipe of its own (a continuing
 /// task such as a Russell & Norvig maze with no exits). Uniform starts (the
 /// CLI's default there) with a uniformly random behaviour visit every pair
@@ -210,6 +221,7 @@ pub fn recipe_for(spec: &str, model: Option<&Mdp>) -> Recipe {
                 }
             }
         }
+        "drone" | "drone-continuous" if model.is_none() => SIMULATOR,
         _ if model.is_some_and(continuing) => CONTINUING,
         _ => GENERIC,
     }

@@ -655,7 +655,9 @@ pub fn run_seed<E: Env, P: Observer>(
     if let Some(path) = &out {
         written(carrot_formats::qtable_io::write_qtable(path, &outcome.q, &meta))?;
     }
-    let evaluation = if plan.eval_episodes > 0 {
+    // A learner that keeps no table (a tile-coded one on a simulator whose
+    // index is over the table cap) leaves nothing to act on by index.
+    let evaluation = if plan.eval_episodes > 0 && outcome.q.rows() > 0 {
         let (mut a, mut e) = rngs(seed.wrapping_add(1), plan.rng);
         let report = match model {
             // Evaluation starts where the model says, whatever the training starts were.

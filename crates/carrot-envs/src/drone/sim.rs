@@ -8,7 +8,7 @@
 //! Nothing is allocated per step, and no table over the states is kept, so
 //! presets too large for an explicit model run here.
 
-use carrot_core::{Env, EnvError, EnvSpec, Reset, Step};
+use carrot_core::{Env, EnvError, EnvSpec, FeatureSpace, Reset, Step};
 use rand::Rng;
 
 use super::{Drone, Event, Outcomes, ACTIONS};
@@ -19,6 +19,7 @@ use super::{Drone, Event, Outcomes, ACTIONS};
 pub struct DroneSim {
     drone: Drone,
     spec: EnvSpec,
+    space: FeatureSpace,
     start: Vec<(usize, f64)>,
     state: usize,
     running: bool,
@@ -40,7 +41,23 @@ impl DroneSim {
             max_steps: drone.config().max_steps,
         };
         let start = drone.start();
-        DroneSim { drone, spec, start, state: 0, running: false, last: Event::None, buf: Outcomes::default() }
+        let space = DroneSim::feature_space_of(&drone);
+        DroneSim { drone, spec, space, start, state: 0, running: false, last: Event::None, buf: Outcomes::default() }
+    }
+
+    /// The features the simulator shows: `x, y, z, heading, speed, weather,
+    /// destination`, each in its own unit (a cell, a level, a compass point,
+    /// a speed level), the coordinates of the continuous drone's; the
+    /// battery and the patrol phase are left out, as there.
+    fn feature_space_of(drone: &Drone) -> FeatureSpace {
+        let r = drone.radix();
+        let top = |n: usize| n.saturating_sub(1) as f64;
+        FeatureSpace {
+            names: ["x", "y", "z", "heading", "speed", "weather", "destination"].map(String::from).to_vec(),
+            low: vec![0.0; 7],
+            high: vec![top(r[0]), top(r[1]), top(r[2]), top(r[3]), top(r[4]), top(r[6]), top(r[8])],
+            unit: vec![1.0; 7],
+        }
     }
 
     /// The environment simulated.
@@ -114,5 +131,16 @@ impl Env for DroneSim {
 
     fn text(&self) -> &str {
         self.last.text()
+    }
+
+    fn feature_space(&self) -> Option<&FeatureSpace> {
+        Some(&self.space)
+    }
+
+    #[inline]
+    fn features(&self, out: &mut [f64]) {
+        let st = self.drone.decode(self.state);
+        let v = [st.x, st.y, st.z, st.heading, st.speed, st.weather, st.dest].map(|n| n as f64);
+        out.copy_from_slice(&v);
     }
 }

@@ -85,6 +85,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
                     s.name()
                 )));
             }
+            let opts = carrot_lab::simulator::options_for(&opts, s.shows_features());
             carrot_envs::with_sim!(s, env => run_sampled(&args, &opts, &name, env))
         }
     }
@@ -264,6 +265,13 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     if let Some(ev) = &r.evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
         out.push_str(&eval_text(ev, goal));
+    } else if args.eval_episodes > 0 && rows == 0 {
+        let _ = writeln!(
+            out,
+            "\nGreedy evaluation: skipped (the learner kept no table: one over the environment's states would be over \
+             the table cap; {}=N raises it)",
+            carrot_core::qtable::MAX_CELLS_VAR
+        );
     }
     match (&r.grade, model) {
         (Some(g), _) => out.push_str(&grade_text(g)),
