@@ -251,7 +251,7 @@ impl CliError {
             ) => Some("`carrot envs` lists the built-in environments"),
             CliError::Lab(LabError::Env(carrot_envs::EnvsError::NoModel { .. })) => Some(
                 "solve, evaluate-policy, grade, export and the exact grade need an explicit model; \
-                 learn, eval, play, sample, serve and compare run on the simulator",
+                 learn, eval, play and sample run on the simulator",
             ),
             _ => None,
         }
