@@ -33,6 +33,7 @@ from ._carrot import (  # noqa: F401
     Mdp,
     ModelError,
     PlanError,
+    BuiltinSimulator,
     Simulator,
     __version__,
 )
@@ -41,6 +42,7 @@ from . import experiments  # noqa: F401,E402
 
 __all__ = [
     "Mdp",
+    "BuiltinSimulator",
     "make",
     "solve",
     "learn",
@@ -86,23 +88,32 @@ def make(spec, time_limit=None, rewards=None, terminal=None):
     * ``terminal``: states to treat as terminal, by name or index, for
       formats without terminal states (``--terminal``).
 
-    Returns a ``carrot.Mdp``. Raises ``ValueError`` for an unknown name or a
-    bad option, ``carrot.FormatError`` for a file carrot cannot read.
+    Returns a ``carrot.Mdp``, or, where the registry has no explicit model
+    (``"drone:preset=medium"`` and ``"drone:preset=large"`` past their
+    transition cap, ``"drone-continuous"``), a ``carrot.BuiltinSimulator``
+    (``name``, ``states``, ``actions``, ``time_limit``, ``why``), which
+    ``carrot.learn`` takes as it takes a model (``max_transitions=N`` in the
+    spec raises the cap, and the model wins when it fits). Raises
+    ``ValueError`` for an unknown name or a bad option,
+    ``carrot.FormatError`` for a file carrot cannot read.
 
     Example::
 
         >>> m = carrot.make("FrozenLake8x8-v1")
         >>> m.states, m.actions, m.time_limit
         (64, 4, 200)
+        >>> carrot.make("drone:preset=large").states
+        39813120
     """
     import os
 
-    return _carrot.make(
+    model, sim = _carrot._make_any(
         os.fsdecode(spec),
         None if rewards is None else os.fsdecode(rewards),
         [str(t) for t in (terminal or [])],
         None if time_limit is None else int(time_limit),
     )
+    return model if sim is None else sim
 
 
 def builtins():
@@ -287,7 +298,9 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
     """Learn a Q-table by interacting with an environment (``carrot learn``).
 
     ``model_or_env`` is a ``carrot.Mdp``, anything ``carrot.make`` takes
-    (``"FrozenLake8x8-v1"``, a model file), or a Gymnasium environment with
+    (``"FrozenLake8x8-v1"``, a model file, a simulator such as
+    ``"drone:preset=medium"``: on a simulator with features the default
+    learner is ``tile-q``), or a Gymnasium environment with
     Discrete observation and action spaces, which is run in process: the
     learner calls its ``reset`` and ``step`` directly, keeps ``terminated``
     and ``truncated`` apart, and seeds its first ``reset(seed=...)`` with
@@ -353,6 +366,8 @@ def learn(model_or_env, algorithm=None, episodes=None, seed=0, seeds=None, **opt
         target = make(os.fsdecode(target))
     if isinstance(target, Mdp):
         raws = _carrot._learn_model(target, json.dumps(opts), seed_list)
+    elif isinstance(target, BuiltinSimulator):
+        raws = [_carrot._learn_sim(target, json.dumps(opts), s) for s in seed_list]
     else:
         from . import gym as _gym
 

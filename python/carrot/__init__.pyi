@@ -15,6 +15,7 @@ from ._carrot import LearnError as LearnError
 from ._carrot import Mdp as Mdp
 from ._carrot import ModelError as ModelError
 from ._carrot import PlanError as PlanError
+from ._carrot import BuiltinSimulator as BuiltinSimulator
 from ._carrot import Simulator as Simulator
 from ._carrot import __version__ as __version__
 from .protocol import CarrotClient as CarrotClient
@@ -46,7 +47,7 @@ def make(
     time_limit: Optional[int] = None,
     rewards: Union[str, PathLike[str], None] = None,
     terminal: Optional[Sequence[Union[str, int]]] = None,
-) -> Mdp: ...
+) -> Union[Mdp, BuiltinSimulator]: ...
 def builtins() -> list[tuple[str, str, str]]: ...
 def formats() -> list[tuple[str, list[str], str, bool]]: ...
 def solve(

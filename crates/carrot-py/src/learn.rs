@@ -23,7 +23,7 @@ use crate::pyenv::{Interrupt, PyEnv};
 use crate::signals::{watched, StopFlag};
 
 /// `LearnOptions` from the JSON object the Python layer built from keywords.
-fn options(json: &str) -> Result<LearnOptions> {
+pub(crate) fn options(json: &str) -> Result<LearnOptions> {
     serde_json::from_str(json).map_err(|e| Error::Argument(format!("learn options: {}", options_error(json, &e))))
 }
 
@@ -53,7 +53,7 @@ fn options_error(json: &str, e: &serde_json::Error) -> String {
 /// A run's error in Python's words: the errors whose text names a flag of
 /// `carrot learn` name the keyword of `carrot.learn` instead (chosen by
 /// variant, never by text); every other error is itself.
-fn in_python_words(e: carrot_lab::LabError) -> Error {
+pub(crate) fn in_python_words(e: carrot_lab::LabError) -> Error {
     use carrot_lab::LabError as E;
     match e {
         E::Schedule { flag, source } => Error::Argument(format!("{flag}=: {source}")),
@@ -101,7 +101,7 @@ fn metrics_dict<'py>(py: Python<'py>, rows: &[EpisodeMetrics]) -> PyResult<Bound
     Ok(d)
 }
 
-fn learned_dict<'py>(
+pub(crate) fn learned_dict<'py>(
     py: Python<'py>,
     seed: u64,
     q: &QTable,

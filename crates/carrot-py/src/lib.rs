@@ -32,6 +32,9 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyMdp>()?;
     m.add_class::<sim::Simulator>()?;
+    m.add_class::<sim::BuiltinSimulator>()?;
+    m.add_function(wrap_pyfunction!(sim::_learn_sim, m)?)?;
+    m.add_function(wrap_pyfunction!(_make_any, m)?)?;
     m.add_function(wrap_pyfunction!(make, m)?)?;
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(formats, m)?)?;
@@ -72,6 +75,25 @@ fn make(
     // Reading a file may wait with no deadline (a FIFO no process writes): Ctrl-C still returns.
     let m = signals::watched_detached(py, move || carrot_lab::model::resolve(&spec, &opts))??;
     Ok(model::PyMdp::new(m.mdp, m.name))
+}
+
+/// What `spec` names, as `carrot.make` returns it: `(model, None)`, or
+/// `(None, simulator)` where the registry builds a simulator (no model).
+#[pyfunction]
+#[pyo3(signature = (spec, rewards, terminal, time_limit))]
+fn _make_any(
+    py: Python<'_>,
+    spec: String,
+    rewards: Option<std::path::PathBuf>,
+    terminal: Vec<String>,
+    time_limit: Option<u32>,
+) -> error::Result<(Option<model::PyMdp>, Option<sim::BuiltinSimulator>)> {
+    let opts = carrot_lab::model::ModelOptions { rewards, terminal, time_limit, base_dir: None };
+    let r = signals::watched_detached(py, move || carrot_lab::model::resolve_env(&spec, &opts))??;
+    Ok(match r {
+        carrot_lab::model::Resolved::Model(m) => (Some(model::PyMdp::new(m.mdp, m.name)), None),
+        carrot_lab::model::Resolved::Simulator(s) => (None, Some(sim::BuiltinSimulator { sim: *s })),
+    })
 }
 
 /// The built-in environments: (name, summary, options) as `carrot envs` lists them.

@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::model::PyMdp;
+use crate::signals::{watched, StopFlag};
 
 /// A model stepped one transition at a time (``carrot.gym.CarrotEnv`` uses it).
 #[pyclass(name = "Simulator", module = "carrot._carrot")]
@@ -92,4 +93,70 @@ impl Simulator {
     fn model(&self) -> PyMdp {
         PyMdp { mdp: Arc::clone(&self.mdp), spec: self.mdp.name().to_string() }
     }
+}
+
+/// A built-in simulator with no explicit model (``carrot.make("drone:preset=medium")``,
+/// ``"drone-continuous"``): what ``carrot.learn`` takes where there is no ``carrot.Mdp``.
+#[pyclass(name = "BuiltinSimulator", module = "carrot._carrot", frozen)]
+pub struct BuiltinSimulator {
+    pub(crate) sim: carrot_envs::Sim,
+}
+
+#[pymethods]
+impl BuiltinSimulator {
+    /// The spec it was made from.
+    #[getter]
+    fn name(&self) -> &str {
+        self.sim.name()
+    }
+    /// The number of states its index counts.
+    #[getter]
+    fn states(&self) -> Option<usize> {
+        self.sim.spec().states
+    }
+    /// The number of actions.
+    #[getter]
+    fn actions(&self) -> usize {
+        self.sim.spec().actions
+    }
+    /// Steps per episode (``None``: no limit).
+    #[getter]
+    fn time_limit(&self) -> Option<u32> {
+        self.sim.spec().max_steps
+    }
+    /// Why it has no explicit model.
+    #[getter]
+    fn why(&self) -> String {
+        self.sim.why().to_string()
+    }
+    fn __repr__(&self) -> String {
+        format!("BuiltinSimulator({:?}, states={:?}, actions={})", self.sim.name(), self.states(), self.actions())
+    }
+}
+
+/// Learn on a built-in simulator: the run `carrot learn SPEC --seed SEED`
+/// makes on it (the default learner on a simulator with features is tile-q).
+#[pyfunction]
+pub fn _learn_sim<'py>(
+    py: Python<'py>,
+    sim: &BuiltinSimulator,
+    options_json: &str,
+    seed: u64,
+) -> Result<Bound<'py, pyo3::types::PyDict>> {
+    let opts = crate::learn::options(options_json)?;
+    let opts = carrot_lab::simulator::options_for(&opts, sim.sim.shows_features());
+    let mut own = sim.sim.clone();
+    let name = own.name().to_string();
+    let files = carrot_lab::training::Outputs { record: true, ..Default::default() };
+    let run = watched(py, |stop| {
+        carrot_envs::with_sim!(own, env => {
+            let spec = Env::spec(env).clone();
+            let plan = carrot_lab::training::Plan::new(&opts, &name, None, &spec)?;
+            let r = carrot_lab::training::run_seed(env, None, &plan, &files, seed, &mut StopFlag(stop))?;
+            let summary = r.json(&plan, None);
+            Ok::<_, carrot_lab::LabError>((r, summary))
+        })
+    })?;
+    let (r, summary) = run.map_err(crate::learn::in_python_words)?;
+    Ok(crate::learn::learned_dict(py, seed, &r.outcome.q, &r.episodes, &summary)?)
 }
