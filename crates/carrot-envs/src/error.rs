@@ -1,7 +1,8 @@
 //! The errors of this crate: [`EnvsError`] (a spec whose options do not
 //! fit, or a model that cannot be built from them), [`GymError`] (a
-//! Gymnasium environment that cannot be built) and [`DroneError`] (a drone
-//! environment that cannot be built).
+//! Gymnasium environment that cannot be built), [`DroneError`] (a drone
+//! environment that cannot be built) and [`NoModel`] (why a spec is a
+//! simulator with no explicit model).
 
 use carrot_core::ModelError;
 use thiserror::Error;
@@ -83,7 +84,7 @@ pub enum EnvsError {
         /// The environment as named.
         env: String,
         /// Why, and how to get a model where one can be built.
-        why: crate::simulator::NoModel,
+        why: NoModel,
     },
     /// The options were fine but the model they describe is not.
     #[error("{env}: {error}")]
@@ -171,7 +172,7 @@ pub enum DroneError {
     /// The explicit model would be too big; the simulator still works.
     #[error(
         "the explicit model would have {transitions} transitions, more than the cap of {cap} \
-         (raise it with max_transitions=N, or use the simulator, carrot_envs::drone::Drone::simulator)"
+         (raise it with max_transitions=N; `carrot_envs::registry::make_env` returns the simulator)"
     )]
     TooManyTransitions {
         /// Transitions the model would have.
@@ -182,4 +183,28 @@ pub enum DroneError {
     /// The model builder refused the model.
     #[error("the model is invalid: {0}")]
     Model(#[source] ModelError),
+}
+
+/// Why a spec has no explicit model.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum NoModel {
+    /// The model would have more transitions than its cap.
+    #[error(
+        "the explicit model would have {}{transitions} transitions, more than the cap of {cap} \
+         (max_transitions=N raises it: about 64 bytes a transition while it is built)",
+        if *.exact { "" } else { "at least " }
+    )]
+    OverCap {
+        /// The transitions (exact, or a lower bound when `exact` is false).
+        transitions: u64,
+        /// Whether `transitions` is the exact count.
+        exact: bool,
+        /// The cap in force.
+        cap: u64,
+    },
+    /// The environment has real-valued state: there is no model to build.
+    #[error(
+        "its state is real-valued, so it has no explicit model (the discrete `drone` with the same options has one)"
+    )]
+    Continuous,
 }

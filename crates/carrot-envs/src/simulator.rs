@@ -18,9 +18,9 @@
 //! ```
 
 use carrot_core::{EnvSpec, Mdp};
-use thiserror::Error;
 
 use crate::drone::{ContinuousDrone, Drone, DroneSim};
+pub use crate::error::NoModel;
 
 /// What a spec builds: an explicit model, or a simulator.
 #[derive(Debug)]
@@ -51,30 +51,6 @@ impl Forms {
             Forms::Simulator => "simulator",
         }
     }
-}
-
-/// Why a spec has no explicit model.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-pub enum NoModel {
-    /// The model would have more transitions than its cap.
-    #[error(
-        "the explicit model would have {}{transitions} transitions, more than the cap of {cap} \
-         (max_transitions=N raises it: about 64 bytes a transition while it is built)",
-        if *.exact { "" } else { "at least " }
-    )]
-    OverCap {
-        /// The transitions (exact, or a lower bound when `exact` is false).
-        transitions: u64,
-        /// Whether `transitions` is the exact count.
-        exact: bool,
-        /// The cap in force.
-        cap: u64,
-    },
-    /// The environment has real-valued state: there is no model to build.
-    #[error(
-        "its state is real-valued, so it has no explicit model (the discrete `drone` with the same options has one)"
-    )]
-    Continuous,
 }
 
 /// One of the simulators the registry builds.

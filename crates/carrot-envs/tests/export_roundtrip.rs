@@ -102,7 +102,8 @@ fn personality_round_trips_with_percepts_and_texts() {
 
 #[test]
 fn every_registered_builtin_exports_in_both_formats() {
-    for b in carrot_envs::registry::table() {
+    // a simulator (drone-continuous) has no model to export
+    for b in carrot_envs::registry::table().iter().filter(|b| b.info.forms != carrot_envs::registry::Forms::Simulator) {
         // the drone's default (23,328 states) takes minutes through TOML in a
         // debug build: a one-row city has every kind of outcome, in 864 states
         let spec = if b.info.name == "drone" { "drone:map=D.a" } else { b.info.name };
