@@ -127,7 +127,9 @@ def register_envs():
     wrapper's).
     """
     registry = gymnasium.envs.registration.registry
-    names = [b[0] for b in _carrot.builtins()]
+    # a simulator-only built-in (drone-continuous) has no model for CarrotEnv to run
+    simulators = set(_carrot._simulators())
+    names = [b[0] for b in _carrot.builtins() if b[0] not in simulators]
     versioned = {re.sub(r"-v\d+$", "", n) for n in names if re.search(r"-v\d+$", n)}
     for name in names + [None]:
         env_id = "carrot/" + (_camel(name) if name else "Env-v0")

@@ -21,7 +21,7 @@ def _same(a, b):
     assert a.start.tobytes() == b.start.tobytes() and a.terminal.tobytes() == b.terminal.tobytes()
 
 
-@pytest.mark.parametrize("name", [b[0] for b in carrot.builtins()])
+@pytest.mark.parametrize("name", [b[0] for b in carrot.builtins() if b[0] not in carrot._carrot._simulators()])
 def test_every_builtin_pickles_bit_for_bit(name):
     m = carrot.make(name)
     for protocol in (2, pickle.HIGHEST_PROTOCOL):

@@ -36,3 +36,8 @@ def test_the_continuous_drone_learns_from_python(algorithm):
     learned = carrot.learn("drone-continuous", algorithm=algorithm, episodes=30, eval_episodes=3)
     assert learned.summary["algorithm"] == algorithm
     assert learned.summary["evaluation"]["episodes"] == 3
+
+
+def test_the_simulator_only_builtins_are_named_and_left_out_of_gymnasiums_registry():
+    assert carrot._carrot._simulators() == ["drone-continuous"]
+    assert "carrot/DroneContinuous-v0" not in carrot.gym.ids()

@@ -35,6 +35,7 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::BuiltinSimulator>()?;
     m.add_function(wrap_pyfunction!(sim::_learn_sim, m)?)?;
     m.add_function(wrap_pyfunction!(_make_any, m)?)?;
+    m.add_function(wrap_pyfunction!(_simulators, m)?)?;
     m.add_function(wrap_pyfunction!(make, m)?)?;
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(formats, m)?)?;
@@ -94,6 +95,16 @@ fn _make_any(
         carrot_lab::model::Resolved::Model(m) => (Some(model::PyMdp::new(m.mdp, m.name)), None),
         carrot_lab::model::Resolved::Simulator(s) => (None, Some(sim::BuiltinSimulator { sim: *s })),
     })
+}
+
+/// The built-ins that are simulators only (no explicit model: `drone-continuous`).
+#[pyfunction]
+fn _simulators() -> Vec<&'static str> {
+    carrot_envs::registry::builtins()
+        .iter()
+        .filter(|b| b.forms == carrot_envs::registry::Forms::Simulator)
+        .map(|b| b.name)
+        .collect()
 }
 
 /// The built-in environments: (name, summary, options) as `carrot envs` lists them.
