@@ -480,6 +480,8 @@ Examples:
   carrot learn robot-nav --start exploring --metrics m.csv --metrics-every 50
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
   carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
+  carrot learn drone:preset=medium --out q.npy      a simulator (the model is over its cap): tile-q by default
+  carrot learn drone-continuous --algorithm tile-sarsa   a simulator with real-valued state
 
 Epsilon-greedy: --epsilon 0.1 is a constant epsilon; the recipes decay it, eps_t = max(eps_min,
 eps0 * decay^t), written --epsilon exp:1:0.99:0.01 (t counts episodes, or steps with --decay-per
@@ -498,7 +500,10 @@ Episodes last at most the environment's time limit (--time-limit sets it), else 
 steps unless the recipe says otherwise); evaluation and grading use the same limit. A model with
 no terminal state learns from uniform starts unless --start says otherwise; a model with terminal
 states learns from its start for the recipe's episodes, then goes on from exploring starts until
-every reachable pair was tried --cover-visits times (30), and says so; --episodes N runs exactly N. Defaults come from the environment's recipe (printed
+every reachable pair was tried --cover-visits times (30), and says so; --episodes N runs exactly N. On a
+simulator (an environment with no explicit model, `carrot envs` says which) that shows features the default
+learner is tile-q, for the simulator recipe's 200,000 episodes, and there is no exact grade (`carrot eval`
+grades a drone against its baseline). Defaults come from the environment's recipe (printed
 with the results); flags override them. The Q-table file format follows the extension: .csv
 (state,<actions> rows), .json (with metadata), .npy. Ctrl-C or SIGTERM stops the run within a second, inside an
 episode too; the files asked for are written only by a run that completes, so an interrupted or failed run
