@@ -251,7 +251,7 @@ impl CliError {
             ) => Some("`carrot envs` lists the built-in environments"),
             CliError::Lab(LabError::Env(carrot_envs::EnvsError::NoModel { .. })) => Some(
                 "solve, evaluate-policy, grade, export and the exact grade need an explicit model; \
-                 learn, eval, play and sample run on the simulator",
+                 learn, eval, play, sample and serve run on the simulator",
             ),
             _ => None,
         }

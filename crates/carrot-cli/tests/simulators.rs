@@ -121,3 +121,23 @@ fn envs_says_which_names_are_simulators() {
     assert!(line("drone-continuous").contains(" simulator "), "{out}");
     assert!(line("delivery-grid").contains(" model "), "{out}");
 }
+
+#[test]
+fn serve_runs_a_simulator_that_a_learner_reaches_over_tcp() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_carrot"))
+        .args(["serve", "drone-continuous", "--listen", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("carrot serve starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().expect("piped stdout")).read_line(&mut line).expect("a first line");
+    let addr = line.trim().strip_prefix("listening on ").unwrap_or_else(|| panic!("{line:?}")).to_string();
+    let o = carrot(&["learn", "--env-tcp", &addr, "--episodes", "3", "--eval-episodes", "1", "--progress", "none"]);
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with(&format!("carrot learn tcp:{addr}: q-learning, 3 episodes")), "{}", stdout(&o));
+}

@@ -25,7 +25,7 @@ pub fn run(args: EnvsArgs) -> Result<()> {
     out.push_str(
         "\nOptions go after a colon: NAME:key=value,key=value (see `carrot envs --json` for each one's keys).\n\
          The second column says what a name builds: an explicit model, a simulator (no model: learn, eval,\n\
-         play and sample run on it; solve and exact grading need a model), or a model when\n\
+         play, sample and serve run on it; solve and exact grading need a model), or a model when\n\
          it fits its cap (drone: max_transitions=N, 25,000,000 by default) and the simulator past it\n\
          (drone:preset=medium and preset=large are simulators by default).\n",
     );

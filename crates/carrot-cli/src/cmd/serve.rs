@@ -11,7 +11,8 @@ use std::io::Write;
 use std::sync::Arc;
 use std::time::Duration;
 
-use carrot_remote::{EnvFactory, RemoteEnv, RemoteError, Server, ServerConfig, Session};
+use carrot_core::TimeLimit;
+use carrot_remote::{EnvFactory, RemoteEnv, RemoteError, SeededEnv, Server, ServerConfig, Session};
 
 use crate::envarg;
 use crate::error::{CliError, Result};
@@ -94,8 +95,22 @@ pub fn run(args: ServeArgs) -> Result<()> {
     } else {
         let spec =
             args.env.as_deref().ok_or_else(|| CliError::usage("no environment given: name one, or use --env-cmd"))?;
-        let mdp = envarg::load_model(spec, opts)?;
-        (EnvFactory::model(Arc::new(mdp)), spec.to_string())
+        match envarg::load(Some(spec), None, opts)? {
+            envarg::Loaded::Simulator(sim) => {
+                // each connection runs its own copy, under the simulator's own time limit; `model` answers no_model
+                let what = format!("the simulator {spec}");
+                let factory = EnvFactory::custom(move || {
+                    let mut own = (*sim).clone();
+                    let limit = own.spec().max_steps;
+                    Ok(carrot_envs::with_sim!(own, env => {
+                        Box::new(SeededEnv::new(TimeLimit::with_limit(env.clone(), limit), None)) as Box<dyn Session>
+                    }))
+                });
+                (factory, what)
+            }
+            envarg::Loaded::Model(mdp) => (EnvFactory::model(Arc::new(*mdp)), spec.to_string()),
+            envarg::Loaded::Remote(_) => return Err(CliError::usage("give either ENV or --env-cmd/--env-tcp")),
+        }
     };
     let config = ServerConfig {
         public: args.public,
