@@ -85,6 +85,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
                     s.name()
                 )));
             }
+            let opts = carrot_lab::simulator::options_for(&opts, s.shows_features());
             carrot_envs::with_sim!(s, env => run_sampled(&args, &opts, &name, env))
         }
     }
@@ -266,6 +267,13 @@ fn report_one(args: &LearnArgs, plan: &Plan, model: Option<&Mdp>, r: SeedRun) ->
     if let Some(ev) = &r.evaluation {
         let _ = writeln!(out, "\nGreedy evaluation, {} episodes", ev.episodes);
         out.push_str(&eval_text(ev, goal));
+    } else if args.eval_episodes > 0 && rows == 0 {
+        let _ = writeln!(
+            out,
+            "\nGreedy evaluation: skipped (the learner kept no table: one over the environment's states would be over \
+             the table cap; {}=N raises it)",
+            carrot_core::qtable::MAX_CELLS_VAR
+        );
     }
     match (&r.grade, model) {
         (Some(g), _) => out.push_str(&grade_text(g)),
@@ -474,6 +482,8 @@ Examples:
   carrot learn --env-cmd \"python3 my_env.py\" --episodes 500 --out q.csv
   carrot learn delivery-grid --from transitions.csv --offline model   offline, from a log
   carrot learn drone --explain                      which recipe, budget, time limit and grade apply, and why
+  carrot learn drone:preset=medium --out q.npy      a simulator (the model is over its cap): tile-q by default
+  carrot learn drone-continuous --algorithm tile-sarsa   a simulator with real-valued state
 
 Epsilon-greedy: --epsilon 0.1 is a constant epsilon; the recipes decay it, eps_t = max(eps_min,
 eps0 * decay^t), written --epsilon exp:1:0.99:0.01 (t counts episodes, or steps with --decay-per
@@ -496,7 +506,10 @@ every reachable pair was tried --cover-visits times (30), and says so; --episode
 with the results); flags override them. A model with no recipe of its own and more than 20,000 pairs that
 matter learns for one episode per pair (rounded up to 10,000, at most 2,000,000) with alpha visits:1:0.6
 and epsilon decaying over the budget. The exact grade runs when its estimated work is within its bound;
---explain prints every rule the run would follow, and why, without learning. The Q-table file format follows the extension: .csv
+--explain prints every rule the run would follow, and why, without learning. On a simulator (an
+environment with no explicit model, `carrot envs` says which) that shows features the default learner is
+tile-q, for the simulator recipe's 200,000 episodes, and there is no exact grade (`carrot eval` grades a
+drone against its baseline). The Q-table file format follows the extension: .csv
 (state,<actions> rows), .json (with metadata), .npy. Ctrl-C or SIGTERM stops the run within a second, inside an
 episode too; the files asked for are written only by a run that completes, so an interrupted or failed run
 leaves --out, --metrics and --plot as they were; with --keep-partial the table and the metrics so
