@@ -109,7 +109,9 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
 /// `drone-continuous`; `carrot_lab::simulator` says which learner): many
 /// short episodes with a slow ε decay. Measured in docs/drone.md.
 pub const SIMULATOR: Recipe = Recipe {
+    name: "simulator (no explicit model)",
     episodes: 200_000,
+    budget: BudgetRule::Recipe,
     alpha: Schedule::constant(0.1),
     gamma: None,
     epsilon: Schedule::exponential(1.0, 0.99997, 0.05),
