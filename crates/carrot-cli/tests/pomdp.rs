@@ -129,3 +129,26 @@ fn eval_of_an_alpha_policy_on_a_fully_observed_model_is_refused() {
     std::fs::write(&f, "0\n1 2\n").unwrap();
     fails(&["eval", "grid4x4", &f], 2, "the model has no percepts");
 }
+
+#[test]
+fn grade_ranks_alpha_policies_by_their_exact_value_beside_the_optimum() {
+    let dir = tmp();
+    let good = path(&dir, "hsvi.alpha");
+    ok(&["solve", &tiger(), "--alpha", &good, "--gap", "1e-4"]);
+    // Listening for ever, whatever is heard: worth -1 / (1 - 0.95) = -20.
+    let listen = path(&dir, "listen.alpha");
+    std::fs::write(&listen, "0\n-20 -20\n").unwrap();
+    let v = json(&["grade", &tiger(), &listen, &good, "--json"]);
+    assert_eq!(v["observed"], "belief");
+    let g = v["grades"].as_array().unwrap();
+    assert!(g[0]["file"].as_str().unwrap().ends_with("hsvi.alpha"), "{v}");
+    assert!((num(&g[0]["policy_value"]) - 19.3713683).abs() < 1e-6, "{v}");
+    assert_eq!(g[0]["closed"], true);
+    assert!((num(&g[1]["policy_value"]) + 20.0).abs() < 1e-6, "{v}");
+    assert_eq!(num(&g[1]["regret_at_most"]), num(&v["optimal_upper"]) - num(&g[1]["policy_value"]), "{v}");
+    let out = ok(&["grade", &tiger(), &good]);
+    assert!(out.contains("over beliefs") && out.contains("optimal value between"), "{out}");
+    let q = path(&dir, "q.csv");
+    ok(&["learn", &tiger(), "--episodes", "5", "--out", &q]);
+    fails(&["grade", &tiger(), &good, &q], 2, "grade them in two runs");
+}

@@ -459,6 +459,27 @@ impl AlphaEvaluation {
     }
 }
 
+/// The exact value at the start belief of the α-vector policy `alphas` on
+/// `mdp` (a model with percepts), at discount `discount` (the model's when
+/// `None`): [`carrot_algos::pomdp::alpha_policy_value`] with at most
+/// [`carrot_algos::pomdp::DEFAULT_MAX_POLICY_ENTRIES`] belief entries.
+pub fn alpha_value(
+    mdp: &Mdp,
+    alphas: &AlphaVectors,
+    discount: Option<f64>,
+    tolerance: f64,
+) -> Result<carrot_algos::pomdp::PolicyValue, LabError> {
+    let pomdp = Pomdp::new(mdp, discount)?;
+    let set = AlphaSet::from_flat(alphas.states, alphas.values.clone(), alphas.actions.clone())?;
+    Ok(carrot_algos::pomdp::alpha_policy_value(
+        &pomdp,
+        &set,
+        carrot_algos::pomdp::DEFAULT_MAX_POLICY_ENTRIES,
+        tolerance,
+        &mut || false,
+    )?)
+}
+
 /// Evaluate the α-vector policy `alphas` on `model`: rollouts of a
 /// belief-tracking agent through the one episode loop (observing percepts,
 /// under the time limit `carrot eval` uses), its exact value at the start

@@ -37,7 +37,14 @@ reachable states), max_q_error (over reachable pairs), max_q_error_greedy (over 
 of the reachable states), grade_from, error. The JSON object has env, grade_from, optimal_value,
 horizon, discount and grades (one object per file). --json is short for --format json, as in the
 other commands. The exit code is 0 when at least one file was graded, and 3 when none could be (no
-such file, a table that does not fit): the table is still printed, with the reasons.";
+such file, a table that does not fit): the table is still printed, with the reasons.
+
+On a model with percepts, files ending in .alpha (pomdp-solve's α-vectors, `carrot solve --alpha`)
+are graded over beliefs: each policy's exact value at the start belief over the infinite horizon
+(the beliefs it reaches evaluated exactly; an interval when they are too many, docs/pomdp.md),
+policy_value (its lower end) and policy_upper, beside a 10-second HSVI solve's bounds on the
+optimum, with regret_at_most = optimal_upper - policy_value. Columns: rank, file, policy_value,
+policy_upper, regret_at_most, vectors, beliefs (explored), closed (whether that was all of them).";
 
 /// How `carrot grade` prints its table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -107,6 +114,16 @@ struct Row {
 
 pub fn run(args: GradeArgs) -> Result<()> {
     let m = envarg::load_model(&args.env, &args.env_opts.to_env_opts())?;
+    let is_alpha = |p: &PathBuf| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("alpha"));
+    let alphas = args.files.iter().filter(|p| is_alpha(p)).count();
+    if alphas > 0 {
+        if alphas < args.files.len() {
+            return Err(CliError::usage(
+                "α-vector policies (.alpha) are graded over beliefs and Q-tables over states: grade them in two runs",
+            ));
+        }
+        return grade_beliefs(&args, &m);
+    }
     let horizon = args.horizon.unwrap_or(HorizonArg::Limit).resolve(&m);
     carrot_lab::grading::check_horizon(&m, horizon).map_err(carrot_lab::LabError::from)?;
     let optimum = Optimum::compute(&m, horizon).map_err(|e| CliError::plan(&args.env, e))?;
@@ -138,6 +155,169 @@ pub fn run(args: GradeArgs) -> Result<()> {
         GradeFormat::Text => text_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
         GradeFormat::Csv => csv_table(&rows, from),
         GradeFormat::Json => json_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
+    };
+    match &args.out {
+        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes()))?,
+        None => output::print(&text)?,
+    }
+    if rows.iter().all(|r| r.grade.is_err()) {
+        let first = rows.first().and_then(|r| r.grade.as_ref().err()).map(|e| e.to_string()).unwrap_or_default();
+        return Err(CliError::input(format!("none of the {} files could be graded; the first: {first}", rows.len())));
+    }
+    Ok(())
+}
+
+/// One graded α-vector policy.
+struct BeliefRow {
+    file: String,
+    grade: std::result::Result<(usize, carrot_algos::pomdp::PolicyValue), CliError>,
+}
+
+/// `carrot grade MODEL *.alpha` on a model with percepts: each policy's exact
+/// value at the start belief beside the belief solver's bounds on the optimum.
+fn grade_beliefs(args: &GradeArgs, m: &carrot_core::Mdp) -> Result<()> {
+    if m.num_percepts().is_none() {
+        return Err(CliError::usage(format!(
+            "{}: .alpha policies act on beliefs, and the model has no percepts (it is fully observed)",
+            args.env
+        )));
+    }
+    if args.horizon.is_some() || args.grade_from != GradeFromArg::Start {
+        return Err(CliError::usage(
+            "--horizon and --grade-from grade over states; an .alpha policy is graded from the start belief over the \
+             infinite horizon",
+        ));
+    }
+    let settings = carrot_lab::pomdp::BeliefSettings {
+        seconds: carrot_lab::pomdp::GRADE_SOLVE_SECONDS,
+        ..carrot_lab::pomdp::BeliefSettings::default()
+    };
+    let optimum = carrot_lab::pomdp::solve(m, &settings)?;
+    let mut rows: Vec<BeliefRow> = args
+        .files
+        .iter()
+        .map(|path| {
+            let file = path.display().to_string();
+            let grade = carrot_formats::alpha::read_alpha(path, m.num_states(), m.num_actions())
+                .map_err(CliError::from)
+                .and_then(|v| {
+                    let n = v.actions.len();
+                    carrot_lab::pomdp::alpha_value(m, &v, None, settings.tolerance)
+                        .map(|pv| (n, pv))
+                        .map_err(CliError::from)
+                });
+            BeliefRow { file, grade }
+        })
+        .collect();
+    rows.sort_by(|a, b| match (&a.grade, &b.grade) {
+        (Ok(x), Ok(y)) => y.1.lower.total_cmp(&x.1.lower).then_with(|| a.file.cmp(&b.file)),
+        (Ok(_), Err(_)) => std::cmp::Ordering::Less,
+        (Err(_), Ok(_)) => std::cmp::Ordering::Greater,
+        (Err(_), Err(_)) => std::cmp::Ordering::Equal,
+    });
+    let regret = |pv: &carrot_algos::pomdp::PolicyValue| (optimum.upper - pv.lower).max(0.0);
+    let format = if args.json { GradeFormat::Json } else { args.format };
+    let text = match format {
+        GradeFormat::Text => {
+            let mut out = String::new();
+            let _ = writeln!(
+                out,
+                "Grades on {} over beliefs (infinite horizon, discount {}, from the start belief): optimal value \
+                 between {:.6} and {:.6} ({}, {})",
+                args.env,
+                optimum.discount,
+                optimum.lower,
+                optimum.upper,
+                optimum.method.name(),
+                optimum.stop.name()
+            );
+            let fw = rows.iter().map(|r| r.file.chars().count()).max().unwrap_or(4).max(4);
+            let _ = writeln!(
+                out,
+                "{:>4}  {:<fw$}  {:>12}  {:>12}  {:>14}  {:>7}  {:>7}  {:>6}",
+                "rank", "file", "policy_value", "policy_upper", "regret_at_most", "vectors", "beliefs", "closed"
+            );
+            let mut rank = 0;
+            for r in &rows {
+                match &r.grade {
+                    Ok((n, pv)) => {
+                        rank += 1;
+                        let _ = writeln!(
+                            out,
+                            "{rank:>4}  {:<fw$}  {:>12.6}  {:>12.6}  {:>14.6}  {n:>7}  {:>7}  {:>6}",
+                            r.file,
+                            pv.lower,
+                            pv.upper,
+                            regret(pv),
+                            pv.nodes,
+                            if pv.closed { "yes" } else { "no" }
+                        );
+                    }
+                    Err(e) => {
+                        let _ = writeln!(out, "{:>4}  {:<fw$}  not graded: {}", "-", r.file, one_line(&e.to_string()));
+                    }
+                }
+            }
+            out
+        }
+        GradeFormat::Csv => {
+            let mut out = String::from(
+                "rank,file,policy_value,policy_upper,regret_at_most,vectors,beliefs,closed,optimal_lower,optimal_upper,error\n",
+            );
+            let mut rank = 0;
+            for r in &rows {
+                let f = carrot_formats::values::csv_field(&r.file);
+                match &r.grade {
+                    Ok((n, pv)) => {
+                        rank += 1;
+                        let _ = writeln!(
+                            out,
+                            "{rank},{f},{},{},{},{n},{},{},{},{},",
+                            pv.lower,
+                            pv.upper,
+                            regret(pv),
+                            pv.nodes,
+                            pv.closed,
+                            optimum.lower,
+                            optimum.upper
+                        );
+                    }
+                    Err(e) => {
+                        let why = carrot_formats::values::csv_field(&one_line(&e.to_string()));
+                        let _ = writeln!(out, ",{f},,,,,,,{},{},{why}", optimum.lower, optimum.upper);
+                    }
+                }
+            }
+            out
+        }
+        GradeFormat::Json => {
+            let mut rank = 0;
+            let grades: Vec<Value> = rows
+                .iter()
+                .map(|r| match &r.grade {
+                    Ok((n, pv)) => {
+                        rank += 1;
+                        json!({
+                            "rank": rank, "file": r.file, "policy_value": pv.lower, "policy_upper": pv.upper,
+                            "regret_at_most": regret(pv), "vectors": n, "beliefs": pv.nodes, "closed": pv.closed,
+                            "error": null,
+                        })
+                    }
+                    Err(e) => json!({
+                        "rank": null, "file": r.file, "policy_value": null, "policy_upper": null,
+                        "regret_at_most": null, "vectors": null, "beliefs": null, "closed": null,
+                        "error": one_line(&e.to_string()),
+                    }),
+                })
+                .collect();
+            let v = json!({
+                "env": args.env, "observed": "belief", "grade_from": "start", "discount": optimum.discount,
+                "horizon": null, "optimal_lower": optimum.lower, "optimal_upper": optimum.upper,
+                "optimal_method": optimum.method.name(), "optimal_termination": optimum.stop.name(),
+                "graded": rank, "files": rows.len(), "grades": grades,
+            });
+            format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
+        }
     };
     match &args.out {
         Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes()))?,
