@@ -51,6 +51,7 @@ __all__ = [
     "builtins",
     "formats",
     "METHODS",
+    "BELIEF_METHODS",
     "CarrotError",
     "ModelError",
     "FormatError",
@@ -61,6 +62,9 @@ __all__ = [
     "CarrotClient",
     "ProtocolError",
 ]
+
+#: The belief solvers ``solve(belief_method=...)`` takes on a model with percepts, as ``carrot solve --belief-method``.
+BELIEF_METHODS = tuple(_carrot.BELIEF_METHODS)
 
 #: The planners ``solve(method=...)`` takes, as ``carrot solve --method``.
 METHODS = tuple(_carrot.METHODS)
@@ -130,9 +134,10 @@ def _horizon(model, horizon):
 
 def solve(
     model, method="auto", horizon=None, tolerance=None, max_iterations=None, sweeps=None, discount=None,
-    criterion="discounted",
+    criterion="discounted", fully_observed=False, belief_method="auto", gap=None, time_budget=None,
 ):
-    """Plan on an explicit model: V*, Q* and an optimal policy (``carrot solve``).
+    """Plan on an explicit model: V*, Q* and an optimal policy (``carrot solve``);
+    on a model with percepts, over beliefs (α-vectors and both bounds).
 
     Arguments (the defaults are the CLI's):
 
@@ -165,8 +170,29 @@ def solve(
       policy iteration (``horizon`` and ``discount`` do not apply). A model that is
       episodic or multichain raises ``carrot.PlanError`` saying why.
 
+    On a model with percepts (a Cassandra ``.POMDP`` file, ``personality``)
+    the agent senses percepts, not the state, and ``solve`` plans over
+    beliefs as ``carrot solve`` does (docs/pomdp.md), unless
+    ``fully_observed=True`` asks for the MDP answer above (an upper bound on
+    the value over beliefs). The belief solve takes ``belief_method`` (one of
+    ``BELIEF_METHODS``: ``"auto"``/``"hsvi"``, ``"pbvi"``, ``"exact"``,
+    ``"fib"``, ``"qmdp"``), ``gap`` (stop when the upper minus the lower bound
+    at the start belief is at most this; default 1e-3), ``time_budget``
+    (seconds, default 60), ``max_iterations``, ``discount`` and ``tolerance``
+    (of the quick bounds' sweeps, default 1e-8); ``method``, ``horizon``,
+    ``sweeps`` and ``criterion`` do not apply. It returns a dict: ``alphas``
+    (n x S numpy array, the lower bound's α-vectors: at belief b act as the
+    row with the largest ``b @ alpha``), ``alpha_actions`` (n), ``lower``,
+    ``upper`` and ``gap`` at ``start_belief`` (S), ``target_gap``, ``stop``
+    (``"converged"``, ``"time-budget"``, ``"iteration-budget"``,
+    ``"no-progress"``, ``"size-limit"``, ``"done"``), ``iterations``,
+    ``seconds``, ``method``, ``discount``, ``upper_points``, ``beliefs`` and
+    ``model`` (``"pomdp"``). A budget that ends before the gap does not
+    raise: ``stop`` says so.
+
     The GIL is released while it plans; Ctrl-C stops it between sweeps
-    within a second and raises ``KeyboardInterrupt``.
+    (a belief solver within a step) within a second and raises
+    ``KeyboardInterrupt``.
 
     Returns a dict:
 
@@ -197,6 +223,17 @@ def solve(
     """
     if not isinstance(model, Mdp):
         model = make(model)
+    if model.percepts is not None and not fully_observed:
+        given = [name for name, v, default in (
+            ("method", method, "auto"), ("horizon", horizon, None), ("sweeps", sweeps, None),
+            ("criterion", criterion, "discounted"),
+        ) if v != default]
+        if given:
+            raise ValueError(
+                f"{', '.join(given)}: the model has percepts and is solved over beliefs, where this does not "
+                "apply; pass fully_observed=True for the MDP answer (an upper bound on the value over beliefs)"
+            )
+        return dict(_carrot._solve_beliefs(model, belief_method, gap, time_budget, max_iterations, discount, tolerance))
     return Solution(
         _carrot._solve(model, method, _horizon(model, horizon), tolerance, max_iterations, sweeps, discount, criterion),
         model,

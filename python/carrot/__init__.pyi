@@ -22,6 +22,7 @@ from .protocol import EnvProgram as EnvProgram
 from .protocol import ProtocolError as ProtocolError
 
 METHODS: tuple[str, ...]
+BELIEF_METHODS: tuple[str, ...]
 ALGORITHMS: dict[str, str]
 
 ModelLike = Union[Mdp, str, PathLike[str]]
@@ -58,7 +59,11 @@ def solve(
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
     criterion: Literal["discounted", "average"] = "discounted",
-) -> Solution: ...
+    fully_observed: bool = False,
+    belief_method: Literal["auto", "hsvi", "pbvi", "exact", "fib", "qmdp"] = "auto",
+    gap: Optional[float] = None,
+    time_budget: Optional[float] = None,
+) -> Union[Solution, dict[str, Any]]: ...
 @overload
 def learn(
     model_or_env: Any,

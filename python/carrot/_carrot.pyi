@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 __version__: str
 METHODS: list[str]
+BELIEF_METHODS: list[str]
 ALGORITHMS: list[tuple[str, str]]
 EVAL_EPISODES: int
 
@@ -108,6 +109,15 @@ def _solve(
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
     criterion: str = "discounted",
+) -> dict[str, Any]: ...
+def _solve_beliefs(
+    model: Mdp,
+    method: str = "auto",
+    gap: Optional[float] = None,
+    time_budget: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    discount: Optional[float] = None,
+    tolerance: Optional[float] = None,
 ) -> dict[str, Any]: ...
 def _learn_model(model: Mdp, options_json: str, seeds: list[int]) -> list[dict[str, Any]]: ...
 def _learn_env(

@@ -38,10 +38,12 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_check_size, m)?)?;
     m.add_function(wrap_pyfunction!(_identify, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::_solve_beliefs, m)?)?;
     m.add_function(wrap_pyfunction!(policy::_evaluate_policy, m)?)?;
     m.add_function(wrap_pyfunction!(show::_svg_grid, m)?)?;
     m.add_function(wrap_pyfunction!(show::_svg_curve, m)?)?;
     m.add("METHODS", solve::method_names())?;
+    m.add("BELIEF_METHODS", solve::belief_method_names())?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
     m.add("EVAL_EPISODES", carrot_lab::grading::DEFAULT_EVAL_RUN_EPISODES)?;
     m.add_class::<learn::PyExperiment>()?;

@@ -120,3 +120,61 @@ pub fn _solve<'py>(
     d.set_item("gain", sol.gain)?;
     Ok(d)
 }
+
+/// The names `belief_method=` takes: `carrot solve --belief-method`'s.
+pub fn belief_method_names() -> Vec<&'static str> {
+    carrot_lab::pomdp::BeliefMethod::ALL.iter().map(|c| c.name).collect()
+}
+
+/// Plan over beliefs on `model`, a model with percepts; the Python wrapper
+/// `carrot.solve` documents the arguments.
+#[pyfunction]
+#[pyo3(signature = (model, method="auto", gap=None, time_budget=None, max_iterations=None, discount=None, tolerance=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn _solve_beliefs<'py>(
+    py: Python<'py>,
+    model: &PyMdp,
+    method: &str,
+    gap: Option<f64>,
+    time_budget: Option<f64>,
+    max_iterations: Option<u64>,
+    discount: Option<f64>,
+    tolerance: Option<f64>,
+) -> Result<Bound<'py, PyDict>> {
+    use carrot_lab::pomdp::{BeliefMethod, BeliefSettings};
+    let method: BeliefMethod = method.parse().map_err(|e| Error::Argument(format!("belief_method: {e}")))?;
+    let defaults = BeliefSettings::default();
+    let settings = BeliefSettings {
+        method,
+        gap: gap.unwrap_or(defaults.gap),
+        seconds: time_budget.unwrap_or(defaults.seconds),
+        max_iterations,
+        discount,
+        tolerance: tolerance.unwrap_or(defaults.tolerance),
+    };
+    for (name, v) in [("gap", settings.gap), ("time_budget", settings.seconds), ("tolerance", settings.tolerance)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(Error::Argument(format!("{name} must be positive, found {v}")));
+        }
+    }
+    let m = Arc::clone(&model.mdp);
+    let r = watched(py, |stop| carrot_lab::pomdp::solve_interruptible(&m, &settings, Some(stop)))??;
+    let d = PyDict::new(py);
+    let (n, s) = (r.alphas.len(), r.alphas.num_states());
+    d.set_item("alphas", PyArray1::from_slice(py, r.alphas.values()).reshape([n, s])?)?;
+    d.set_item("alpha_actions", PyArray1::from_vec(py, r.alphas.actions().iter().map(|&a| a as i64).collect()))?;
+    d.set_item("start_belief", PyArray1::from_slice(py, &r.start))?;
+    d.set_item("lower", r.lower)?;
+    d.set_item("upper", r.upper)?;
+    d.set_item("gap", r.gap())?;
+    d.set_item("target_gap", r.target_gap)?;
+    d.set_item("stop", r.stop.name())?;
+    d.set_item("iterations", r.iterations)?;
+    d.set_item("seconds", r.seconds)?;
+    d.set_item("method", r.method.name())?;
+    d.set_item("discount", r.discount)?;
+    d.set_item("upper_points", r.upper_points)?;
+    d.set_item("beliefs", r.beliefs)?;
+    d.set_item("model", "pomdp")?;
+    Ok(d)
+}
