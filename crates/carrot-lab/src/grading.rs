@@ -336,7 +336,15 @@ pub struct Evaluation {
     pub grade: Option<ExactGrade>,
     /// Whether the environment has a goal ([`has_goal`]).
     pub has_goal: bool,
+    /// On a model with percepts, what the table observed (`"state"` or
+    /// `"percept"`); `None` on a model without.
+    pub observed: Option<&'static str>,
 }
+
+/// What a table over states is graded as on a model with percepts.
+pub const SAW_THE_STATE: &str = "the table acted on the state, which an agent of this model senses only through its \
+     percepts: it is graded as a fully observed policy, against the fully observed optimum (an upper bound on what \
+     an agent sensing percepts can do; `carrot solve` plans over beliefs)";
 
 impl Evaluation {
     /// The evaluation as `carrot eval --json` prints it.
@@ -345,6 +353,12 @@ impl Evaluation {
         v["time_limit"] = json!(self.limit);
         if let Some(g) = &self.grade {
             add_grade_json(&mut v, g);
+        }
+        if let Some(o) = self.observed {
+            v["observed"] = json!(o);
+            if o == "state" {
+                v["note"] = json!(SAW_THE_STATE);
+            }
         }
         v
     }
@@ -398,7 +412,9 @@ pub fn evaluate_in_observed<E: Env, O: carrot_core::Observer>(
         Some(m) if observe == Observe::State && q.rows() == m.num_states() => Some(exact_grade(m, q)),
         _ => None,
     };
-    Ok(Evaluation { report, limit, limit_source, grade, has_goal: goal })
+    let observed =
+        model.and_then(|m| m.num_percepts()).map(|_| if observe == Observe::State { "state" } else { "percept" });
+    Ok(Evaluation { report, limit, limit_source, grade, has_goal: goal, observed })
 }
 
 /// Evaluate `q`'s greedy policy on `model` for `episodes` episodes with

@@ -43,14 +43,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     let q = carrot_lab::grading::read_policy_table(Path::new(&qfile))?;
     let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
-    let (ev, percepts) = match loaded {
-        Loaded::Model(m) => {
-            let percepts = m.num_percepts().is_some();
-            (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, percepts)
-        }
-        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, false),
+    let ev = match loaded {
+        Loaded::Model(m) => evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?,
+        Loaded::Remote(mut r) => evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?,
     };
-    report(&ev, &qfile, &args, percepts && args.observe == ObserveKind::State)
+    report(&ev, &qfile, &args)
 }
 
 /// An α-vector policy (`.alpha`) on a model with percepts: a belief-tracking agent.
@@ -92,19 +89,9 @@ fn eval_alphas(env: Option<&str>, name: String, file: &str, opts: &EvalOptions, 
     output::print(&out)
 }
 
-/// What an agent that saw the state is graded as, on a model with percepts.
-const SAW_THE_STATE: &str = "the table acted on the state, which an agent of this model senses only through its \
-     percepts: it is graded as a fully observed policy, against the fully observed optimum (an upper bound on \
-     what an agent sensing percepts can do; `carrot solve` plans over beliefs)";
-
-fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs, saw_state: bool) -> Result<()> {
+fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs) -> Result<()> {
     if args.json {
-        let mut v = ev.json();
-        v["observed"] = serde_json::json!(if args.observe == ObserveKind::State { "state" } else { "percept" });
-        if saw_state {
-            v["note"] = serde_json::json!(SAW_THE_STATE);
-        }
-        return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
+        return output::print(&format!("{}\n", serde_json::to_string_pretty(&ev.json()).unwrap_or_default()));
     }
     let whose = match ev.limit_source {
         LimitSource::Flag => "--time-limit",
@@ -120,8 +107,8 @@ fn report(ev: &Evaluation, qfile: &str, args: &EvalArgs, saw_state: bool) -> Res
     if let Some(g) = &ev.grade {
         out.push_str(&grade_text(g));
     }
-    if saw_state {
-        out.push_str(&format!("  note: {SAW_THE_STATE}\n"));
+    if ev.observed == Some("state") {
+        out.push_str(&format!("  note: {}\n", carrot_lab::grading::SAW_THE_STATE));
     }
     output::print(&out)
 }
