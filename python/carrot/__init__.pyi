@@ -23,6 +23,7 @@ from .protocol import EnvProgram as EnvProgram
 from .protocol import ProtocolError as ProtocolError
 
 METHODS: tuple[str, ...]
+BELIEF_METHODS: tuple[str, ...]
 ALGORITHMS: dict[str, str]
 PREDICTORS: dict[str, str]
 HYPERPARAMETERS: dict[str, tuple[str, str, str, str, str]]
@@ -61,7 +62,11 @@ def solve(
     sweeps: Optional[int] = None,
     discount: Optional[float] = None,
     criterion: Literal["discounted", "average"] = "discounted",
-) -> Solution: ...
+    fully_observed: bool = False,
+    belief_method: Literal["auto", "hsvi", "pbvi", "exact", "fib", "qmdp"] = "auto",
+    gap: Optional[float] = None,
+    time_budget: Optional[float] = None,
+) -> Union[Solution, dict[str, Any]]: ...
 @overload
 def learn(
     model_or_env: Any,

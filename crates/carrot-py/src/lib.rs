@@ -43,6 +43,7 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_check_size, m)?)?;
     m.add_function(wrap_pyfunction!(_identify, m)?)?;
     m.add_function(wrap_pyfunction!(solve::_solve, m)?)?;
+    m.add_function(wrap_pyfunction!(solve::_solve_beliefs, m)?)?;
     m.add_function(wrap_pyfunction!(policy::_evaluate_policy, m)?)?;
     m.add_function(wrap_pyfunction!(predict::_predict, m)?)?;
     m.add_function(wrap_pyfunction!(show::_svg_grid, m)?)?;
@@ -55,6 +56,7 @@ fn _carrot(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|p| (p.name, p.summary, p.settings.to_vec()))
             .collect::<Vec<_>>(),
     )?;
+    m.add("BELIEF_METHODS", solve::belief_method_names())?;
     m.add("ALGORITHMS", carrot_algos::learners::LEARNERS.iter().map(|l| (l.name, l.summary)).collect::<Vec<_>>())?;
     // One tuple per hyperparameter (the keyword's name, its value's name, default, range, who reads it,
     // help): the Python layer validates nothing of its own and writes `carrot.learn`'s docstring from it.

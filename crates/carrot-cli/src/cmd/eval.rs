@@ -44,19 +44,16 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     let q = carrot_lab::grading::read_policy_table(Path::new(&qfile))?;
     let loaded = envarg::load(env_spec.as_deref(), None, &args.env_opts)?;
-    let (ev, percepts, delivery) = match loaded {
-        Loaded::Model(m) => {
-            let percepts = m.num_percepts().is_some();
-            (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, percepts, None)
-        }
-        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, false, None),
+    let (ev, delivery) = match loaded {
+        Loaded::Model(m) => (evaluate_with(&Model { mdp: (*m).into(), name }, &q, &qfile, &opts)?, None),
+        Loaded::Remote(mut r) => (evaluate_in(r.as_mut(), None, &name, &q, &qfile, &opts)?, None),
         Loaded::Simulator(mut s) => {
             let drone = s.drone().clone();
             let (ev, grade) = carrot_envs::with_sim!(s, env => evaluate_drone(env, &drone, &name, &q, &qfile, &opts))?;
-            (ev, false, Some(grade))
+            (ev, Some(grade))
         }
     };
-    report(&ev, delivery.as_ref(), &qfile, &args, percepts && args.observe == ObserveKind::State)
+    report(&ev, delivery.as_ref(), &qfile, &args)
 }
 
 /// An α-vector policy (`.alpha`) on a model with percepts: a belief-tracking agent.
@@ -98,26 +95,11 @@ fn eval_alphas(env: Option<&str>, name: String, file: &str, opts: &EvalOptions, 
     output::print(&out)
 }
 
-/// What an agent that saw the state is graded as, on a model with percepts.
-const SAW_THE_STATE: &str = "the table acted on the state, which an agent of this model senses only through its \
-     percepts: it is graded as a fully observed policy, against the fully observed optimum (an upper bound on \
-     what an agent sensing percepts can do; `carrot solve` plans over beliefs)";
-
-fn report(
-    ev: &Evaluation,
-    delivery: Option<&DeliveryGrade>,
-    qfile: &str,
-    args: &EvalArgs,
-    saw_state: bool,
-) -> Result<()> {
+fn report(ev: &Evaluation, delivery: Option<&DeliveryGrade>, qfile: &str, args: &EvalArgs) -> Result<()> {
     if args.json {
         let mut v = ev.json();
         if let Some(d) = delivery {
             v["delivery"] = d.json();
-        }
-        v["observed"] = serde_json::json!(if args.observe == ObserveKind::State { "state" } else { "percept" });
-        if saw_state {
-            v["note"] = serde_json::json!(SAW_THE_STATE);
         }
         return output::print(&format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default()));
     }
@@ -138,8 +120,8 @@ fn report(
     if let Some(d) = delivery {
         out.push_str(&d.text());
     }
-    if saw_state {
-        out.push_str(&format!("  note: {SAW_THE_STATE}\n"));
+    if ev.observed == Some("state") {
+        out.push_str(&format!("  note: {}\n", carrot_lab::grading::SAW_THE_STATE));
     }
     output::print(&out)
 }
