@@ -160,15 +160,8 @@ pub fn run(args: GradeArgs) -> Result<()> {
         GradeFormat::Csv => csv_table(&rows, from),
         GradeFormat::Json => json_table(&args.env, &optimum, optimum.value_from(&m, from), &rows, from),
     };
-    match &args.out {
-        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes()))?,
-        None => output::print(&text)?,
-    }
-    if rows.iter().all(|r| r.grade.is_err()) {
-        let first = rows.first().and_then(|r| r.grade.as_ref().err()).map(|e| e.to_string()).unwrap_or_default();
-        return Err(CliError::input(format!("none of the {} files could be graded; the first: {first}", rows.len())));
-    }
-    Ok(())
+    let failed: Vec<String> = rows.iter().filter_map(|r| r.grade.as_ref().err().map(ToString::to_string)).collect();
+    finish(&args, &text, rows.len(), &failed)
 }
 
 /// One graded α-vector policy.
@@ -323,15 +316,8 @@ fn grade_beliefs(args: &GradeArgs, m: &carrot_core::Mdp) -> Result<()> {
             format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
         }
     };
-    match &args.out {
-        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes()))?,
-        None => output::print(&text)?,
-    }
-    if rows.iter().all(|r| r.grade.is_err()) {
-        let first = rows.first().and_then(|r| r.grade.as_ref().err()).map(|e| e.to_string()).unwrap_or_default();
-        return Err(CliError::input(format!("none of the {} files could be graded; the first: {first}", rows.len())));
-    }
-    Ok(())
+    let failed: Vec<String> = rows.iter().filter_map(|r| r.grade.as_ref().err().map(ToString::to_string)).collect();
+    finish(&args, &text, rows.len(), &failed)
 }
 
 /// One line's message: the first line of an error, with what follows joined by "; ".
@@ -446,4 +432,19 @@ fn json_table(env: &str, o: &Optimum, optimal_value: f64, rows: &[Row], from: Gr
         "horizon": o.horizon, "discount": o.discount, "graded": rank, "files": rows.len(), "grades": grades,
     });
     format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
+}
+
+/// Write the table (to `--out`, or standard output); a run in which none of
+/// the `files` could be graded (`failed` holds every file's error) is an
+/// input error naming the first.
+fn finish(args: &GradeArgs, text: &str, files: usize, failed: &[String]) -> Result<()> {
+    match &args.out {
+        Some(p) => crate::error::written(carrot_formats::qtable_io::write_atomic(p, text.as_bytes()))?,
+        None => output::print(text)?,
+    }
+    if failed.len() == files {
+        let first = failed.first().cloned().unwrap_or_default();
+        return Err(CliError::input(format!("none of the {files} files could be graded; the first: {first}")));
+    }
+    Ok(())
 }
