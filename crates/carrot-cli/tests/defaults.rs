@@ -4,7 +4,7 @@
 
 mod util;
 
-use util::{carrot, json, ok, path, stdout, tmp};
+use util::{carrot, json, ok, path, repo, stdout, tmp};
 
 #[test]
 fn explain_names_the_rules_a_run_uses_and_learns_nothing() {
@@ -71,4 +71,54 @@ fn a_grade_past_its_bound_is_skipped_and_the_report_says_why() {
     assert!(explained.contains("grade: skipped (an estimated 48000000000"), "{explained}");
     let asked = ok(&["learn", "delivery-grid", "--explain", "--no-grade"]);
     assert!(asked.contains("grade: skipped (--no-grade)"), "{asked}");
+}
+
+#[test]
+fn an_on_policy_learner_on_a_continuing_model_does_not_follow_the_uniformly_random_behaviour() {
+    // The continuing recipe's uniformly random behaviour taught SARSA the random policy's
+    // values (0.745 of the optimum on the forest); its own recipe fades ε from exploring starts.
+    for algorithm in ["sarsa", "expected-sarsa", "nstep-sarsa", "sarsa-lambda", "mc", "tile-sarsa"] {
+        let text = ok(&["learn", "forest", "--algorithm", algorithm, "--explain"]);
+        for says in [
+            "recipe: continuing (no terminal state), on-policy learner (no recipe by name or twin; the model has no \
+             terminal state and",
+            "learns the values of the policy it follows (on-policy)",
+            "epsilon max(0.01, 1 * 0.99991^t) per episode",
+            "budget: 100000 episodes (the recipe's own)",
+            "time limit: at most 100 steps an episode (the recipe's; the environment has none)",
+            "start: exploring",
+        ] {
+            assert!(text.contains(says), "{algorithm}: missing {says:?} in:\n{text}");
+        }
+    }
+    // the whole default run (10 M steps): the greedy policy is optimal, and ε ended at its floor
+    let v = json(&["learn", "forest", "--algorithm", "sarsa", "--seed", "0", "--json", "--eval-episodes", "0"]);
+    assert_eq!(v["hyperparameters"]["start"], "exploring", "{}", v["hyperparameters"]);
+    assert_eq!(v["stats"]["final_epsilon"], 0.01, "{}", v["stats"]);
+    let ratio = v["grade"]["ratio"].as_f64().unwrap();
+    assert!(ratio > 0.99, "sarsa's default on the forest reaches {ratio} of the optimum");
+    // explicit flags win: a start and an ε given are kept
+    let given = ok(&["learn", "forest", "--algorithm", "sarsa", "--explain", "--start", "uniform", "--epsilon", "0.2"]);
+    assert!(given.contains("epsilon const:0.2") && given.contains("start: uniform"), "{given}");
+}
+
+#[test]
+fn off_policy_learners_keep_the_continuing_recipe_and_its_outputs_byte_for_byte() {
+    let text = ok(&["learn", "forest", "--explain"]);
+    assert!(
+        text.contains(
+            "recipe: continuing (no terminal state) (no recipe by name or twin; the model has no terminal state, and \
+             q-learning learns the greedy policy's values (off-policy) from a uniformly random behaviour)"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("epsilon max(1, 1 * 1^t) per episode") && text.contains("start: uniform"), "{text}");
+    // the table written before on-policy learners got a recipe of their own
+    let d = tmp();
+    let q = path(&d, "q.csv");
+    let maze = repo().join("examples/rn-maze.grid");
+    let args = ["--episodes", "30", "--seed", "1", "--out", &q, "--quiet", "--eval-episodes", "0"];
+    ok(&[&["learn", maze.to_str().unwrap(), "--algorithm", "q-learning"][..], &args[..]].concat());
+    let golden = repo().join("crates/carrot-cli/tests/golden/rn-maze-q-learning-30-episodes-seed1.csv");
+    assert_eq!(std::fs::read(&q).unwrap(), std::fs::read(golden).unwrap(), "q-learning's table changed");
 }

@@ -393,7 +393,8 @@ macro_rules! learner_options {
             /// that the greedy policy can depend on the time left
             /// (`carrot_core::TimeAware`; needs a time limit).
             pub time_aware: bool,
-            /// Where episodes start [default: model; uniform for a model with no terminal state].
+            /// Where episodes start [default: model; uniform for a model with no terminal state,
+            /// exploring there for an on-policy learner].
             pub start: Option<StartKind>,
             /// With the default start on a model with terminal states: after the
             /// run, go on from exploring starts until every reachable pair has
@@ -587,7 +588,7 @@ impl LearnerOptions {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn settings_for(&self, model: &crate::Model) -> Result<Settings, LabError> {
-        self.settings(&crate::recipes::recipe_for(&model.name, Some(&model.mdp)))
+        self.settings(&crate::recipes::recipe_for(&model.name, Some(&model.mdp)).for_learner(self.algorithm()?))
     }
 
     /// Check that the run reads every hyperparameter given ([`ReadBy`]):

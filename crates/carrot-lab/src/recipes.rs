@@ -35,6 +35,10 @@ pub struct Recipe {
     pub epsilon: Schedule,
     /// Steps per episode when the environment has no time limit of its own.
     pub time_limit: u32,
+    /// Whether episodes start from exploring starts (a state and a first
+    /// action drawn uniformly) unless `--start` says otherwise: the
+    /// continuing recipe of on-policy learners ([`Recipe::for_learner`]).
+    pub exploring_starts: bool,
 }
 
 /// The steps an episode may last when neither the environment nor its recipe says otherwise.
@@ -49,6 +53,21 @@ impl Recipe {
         match self.budget {
             BudgetRule::PerPair { .. } => GENERIC,
             BudgetRule::Recipe => self,
+        }
+    }
+}
+
+impl Recipe {
+    /// The recipe the learner `algorithm` uses: on a continuing model an
+    /// on-policy learner ([`carrot_algos::learners::on_policy`]) gets
+    /// [`CONTINUING_ON_POLICY`], since the continuing recipe's uniformly
+    /// random behaviour would teach it the random policy's values; every
+    /// other recipe and learner keeps its recipe.
+    pub fn for_learner(self, algorithm: &str) -> Recipe {
+        if self == CONTINUING && carrot_algos::learners::on_policy(algorithm) {
+            CONTINUING_ON_POLICY
+        } else {
+            self
         }
     }
 }
@@ -88,6 +107,7 @@ const GENERIC: Recipe = Recipe {
     gamma: None,
     epsilon: Schedule::exponential(1.0, 0.995, 0.05),
     time_limit: DEFAULT_TIME_LIMIT,
+    exploring_starts: false,
 };
 
 /// FrozenLake 8x8, slippery. γ = 0.999 rather than 0.99: the γ = 0.99
@@ -103,6 +123,7 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
     gamma: Some(0.999),
     epsilon: Schedule::exponential(1.0, 0.99999, 0.05),
     time_limit: 200,
+    exploring_starts: false,
 };
 
 /// A model with no terminal state and no recipe of its own (a continuing
@@ -111,9 +132,10 @@ const FROZEN_LAKE_8X8: Recipe = Recipe {
 /// evenly, and Q-learning, being off-policy, learns Q* from them; the rate
 /// 1/n^0.6 per pair averages the noise away. On the 6x6 course maze
 /// (`examples/rn-maze.grid`, γ 0.99) the greedy policy is optimal in every
-/// cell in 9 of the seeds 0..10 (10 M steps each, about 2 s). On-policy learners (SARSA and kin) learn the
-/// random policy's values from this behaviour: give them an `--epsilon`.
-const CONTINUING: Recipe = Recipe {
+/// cell in 9 of the seeds 0..10 (10 M steps each, about 2 s). On-policy
+/// learners (SARSA and kin) would learn the random policy's values from this
+/// behaviour: they get [`CONTINUING_ON_POLICY`] ([`Recipe::for_learner`]).
+pub const CONTINUING: Recipe = Recipe {
     name: "continuing (no terminal state)",
     episodes: 10_000,
     budget: BudgetRule::Recipe,
@@ -121,6 +143,35 @@ const CONTINUING: Recipe = Recipe {
     gamma: None,
     epsilon: Schedule::exponential(1.0, 1.0, 1.0),
     time_limit: DEFAULT_TIME_LIMIT,
+    exploring_starts: false,
+};
+
+/// The continuing recipe of an on-policy learner (SARSA, Expected SARSA,
+/// n-step SARSA, SARSA(λ), Monte Carlo, tile SARSA): its greedy policy is
+/// optimal only when its behaviour is nearly greedy, and a nearly greedy
+/// behaviour from uniform starts keeps to the pairs it likes (on the forest
+/// it cuts young trees and never learns that waiting pays). So exploring
+/// starts (a random state and first action) over short episodes of 100
+/// steps try every pair, while ε decays from 1 to a floor of 0.01 in about
+/// half of the 100,000 episodes (10 M steps, as the off-policy recipe); the
+/// rate 1/√n per pair forgets the random early policy's values faster than
+/// 1/n^0.6 (with which SARSA reaches 0.92 of the optimum on the course
+/// maze) yet averages Monte Carlo's noisy returns, which a constant α does
+/// not (0.745 on the forest at α 0.05). Measured in release with
+/// `bench/defaults.py` on pymdptoolbox's forest (3 and 10 states, and the
+/// built-in `forest`) and `examples/rn-maze.grid`, seeds 0..9: every
+/// on-policy learner reaches at least 0.99 of the optimum in every seed,
+/// where the off-policy recipe gave them 0.745 (forest, 10 states) and
+/// 0.82 (maze).
+pub const CONTINUING_ON_POLICY: Recipe = Recipe {
+    name: "continuing (no terminal state), on-policy learner",
+    episodes: 100_000,
+    budget: BudgetRule::Recipe,
+    alpha: Schedule { curve: carrot_core::Curve::Visits { scale: 1.0, power: 0.5 }, per: carrot_core::Per::Visit },
+    gamma: None,
+    epsilon: Schedule::exponential(1.0, 0.99991, 0.01),
+    time_limit: 100,
+    exploring_starts: true,
 };
 
 /// Whether a model's episodes can never end: no terminal state and no terminating outcome.
@@ -241,6 +292,7 @@ fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9995, 0.01),
                     time_limit: if big { 200 } else { 100 },
+                    exploring_starts: false,
                 }
             } else {
                 // FrozenLake-v1: a rate of 1/n^0.6 per pair averages the slips away, and a floor of
@@ -258,6 +310,7 @@ fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9998, 0.05),
                     time_limit: 100,
+                    exploring_starts: false,
                 }
             }
         }
@@ -272,6 +325,7 @@ fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.99998, 0.1),
                     time_limit: 500,
+                    exploring_starts: false,
                 }
             } else {
                 Recipe {
@@ -282,6 +336,7 @@ fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.995, 0.01),
                     time_limit: 500,
+                    exploring_starts: false,
                 }
             }
         }
@@ -295,6 +350,7 @@ fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9999, 0.1),
                     time_limit: 200,
+                    exploring_starts: false,
                 }
             } else {
                 // Dry Taxi is deterministic: α = 1 makes each update exact, and ε stays at 0.1
@@ -307,6 +363,7 @@ fn by_name(spec: &str, name: &str, model: Option<&Mdp>) -> Recipe {
                     gamma: Some(0.99),
                     epsilon: Schedule::exponential(1.0, 0.9995, 0.1),
                     time_limit: 200,
+                    exploring_starts: false,
                 }
             }
         }
@@ -354,6 +411,7 @@ fn large(pairs: usize) -> Recipe {
         gamma: None,
         epsilon: Schedule::exponential(1.0, 1.0 - 10.0 / episodes as f64, 0.05),
         time_limit: DEFAULT_TIME_LIMIT,
+        exploring_starts: false,
     }
 }
 
@@ -448,6 +506,25 @@ mod tests {
     fn recipe(spec: &str) -> Recipe {
         let m = carrot_envs::registry::make(spec).unwrap();
         recipe_for(spec, Some(&m))
+    }
+
+    #[test]
+    fn on_policy_learners_get_their_own_continuing_recipe_and_the_others_keep_theirs() {
+        let forest = recipe("forest");
+        assert_eq!(forest, CONTINUING);
+        for l in carrot_algos::learners::LEARNERS {
+            let on = l.learns == carrot_algos::learners::Learns::Behaviour;
+            let expected = if on { CONTINUING_ON_POLICY } else { CONTINUING };
+            assert_eq!(forest.for_learner(l.name), expected, "{}", l.name);
+            // a recipe of a model with terminal states, or by name, is every learner's
+            for spec in ["FrozenLake-v1", "drone", "personality"] {
+                assert_eq!(recipe(spec).for_learner(l.name), recipe(spec), "{} on {spec}", l.name);
+            }
+        }
+        assert_ne!(CONTINUING_ON_POLICY.exploring_starts, CONTINUING.exploring_starts);
+        assert_ne!(CONTINUING_ON_POLICY.epsilon, CONTINUING.epsilon);
+        // its budget is its own, given or not
+        assert_eq!(CONTINUING_ON_POLICY.with_budget_given(), CONTINUING_ON_POLICY);
     }
 
     #[test]

@@ -98,10 +98,10 @@ impl Plan {
     /// The plan for `opts` on the environment `name` (`model` when it is an explicit one, `spec` its shape).
     pub fn new(opts: &LearnOptions, name: &str, model: Option<&Mdp>, spec: &EnvSpec) -> Result<Plan, LabError> {
         let budget_given = opts.steps.is_some() || opts.episodes.is_some();
-        let recipe = recipe_for(name, model);
-        let recipe = if budget_given { recipe.with_budget_given() } else { recipe };
         let learner = opts.learner();
         let algorithm = learner.algorithm()?;
+        let recipe = recipe_for(name, model).for_learner(algorithm);
+        let recipe = if budget_given { recipe.with_budget_given() } else { recipe };
         let settings = learner.settings(&recipe)?;
         let budget = match (opts.steps, opts.episodes) {
             (Some(0), _) => return Err(LabError::EmptyBudget),
@@ -120,6 +120,7 @@ impl Plan {
         }
         let (start, start_is_default) = match (opts.start, model) {
             (Some(s), _) => (s, false),
+            (None, _) if continuing && recipe.exploring_starts => (StartKind::Exploring, true),
             (None, _) if continuing => (StartKind::Uniform, true),
             (None, _) => (StartKind::Model, true),
         };
@@ -255,9 +256,17 @@ pub fn explain(plan: &Plan, model: Option<&Mdp>) -> String {
                 "no recipe by name or twin; the model's episodes end and it has {pairs} pairs that matter, more than {}",
                 crate::recipes::PER_PAIR_MIN_PAIRS
             ),
-            (Some(m), _) if crate::recipes::continuing(m) => {
-                "no recipe by name or twin; the model has no terminal state".to_string()
-            }
+            (Some(m), _) if crate::recipes::continuing(m) && r.exploring_starts => format!(
+                "no recipe by name or twin; the model has no terminal state and {} learns the values of the policy \
+                 it follows (on-policy), so its exploration fades from exploring starts rather than staying uniformly \
+                 random",
+                plan.algorithm
+            ),
+            (Some(m), _) if crate::recipes::continuing(m) => format!(
+                "no recipe by name or twin; the model has no terminal state, and {} learns the greedy policy's values \
+                 (off-policy) from a uniformly random behaviour",
+                plan.algorithm
+            ),
             (Some(m), _) => {
                 let (pairs, most) = (crate::recipes::pairs_that_matter(m, &m.reachable()), crate::recipes::PER_PAIR_MIN_PAIRS);
                 if pairs > most {

@@ -60,7 +60,7 @@ pub use mc::MonteCarlo;
 pub use nstep_sarsa::NStepSarsa;
 pub use q_lambda::QLambda;
 pub use q_learning::QLearning;
-pub use registry::{with_learner, LearnerInfo, WithLearner, LEARNERS};
+pub use registry::{on_policy, with_learner, LearnerInfo, Learns, WithLearner, LEARNERS};
 pub use sarsa::Sarsa;
 pub use sarsa_lambda::SarsaLambda;
 pub use simulation::{Simulation, DEFAULT_EPISODES};

@@ -170,6 +170,11 @@ fn limit_text(plan: &Plan, covered: Option<&carrot_lab::training::Covered>) -> S
     let whose = plan.limit_source.whose();
     let start = match (plan.start, plan.start_is_default) {
         (StartKind::Uniform, true) => "uniform (the default for a model with no terminal state)".to_string(),
+        (StartKind::Exploring, true) => {
+            "exploring (a random state and first action: an on-policy learner's default for a model with no \
+             terminal state)"
+                .to_string()
+        }
         (StartKind::Model, true) if plan.cover_visits.is_some() => match covered {
             Some(c) => format!("the model's start distribution, {}", c.sentence()),
             None => format!(
@@ -490,7 +495,11 @@ append @episode, @step or @visit to choose what t counts.
 
 Episodes last at most the environment's time limit (--time-limit sets it), else the recipe's (1000
 steps unless the recipe says otherwise); evaluation and grading use the same limit. A model with
-no terminal state learns from uniform starts unless --start says otherwise; a model with terminal
+no terminal state learns from uniform starts with a uniformly random behaviour unless --start says
+otherwise; an on-policy learner (sarsa, expected-sarsa, nstep-sarsa, sarsa-lambda, mc, tile-sarsa)
+there gets its own recipe instead: exploring starts, 100,000 episodes of 100 steps, alpha
+visits:1:0.5 and epsilon exp:1:0.99991:0.01, since a random behaviour would teach it the random
+policy's values. A model with terminal
 states learns from its start for the recipe's episodes, then goes on from exploring starts until
 every reachable pair was tried --cover-visits times (30), and says so; --episodes N runs exactly N. Defaults come from the environment's recipe (printed
 with the results); flags override them. A model with no recipe of its own and more than 20,000 pairs that
@@ -528,7 +537,7 @@ pub struct LearnArgs {
     #[arg(long)]
     pub time_aware: bool,
     /// Where episodes start [default: model, then a covering pass (see --cover-visits); uniform for a
-    /// model with no terminal state].
+    /// model with no terminal state, exploring there for an on-policy learner].
     #[arg(long, value_parser = choice(StartKind::ALL), value_name = "WHERE")]
     pub start: Option<StartKind>,
     /// With the default start on a model with terminal states: after the run, go on from exploring
