@@ -4,12 +4,17 @@
     python3 bench/defaults.py                      every built-in and Gymnasium id, seeds 0..10
     python3 bench/defaults.py drone Taxi-v3        only these
     python3 bench/defaults.py --seeds 0..3 --threshold 0.9 --need 3 'drone:preset=medium,max_transitions=40000000'
+    python3 bench/defaults.py --algorithms sarsa,mc forest:states=10   these learners on this model
+    python3 bench/defaults.py --continuing         only the continuing models, every learner
 
 Builds carrot in release (--no-build skips it; CARROT_BIN names another binary), runs
 `carrot learn ENV --seeds S --json --progress none` for each environment, and prints one row per
 environment: the ratio to the optimum (from the start distribution) of every seed, how many reach
 the threshold, the wall time of the run, and PASS when at least --need seeds do. Exits 1 if any
-environment fails. The ratios depend only on the seeds; the times on the machine.
+environment fails. The continuing models (no terminal state, no recipe of their own: CONTINUING)
+run with every learner (`--algorithm A`, nothing else given), since on-policy and off-policy
+learners get different recipes there; the others with the default learner, unless --algorithms
+names some. The ratios depend only on the seeds; the times on the machine.
 """
 
 import argparse
@@ -35,10 +40,21 @@ ENVS = [
     "drone",
 ]
 
+# Models with no terminal state and no recipe of their own, run with every learner: pymdptoolbox's
+# forest (3 and 10 states) and a Russell & Norvig maze with no exits.
+CONTINUING = ["forest:states=3", "forest:states=10", "examples/rn-maze.grid"]
+
+LEARNERS = [
+    "q-learning", "sarsa", "expected-sarsa", "double-q", "nstep-sarsa", "tree-backup",
+    "sarsa-lambda", "q-lambda", "mc", "dyna-q", "tile-q", "tile-sarsa",
+]
+
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("envs", nargs="*", default=ENVS)
+    p.add_argument("envs", nargs="*")
+    p.add_argument("--continuing", action="store_true", help="only the continuing models, every learner")
+    p.add_argument("--algorithms", help="comma-separated learners to run on every environment named")
     p.add_argument("--seeds", default="0..10")
     p.add_argument("--threshold", type=float, default=0.95)
     p.add_argument("--need", type=int, default=9, help="seeds that must reach the threshold")
@@ -49,10 +65,20 @@ def main():
     if not args.no_build and "CARROT_BIN" not in os.environ:
         subprocess.run(["cargo", "build", "--release", "--locked", "-p", "carrot-cli"], cwd=ROOT, check=True)
 
+    algorithms = args.algorithms.split(",") if args.algorithms else None
+    if args.envs:
+        runs = [(env, a) for env in args.envs for a in (algorithms or [None])]
+    else:
+        runs = [] if args.continuing else [(env, a) for env in ENVS for a in (algorithms or [None])]
+        runs += [(env, a) for env in CONTINUING for a in (algorithms or LEARNERS)]
+
     rows, failed = [], []
-    for env in args.envs:
+    for env, algorithm in runs:
         started = time.monotonic()
         cmd = [binary, "learn", env, "--seeds", args.seeds, "--json", "--progress", "none"]
+        if algorithm:
+            cmd += ["--algorithm", algorithm]
+            env = f"{env} [{algorithm}]"
         o = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
         secs = time.monotonic() - started
         if o.returncode != 0:
