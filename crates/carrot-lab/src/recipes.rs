@@ -158,11 +158,11 @@ pub const CONTINUING: Recipe = Recipe {
 /// 1/n^0.6 (with which SARSA reaches 0.92 of the optimum on the course
 /// maze) yet averages Monte Carlo's noisy returns, which a constant α does
 /// not (0.745 on the forest at α 0.05). Measured in release with
-/// `bench/defaults.py` on pymdptoolbox's forest (3 and 10 states, and the
-/// built-in `forest`) and `examples/rn-maze.grid`, seeds 0..9: every
-/// on-policy learner reaches at least 0.99 of the optimum in every seed,
-/// where the off-policy recipe gave them 0.745 (forest, 10 states) and
-/// 0.82 (maze).
+/// `python3 bench/defaults.py --continuing` on pymdptoolbox's forest (3
+/// and 10 states) and `examples/rn-maze.grid`, seeds 0..9: every on-policy
+/// learner reaches at least 0.995 of the optimum in every seed (5-27 s for
+/// ten seeds), where the off-policy recipe gave them 0.745 (forest, 10
+/// states) and 0.72-0.83 (maze).
 pub const CONTINUING_ON_POLICY: Recipe = Recipe {
     name: "continuing (no terminal state), on-policy learner",
     episodes: 100_000,
