@@ -397,7 +397,8 @@ macro_rules! learner_options {
             /// steps each their own and one for every earlier step
             /// [default: one per step of the time limit].
             pub time_layers: Option<u32>,
-            /// Where episodes start [default: model; uniform for a model with no terminal state].
+            /// Where episodes start [default: model; uniform for a model with no terminal state,
+            /// exploring there for an on-policy learner].
             pub start: Option<StartKind>,
             /// With the default start on a model with terminal states: after the
             /// run, go on from exploring starts until every reachable pair has
@@ -592,7 +593,7 @@ impl LearnerOptions {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn settings_for(&self, model: &crate::Model) -> Result<Settings, LabError> {
-        self.settings(&crate::recipes::recipe_for(&model.name, Some(&model.mdp)))
+        self.settings(&crate::recipes::recipe_for(&model.name, Some(&model.mdp)).for_learner(self.algorithm()?))
     }
 
     /// Check that the run reads every hyperparameter given ([`ReadBy`]):
