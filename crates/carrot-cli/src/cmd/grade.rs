@@ -317,7 +317,7 @@ fn grade_beliefs(args: &GradeArgs, m: &carrot_core::Mdp) -> Result<()> {
         }
     };
     let failed: Vec<String> = rows.iter().filter_map(|r| r.grade.as_ref().err().map(ToString::to_string)).collect();
-    finish(&args, &text, rows.len(), &failed)
+    finish(args, &text, rows.len(), &failed)
 }
 
 /// One line's message: the first line of an error, with what follows joined by "; ".
